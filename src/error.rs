@@ -1,0 +1,92 @@
+//! Errors of the library: every bad input names the field, the value and what was expected.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in vmitune's library.
+///
+/// Bad input never panics: it becomes one of these, whose message names the field,
+/// the value given and what was expected.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// A parameter is out of its physical or numerical domain.
+    #[error("{field} = {value}: expected {expected}")]
+    InvalidParameter {
+        /// The parameter's name as the user spells it (flag or problem-file key).
+        field: String,
+        /// The value given, as text.
+        value: String,
+        /// What would have been accepted.
+        expected: String,
+    },
+    /// A required value was given neither on the command line nor in the problem file.
+    #[error("{field} is missing: {hint}")]
+    Missing {
+        /// The parameter's name.
+        field: String,
+        /// How to give it.
+        hint: String,
+    },
+    /// A problem or report file could not be read.
+    #[error("{path}: {message}")]
+    File {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+    /// A problem or report file is not valid JSON of the expected shape.
+    #[error("{path}: {message}")]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// The parser's message, naming the field or position.
+        message: String,
+    },
+    /// A numerical procedure did not reach its tolerance.
+    #[error("numerical failure in {what}: {message}")]
+    Numerical {
+        /// The procedure.
+        what: &'static str,
+        /// What went wrong.
+        message: String,
+    },
+    /// An output file could not be written.
+    #[error("cannot write {path}: {message}")]
+    Output {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+}
+
+/// Shorthand for results of this crate.
+pub type Result<T> = std::result::Result<T, Error>;
+
+impl Error {
+    /// An [`Error::InvalidParameter`] from displayable parts.
+    pub fn invalid(field: impl Into<String>, value: impl ToString, expected: impl Into<String>) -> Self {
+        Error::InvalidParameter {
+            field: field.into(),
+            value: value.to_string(),
+            expected: expected.into(),
+        }
+    }
+}
+
+/// Checks that `value` is finite and lies in `[lo, hi]` (or `(lo, hi]` when `lo_open`),
+/// naming `field` otherwise. Used by every model type's `validate`.
+pub(crate) fn check_range(field: &str, value: f64, lo: f64, lo_open: bool, hi: f64, unit: &str) -> Result<()> {
+    let ok = value.is_finite() && (if lo_open { value > lo } else { value >= lo }) && value <= hi;
+    if ok {
+        Ok(())
+    } else {
+        let bracket = if lo_open { "(" } else { "[" };
+        Err(Error::invalid(
+            field,
+            value,
+            format!("a finite number in {bracket}{lo:e}, {hi:e}] {unit}"),
+        ))
+    }
+}

@@ -1,0 +1,242 @@
+//! The model of PHYSICS.md section 1: hand impedance, target, contact and scenario.
+//!
+//! All quantities are SI: kg, N·s/m, N/m, m/s, s. The frame is the *approach frame*:
+//! +x is the direction in which the target moves toward the hand.
+
+use crate::error::{check_range, Error, Result};
+use serde::{Deserialize, Serialize};
+
+/// Largest mass accepted, kg (anything above is treated as a typo).
+pub const MAX_MASS: f64 = 1e8;
+/// Smallest mass accepted, kg.
+pub const MIN_MASS: f64 = 1e-6;
+/// Largest stiffness or damping accepted, N/m or N·s/m.
+pub const MAX_COEFFICIENT: f64 = 1e12;
+/// Smallest contact stiffness accepted, N/m.
+pub const MIN_CONTACT_STIFFNESS: f64 = 1e-6;
+/// Largest speed accepted, m/s.
+pub const MAX_SPEED: f64 = 1e3;
+/// Smallest approach speed accepted, m/s.
+pub const MIN_APPROACH_SPEED: f64 = 1e-9;
+
+/// The hand's impedance `(m_i, d_i, k_i)` of Eq. (4), in 1-D along the contact normal.
+///
+/// `d_i = k_i = 0` is a free (pure-mass) hand.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Impedance {
+    /// Impedance mass `m_i`, kg.
+    pub mass: f64,
+    /// Impedance damping `d_i`, N·s/m.
+    pub damping: f64,
+    /// Impedance stiffness `k_i`, N/m.
+    pub stiffness: f64,
+}
+
+impl Impedance {
+    /// A hand impedance; call [`Impedance::validate`] before use.
+    pub fn new(mass: f64, damping: f64, stiffness: f64) -> Self {
+        Impedance { mass, damping, stiffness }
+    }
+
+    /// Checks every field: finite, `m_i > 0`, `d_i, k_i >= 0`, none absurd.
+    pub fn validate(&self) -> Result<()> {
+        check_range("hand_mass", self.mass, MIN_MASS, false, MAX_MASS, "kg")?;
+        check_range("hand_damping", self.damping, 0.0, false, MAX_COEFFICIENT, "N·s/m")?;
+        check_range("hand_stiffness", self.stiffness, 0.0, false, MAX_COEFFICIENT, "N/m")
+    }
+
+    /// Undamped natural frequency `ω1 = sqrt(k_i/m_i)` of Eq. (25), rad/s.
+    pub fn natural_frequency(&self) -> f64 {
+        (self.stiffness / self.mass).sqrt()
+    }
+
+    /// Damping ratio `ζ = d_i / (2·sqrt(k_i·m_i))`; infinite for `k_i = 0 < d_i`.
+    pub fn damping_ratio(&self) -> f64 {
+        if self.damping == 0.0 {
+            0.0
+        } else {
+            self.damping / (2.0 * (self.stiffness * self.mass).sqrt())
+        }
+    }
+
+    /// All three parameters multiplied by `a` (the paper's Eq. 8).
+    #[must_use]
+    pub fn scaled(&self, a: f64) -> Self {
+        Impedance::new(a * self.mass, a * self.damping, a * self.stiffness)
+    }
+}
+
+/// The free-flying target, reduced to its mass along the contact normal.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Target {
+    /// Target mass `m_t` (its generalised inertia at the contact point), kg.
+    pub mass: f64,
+    /// Approach speed `v0 > 0` relative to the hand's equilibrium point, m/s.
+    pub approach_speed: f64,
+}
+
+impl Target {
+    /// A target; call [`Target::validate`] before use.
+    pub fn new(mass: f64, approach_speed: f64) -> Self {
+        Target { mass, approach_speed }
+    }
+
+    /// Checks every field: finite, positive, none absurd.
+    pub fn validate(&self) -> Result<()> {
+        check_range("target_mass", self.mass, MIN_MASS, false, MAX_MASS, "kg")?;
+        check_range(
+            "approach_speed",
+            self.approach_speed,
+            MIN_APPROACH_SPEED,
+            false,
+            MAX_SPEED,
+            "m/s",
+        )
+    }
+}
+
+/// When a contact ends (PHYSICS.md section 2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum SeparationRule {
+    /// The paper's definition: the contact ends when the penetration `δ` returns to 0.
+    #[default]
+    Penetration,
+    /// No adhesion: the contact ends when the Kelvin–Voigt force `k_c·δ + d_c·δ̇` would
+    /// become negative, and resumes only where that force is positive with `δ > 0`.
+    Force,
+}
+
+impl SeparationRule {
+    /// The rule's name as used on the command line and in files.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            SeparationRule::Penetration => "penetration",
+            SeparationRule::Force => "force",
+        }
+    }
+}
+
+impl std::str::FromStr for SeparationRule {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "penetration" => Ok(SeparationRule::Penetration),
+            "force" => Ok(SeparationRule::Force),
+            other => Err(Error::invalid("separation", other, "penetration or force")),
+        }
+    }
+}
+
+/// The linear spring–dashpot contact of Eq. (3), `F = k_c·δ + d_c·δ̇`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Contact {
+    /// Contact stiffness `k_c`, N/m.
+    pub stiffness: f64,
+    /// Contact damping `d_c`, N·s/m.
+    pub damping: f64,
+    /// End-of-contact rule.
+    pub separation: SeparationRule,
+    /// A measured restitution coefficient `e` that replaces the computed one for the
+    /// matching boundary (PHYSICS.md section 4); the simulation still uses `k_c, d_c`.
+    pub restitution: Option<f64>,
+}
+
+impl Contact {
+    /// A contact with the computed restitution; call [`Contact::validate`] before use.
+    pub fn new(stiffness: f64, damping: f64, separation: SeparationRule) -> Self {
+        Contact { stiffness, damping, separation, restitution: None }
+    }
+
+    /// The same contact with a measured restitution `e`.
+    #[must_use]
+    pub fn with_restitution(mut self, e: Option<f64>) -> Self {
+        self.restitution = e;
+        self
+    }
+
+    /// Checks every field: finite, `k_c > 0`, `d_c >= 0`, `0 < e <= 1` when given.
+    pub fn validate(&self) -> Result<()> {
+        check_range(
+            "contact_stiffness",
+            self.stiffness,
+            MIN_CONTACT_STIFFNESS,
+            false,
+            MAX_COEFFICIENT,
+            "N/m",
+        )?;
+        check_range("contact_damping", self.damping, 0.0, false, MAX_COEFFICIENT, "N·s/m")?;
+        if let Some(e) = self.restitution {
+            check_range("restitution", e, 0.0, true, 1.0, "(dimensionless)")?;
+        }
+        Ok(())
+    }
+}
+
+/// One contact scenario: a hand, a target, a contact and the equilibrium point's motion.
+///
+/// Initially `x_h = x_hd = 0`, the hand moving with its equilibrium point (`ẋ_h = u`),
+/// the target touching (`δ = 0`) and approaching at `ẋ_t = u + v0`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Scenario {
+    /// The hand impedance.
+    pub hand: Impedance,
+    /// The target.
+    pub target: Target,
+    /// The contact surface.
+    pub contact: Contact,
+    /// Equilibrium point velocity `u = ẋ_hd`, m/s.
+    pub equilibrium_velocity: f64,
+}
+
+impl Scenario {
+    /// A scenario with the equilibrium point at rest.
+    pub fn new(hand: Impedance, target: Target, contact: Contact) -> Self {
+        Scenario { hand, target, contact, equilibrium_velocity: 0.0 }
+    }
+
+    /// The same scenario with another hand.
+    #[must_use]
+    pub fn with_hand(mut self, hand: Impedance) -> Self {
+        self.hand = hand;
+        self
+    }
+
+    /// The same scenario with equilibrium point velocity `u`, m/s.
+    #[must_use]
+    pub fn with_equilibrium_velocity(mut self, u: f64) -> Self {
+        self.equilibrium_velocity = u;
+        self
+    }
+
+    /// Checks every part.
+    pub fn validate(&self) -> Result<()> {
+        self.hand.validate()?;
+        self.target.validate()?;
+        self.contact.validate()?;
+        check_range(
+            "equilibrium_velocity",
+            self.equilibrium_velocity,
+            -MAX_SPEED,
+            false,
+            MAX_SPEED,
+            "m/s",
+        )
+    }
+
+    /// Reduced mass of hand and target, `m̃ = m_i·m_t/(m_i + m_t)` (Eq. 27), kg.
+    pub fn reduced_mass(&self) -> f64 {
+        let (mi, mt) = (self.hand.mass, self.target.mass);
+        mi * mt / (mi + mt)
+    }
+
+    /// The paper's case of Figs. 5 and 6: `[m_i d_i k_i] = [10 300 50]`, `m_t = 50`,
+    /// `k_c = 50000`, `d_c = 30`, `v0 = 0.1`, penetration rule.
+    pub fn paper_fig5() -> Self {
+        Scenario::new(
+            Impedance::new(10.0, 300.0, 50.0),
+            Target::new(50.0, 0.1),
+            Contact::new(50_000.0, 30.0, SeparationRule::Penetration),
+        )
+    }
+}

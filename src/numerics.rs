@@ -1,0 +1,263 @@
+//! Scalar numerical building blocks: bracketed root-finding, bracketed minimisation,
+//! Gauss–Legendre quadrature and the exact damped-oscillator propagator.
+//!
+//! Everything here is deterministic and allocation-free except the quadrature tables.
+
+/// Brent's method (Brent 1973, "zeroin") for a root of `f` in `[a, b]`, where
+/// `f(a)` and `f(b)` have opposite signs (or one is zero). Stops when the bracket is
+/// below `xtol + 4·ε·|x|`. Returns `None` if the values do not bracket a root.
+pub fn brent_root(mut f: impl FnMut(f64) -> f64, a: f64, b: f64, fa: f64, fb: f64, xtol: f64) -> Option<f64> {
+    if fa == 0.0 {
+        return Some(a);
+    }
+    if fb == 0.0 {
+        return Some(b);
+    }
+    if fa.signum() == fb.signum() || !fa.is_finite() || !fb.is_finite() {
+        return None;
+    }
+    let (mut a, mut b, mut fa, mut fb) = (a, b, fa, fb);
+    let (mut c, mut fc) = (a, fa);
+    let mut d = b - a;
+    let mut e = d;
+    for _ in 0..200 {
+        if fb.signum() == fc.signum() {
+            c = a;
+            fc = fa;
+            d = b - a;
+            e = d;
+        }
+        if fc.abs() < fb.abs() {
+            a = b;
+            b = c;
+            c = a;
+            fa = fb;
+            fb = fc;
+            fc = fa;
+        }
+        let tol = 2.0 * f64::EPSILON * b.abs() + 0.5 * xtol;
+        let m = 0.5 * (c - b);
+        if m.abs() <= tol || fb == 0.0 {
+            return Some(b);
+        }
+        if e.abs() >= tol && fa.abs() > fb.abs() {
+            let s = fb / fa;
+            let (mut p, mut q);
+            if a == c {
+                p = 2.0 * m * s;
+                q = 1.0 - s;
+            } else {
+                let qa = fa / fc;
+                let r = fb / fc;
+                p = s * (2.0 * m * qa * (qa - r) - (b - a) * (r - 1.0));
+                q = (qa - 1.0) * (r - 1.0) * (s - 1.0);
+            }
+            if p > 0.0 {
+                q = -q;
+            } else {
+                p = -p;
+            }
+            if 2.0 * p < (3.0 * m * q - (tol * q).abs()).min((e * q).abs()) {
+                e = d;
+                d = p / q;
+            } else {
+                d = m;
+                e = m;
+            }
+        } else {
+            d = m;
+            e = m;
+        }
+        a = b;
+        fa = fb;
+        b += if d.abs() > tol { d } else { tol.copysign(m) };
+        fb = f(b);
+    }
+    Some(b)
+}
+
+/// Golden-section search with parabolic steps (Brent's `fmin`) for the minimum of `f`
+/// on `[a, b]`. Returns `(x_min, f(x_min))`, to `xtol + ε·|x|`.
+pub fn brent_min(mut f: impl FnMut(f64) -> f64, a: f64, b: f64, xtol: f64) -> (f64, f64) {
+    const GOLD: f64 = 0.381_966_011_250_105_1;
+    let (mut a, mut b) = (a.min(b), a.max(b));
+    let mut x = a + GOLD * (b - a);
+    let (mut w, mut v) = (x, x);
+    let mut fx = f(x);
+    let (mut fw, mut fv) = (fx, fx);
+    let (mut d, mut e) = (0.0_f64, 0.0_f64);
+    for _ in 0..200 {
+        let xm = 0.5 * (a + b);
+        let tol1 = f64::EPSILON.sqrt() * x.abs() * 1e-4 + xtol / 3.0;
+        let tol2 = 2.0 * tol1;
+        if (x - xm).abs() <= tol2 - 0.5 * (b - a) {
+            break;
+        }
+        let mut golden = true;
+        if e.abs() > tol1 {
+            let r = (x - w) * (fx - fv);
+            let mut q = (x - v) * (fx - fw);
+            let mut p = (x - v) * q - (x - w) * r;
+            q = 2.0 * (q - r);
+            if q > 0.0 {
+                p = -p;
+            }
+            q = q.abs();
+            let etemp = e;
+            e = d;
+            if p.abs() < (0.5 * q * etemp).abs() && p > q * (a - x) && p < q * (b - x) {
+                d = p / q;
+                let u = x + d;
+                if u - a < tol2 || b - u < tol2 {
+                    d = tol1.copysign(xm - x);
+                }
+                golden = false;
+            }
+        }
+        if golden {
+            e = if x >= xm { a - x } else { b - x };
+            d = GOLD * e;
+        }
+        let u = if d.abs() >= tol1 { x + d } else { x + tol1.copysign(d) };
+        let fu = f(u);
+        if fu <= fx {
+            if u >= x {
+                a = x;
+            } else {
+                b = x;
+            }
+            v = w;
+            fv = fw;
+            w = x;
+            fw = fx;
+            x = u;
+            fx = fu;
+        } else {
+            if u < x {
+                a = u;
+            } else {
+                b = u;
+            }
+            if fu <= fw || w == x {
+                v = w;
+                fv = fw;
+                w = u;
+                fw = fu;
+            } else if fu <= fv || v == x || v == w {
+                v = u;
+                fv = fu;
+            }
+        }
+    }
+    (x, fx)
+}
+
+/// Nodes and weights of the `n`-point Gauss–Legendre rule on `[-1, 1]`, computed by
+/// Newton's method on the Legendre polynomial to machine precision.
+pub fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut x = vec![0.0; n];
+    let mut w = vec![0.0; n];
+    let nf = n as f64;
+    for i in 0..n.div_ceil(2) {
+        let mut z = (std::f64::consts::PI * (i as f64 + 0.75) / (nf + 0.5)).cos();
+        let mut dp = 1.0;
+        for _ in 0..100 {
+            let (mut p0, mut p1) = (1.0, z);
+            for k in 2..=n {
+                let kf = k as f64;
+                let p2 = ((2.0 * kf - 1.0) * z * p1 - (kf - 1.0) * p0) / kf;
+                p0 = p1;
+                p1 = p2;
+            }
+            let pn = if n == 0 { 1.0 } else if n == 1 { z } else { p1 };
+            let pm = if n == 1 { 1.0 } else { p0 };
+            dp = nf * (z * pn - pm) / (z * z - 1.0);
+            let dz = pn / dp;
+            z -= dz;
+            if dz.abs() < 1e-16 {
+                break;
+            }
+        }
+        x[i] = -z;
+        x[n - 1 - i] = z;
+        let wi = 2.0 / ((1.0 - z * z) * dp * dp);
+        w[i] = wi;
+        w[n - 1 - i] = wi;
+    }
+    (x, w)
+}
+
+/// The exact propagator of the damped oscillator `m·ẍ + d·ẋ + k·x = 0` over time `t`:
+/// returns the 2×2 matrix `exp(M·t)` with `M = [[0, 1], [−k/m, −d/m]]`, for every damping
+/// regime (under-, critically and over-damped) without cancellation.
+///
+/// With `σ = −d/(2m)` and `Δ² = σ² − k/m`, `exp(M·t) = e^{σt}·(C·I + S·N)` where
+/// `N = M − σI`, `C = cosh(Δt)` and `S = sinh(Δt)/Δ` (both even in `Δ`, hence real:
+/// `cos(ω_d t)` and `sin(ω_d t)/ω_d` when `Δ² < 0`, `1` and `t` when `Δ = 0`).
+pub fn oscillator_propagator(m: f64, d: f64, k: f64, t: f64) -> [[f64; 2]; 2] {
+    let sigma = -0.5 * d / m;
+    let delta2 = sigma * sigma - k / m;
+    // ec = e^{σt}·C, es = e^{σt}·S.
+    let (ec, es) = if delta2 > 0.0 {
+        let delta = delta2.sqrt();
+        let lo = ((sigma - delta) * t).exp();
+        let hi = ((sigma + delta) * t).exp();
+        let es = lo * (2.0 * delta * t).exp_m1() / (2.0 * delta);
+        (0.5 * (hi + lo), es)
+    } else if delta2 < 0.0 {
+        let wd = (-delta2).sqrt();
+        let env = (sigma * t).exp();
+        (env * (wd * t).cos(), env * (wd * t).sin() / wd)
+    } else {
+        let env = (sigma * t).exp();
+        (env, env * t)
+    };
+    // N = [[−σ, 1], [−k/m, σ]].
+    [[ec - sigma * es, es], [-(k / m) * es, ec + sigma * es]]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn brent_finds_cos_root() {
+        let r = brent_root(f64::cos, 1.0, 2.0, 1f64.cos(), 2f64.cos(), 1e-15).unwrap();
+        assert!((r - std::f64::consts::FRAC_PI_2).abs() < 1e-14);
+        assert!(brent_root(f64::cos, 0.0, 1.0, 1.0, 1f64.cos(), 1e-15).is_none());
+    }
+
+    #[test]
+    fn brent_min_finds_parabola_minimum() {
+        let (x, fx) = brent_min(|x| (x - 0.3).powi(2) + 1.0, 0.0, 1.0, 1e-12);
+        assert!((x - 0.3).abs() < 1e-7, "{x}");
+        assert!((fx - 1.0).abs() < 1e-13);
+    }
+
+    #[test]
+    fn gauss_legendre_integrates_polynomials_exactly() {
+        for n in [1, 2, 5, 8, 10] {
+            let (x, w) = gauss_legendre(n);
+            for p in 0..(2 * n) {
+                let q: f64 = x.iter().zip(&w).map(|(x, w)| w * x.powi(p as i32)).sum();
+                let exact = if p % 2 == 1 { 0.0 } else { 2.0 / (p as f64 + 1.0) };
+                assert!((q - exact).abs() < 1e-14, "n={n} p={p} q={q}");
+            }
+        }
+    }
+
+    #[test]
+    fn oscillator_matches_matrix_exponential_in_every_regime() {
+        for &(m, d, k) in &[(2.0, 0.3, 5.0), (2.0, 2.0 * (10.0f64).sqrt(), 5.0), (2.0, 40.0, 5.0), (1.0, 3.0, 0.0), (1.0, 0.0, 0.0)] {
+            let t = 0.7;
+            let mm = nalgebra::Matrix2::new(0.0, 1.0, -k / m, -d / m);
+            let e = (mm * t).exp();
+            let p = oscillator_propagator(m, d, k, t);
+            for i in 0..2 {
+                for j in 0..2 {
+                    assert!((p[i][j] - e[(i, j)]).abs() < 1e-13 * (1.0 + e[(i, j)].abs()), "{m} {d} {k}: {p:?} vs {e}");
+                }
+            }
+        }
+    }
+}

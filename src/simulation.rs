@@ -1,0 +1,809 @@
+//! Exact simulation of the linear contact model (PHYSICS.md sections 1 and 2).
+//!
+//! Each phase (in contact, apart) is linear and time-invariant, `Ẋ = A·X`, so its state
+//! is propagated exactly with the state-transition matrix `exp(A·t)`; no step size
+//! affects the solution. The engine works in the frame of the equilibrium point
+//! (`x' = x − u·t`), in which the equations are those of `u = 0` (the force depends only
+//! on relative motion), and reports positions and velocities in the approach frame.
+//!
+//! Events (contact start and end, stationary points) are located by sampling the exact
+//! solution on a grid fine enough for the phase's fastest oscillation, with a derivative
+//! test for dips between samples, and then by Brent's method on the exact solution, to
+//! about 1e-15 relative in time.
+
+use crate::error::{check_range, Result};
+use crate::model::{Scenario, SeparationRule};
+use crate::numerics::brent_root;
+use nalgebra::{Matrix4, Vector4};
+use serde::Serialize;
+
+/// State `X = [x_h, x_t, ẋ_h, ẋ_t]` in the equilibrium point's frame.
+pub type State = Vector4<f64>;
+
+/// Default bound on the number of contacts of one run.
+pub const DEFAULT_MAX_CONTACTS: usize = 1000;
+/// Largest bound on the number of contacts accepted.
+pub const MAX_MAX_CONTACTS: usize = 1_000_000;
+/// Largest horizon accepted, s.
+pub const MAX_HORIZON: f64 = 1e7;
+/// The automatic horizon is this many times the scenario's slowest time scale.
+pub const AUTO_HORIZON_FACTOR: f64 = 200.0;
+/// A final target speed (relative to the equilibrium point) below this fraction of `v0`
+/// counts as stopped.
+pub const STOP_TOLERANCE: f64 = 0.01;
+/// A first-contact `|e_R|` at most this counts as impedance matching.
+pub const MATCHED_TOLERANCE: f64 = 0.01;
+/// Largest number of sampling steps of one phase before the run is refused as too stiff.
+const MAX_STEPS_PER_PHASE: usize = 20_000_000;
+
+/// Settings of a run, with [`Default`] values; see [`SimulationSettings::validate`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SimulationSettings {
+    /// Time horizon, s; `None` picks [`AUTO_HORIZON_FACTOR`] times the slowest time scale
+    /// of the scenario (contact half period, hand period, `m_i/d_i`, `d_i/k_i`).
+    pub horizon: Option<f64>,
+    /// Bound on the number of contacts; hitting it is reported.
+    pub max_contacts: usize,
+}
+
+impl Default for SimulationSettings {
+    fn default() -> Self {
+        SimulationSettings { horizon: None, max_contacts: DEFAULT_MAX_CONTACTS }
+    }
+}
+
+impl SimulationSettings {
+    /// The same settings with a horizon, s.
+    #[must_use]
+    pub fn horizon(mut self, horizon: Option<f64>) -> Self {
+        self.horizon = horizon;
+        self
+    }
+
+    /// The same settings with a bound on the number of contacts.
+    #[must_use]
+    pub fn max_contacts(mut self, n: usize) -> Self {
+        self.max_contacts = n;
+        self
+    }
+
+    /// Checks the horizon (finite, in `(0, 1e7]` s) and the contact bound (1 to 1e6).
+    pub fn validate(&self) -> Result<()> {
+        if let Some(h) = self.horizon {
+            check_range("horizon", h, 0.0, true, MAX_HORIZON, "s")?;
+        }
+        if self.max_contacts == 0 || self.max_contacts > MAX_MAX_CONTACTS {
+            return Err(crate::Error::invalid(
+                "max_contacts",
+                self.max_contacts,
+                format!("a whole number from 1 to {MAX_MAX_CONTACTS}"),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Why a run stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    /// The bodies are apart and can provably never touch again.
+    Separated,
+    /// Still in contact with every velocity decayed below 1e-12 of its initial scale.
+    AtRest,
+    /// The time horizon ended first.
+    Horizon,
+    /// A further contact was found but the bound on the number of contacts was reached.
+    MaxContacts,
+}
+
+/// The outcome of a whole run (PHYSICS.md section 2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// The target left for good, moving away from the hand.
+    Bounced,
+    /// The target ended (nearly) at rest relative to the equilibrium point:
+    /// `|ẋ_t − u| ≤` [`STOP_TOLERANCE`]`·v0`.
+    Stopped,
+    /// The target keeps moving toward the hand's side but the hand can never reach it
+    /// again (a hand without stiffness that moves away faster).
+    Pushing,
+    /// The run was cut by the horizon or the contact bound before it settled.
+    Horizon,
+}
+
+/// The first-contact classification by `e_R` (Eq. 9, Fig. 11).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Classification {
+    /// `e_R >` [`MATCHED_TOLERANCE`]: the target bounces off, capture fails.
+    Bounce,
+    /// `|e_R| ≤` [`MATCHED_TOLERANCE`]: impedance matching, the target stops.
+    Matched,
+    /// `e_R < −`[`MATCHED_TOLERANCE`]: the target keeps pushing, contacts repeat.
+    Push,
+}
+
+impl Classification {
+    /// Classifies a first-contact `e_R`.
+    pub fn from_e_r(e_r: f64) -> Self {
+        if e_r > MATCHED_TOLERANCE {
+            Classification::Bounce
+        } else if e_r < -MATCHED_TOLERANCE {
+            Classification::Push
+        } else {
+            Classification::Matched
+        }
+    }
+}
+
+/// One contact of a run. Times in s, velocities in the approach frame in m/s.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct ContactRecord {
+    /// Contact start `t0`, s.
+    pub start: f64,
+    /// Contact end `t_e`, s; `None` if the run stopped first.
+    pub end: Option<f64>,
+    /// `t_e − t0`, s.
+    pub duration: Option<f64>,
+    /// Restitution coefficient of impedance of this contact (Eq. 9):
+    /// `−(ẋ_t(t_e) − u)/(ẋ_t(t0) − u)`.
+    pub e_r: Option<f64>,
+    /// Target velocity at the start, m/s.
+    pub target_velocity_before: f64,
+    /// Target velocity at the end, m/s.
+    pub target_velocity_after: Option<f64>,
+    /// Hand velocity at the start, m/s.
+    pub hand_velocity_before: f64,
+    /// Hand velocity at the end, m/s.
+    pub hand_velocity_after: Option<f64>,
+    /// Largest contact force during the contact, N.
+    pub peak_force: f64,
+    /// Largest penetration `δ` during the contact, m.
+    pub max_penetration: f64,
+    /// The hand reversed (its velocity relative to `u` went from positive to negative)
+    /// while still in contact: the sticky regime of PHYSICS.md section 2.
+    pub sticky: bool,
+}
+
+/// One phase of a run, enough to evaluate the exact state at any time in it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Segment {
+    /// Start time, s.
+    pub start: f64,
+    /// End time, s.
+    pub end: f64,
+    /// State at the start, in the equilibrium point's frame.
+    pub state: State,
+    /// Whether the bodies are in contact in this phase.
+    pub in_contact: bool,
+}
+
+/// The result of [`simulate`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Simulation {
+    /// The scenario simulated.
+    pub scenario: Scenario,
+    /// The horizon used, s.
+    pub horizon: f64,
+    /// The bound on the number of contacts used.
+    pub max_contacts: usize,
+    /// Every contact, in order.
+    pub contacts: Vec<ContactRecord>,
+    /// Every phase, in order, covering `[0, final_time]`.
+    pub segments: Vec<Segment>,
+    /// Why the run stopped.
+    pub stop_reason: StopReason,
+    /// Time at which the run stopped, s.
+    pub final_time: f64,
+    /// State at `final_time` in the equilibrium point's frame.
+    pub final_state: State,
+    /// Stroke: largest hand deflection `|x_h − x_hd|` over the run, including the hand's
+    /// free relaxation after a final separation, m; `None` when unbounded (a free hand
+    /// that keeps drifting).
+    pub stroke: Option<f64>,
+}
+
+/// The contact and free-flight dynamics of a scenario, `Ẋ = A·X` in each phase.
+#[derive(Clone, Copy, Debug)]
+pub struct Dynamics {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// `A` in contact (PHYSICS.md section 1, the corrected Eq. 7).
+    pub contact: Matrix4<f64>,
+    /// `A` apart: the hand relaxes under its impedance, the target flies free.
+    pub free: Matrix4<f64>,
+}
+
+impl Dynamics {
+    /// The two phase matrices of a scenario.
+    pub fn new(scenario: &Scenario) -> Self {
+        let (mi, di, ki) = (scenario.hand.mass, scenario.hand.damping, scenario.hand.stiffness);
+        let mt = scenario.target.mass;
+        let (kc, dc) = (scenario.contact.stiffness, scenario.contact.damping);
+        #[rustfmt::skip]
+        let contact = Matrix4::new(
+            0.0, 0.0, 1.0, 0.0,
+            0.0, 0.0, 0.0, 1.0,
+            -(ki + kc) / mi, kc / mi, -(di + dc) / mi, dc / mi,
+            kc / mt, -kc / mt, dc / mt, -dc / mt,
+        );
+        #[rustfmt::skip]
+        let free = Matrix4::new(
+            0.0, 0.0, 1.0, 0.0,
+            0.0, 0.0, 0.0, 1.0,
+            -ki / mi, 0.0, -di / mi, 0.0,
+            0.0, 0.0, 0.0, 0.0,
+        );
+        Dynamics { scenario: *scenario, contact, free }
+    }
+
+    /// The phase matrix.
+    pub fn matrix(&self, in_contact: bool) -> &Matrix4<f64> {
+        if in_contact { &self.contact } else { &self.free }
+    }
+
+    /// The exact state `exp(A·t)·x` after time `t` in a phase.
+    pub fn propagate(&self, in_contact: bool, x: &State, t: f64) -> State {
+        (self.matrix(in_contact) * t).exp() * x
+    }
+
+    /// Contact force `F = k_c·δ + d_c·δ̇` (Eq. 3) of a state in contact, N.
+    pub fn contact_force(&self, x: &State) -> f64 {
+        let c = &self.scenario.contact;
+        c.stiffness * penetration(x) + c.damping * penetration_rate(x)
+    }
+
+    /// Sum of kinetic energy and the energy stored in `k_i` and (in contact) `k_c`, J.
+    pub fn energy(&self, x: &State, in_contact: bool) -> f64 {
+        let s = &self.scenario;
+        let kinetic = 0.5 * s.hand.mass * x[2] * x[2] + 0.5 * s.target.mass * x[3] * x[3];
+        let hand = 0.5 * s.hand.stiffness * x[0] * x[0];
+        let d = penetration(x);
+        let contact = if in_contact { 0.5 * s.contact.stiffness * d * d } else { 0.0 };
+        kinetic + hand + contact
+    }
+
+    /// The automatic horizon: [`AUTO_HORIZON_FACTOR`] times the slowest time scale.
+    pub fn auto_horizon(&self) -> f64 {
+        let s = &self.scenario;
+        let (m, d, k) = (s.hand.mass, s.hand.damping, s.hand.stiffness);
+        let mut scale = std::f64::consts::PI * (s.reduced_mass() / s.contact.stiffness).sqrt();
+        if k > 0.0 {
+            scale = scale.max(2.0 * std::f64::consts::PI * (m / k).sqrt());
+            if d > 0.0 {
+                scale = scale.max(d / k);
+            }
+        }
+        if d > 0.0 {
+            scale = scale.max(m / d);
+        }
+        (AUTO_HORIZON_FACTOR * scale).min(MAX_HORIZON)
+    }
+
+    /// Sampling step scales of a phase: `(h0, h_max)`, the first step and the cap, from
+    /// the eigenvalues of its matrix: `h0 = 0.02/ρ` (ρ the spectral radius) and
+    /// `h_max = π/(8·ω)` for its fastest oscillation `ω` (unbounded without one).
+    fn step_scales(&self, in_contact: bool) -> (f64, f64) {
+        let eig = self.matrix(in_contact).complex_eigenvalues();
+        let rho = eig.iter().map(|l| l.norm()).fold(0.0, f64::max);
+        let omega = eig.iter().map(|l| l.im.abs()).fold(0.0, f64::max);
+        let h0 = if rho > 0.0 { 0.02 / rho } else { f64::INFINITY };
+        let hmax = if omega > 0.0 { std::f64::consts::PI / (8.0 * omega) } else { f64::INFINITY };
+        (h0.min(hmax), hmax)
+    }
+}
+
+/// Penetration `δ = x_t − x_h`, m.
+pub fn penetration(x: &State) -> f64 {
+    x[1] - x[0]
+}
+
+/// Penetration rate `δ̇ = ẋ_t − ẋ_h`, m/s.
+pub fn penetration_rate(x: &State) -> f64 {
+    x[3] - x[2]
+}
+
+/// A scalar function of the state watched for sign changes, with its time derivative.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Signal {
+    /// `δ`.
+    Penetration,
+    /// `min(δ, k_c·δ + d_c·δ̇)`: positive exactly where the no-adhesion force acts.
+    ForceGate,
+    /// `ẋ_h` (stationary points of the stroke, hand reversal).
+    HandVelocity,
+    /// `δ̇` (stationary points of δ).
+    PenetrationRate,
+    /// `Ḟ` (stationary points of the contact force).
+    ForceRate,
+}
+
+impl Dynamics {
+    /// Value and time derivative of a signal at state `x` in a phase.
+    fn signal(&self, sig: Signal, in_contact: bool, x: &State) -> (f64, f64) {
+        let a = self.matrix(in_contact);
+        let dx = a * x;
+        let c = &self.scenario.contact;
+        match sig {
+            Signal::Penetration => (penetration(x), penetration_rate(x)),
+            Signal::ForceGate => {
+                let d = penetration(x);
+                let f = c.stiffness * d + c.damping * penetration_rate(x);
+                let df = c.stiffness * penetration_rate(x) + c.damping * (dx[3] - dx[2]);
+                if d <= f { (d, penetration_rate(x)) } else { (f, df) }
+            }
+            Signal::HandVelocity => (x[2], dx[2]),
+            Signal::PenetrationRate => (dx[1] - dx[0], dx[3] - dx[2]),
+            Signal::ForceRate => {
+                let ddx = a * dx;
+                (
+                    c.stiffness * (dx[1] - dx[0]) + c.damping * (dx[3] - dx[2]),
+                    c.stiffness * (ddx[1] - ddx[0]) + c.damping * (ddx[3] - ddx[2]),
+                )
+            }
+        }
+    }
+
+    /// The signal that ends a contact (falls to ≤ 0) or starts one (rises above 0).
+    fn gate(&self) -> Signal {
+        match self.scenario.contact.separation {
+            SeparationRule::Penetration => Signal::Penetration,
+            SeparationRule::Force if self.scenario.contact.damping > 0.0 => Signal::ForceGate,
+            SeparationRule::Force => Signal::Penetration,
+        }
+    }
+
+    /// First time in `(0, b]` after state `x0` (at phase time 0) at which `sig` leaves the
+    /// side it is on at `a` (`rising`: from ≤ 0 to > 0; else from > 0 to ≤ 0), searched on
+    /// `[a, b]` with states `xa`, `xb`. Returns the phase time just on the new side.
+    #[allow(clippy::too_many_arguments)]
+    fn crossing_in_step(
+        &self,
+        sig: Signal,
+        in_contact: bool,
+        rising: bool,
+        a: f64,
+        xa: &State,
+        b: f64,
+        xb: &State,
+    ) -> Option<f64> {
+        let side = |v: f64| if rising { v > 0.0 } else { v <= 0.0 };
+        let (ga, da) = self.signal(sig, in_contact, xa);
+        let (gb, db) = self.signal(sig, in_contact, xb);
+        let value = |t: f64| self.signal(sig, in_contact, &self.propagate(in_contact, xa, t - a)).0;
+        let mut hi = b;
+        let mut fhi = gb;
+        if !side(gb) {
+            // No sign change at the ends: look for a dip (or bump) between them, which the
+            // derivatives announce by changing sign toward the crossing side.
+            let toward = |d: f64| if rising { d > 0.0 } else { d < 0.0 };
+            if !(toward(da) && !toward(db)) {
+                return None;
+            }
+            let obj = |t: f64| if rising { -value(t) } else { value(t) };
+            let (tm, fm) = crate::numerics::brent_min(obj, a, b, 1e-15 * b.abs().max(1e-300));
+            let vm = if rising { -fm } else { fm };
+            if !side(vm) {
+                return None;
+            }
+            hi = tm;
+            fhi = vm;
+        }
+        let xtol = 4.0 * f64::EPSILON * hi.abs();
+        let mut t = brent_root(value, a, hi, ga, fhi, xtol).unwrap_or(hi);
+        // Step onto the new side.
+        for _ in 0..64 {
+            if side(value(t)) || t >= hi {
+                break;
+            }
+            t = (t + xtol.max(f64::EPSILON * t.abs())).min(hi);
+        }
+        Some(t)
+    }
+}
+
+/// Running extremes watched during a phase.
+#[derive(Clone, Copy, Debug, Default)]
+struct Watch {
+    peak_force: f64,
+    max_penetration: f64,
+    stroke: f64,
+    hand_pushed: bool,
+    sticky: bool,
+}
+
+impl Dynamics {
+    /// Updates the watched extremes over one sampled step `[a, b]` of a phase.
+    fn watch_step(&self, in_contact: bool, a: f64, xa: &State, b: f64, xb: &State, w: &mut Watch) {
+        let see = |x: &State, w: &mut Watch| {
+            w.stroke = w.stroke.max(x[0].abs());
+            if in_contact {
+                w.peak_force = w.peak_force.max(self.contact_force(x));
+                w.max_penetration = w.max_penetration.max(penetration(x));
+                if x[2] > 0.0 {
+                    w.hand_pushed = true;
+                } else if x[2] < 0.0 && w.hand_pushed {
+                    w.sticky = true;
+                }
+            }
+        };
+        see(xb, w);
+        let stationary = |sig: Signal, w: &mut Watch| {
+            let (ga, _) = self.signal(sig, in_contact, xa);
+            let (gb, _) = self.signal(sig, in_contact, xb);
+            if ga.signum() != gb.signum() && ga != 0.0 && gb != 0.0 {
+                let f = |t: f64| self.signal(sig, in_contact, &self.propagate(in_contact, xa, t - a)).0;
+                if let Some(t) = brent_root(f, a, b, ga, gb, 4.0 * f64::EPSILON * b.abs()) {
+                    let x = self.propagate(in_contact, xa, t - a);
+                    see(&x, w);
+                }
+            }
+        };
+        stationary(Signal::HandVelocity, w);
+        if in_contact {
+            stationary(Signal::PenetrationRate, w);
+            stationary(Signal::ForceRate, w);
+        }
+    }
+}
+
+/// How a phase scan ended.
+enum PhaseEnd {
+    /// The gate crossed at this phase time.
+    Event(f64, State),
+    /// The window ended with this state (no crossing).
+    Window(State),
+    /// In contact with the energy decayed to nothing at this phase time.
+    AtRest(f64, State),
+}
+
+impl Dynamics {
+    /// Scans a phase from `x0` for at most `window` seconds for the gate crossing.
+    fn scan_phase(&self, in_contact: bool, x0: &State, window: f64, e0: f64, w: &mut Watch) -> Result<PhaseEnd> {
+        let gate = self.gate();
+        let rising = !in_contact;
+        let (h0, hmax) = self.step_scales(in_contact);
+        let mut h = h0.min(window / 64.0).max(window * 1e-300);
+        let mut cap_step: Option<(f64, Matrix4<f64>)> = None;
+        let a = *self.matrix(in_contact);
+        let mut t = 0.0;
+        let mut x = *x0;
+        // The gate is ~0 at a phase start: make sure the first step lands on the phase's
+        // own side, shrinking it for contacts much shorter than the step scale.
+        for _ in 0..200 {
+            let xh = (a * h).exp() * x;
+            let (g, _) = self.signal(gate, in_contact, &xh);
+            let inside = if rising { g <= 0.0 } else { g > 0.0 };
+            if inside || h < window * 1e-15 || h < 1e-300 {
+                break;
+            }
+            h *= 0.25;
+        }
+        let mut steps = 0usize;
+        while t < window {
+            let step = h.min(window - t);
+            let phi = match &cap_step {
+                Some((hc, m)) if *hc == step => *m,
+                _ => {
+                    let m = (a * step).exp();
+                    if step == hmax {
+                        cap_step = Some((step, m));
+                    }
+                    m
+                }
+            };
+            let xn = phi * x;
+            let tn = t + step;
+            if let Some(te) = self.crossing_in_step(gate, in_contact, rising, t, &x, tn, &xn) {
+                let xe = self.propagate(in_contact, &x, te - t);
+                self.watch_step(in_contact, t, &x, te, &xe, w);
+                return Ok(PhaseEnd::Event(te, xe));
+            }
+            self.watch_step(in_contact, t, &x, tn, &xn, w);
+            t = tn;
+            x = xn;
+            if in_contact && self.energy(&x, true) <= 1e-24 * e0 {
+                return Ok(PhaseEnd::AtRest(t, x));
+            }
+            h = (2.0 * h).min(hmax);
+            steps += 1;
+            if steps > MAX_STEPS_PER_PHASE {
+                return Err(crate::Error::Numerical {
+                    what: "simulation",
+                    message: format!(
+                        "one phase needs more than {MAX_STEPS_PER_PHASE} sampling steps \
+                         (oscillation too fast for the horizon); shorten --horizon"
+                    ),
+                });
+            }
+        }
+        Ok(PhaseEnd::Window(x))
+    }
+
+    /// Longest time after state `x` (apart) within which the bodies can still meet again,
+    /// s; infinite when no bound is known (the target is not moving away).
+    ///
+    /// The hand's position is bounded for all later times: by `±sqrt(2E/k_i)` when
+    /// `k_i > 0` (its energy `E` does not grow), between `x_h` and `x_h + ẋ_h·m_i/d_i`
+    /// when `k_i = 0 < d_i`, and it moves uniformly when `k_i = d_i = 0`. A target moving
+    /// away uniformly passes below that bound in finite time.
+    fn reach_time(&self, x: &State) -> f64 {
+        let s = &self.scenario;
+        let (m, d, k) = (s.hand.mass, s.hand.damping, s.hand.stiffness);
+        let (xh, xt, vh, vt) = (x[0], x[1], x[2], x[3]);
+        if k > 0.0 {
+            if vt >= 0.0 {
+                return f64::INFINITY;
+            }
+            let bound = ((m * vh * vh + k * xh * xh) / k).sqrt();
+            ((xt + bound) / -vt).max(0.0) * (1.0 + 1e-9) + f64::MIN_POSITIVE
+        } else if d > 0.0 {
+            if vt >= 0.0 {
+                return f64::INFINITY;
+            }
+            let lowest = xh.min(xh + vh * m / d);
+            ((xt - lowest) / -vt).max(0.0) * (1.0 + 1e-9) + f64::MIN_POSITIVE
+        } else {
+            // Uniform motion of both: they meet again only if the target is faster.
+            if vt > vh { f64::INFINITY } else { 0.0 }
+        }
+    }
+
+    /// Largest `|x_h|` the free hand reaches from state `x` on, m; `None` if unbounded.
+    fn free_hand_sup(&self, x: &State) -> Option<f64> {
+        let s = &self.scenario;
+        let (m, d, k) = (s.hand.mass, s.hand.damping, s.hand.stiffness);
+        let (xh, vh) = (x[0], x[2]);
+        if k == 0.0 {
+            return if d > 0.0 {
+                Some(xh.abs().max((xh + vh * m / d).abs()))
+            } else if vh == 0.0 {
+                Some(xh.abs())
+            } else {
+                None
+            };
+        }
+        // With k > 0 the later extremes shrink (the energy at an extreme is k·x²/2 and
+        // does not grow), so the sup is at the start or at the first zero of ẋ_h.
+        let mut best = xh.abs();
+        if vh == 0.0 {
+            return Some(best);
+        }
+        let p = |t: f64| crate::numerics::oscillator_propagator(m, d, k, t);
+        let v_at = |t: f64| {
+            let q = p(t);
+            q[1][0] * xh + q[1][1] * vh
+        };
+        // The first zero of ẋ_h comes within half a damped period (under-damped) or a few
+        // slow time constants (over-damped, at most one zero).
+        let zeta = d / (2.0 * (k * m).sqrt());
+        let span = if zeta < 1.0 {
+            std::f64::consts::PI / ((k / m) * (1.0 - zeta * zeta)).sqrt()
+        } else {
+            60.0 * (d / k).max(m / d)
+        };
+        let n = 256;
+        let mut ta = 0.0;
+        let mut va = vh;
+        for i in 1..=n {
+            let tb = span * i as f64 / n as f64;
+            let vb = v_at(tb);
+            if vb.signum() != va.signum() {
+                if let Some(t) = brent_root(v_at, ta, tb, va, vb, 4.0 * f64::EPSILON * tb) {
+                    let q = p(t);
+                    best = best.max((q[0][0] * xh + q[0][1] * vh).abs());
+                }
+                return Some(best);
+            }
+            ta = tb;
+            va = vb;
+        }
+        Some(best)
+    }
+}
+
+/// Simulates every contact of a scenario until the target moves away for good, the run
+/// comes to rest, the horizon ends or the contact bound is reached.
+///
+/// ```
+/// use vmitune::{simulate, Scenario, SimulationSettings};
+/// let sim = simulate(&Scenario::paper_fig5(), &SimulationSettings::default()).unwrap();
+/// let first = &sim.contacts[0];
+/// assert!((first.e_r.unwrap() + 0.5677).abs() < 5e-5);
+/// ```
+pub fn simulate(scenario: &Scenario, settings: &SimulationSettings) -> Result<Simulation> {
+    scenario.validate()?;
+    settings.validate()?;
+    let dyn_ = Dynamics::new(scenario);
+    let u = scenario.equilibrium_velocity;
+    let v0 = scenario.target.approach_speed;
+    let horizon = settings.horizon.unwrap_or_else(|| dyn_.auto_horizon());
+    let mut x = State::new(0.0, 0.0, 0.0, v0);
+    let e0 = dyn_.energy(&x, true);
+    let mut t = 0.0;
+    let mut in_contact = true;
+    let mut contacts = Vec::new();
+    let mut segments = Vec::new();
+    let mut stroke = 0.0_f64;
+    let stop_reason;
+    loop {
+        let mut watch = Watch::default();
+        let start_state = x;
+        let window = horizon - t;
+        let search = if in_contact { window } else { window.min(dyn_.reach_time(&x)) };
+        let end = dyn_.scan_phase(in_contact, &x, search, e0, &mut watch)?;
+        stroke = stroke.max(watch.stroke).max(x[0].abs());
+        let (tau, xe, event) = match end {
+            PhaseEnd::Event(tau, xe) => (tau, xe, true),
+            PhaseEnd::Window(xe) => (search, xe, false),
+            PhaseEnd::AtRest(tau, xe) => (tau, xe, false),
+        };
+        segments.push(Segment { start: t, end: t + tau, state: start_state, in_contact });
+        if in_contact {
+            let rel0 = start_state[3];
+            contacts.push(ContactRecord {
+                start: t,
+                end: event.then_some(t + tau),
+                duration: event.then_some(tau),
+                e_r: event.then(|| -xe[3] / rel0),
+                target_velocity_before: start_state[3] + u,
+                target_velocity_after: event.then_some(xe[3] + u),
+                hand_velocity_before: start_state[2] + u,
+                hand_velocity_after: event.then_some(xe[2] + u),
+                peak_force: watch.peak_force.max(dyn_.contact_force(&start_state)),
+                max_penetration: watch.max_penetration,
+                sticky: watch.sticky,
+            });
+        }
+        t += tau;
+        x = xe;
+        if !event {
+            stop_reason = match end {
+                PhaseEnd::AtRest(..) => StopReason::AtRest,
+                _ if !in_contact && search < window => StopReason::Separated,
+                _ => StopReason::Horizon,
+            };
+            break;
+        }
+        if !in_contact && contacts.len() >= settings.max_contacts {
+            stop_reason = StopReason::MaxContacts;
+            break;
+        }
+        in_contact = !in_contact;
+    }
+    let stroke = match stop_reason {
+        StopReason::Separated => dyn_.free_hand_sup(&x).map(|s| s.max(stroke)),
+        _ => Some(stroke),
+    };
+    Ok(Simulation {
+        scenario: *scenario,
+        horizon,
+        max_contacts: settings.max_contacts,
+        contacts,
+        segments,
+        stop_reason,
+        final_time: t,
+        final_state: x,
+        stroke,
+    })
+}
+
+/// One row of a trace, in the approach frame.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct TraceRow {
+    /// Time, s.
+    pub t: f64,
+    /// Hand surface position, m.
+    pub x_h: f64,
+    /// Target surface position, m.
+    pub x_t: f64,
+    /// Hand velocity, m/s.
+    pub v_h: f64,
+    /// Target velocity, m/s.
+    pub v_t: f64,
+    /// Contact force, N (0 apart).
+    pub force: f64,
+    /// Whether in contact.
+    pub in_contact: bool,
+}
+
+/// Largest number of trace rows [`Simulation::trace`] produces.
+pub const MAX_TRACE_ROWS: usize = 10_000_000;
+
+impl Simulation {
+    /// The first contact, which every run has.
+    pub fn first_contact(&self) -> &ContactRecord {
+        &self.contacts[0]
+    }
+
+    /// Final target velocity in the approach frame, m/s.
+    pub fn final_target_velocity(&self) -> f64 {
+        self.final_state[3] + self.scenario.equilibrium_velocity
+    }
+
+    /// Final hand velocity in the approach frame, m/s.
+    pub fn final_hand_velocity(&self) -> f64 {
+        self.final_state[2] + self.scenario.equilibrium_velocity
+    }
+
+    /// The outcome of the run.
+    pub fn outcome(&self) -> Outcome {
+        match self.stop_reason {
+            StopReason::Horizon | StopReason::MaxContacts => Outcome::Horizon,
+            StopReason::Separated | StopReason::AtRest => {
+                let w = self.final_state[3];
+                let tol = STOP_TOLERANCE * self.scenario.target.approach_speed;
+                if w < -tol {
+                    Outcome::Bounced
+                } else if w > tol {
+                    Outcome::Pushing
+                } else {
+                    Outcome::Stopped
+                }
+            }
+        }
+    }
+
+    /// The first contact's classification, `None` if it did not end.
+    pub fn classification(&self) -> Option<Classification> {
+        self.first_contact().e_r.map(Classification::from_e_r)
+    }
+
+    /// The exact state (equilibrium point's frame) at time `t` of the first contact.
+    pub fn first_contact_state(&self, t: f64) -> State {
+        let s = &self.segments[0];
+        Dynamics::new(&self.scenario).propagate(true, &s.state, t - s.start)
+    }
+
+    /// A trace sampled every `step` seconds, with the exact event times added (a contact
+    /// end appears twice: in contact, then apart).
+    pub fn trace(&self, step: f64) -> Result<Vec<TraceRow>> {
+        check_range("trace_step", step, 0.0, true, MAX_HORIZON, "s")?;
+        let rows = self.final_time / step + 2.0 * self.segments.len() as f64;
+        if rows > MAX_TRACE_ROWS as f64 {
+            return Err(crate::Error::invalid(
+                "trace_step",
+                step,
+                format!(
+                    "at least {:e} s: the run lasts {:e} s and a trace is limited to {MAX_TRACE_ROWS} rows",
+                    self.final_time / (MAX_TRACE_ROWS as f64 - 2.0 * self.segments.len() as f64).max(1.0),
+                    self.final_time
+                ),
+            ));
+        }
+        let dyn_ = Dynamics::new(&self.scenario);
+        let u = self.scenario.equilibrium_velocity;
+        let row = |t: f64, x: &State, in_contact: bool| TraceRow {
+            t,
+            x_h: x[0] + u * t,
+            x_t: x[1] + u * t,
+            v_h: x[2] + u,
+            v_t: x[3] + u,
+            force: if in_contact { dyn_.contact_force(x) } else { 0.0 },
+            in_contact,
+        };
+        let mut out = Vec::new();
+        for seg in &self.segments {
+            let phi = (dyn_.matrix(seg.in_contact) * step).exp();
+            let mut k = (seg.start / step).ceil() as u64;
+            out.push(row(seg.start, &seg.state, seg.in_contact));
+            let mut tk = k as f64 * step;
+            if tk <= seg.start {
+                k += 1;
+                tk = k as f64 * step;
+            }
+            let mut x = dyn_.propagate(seg.in_contact, &seg.state, tk - seg.start);
+            while tk < seg.end {
+                out.push(row(tk, &x, seg.in_contact));
+                k += 1;
+                tk = k as f64 * step;
+                x = phi * x;
+            }
+            let xe = dyn_.propagate(seg.in_contact, &seg.state, seg.end - seg.start);
+            out.push(row(seg.end, &xe, seg.in_contact));
+        }
+        Ok(out)
+    }
+}

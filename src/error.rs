@@ -66,7 +66,11 @@ pub type Result<T> = std::result::Result<T, Error>;
 
 impl Error {
     /// An [`Error::InvalidParameter`] from displayable parts.
-    pub fn invalid(field: impl Into<String>, value: impl ToString, expected: impl Into<String>) -> Self {
+    pub fn invalid(
+        field: impl Into<String>,
+        value: impl ToString,
+        expected: impl Into<String>,
+    ) -> Self {
         Error::InvalidParameter {
             field: field.into(),
             value: value.to_string(),
@@ -77,7 +81,14 @@ impl Error {
 
 /// Checks that `value` is finite and lies in `[lo, hi]` (or `(lo, hi]` when `lo_open`),
 /// naming `field` otherwise. Used by every model type's `validate`.
-pub(crate) fn check_range(field: &str, value: f64, lo: f64, lo_open: bool, hi: f64, unit: &str) -> Result<()> {
+pub(crate) fn check_range(
+    field: &str,
+    value: f64,
+    lo: f64,
+    lo_open: bool,
+    hi: f64,
+    unit: &str,
+) -> Result<()> {
     let ok = value.is_finite() && (if lo_open { value > lo } else { value >= lo }) && value <= hi;
     if ok {
         Ok(())

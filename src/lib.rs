@@ -1,13 +1,53 @@
-//! vmitune: impedance design for free-flying target capture.
+//! # vmitune: impedance design for free-flying target capture
+//!
+//! A free-flying robot's hand, under impedance control `(m_i, d_i, k_i)` with respect to
+//! the inertial frame, touches a free-flying target of mass `m_t` approaching at `v0`
+//! through a spring–dashpot contact `(k_c, d_c)`. In 1-D along the contact normal
+//! (PHYSICS.md section 1; the paper's Eqs. 3, 4, 6 and the corrected Eq. 7):
+//!
+//! ```text
+//! m_i·ẍ_h + d_i·(ẋ_h − u) + k_i·(x_h − x_hd) = F,    m_t·ẍ_t = −F,
+//! F = k_c·δ + d_c·δ̇ in contact (δ = x_t − x_h > 0), else 0.
+//! ```
+//!
+//! Each phase is linear and time-invariant, `Ẋ = A·X`, and is solved exactly with
+//! `exp(A·t)` ([`simulation`]). The first contact gives the restitution coefficient of
+//! impedance (Eq. 9) `e_R = −(ẋ_t(t_e) − u)/(ẋ_t(t0) − u)`; the contact surface alone
+//! gives the conventional restitution `e` ([`restitution`]); the hand reduces to a
+//! virtual mass `m_v` ([`virtual_mass`], Eqs. 11, 14, 17 and the half-sine prediction of
+//! Eqs. 18–27). The target keeps contact when `−1 < e_R ≤ 0`, i.e. `m_v ≤ m_t/e`
+//! (impedance matching, Eqs. 28–29), and a design with margin `γ` needs
+//! `m_v ≤ (1 − γ)·m_t/e`.
+//!
+//! ```
+//! use vmitune::{matching_boundary, simulate, Scenario, SimulationSettings};
+//! let scenario = Scenario::paper_fig5();
+//! let sim = simulate(&scenario, &SimulationSettings::default())?;
+//! let boundary = matching_boundary(&scenario.contact, scenario.target.mass);
+//! let e_r = sim.first_contact().e_r.unwrap();
+//! assert!(e_r < 0.0); // the target pushes on: contact kept
+//! assert!(boundary.virtual_mass_limit.unwrap() > scenario.target.mass);
+//! # Ok::<(), vmitune::Error>(())
+//! ```
+//!
+//! Units are SI (kg, N·s/m, N/m, m/s, s, N) everywhere.
+#![warn(missing_docs)]
+
+pub mod design;
 pub mod error;
 pub mod model;
 pub mod numerics;
+pub mod problem;
+pub mod report;
 pub mod restitution;
 pub mod simulation;
+pub mod sweep;
+pub mod virtual_mass;
 
 pub use error::{Error, Result};
 pub use model::{Contact, Impedance, Scenario, SeparationRule, Target};
-pub use restitution::{contact_restitution, matching_boundary, Boundary};
-pub use simulation::{simulate, Simulation, SimulationSettings};
-pub mod virtual_mass;
-pub use virtual_mass::{predict, Prediction};
+pub use restitution::{Boundary, contact_restitution, matching_boundary};
+pub use simulation::{
+    Classification, Outcome, Simulation, SimulationSettings, StopReason, simulate,
+};
+pub use virtual_mass::{Prediction, predict};

@@ -1,15 +1,277 @@
-use vmitune::*;
-fn main() {
-    for kc in [5000.0, 50000.0] {
-        println!("kc={kc}");
-        for di in [0.0, 10.0, 20.0, 50.0, 100.0, 200.0, 300.0, 500.0, 1000.0] {
-            let s = Scenario::new(Impedance::new(10.0, di, 50.0), Target::new(50.0, 0.1), Contact::new(kc, 0.0, SeparationRule::Penetration));
-            let sim = simulate(&s, &Default::default()).unwrap();
-            let b = matching_boundary(&s.contact, 50.0);
-            let mv = virtual_mass::first_contact_virtual_mass(&sim, b.restitution);
-            let av = virtual_mass::simulated_averages(&sim);
-            let p = predict(&s);
-            println!("di={di:6} e_r={:+.5} T={:.5} mv={:?} sim_imp={:?} sim_en={:?} pred_imp={:?} pred_en={:?} Tp={:.5}", sim.contacts[0].e_r.unwrap(), sim.contacts[0].duration.unwrap(), mv, av.impulse, av.energy, p.impulse, p.energy, p.duration);
+//! The `vmitune` command: parses and validates arguments, calls the library, prints.
+//!
+//! Exit codes: 0 success, 1 ran but no design / validation failed, 2 bad input or usage.
+
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use vmitune::problem::{ProblemFile, ScenarioOverrides};
+use vmitune::report::SimulateReport;
+use vmitune::sweep::{SweepParam, SweepSpec, sweep};
+use vmitune::{Error, SeparationRule};
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "vmitune",
+    version,
+    about = "Impedance design for free-flying target capture (virtual mass of impedance, Nakanishi–Uyama–Yoshida). SI units throughout."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Simulate one contact scenario exactly: every contact, e_R, virtual masses, a trace.
+    Simulate(SimulateArgs),
+    /// Sweep one impedance parameter (or all three scaled together) and tabulate e_R and m_v.
+    Sweep(SweepArgs),
+}
+
+/// The scenario: a problem file and flags that fill or override it.
+#[derive(Args, Debug, Clone)]
+struct ScenarioArgs {
+    /// JSON problem file (see problems/); flags override its values.
+    #[arg(long, value_name = "FILE")]
+    problem: Option<PathBuf>,
+    /// Hand impedance mass m_i, kg.
+    #[arg(
+        long = "hand-mass",
+        visible_alias = "mi",
+        value_name = "KG",
+        allow_hyphen_values = true
+    )]
+    hand_mass: Option<f64>,
+    /// Hand impedance damping d_i, N·s/m (0 with k_i = 0 is a free hand).
+    #[arg(
+        long = "hand-damping",
+        visible_alias = "di",
+        value_name = "N_S_PER_M",
+        allow_hyphen_values = true
+    )]
+    hand_damping: Option<f64>,
+    /// Hand impedance stiffness k_i, N/m.
+    #[arg(
+        long = "hand-stiffness",
+        visible_alias = "ki",
+        value_name = "N_PER_M",
+        allow_hyphen_values = true
+    )]
+    hand_stiffness: Option<f64>,
+    /// Target mass m_t along the contact normal, kg.
+    #[arg(
+        long = "target-mass",
+        visible_alias = "mt",
+        value_name = "KG",
+        allow_hyphen_values = true
+    )]
+    target_mass: Option<f64>,
+    /// Approach speed v0 > 0 of the target relative to the equilibrium point, m/s.
+    #[arg(
+        long = "approach-speed",
+        visible_alias = "v0",
+        value_name = "M_PER_S",
+        allow_hyphen_values = true
+    )]
+    approach_speed: Option<f64>,
+    /// Contact stiffness k_c, N/m.
+    #[arg(
+        long = "contact-stiffness",
+        visible_alias = "kc",
+        value_name = "N_PER_M",
+        allow_hyphen_values = true
+    )]
+    contact_stiffness: Option<f64>,
+    /// Contact damping d_c, N·s/m [default: 0].
+    #[arg(
+        long = "contact-damping",
+        visible_alias = "dc",
+        value_name = "N_S_PER_M",
+        allow_hyphen_values = true
+    )]
+    contact_damping: Option<f64>,
+    /// End-of-contact rule: penetration (δ returns to 0, the paper's) or force (F would turn negative) [default: penetration].
+    #[arg(long, value_name = "RULE", value_parser = parse_rule)]
+    separation: Option<SeparationRule>,
+    /// Measured restitution coefficient e of the contact surface (0 < e <= 1), replacing the computed one for the matching boundary.
+    #[arg(long, value_name = "E", allow_hyphen_values = true)]
+    restitution: Option<f64>,
+    /// Equilibrium point velocity u, m/s [default: 0].
+    #[arg(
+        long = "equilibrium-velocity",
+        visible_alias = "u",
+        value_name = "M_PER_S",
+        allow_hyphen_values = true
+    )]
+    equilibrium_velocity: Option<f64>,
+    /// Time horizon of a run, s [default: 200 × the slowest time scale of the scenario].
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    horizon: Option<f64>,
+    /// Bound on the number of contacts of a run [default: 1000].
+    #[arg(long = "max-contacts", value_name = "N")]
+    max_contacts: Option<usize>,
+}
+
+fn parse_rule(s: &str) -> Result<SeparationRule, String> {
+    s.parse::<SeparationRule>().map_err(|e| e.to_string())
+}
+
+fn parse_param(s: &str) -> Result<SweepParam, String> {
+    s.parse::<SweepParam>().map_err(|e| e.to_string())
+}
+
+impl ScenarioArgs {
+    fn overrides(&self) -> ScenarioOverrides {
+        ScenarioOverrides {
+            hand_mass: self.hand_mass,
+            hand_damping: self.hand_damping,
+            hand_stiffness: self.hand_stiffness,
+            target_mass: self.target_mass,
+            approach_speed: self.approach_speed,
+            contact_stiffness: self.contact_stiffness,
+            contact_damping: self.contact_damping,
+            separation: self.separation,
+            restitution: self.restitution,
+            equilibrium_velocity: self.equilibrium_velocity,
+            horizon: self.horizon,
+            max_contacts: self.max_contacts,
+        }
+    }
+
+    fn problem(&self) -> Result<ProblemFile, Error> {
+        match &self.problem {
+            Some(p) => ProblemFile::load(p),
+            None => Ok(ProblemFile::default()),
+        }
+    }
+}
+
+#[derive(Args, Debug)]
+struct SimulateArgs {
+    #[command(flatten)]
+    scenario: ScenarioArgs,
+    /// Print one JSON object (schema vmitune.simulate/1) instead of the summary.
+    #[arg(long)]
+    json: bool,
+    /// Write a CSV trace (t, x_h, x_t, v_h, v_t, force, in_contact; s, m, m/s, N) with the exact event times included.
+    #[arg(long, value_name = "FILE.csv")]
+    trace: Option<PathBuf>,
+    /// Trace sampling step, s [default: the first contact's duration / 50].
+    #[arg(
+        long = "trace-step",
+        value_name = "S",
+        requires = "trace",
+        allow_hyphen_values = true
+    )]
+    trace_step: Option<f64>,
+}
+
+#[derive(Args, Debug)]
+struct SweepArgs {
+    #[command(flatten)]
+    scenario: ScenarioArgs,
+    /// Swept parameter: mi (m_i, kg), di (d_i, N·s/m), ki (k_i, N/m) or all (the three scaled together; needs --scale).
+    #[arg(long, value_name = "PARAM", value_parser = parse_param)]
+    param: SweepParam,
+    /// First value (in the parameter's unit, or a multiplier with --scale).
+    #[arg(long, value_name = "X", allow_hyphen_values = true)]
+    from: f64,
+    /// Last value (in the parameter's unit, or a multiplier with --scale).
+    #[arg(long, value_name = "Y", allow_hyphen_values = true)]
+    to: f64,
+    /// Number of evenly spaced values from X to Y (1 to 100000).
+    #[arg(long, value_name = "N")]
+    steps: usize,
+    /// Treat the values as multipliers A of the base values (Eq. 8).
+    #[arg(long)]
+    scale: bool,
+    /// Print one JSON object (schema vmitune.sweep/1).
+    #[arg(long, conflicts_with = "csv")]
+    json: bool,
+    /// Print CSV.
+    #[arg(long)]
+    csv: bool,
+}
+
+fn exit_code(e: &Error) -> u8 {
+    match e {
+        Error::Numerical { .. } => 1,
+        _ => 2,
+    }
+}
+
+fn json<T: serde::Serialize>(v: &T) -> Result<String, Error> {
+    serde_json::to_string_pretty(v).map_err(|e| Error::Numerical {
+        what: "JSON output",
+        message: e.to_string(),
+    })
+}
+
+fn run_simulate(args: &SimulateArgs) -> Result<(), Error> {
+    let problem = args.scenario.problem()?;
+    let o = args.scenario.overrides();
+    let scenario = problem.scenario(&o)?;
+    let settings = problem.settings(&o)?;
+    let sim = vmitune::simulate(&scenario, &settings)?;
+    let report = SimulateReport::from_simulation(&sim);
+    if let Some(path) = &args.trace {
+        let step = match args.trace_step {
+            Some(s) => s,
+            None => sim.first_contact().duration.unwrap_or(sim.final_time) / 50.0,
+        };
+        let rows = sim.trace(step)?;
+        let mut csv = String::from("t,x_h,x_t,v_h,v_t,force,in_contact\n");
+        for r in rows {
+            csv.push_str(&format!(
+                "{:e},{:e},{:e},{:e},{:e},{:e},{}\n",
+                r.t, r.x_h, r.x_t, r.v_h, r.v_t, r.force, r.in_contact as u8
+            ));
+        }
+        vmitune::report::write_atomic(path, csv.as_bytes())?;
+    }
+    if args.json {
+        println!("{}", json(&report)?);
+    } else {
+        print!("{}", report.to_text());
+    }
+    Ok(())
+}
+
+fn run_sweep(args: &SweepArgs) -> Result<(), Error> {
+    let problem = args.scenario.problem()?;
+    let o = args.scenario.overrides();
+    let scenario = problem.scenario(&o)?;
+    let settings = problem.settings(&o)?;
+    let spec = SweepSpec {
+        param: args.param,
+        from: args.from,
+        to: args.to,
+        steps: args.steps,
+        scale: args.scale,
+    };
+    let report = sweep(&scenario, &settings, &spec)?;
+    if args.json {
+        println!("{}", json(&report)?);
+    } else if args.csv {
+        print!("{}", report.to_csv());
+    } else {
+        print!("{}", report.to_text());
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Simulate(a) => run_simulate(a),
+        Command::Sweep(a) => run_sweep(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("vmitune: {e}");
+            ExitCode::from(exit_code(&e))
         }
     }
 }

@@ -3,7 +3,7 @@
 //! All quantities are SI: kg, N·s/m, N/m, m/s, s. The frame is the *approach frame*:
 //! +x is the direction in which the target moves toward the hand.
 
-use crate::error::{check_range, Error, Result};
+use crate::error::{Error, Result, check_range};
 use serde::{Deserialize, Serialize};
 
 /// Largest mass accepted, kg (anything above is treated as a typo).
@@ -35,14 +35,32 @@ pub struct Impedance {
 impl Impedance {
     /// A hand impedance; call [`Impedance::validate`] before use.
     pub fn new(mass: f64, damping: f64, stiffness: f64) -> Self {
-        Impedance { mass, damping, stiffness }
+        Impedance {
+            mass,
+            damping,
+            stiffness,
+        }
     }
 
     /// Checks every field: finite, `m_i > 0`, `d_i, k_i >= 0`, none absurd.
     pub fn validate(&self) -> Result<()> {
         check_range("hand_mass", self.mass, MIN_MASS, false, MAX_MASS, "kg")?;
-        check_range("hand_damping", self.damping, 0.0, false, MAX_COEFFICIENT, "N·s/m")?;
-        check_range("hand_stiffness", self.stiffness, 0.0, false, MAX_COEFFICIENT, "N/m")
+        check_range(
+            "hand_damping",
+            self.damping,
+            0.0,
+            false,
+            MAX_COEFFICIENT,
+            "N·s/m",
+        )?;
+        check_range(
+            "hand_stiffness",
+            self.stiffness,
+            0.0,
+            false,
+            MAX_COEFFICIENT,
+            "N/m",
+        )
     }
 
     /// Undamped natural frequency `ω1 = sqrt(k_i/m_i)` of Eq. (25), rad/s.
@@ -78,7 +96,10 @@ pub struct Target {
 impl Target {
     /// A target; call [`Target::validate`] before use.
     pub fn new(mass: f64, approach_speed: f64) -> Self {
-        Target { mass, approach_speed }
+        Target {
+            mass,
+            approach_speed,
+        }
     }
 
     /// Checks every field: finite, positive, none absurd.
@@ -145,7 +166,12 @@ pub struct Contact {
 impl Contact {
     /// A contact with the computed restitution; call [`Contact::validate`] before use.
     pub fn new(stiffness: f64, damping: f64, separation: SeparationRule) -> Self {
-        Contact { stiffness, damping, separation, restitution: None }
+        Contact {
+            stiffness,
+            damping,
+            separation,
+            restitution: None,
+        }
     }
 
     /// The same contact with a measured restitution `e`.
@@ -165,7 +191,14 @@ impl Contact {
             MAX_COEFFICIENT,
             "N/m",
         )?;
-        check_range("contact_damping", self.damping, 0.0, false, MAX_COEFFICIENT, "N·s/m")?;
+        check_range(
+            "contact_damping",
+            self.damping,
+            0.0,
+            false,
+            MAX_COEFFICIENT,
+            "N·s/m",
+        )?;
         if let Some(e) = self.restitution {
             check_range("restitution", e, 0.0, true, 1.0, "(dimensionless)")?;
         }
@@ -192,7 +225,12 @@ pub struct Scenario {
 impl Scenario {
     /// A scenario with the equilibrium point at rest.
     pub fn new(hand: Impedance, target: Target, contact: Contact) -> Self {
-        Scenario { hand, target, contact, equilibrium_velocity: 0.0 }
+        Scenario {
+            hand,
+            target,
+            contact,
+            equilibrium_velocity: 0.0,
+        }
     }
 
     /// The same scenario with another hand.

@@ -6,7 +6,14 @@
 /// Brent's method (Brent 1973, "zeroin") for a root of `f` in `[a, b]`, where
 /// `f(a)` and `f(b)` have opposite signs (or one is zero). Stops when the bracket is
 /// below `xtol + 4·ε·|x|`. Returns `None` if the values do not bracket a root.
-pub fn brent_root(mut f: impl FnMut(f64) -> f64, a: f64, b: f64, fa: f64, fb: f64, xtol: f64) -> Option<f64> {
+pub fn brent_root(
+    mut f: impl FnMut(f64) -> f64,
+    a: f64,
+    b: f64,
+    fa: f64,
+    fb: f64,
+    xtol: f64,
+) -> Option<f64> {
     if fa == 0.0 {
         return Some(a);
     }
@@ -118,7 +125,11 @@ pub fn brent_min(mut f: impl FnMut(f64) -> f64, a: f64, b: f64, xtol: f64) -> (f
             e = if x >= xm { a - x } else { b - x };
             d = GOLD * e;
         }
-        let u = if d.abs() >= tol1 { x + d } else { x + tol1.copysign(d) };
+        let u = if d.abs() >= tol1 {
+            x + d
+        } else {
+            x + tol1.copysign(d)
+        };
         let fu = f(u);
         if fu <= fx {
             if u >= x {
@@ -169,7 +180,13 @@ pub fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
                 p0 = p1;
                 p1 = p2;
             }
-            let pn = if n == 0 { 1.0 } else if n == 1 { z } else { p1 };
+            let pn = if n == 0 {
+                1.0
+            } else if n == 1 {
+                z
+            } else {
+                p1
+            };
             let pm = if n == 1 { 1.0 } else { p0 };
             dp = nf * (z * pn - pm) / (z * z - 1.0);
             let dz = pn / dp;
@@ -240,7 +257,11 @@ mod tests {
             let (x, w) = gauss_legendre(n);
             for p in 0..(2 * n) {
                 let q: f64 = x.iter().zip(&w).map(|(x, w)| w * x.powi(p as i32)).sum();
-                let exact = if p % 2 == 1 { 0.0 } else { 2.0 / (p as f64 + 1.0) };
+                let exact = if p % 2 == 1 {
+                    0.0
+                } else {
+                    2.0 / (p as f64 + 1.0)
+                };
                 assert!((q - exact).abs() < 1e-14, "n={n} p={p} q={q}");
             }
         }
@@ -248,14 +269,23 @@ mod tests {
 
     #[test]
     fn oscillator_matches_matrix_exponential_in_every_regime() {
-        for &(m, d, k) in &[(2.0, 0.3, 5.0), (2.0, 2.0 * (10.0f64).sqrt(), 5.0), (2.0, 40.0, 5.0), (1.0, 3.0, 0.0), (1.0, 0.0, 0.0)] {
+        for &(m, d, k) in &[
+            (2.0, 0.3, 5.0),
+            (2.0, 2.0 * (10.0f64).sqrt(), 5.0),
+            (2.0, 40.0, 5.0),
+            (1.0, 3.0, 0.0),
+            (1.0, 0.0, 0.0),
+        ] {
             let t = 0.7;
             let mm = nalgebra::Matrix2::new(0.0, 1.0, -k / m, -d / m);
             let e = (mm * t).exp();
             let p = oscillator_propagator(m, d, k, t);
             for i in 0..2 {
                 for j in 0..2 {
-                    assert!((p[i][j] - e[(i, j)]).abs() < 1e-13 * (1.0 + e[(i, j)].abs()), "{m} {d} {k}: {p:?} vs {e}");
+                    assert!(
+                        (p[i][j] - e[(i, j)]).abs() < 1e-13 * (1.0 + e[(i, j)].abs()),
+                        "{m} {d} {k}: {p:?} vs {e}"
+                    );
                 }
             }
         }

@@ -122,12 +122,18 @@ mod tests {
 
     #[test]
     fn force_rule_branches_are_continuous() {
-        let m = 2.0;
-        let k = 800.0;
+        let m: f64 = 2.0;
+        let k: f64 = 800.0;
         let w0 = (k / m).sqrt();
         for beta in [w0 / 2f64.sqrt(), w0] {
-            let lo = contact_restitution(&Contact::new(k, 2.0 * m * beta * (1.0 - 1e-9), SeparationRule::Force), m);
-            let hi = contact_restitution(&Contact::new(k, 2.0 * m * beta * (1.0 + 1e-9), SeparationRule::Force), m);
+            let lo = contact_restitution(
+                &Contact::new(k, 2.0 * m * beta * (1.0 - 1e-9), SeparationRule::Force),
+                m,
+            );
+            let hi = contact_restitution(
+                &Contact::new(k, 2.0 * m * beta * (1.0 + 1e-9), SeparationRule::Force),
+                m,
+            );
             assert!((lo - hi).abs() < 1e-7, "beta={beta}: {lo} vs {hi}");
         }
         let at = contact_restitution(&Contact::new(k, 2.0 * m * w0, SeparationRule::Force), m);

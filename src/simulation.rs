@@ -11,7 +11,7 @@
 //! test for dips between samples, and then by Brent's method on the exact solution, to
 //! about 1e-15 relative in time.
 
-use crate::error::{check_range, Result};
+use crate::error::{Result, check_range};
 use crate::model::{Scenario, SeparationRule};
 use crate::numerics::brent_root;
 use nalgebra::{Matrix4, Vector4};
@@ -28,9 +28,10 @@ pub const MAX_MAX_CONTACTS: usize = 1_000_000;
 pub const MAX_HORIZON: f64 = 1e7;
 /// The automatic horizon is this many times the scenario's slowest time scale.
 pub const AUTO_HORIZON_FACTOR: f64 = 200.0;
-/// A final target speed (relative to the equilibrium point) below this fraction of `v0`
+/// A final target speed (relative to the equilibrium point) at most this fraction of `v0`
+/// (0.25 % of its kinetic energy)
 /// counts as stopped.
-pub const STOP_TOLERANCE: f64 = 0.01;
+pub const STOP_TOLERANCE: f64 = 0.05;
 /// A first-contact `|e_R|` at most this counts as impedance matching.
 pub const MATCHED_TOLERANCE: f64 = 0.01;
 /// Largest number of sampling steps of one phase before the run is refused as too stiff.
@@ -48,7 +49,10 @@ pub struct SimulationSettings {
 
 impl Default for SimulationSettings {
     fn default() -> Self {
-        SimulationSettings { horizon: None, max_contacts: DEFAULT_MAX_CONTACTS }
+        SimulationSettings {
+            horizon: None,
+            max_contacts: DEFAULT_MAX_CONTACTS,
+        }
     }
 }
 
@@ -219,7 +223,11 @@ pub struct Dynamics {
 impl Dynamics {
     /// The two phase matrices of a scenario.
     pub fn new(scenario: &Scenario) -> Self {
-        let (mi, di, ki) = (scenario.hand.mass, scenario.hand.damping, scenario.hand.stiffness);
+        let (mi, di, ki) = (
+            scenario.hand.mass,
+            scenario.hand.damping,
+            scenario.hand.stiffness,
+        );
         let mt = scenario.target.mass;
         let (kc, dc) = (scenario.contact.stiffness, scenario.contact.damping);
         #[rustfmt::skip]
@@ -236,12 +244,20 @@ impl Dynamics {
             -ki / mi, 0.0, -di / mi, 0.0,
             0.0, 0.0, 0.0, 0.0,
         );
-        Dynamics { scenario: *scenario, contact, free }
+        Dynamics {
+            scenario: *scenario,
+            contact,
+            free,
+        }
     }
 
     /// The phase matrix.
     pub fn matrix(&self, in_contact: bool) -> &Matrix4<f64> {
-        if in_contact { &self.contact } else { &self.free }
+        if in_contact {
+            &self.contact
+        } else {
+            &self.free
+        }
     }
 
     /// The exact state `exp(A·t)·x` after time `t` in a phase.
@@ -261,7 +277,11 @@ impl Dynamics {
         let kinetic = 0.5 * s.hand.mass * x[2] * x[2] + 0.5 * s.target.mass * x[3] * x[3];
         let hand = 0.5 * s.hand.stiffness * x[0] * x[0];
         let d = penetration(x);
-        let contact = if in_contact { 0.5 * s.contact.stiffness * d * d } else { 0.0 };
+        let contact = if in_contact {
+            0.5 * s.contact.stiffness * d * d
+        } else {
+            0.0
+        };
         kinetic + hand + contact
     }
 
@@ -290,7 +310,11 @@ impl Dynamics {
         let rho = eig.iter().map(|l| l.norm()).fold(0.0, f64::max);
         let omega = eig.iter().map(|l| l.im.abs()).fold(0.0, f64::max);
         let h0 = if rho > 0.0 { 0.02 / rho } else { f64::INFINITY };
-        let hmax = if omega > 0.0 { std::f64::consts::PI / (8.0 * omega) } else { f64::INFINITY };
+        let hmax = if omega > 0.0 {
+            std::f64::consts::PI / (8.0 * omega)
+        } else {
+            f64::INFINITY
+        };
         (h0.min(hmax), hmax)
     }
 }
@@ -332,7 +356,11 @@ impl Dynamics {
                 let d = penetration(x);
                 let f = c.stiffness * d + c.damping * penetration_rate(x);
                 let df = c.stiffness * penetration_rate(x) + c.damping * (dx[3] - dx[2]);
-                if d <= f { (d, penetration_rate(x)) } else { (f, df) }
+                if d <= f {
+                    (d, penetration_rate(x))
+                } else {
+                    (f, df)
+                }
             }
             Signal::HandVelocity => (x[2], dx[2]),
             Signal::PenetrationRate => (dx[1] - dx[0], dx[3] - dx[2]),
@@ -372,14 +400,17 @@ impl Dynamics {
         let side = |v: f64| if rising { v > 0.0 } else { v <= 0.0 };
         let (ga, da) = self.signal(sig, in_contact, xa);
         let (gb, db) = self.signal(sig, in_contact, xb);
-        let value = |t: f64| self.signal(sig, in_contact, &self.propagate(in_contact, xa, t - a)).0;
+        let value = |t: f64| {
+            self.signal(sig, in_contact, &self.propagate(in_contact, xa, t - a))
+                .0
+        };
         let mut hi = b;
         let mut fhi = gb;
         if !side(gb) {
             // No sign change at the ends: look for a dip (or bump) between them, which the
             // derivatives announce by changing sign toward the crossing side.
             let toward = |d: f64| if rising { d > 0.0 } else { d < 0.0 };
-            if !(toward(da) && !toward(db)) {
+            if !toward(da) || toward(db) {
                 return None;
             }
             let obj = |t: f64| if rising { -value(t) } else { value(t) };
@@ -434,7 +465,10 @@ impl Dynamics {
             let (ga, _) = self.signal(sig, in_contact, xa);
             let (gb, _) = self.signal(sig, in_contact, xb);
             if ga.signum() != gb.signum() && ga != 0.0 && gb != 0.0 {
-                let f = |t: f64| self.signal(sig, in_contact, &self.propagate(in_contact, xa, t - a)).0;
+                let f = |t: f64| {
+                    self.signal(sig, in_contact, &self.propagate(in_contact, xa, t - a))
+                        .0
+                };
                 if let Some(t) = brent_root(f, a, b, ga, gb, 4.0 * f64::EPSILON * b.abs()) {
                     let x = self.propagate(in_contact, xa, t - a);
                     see(&x, w);
@@ -461,7 +495,14 @@ enum PhaseEnd {
 
 impl Dynamics {
     /// Scans a phase from `x0` for at most `window` seconds for the gate crossing.
-    fn scan_phase(&self, in_contact: bool, x0: &State, window: f64, e0: f64, w: &mut Watch) -> Result<PhaseEnd> {
+    fn scan_phase(
+        &self,
+        in_contact: bool,
+        x0: &State,
+        window: f64,
+        e0: f64,
+        w: &mut Watch,
+    ) -> Result<PhaseEnd> {
         let gate = self.gate();
         let rising = !in_contact;
         let (h0, hmax) = self.step_scales(in_contact);
@@ -632,7 +673,11 @@ pub fn simulate(scenario: &Scenario, settings: &SimulationSettings) -> Result<Si
         let mut watch = Watch::default();
         let start_state = x;
         let window = horizon - t;
-        let search = if in_contact { window } else { window.min(dyn_.reach_time(&x)) };
+        let search = if in_contact {
+            window
+        } else {
+            window.min(dyn_.reach_time(&x))
+        };
         let end = dyn_.scan_phase(in_contact, &x, search, e0, &mut watch)?;
         stroke = stroke.max(watch.stroke).max(x[0].abs());
         let (tau, xe, event) = match end {
@@ -640,7 +685,12 @@ pub fn simulate(scenario: &Scenario, settings: &SimulationSettings) -> Result<Si
             PhaseEnd::Window(xe) => (search, xe, false),
             PhaseEnd::AtRest(tau, xe) => (tau, xe, false),
         };
-        segments.push(Segment { start: t, end: t + tau, state: start_state, in_contact });
+        segments.push(Segment {
+            start: t,
+            end: t + tau,
+            state: start_state,
+            in_contact,
+        });
         if in_contact {
             let rel0 = start_state[3];
             contacts.push(ContactRecord {
@@ -768,7 +818,8 @@ impl Simulation {
                 step,
                 format!(
                     "at least {:e} s: the run lasts {:e} s and a trace is limited to {MAX_TRACE_ROWS} rows",
-                    self.final_time / (MAX_TRACE_ROWS as f64 - 2.0 * self.segments.len() as f64).max(1.0),
+                    self.final_time
+                        / (MAX_TRACE_ROWS as f64 - 2.0 * self.segments.len() as f64).max(1.0),
                     self.final_time
                 ),
             ));
@@ -781,7 +832,11 @@ impl Simulation {
             x_t: x[1] + u * t,
             v_h: x[2] + u,
             v_t: x[3] + u,
-            force: if in_contact { dyn_.contact_force(x) } else { 0.0 },
+            force: if in_contact {
+                dyn_.contact_force(x)
+            } else {
+                0.0
+            },
             in_contact,
         };
         let mut out = Vec::new();

@@ -40,10 +40,16 @@ impl Undefined {
     /// A sentence for reports.
     pub fn reason(&self) -> &'static str {
         match self {
-            Undefined::HandReverses => "the hand velocity changes sign inside the contact, so the average of 1/ẋ_h is not defined",
+            Undefined::HandReverses => {
+                "the hand velocity changes sign inside the contact, so the average of 1/ẋ_h is not defined"
+            }
             Undefined::ContactNotEnded => "the first contact did not end within the run",
-            Undefined::BeyondRigid => "e_R ≥ e: no rigid virtual mass rebounds the target this much through this contact",
-            Undefined::NotConverged => "the average did not converge: the hand velocity nearly vanishes inside the contact",
+            Undefined::BeyondRigid => {
+                "e_R ≥ e: no rigid virtual mass rebounds the target this much through this contact"
+            }
+            Undefined::NotConverged => {
+                "the average did not converge: the hand velocity nearly vanishes inside the contact"
+            }
         }
     }
 }
@@ -76,7 +82,13 @@ pub fn simulated_virtual_mass(target_mass: f64, e: f64, vh: f64, vt: f64, vt_aft
 pub fn first_contact_virtual_mass(sim: &Simulation, e: f64) -> Vmi {
     let c = sim.first_contact();
     let after = c.target_velocity_after.ok_or(Undefined::ContactNotEnded)?;
-    simulated_virtual_mass(sim.scenario.target.mass, e, c.hand_velocity_before, c.target_velocity_before, after)
+    simulated_virtual_mass(
+        sim.scenario.target.mass,
+        e,
+        c.hand_velocity_before,
+        c.target_velocity_before,
+        after,
+    )
 }
 
 /// The impulse- (Eq. 14) and energy-based (Eq. 17) averages over one contact.
@@ -122,7 +134,10 @@ pub fn contact_averages(duration: f64, sample: impl Fn(f64) -> (f64, f64)) -> Av
                 let (v, f) = sample(tk);
                 if v <= 0.0 || !v.is_finite() {
                     let u = Undefined::HandReverses;
-                    return Averages { impulse: Err(u), energy: Err(u) };
+                    return Averages {
+                        impulse: Err(u),
+                        energy: Err(u),
+                    };
                 }
                 panel_imp += w[k] * f;
                 panel_work += w[k] * v * f;
@@ -143,16 +158,25 @@ pub fn contact_averages(duration: f64, sample: impl Fn(f64) -> (f64, f64)) -> Av
             imp_acc += 0.5 * h * panel_imp;
             work_acc += 0.5 * h * panel_work;
         }
-        let est = (0.5 * h * out_imp / duration, 0.5 * h * out_energy / duration);
+        let est = (
+            0.5 * h * out_imp / duration,
+            0.5 * h * out_energy / duration,
+        );
         if let Some(p) = prev {
             let close = |a: f64, b: f64| (a - b).abs() <= REL_TOL * a.abs().max(b.abs());
             if close(est.0, p.0) && close(est.1, p.1) {
-                return Averages { impulse: Ok(est.0), energy: Ok(est.1) };
+                return Averages {
+                    impulse: Ok(est.0),
+                    energy: Ok(est.1),
+                };
             }
         }
         if panels >= MAX_PANELS {
             let u = Undefined::NotConverged;
-            return Averages { impulse: Err(u), energy: Err(u) };
+            return Averages {
+                impulse: Err(u),
+                energy: Err(u),
+            };
         }
         prev = Some(est);
         panels *= 2;
@@ -164,11 +188,17 @@ pub fn simulated_averages(sim: &Simulation) -> Averages {
     let c = sim.first_contact();
     let Some(duration) = c.duration else {
         let u = Undefined::ContactNotEnded;
-        return Averages { impulse: Err(u), energy: Err(u) };
+        return Averages {
+            impulse: Err(u),
+            energy: Err(u),
+        };
     };
     if c.sticky {
         let u = Undefined::HandReverses;
-        return Averages { impulse: Err(u), energy: Err(u) };
+        return Averages {
+            impulse: Err(u),
+            energy: Err(u),
+        };
     }
     let dynamics = crate::simulation::Dynamics::new(&sim.scenario);
     let x0 = sim.segments[0].state;
@@ -237,6 +267,14 @@ pub fn predict(scenario: &Scenario) -> Prediction {
     let omega = contact_frequency(&hand, scenario.target.mass, scenario.contact.stiffness);
     let omega_free_end = (scenario.contact.stiffness / scenario.reduced_mass()).sqrt();
     let duration = std::f64::consts::PI / omega;
-    let avg = contact_averages(duration, |t| (half_sine_hand_velocity(&hand, omega, t), (omega * t).sin()));
-    Prediction { omega, omega_free_end, duration, impulse: avg.impulse, energy: avg.energy }
+    let avg = contact_averages(duration, |t| {
+        (half_sine_hand_velocity(&hand, omega, t), (omega * t).sin())
+    });
+    Prediction {
+        omega,
+        omega_free_end,
+        duration,
+        impulse: avg.impulse,
+        energy: avg.energy,
+    }
 }

@@ -1,0 +1,425 @@
+//! Reports: the JSON objects and text summaries that the commands print.
+//!
+//! Units: s, m, m/s, N, kg. Velocities are in the approach frame (+ toward the hand).
+//! A value that is not defined is `null`, and its reason is in the enclosing object's
+//! `undefined` map under the value's key.
+
+use crate::error::Result;
+use crate::model::Scenario;
+use crate::restitution::{Boundary, RestitutionSource, matching_boundary};
+use crate::simulation::{
+    Classification, ContactRecord, Outcome, Simulation, SimulationSettings, StopReason, simulate,
+};
+use crate::virtual_mass::{
+    Averages, Prediction, Vmi, first_contact_virtual_mass, predict, simulated_averages,
+};
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// Schema name of the `simulate` report.
+pub const SIMULATE_SCHEMA: &str = "vmitune.simulate/1";
+
+/// Reasons for `null` values, keyed by the value's name.
+pub type UndefinedMap = BTreeMap<&'static str, &'static str>;
+
+/// A virtual mass as a JSON number, recording its reason in `undefined` when it is none.
+pub fn vmi_value(v: &Vmi, key: &'static str, undefined: &mut UndefinedMap) -> Option<f64> {
+    match v {
+        Ok(m) => Some(*m),
+        Err(u) => {
+            undefined.insert(key, u.reason());
+            None
+        }
+    }
+}
+
+/// The scenario as echoed in reports.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ScenarioEcho {
+    /// `m_i`, kg.
+    pub hand_mass: f64,
+    /// `d_i`, N·s/m.
+    pub hand_damping: f64,
+    /// `k_i`, N/m.
+    pub hand_stiffness: f64,
+    /// `m_t`, kg.
+    pub target_mass: f64,
+    /// `v0`, m/s.
+    pub approach_speed: f64,
+    /// `k_c`, N/m.
+    pub contact_stiffness: f64,
+    /// `d_c`, N·s/m.
+    pub contact_damping: f64,
+    /// End-of-contact rule.
+    pub separation: &'static str,
+    /// Measured restitution `e`, if given.
+    pub restitution: Option<f64>,
+    /// `u`, m/s.
+    pub equilibrium_velocity: f64,
+}
+
+impl From<&Scenario> for ScenarioEcho {
+    fn from(s: &Scenario) -> Self {
+        ScenarioEcho {
+            hand_mass: s.hand.mass,
+            hand_damping: s.hand.damping,
+            hand_stiffness: s.hand.stiffness,
+            target_mass: s.target.mass,
+            approach_speed: s.target.approach_speed,
+            contact_stiffness: s.contact.stiffness,
+            contact_damping: s.contact.damping,
+            separation: s.contact.separation.as_str(),
+            restitution: s.contact.restitution,
+            equilibrium_velocity: s.equilibrium_velocity,
+        }
+    }
+}
+
+/// The first contact's metrics.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FirstContactJson {
+    /// Start, s.
+    pub start: f64,
+    /// End `t_e`, s.
+    pub end: Option<f64>,
+    /// Duration, s.
+    pub duration: Option<f64>,
+    /// Restitution coefficient of impedance `e_R` (Eq. 9).
+    pub e_r: Option<f64>,
+    /// Target velocity after the contact, m/s.
+    pub target_velocity: Option<f64>,
+    /// Hand velocity after the contact, m/s.
+    pub hand_velocity: Option<f64>,
+    /// Peak contact force, N.
+    pub peak_force: f64,
+    /// Largest penetration, m.
+    pub max_penetration: f64,
+    /// The hand reversed while still in contact.
+    pub sticky: bool,
+}
+
+impl From<&ContactRecord> for FirstContactJson {
+    fn from(c: &ContactRecord) -> Self {
+        FirstContactJson {
+            start: c.start,
+            end: c.end,
+            duration: c.duration,
+            e_r: c.e_r,
+            target_velocity: c.target_velocity_after,
+            hand_velocity: c.hand_velocity_after,
+            peak_force: c.peak_force,
+            max_penetration: c.max_penetration,
+            sticky: c.sticky,
+        }
+    }
+}
+
+/// The matching boundary.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct BoundaryJson {
+    /// Contact restitution `e` at the boundary.
+    pub restitution: f64,
+    /// Where `e` comes from: `penetration`, `force` (closed forms) or `measured`.
+    pub restitution_source: RestitutionSource,
+    /// Reduced mass of the boundary collision `m_t/(1 + e)`, kg.
+    pub reduced_mass: f64,
+    /// `m_v* = m_t/e`, kg (`null` when `e = 0`: no bound).
+    pub virtual_mass_limit: Option<f64>,
+}
+
+impl From<&Boundary> for BoundaryJson {
+    fn from(b: &Boundary) -> Self {
+        BoundaryJson {
+            restitution: b.restitution,
+            restitution_source: b.source,
+            reduced_mass: b.reduced_mass,
+            virtual_mass_limit: b.virtual_mass_limit,
+        }
+    }
+}
+
+/// The simulated virtual masses of the first contact.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct VirtualMassJson {
+    /// Eq. (11) inverted with the boundary's `e`, kg.
+    pub simulated: Option<f64>,
+    /// Impulse-based average (Eq. 14) of the simulated contact, kg.
+    pub impulse: Option<f64>,
+    /// Energy-based average (Eq. 17) of the simulated contact, kg.
+    pub energy: Option<f64>,
+    /// Reasons for `null` values.
+    pub undefined: UndefinedMap,
+}
+
+impl VirtualMassJson {
+    /// From the simulated `m_v` and the averages.
+    pub fn new(simulated: &Vmi, averages: &Averages) -> Self {
+        let mut undefined = UndefinedMap::new();
+        VirtualMassJson {
+            simulated: vmi_value(simulated, "simulated", &mut undefined),
+            impulse: vmi_value(&averages.impulse, "impulse", &mut undefined),
+            energy: vmi_value(&averages.energy, "energy", &mut undefined),
+            undefined,
+        }
+    }
+}
+
+/// The half-sine prediction.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PredictionJson {
+    /// `ω` of Eq. (24), rad/s.
+    pub omega: f64,
+    /// `ω'` of Eq. (26), rad/s.
+    pub omega_free_end: f64,
+    /// Predicted contact duration `π/ω`, s.
+    pub duration: f64,
+    /// Impulse-based prediction, kg.
+    pub impulse: Option<f64>,
+    /// Energy-based prediction, kg.
+    pub energy: Option<f64>,
+    /// Reasons for `null` values.
+    pub undefined: UndefinedMap,
+}
+
+impl From<&Prediction> for PredictionJson {
+    fn from(p: &Prediction) -> Self {
+        let mut undefined = UndefinedMap::new();
+        PredictionJson {
+            omega: p.omega,
+            omega_free_end: p.omega_free_end,
+            duration: p.duration,
+            impulse: vmi_value(&p.impulse, "impulse", &mut undefined),
+            energy: vmi_value(&p.energy, "energy", &mut undefined),
+            undefined,
+        }
+    }
+}
+
+/// The whole run.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FinalJson {
+    /// Time at which the run stopped, s.
+    pub time: f64,
+    /// Target velocity then, m/s.
+    pub target_velocity: f64,
+    /// Hand velocity then, m/s.
+    pub hand_velocity: f64,
+    /// `(ẋ_t − u)/v0` then: the fraction of the approach speed the target keeps.
+    pub relative_target_velocity: f64,
+    /// Number of contacts.
+    pub contacts: usize,
+    /// Largest `|x_h − x_hd|` over the run, m (`null`: unbounded).
+    pub stroke: Option<f64>,
+    /// `bounced`, `stopped`, `pushing` or `horizon`.
+    pub outcome: Outcome,
+    /// `separated`, `at_rest`, `horizon` or `max_contacts`.
+    pub stop_reason: StopReason,
+    /// Horizon used, s.
+    pub horizon: f64,
+    /// Contact bound used.
+    pub max_contacts: usize,
+}
+
+/// The `simulate` report.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SimulateReport {
+    /// [`SIMULATE_SCHEMA`].
+    pub schema: &'static str,
+    /// The inputs.
+    pub scenario: ScenarioEcho,
+    /// First contact.
+    pub first_contact: FirstContactJson,
+    /// Matching boundary.
+    pub boundary: BoundaryJson,
+    /// Simulated virtual masses.
+    pub virtual_mass: VirtualMassJson,
+    /// Predicted virtual masses.
+    pub prediction: PredictionJson,
+    /// Every contact.
+    pub contacts: Vec<ContactRecord>,
+    /// The whole run.
+    #[serde(rename = "final")]
+    pub final_: FinalJson,
+    /// `bounce`, `matched` or `push` by the first contact's `e_R` (`null` if it did not end).
+    pub classification: Option<Classification>,
+    /// Things a careful reader should know.
+    pub warnings: Vec<String>,
+}
+
+/// Warnings every report about a run carries.
+pub fn run_warnings(sim: &Simulation) -> Vec<String> {
+    let mut w = Vec::new();
+    match sim.stop_reason {
+        StopReason::Horizon => w.push(format!(
+            "the run reached the horizon ({:.6e} s) before the target left for good; the outcome is undetermined",
+            sim.horizon
+        )),
+        StopReason::MaxContacts => w.push(format!(
+            "the run stopped at the contact bound ({} contacts) with a further contact ahead",
+            sim.max_contacts
+        )),
+        _ => {}
+    }
+    if sim.first_contact().sticky {
+        w.push("sticky regime: the hand reversed while still in the first contact".into());
+    }
+    if sim.first_contact().end.is_none() {
+        w.push("the first contact did not end within the run; e_R is undefined".into());
+    }
+    w
+}
+
+impl SimulateReport {
+    /// Simulates a scenario and builds its report.
+    pub fn new(scenario: &Scenario, settings: &SimulationSettings) -> Result<Self> {
+        Ok(Self::from_simulation(&simulate(scenario, settings)?))
+    }
+
+    /// The report of a finished simulation.
+    pub fn from_simulation(sim: &Simulation) -> Self {
+        let scenario = &sim.scenario;
+        let boundary = matching_boundary(&scenario.contact, scenario.target.mass);
+        let vm = first_contact_virtual_mass(sim, boundary.restitution);
+        let averages = simulated_averages(sim);
+        let prediction = predict(scenario);
+        let mut warnings = run_warnings(sim);
+        if let (Ok(s), Ok(p)) = (vm, prediction.impulse) {
+            let dev = (p - s).abs() / s;
+            if dev > 0.2 {
+                warnings.push(format!(
+                    "the impulse-based prediction differs from the simulated virtual mass by {:.0} %",
+                    100.0 * dev
+                ));
+            }
+        }
+        SimulateReport {
+            schema: SIMULATE_SCHEMA,
+            scenario: scenario.into(),
+            first_contact: sim.first_contact().into(),
+            boundary: (&boundary).into(),
+            virtual_mass: VirtualMassJson::new(&vm, &averages),
+            prediction: (&prediction).into(),
+            contacts: sim.contacts.clone(),
+            final_: FinalJson {
+                time: sim.final_time,
+                target_velocity: sim.final_target_velocity(),
+                hand_velocity: sim.final_hand_velocity(),
+                relative_target_velocity: sim.final_state[3] / scenario.target.approach_speed,
+                contacts: sim.contacts.len(),
+                stroke: sim.stroke,
+                outcome: sim.outcome(),
+                stop_reason: sim.stop_reason,
+                horizon: sim.horizon,
+                max_contacts: sim.max_contacts,
+            },
+            classification: sim.classification(),
+            warnings,
+        }
+    }
+
+    /// A summary a person reads in a few seconds.
+    pub fn to_text(&self) -> String {
+        let n = |v: Option<f64>| v.map_or("undefined".to_string(), |x| format!("{x:.6}"));
+        let s = &self.scenario;
+        let fc = &self.first_contact;
+        let mut out = String::new();
+        use std::fmt::Write;
+        let _ = writeln!(
+            out,
+            "scenario   m_i = {} kg, d_i = {} N·s/m, k_i = {} N/m; m_t = {} kg, v0 = {} m/s; k_c = {} N/m, d_c = {} N·s/m ({})",
+            s.hand_mass,
+            s.hand_damping,
+            s.hand_stiffness,
+            s.target_mass,
+            s.approach_speed,
+            s.contact_stiffness,
+            s.contact_damping,
+            s.separation
+        );
+        let _ = writeln!(
+            out,
+            "first      e_R = {}  duration = {} s  peak force = {:.6} N  max penetration = {:.6e} m{}",
+            n(fc.e_r),
+            n(fc.duration),
+            fc.peak_force,
+            fc.max_penetration,
+            if fc.sticky { "  (sticky)" } else { "" }
+        );
+        let class = self.classification.map_or("undetermined", |c| match c {
+            Classification::Bounce => "bounce (capture fails)",
+            Classification::Matched => "matched (target stops)",
+            Classification::Push => "push (contact kept, contacts repeat)",
+        });
+        let _ = writeln!(out, "class      {class}");
+        let _ = writeln!(
+            out,
+            "boundary   e = {:.6} ({:?}), m_t/e = {} kg",
+            self.boundary.restitution,
+            self.boundary.restitution_source,
+            n(self.boundary.virtual_mass_limit)
+        );
+        let _ = writeln!(
+            out,
+            "VMI        simulated = {} kg, impulse = {} kg, energy = {} kg",
+            n(self.virtual_mass.simulated),
+            n(self.virtual_mass.impulse),
+            n(self.virtual_mass.energy)
+        );
+        let _ = writeln!(
+            out,
+            "predicted  impulse = {} kg, energy = {} kg (ω = {:.6} rad/s)",
+            n(self.prediction.impulse),
+            n(self.prediction.energy),
+            self.prediction.omega
+        );
+        let f = &self.final_;
+        let _ = writeln!(
+            out,
+            "run        {} contacts, {:?} at t = {:.6} s ({:?}), target velocity {:.6e} m/s, stroke {} m",
+            f.contacts,
+            f.outcome,
+            f.time,
+            f.stop_reason,
+            f.target_velocity,
+            n(f.stroke)
+        );
+        for w in &self.warnings {
+            let _ = writeln!(out, "warning    {w}");
+        }
+        out
+    }
+}
+
+/// Writes `contents` to `path` atomically: into a temporary file beside it, then renamed
+/// over it, so an error leaves neither a partial file nor a damaged old one.
+pub fn write_atomic(path: &std::path::Path, contents: &[u8]) -> Result<()> {
+    use std::io::Write;
+    let err = |e: std::io::Error| crate::Error::Output {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => std::path::PathBuf::from("."),
+    };
+    let name = path.file_name().ok_or_else(|| crate::Error::Output {
+        path: path.to_path_buf(),
+        message: "not a file name".into(),
+    })?;
+    let tmp = dir.join(format!(
+        ".{}.tmp-{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(contents)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if let Err(e) = result {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(err(e));
+    }
+    Ok(())
+}

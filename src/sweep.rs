@@ -1,0 +1,288 @@
+//! Parameter sweeps (the paper's Figs. 5, 6, 9 and 10): one impedance parameter, or all
+//! three together (Eq. 8), over evenly spaced values, each row a full simulation.
+
+use crate::error::{Error, Result, check_range};
+use crate::model::{Impedance, Scenario};
+use crate::report::{UndefinedMap, vmi_value};
+use crate::restitution::matching_boundary;
+use crate::simulation::{Classification, SimulationSettings, simulate};
+use crate::virtual_mass::{first_contact_virtual_mass, predict, simulated_averages};
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// Schema name of the `sweep` report.
+pub const SWEEP_SCHEMA: &str = "vmitune.sweep/1";
+/// Largest number of sweep steps accepted.
+pub const MAX_STEPS: usize = 100_000;
+
+/// The swept parameter.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SweepParam {
+    /// Hand mass `m_i`.
+    Mi,
+    /// Hand damping `d_i`.
+    Di,
+    /// Hand stiffness `k_i`.
+    Ki,
+    /// All three, as multipliers `A` of the base values (Eq. 8).
+    All,
+}
+
+impl std::str::FromStr for SweepParam {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "mi" => Ok(SweepParam::Mi),
+            "di" => Ok(SweepParam::Di),
+            "ki" => Ok(SweepParam::Ki),
+            "all" => Ok(SweepParam::All),
+            other => Err(Error::invalid("param", other, "mi, di, ki or all")),
+        }
+    }
+}
+
+/// What to sweep.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SweepSpec {
+    /// The parameter.
+    pub param: SweepParam,
+    /// First value (or multiplier).
+    pub from: f64,
+    /// Last value (or multiplier).
+    pub to: f64,
+    /// Number of values, at least 1 (with 1, only `from`).
+    pub steps: usize,
+    /// Values are multipliers `A` of the base values.
+    pub scale: bool,
+}
+
+impl SweepSpec {
+    /// Checks the bounds and the number of steps.
+    pub fn validate(&self) -> Result<()> {
+        check_range("from", self.from, -f64::MAX, false, f64::MAX, "")?;
+        check_range("to", self.to, -f64::MAX, false, f64::MAX, "")?;
+        if self.steps == 0 || self.steps > MAX_STEPS {
+            return Err(Error::invalid(
+                "steps",
+                self.steps,
+                format!("a whole number from 1 to {MAX_STEPS}"),
+            ));
+        }
+        if self.param == SweepParam::All && !self.scale {
+            return Err(Error::invalid(
+                "param",
+                "all",
+                "--scale with --param all: the three parameters are scaled together by A",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The swept values, evenly spaced from `from` to `to`.
+    pub fn values(&self) -> Vec<f64> {
+        if self.steps == 1 {
+            return vec![self.from];
+        }
+        let n = (self.steps - 1) as f64;
+        (0..self.steps)
+            .map(|i| self.from + (self.to - self.from) * (i as f64 / n))
+            .collect()
+    }
+
+    /// The hand at one swept value.
+    pub fn hand(&self, base: &Impedance, value: f64) -> Impedance {
+        let mut h = *base;
+        let pick = |b: f64| if self.scale { value * b } else { value };
+        match self.param {
+            SweepParam::Mi => h.mass = pick(base.mass),
+            SweepParam::Di => h.damping = pick(base.damping),
+            SweepParam::Ki => h.stiffness = pick(base.stiffness),
+            SweepParam::All => h = base.scaled(value),
+        }
+        h
+    }
+}
+
+/// Virtual masses of a sweep row.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RowVirtualMass {
+    /// Simulated (Eq. 11 inverted), kg.
+    pub simulated: Option<f64>,
+    /// Impulse-based average of the simulated contact, kg.
+    pub impulse: Option<f64>,
+    /// Energy-based average of the simulated contact, kg.
+    pub energy: Option<f64>,
+}
+
+/// Predicted virtual masses of a sweep row.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RowPrediction {
+    /// Impulse-based prediction, kg.
+    pub impulse: Option<f64>,
+    /// Energy-based prediction, kg.
+    pub energy: Option<f64>,
+}
+
+/// One row of a sweep.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SweepRow {
+    /// The swept value (a multiplier with `--scale`).
+    pub value: f64,
+    /// `m_i`, kg.
+    pub hand_mass: f64,
+    /// `d_i`, N·s/m.
+    pub hand_damping: f64,
+    /// `k_i`, N/m.
+    pub hand_stiffness: f64,
+    /// First-contact `e_R`.
+    pub e_r: Option<f64>,
+    /// First-contact classification.
+    pub classification: Option<Classification>,
+    /// First-contact duration, s.
+    pub duration: Option<f64>,
+    /// Number of contacts of the full run.
+    pub contacts: usize,
+    /// Simulated virtual masses.
+    pub virtual_mass: RowVirtualMass,
+    /// Predicted virtual masses.
+    pub prediction: RowPrediction,
+    /// Reasons for `null` values, keyed `virtual_mass.impulse` etc.
+    pub undefined: UndefinedMap,
+}
+
+/// The `sweep` report.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SweepReport {
+    /// [`SWEEP_SCHEMA`].
+    pub schema: &'static str,
+    /// The base scenario.
+    pub scenario: crate::report::ScenarioEcho,
+    /// What was swept.
+    pub sweep: SweepSpec,
+    /// Matching boundary (independent of the hand).
+    pub boundary: crate::report::BoundaryJson,
+    /// One row per value, in order.
+    pub rows: Vec<SweepRow>,
+}
+
+/// Runs a sweep: every row in parallel (rayon), returned in order.
+pub fn sweep(
+    base: &Scenario,
+    settings: &SimulationSettings,
+    spec: &SweepSpec,
+) -> Result<SweepReport> {
+    spec.validate()?;
+    base.validate()?;
+    let boundary = matching_boundary(&base.contact, base.target.mass);
+    let rows = spec
+        .values()
+        .par_iter()
+        .map(|&value| {
+            let scenario = base.with_hand(spec.hand(&base.hand, value));
+            let sim = simulate(&scenario, settings)?;
+            let vm = first_contact_virtual_mass(&sim, boundary.restitution);
+            let avg = simulated_averages(&sim);
+            let p = predict(&scenario);
+            let mut undefined = UndefinedMap::new();
+            let first = sim.first_contact();
+            Ok(SweepRow {
+                value,
+                hand_mass: scenario.hand.mass,
+                hand_damping: scenario.hand.damping,
+                hand_stiffness: scenario.hand.stiffness,
+                e_r: first.e_r,
+                classification: sim.classification(),
+                duration: first.duration,
+                contacts: sim.contacts.len(),
+                virtual_mass: RowVirtualMass {
+                    simulated: vmi_value(&vm, "virtual_mass.simulated", &mut undefined),
+                    impulse: vmi_value(&avg.impulse, "virtual_mass.impulse", &mut undefined),
+                    energy: vmi_value(&avg.energy, "virtual_mass.energy", &mut undefined),
+                },
+                prediction: RowPrediction {
+                    impulse: vmi_value(&p.impulse, "prediction.impulse", &mut undefined),
+                    energy: vmi_value(&p.energy, "prediction.energy", &mut undefined),
+                },
+                undefined,
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok(SweepReport {
+        schema: SWEEP_SCHEMA,
+        scenario: base.into(),
+        sweep: *spec,
+        boundary: (&boundary).into(),
+        rows,
+    })
+}
+
+impl SweepReport {
+    /// CSV with a header; undefined values are empty cells.
+    pub fn to_csv(&self) -> String {
+        let c = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x:e}"));
+        let mut out = String::from(
+            "value,hand_mass,hand_damping,hand_stiffness,e_r,contacts,vm_simulated,vm_impulse,vm_energy,pred_impulse,pred_energy\n",
+        );
+        for r in &self.rows {
+            out.push_str(&format!(
+                "{:e},{:e},{:e},{:e},{},{},{},{},{},{},{}\n",
+                r.value,
+                r.hand_mass,
+                r.hand_damping,
+                r.hand_stiffness,
+                c(r.e_r),
+                r.contacts,
+                c(r.virtual_mass.simulated),
+                c(r.virtual_mass.impulse),
+                c(r.virtual_mass.energy),
+                c(r.prediction.impulse),
+                c(r.prediction.energy)
+            ));
+        }
+        out
+    }
+
+    /// An aligned table for people.
+    pub fn to_text(&self) -> String {
+        let c = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.5}"));
+        let mut out = format!(
+            "{:>12} {:>10} {:>10} {:>10} {:>9} {:>4} {:>10} {:>10} {:>10} {:>10} {:>10}\n",
+            "value",
+            "m_i",
+            "d_i",
+            "k_i",
+            "e_R",
+            "n",
+            "mv_sim",
+            "mv_imp",
+            "mv_en",
+            "pred_imp",
+            "pred_en"
+        );
+        for r in &self.rows {
+            out.push_str(&format!(
+                "{:>12.6} {:>10.4} {:>10.4} {:>10.4} {:>9} {:>4} {:>10} {:>10} {:>10} {:>10} {:>10}\n",
+                r.value,
+                r.hand_mass,
+                r.hand_damping,
+                r.hand_stiffness,
+                c(r.e_r),
+                r.contacts,
+                c(r.virtual_mass.simulated),
+                c(r.virtual_mass.impulse),
+                c(r.virtual_mass.energy),
+                c(r.prediction.impulse),
+                c(r.prediction.energy)
+            ));
+        }
+        out.push_str(&format!(
+            "boundary: e = {:.6}, m_t/e = {} kg\n",
+            self.boundary.restitution,
+            self.boundary
+                .virtual_mass_limit
+                .map_or("unbounded".into(), |m| format!("{m:.6}"))
+        ));
+        out
+    }
+}

@@ -5,7 +5,8 @@
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use vmitune::problem::{ProblemFile, ScenarioOverrides};
+use vmitune::design::{DesignOverrides, DesignProblem, Objective, RecommendReport};
+use vmitune::problem::{ProblemFile, Range, ScenarioOverrides};
 use vmitune::report::SimulateReport;
 use vmitune::sweep::{SweepParam, SweepSpec, sweep};
 use vmitune::{Error, SeparationRule};
@@ -27,6 +28,76 @@ enum Command {
     Simulate(SimulateArgs),
     /// Sweep one impedance parameter (or all three scaled together) and tabulate e_R and m_v.
     Sweep(SweepArgs),
+    /// Recommend a hand impedance (m_i, d_i, k_i) that keeps contact with a margin over the target's uncertainty.
+    Recommend(RecommendArgs),
+}
+
+fn parse_range(s: &str) -> Result<Range, String> {
+    Range::parse("range", s).map_err(|e| e.to_string())
+}
+
+fn parse_objective(s: &str) -> Result<Objective, String> {
+    s.parse::<Objective>().map_err(|e| e.to_string())
+}
+
+#[derive(Args, Debug)]
+struct RecommendArgs {
+    #[command(flatten)]
+    scenario: ScenarioArgs,
+    /// Uncertainty range of the target mass m_t, kg (LO:HI).
+    #[arg(long = "target-mass-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
+    target_mass_range: Option<Range>,
+    /// Uncertainty range of the approach speed v0, m/s (LO:HI).
+    #[arg(long = "approach-speed-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
+    approach_speed_range: Option<Range>,
+    /// Uncertainty range of the contact stiffness k_c, N/m (LO:HI).
+    #[arg(long = "contact-stiffness-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
+    contact_stiffness_range: Option<Range>,
+    /// Uncertainty range of the contact damping d_c, N·s/m (LO:HI).
+    #[arg(long = "contact-damping-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
+    contact_damping_range: Option<Range>,
+    /// Design bounds on the hand mass m_i, kg (LO:HI) [default: m_t/100 : 10·m_t].
+    #[arg(long = "hand-mass-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
+    hand_mass_range: Option<Range>,
+    /// Design bounds on the hand damping d_i, N·s/m (LO:HI) [default: m_t/100 : 100·m_t, numerically in s⁻¹·kg].
+    #[arg(long = "hand-damping-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
+    hand_damping_range: Option<Range>,
+    /// Design bounds on the hand stiffness k_i, N/m (LO:HI) [default: m_t/1000 : 100·m_t, numerically in s⁻²·kg].
+    #[arg(long = "hand-stiffness-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
+    hand_stiffness_range: Option<Range>,
+    /// Largest stroke max|x_h − x_hd| over the whole run, m.
+    #[arg(long = "max-stroke", value_name = "M", allow_hyphen_values = true)]
+    max_stroke: Option<f64>,
+    /// Largest peak contact force, N.
+    #[arg(long = "max-peak-force", value_name = "N", allow_hyphen_values = true)]
+    max_peak_force: Option<f64>,
+    /// Largest natural frequency sqrt(k_i/m_i) (controller bandwidth), rad/s.
+    #[arg(long = "max-natural-frequency", value_name = "RAD_PER_S", allow_hyphen_values = true)]
+    max_natural_frequency: Option<f64>,
+    /// Allowed damping ratio d_i/(2·sqrt(k_i·m_i)) (LO:HI, dimensionless).
+    #[arg(long = "damping-ratio-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
+    damping_ratio_range: Option<Range>,
+    /// Margin γ in [0, 1): require m_v ≤ (1 − γ)·m_t/e [default: 0.2].
+    #[arg(long, value_name = "GAMMA", allow_hyphen_values = true)]
+    margin: Option<f64>,
+    /// Objective: match (closest to the margin boundary from below), min-force or min-stroke [default: match].
+    #[arg(long, value_name = "OBJ", value_parser = parse_objective)]
+    objective: Option<Objective>,
+    /// Grid points per axis of the log-spaced grid (2 to 100) [default: 32].
+    #[arg(long, value_name = "N")]
+    grid: Option<usize>,
+    /// Monte Carlo samples over the uncertainty set (0 to 100000) [default: 1000].
+    #[arg(long, value_name = "N")]
+    samples: Option<usize>,
+    /// Seed of the Monte Carlo draws [default: 1].
+    #[arg(long, value_name = "SEED")]
+    seed: Option<u64>,
+    /// Print one JSON object (schema vmitune.recommend/1).
+    #[arg(long)]
+    json: bool,
+    /// Also write the JSON report to FILE (atomically).
+    #[arg(long, value_name = "FILE")]
+    output: Option<PathBuf>,
 }
 
 /// The scenario: a problem file and flags that fill or override it.
@@ -261,14 +332,53 @@ fn run_sweep(args: &SweepArgs) -> Result<(), Error> {
     Ok(())
 }
 
+fn run_recommend(args: &RecommendArgs) -> Result<bool, Error> {
+    let file = args.scenario.problem()?;
+    let o = DesignOverrides {
+        target_mass_range: args.target_mass_range,
+        approach_speed_range: args.approach_speed_range,
+        contact_stiffness_range: args.contact_stiffness_range,
+        contact_damping_range: args.contact_damping_range,
+        hand_mass_range: args.hand_mass_range,
+        hand_damping_range: args.hand_damping_range,
+        hand_stiffness_range: args.hand_stiffness_range,
+        max_stroke: args.max_stroke,
+        max_peak_force: args.max_peak_force,
+        max_natural_frequency: args.max_natural_frequency,
+        damping_ratio_range: args.damping_ratio_range,
+        margin: args.margin,
+        objective: args.objective,
+        grid: args.grid,
+        samples: args.samples,
+        seed: args.seed,
+    };
+    let problem = DesignProblem::from_file(&file, &args.scenario.overrides(), &o)?;
+    let report = RecommendReport::new(&problem)?;
+    let text = json(&report)?;
+    if let Some(path) = &args.output {
+        vmitune::report::write_atomic(path, format!("{text}\n").as_bytes())?;
+    }
+    if args.json {
+        println!("{text}");
+    } else {
+        print!("{}", report.to_text());
+    }
+    if !report.found() {
+        eprintln!("vmitune: {}", report.warnings.last().map_or("no design", |w| w.as_str()));
+    }
+    Ok(report.found())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
-        Command::Simulate(a) => run_simulate(a),
-        Command::Sweep(a) => run_sweep(a),
+        Command::Simulate(a) => run_simulate(a).map(|()| true),
+        Command::Sweep(a) => run_sweep(a).map(|()| true),
+        Command::Recommend(a) => run_recommend(a),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::from(1),
         Err(e) => {
             eprintln!("vmitune: {e}");
             ExitCode::from(exit_code(&e))

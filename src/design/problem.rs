@@ -1,0 +1,330 @@
+//! The design problem of `recommend`: the uncertain target and contact, the bounds on the
+//! hand, the constraints, the margin and the objective.
+
+use crate::error::{check_range, Error, Result};
+use crate::model::{Impedance, Scenario, MAX_COEFFICIENT, MAX_MASS};
+use crate::problem::{ProblemFile, Range, ScenarioOverrides};
+use crate::simulation::SimulationSettings;
+use serde::Serialize;
+
+/// Default margin `γ`.
+pub const DEFAULT_MARGIN: f64 = 0.2;
+/// Default grid points per axis.
+pub const DEFAULT_GRID: usize = 32;
+/// Largest grid accepted per axis (`100³` candidates).
+pub const MAX_GRID: usize = 100;
+/// Default number of Monte Carlo samples.
+pub const DEFAULT_SAMPLES: usize = 1000;
+/// Largest number of Monte Carlo samples accepted.
+pub const MAX_SAMPLES: usize = 100_000;
+/// Default seed.
+pub const DEFAULT_SEED: u64 = 1;
+
+/// What `recommend` optimises.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Objective {
+    /// Closest to the margin boundary from below: the largest worst-case simulated `m_v`
+    /// with `m_v ≤ (1−γ)·m_t/e`; near-ties (within 0.5 % of the boundary) go to the lower
+    /// peak force.
+    Match,
+    /// The lowest worst-case peak contact force.
+    MinForce,
+    /// The lowest worst-case stroke.
+    MinStroke,
+}
+
+impl std::str::FromStr for Objective {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "match" => Ok(Objective::Match),
+            "min-force" => Ok(Objective::MinForce),
+            "min-stroke" => Ok(Objective::MinStroke),
+            other => Err(Error::invalid("objective", other, "match, min-force or min-stroke")),
+        }
+    }
+}
+
+/// The target and contact with their uncertainty ranges (`None`: known exactly).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Uncertainty {
+    /// Range of `m_t`, kg.
+    pub target_mass: Option<Range>,
+    /// Range of `v0`, m/s.
+    pub approach_speed: Option<Range>,
+    /// Range of `k_c`, N/m.
+    pub contact_stiffness: Option<Range>,
+    /// Range of `d_c`, N·s/m.
+    pub contact_damping: Option<Range>,
+}
+
+/// Design constraints; `None` is unconstrained.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Default)]
+pub struct Constraints {
+    /// Largest stroke `max |x_h − x_hd|` over the whole run, m.
+    pub max_stroke: Option<f64>,
+    /// Largest peak contact force over every contact, N.
+    pub max_peak_force: Option<f64>,
+    /// Largest natural frequency `sqrt(k_i/m_i)`, rad/s.
+    pub max_natural_frequency: Option<f64>,
+    /// Allowed damping ratio `d_i/(2·sqrt(k_i·m_i))`.
+    pub damping_ratio_range: Option<Range>,
+}
+
+/// Bounds of the design box.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct HandBounds {
+    /// `m_i`, kg.
+    pub mass: Range,
+    /// `d_i`, N·s/m.
+    pub damping: Range,
+    /// `k_i`, N/m.
+    pub stiffness: Range,
+}
+
+impl HandBounds {
+    /// Defaults scaled to the target mass `m_t` (kg), wide enough for targets from 1 kg to
+    /// 10 t: `m_i ∈ [m_t/100, 10·m_t]` kg, `d_i ∈ [m_t/100, 100·m_t]` N·s/m,
+    /// `k_i ∈ [m_t/1000, 100·m_t]` N/m (natural frequencies from 0.01 to 100 rad/s).
+    pub fn scaled_to(target_mass: f64) -> Self {
+        let r = |lo: f64, hi: f64| Range { lo: lo * target_mass, hi: hi * target_mass };
+        HandBounds { mass: r(0.01, 10.0), damping: r(0.01, 100.0), stiffness: r(0.001, 100.0) }
+    }
+
+    /// The box corner values in log space, `[(ln lo, ln hi); 3]`.
+    pub fn log_box(&self) -> [(f64, f64); 3] {
+        [self.mass, self.damping, self.stiffness].map(|r| (r.lo.ln(), r.hi.ln()))
+    }
+}
+
+/// Settings of the search.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct DesignSettings {
+    /// Margin `γ`, `0 ≤ γ < 1`.
+    pub margin: f64,
+    /// Objective.
+    pub objective: Objective,
+    /// Grid points per axis.
+    pub grid: usize,
+    /// Monte Carlo samples over the uncertainty set.
+    pub samples: usize,
+    /// Seed of the draws.
+    pub seed: u64,
+}
+
+impl Default for DesignSettings {
+    fn default() -> Self {
+        DesignSettings {
+            margin: DEFAULT_MARGIN,
+            objective: Objective::Match,
+            grid: DEFAULT_GRID,
+            samples: DEFAULT_SAMPLES,
+            seed: DEFAULT_SEED,
+        }
+    }
+}
+
+impl DesignSettings {
+    /// Checks the margin, grid and samples.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.margin.is_finite() && (0.0..1.0).contains(&self.margin)) {
+            return Err(Error::invalid("margin", self.margin, "a number in [0, 1)"));
+        }
+        if !(2..=MAX_GRID).contains(&self.grid) {
+            return Err(Error::invalid("grid", self.grid, format!("a whole number from 2 to {MAX_GRID}")));
+        }
+        if self.samples > MAX_SAMPLES {
+            return Err(Error::invalid("samples", self.samples, format!("a whole number from 0 to {MAX_SAMPLES}")));
+        }
+        Ok(())
+    }
+}
+
+/// A whole design problem, validated.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct DesignProblem {
+    /// The nominal scenario (its hand is a placeholder, replaced by each candidate).
+    pub nominal: Scenario,
+    /// Uncertainty ranges.
+    pub uncertainty: Uncertainty,
+    /// Design box.
+    pub bounds: HandBounds,
+    /// Constraints.
+    pub constraints: Constraints,
+    /// Search settings.
+    pub settings: DesignSettings,
+    /// Simulation settings of every verification.
+    pub simulation: SimulationSettings,
+}
+
+/// Design values given on the command line; each overrides the problem file's.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct DesignOverrides {
+    /// `--target-mass-range`.
+    pub target_mass_range: Option<Range>,
+    /// `--approach-speed-range`.
+    pub approach_speed_range: Option<Range>,
+    /// `--contact-stiffness-range`.
+    pub contact_stiffness_range: Option<Range>,
+    /// `--contact-damping-range`.
+    pub contact_damping_range: Option<Range>,
+    /// `--hand-mass-range`.
+    pub hand_mass_range: Option<Range>,
+    /// `--hand-damping-range`.
+    pub hand_damping_range: Option<Range>,
+    /// `--hand-stiffness-range`.
+    pub hand_stiffness_range: Option<Range>,
+    /// `--max-stroke`, m.
+    pub max_stroke: Option<f64>,
+    /// `--max-peak-force`, N.
+    pub max_peak_force: Option<f64>,
+    /// `--max-natural-frequency`, rad/s.
+    pub max_natural_frequency: Option<f64>,
+    /// `--damping-ratio-range`.
+    pub damping_ratio_range: Option<Range>,
+    /// `--margin`.
+    pub margin: Option<f64>,
+    /// `--objective`.
+    pub objective: Option<Objective>,
+    /// `--grid`.
+    pub grid: Option<usize>,
+    /// `--samples`.
+    pub samples: Option<usize>,
+    /// `--seed`.
+    pub seed: Option<u64>,
+}
+
+/// A nominal value from the value or the middle of its range, checked to lie in it.
+fn nominal(field: &str, value: Option<f64>, range: Option<Range>) -> Result<Option<f64>> {
+    match (value, range) {
+        (Some(v), Some(r)) if !r.contains(v) => Err(Error::invalid(
+            field,
+            v,
+            format!("a value inside its range [{}, {}]", r.lo, r.hi),
+        )),
+        (Some(v), _) => Ok(Some(v)),
+        (None, Some(r)) => Ok(Some(0.5 * (r.lo + r.hi))),
+        (None, None) => Ok(None),
+    }
+}
+
+fn positive_range(field: &str, r: Range, max: f64, unit: &str) -> Result<Range> {
+    check_range(&format!("{field}.lo"), r.lo, 0.0, true, max, unit)?;
+    check_range(&format!("{field}.hi"), r.hi, 0.0, true, max, unit)?;
+    Ok(r)
+}
+
+impl DesignProblem {
+    /// The design problem of a problem file with command-line overrides applied.
+    pub fn from_file(file: &ProblemFile, so: &ScenarioOverrides, o: &DesignOverrides) -> Result<Self> {
+        let t = &file.target;
+        let c = &file.contact;
+        let target_mass_range = o.target_mass_range.or(t.mass_range);
+        let approach_speed_range = o.approach_speed_range.or(t.approach_speed_range);
+        let contact_stiffness_range = o.contact_stiffness_range.or(c.stiffness_range);
+        let contact_damping_range = o.contact_damping_range.or(c.damping_range);
+        let so = ScenarioOverrides {
+            target_mass: nominal("target_mass", so.target_mass.or(t.mass), target_mass_range)?,
+            approach_speed: nominal("approach_speed", so.approach_speed.or(t.approach_speed), approach_speed_range)?,
+            contact_stiffness: nominal(
+                "contact_stiffness",
+                so.contact_stiffness.or(c.stiffness),
+                contact_stiffness_range,
+            )?,
+            contact_damping: nominal("contact_damping", so.contact_damping.or(c.damping), contact_damping_range)?,
+            ..so.clone()
+        };
+        // The hand is replaced by every candidate; a placeholder validates the rest.
+        let nominal = file.scenario_with_hand(&so, Impedance::new(1.0, 0.0, 0.0))?;
+        let check_unc = |field: &str, r: Option<Range>, lo: f64, lo_open: bool, max: f64, unit: &str| -> Result<()> {
+            if let Some(r) = r {
+                check_range(&format!("{field}.lo"), r.lo, lo, lo_open, max, unit)?;
+                check_range(&format!("{field}.hi"), r.hi, lo, lo_open, max, unit)?;
+            }
+            Ok(())
+        };
+        check_unc("target_mass_range", target_mass_range, crate::model::MIN_MASS, false, MAX_MASS, "kg")?;
+        check_unc("approach_speed_range", approach_speed_range, crate::model::MIN_APPROACH_SPEED, false, crate::model::MAX_SPEED, "m/s")?;
+        check_unc(
+            "contact_stiffness_range",
+            contact_stiffness_range,
+            crate::model::MIN_CONTACT_STIFFNESS,
+            false,
+            MAX_COEFFICIENT,
+            "N/m",
+        )?;
+        check_unc("contact_damping_range", contact_damping_range, 0.0, false, MAX_COEFFICIENT, "N·s/m")?;
+        let defaults = HandBounds::scaled_to(nominal.target.mass);
+        let h = &file.hand;
+        let bounds = HandBounds {
+            mass: positive_range("hand_mass_range", o.hand_mass_range.or(h.mass_range).unwrap_or(defaults.mass), MAX_MASS, "kg")?,
+            damping: positive_range(
+                "hand_damping_range",
+                o.hand_damping_range.or(h.damping_range).unwrap_or(defaults.damping),
+                MAX_COEFFICIENT,
+                "N·s/m",
+            )?,
+            stiffness: positive_range(
+                "hand_stiffness_range",
+                o.hand_stiffness_range.or(h.stiffness_range).unwrap_or(defaults.stiffness),
+                MAX_COEFFICIENT,
+                "N/m",
+            )?,
+        };
+        let fc = &file.constraints;
+        let constraints = Constraints {
+            max_stroke: o.max_stroke.or(fc.max_stroke),
+            max_peak_force: o.max_peak_force.or(fc.max_peak_force),
+            max_natural_frequency: o.max_natural_frequency.or(fc.max_natural_frequency),
+            damping_ratio_range: o.damping_ratio_range.or(fc.damping_ratio_range),
+        };
+        if let Some(v) = constraints.max_stroke {
+            check_range("max_stroke", v, 0.0, true, 1e6, "m")?;
+        }
+        if let Some(v) = constraints.max_peak_force {
+            check_range("max_peak_force", v, 0.0, true, 1e15, "N")?;
+        }
+        if let Some(v) = constraints.max_natural_frequency {
+            check_range("max_natural_frequency", v, 0.0, true, 1e9, "rad/s")?;
+        }
+        if let Some(r) = constraints.damping_ratio_range {
+            positive_range("damping_ratio_range", r, 1e6, "(dimensionless)")?;
+        }
+        let fd = &file.design;
+        let objective = match o.objective {
+            Some(obj) => obj,
+            None => match &fd.objective {
+                Some(s) => s.parse()?,
+                None => Objective::Match,
+            },
+        };
+        let settings = DesignSettings {
+            margin: o.margin.or(fd.margin).unwrap_or(DEFAULT_MARGIN),
+            objective,
+            grid: o.grid.or(fd.grid).unwrap_or(DEFAULT_GRID),
+            samples: o.samples.or(fd.samples).unwrap_or(DEFAULT_SAMPLES),
+            seed: o.seed.or(fd.seed).unwrap_or(DEFAULT_SEED),
+        };
+        settings.validate()?;
+        let simulation = file.settings(&so)?;
+        Ok(DesignProblem {
+            nominal,
+            uncertainty: Uncertainty {
+                target_mass: target_mass_range,
+                approach_speed: approach_speed_range,
+                contact_stiffness: contact_stiffness_range,
+                contact_damping: contact_damping_range,
+            },
+            bounds,
+            constraints,
+            settings,
+            simulation,
+        })
+    }
+
+    /// The nominal scenario with a candidate hand.
+    pub fn with_hand(&self, hand: Impedance) -> Scenario {
+        self.nominal.with_hand(hand)
+    }
+}

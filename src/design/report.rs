@@ -1,0 +1,377 @@
+//! The `recommend` report (schema `vmitune.recommend/1`).
+
+use super::evaluate::{CaseResult, Evaluation};
+use super::problem::{Constraints, DesignProblem, DesignSettings, HandBounds, Uncertainty};
+use super::search::{search, SearchOutcome, SearchStats};
+use crate::error::Result;
+use crate::restitution::matching_boundary;
+use crate::simulation::{Outcome, SimulationSettings};
+use serde::Serialize;
+
+/// Schema name of the `recommend` report.
+pub const RECOMMEND_SCHEMA: &str = "vmitune.recommend/1";
+
+/// The echoed inputs.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct InputsJson {
+    /// Nominal target mass `m_t`, kg.
+    pub target_mass: f64,
+    /// Nominal approach speed `v0`, m/s.
+    pub approach_speed: f64,
+    /// Nominal contact stiffness `k_c`, N/m.
+    pub contact_stiffness: f64,
+    /// Nominal contact damping `d_c`, N·s/m.
+    pub contact_damping: f64,
+    /// End-of-contact rule.
+    pub separation: &'static str,
+    /// Measured restitution, if given.
+    pub restitution: Option<f64>,
+    /// Equilibrium point velocity `u`, m/s.
+    pub equilibrium_velocity: f64,
+    /// Uncertainty ranges (`[lo, hi]`, `null`: known exactly).
+    pub uncertainty: Uncertainty,
+    /// Design box.
+    pub bounds: HandBounds,
+    /// Constraints.
+    pub constraints: Constraints,
+    /// Margin, objective, grid, samples, seed.
+    pub settings: DesignSettings,
+    /// Simulation settings.
+    pub simulation: SimulationSettings,
+}
+
+/// The nominal boundary and the margin.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RecommendBoundary {
+    /// Contact restitution `e` (nominal).
+    pub restitution: f64,
+    /// `m_t/e`, kg.
+    pub virtual_mass_limit: Option<f64>,
+    /// Margin `γ`.
+    pub margin: f64,
+    /// `(1 − γ)·m_t/e`, kg.
+    pub virtual_mass_target: Option<f64>,
+    /// `−γ·e/(1 − γ + e)`: the largest first-contact `e_R` allowed.
+    pub e_r_limit: f64,
+}
+
+/// Virtual masses of a design at the nominal scenario.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DesignVirtualMass {
+    /// Simulated `m_v` (Eq. 11 inverted), kg.
+    pub simulated: Option<f64>,
+    /// Impulse-based prediction (Eq. 14), kg: the one held to the margin.
+    pub predicted: Option<f64>,
+    /// Energy-based prediction (Eq. 17), kg.
+    pub predicted_energy: Option<f64>,
+}
+
+/// A design and its evidence.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DesignJson {
+    /// `m_i`, kg.
+    pub hand_mass: f64,
+    /// `d_i`, N·s/m.
+    pub hand_damping: f64,
+    /// `k_i`, N/m.
+    pub hand_stiffness: f64,
+    /// `sqrt(k_i/m_i)`, rad/s.
+    pub natural_frequency: f64,
+    /// `d_i/(2·sqrt(k_i·m_i))`.
+    pub damping_ratio: f64,
+    /// First-contact `e_R` at the nominal scenario.
+    pub e_r: Option<f64>,
+    /// Virtual masses at the nominal scenario.
+    pub virtual_mass: DesignVirtualMass,
+    /// Largest peak contact force over the cases evaluated, N.
+    pub peak_force: f64,
+    /// Largest stroke over the cases evaluated, m (`null`: unbounded).
+    pub stroke: Option<f64>,
+    /// Contacts of the nominal run.
+    pub contacts: usize,
+    /// Outcome of the nominal run.
+    pub outcome: Outcome,
+    /// Largest `m_v·e/((1−γ)·m_t)` over the cases evaluated (at most 1 passes).
+    pub worst_utilization: f64,
+    /// Number of scenarios it was evaluated over.
+    pub cases: usize,
+    /// What fails (empty when it passes).
+    pub failures: Vec<String>,
+}
+
+impl DesignJson {
+    /// From an evaluation.
+    pub fn new(e: &Evaluation) -> Self {
+        let n = &e.nominal;
+        DesignJson {
+            hand_mass: e.hand.mass,
+            hand_damping: e.hand.damping,
+            hand_stiffness: e.hand.stiffness,
+            natural_frequency: e.hand.natural_frequency(),
+            damping_ratio: e.hand.damping_ratio(),
+            e_r: n.e_r,
+            virtual_mass: DesignVirtualMass {
+                simulated: n.simulated,
+                predicted: n.predicted,
+                predicted_energy: n.predicted_energy,
+            },
+            peak_force: e.max_peak_force,
+            stroke: e.max_stroke.is_finite().then_some(e.max_stroke),
+            contacts: n.contacts,
+            outcome: n.outcome,
+            worst_utilization: e.worst_utilization,
+            cases: e.cases,
+            failures: e.failures.clone(),
+        }
+    }
+}
+
+/// The robust validation of the recommended (or closest) design.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RobustJson {
+    /// Monte Carlo samples drawn.
+    pub samples: usize,
+    /// Scenarios evaluated in all (nominal, corners, samples).
+    pub cases: usize,
+    /// The largest first-contact `e_R` relative to its limit: `e_R` of the worst case.
+    pub worst_e_r: Option<f64>,
+    /// The inputs and results of the worst case.
+    pub worst_case: CaseResult,
+    /// Its utilization.
+    pub worst_utilization: f64,
+    /// The margin actually kept at the worst case: `1 − m_v·e/m_t`.
+    pub margin_held: Option<f64>,
+    /// Whether every case meets the margin and every constraint.
+    pub pass: bool,
+}
+
+impl RobustJson {
+    /// From an evaluation over the whole set.
+    pub fn new(e: &Evaluation, samples: usize, margin: f64) -> Self {
+        RobustJson {
+            samples,
+            cases: e.cases,
+            worst_e_r: e.worst.e_r,
+            worst_case: e.worst,
+            worst_utilization: e.worst_utilization,
+            margin_held: e.worst_utilization.is_finite().then(|| 1.0 - e.worst_utilization * (1.0 - margin)),
+            pass: e.pass(),
+        }
+    }
+}
+
+/// The `recommend` report.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RecommendReport {
+    /// [`RECOMMEND_SCHEMA`].
+    pub schema: &'static str,
+    /// `recommended`, `no_design` or `infeasible`.
+    pub status: &'static str,
+    /// The inputs.
+    pub inputs: InputsJson,
+    /// The nominal boundary.
+    pub boundary: RecommendBoundary,
+    /// The recommended design (`null` unless `status` is `recommended`).
+    pub recommended: Option<DesignJson>,
+    /// With no design: the closest one, with its failures.
+    pub closest: Option<DesignJson>,
+    /// How far the closest design misses: its largest relative excess over a limit.
+    pub miss: Option<f64>,
+    /// With infeasible constraints: the conflicting ones.
+    pub conflicting: Vec<String>,
+    /// Robust validation of the recommended (or closest) design.
+    pub robust: Option<RobustJson>,
+    /// The next best passing designs.
+    pub alternatives: Vec<DesignJson>,
+    /// Search statistics and the Clarabel log.
+    pub search: SearchStats,
+    /// Things a planner should know.
+    pub warnings: Vec<String>,
+}
+
+fn design_warnings(problem: &DesignProblem, e: &Evaluation) -> Vec<String> {
+    let mut w = Vec::new();
+    let n = &e.nominal;
+    if let (Some(s), Some(p)) = (n.simulated, n.predicted) {
+        let dev = (p - s).abs() / s;
+        if dev > problem.settings.margin {
+            w.push(format!(
+                "the VMI prediction ({p:.4} kg) differs from the simulated m_v ({s:.4} kg) by {:.1} %, more than the margin",
+                100.0 * dev
+            ));
+        }
+    }
+    if e.nominal.sticky || e.worst.sticky {
+        w.push("sticky regime: the hand reverses while still in the first contact".into());
+    }
+    let b = problem.bounds;
+    let at = |v: f64, r: crate::problem::Range| (v / r.lo).ln().abs() < 1e-6 || (v / r.hi).ln().abs() < 1e-6;
+    for (name, v, r) in [
+        ("hand_mass_range", e.hand.mass, b.mass),
+        ("hand_damping_range", e.hand.damping, b.damping),
+        ("hand_stiffness_range", e.hand.stiffness, b.stiffness),
+    ] {
+        if at(v, r) {
+            w.push(format!("bound active: {name} [{}, {}] holds the design at {v}", r.lo, r.hi));
+        }
+    }
+    if e.nominal.outcome == Outcome::Horizon {
+        w.push("the nominal run reached its horizon or contact bound before settling".into());
+    }
+    w
+}
+
+impl RecommendReport {
+    /// Runs the search and builds the report.
+    pub fn new(problem: &DesignProblem) -> Result<Self> {
+        let result = search(problem)?;
+        let nominal = &problem.nominal;
+        let b = matching_boundary(&nominal.contact, nominal.target.mass);
+        let margin = problem.settings.margin;
+        let mut report = RecommendReport {
+            schema: RECOMMEND_SCHEMA,
+            status: "recommended",
+            inputs: InputsJson {
+                target_mass: nominal.target.mass,
+                approach_speed: nominal.target.approach_speed,
+                contact_stiffness: nominal.contact.stiffness,
+                contact_damping: nominal.contact.damping,
+                separation: nominal.contact.separation.as_str(),
+                restitution: nominal.contact.restitution,
+                equilibrium_velocity: nominal.equilibrium_velocity,
+                uncertainty: problem.uncertainty,
+                bounds: problem.bounds,
+                constraints: problem.constraints,
+                settings: problem.settings,
+                simulation: problem.simulation,
+            },
+            boundary: RecommendBoundary {
+                restitution: b.restitution,
+                virtual_mass_limit: b.virtual_mass_limit,
+                margin,
+                virtual_mass_target: b.virtual_mass_target(margin),
+                e_r_limit: b.e_r_limit(margin),
+            },
+            recommended: None,
+            closest: None,
+            miss: None,
+            conflicting: Vec::new(),
+            robust: None,
+            alternatives: Vec::new(),
+            search: result.stats,
+            warnings: Vec::new(),
+        };
+        let samples = result.validation_cases.saturating_sub(super::evaluate::corner_set(problem).len());
+        match result.outcome {
+            SearchOutcome::Recommended { best, alternatives } => {
+                report.warnings = design_warnings(problem, &best);
+                report.recommended = Some(DesignJson::new(&best));
+                report.robust = Some(RobustJson::new(&best, samples, margin));
+                report.alternatives = alternatives.iter().map(DesignJson::new).collect();
+            }
+            SearchOutcome::NoDesign { closest } => {
+                report.status = "no_design";
+                if let Some(c) = closest {
+                    report.warnings = design_warnings(problem, &c);
+                    report.miss = Some(c.excess(&problem.constraints));
+                    report.robust = Some(RobustJson::new(&c, if c.cases > samples { samples } else { 0 }, margin));
+                    report.closest = Some(DesignJson::new(&c));
+                }
+                report.warnings.push("no design meets the margin and every constraint over the uncertainty set".into());
+            }
+            SearchOutcome::Infeasible { conflicting } => {
+                report.status = "infeasible";
+                report.warnings.push(format!("the constraints conflict: {}", conflicting.join(", ")));
+                report.conflicting = conflicting;
+            }
+        }
+        Ok(report)
+    }
+
+    /// Whether a design was recommended.
+    pub fn found(&self) -> bool {
+        self.recommended.is_some()
+    }
+
+    /// A short table a person reads in ten seconds.
+    pub fn to_text(&self) -> String {
+        use std::fmt::Write;
+        let mut out = String::new();
+        let b = &self.boundary;
+        let opt = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.5}"));
+        let _ = writeln!(
+            out,
+            "boundary  e = {:.5}   m_t/e = {} kg   margin γ = {}   target m_v ≤ {} kg   e_R ≤ {:.5}",
+            b.restitution,
+            opt(b.virtual_mass_limit),
+            b.margin,
+            opt(b.virtual_mass_target),
+            b.e_r_limit
+        );
+        let row = |label: &str, d: &DesignJson| {
+            format!(
+                "{label:<12} {:>11.5} {:>11.5} {:>11.5} {:>9} {:>10} {:>11.4} {:>11} {:>7.4}\n",
+                d.hand_mass,
+                d.hand_damping,
+                d.hand_stiffness,
+                opt(d.e_r),
+                opt(d.virtual_mass.simulated),
+                d.peak_force,
+                d.stroke.map_or("unbounded".into(), |s| format!("{s:.4e}")),
+                d.worst_utilization
+            )
+        };
+        let header = format!(
+            "{:<12} {:>11} {:>11} {:>11} {:>9} {:>10} {:>11} {:>11} {:>7}\n",
+            "", "m_i [kg]", "d_i [Ns/m]", "k_i [N/m]", "e_R", "m_v [kg]", "F_max [N]", "stroke [m]", "util"
+        );
+        match self.status {
+            "recommended" => {
+                out.push_str(&header);
+                if let Some(d) = &self.recommended {
+                    out.push_str(&row("recommended", d));
+                }
+                for (i, a) in self.alternatives.iter().enumerate() {
+                    out.push_str(&row(&format!("alt {}", i + 1), a));
+                }
+            }
+            "no_design" => {
+                out.push_str("NO DESIGN meets the margin and constraints over the uncertainty set\n");
+                if let Some(d) = &self.closest {
+                    out.push_str(&header);
+                    out.push_str(&row("closest", d));
+                    for f in &d.failures {
+                        let _ = writeln!(out, "  fails: {f}");
+                    }
+                }
+                if let Some(m) = self.miss {
+                    let _ = writeln!(out, "  misses by {:.2} %", 100.0 * m);
+                }
+            }
+            _ => {
+                let _ = writeln!(out, "INFEASIBLE: the constraints conflict: {}", self.conflicting.join(", "));
+            }
+        }
+        if let Some(r) = &self.robust {
+            let _ = writeln!(
+                out,
+                "robust    {} cases ({} samples): worst e_R = {}, margin held = {}, {}",
+                r.cases,
+                r.samples,
+                opt(r.worst_e_r),
+                opt(r.margin_held),
+                if r.pass { "PASS" } else { "FAIL" }
+            );
+        }
+        let s = &self.search;
+        let _ = writeln!(
+            out,
+            "search    {} grid points, {} feasible, {} screened, {} verified, {} passing, {} refined steps",
+            s.grid_points, s.feasible, s.screened, s.verified, s.passing, s.refined
+        );
+        for w in &self.warnings {
+            let _ = writeln!(out, "warning   {w}");
+        }
+        out
+    }
+}

@@ -1,0 +1,391 @@
+//! The search of `recommend`: Clarabel feasibility, log-grid with VMI screening, full
+//! verification, trust-region refinement and robust validation.
+
+use super::evaluate::{corner_set, evaluate, evaluate_seq, monte_carlo_set, Evaluation};
+use super::linear::{check_feasibility, trust_region_step, Feasibility, LinearConstraint};
+use super::problem::{DesignProblem, Objective};
+use crate::error::{Error, Result};
+use crate::model::Impedance;
+use crate::virtual_mass::predict;
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// Finalists refined by the trust region.
+const REFINED: usize = 4;
+/// Trust-region iterations per finalist.
+const TR_ITERATIONS: usize = 8;
+/// Finite-difference step in log space.
+const FD_STEP: f64 = 1e-3;
+/// `match` aims the linearised worst-case utilization at this value (just inside 1).
+const MATCH_AIM: f64 = 0.997;
+/// Candidates validated over the whole uncertainty set.
+const VALIDATED: usize = 8;
+/// Alternatives reported.
+const ALTERNATIVES: usize = 3;
+/// Near-ties of `match`: utilizations within this of the best count as equal, and the
+/// lower peak force wins.
+const MATCH_TIE: f64 = 0.005;
+
+/// The linear constraints of the problem in `z = (ln m_i, ln d_i, ln k_i)`: the bounds,
+/// the damping-ratio range (`ln d − ½ln k − ½ln m − ln 2 ∈ [ln ζ_lo, ln ζ_hi]`) and the
+/// bandwidth (`½(ln k − ln m) ≤ ln ω_max`).
+pub fn linear_constraints(problem: &DesignProblem) -> Vec<LinearConstraint> {
+    let b = problem.bounds.log_box();
+    let names = ["hand_mass_range", "hand_damping_range", "hand_stiffness_range"];
+    let mut out = Vec::new();
+    for j in 0..3 {
+        let mut e = [0.0; 3];
+        e[j] = -1.0;
+        out.push(LinearConstraint::new(format!("{}.lo", names[j]), e, -b[j].0));
+        e[j] = 1.0;
+        out.push(LinearConstraint::new(format!("{}.hi", names[j]), e, b[j].1));
+    }
+    let c = &problem.constraints;
+    if let Some(r) = c.damping_ratio_range {
+        let ln2 = std::f64::consts::LN_2;
+        out.push(LinearConstraint::new("damping_ratio_range.lo", [0.5, -1.0, 0.5], -ln2 - r.lo.ln()));
+        out.push(LinearConstraint::new("damping_ratio_range.hi", [-0.5, 1.0, -0.5], ln2 + r.hi.ln()));
+    }
+    if let Some(w) = c.max_natural_frequency {
+        out.push(LinearConstraint::new("max_natural_frequency", [-0.5, 0.0, 0.5], w.ln()));
+    }
+    out
+}
+
+fn hand_of(z: [f64; 3]) -> Impedance {
+    Impedance::new(z[0].exp(), z[1].exp(), z[2].exp())
+}
+
+fn z_of(h: &Impedance) -> [f64; 3] {
+    [h.mass.ln(), h.damping.ln(), h.stiffness.ln()]
+}
+
+fn satisfies(constraints: &[LinearConstraint], z: &[f64; 3]) -> bool {
+    constraints.iter().all(|c| c.residual(z) <= 1e-9)
+}
+
+/// One Clarabel solve, for the report.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SolveRecord {
+    /// `feasibility` or `trust_region`.
+    pub stage: &'static str,
+    /// Finalist index for trust-region solves.
+    pub finalist: Option<usize>,
+    /// Clarabel's status.
+    pub status: String,
+    /// Interior-point iterations (trust-region solves).
+    pub iterations: Option<u32>,
+    /// Whether the full simulation confirmed the step (trust-region solves).
+    pub accepted: Option<bool>,
+}
+
+/// Counts and solver log of the search.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SearchStats {
+    /// Grid points (`grid³`).
+    pub grid_points: usize,
+    /// Grid points meeting the linear constraints.
+    pub feasible: usize,
+    /// Of those, meeting the margin with the nominal VMI prediction (screened in).
+    pub screened: usize,
+    /// Candidates verified with the full simulation over the corner set.
+    pub verified: usize,
+    /// Of those, passing over the corner set.
+    pub passing: usize,
+    /// Trust-region steps confirmed by the full simulation.
+    pub refined: usize,
+    /// Scenarios per verification: the nominal one and the corners.
+    pub corner_cases: usize,
+    /// Candidates validated over the whole uncertainty set.
+    pub validated: usize,
+    /// Every Clarabel solve.
+    pub clarabel: Vec<SolveRecord>,
+}
+
+/// The outcome of the search.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SearchOutcome {
+    /// A design that meets the margin and every constraint over the whole uncertainty set.
+    Recommended {
+        /// The recommended design over the whole set.
+        best: Evaluation,
+        /// The next best passing designs.
+        alternatives: Vec<Evaluation>,
+    },
+    /// No design passes; the closest one and how far it misses.
+    NoDesign {
+        /// The closest design, evaluated over the whole set (or the nominal one).
+        closest: Option<Evaluation>,
+    },
+    /// The linear constraints conflict.
+    Infeasible {
+        /// The names of an irreducible conflicting subset.
+        conflicting: Vec<String>,
+    },
+}
+
+/// Everything the search found.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SearchResult {
+    /// The outcome.
+    pub outcome: SearchOutcome,
+    /// Statistics and the solver log.
+    pub stats: SearchStats,
+    /// Size of the whole validation set (corners plus samples).
+    pub validation_cases: usize,
+}
+
+/// Picks the best of `evals` by the objective (`match`: the largest worst-case
+/// utilization, near-ties to the lower peak force), returning its index.
+fn best_index(evals: &[Evaluation], objective: Objective) -> Option<usize> {
+    if evals.is_empty() {
+        return None;
+    }
+    let by_cost = |a: &usize, b: &usize| {
+        evals[*a].cost(objective).total_cmp(&evals[*b].cost(objective)).then(a.cmp(b))
+    };
+    let first = (0..evals.len()).min_by(by_cost)?;
+    if objective != Objective::Match {
+        return Some(first);
+    }
+    let top = evals[first].worst_utilization;
+    (0..evals.len())
+        .filter(|&i| evals[i].worst_utilization >= top - MATCH_TIE)
+        .min_by(|a, b| evals[*a].max_peak_force.total_cmp(&evals[*b].max_peak_force).then(a.cmp(b)))
+}
+
+/// Orders evaluations best first by repeated [`best_index`].
+fn ranked(mut evals: Vec<Evaluation>, objective: Objective) -> Vec<Evaluation> {
+    let mut out = Vec::with_capacity(evals.len());
+    while let Some(i) = best_index(&evals, objective) {
+        out.push(evals.remove(i));
+    }
+    out
+}
+
+/// Refines one finalist by trust-region steps whose subproblem Clarabel solves.
+fn refine(
+    problem: &DesignProblem,
+    lin: &[LinearConstraint],
+    corners: &[crate::model::Scenario],
+    start: Evaluation,
+    finalist: usize,
+    log: &mut Vec<SolveRecord>,
+) -> Result<(Evaluation, usize)> {
+    let objective = problem.settings.objective;
+    let c = problem.constraints;
+    let mut cur = start;
+    let mut radius: f64 = 0.25;
+    let mut accepted = 0;
+    let ln = |x: f64| x.max(1e-300).ln();
+    for _ in 0..TR_ITERATIONS {
+        if radius < 1e-3 {
+            break;
+        }
+        let z0 = z_of(&cur.hand);
+        // Forward differences of the logs of the worst-case quantities.
+        let mut grads = [[0.0; 3]; 4];
+        let base = [
+            ln(cur.worst_utilization),
+            ln(cur.worst_predicted_utilization),
+            ln(cur.max_stroke),
+            ln(cur.max_peak_force),
+        ];
+        let probes = (0..3)
+            .into_par_iter()
+            .map(|j| {
+                let mut z = z0;
+                z[j] += FD_STEP;
+                evaluate_seq(problem, hand_of(z), corners)
+            })
+            .collect::<Result<Vec<_>>>()?;
+        for (j, e) in probes.iter().enumerate() {
+            let vals = [
+                ln(e.worst_utilization),
+                ln(e.worst_predicted_utilization),
+                ln(e.max_stroke),
+                ln(e.max_peak_force),
+            ];
+            for k in 0..4 {
+                grads[k][j] = (vals[k] - base[k]) / FD_STEP;
+            }
+        }
+        if grads.iter().flatten().any(|g| !g.is_finite()) {
+            break;
+        }
+        let aim = |k: usize, limit: f64| LinearConstraint::new(format!("linearised_{k}"), grads[k], ln(limit) - base[k]);
+        let mut linearised = vec![aim(1, 1.0)];
+        let (cost, util_limit) = match objective {
+            Objective::Match => (grads[0].map(|g| -g), MATCH_AIM),
+            Objective::MinForce => (grads[3], 1.0),
+            Objective::MinStroke => (grads[2], 1.0),
+        };
+        linearised.push(aim(0, util_limit));
+        if let Some(s) = c.max_stroke {
+            linearised.push(aim(2, s));
+        }
+        if let Some(f) = c.max_peak_force {
+            linearised.push(aim(3, f));
+        }
+        let step = match trust_region_step(z0, cost, lin, &linearised, radius) {
+            Ok(s) => s,
+            Err(e) => {
+                log.push(SolveRecord {
+                    stage: "trust_region",
+                    finalist: Some(finalist),
+                    status: format!("error: {e}"),
+                    iterations: None,
+                    accepted: Some(false),
+                });
+                break;
+            }
+        };
+        let mut record = SolveRecord {
+            stage: "trust_region",
+            finalist: Some(finalist),
+            status: step.status.as_str().to_string(),
+            iterations: Some(step.iterations),
+            accepted: Some(false),
+        };
+        if !step.status.is_solved() || step.step.iter().all(|s| s.abs() < 1e-9) {
+            log.push(record);
+            radius *= 0.25;
+            continue;
+        }
+        let z1 = [z0[0] + step.step[0], z0[1] + step.step[1], z0[2] + step.step[2]];
+        if !satisfies(lin, &z1) {
+            log.push(record);
+            radius *= 0.25;
+            continue;
+        }
+        let trial = evaluate(problem, hand_of(z1), corners)?;
+        let better = trial.pass() && trial.cost(objective) < cur.cost(objective);
+        if better {
+            record.accepted = Some(true);
+            accepted += 1;
+            cur = trial;
+            radius = (radius * 2.0).min(1.0);
+        } else {
+            radius *= 0.25;
+        }
+        log.push(record);
+    }
+    Ok((cur, accepted))
+}
+
+/// Runs the whole search of `recommend`.
+pub fn search(problem: &DesignProblem) -> Result<SearchResult> {
+    problem.settings.validate()?;
+    let lin = linear_constraints(problem);
+    let mut stats = SearchStats {
+        grid_points: 0,
+        feasible: 0,
+        screened: 0,
+        verified: 0,
+        passing: 0,
+        refined: 0,
+        corner_cases: 0,
+        validated: 0,
+        clarabel: Vec::new(),
+    };
+    let feas = check_feasibility(&lin).map_err(|e| Error::Numerical { what: "feasibility check", message: e.to_string() })?;
+    match feas {
+        Feasibility::Infeasible { conflicting, status } => {
+            stats.clarabel.push(SolveRecord {
+                stage: "feasibility",
+                finalist: None,
+                status: status.as_str().into(),
+                iterations: None,
+                accepted: None,
+            });
+            return Ok(SearchResult { outcome: SearchOutcome::Infeasible { conflicting }, stats, validation_cases: 0 });
+        }
+        Feasibility::Feasible { status, .. } => stats.clarabel.push(SolveRecord {
+            stage: "feasibility",
+            finalist: None,
+            status: status.as_str().into(),
+            iterations: None,
+            accepted: None,
+        }),
+    }
+
+    // Grid, log-spaced per axis over the box; linear constraints exactly.
+    let n = problem.settings.grid;
+    let bx = problem.bounds.log_box();
+    let axis = |j: usize, i: usize| bx[j].0 + (bx[j].1 - bx[j].0) * i as f64 / (n - 1) as f64;
+    stats.grid_points = n * n * n;
+    let feasible: Vec<[f64; 3]> = (0..n * n * n)
+        .map(|idx| [axis(0, idx / (n * n)), axis(1, (idx / n) % n), axis(2, idx % n)])
+        .filter(|z| satisfies(&lin, z))
+        .collect();
+    stats.feasible = feasible.len();
+
+    // Screen by the nominal VMI prediction with the margin.
+    let margin = problem.settings.margin;
+    let boundary = crate::restitution::matching_boundary(&problem.nominal.contact, problem.nominal.target.mass);
+    let target = boundary.virtual_mass_target(margin).unwrap_or(f64::INFINITY);
+    let screened: Vec<[f64; 3]> = feasible
+        .par_iter()
+        .filter(|z| predict(&problem.with_hand(hand_of(**z))).impulse.is_ok_and(|m| m <= target))
+        .copied()
+        .collect();
+    stats.screened = screened.len();
+
+    // Verify every survivor with the full simulation over the corner set.
+    let corners = corner_set(problem);
+    stats.corner_cases = corners.len();
+    let verified = screened
+        .par_iter()
+        .map(|z| evaluate_seq(problem, hand_of(*z), &corners))
+        .collect::<Result<Vec<_>>>()?;
+    stats.verified = verified.len();
+    let objective = problem.settings.objective;
+    let (passing, failing): (Vec<_>, Vec<_>) = verified.into_iter().partition(|e| e.pass());
+    stats.passing = passing.len();
+    let closest_nominal = failing
+        .into_iter()
+        .min_by(|a, b| a.excess(&problem.constraints).total_cmp(&b.excess(&problem.constraints)));
+
+    let mut finalists = ranked(passing, objective);
+    finalists.truncate(VALIDATED);
+    if finalists.is_empty() {
+        return Ok(SearchResult {
+            outcome: SearchOutcome::NoDesign { closest: closest_nominal },
+            stats,
+            validation_cases: corners.len(),
+        });
+    }
+
+    // Refine the best few.
+    let mut candidates = Vec::new();
+    for (i, f) in finalists.iter().take(REFINED).enumerate() {
+        let (r, accepted) = refine(problem, &lin, &corners, f.clone(), i, &mut stats.clarabel)?;
+        stats.refined += accepted;
+        if accepted > 0 {
+            candidates.push(r);
+        }
+    }
+    candidates.extend(finalists);
+
+    // Validate over the whole uncertainty set: corners plus seeded Monte Carlo draws.
+    let mut set = corners.clone();
+    set.extend(monte_carlo_set(problem, problem.settings.samples, problem.settings.seed));
+    let validated = candidates
+        .iter()
+        .map(|c| evaluate(problem, c.hand, &set))
+        .collect::<Result<Vec<_>>>()?;
+    stats.validated = validated.len();
+    let (good, bad): (Vec<_>, Vec<_>) = validated.into_iter().partition(|e| e.pass());
+    let mut good = ranked(good, objective);
+    let outcome = if good.is_empty() {
+        let closest = bad.into_iter().min_by(|a, b| a.excess(&problem.constraints).total_cmp(&b.excess(&problem.constraints)));
+        SearchOutcome::NoDesign { closest }
+    } else {
+        let best = good.remove(0);
+        good.retain(|e| e.hand != best.hand);
+        good.dedup_by(|a, b| a.hand == b.hand);
+        good.truncate(ALTERNATIVES);
+        SearchOutcome::Recommended { best, alternatives: good }
+    };
+    Ok(SearchResult { outcome, stats, validation_cases: set.len() })
+}

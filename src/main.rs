@@ -5,7 +5,9 @@
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use vmitune::design::{DesignOverrides, DesignProblem, Objective, RecommendReport};
+use vmitune::design::{
+    DesignOverrides, DesignProblem, Objective, RecommendReport, ValidationSettings, validate_design,
+};
 use vmitune::problem::{ProblemFile, Range, ScenarioOverrides};
 use vmitune::report::SimulateReport;
 use vmitune::sweep::{SweepParam, SweepSpec, sweep};
@@ -30,6 +32,8 @@ enum Command {
     Sweep(SweepArgs),
     /// Recommend a hand impedance (m_i, d_i, k_i) that keeps contact with a margin over the target's uncertainty.
     Recommend(RecommendArgs),
+    /// Re-verify a design over the problem's uncertainty set (corners, Monte Carlo draws, sweeps); exit 1 if it fails.
+    Validate(ValidateArgs),
 }
 
 fn parse_range(s: &str) -> Result<Range, String> {
@@ -44,6 +48,47 @@ fn parse_objective(s: &str) -> Result<Objective, String> {
 struct RecommendArgs {
     #[command(flatten)]
     scenario: ScenarioArgs,
+    #[command(flatten)]
+    design: DesignArgs,
+    /// Print one JSON object (schema vmitune.recommend/1).
+    #[arg(long)]
+    json: bool,
+    /// Also write the JSON report to FILE (atomically).
+    #[arg(long, value_name = "FILE")]
+    output: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+struct ValidateArgs {
+    #[command(flatten)]
+    scenario: ScenarioArgs,
+    #[command(flatten)]
+    design_args: DesignArgs,
+    /// The design to validate: m_i, d_i, k_i in kg, N·s/m, N/m.
+    #[arg(
+        long,
+        value_name = "MI,DI,KI",
+        conflicts_with = "report",
+        allow_hyphen_values = true
+    )]
+    design: Option<String>,
+    /// A recommend report (JSON) to read back: its recommended design, and its problem unless --problem is given.
+    #[arg(long, value_name = "REPORT.json")]
+    report: Option<PathBuf>,
+    /// Points of the sweep across each uncertain range (0 to 10000) [default: 11].
+    #[arg(long = "sweep-points", value_name = "N")]
+    sweep_points: Option<usize>,
+    /// Print one JSON object (schema vmitune.validate/1).
+    #[arg(long)]
+    json: bool,
+    /// Also write the JSON report to FILE (atomically).
+    #[arg(long, value_name = "FILE")]
+    output: Option<PathBuf>,
+}
+
+/// Uncertainty, bounds, constraints and search settings of a design problem.
+#[derive(Args, Debug)]
+struct DesignArgs {
     /// Uncertainty range of the target mass m_t, kg (LO:HI).
     #[arg(long = "target-mass-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
     target_mass_range: Option<Range>,
@@ -72,7 +117,11 @@ struct RecommendArgs {
     #[arg(long = "max-peak-force", value_name = "N", allow_hyphen_values = true)]
     max_peak_force: Option<f64>,
     /// Largest natural frequency sqrt(k_i/m_i) (controller bandwidth), rad/s.
-    #[arg(long = "max-natural-frequency", value_name = "RAD_PER_S", allow_hyphen_values = true)]
+    #[arg(
+        long = "max-natural-frequency",
+        value_name = "RAD_PER_S",
+        allow_hyphen_values = true
+    )]
     max_natural_frequency: Option<f64>,
     /// Allowed damping ratio d_i/(2·sqrt(k_i·m_i)) (LO:HI, dimensionless).
     #[arg(long = "damping-ratio-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
@@ -92,12 +141,29 @@ struct RecommendArgs {
     /// Seed of the Monte Carlo draws [default: 1].
     #[arg(long, value_name = "SEED")]
     seed: Option<u64>,
-    /// Print one JSON object (schema vmitune.recommend/1).
-    #[arg(long)]
-    json: bool,
-    /// Also write the JSON report to FILE (atomically).
-    #[arg(long, value_name = "FILE")]
-    output: Option<PathBuf>,
+}
+
+impl DesignArgs {
+    fn overrides(&self) -> DesignOverrides {
+        DesignOverrides {
+            target_mass_range: self.target_mass_range,
+            approach_speed_range: self.approach_speed_range,
+            contact_stiffness_range: self.contact_stiffness_range,
+            contact_damping_range: self.contact_damping_range,
+            hand_mass_range: self.hand_mass_range,
+            hand_damping_range: self.hand_damping_range,
+            hand_stiffness_range: self.hand_stiffness_range,
+            max_stroke: self.max_stroke,
+            max_peak_force: self.max_peak_force,
+            max_natural_frequency: self.max_natural_frequency,
+            damping_ratio_range: self.damping_ratio_range,
+            margin: self.margin,
+            objective: self.objective,
+            grid: self.grid,
+            samples: self.samples,
+            seed: self.seed,
+        }
+    }
 }
 
 /// The scenario: a problem file and flags that fill or override it.
@@ -334,24 +400,7 @@ fn run_sweep(args: &SweepArgs) -> Result<(), Error> {
 
 fn run_recommend(args: &RecommendArgs) -> Result<bool, Error> {
     let file = args.scenario.problem()?;
-    let o = DesignOverrides {
-        target_mass_range: args.target_mass_range,
-        approach_speed_range: args.approach_speed_range,
-        contact_stiffness_range: args.contact_stiffness_range,
-        contact_damping_range: args.contact_damping_range,
-        hand_mass_range: args.hand_mass_range,
-        hand_damping_range: args.hand_damping_range,
-        hand_stiffness_range: args.hand_stiffness_range,
-        max_stroke: args.max_stroke,
-        max_peak_force: args.max_peak_force,
-        max_natural_frequency: args.max_natural_frequency,
-        damping_ratio_range: args.damping_ratio_range,
-        margin: args.margin,
-        objective: args.objective,
-        grid: args.grid,
-        samples: args.samples,
-        seed: args.seed,
-    };
+    let o = args.design.overrides();
     let problem = DesignProblem::from_file(&file, &args.scenario.overrides(), &o)?;
     let report = RecommendReport::new(&problem)?;
     let text = json(&report)?;
@@ -364,9 +413,56 @@ fn run_recommend(args: &RecommendArgs) -> Result<bool, Error> {
         print!("{}", report.to_text());
     }
     if !report.found() {
-        eprintln!("vmitune: {}", report.warnings.last().map_or("no design", |w| w.as_str()));
+        eprintln!(
+            "vmitune: {}",
+            report.warnings.last().map_or("no design", |w| w.as_str())
+        );
     }
     Ok(report.found())
+}
+
+fn run_validate(args: &ValidateArgs) -> Result<bool, Error> {
+    let (from_report, report_hand) = match &args.report {
+        Some(path) => {
+            let (file, hand) = vmitune::design::validate::read_report(path)?;
+            (Some(file), Some(hand))
+        }
+        None => (None, None),
+    };
+    let file = match (&args.scenario.problem, from_report) {
+        (Some(_), _) | (None, None) => args.scenario.problem()?,
+        (None, Some(f)) => f,
+    };
+    let hand = match (&args.design, report_hand) {
+        (Some(d), _) => vmitune::design::validate::parse_design(d)?,
+        (None, Some(h)) => h,
+        (None, None) => {
+            return Err(Error::Missing {
+                field: "design".into(),
+                hint: "give --design MI,DI,KI or --report REPORT.json".into(),
+            });
+        }
+    };
+    let o = args.design_args.overrides();
+    let problem = DesignProblem::from_file(&file, &args.scenario.overrides(), &o)?;
+    let settings = ValidationSettings {
+        samples: problem.settings.samples,
+        seed: problem.settings.seed,
+        sweep_points: args
+            .sweep_points
+            .unwrap_or(vmitune::design::validate::DEFAULT_SWEEP_POINTS),
+    };
+    let report = validate_design(&problem, hand, &settings)?;
+    let text = json(&report)?;
+    if let Some(path) = &args.output {
+        vmitune::report::write_atomic(path, format!("{text}\n").as_bytes())?;
+    }
+    if args.json {
+        println!("{text}");
+    } else {
+        print!("{}", report.to_text());
+    }
+    Ok(report.pass)
 }
 
 fn main() -> ExitCode {
@@ -375,6 +471,7 @@ fn main() -> ExitCode {
         Command::Simulate(a) => run_simulate(a).map(|()| true),
         Command::Sweep(a) => run_sweep(a).map(|()| true),
         Command::Recommend(a) => run_recommend(a),
+        Command::Validate(a) => run_validate(a),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,

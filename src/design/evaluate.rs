@@ -4,11 +4,16 @@
 use super::problem::{Constraints, DesignProblem, Objective};
 use crate::model::{Impedance, Scenario};
 use crate::restitution::matching_boundary;
-use crate::simulation::{simulate, Outcome};
+use crate::simulation::{Outcome, simulate};
 use crate::virtual_mass::{first_contact_virtual_mass, predict};
 use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 use serde::Serialize;
+
+/// Numerical tolerance of the margin test: a utilization up to `1 + 1e-9` passes, so a
+/// design exactly on the margin boundary passes whatever the last bits of its
+/// simulation.
+pub const UTILIZATION_TOLERANCE: f64 = 1e-9;
 
 /// The result of one scenario for one candidate.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -51,7 +56,11 @@ pub struct CaseResult {
 }
 
 /// Simulates one scenario with margin `γ`.
-pub fn evaluate_case(scenario: &Scenario, margin: f64, settings: &crate::SimulationSettings) -> crate::Result<CaseResult> {
+pub fn evaluate_case(
+    scenario: &Scenario,
+    margin: f64,
+    settings: &crate::SimulationSettings,
+) -> crate::Result<CaseResult> {
     let sim = simulate(scenario, settings)?;
     let b = matching_boundary(&scenario.contact, scenario.target.mass);
     let e = b.restitution;
@@ -73,7 +82,11 @@ pub fn evaluate_case(scenario: &Scenario, margin: f64, settings: &crate::Simulat
         predicted_energy: p.energy.ok(),
         utilization: simulated.map_or(f64::INFINITY, util),
         predicted_utilization: p.impulse.map_or(f64::INFINITY, util),
-        peak_force: sim.contacts.iter().map(|c| c.peak_force).fold(0.0, f64::max),
+        peak_force: sim
+            .contacts
+            .iter()
+            .map(|c| c.peak_force)
+            .fold(0.0, f64::max),
         stroke: sim.stroke.unwrap_or(f64::INFINITY),
         contacts: sim.contacts.len(),
         outcome: sim.outcome(),
@@ -133,19 +146,39 @@ impl Evaluation {
     }
 }
 
-/// Verifies a hand over `scenarios` (the first is the nominal one) with the full
-/// simulation of each, in order.
-pub fn evaluate(problem: &DesignProblem, hand: Impedance, scenarios: &[Scenario]) -> crate::Result<Evaluation> {
+/// The result of every scenario for a hand, in order, simulated in parallel.
+pub fn evaluate_cases(
+    problem: &DesignProblem,
+    hand: Impedance,
+    scenarios: &[Scenario],
+) -> crate::Result<Vec<CaseResult>> {
     let margin = problem.settings.margin;
-    let results = scenarios
+    scenarios
         .par_iter()
         .map(|s| evaluate_case(&s.with_hand(hand), margin, &problem.simulation))
-        .collect::<crate::Result<Vec<_>>>()?;
-    Ok(summarize(problem, hand, &results))
+        .collect()
+}
+
+/// Verifies a hand over `scenarios` (the first is the nominal one) with the full
+/// simulation of each.
+pub fn evaluate(
+    problem: &DesignProblem,
+    hand: Impedance,
+    scenarios: &[Scenario],
+) -> crate::Result<Evaluation> {
+    Ok(summarize(
+        problem,
+        hand,
+        &evaluate_cases(problem, hand, scenarios)?,
+    ))
 }
 
 /// Sequential [`evaluate`], for callers that are already parallel.
-pub fn evaluate_seq(problem: &DesignProblem, hand: Impedance, scenarios: &[Scenario]) -> crate::Result<Evaluation> {
+pub fn evaluate_seq(
+    problem: &DesignProblem,
+    hand: Impedance,
+    scenarios: &[Scenario],
+) -> crate::Result<Evaluation> {
     let margin = problem.settings.margin;
     let results = scenarios
         .iter()
@@ -154,7 +187,8 @@ pub fn evaluate_seq(problem: &DesignProblem, hand: Impedance, scenarios: &[Scena
     Ok(summarize(problem, hand, &results))
 }
 
-fn summarize(problem: &DesignProblem, hand: Impedance, results: &[CaseResult]) -> Evaluation {
+/// The evaluation of a hand from its per-scenario results (the first is the nominal one).
+pub fn summarize(problem: &DesignProblem, hand: Impedance, results: &[CaseResult]) -> Evaluation {
     let mut worst = 0;
     for (i, r) in results.iter().enumerate() {
         if r.utilization > results[worst].utilization {
@@ -168,7 +202,7 @@ fn summarize(problem: &DesignProblem, hand: Impedance, results: &[CaseResult]) -
     let max_stroke = max(|r| r.stroke);
     let c = &problem.constraints;
     let mut failures = Vec::new();
-    if worst_utilization > 1.0 {
+    if worst_utilization > 1.0 + UTILIZATION_TOLERANCE {
         let w = &results[worst];
         failures.push(match (w.e_r, w.simulated) {
             (Some(e_r), Some(_)) => format!(
@@ -178,10 +212,12 @@ fn summarize(problem: &DesignProblem, hand: Impedance, results: &[CaseResult]) -
                 w.e_r_limit
             ),
             (None, _) => "the first contact did not end, so e_R is undefined".into(),
-            (Some(e_r), None) => format!("e_R = {e_r:.5} ≥ e: no virtual mass explains the rebound"),
+            (Some(e_r), None) => {
+                format!("e_R = {e_r:.5} ≥ e: no virtual mass explains the rebound")
+            }
         });
     }
-    if worst_predicted_utilization > 1.0 {
+    if worst_predicted_utilization > 1.0 + UTILIZATION_TOLERANCE {
         failures.push(if worst_predicted_utilization.is_finite() {
             format!(
                 "predicted m_v exceeds the margin target by {:.2} %",
@@ -197,12 +233,16 @@ fn summarize(problem: &DesignProblem, hand: Impedance, results: &[CaseResult]) -
     if let Some(s) = c.max_stroke
         && max_stroke > s
     {
-        failures.push(format!("stroke {max_stroke:.6e} m exceeds max_stroke {s:e} m"));
+        failures.push(format!(
+            "stroke {max_stroke:.6e} m exceeds max_stroke {s:e} m"
+        ));
     }
     if let Some(f) = c.max_peak_force
         && max_peak_force > f
     {
-        failures.push(format!("peak force {max_peak_force:.6e} N exceeds max_peak_force {f:e} N"));
+        failures.push(format!(
+            "peak force {max_peak_force:.6e} N exceeds max_peak_force {f:e} N"
+        ));
     }
     Evaluation {
         hand,
@@ -221,11 +261,16 @@ fn summarize(problem: &DesignProblem, hand: Impedance, results: &[CaseResult]) -
 /// 0 `m_t`, 1 `v0`, 2 `k_c`, 3 `d_c`.
 fn uncertain(problem: &DesignProblem) -> Vec<(usize, crate::problem::Range)> {
     let u = &problem.uncertainty;
-    [u.target_mass, u.approach_speed, u.contact_stiffness, u.contact_damping]
-        .into_iter()
-        .enumerate()
-        .filter_map(|(i, r)| r.filter(|r| r.hi > r.lo).map(|r| (i, r)))
-        .collect()
+    [
+        u.target_mass,
+        u.approach_speed,
+        u.contact_stiffness,
+        u.contact_damping,
+    ]
+    .into_iter()
+    .enumerate()
+    .filter_map(|(i, r)| r.filter(|r| r.hi > r.lo).map(|r| (i, r)))
+    .collect()
 }
 
 fn set_param(s: &mut Scenario, i: usize, v: f64) {
@@ -250,6 +295,25 @@ pub fn corner_set(problem: &DesignProblem) -> Vec<Scenario> {
     }
     if params.is_empty() {
         out.truncate(1);
+    }
+    out
+}
+
+/// For each uncertain parameter, `points` evenly spaced values across its range with the
+/// others nominal (none when `points` is 0).
+pub fn sweep_set(problem: &DesignProblem, points: usize) -> Vec<Scenario> {
+    let mut out = Vec::new();
+    for (i, r) in uncertain(problem) {
+        for k in 0..points {
+            let t = if points == 1 {
+                0.5
+            } else {
+                k as f64 / (points - 1) as f64
+            };
+            let mut s = problem.nominal;
+            set_param(&mut s, i, r.lo + t * (r.hi - r.lo));
+            out.push(s);
+        }
     }
     out
 }

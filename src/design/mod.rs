@@ -19,6 +19,8 @@ pub mod linear;
 pub mod problem;
 pub mod report;
 pub mod search;
+pub mod validate;
 
 pub use problem::{DesignOverrides, DesignProblem, Objective};
 pub use report::RecommendReport;
+pub use validate::{ValidationReport, ValidationSettings, validate_design};

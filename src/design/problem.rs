@@ -1,8 +1,8 @@
 //! The design problem of `recommend`: the uncertain target and contact, the bounds on the
 //! hand, the constraints, the margin and the objective.
 
-use crate::error::{check_range, Error, Result};
-use crate::model::{Impedance, Scenario, MAX_COEFFICIENT, MAX_MASS};
+use crate::error::{Error, Result, check_range};
+use crate::model::{Impedance, MAX_COEFFICIENT, MAX_MASS, Scenario};
 use crate::problem::{ProblemFile, Range, ScenarioOverrides};
 use crate::simulation::SimulationSettings;
 use serde::Serialize;
@@ -34,6 +34,17 @@ pub enum Objective {
     MinStroke,
 }
 
+impl Objective {
+    /// The objective's name on the command line and in files.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Objective::Match => "match",
+            Objective::MinForce => "min-force",
+            Objective::MinStroke => "min-stroke",
+        }
+    }
+}
+
 impl std::str::FromStr for Objective {
     type Err = Error;
     fn from_str(s: &str) -> Result<Self> {
@@ -41,7 +52,11 @@ impl std::str::FromStr for Objective {
             "match" => Ok(Objective::Match),
             "min-force" => Ok(Objective::MinForce),
             "min-stroke" => Ok(Objective::MinStroke),
-            other => Err(Error::invalid("objective", other, "match, min-force or min-stroke")),
+            other => Err(Error::invalid(
+                "objective",
+                other,
+                "match, min-force or min-stroke",
+            )),
         }
     }
 }
@@ -88,8 +103,15 @@ impl HandBounds {
     /// 10 t: `m_i ∈ [m_t/100, 10·m_t]` kg, `d_i ∈ [m_t/100, 100·m_t]` N·s/m,
     /// `k_i ∈ [m_t/1000, 100·m_t]` N/m (natural frequencies from 0.01 to 100 rad/s).
     pub fn scaled_to(target_mass: f64) -> Self {
-        let r = |lo: f64, hi: f64| Range { lo: lo * target_mass, hi: hi * target_mass };
-        HandBounds { mass: r(0.01, 10.0), damping: r(0.01, 100.0), stiffness: r(0.001, 100.0) }
+        let r = |lo: f64, hi: f64| Range {
+            lo: lo * target_mass,
+            hi: hi * target_mass,
+        };
+        HandBounds {
+            mass: r(0.01, 10.0),
+            damping: r(0.01, 100.0),
+            stiffness: r(0.001, 100.0),
+        }
     }
 
     /// The box corner values in log space, `[(ln lo, ln hi); 3]`.
@@ -132,10 +154,18 @@ impl DesignSettings {
             return Err(Error::invalid("margin", self.margin, "a number in [0, 1)"));
         }
         if !(2..=MAX_GRID).contains(&self.grid) {
-            return Err(Error::invalid("grid", self.grid, format!("a whole number from 2 to {MAX_GRID}")));
+            return Err(Error::invalid(
+                "grid",
+                self.grid,
+                format!("a whole number from 2 to {MAX_GRID}"),
+            ));
         }
         if self.samples > MAX_SAMPLES {
-            return Err(Error::invalid("samples", self.samples, format!("a whole number from 0 to {MAX_SAMPLES}")));
+            return Err(Error::invalid(
+                "samples",
+                self.samples,
+                format!("a whole number from 0 to {MAX_SAMPLES}"),
+            ));
         }
         Ok(())
     }
@@ -217,7 +247,11 @@ fn positive_range(field: &str, r: Range, max: f64, unit: &str) -> Result<Range> 
 
 impl DesignProblem {
     /// The design problem of a problem file with command-line overrides applied.
-    pub fn from_file(file: &ProblemFile, so: &ScenarioOverrides, o: &DesignOverrides) -> Result<Self> {
+    pub fn from_file(
+        file: &ProblemFile,
+        so: &ScenarioOverrides,
+        o: &DesignOverrides,
+    ) -> Result<Self> {
         let t = &file.target;
         let c = &file.contact;
         let target_mass_range = o.target_mass_range.or(t.mass_range);
@@ -226,26 +260,54 @@ impl DesignProblem {
         let contact_damping_range = o.contact_damping_range.or(c.damping_range);
         let so = ScenarioOverrides {
             target_mass: nominal("target_mass", so.target_mass.or(t.mass), target_mass_range)?,
-            approach_speed: nominal("approach_speed", so.approach_speed.or(t.approach_speed), approach_speed_range)?,
+            approach_speed: nominal(
+                "approach_speed",
+                so.approach_speed.or(t.approach_speed),
+                approach_speed_range,
+            )?,
             contact_stiffness: nominal(
                 "contact_stiffness",
                 so.contact_stiffness.or(c.stiffness),
                 contact_stiffness_range,
             )?,
-            contact_damping: nominal("contact_damping", so.contact_damping.or(c.damping), contact_damping_range)?,
+            contact_damping: nominal(
+                "contact_damping",
+                so.contact_damping.or(c.damping),
+                contact_damping_range,
+            )?,
             ..so.clone()
         };
         // The hand is replaced by every candidate; a placeholder validates the rest.
         let nominal = file.scenario_with_hand(&so, Impedance::new(1.0, 0.0, 0.0))?;
-        let check_unc = |field: &str, r: Option<Range>, lo: f64, lo_open: bool, max: f64, unit: &str| -> Result<()> {
+        let check_unc = |field: &str,
+                         r: Option<Range>,
+                         lo: f64,
+                         lo_open: bool,
+                         max: f64,
+                         unit: &str|
+         -> Result<()> {
             if let Some(r) = r {
                 check_range(&format!("{field}.lo"), r.lo, lo, lo_open, max, unit)?;
                 check_range(&format!("{field}.hi"), r.hi, lo, lo_open, max, unit)?;
             }
             Ok(())
         };
-        check_unc("target_mass_range", target_mass_range, crate::model::MIN_MASS, false, MAX_MASS, "kg")?;
-        check_unc("approach_speed_range", approach_speed_range, crate::model::MIN_APPROACH_SPEED, false, crate::model::MAX_SPEED, "m/s")?;
+        check_unc(
+            "target_mass_range",
+            target_mass_range,
+            crate::model::MIN_MASS,
+            false,
+            MAX_MASS,
+            "kg",
+        )?;
+        check_unc(
+            "approach_speed_range",
+            approach_speed_range,
+            crate::model::MIN_APPROACH_SPEED,
+            false,
+            crate::model::MAX_SPEED,
+            "m/s",
+        )?;
         check_unc(
             "contact_stiffness_range",
             contact_stiffness_range,
@@ -254,20 +316,36 @@ impl DesignProblem {
             MAX_COEFFICIENT,
             "N/m",
         )?;
-        check_unc("contact_damping_range", contact_damping_range, 0.0, false, MAX_COEFFICIENT, "N·s/m")?;
+        check_unc(
+            "contact_damping_range",
+            contact_damping_range,
+            0.0,
+            false,
+            MAX_COEFFICIENT,
+            "N·s/m",
+        )?;
         let defaults = HandBounds::scaled_to(nominal.target.mass);
         let h = &file.hand;
         let bounds = HandBounds {
-            mass: positive_range("hand_mass_range", o.hand_mass_range.or(h.mass_range).unwrap_or(defaults.mass), MAX_MASS, "kg")?,
+            mass: positive_range(
+                "hand_mass_range",
+                o.hand_mass_range.or(h.mass_range).unwrap_or(defaults.mass),
+                MAX_MASS,
+                "kg",
+            )?,
             damping: positive_range(
                 "hand_damping_range",
-                o.hand_damping_range.or(h.damping_range).unwrap_or(defaults.damping),
+                o.hand_damping_range
+                    .or(h.damping_range)
+                    .unwrap_or(defaults.damping),
                 MAX_COEFFICIENT,
                 "N·s/m",
             )?,
             stiffness: positive_range(
                 "hand_stiffness_range",
-                o.hand_stiffness_range.or(h.stiffness_range).unwrap_or(defaults.stiffness),
+                o.hand_stiffness_range
+                    .or(h.stiffness_range)
+                    .unwrap_or(defaults.stiffness),
                 MAX_COEFFICIENT,
                 "N/m",
             )?,
@@ -321,6 +399,60 @@ impl DesignProblem {
             settings,
             simulation,
         })
+    }
+
+    /// The problem written back as a fully resolved problem file: reading it gives the
+    /// same problem (this is how `validate --report` reads a `recommend` report back).
+    pub fn to_problem_file(&self) -> ProblemFile {
+        use crate::problem::{
+            ConstraintsSection, ContactSection, DesignSection, HandSection, SimulationSection,
+            TargetSection,
+        };
+        let n = &self.nominal;
+        let u = &self.uncertainty;
+        let c = &self.constraints;
+        let s = &self.settings;
+        ProblemFile {
+            description: None,
+            hand: HandSection {
+                mass_range: Some(self.bounds.mass),
+                damping_range: Some(self.bounds.damping),
+                stiffness_range: Some(self.bounds.stiffness),
+                ..Default::default()
+            },
+            target: TargetSection {
+                mass: Some(n.target.mass),
+                mass_range: u.target_mass,
+                approach_speed: Some(n.target.approach_speed),
+                approach_speed_range: u.approach_speed,
+            },
+            contact: ContactSection {
+                stiffness: Some(n.contact.stiffness),
+                stiffness_range: u.contact_stiffness,
+                damping: Some(n.contact.damping),
+                damping_range: u.contact_damping,
+                separation: Some(n.contact.separation),
+                restitution: n.contact.restitution,
+            },
+            equilibrium_velocity: Some(n.equilibrium_velocity),
+            simulation: SimulationSection {
+                horizon: self.simulation.horizon,
+                max_contacts: Some(self.simulation.max_contacts),
+            },
+            constraints: ConstraintsSection {
+                max_stroke: c.max_stroke,
+                max_peak_force: c.max_peak_force,
+                max_natural_frequency: c.max_natural_frequency,
+                damping_ratio_range: c.damping_ratio_range,
+            },
+            design: DesignSection {
+                margin: Some(s.margin),
+                objective: Some(s.objective.as_str().into()),
+                grid: Some(s.grid),
+                samples: Some(s.samples),
+                seed: Some(s.seed),
+            },
+        }
     }
 
     /// The nominal scenario with a candidate hand.

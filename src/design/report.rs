@@ -1,44 +1,15 @@
 //! The `recommend` report (schema `vmitune.recommend/1`).
 
 use super::evaluate::{CaseResult, Evaluation};
-use super::problem::{Constraints, DesignProblem, DesignSettings, HandBounds, Uncertainty};
-use super::search::{search, SearchOutcome, SearchStats};
+use super::problem::DesignProblem;
+use super::search::{SearchOutcome, SearchStats, search};
 use crate::error::Result;
 use crate::restitution::matching_boundary;
-use crate::simulation::{Outcome, SimulationSettings};
+use crate::simulation::Outcome;
 use serde::Serialize;
 
 /// Schema name of the `recommend` report.
 pub const RECOMMEND_SCHEMA: &str = "vmitune.recommend/1";
-
-/// The echoed inputs.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct InputsJson {
-    /// Nominal target mass `m_t`, kg.
-    pub target_mass: f64,
-    /// Nominal approach speed `v0`, m/s.
-    pub approach_speed: f64,
-    /// Nominal contact stiffness `k_c`, N/m.
-    pub contact_stiffness: f64,
-    /// Nominal contact damping `d_c`, N·s/m.
-    pub contact_damping: f64,
-    /// End-of-contact rule.
-    pub separation: &'static str,
-    /// Measured restitution, if given.
-    pub restitution: Option<f64>,
-    /// Equilibrium point velocity `u`, m/s.
-    pub equilibrium_velocity: f64,
-    /// Uncertainty ranges (`[lo, hi]`, `null`: known exactly).
-    pub uncertainty: Uncertainty,
-    /// Design box.
-    pub bounds: HandBounds,
-    /// Constraints.
-    pub constraints: Constraints,
-    /// Margin, objective, grid, samples, seed.
-    pub settings: DesignSettings,
-    /// Simulation settings.
-    pub simulation: SimulationSettings,
-}
 
 /// The nominal boundary and the margin.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -154,7 +125,10 @@ impl RobustJson {
             worst_e_r: e.worst.e_r,
             worst_case: e.worst,
             worst_utilization: e.worst_utilization,
-            margin_held: e.worst_utilization.is_finite().then(|| 1.0 - e.worst_utilization * (1.0 - margin)),
+            margin_held: e
+                .worst_utilization
+                .is_finite()
+                .then(|| 1.0 - e.worst_utilization * (1.0 - margin)),
             pass: e.pass(),
         }
     }
@@ -167,8 +141,8 @@ pub struct RecommendReport {
     pub schema: &'static str,
     /// `recommended`, `no_design` or `infeasible`.
     pub status: &'static str,
-    /// The inputs.
-    pub inputs: InputsJson,
+    /// The inputs, as a fully resolved problem file (`validate --report` reads it back).
+    pub inputs: crate::problem::ProblemFile,
     /// The nominal boundary.
     pub boundary: RecommendBoundary,
     /// The recommended design (`null` unless `status` is `recommended`).
@@ -205,14 +179,19 @@ fn design_warnings(problem: &DesignProblem, e: &Evaluation) -> Vec<String> {
         w.push("sticky regime: the hand reverses while still in the first contact".into());
     }
     let b = problem.bounds;
-    let at = |v: f64, r: crate::problem::Range| (v / r.lo).ln().abs() < 1e-6 || (v / r.hi).ln().abs() < 1e-6;
+    let at = |v: f64, r: crate::problem::Range| {
+        (v / r.lo).ln().abs() < 1e-6 || (v / r.hi).ln().abs() < 1e-6
+    };
     for (name, v, r) in [
         ("hand_mass_range", e.hand.mass, b.mass),
         ("hand_damping_range", e.hand.damping, b.damping),
         ("hand_stiffness_range", e.hand.stiffness, b.stiffness),
     ] {
         if at(v, r) {
-            w.push(format!("bound active: {name} [{}, {}] holds the design at {v}", r.lo, r.hi));
+            w.push(format!(
+                "bound active: {name} [{}, {}] holds the design at {v}",
+                r.lo, r.hi
+            ));
         }
     }
     if e.nominal.outcome == Outcome::Horizon {
@@ -231,20 +210,7 @@ impl RecommendReport {
         let mut report = RecommendReport {
             schema: RECOMMEND_SCHEMA,
             status: "recommended",
-            inputs: InputsJson {
-                target_mass: nominal.target.mass,
-                approach_speed: nominal.target.approach_speed,
-                contact_stiffness: nominal.contact.stiffness,
-                contact_damping: nominal.contact.damping,
-                separation: nominal.contact.separation.as_str(),
-                restitution: nominal.contact.restitution,
-                equilibrium_velocity: nominal.equilibrium_velocity,
-                uncertainty: problem.uncertainty,
-                bounds: problem.bounds,
-                constraints: problem.constraints,
-                settings: problem.settings,
-                simulation: problem.simulation,
-            },
+            inputs: problem.to_problem_file(),
             boundary: RecommendBoundary {
                 restitution: b.restitution,
                 virtual_mass_limit: b.virtual_mass_limit,
@@ -261,7 +227,9 @@ impl RecommendReport {
             search: result.stats,
             warnings: Vec::new(),
         };
-        let samples = result.validation_cases.saturating_sub(super::evaluate::corner_set(problem).len());
+        let samples = result
+            .validation_cases
+            .saturating_sub(super::evaluate::corner_set(problem).len());
         match result.outcome {
             SearchOutcome::Recommended { best, alternatives } => {
                 report.warnings = design_warnings(problem, &best);
@@ -274,14 +242,24 @@ impl RecommendReport {
                 if let Some(c) = closest {
                     report.warnings = design_warnings(problem, &c);
                     report.miss = Some(c.excess(&problem.constraints));
-                    report.robust = Some(RobustJson::new(&c, if c.cases > samples { samples } else { 0 }, margin));
+                    report.robust = Some(RobustJson::new(
+                        &c,
+                        if c.cases > samples { samples } else { 0 },
+                        margin,
+                    ));
                     report.closest = Some(DesignJson::new(&c));
                 }
-                report.warnings.push("no design meets the margin and every constraint over the uncertainty set".into());
+                report.warnings.push(
+                    "no design meets the margin and every constraint over the uncertainty set"
+                        .into(),
+                );
             }
             SearchOutcome::Infeasible { conflicting } => {
                 report.status = "infeasible";
-                report.warnings.push(format!("the constraints conflict: {}", conflicting.join(", ")));
+                report.warnings.push(format!(
+                    "the constraints conflict: {}",
+                    conflicting.join(", ")
+                ));
                 report.conflicting = conflicting;
             }
         }
@@ -323,7 +301,15 @@ impl RecommendReport {
         };
         let header = format!(
             "{:<12} {:>11} {:>11} {:>11} {:>9} {:>10} {:>11} {:>11} {:>7}\n",
-            "", "m_i [kg]", "d_i [Ns/m]", "k_i [N/m]", "e_R", "m_v [kg]", "F_max [N]", "stroke [m]", "util"
+            "",
+            "m_i [kg]",
+            "d_i [Ns/m]",
+            "k_i [N/m]",
+            "e_R",
+            "m_v [kg]",
+            "F_max [N]",
+            "stroke [m]",
+            "util"
         );
         match self.status {
             "recommended" => {
@@ -336,7 +322,9 @@ impl RecommendReport {
                 }
             }
             "no_design" => {
-                out.push_str("NO DESIGN meets the margin and constraints over the uncertainty set\n");
+                out.push_str(
+                    "NO DESIGN meets the margin and constraints over the uncertainty set\n",
+                );
                 if let Some(d) = &self.closest {
                     out.push_str(&header);
                     out.push_str(&row("closest", d));
@@ -349,7 +337,11 @@ impl RecommendReport {
                 }
             }
             _ => {
-                let _ = writeln!(out, "INFEASIBLE: the constraints conflict: {}", self.conflicting.join(", "));
+                let _ = writeln!(
+                    out,
+                    "INFEASIBLE: the constraints conflict: {}",
+                    self.conflicting.join(", ")
+                );
             }
         }
         if let Some(r) = &self.robust {

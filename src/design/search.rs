@@ -1,8 +1,8 @@
 //! The search of `recommend`: Clarabel feasibility, log-grid with VMI screening, full
 //! verification, trust-region refinement and robust validation.
 
-use super::evaluate::{corner_set, evaluate, evaluate_seq, monte_carlo_set, Evaluation};
-use super::linear::{check_feasibility, trust_region_step, Feasibility, LinearConstraint};
+use super::evaluate::{Evaluation, corner_set, evaluate, evaluate_seq, monte_carlo_set};
+use super::linear::{Feasibility, LinearConstraint, check_feasibility, trust_region_step};
 use super::problem::{DesignProblem, Objective};
 use crate::error::{Error, Result};
 use crate::model::Impedance;
@@ -31,23 +31,43 @@ const MATCH_TIE: f64 = 0.005;
 /// bandwidth (`½(ln k − ln m) ≤ ln ω_max`).
 pub fn linear_constraints(problem: &DesignProblem) -> Vec<LinearConstraint> {
     let b = problem.bounds.log_box();
-    let names = ["hand_mass_range", "hand_damping_range", "hand_stiffness_range"];
+    let names = [
+        "hand_mass_range",
+        "hand_damping_range",
+        "hand_stiffness_range",
+    ];
     let mut out = Vec::new();
     for j in 0..3 {
         let mut e = [0.0; 3];
         e[j] = -1.0;
-        out.push(LinearConstraint::new(format!("{}.lo", names[j]), e, -b[j].0));
+        out.push(LinearConstraint::new(
+            format!("{}.lo", names[j]),
+            e,
+            -b[j].0,
+        ));
         e[j] = 1.0;
         out.push(LinearConstraint::new(format!("{}.hi", names[j]), e, b[j].1));
     }
     let c = &problem.constraints;
     if let Some(r) = c.damping_ratio_range {
         let ln2 = std::f64::consts::LN_2;
-        out.push(LinearConstraint::new("damping_ratio_range.lo", [0.5, -1.0, 0.5], -ln2 - r.lo.ln()));
-        out.push(LinearConstraint::new("damping_ratio_range.hi", [-0.5, 1.0, -0.5], ln2 + r.hi.ln()));
+        out.push(LinearConstraint::new(
+            "damping_ratio_range.lo",
+            [0.5, -1.0, 0.5],
+            -ln2 - r.lo.ln(),
+        ));
+        out.push(LinearConstraint::new(
+            "damping_ratio_range.hi",
+            [-0.5, 1.0, -0.5],
+            ln2 + r.hi.ln(),
+        ));
     }
     if let Some(w) = c.max_natural_frequency {
-        out.push(LinearConstraint::new("max_natural_frequency", [-0.5, 0.0, 0.5], w.ln()));
+        out.push(LinearConstraint::new(
+            "max_natural_frequency",
+            [-0.5, 0.0, 0.5],
+            w.ln(),
+        ));
     }
     out
 }
@@ -142,7 +162,10 @@ fn best_index(evals: &[Evaluation], objective: Objective) -> Option<usize> {
         return None;
     }
     let by_cost = |a: &usize, b: &usize| {
-        evals[*a].cost(objective).total_cmp(&evals[*b].cost(objective)).then(a.cmp(b))
+        evals[*a]
+            .cost(objective)
+            .total_cmp(&evals[*b].cost(objective))
+            .then(a.cmp(b))
     };
     let first = (0..evals.len()).min_by(by_cost)?;
     if objective != Objective::Match {
@@ -151,7 +174,12 @@ fn best_index(evals: &[Evaluation], objective: Objective) -> Option<usize> {
     let top = evals[first].worst_utilization;
     (0..evals.len())
         .filter(|&i| evals[i].worst_utilization >= top - MATCH_TIE)
-        .min_by(|a, b| evals[*a].max_peak_force.total_cmp(&evals[*b].max_peak_force).then(a.cmp(b)))
+        .min_by(|a, b| {
+            evals[*a]
+                .max_peak_force
+                .total_cmp(&evals[*b].max_peak_force)
+                .then(a.cmp(b))
+        })
 }
 
 /// Orders evaluations best first by repeated [`best_index`].
@@ -213,7 +241,9 @@ fn refine(
         if grads.iter().flatten().any(|g| !g.is_finite()) {
             break;
         }
-        let aim = |k: usize, limit: f64| LinearConstraint::new(format!("linearised_{k}"), grads[k], ln(limit) - base[k]);
+        let aim = |k: usize, limit: f64| {
+            LinearConstraint::new(format!("linearised_{k}"), grads[k], ln(limit) - base[k])
+        };
         let mut linearised = vec![aim(1, 1.0)];
         let (cost, util_limit) = match objective {
             Objective::Match => (grads[0].map(|g| -g), MATCH_AIM),
@@ -252,7 +282,11 @@ fn refine(
             radius *= 0.25;
             continue;
         }
-        let z1 = [z0[0] + step.step[0], z0[1] + step.step[1], z0[2] + step.step[2]];
+        let z1 = [
+            z0[0] + step.step[0],
+            z0[1] + step.step[1],
+            z0[2] + step.step[2],
+        ];
         if !satisfies(lin, &z1) {
             log.push(record);
             radius *= 0.25;
@@ -288,9 +322,15 @@ pub fn search(problem: &DesignProblem) -> Result<SearchResult> {
         validated: 0,
         clarabel: Vec::new(),
     };
-    let feas = check_feasibility(&lin).map_err(|e| Error::Numerical { what: "feasibility check", message: e.to_string() })?;
+    let feas = check_feasibility(&lin).map_err(|e| Error::Numerical {
+        what: "feasibility check",
+        message: e.to_string(),
+    })?;
     match feas {
-        Feasibility::Infeasible { conflicting, status } => {
+        Feasibility::Infeasible {
+            conflicting,
+            status,
+        } => {
             stats.clarabel.push(SolveRecord {
                 stage: "feasibility",
                 finalist: None,
@@ -298,7 +338,11 @@ pub fn search(problem: &DesignProblem) -> Result<SearchResult> {
                 iterations: None,
                 accepted: None,
             });
-            return Ok(SearchResult { outcome: SearchOutcome::Infeasible { conflicting }, stats, validation_cases: 0 });
+            return Ok(SearchResult {
+                outcome: SearchOutcome::Infeasible { conflicting },
+                stats,
+                validation_cases: 0,
+            });
         }
         Feasibility::Feasible { status, .. } => stats.clarabel.push(SolveRecord {
             stage: "feasibility",
@@ -315,18 +359,33 @@ pub fn search(problem: &DesignProblem) -> Result<SearchResult> {
     let axis = |j: usize, i: usize| bx[j].0 + (bx[j].1 - bx[j].0) * i as f64 / (n - 1) as f64;
     stats.grid_points = n * n * n;
     let feasible: Vec<[f64; 3]> = (0..n * n * n)
-        .map(|idx| [axis(0, idx / (n * n)), axis(1, (idx / n) % n), axis(2, idx % n)])
+        .map(|idx| {
+            [
+                axis(0, idx / (n * n)),
+                axis(1, (idx / n) % n),
+                axis(2, idx % n),
+            ]
+        })
         .filter(|z| satisfies(&lin, z))
         .collect();
     stats.feasible = feasible.len();
 
     // Screen by the nominal VMI prediction with the margin.
     let margin = problem.settings.margin;
-    let boundary = crate::restitution::matching_boundary(&problem.nominal.contact, problem.nominal.target.mass);
-    let target = boundary.virtual_mass_target(margin).unwrap_or(f64::INFINITY);
+    let boundary = crate::restitution::matching_boundary(
+        &problem.nominal.contact,
+        problem.nominal.target.mass,
+    );
+    let target = boundary
+        .virtual_mass_target(margin)
+        .unwrap_or(f64::INFINITY);
     let screened: Vec<[f64; 3]> = feasible
         .par_iter()
-        .filter(|z| predict(&problem.with_hand(hand_of(**z))).impulse.is_ok_and(|m| m <= target))
+        .filter(|z| {
+            predict(&problem.with_hand(hand_of(**z)))
+                .impulse
+                .is_ok_and(|m| m <= target)
+        })
         .copied()
         .collect();
     stats.screened = screened.len();
@@ -342,15 +401,18 @@ pub fn search(problem: &DesignProblem) -> Result<SearchResult> {
     let objective = problem.settings.objective;
     let (passing, failing): (Vec<_>, Vec<_>) = verified.into_iter().partition(|e| e.pass());
     stats.passing = passing.len();
-    let closest_nominal = failing
-        .into_iter()
-        .min_by(|a, b| a.excess(&problem.constraints).total_cmp(&b.excess(&problem.constraints)));
+    let closest_nominal = failing.into_iter().min_by(|a, b| {
+        a.excess(&problem.constraints)
+            .total_cmp(&b.excess(&problem.constraints))
+    });
 
     let mut finalists = ranked(passing, objective);
     finalists.truncate(VALIDATED);
     if finalists.is_empty() {
         return Ok(SearchResult {
-            outcome: SearchOutcome::NoDesign { closest: closest_nominal },
+            outcome: SearchOutcome::NoDesign {
+                closest: closest_nominal,
+            },
             stats,
             validation_cases: corners.len(),
         });
@@ -369,7 +431,11 @@ pub fn search(problem: &DesignProblem) -> Result<SearchResult> {
 
     // Validate over the whole uncertainty set: corners plus seeded Monte Carlo draws.
     let mut set = corners.clone();
-    set.extend(monte_carlo_set(problem, problem.settings.samples, problem.settings.seed));
+    set.extend(monte_carlo_set(
+        problem,
+        problem.settings.samples,
+        problem.settings.seed,
+    ));
     let validated = candidates
         .iter()
         .map(|c| evaluate(problem, c.hand, &set))
@@ -378,14 +444,24 @@ pub fn search(problem: &DesignProblem) -> Result<SearchResult> {
     let (good, bad): (Vec<_>, Vec<_>) = validated.into_iter().partition(|e| e.pass());
     let mut good = ranked(good, objective);
     let outcome = if good.is_empty() {
-        let closest = bad.into_iter().min_by(|a, b| a.excess(&problem.constraints).total_cmp(&b.excess(&problem.constraints)));
+        let closest = bad.into_iter().min_by(|a, b| {
+            a.excess(&problem.constraints)
+                .total_cmp(&b.excess(&problem.constraints))
+        });
         SearchOutcome::NoDesign { closest }
     } else {
         let best = good.remove(0);
         good.retain(|e| e.hand != best.hand);
         good.dedup_by(|a, b| a.hand == b.hand);
         good.truncate(ALTERNATIVES);
-        SearchOutcome::Recommended { best, alternatives: good }
+        SearchOutcome::Recommended {
+            best,
+            alternatives: good,
+        }
     };
-    Ok(SearchResult { outcome, stats, validation_cases: set.len() })
+    Ok(SearchResult {
+        outcome,
+        stats,
+        validation_cases: set.len(),
+    })
 }

@@ -1,0 +1,302 @@
+//! `validate`: re-verifies one design over a problem's uncertainty set — every corner,
+//! seeded Monte Carlo draws and a one-parameter sweep across each uncertain range — with
+//! the full simulation, for planners' sign-off and CI.
+
+use super::evaluate::{
+    CaseResult, Evaluation, UTILIZATION_TOLERANCE, corner_set, evaluate_cases, monte_carlo_set,
+    summarize, sweep_set,
+};
+use super::problem::DesignProblem;
+use crate::error::{Error, Result};
+use crate::model::Impedance;
+use crate::restitution::matching_boundary;
+use serde::Serialize;
+use std::path::Path;
+
+/// Schema name of the `validate` report.
+pub const VALIDATE_SCHEMA: &str = "vmitune.validate/1";
+/// Default points of the one-parameter sweep across each uncertain range.
+pub const DEFAULT_SWEEP_POINTS: usize = 11;
+/// Largest number of sweep points accepted.
+pub const MAX_SWEEP_POINTS: usize = 10_000;
+/// Failing cases listed in full (the count of all is always given).
+pub const LISTED_FAILURES: usize = 20;
+
+/// What to validate against besides the corners.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct ValidationSettings {
+    /// Monte Carlo samples.
+    pub samples: usize,
+    /// Seed of the draws.
+    pub seed: u64,
+    /// Points of the sweep across each uncertain range.
+    pub sweep_points: usize,
+}
+
+impl ValidationSettings {
+    /// Checks the numbers of samples and sweep points.
+    pub fn validate(&self) -> Result<()> {
+        if self.samples > super::problem::MAX_SAMPLES {
+            return Err(Error::invalid(
+                "samples",
+                self.samples,
+                format!("a whole number from 0 to {}", super::problem::MAX_SAMPLES),
+            ));
+        }
+        if self.sweep_points > MAX_SWEEP_POINTS {
+            return Err(Error::invalid(
+                "sweep_points",
+                self.sweep_points,
+                format!("a whole number from 0 to {MAX_SWEEP_POINTS}"),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// One failing scenario.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Failure {
+    /// `corner`, `nominal`, `sample` or `sweep`.
+    pub kind: &'static str,
+    /// Its inputs and results.
+    pub case: CaseResult,
+    /// What fails.
+    pub reasons: Vec<String>,
+}
+
+/// The `validate` report.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ValidationReport {
+    /// [`VALIDATE_SCHEMA`].
+    pub schema: &'static str,
+    /// Whether every scenario meets the margin and every constraint.
+    pub pass: bool,
+    /// The design, kg, N·s/m, N/m.
+    pub design: Impedance,
+    /// Margin `γ` required.
+    pub margin: f64,
+    /// First-contact `e_R` at the worst case.
+    pub worst_e_r: Option<f64>,
+    /// The inputs and results of the worst case (largest utilization).
+    pub worst_case: CaseResult,
+    /// Its utilization `m_v·e/((1−γ)·m_t)`.
+    pub worst_utilization: f64,
+    /// The margin the design actually keeps at its worst case, `1 − m_v·e/m_t`
+    /// (`null` when its `m_v` is undefined).
+    pub margin_held: Option<f64>,
+    /// Largest peak force over the set, N.
+    pub max_peak_force: f64,
+    /// Largest stroke over the set, m (`null`: unbounded).
+    pub max_stroke: Option<f64>,
+    /// Monte Carlo samples drawn.
+    pub samples: usize,
+    /// Corners (with the nominal scenario).
+    pub corners: usize,
+    /// Sweep points across all uncertain ranges.
+    pub sweep_points: usize,
+    /// Scenarios evaluated in all.
+    pub cases: usize,
+    /// Number of failing scenarios.
+    pub failure_count: usize,
+    /// The first [`LISTED_FAILURES`] failing scenarios, in evaluation order.
+    pub failures: Vec<Failure>,
+    /// The summary of what fails at the worst case (empty when it passes).
+    pub summary: Vec<String>,
+}
+
+/// What one case fails, against the problem's margin and constraints.
+fn case_failures(problem: &DesignProblem, c: &CaseResult) -> Vec<String> {
+    let mut out = Vec::new();
+    let tol = 1.0 + UTILIZATION_TOLERANCE;
+    if c.utilization > tol {
+        out.push(match c.e_r {
+            Some(e_r) if c.simulated.is_some() => format!(
+                "simulated m_v exceeds the margin target by {:.3} % (e_R = {e_r:.6} > {:.6})",
+                100.0 * (c.utilization - 1.0),
+                c.e_r_limit
+            ),
+            Some(_) => "e_R ≥ e: no virtual mass explains the rebound".into(),
+            None => "the first contact did not end".into(),
+        });
+    }
+    if c.predicted_utilization > tol {
+        out.push(format!(
+            "predicted m_v exceeds the margin target (utilization {:.4})",
+            c.predicted_utilization
+        ));
+    }
+    if let Some(s) = problem.constraints.max_stroke
+        && c.stroke > s
+    {
+        out.push(format!("stroke {:.6e} m > max_stroke {s:e} m", c.stroke));
+    }
+    if let Some(f) = problem.constraints.max_peak_force
+        && c.peak_force > f
+    {
+        out.push(format!(
+            "peak force {:.6e} N > max_peak_force {f:e} N",
+            c.peak_force
+        ));
+    }
+    out
+}
+
+/// Validates `hand` over the problem's corners, `settings.samples` draws and the sweeps.
+pub fn validate_design(
+    problem: &DesignProblem,
+    hand: Impedance,
+    settings: &ValidationSettings,
+) -> Result<ValidationReport> {
+    settings.validate()?;
+    hand.validate()?;
+    let corners = corner_set(problem);
+    let samples = monte_carlo_set(problem, settings.samples, settings.seed);
+    let sweeps = sweep_set(problem, settings.sweep_points);
+    let kinds: Vec<&'static str> = std::iter::once("nominal")
+        .chain(std::iter::repeat_n("corner", corners.len() - 1))
+        .chain(std::iter::repeat_n("sample", samples.len()))
+        .chain(std::iter::repeat_n("sweep", sweeps.len()))
+        .collect();
+    let mut set = corners.clone();
+    set.extend(samples.iter().copied());
+    set.extend(sweeps.iter().copied());
+    let cases = evaluate_cases(problem, hand, &set)?;
+    let ev: Evaluation = summarize(problem, hand, &cases);
+    let margin = problem.settings.margin;
+    let mut failures = Vec::new();
+    let mut failure_count = 0;
+    for (c, kind) in cases.iter().zip(&kinds) {
+        let reasons = case_failures(problem, c);
+        if !reasons.is_empty() {
+            failure_count += 1;
+            if failures.len() < LISTED_FAILURES {
+                failures.push(Failure {
+                    kind,
+                    case: *c,
+                    reasons,
+                });
+            }
+        }
+    }
+    let w = &ev.worst;
+    let e = matching_boundary(
+        &crate::model::Contact {
+            stiffness: w.contact_stiffness,
+            damping: w.contact_damping,
+            ..problem.nominal.contact
+        },
+        w.target_mass,
+    )
+    .restitution;
+    let margin_held = w.simulated.map(|m| 1.0 - m * e / w.target_mass);
+    Ok(ValidationReport {
+        schema: VALIDATE_SCHEMA,
+        pass: ev.pass() && failure_count == 0,
+        design: hand,
+        margin,
+        worst_e_r: w.e_r,
+        worst_case: *w,
+        worst_utilization: ev.worst_utilization,
+        margin_held,
+        max_peak_force: ev.max_peak_force,
+        max_stroke: ev.max_stroke.is_finite().then_some(ev.max_stroke),
+        samples: samples.len(),
+        corners: corners.len(),
+        sweep_points: sweeps.len(),
+        cases: set.len(),
+        failure_count,
+        failures,
+        summary: ev.failures,
+    })
+}
+
+/// Parses `MI,DI,KI` (kg, N·s/m, N/m).
+pub fn parse_design(s: &str) -> Result<Impedance> {
+    let expected = "MI,DI,KI: three finite numbers (kg, N·s/m, N/m), e.g. 40,40,1000";
+    let parts: Vec<&str> = s.split(',').collect();
+    if parts.len() != 3 {
+        return Err(Error::invalid("design", s, expected));
+    }
+    let v: Vec<f64> = parts
+        .iter()
+        .map(|p| {
+            p.trim()
+                .parse::<f64>()
+                .map_err(|_| Error::invalid("design", s, expected))
+        })
+        .collect::<Result<_>>()?;
+    let h = Impedance::new(v[0], v[1], v[2]);
+    h.validate()?;
+    Ok(h)
+}
+
+/// Reads a `recommend` report back: its problem (the `inputs` key) and its recommended
+/// design.
+pub fn read_report(path: &Path) -> Result<(crate::problem::ProblemFile, Impedance)> {
+    let text = crate::problem::read_bounded(path)?;
+    let parse = |message: String| Error::Parse {
+        path: path.to_path_buf(),
+        message,
+    };
+    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| parse(e.to_string()))?;
+    if v.get("schema").and_then(|s| s.as_str()) != Some(super::report::RECOMMEND_SCHEMA) {
+        return Err(parse(format!(
+            "not a recommend report: expected \"schema\": \"{}\"",
+            super::report::RECOMMEND_SCHEMA
+        )));
+    }
+    let inputs = v
+        .get("inputs")
+        .ok_or_else(|| parse("missing \"inputs\"".into()))?;
+    let problem: crate::problem::ProblemFile =
+        serde_json::from_value(inputs.clone()).map_err(|e| parse(format!("inputs: {e}")))?;
+    let rec = v.get("recommended").filter(|r| !r.is_null()).ok_or_else(|| {
+        parse("\"recommended\" is null: the report has no design (status no_design or infeasible)".into())
+    })?;
+    let get = |k: &str| {
+        rec.get(k)
+            .and_then(|x| x.as_f64())
+            .ok_or_else(|| parse(format!("recommended.{k}: expected a number")))
+    };
+    let hand = Impedance::new(
+        get("hand_mass")?,
+        get("hand_damping")?,
+        get("hand_stiffness")?,
+    );
+    hand.validate()?;
+    Ok((problem, hand))
+}
+
+impl ValidationReport {
+    /// A short summary for people.
+    pub fn to_text(&self) -> String {
+        let opt = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.6}"));
+        let mut out = format!(
+            "{}  design m_i = {} kg, d_i = {} N·s/m, k_i = {} N/m, margin γ = {}\n",
+            if self.pass { "PASS" } else { "FAIL" },
+            self.design.mass,
+            self.design.damping,
+            self.design.stiffness,
+            self.margin
+        );
+        out.push_str(&format!(
+            "cases {} ({} corners with nominal, {} samples, {} sweep points); {} fail\n",
+            self.cases, self.corners, self.samples, self.sweep_points, self.failure_count
+        ));
+        out.push_str(&format!(
+            "worst e_R = {}, utilization = {:.6}, margin held = {}, at m_t = {} kg, v0 = {} m/s, k_c = {} N/m, d_c = {} N·s/m\n",
+            opt(self.worst_e_r),
+            self.worst_utilization,
+            opt(self.margin_held),
+            self.worst_case.target_mass,
+            self.worst_case.approach_speed,
+            self.worst_case.contact_stiffness,
+            self.worst_case.contact_damping
+        ));
+        for s in &self.summary {
+            out.push_str(&format!("fails: {s}\n"));
+        }
+        out
+    }
+}

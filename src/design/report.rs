@@ -128,7 +128,7 @@ impl RobustJson {
             margin_held: e
                 .worst_utilization
                 .is_finite()
-                .then(|| 1.0 - e.worst_utilization * (1.0 - margin)),
+                .then_some(1.0 - e.worst_utilization * (1.0 - margin)),
             pass: e.pass(),
         }
     }

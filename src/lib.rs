@@ -37,6 +37,7 @@ pub mod design;
 pub mod error;
 pub mod model;
 pub mod numerics;
+pub mod phase;
 pub mod problem;
 pub mod report;
 pub mod restitution;

@@ -14,6 +14,7 @@
 use crate::error::{Result, check_range};
 use crate::model::{Scenario, SeparationRule};
 use crate::numerics::brent_root;
+use crate::phase::PhaseSolution;
 use nalgebra::{Matrix4, Vector4};
 use serde::Serialize;
 
@@ -301,22 +302,21 @@ impl Dynamics {
         }
         (AUTO_HORIZON_FACTOR * scale).min(MAX_HORIZON)
     }
+}
 
-    /// Sampling step scales of a phase: `(h0, h_max)`, the first step and the cap, from
-    /// the eigenvalues of its matrix: `h0 = 0.02/ρ` (ρ the spectral radius) and
-    /// `h_max = π/(8·ω)` for its fastest oscillation `ω` (unbounded without one).
-    fn step_scales(&self, in_contact: bool) -> (f64, f64) {
-        let eig = self.matrix(in_contact).complex_eigenvalues();
-        let rho = eig.iter().map(|l| l.norm()).fold(0.0, f64::max);
-        let omega = eig.iter().map(|l| l.im.abs()).fold(0.0, f64::max);
-        let h0 = if rho > 0.0 { 0.02 / rho } else { f64::INFINITY };
-        let hmax = if omega > 0.0 {
-            std::f64::consts::PI / (8.0 * omega)
-        } else {
-            f64::INFINITY
-        };
-        (h0.min(hmax), hmax)
-    }
+/// Sampling step scales of a phase: `(h0, h_max)`, the first step and the cap, from its
+/// eigenvalues: `h0 = 0.02/ρ` (ρ the spectral radius) and `h_max = π/(8·ω)` for its
+/// fastest oscillation `ω` (unbounded without one).
+fn step_scales(eig: &[nalgebra::Complex<f64>; 4]) -> (f64, f64) {
+    let rho = eig.iter().map(|l| l.norm()).fold(0.0, f64::max);
+    let omega = eig.iter().map(|l| l.im.abs()).fold(0.0, f64::max);
+    let h0 = if rho > 0.0 { 0.02 / rho } else { f64::INFINITY };
+    let hmax = if omega > 0.0 {
+        std::f64::consts::PI / (8.0 * omega)
+    } else {
+        f64::INFINITY
+    };
+    (h0.min(hmax), hmax)
 }
 
 /// Penetration `δ = x_t − x_h`, m.
@@ -389,6 +389,7 @@ impl Dynamics {
     #[allow(clippy::too_many_arguments)]
     fn crossing_in_step(
         &self,
+        sol: &PhaseSolution,
         sig: Signal,
         in_contact: bool,
         rising: bool,
@@ -400,10 +401,7 @@ impl Dynamics {
         let side = |v: f64| if rising { v > 0.0 } else { v <= 0.0 };
         let (ga, da) = self.signal(sig, in_contact, xa);
         let (gb, db) = self.signal(sig, in_contact, xb);
-        let value = |t: f64| {
-            self.signal(sig, in_contact, &self.propagate(in_contact, xa, t - a))
-                .0
-        };
+        let value = |t: f64| self.signal(sig, in_contact, &sol.state(t)).0;
         let mut hi = b;
         let mut fhi = gb;
         if !side(gb) {
@@ -447,7 +445,17 @@ struct Watch {
 
 impl Dynamics {
     /// Updates the watched extremes over one sampled step `[a, b]` of a phase.
-    fn watch_step(&self, in_contact: bool, a: f64, xa: &State, b: f64, xb: &State, w: &mut Watch) {
+    #[allow(clippy::too_many_arguments)]
+    fn watch_step(
+        &self,
+        sol: &PhaseSolution,
+        in_contact: bool,
+        a: f64,
+        xa: &State,
+        b: f64,
+        xb: &State,
+        w: &mut Watch,
+    ) {
         let see = |x: &State, w: &mut Watch| {
             w.stroke = w.stroke.max(x[0].abs());
             if in_contact {
@@ -465,13 +473,9 @@ impl Dynamics {
             let (ga, _) = self.signal(sig, in_contact, xa);
             let (gb, _) = self.signal(sig, in_contact, xb);
             if ga.signum() != gb.signum() && ga != 0.0 && gb != 0.0 {
-                let f = |t: f64| {
-                    self.signal(sig, in_contact, &self.propagate(in_contact, xa, t - a))
-                        .0
-                };
+                let f = |t: f64| self.signal(sig, in_contact, &sol.state(t)).0;
                 if let Some(t) = brent_root(f, a, b, ga, gb, 4.0 * f64::EPSILON * b.abs()) {
-                    let x = self.propagate(in_contact, xa, t - a);
-                    see(&x, w);
+                    see(&sol.state(t), w);
                 }
             }
         };
@@ -505,17 +509,16 @@ impl Dynamics {
     ) -> Result<PhaseEnd> {
         let gate = self.gate();
         let rising = !in_contact;
-        let (h0, hmax) = self.step_scales(in_contact);
+        let sol = PhaseSolution::new(self, in_contact, x0);
+        let (h0, hmax0) = step_scales(&sol.eigenvalues());
+        let mut hmax = hmax0;
         let mut h = h0.min(window / 64.0).max(window * 1e-300);
-        let mut cap_step: Option<(f64, Matrix4<f64>)> = None;
-        let a = *self.matrix(in_contact);
         let mut t = 0.0;
         let mut x = *x0;
         // The gate is ~0 at a phase start: make sure the first step lands on the phase's
         // own side, shrinking it for contacts much shorter than the step scale.
         for _ in 0..200 {
-            let xh = (a * h).exp() * x;
-            let (g, _) = self.signal(gate, in_contact, &xh);
+            let (g, _) = self.signal(gate, in_contact, &sol.state(h));
             let inside = if rising { g <= 0.0 } else { g > 0.0 };
             if inside || h < window * 1e-15 || h < 1e-300 {
                 break;
@@ -524,29 +527,28 @@ impl Dynamics {
         }
         let mut steps = 0usize;
         while t < window {
-            let step = h.min(window - t);
-            let phi = match &cap_step {
-                Some((hc, m)) if *hc == step => *m,
-                _ => {
-                    let m = (a * step).exp();
-                    if step == hmax {
-                        cap_step = Some((step, m));
-                    }
-                    m
-                }
-            };
-            let xn = phi * x;
-            let tn = t + step;
-            if let Some(te) = self.crossing_in_step(gate, in_contact, rising, t, &x, tn, &xn) {
-                let xe = self.propagate(in_contact, &x, te - t);
-                self.watch_step(in_contact, t, &x, te, &xe, w);
+            let tn = (t + h).min(window);
+            let xn = sol.state(tn);
+            if let Some(te) = self.crossing_in_step(&sol, gate, in_contact, rising, t, &x, tn, &xn)
+            {
+                let xe = sol.state(te);
+                self.watch_step(&sol, in_contact, t, &x, te, &xe, w);
                 return Ok(PhaseEnd::Event(te, xe));
             }
-            self.watch_step(in_contact, t, &x, tn, &xn, w);
+            self.watch_step(&sol, in_contact, t, &x, tn, &xn, w);
             t = tn;
             x = xn;
             if in_contact && self.energy(&x, true) <= 1e-24 * e0 {
                 return Ok(PhaseEnd::AtRest(t, x));
+            }
+            // Once the fast oscillations have died out, the step may grow past their cap.
+            if steps % 64 == 63 {
+                let w_live = sol.live_frequency(t);
+                hmax = if w_live > 0.0 {
+                    std::f64::consts::PI / (8.0 * w_live)
+                } else {
+                    f64::INFINITY
+                };
             }
             h = (2.0 * h).min(hmax);
             steps += 1;

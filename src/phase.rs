@@ -1,0 +1,268 @@
+//! The exact solution of one phase (in contact or apart) from its start state, in closed
+//! form where it is well conditioned.
+//!
+//! **In contact** the Laplace transform of Eq. (6) with initial state
+//! `(x_h, x_t, ẋ_h, ẋ_t) = (a, c, b, d)` gives, with
+//! `P_h = m_i s² + (d_i+d_c) s + (k_i+k_c)`, `P_t = m_t s² + d_c s + k_c`,
+//! `Q = d_c s + k_c`, `D = P_h·P_t − Q²` (the characteristic polynomial of `A`),
+//! `R_h = m_i a s + m_i b + (d_i+d_c) a − d_c c` and `R_t = m_t c s + m_t d + d_c c − d_c a`:
+//!
+//! ```text
+//! X_h(s) = (R_h·P_t + Q·R_t)/D,   X_t(s) = (P_h·R_t + Q·R_h)/D.
+//! ```
+//!
+//! With the four roots `λ_k` of `D` distinct, `x(t) = Σ_k r_k·e^{λ_k t}` with residues
+//! `r_k = N(λ_k)/D'(λ_k)`, and `ẋ(t) = Σ_k λ_k·r_k·e^{λ_k t}`: the state at any time costs
+//! four complex exponentials. When two roots (nearly) coincide — critical damping, a free
+//! hand's double root at 0 — the residues lose accuracy, and the phase uses the
+//! state-transition matrix `exp(A·t)` instead.
+//!
+//! **Apart** the hand is a damped oscillator, propagated exactly by
+//! [`crate::numerics::oscillator_propagator`], and the target moves uniformly.
+
+use crate::numerics::oscillator_propagator;
+use crate::simulation::{Dynamics, State};
+use nalgebra::{Complex, Matrix4};
+
+type C64 = Complex<f64>;
+
+/// Roots closer than this (relative to the spectral radius) count as repeated.
+const REPEATED: f64 = 1e-5;
+
+/// The exact solution of one phase.
+#[derive(Clone, Debug)]
+pub enum PhaseSolution {
+    /// In contact, distinct roots: `x(t) = Σ_k r_k·e^{λ_k t}` per position component.
+    Modal {
+        /// Roots of `D`.
+        lambda: [C64; 4],
+        /// Residues of `x_h` and `x_t` at each root.
+        res: [[C64; 2]; 4],
+    },
+    /// In contact with (nearly) repeated roots: `exp(A·t)·x0`.
+    Matrix {
+        /// The phase matrix.
+        a: Matrix4<f64>,
+        /// The start state.
+        x0: State,
+        /// Its eigenvalues.
+        lambda: [C64; 4],
+    },
+    /// Apart.
+    Free {
+        /// `m_i, d_i, k_i`.
+        hand: (f64, f64, f64),
+        /// The start state.
+        x0: State,
+    },
+}
+
+fn horner(c: &[f64], z: C64) -> C64 {
+    c.iter().fold(C64::new(0.0, 0.0), |acc, &k| acc * z + k)
+}
+
+fn mul(a: &[f64], b: &[f64]) -> Vec<f64> {
+    let mut out = vec![0.0; a.len() + b.len() - 1];
+    for (i, x) in a.iter().enumerate() {
+        for (j, y) in b.iter().enumerate() {
+            out[i + j] += x * y;
+        }
+    }
+    out
+}
+
+fn sub(a: &[f64], b: &[f64]) -> Vec<f64> {
+    // Both highest power first; right-align.
+    let n = a.len().max(b.len());
+    let pad = |v: &[f64]| {
+        let mut o = vec![0.0; n - v.len()];
+        o.extend_from_slice(v);
+        o
+    };
+    pad(a).iter().zip(pad(b)).map(|(x, y)| x - y).collect()
+}
+
+fn add(a: &[f64], b: &[f64]) -> Vec<f64> {
+    sub(a, &b.iter().map(|x| -x).collect::<Vec<_>>())
+}
+
+impl PhaseSolution {
+    /// The solution of a phase of `dynamics` from state `x0`.
+    pub fn new(dynamics: &Dynamics, in_contact: bool, x0: &State) -> Self {
+        let s = &dynamics.scenario;
+        let (mi, di, ki) = (s.hand.mass, s.hand.damping, s.hand.stiffness);
+        if !in_contact {
+            return PhaseSolution::Free {
+                hand: (mi, di, ki),
+                x0: *x0,
+            };
+        }
+        let mt = s.target.mass;
+        let (kc, dc) = (s.contact.stiffness, s.contact.damping);
+        let ph = [mi, di + dc, ki + kc];
+        let pt = [mt, dc, kc];
+        let q = [dc, kc];
+        let d = sub(&mul(&ph, &pt), &mul(&q, &q));
+        let dd: Vec<f64> = d
+            .iter()
+            .take(4)
+            .enumerate()
+            .map(|(i, c)| c * (4 - i) as f64)
+            .collect();
+        let (a, c, b, v) = (x0[0], x0[1], x0[2], x0[3]);
+        let rh = [mi * a, mi * b + (di + dc) * a - dc * c];
+        let rt = [mt * c, mt * v + dc * c - dc * a];
+        let nh = add(&mul(&rh, &pt), &mul(&q, &rt));
+        let nt = add(&mul(&ph, &rt), &mul(&q, &rh));
+        let eig = dynamics.contact.complex_eigenvalues();
+        let mut lambda = [eig[0], eig[1], eig[2], eig[3]];
+        // Polish each root by Newton on D, then order them deterministically.
+        for l in lambda.iter_mut() {
+            for _ in 0..3 {
+                let step = horner(&d, *l) / horner(&dd, *l);
+                if step.is_finite() {
+                    *l -= step;
+                }
+            }
+        }
+        lambda.sort_by(|x, y| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)));
+        let rho = lambda.iter().map(|l| l.norm()).fold(0.0, f64::max);
+        let mut gap = f64::INFINITY;
+        for i in 0..4 {
+            for j in (i + 1)..4 {
+                gap = gap.min((lambda[i] - lambda[j]).norm());
+            }
+        }
+        if !(gap > REPEATED * rho) || !lambda.iter().all(|l| l.is_finite()) {
+            return PhaseSolution::Matrix {
+                a: dynamics.contact,
+                x0: *x0,
+                lambda,
+            };
+        }
+        let res = lambda.map(|l| {
+            let den = horner(&dd, l);
+            [horner(&nh, l) / den, horner(&nt, l) / den]
+        });
+        PhaseSolution::Modal { lambda, res }
+    }
+
+    /// The exact state `t` seconds after the phase start.
+    pub fn state(&self, t: f64) -> State {
+        match self {
+            PhaseSolution::Modal { lambda, res } => {
+                let mut x = [0.0; 4];
+                for k in 0..4 {
+                    let e = (lambda[k] * t).exp();
+                    let p0 = res[k][0] * e;
+                    let p1 = res[k][1] * e;
+                    x[0] += p0.re;
+                    x[1] += p1.re;
+                    x[2] += (lambda[k] * p0).re;
+                    x[3] += (lambda[k] * p1).re;
+                }
+                State::new(x[0], x[1], x[2], x[3])
+            }
+            PhaseSolution::Matrix { a, x0, .. } => (a * t).exp() * x0,
+            PhaseSolution::Free {
+                hand: (m, d, k),
+                x0,
+            } => {
+                let p = oscillator_propagator(*m, *d, *k, t);
+                State::new(
+                    p[0][0] * x0[0] + p[0][1] * x0[2],
+                    x0[1] + x0[3] * t,
+                    p[1][0] * x0[0] + p[1][1] * x0[2],
+                    x0[3],
+                )
+            }
+        }
+    }
+
+    /// The phase's eigenvalues (apart: the hand's two and the target's double zero).
+    pub fn eigenvalues(&self) -> [C64; 4] {
+        match self {
+            PhaseSolution::Modal { lambda, .. } | PhaseSolution::Matrix { lambda, .. } => *lambda,
+            PhaseSolution::Free {
+                hand: (m, d, k), ..
+            } => {
+                let sigma = -0.5 * d / m;
+                let disc = sigma * sigma - k / m;
+                let r = if disc >= 0.0 {
+                    [
+                        C64::new(sigma + disc.sqrt(), 0.0),
+                        C64::new(sigma - disc.sqrt(), 0.0),
+                    ]
+                } else {
+                    [
+                        C64::new(sigma, (-disc).sqrt()),
+                        C64::new(sigma, -(-disc).sqrt()),
+                    ]
+                };
+                [r[0], r[1], C64::new(0.0, 0.0), C64::new(0.0, 0.0)]
+            }
+        }
+    }
+
+    /// The fastest angular frequency among the modes still present `t` seconds in: modes
+    /// whose amplitude has decayed below 1e-12 of the largest are ignored (rad/s).
+    pub fn live_frequency(&self, t: f64) -> f64 {
+        match self {
+            PhaseSolution::Modal { lambda, res } => {
+                let amp: Vec<f64> = (0..4)
+                    .map(|k| {
+                        (res[k][0].norm() + res[k][1].norm())
+                            * (lambda[k].norm() + 1.0)
+                            * (lambda[k].re * t).exp()
+                    })
+                    .collect();
+                let top = amp.iter().copied().fold(0.0, f64::max);
+                (0..4)
+                    .filter(|&k| amp[k] >= 1e-12 * top)
+                    .map(|k| lambda[k].im.abs())
+                    .fold(0.0, f64::max)
+            }
+            _ => self
+                .eigenvalues()
+                .iter()
+                .map(|l| l.im.abs())
+                .fold(0.0, f64::max),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Scenario;
+
+    #[test]
+    fn modal_solution_matches_the_matrix_exponential() {
+        let s = Scenario::paper_fig5();
+        let dynamics = Dynamics::new(&s);
+        let x0 = State::new(0.001, 0.0015, 0.02, 0.05);
+        let sol = PhaseSolution::new(&dynamics, true, &x0);
+        assert!(matches!(sol, PhaseSolution::Modal { .. }));
+        for t in [0.0, 1e-4, 0.01, 0.05, 0.3, 2.0] {
+            let a = sol.state(t);
+            let b = dynamics.propagate(true, &x0, t);
+            for i in 0..4 {
+                assert!(
+                    (a[i] - b[i]).abs() <= 1e-13 * (1.0 + b.abs().max()),
+                    "t={t} i={i}: {a} vs {b}"
+                );
+            }
+        }
+        let free = PhaseSolution::new(&dynamics, false, &x0);
+        let (a, b) = (free.state(0.7), dynamics.propagate(false, &x0, 0.7));
+        assert!((a - b).abs().max() < 1e-14);
+    }
+
+    #[test]
+    fn repeated_roots_fall_back_to_the_matrix_exponential() {
+        // A pure-mass hand: D has a double root at 0.
+        let s = Scenario::paper_fig5().with_hand(crate::model::Impedance::new(10.0, 0.0, 0.0));
+        let sol = PhaseSolution::new(&Dynamics::new(&s), true, &State::new(0.0, 0.0, 0.0, 0.1));
+        assert!(matches!(sol, PhaseSolution::Matrix { .. }));
+    }
+}

@@ -6,13 +6,24 @@
 use serde_json::Value;
 use std::path::Path;
 use std::process::Command;
-use vmitune::{matching_boundary, simulate, Contact, Impedance, Scenario, SeparationRule, SimulationSettings, Target};
+use vmitune::{
+    Contact, Impedance, Scenario, SeparationRule, SimulationSettings, Target, matching_boundary,
+    simulate,
+};
 
 const BIN: &str = env!("CARGO_BIN_EXE_vmitune");
 
 fn run(args: &[&str], threads: &str) -> (i32, String, String) {
-    let out = Command::new(BIN).args(args).env("RAYON_NUM_THREADS", threads).output().expect("run vmitune");
-    (out.status.code().unwrap_or(-1), String::from_utf8(out.stdout).unwrap(), String::from_utf8(out.stderr).unwrap())
+    let out = Command::new(BIN)
+        .args(args)
+        .env("RAYON_NUM_THREADS", threads)
+        .output()
+        .expect("run vmitune");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8(out.stdout).unwrap(),
+        String::from_utf8(out.stderr).unwrap(),
+    )
 }
 
 fn num(v: &Value, path: &[&str]) -> Option<f64> {
@@ -36,7 +47,10 @@ fn range(problem: &Value, section: &str, key: &str, nominal: f64) -> (f64, f64) 
 struct Lcg(u64);
 impl Lcg {
     fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (self.0 >> 11) as f64 / (1u64 << 53) as f64
     }
 }
@@ -45,18 +59,48 @@ fn check_problem(path: &Path) {
     let text = std::fs::read_to_string(path).unwrap();
     let problem: Value = serde_json::from_str(&text).unwrap();
     let p = path.to_str().unwrap();
-    let (code, stdout, stderr) = run(&["recommend", "--problem", p, "--grid", "12", "--samples", "64", "--json"], "2");
+    let (code, stdout, stderr) = run(
+        &[
+            "recommend",
+            "--problem",
+            p,
+            "--grid",
+            "12",
+            "--samples",
+            "64",
+            "--json",
+        ],
+        "2",
+    );
     assert_eq!(code, 0, "{p}: recommend failed: {stderr}\n{stdout}");
     let report: Value = serde_json::from_str(&stdout).unwrap();
     assert_eq!(report["schema"], "vmitune.recommend/1");
-    for key in ["restitution", "virtual_mass_limit", "margin", "virtual_mass_target", "e_r_limit"] {
+    for key in [
+        "restitution",
+        "virtual_mass_limit",
+        "margin",
+        "virtual_mass_target",
+        "e_r_limit",
+    ] {
         assert!(report["boundary"].get(key).is_some(), "{p}: boundary.{key}");
     }
     let rec = &report["recommended"];
-    for key in ["hand_mass", "hand_damping", "hand_stiffness", "e_r", "peak_force", "stroke", "contacts", "outcome"] {
+    for key in [
+        "hand_mass",
+        "hand_damping",
+        "hand_stiffness",
+        "e_r",
+        "peak_force",
+        "stroke",
+        "contacts",
+        "outcome",
+    ] {
         assert!(rec.get(key).is_some(), "{p}: recommended.{key}");
     }
-    assert!(rec["virtual_mass"].get("simulated").is_some() && rec["virtual_mass"].get("predicted").is_some());
+    assert!(
+        rec["virtual_mass"].get("simulated").is_some()
+            && rec["virtual_mass"].get("predicted").is_some()
+    );
     for key in ["samples", "worst_e_r", "worst_case", "pass"] {
         assert!(report["robust"].get(key).is_some(), "{p}: robust.{key}");
     }
@@ -65,7 +109,13 @@ fn check_problem(path: &Path) {
         assert!(report["search"].get(key).is_some(), "{p}: search.{key}");
     }
     assert!(report["alternatives"].is_array() && report["warnings"].is_array());
-    assert!(report["search"]["clarabel"].as_array().unwrap().iter().any(|s| s["stage"] == "feasibility"));
+    assert!(
+        report["search"]["clarabel"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|s| s["stage"] == "feasibility")
+    );
 
     let hand = Impedance::new(
         num(rec, &["hand_mass"]).unwrap(),
@@ -90,17 +140,29 @@ fn check_problem(path: &Path) {
     let max_stroke = num(&problem, &["constraints", "max_stroke"]);
     let max_force = num(&problem, &["constraints", "max_peak_force"]);
     if let Some(w) = num(&problem, &["constraints", "max_natural_frequency"]) {
-        assert!((hand.stiffness / hand.mass).sqrt() <= w * (1.0 + 1e-9), "{p}: bandwidth");
+        assert!(
+            (hand.stiffness / hand.mass).sqrt() <= w * (1.0 + 1e-9),
+            "{p}: bandwidth"
+        );
     }
     if let Some(Value::Array(z)) = problem["constraints"].get("damping_ratio_range") {
         let zeta = hand.damping / (2.0 * (hand.stiffness * hand.mass).sqrt());
-        assert!(zeta >= z[0].as_f64().unwrap() * (1.0 - 1e-9) && zeta <= z[1].as_f64().unwrap() * (1.0 + 1e-9));
+        assert!(
+            zeta >= z[0].as_f64().unwrap() * (1.0 - 1e-9)
+                && zeta <= z[1].as_f64().unwrap() * (1.0 + 1e-9)
+        );
     }
 
     // The uncertainty set: every corner plus 48 independent draws.
     let mut cases = Vec::new();
     for mask in 0..16u32 {
-        cases.push([0, 1, 2, 3].map(|i| if mask >> i & 1 == 1 { ranges[i].1 } else { ranges[i].0 }));
+        cases.push([0, 1, 2, 3].map(|i| {
+            if mask >> i & 1 == 1 {
+                ranges[i].1
+            } else {
+                ranges[i].0
+            }
+        }));
     }
     let mut rng = Lcg(0x5eed_1234_abcd_0001);
     for _ in 0..48 {
@@ -115,21 +177,36 @@ fn check_problem(path: &Path) {
         let e_r = sim.first_contact().e_r.expect("first contact ends");
         // Section 6: margin held exactly when e_R <= -γe/(1-γ+e).
         let limit = -margin * e / (1.0 - margin + e);
-        assert!(e_r <= limit + 1e-9, "{p}: case {c:?}: e_R = {e_r} > {limit}");
+        assert!(
+            e_r <= limit + 1e-9,
+            "{p}: case {c:?}: e_R = {e_r} > {limit}"
+        );
         // The simulated virtual mass, from Eq. (11) with the hand at rest: m_t(1+e_R)/(e-e_R).
         let mv = c[0] * (1.0 + e_r) / (e - e_r);
         let ratio = mv * e / ((1.0 - margin) * c[0]);
         worst_ratio = worst_ratio.max(ratio);
         if let Some(sm) = max_stroke {
-            assert!(sim.stroke.unwrap() <= sm * (1.0 + 1e-9), "{p}: stroke {:?} > {sm}", sim.stroke);
+            assert!(
+                sim.stroke.unwrap() <= sm * (1.0 + 1e-9),
+                "{p}: stroke {:?} > {sm}",
+                sim.stroke
+            );
         }
         if let Some(fm) = max_force {
-            let peak = sim.contacts.iter().map(|c| c.peak_force).fold(0.0, f64::max);
+            let peak = sim
+                .contacts
+                .iter()
+                .map(|c| c.peak_force)
+                .fold(0.0, f64::max);
             assert!(peak <= fm * (1.0 + 1e-9), "{p}: peak force {peak} > {fm}");
         }
     }
     // `match` lands within 3 % of the margin boundary at the worst case.
-    assert!(worst_ratio >= 0.97, "{p}: worst-case m_v is {:.2} % below the margin target", 100.0 * (1.0 - worst_ratio));
+    assert!(
+        worst_ratio >= 0.97,
+        "{p}: worst-case m_v is {:.2} % below the margin target",
+        100.0 * (1.0 - worst_ratio)
+    );
 }
 
 #[test]
@@ -149,16 +226,40 @@ fn every_problem_gets_a_verified_design() {
 fn infeasible_constraints_exit_1_naming_them() {
     let (code, stdout, stderr) = run(
         &[
-            "recommend", "--mt", "50", "--v0", "0.1", "--kc", "50000", "--hand-mass-range", "1:10",
-            "--hand-stiffness-range", "100:1000", "--max-natural-frequency", "0.5", "--json",
+            "recommend",
+            "--mt",
+            "50",
+            "--v0",
+            "0.1",
+            "--kc",
+            "50000",
+            "--hand-mass-range",
+            "1:10",
+            "--hand-stiffness-range",
+            "100:1000",
+            "--max-natural-frequency",
+            "0.5",
+            "--json",
         ],
         "2",
     );
     assert_eq!(code, 1, "{stderr}");
     let report: Value = serde_json::from_str(&stdout).unwrap();
     assert_eq!(report["status"], "infeasible");
-    let names: Vec<&str> = report["conflicting"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
-    assert_eq!(names, ["hand_mass_range.hi", "hand_stiffness_range.lo", "max_natural_frequency"]);
+    let names: Vec<&str> = report["conflicting"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "hand_mass_range.hi",
+            "hand_stiffness_range.lo",
+            "max_natural_frequency"
+        ]
+    );
     assert!(stderr.contains("max_natural_frequency"), "{stderr}");
 }
 
@@ -166,7 +267,16 @@ fn infeasible_constraints_exit_1_naming_them() {
 fn no_design_exits_1_with_the_closest_and_its_miss() {
     // A peak force far below what any hand in the box can give.
     let (code, stdout, _) = run(
-        &["recommend", "--problem", "problems/paper-target.json", "--grid", "8", "--max-peak-force", "1", "--json"],
+        &[
+            "recommend",
+            "--problem",
+            "problems/paper-target.json",
+            "--grid",
+            "8",
+            "--max-peak-force",
+            "1",
+            "--json",
+        ],
         "2",
     );
     assert_eq!(code, 1);
@@ -174,12 +284,27 @@ fn no_design_exits_1_with_the_closest_and_its_miss() {
     assert_eq!(report["status"], "no_design");
     assert!(report["recommended"].is_null());
     assert!(report["miss"].as_f64().unwrap() > 0.0);
-    assert!(report["closest"]["failures"].as_array().unwrap().iter().any(|f| f.as_str().unwrap().contains("peak force")));
+    assert!(
+        report["closest"]["failures"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|f| f.as_str().unwrap().contains("peak force"))
+    );
 }
 
 #[test]
 fn same_inputs_give_the_same_bytes_on_one_and_two_threads() {
-    let args = ["recommend", "--problem", "problems/upper-stage-1500kg.json", "--grid", "8", "--samples", "50", "--json"];
+    let args = [
+        "recommend",
+        "--problem",
+        "problems/upper-stage-1500kg.json",
+        "--grid",
+        "8",
+        "--samples",
+        "50",
+        "--json",
+    ];
     let (c1, one, _) = run(&args, "1");
     let (c2, two, _) = run(&args, "2");
     assert_eq!((c1, c2), (0, 0));
@@ -192,7 +317,16 @@ fn output_file_holds_the_report() {
     std::fs::create_dir_all(&dir).unwrap();
     let out = dir.join("report.json");
     let (code, stdout, _) = run(
-        &["recommend", "--problem", "problems/paper-target.json", "--grid", "8", "--json", "--output", out.to_str().unwrap()],
+        &[
+            "recommend",
+            "--problem",
+            "problems/paper-target.json",
+            "--grid",
+            "8",
+            "--json",
+            "--output",
+            out.to_str().unwrap(),
+        ],
         "2",
     );
     assert_eq!(code, 0);

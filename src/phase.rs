@@ -133,7 +133,8 @@ impl PhaseSolution {
                 gap = gap.min((lambda[i] - lambda[j]).norm());
             }
         }
-        if !(gap > REPEATED * rho) || !lambda.iter().all(|l| l.is_finite()) {
+        let distinct = gap > REPEATED * rho && lambda.iter().all(|l| l.is_finite());
+        if !distinct {
             return PhaseSolution::Matrix {
                 a: dynamics.contact,
                 x0: *x0,

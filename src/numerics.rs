@@ -83,6 +83,57 @@ pub fn brent_root(
     Some(b)
 }
 
+/// Safeguarded Newton's method for a root of `f` in `[a, b]`, where `f` returns the value
+/// and the derivative and `fa`, `fb` have opposite signs (or one is zero). A Newton step
+/// that leaves the bracket, or does not halve the residual after a bisection would have,
+/// is replaced by bisection, so it converges like bisection at worst and quadratically
+/// near a simple root. Stops when the step is below `xtol + 2ε·|x|`. Returns `None` if
+/// the values do not bracket a root.
+pub fn newton_root(mut f: impl FnMut(f64) -> (f64, f64), a: f64, b: f64, fa: f64, fb: f64, xtol: f64) -> Option<f64> {
+    if fa == 0.0 {
+        return Some(a);
+    }
+    if fb == 0.0 {
+        return Some(b);
+    }
+    if fa.signum() == fb.signum() || !fa.is_finite() || !fb.is_finite() {
+        return None;
+    }
+    // Orient so that f(lo) < 0 < f(hi).
+    let (mut lo, mut hi) = if fa < 0.0 { (a, b) } else { (b, a) };
+    // Start from the secant point, which is exact for a linear f.
+    let mut x = a - fa * (b - a) / (fb - fa);
+    if !x.is_finite() || x <= a.min(b) || x >= a.max(b) {
+        x = 0.5 * (a + b);
+    }
+    let mut last_step = (b - a).abs();
+    for _ in 0..100 {
+        let (fx, dfx) = f(x);
+        if fx == 0.0 {
+            return Some(x);
+        }
+        if fx < 0.0 {
+            lo = x;
+        } else {
+            hi = x;
+        }
+        let tol = xtol + 2.0 * f64::EPSILON * x.abs();
+        let newton = x - fx / dfx;
+        let inside = newton.is_finite() && (newton - lo) * (newton - hi) < 0.0;
+        let step = if inside && (newton - x).abs() < 0.5 * last_step {
+            newton - x
+        } else {
+            0.5 * (lo + hi) - x
+        };
+        last_step = step.abs();
+        x += step;
+        if step.abs() <= tol || (hi - lo).abs() <= tol {
+            return Some(x);
+        }
+    }
+    Some(x)
+}
+
 /// Golden-section search with parabolic steps (Brent's `fmin`) for the minimum of `f`
 /// on `[a, b]`. Returns `(x_min, f(x_min))`, to `xtol + ε·|x|`.
 pub fn brent_min(mut f: impl FnMut(f64) -> f64, a: f64, b: f64, xtol: f64) -> (f64, f64) {
@@ -242,6 +293,18 @@ mod tests {
         let r = brent_root(f64::cos, 1.0, 2.0, 1f64.cos(), 2f64.cos(), 1e-15).unwrap();
         assert!((r - std::f64::consts::FRAC_PI_2).abs() < 1e-14);
         assert!(brent_root(f64::cos, 0.0, 1.0, 1.0, 1f64.cos(), 1e-15).is_none());
+    }
+
+    #[test]
+    fn newton_finds_roots_and_survives_bad_derivatives() {
+        let f = |x: f64| (x.cos(), -x.sin());
+        let r = newton_root(f, 1.0, 2.0, 1f64.cos(), 2f64.cos(), 1e-15).unwrap();
+        assert!((r - std::f64::consts::FRAC_PI_2).abs() < 1e-14);
+        // A cube root's derivative vanishes at the root: bisection takes over.
+        let g = |x: f64| (x.cbrt(), 1.0 / (3.0 * x.cbrt().powi(2)));
+        let r = newton_root(g, -1.0, 2.0, -1.0, 2f64.cbrt(), 1e-12).unwrap();
+        assert!(r.abs() < 1e-11, "{r}");
+        assert!(newton_root(f, 0.0, 1.0, 1.0, 1f64.cos(), 1e-15).is_none());
     }
 
     #[test]

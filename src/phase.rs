@@ -38,6 +38,9 @@ pub enum PhaseSolution {
         lambda: [C64; 4],
         /// Residues of `x_h` and `x_t` at each root.
         res: [[C64; 2]; 4],
+        /// Weight of each root in the real sum: 1 for a real root, 2 for the upper root of
+        /// a conjugate pair (which stands for both), 0 for the lower one.
+        weight: [f64; 4],
     },
     /// In contact with (nearly) repeated roots: `exp(A·t)·x0`.
     Matrix {
@@ -57,33 +60,79 @@ pub enum PhaseSolution {
     },
 }
 
+/// `|z|` without `hypot`'s overflow care (the values here are far from overflow).
+fn abs(z: C64) -> f64 {
+    (z.re * z.re + z.im * z.im).sqrt()
+}
+
 fn horner(c: &[f64], z: C64) -> C64 {
     c.iter().fold(C64::new(0.0, 0.0), |acc, &k| acc * z + k)
 }
 
-fn mul(a: &[f64], b: &[f64]) -> Vec<f64> {
-    let mut out = vec![0.0; a.len() + b.len() - 1];
+/// Product of two polynomials (highest power first) of degrees `N−1` and `M−1`, written
+/// into the last `N+M−1` entries of a degree-4 coefficient array.
+fn mul<const N: usize, const M: usize>(a: &[f64; N], b: &[f64; M]) -> [f64; 5] {
+    let mut out = [0.0; 5];
+    let off = 5 - (N + M - 1);
     for (i, x) in a.iter().enumerate() {
         for (j, y) in b.iter().enumerate() {
-            out[i + j] += x * y;
+            out[off + i + j] += x * y;
         }
     }
     out
 }
 
-fn sub(a: &[f64], b: &[f64]) -> Vec<f64> {
-    // Both highest power first; right-align.
-    let n = a.len().max(b.len());
-    let pad = |v: &[f64]| {
-        let mut o = vec![0.0; n - v.len()];
-        o.extend_from_slice(v);
-        o
+/// The roots of the characteristic quartic `d` (derivative `dd`) by the Aberth–Ehrlich
+/// iteration, started from the uncoupled modes: the contact's relative oscillation
+/// `m̃ s² + d_c s + k_c` and the hand carrying the target, `(m_i+m_t) s² + d_i s + k_i`.
+/// `None` if it does not converge to 1e-15 relative in 80 iterations (the caller then
+/// uses the Schur decomposition of `A`).
+fn aberth_roots(d: &[f64; 5], dd: &[f64; 4], s: &crate::model::Scenario) -> Option<[C64; 4]> {
+    let quad = |a: f64, b: f64, c: f64| -> [C64; 2] {
+        let disc = b * b - 4.0 * a * c;
+        if disc >= 0.0 {
+            let q = -0.5 * (b + b.signum() * disc.sqrt());
+            let r1 = if q != 0.0 { q / a } else { 0.0 };
+            let r2 = if q != 0.0 { c / q } else { 0.0 };
+            [C64::new(r1, 0.0), C64::new(r2, 0.0)]
+        } else {
+            let (re, im) = (-0.5 * b / a, 0.5 * (-disc).sqrt() / a);
+            [C64::new(re, im), C64::new(re, -im)]
+        }
     };
-    pad(a).iter().zip(pad(b)).map(|(x, y)| x - y).collect()
-}
-
-fn add(a: &[f64], b: &[f64]) -> Vec<f64> {
-    sub(a, &b.iter().map(|x| -x).collect::<Vec<_>>())
+    let (mi, mt) = (s.hand.mass, s.target.mass);
+    let m_red = mi * mt / (mi + mt);
+    let c = quad(m_red, s.contact.damping, s.contact.stiffness);
+    let h = quad(mi + mt, s.hand.damping, s.hand.stiffness);
+    let scale = abs(c[0]).max(abs(h[0])).max(1e-300);
+    // Distinct, slightly rotated starts: Aberth needs no two starts equal.
+    let jitter = [C64::new(1.0, 1e-3), C64::new(1.0, -2e-3), C64::new(1.0, 3e-3), C64::new(1.0, -4e-3)];
+    let mut z = [c[0], c[1], h[0], h[1]];
+    for (k, zk) in z.iter_mut().enumerate() {
+        *zk = *zk * jitter[k] + C64::new(1e-3 * scale * (k as f64 + 1.0), 0.0) * 1e-3;
+    }
+    for _ in 0..80 {
+        let mut biggest: f64 = 0.0;
+        for k in 0..4 {
+            let w = horner(d, z[k]) / horner(dd, z[k]);
+            let mut sum = C64::new(0.0, 0.0);
+            for j in 0..4 {
+                if j != k {
+                    sum += (z[k] - z[j]).inv();
+                }
+            }
+            let step = w / (C64::new(1.0, 0.0) - w * sum);
+            if !step.is_finite() {
+                return None;
+            }
+            z[k] -= step;
+            biggest = biggest.max(abs(step) / abs(z[k]).max(1e-300 * scale));
+        }
+        if biggest <= 1e-15 {
+            return z.iter().all(|v| v.is_finite()).then_some(z);
+        }
+    }
+    None
 }
 
 impl PhaseSolution {
@@ -102,35 +151,42 @@ impl PhaseSolution {
         let ph = [mi, di + dc, ki + kc];
         let pt = [mt, dc, kc];
         let q = [dc, kc];
-        let d = sub(&mul(&ph, &pt), &mul(&q, &q));
-        let dd: Vec<f64> = d
-            .iter()
-            .take(4)
-            .enumerate()
-            .map(|(i, c)| c * (4 - i) as f64)
-            .collect();
+        let (p1, p2) = (mul(&ph, &pt), mul(&q, &q));
+        let d: [f64; 5] = std::array::from_fn(|i| p1[i] - p2[i]);
+        let dd: [f64; 4] = std::array::from_fn(|i| d[i] * (4 - i) as f64);
         let (a, c, b, v) = (x0[0], x0[1], x0[2], x0[3]);
         let rh = [mi * a, mi * b + (di + dc) * a - dc * c];
         let rt = [mt * c, mt * v + dc * c - dc * a];
-        let nh = add(&mul(&rh, &pt), &mul(&q, &rt));
-        let nt = add(&mul(&ph, &rt), &mul(&q, &rh));
-        let eig = dynamics.contact.complex_eigenvalues();
-        let mut lambda = [eig[0], eig[1], eig[2], eig[3]];
-        // Polish each root by Newton on D, then order them deterministically.
+        let (a1, a2) = (mul(&rh, &pt), mul(&q, &rt));
+        let nh: [f64; 5] = std::array::from_fn(|i| a1[i] + a2[i]);
+        let (b1, b2) = (mul(&ph, &rt), mul(&q, &rh));
+        let nt: [f64; 5] = std::array::from_fn(|i| b1[i] + b2[i]);
+        let mut lambda = match aberth_roots(&d, &dd, s) {
+            Some(r) => r,
+            None => {
+                let eig = dynamics.contact.complex_eigenvalues();
+                [eig[0], eig[1], eig[2], eig[3]]
+            }
+        };
+        // Polish each root by Newton on D, snap numerically real roots onto the real axis,
+        // then order them deterministically.
         for l in lambda.iter_mut() {
-            for _ in 0..3 {
+            for _ in 0..2 {
                 let step = horner(&d, *l) / horner(&dd, *l);
                 if step.is_finite() {
                     *l -= step;
                 }
             }
+            if l.im.abs() <= 1e-13 * abs(*l) {
+                l.im = 0.0;
+            }
         }
         lambda.sort_by(|x, y| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)));
-        let rho = lambda.iter().map(|l| l.norm()).fold(0.0, f64::max);
+        let rho = lambda.iter().map(|l| abs(*l)).fold(0.0, f64::max);
         let mut gap = f64::INFINITY;
         for i in 0..4 {
             for j in (i + 1)..4 {
-                gap = gap.min((lambda[i] - lambda[j]).norm());
+                gap = gap.min(abs(lambda[i] - lambda[j]));
             }
         }
         let distinct = gap > REPEATED * rho && lambda.iter().all(|l| l.is_finite());
@@ -145,16 +201,35 @@ impl PhaseSolution {
             let den = horner(&dd, l);
             [horner(&nh, l) / den, horner(&nt, l) / den]
         });
-        PhaseSolution::Modal { lambda, res }
+        // Complex roots of a real polynomial come in conjugate pairs with conjugate
+        // residues: sum the upper one twice (its real part) and skip its partner.
+        let mut weight = [1.0; 4];
+        for k in 0..4 {
+            if lambda[k].im != 0.0 {
+                let partner = (0..4)
+                    .filter(|&j| j != k)
+                    .min_by(|&i, &j| abs(lambda[i] - lambda[k].conj()).total_cmp(&abs(lambda[j] - lambda[k].conj())))
+                    .unwrap_or(k);
+                let is_pair = abs(lambda[partner] - lambda[k].conj()) <= 1e-12 * rho;
+                if !is_pair {
+                    return PhaseSolution::Matrix { a: dynamics.contact, x0: *x0, lambda };
+                }
+                weight[k] = if lambda[k].im > 0.0 { 2.0 } else { 0.0 };
+            }
+        }
+        PhaseSolution::Modal { lambda, res, weight }
     }
 
     /// The exact state `t` seconds after the phase start.
     pub fn state(&self, t: f64) -> State {
         match self {
-            PhaseSolution::Modal { lambda, res } => {
+            PhaseSolution::Modal { lambda, res, weight } => {
                 let mut x = [0.0; 4];
                 for k in 0..4 {
-                    let e = (lambda[k] * t).exp();
+                    if weight[k] == 0.0 {
+                        continue;
+                    }
+                    let e = (lambda[k] * t).exp() * weight[k];
                     let p0 = res[k][0] * e;
                     let p1 = res[k][1] * e;
                     x[0] += p0.re;
@@ -209,7 +284,7 @@ impl PhaseSolution {
     /// whose amplitude has decayed below 1e-12 of the largest are ignored (rad/s).
     pub fn live_frequency(&self, t: f64) -> f64 {
         match self {
-            PhaseSolution::Modal { lambda, res } => {
+            PhaseSolution::Modal { lambda, res, .. } => {
                 let amp: Vec<f64> = (0..4)
                     .map(|k| {
                         (res[k][0].norm() + res[k][1].norm())

@@ -13,7 +13,7 @@
 
 use crate::error::{Result, check_range};
 use crate::model::{Scenario, SeparationRule};
-use crate::numerics::brent_root;
+use crate::numerics::{brent_root, newton_root};
 use crate::phase::PhaseSolution;
 use nalgebra::{Matrix4, Vector4};
 use serde::Serialize;
@@ -347,30 +347,56 @@ enum Signal {
 impl Dynamics {
     /// Value and time derivative of a signal at state `x` in a phase.
     fn signal(&self, sig: Signal, in_contact: bool, x: &State) -> (f64, f64) {
-        let a = self.matrix(in_contact);
-        let dx = a * x;
         let c = &self.scenario.contact;
+        // Accelerations from the equations of motion (the phase matrix times the state).
+        let accel = || {
+            let s = &self.scenario;
+            let f = if in_contact { self.contact_force(x) } else { 0.0 };
+            let ah = (f - s.hand.damping * x[2] - s.hand.stiffness * x[0]) / s.hand.mass;
+            let at = -f / s.target.mass;
+            (ah, at)
+        };
         match sig {
             Signal::Penetration => (penetration(x), penetration_rate(x)),
             Signal::ForceGate => {
                 let d = penetration(x);
                 let f = c.stiffness * d + c.damping * penetration_rate(x);
-                let df = c.stiffness * penetration_rate(x) + c.damping * (dx[3] - dx[2]);
                 if d <= f {
                     (d, penetration_rate(x))
                 } else {
-                    (f, df)
+                    let (ah, at) = accel();
+                    (f, c.stiffness * penetration_rate(x) + c.damping * (at - ah))
                 }
             }
-            Signal::HandVelocity => (x[2], dx[2]),
-            Signal::PenetrationRate => (dx[1] - dx[0], dx[3] - dx[2]),
+            Signal::HandVelocity => (x[2], accel().0),
+            Signal::PenetrationRate => {
+                let (ah, at) = accel();
+                (penetration_rate(x), at - ah)
+            }
             Signal::ForceRate => {
+                let a = self.matrix(in_contact);
+                let dx = a * x;
                 let ddx = a * dx;
                 (
                     c.stiffness * (dx[1] - dx[0]) + c.damping * (dx[3] - dx[2]),
                     c.stiffness * (ddx[1] - ddx[0]) + c.damping * (ddx[3] - ddx[2]),
                 )
             }
+        }
+    }
+
+    /// The value of a signal alone (cheaper than [`Dynamics::signal`]).
+    fn signal_value(&self, sig: Signal, in_contact: bool, x: &State) -> f64 {
+        let c = &self.scenario.contact;
+        match sig {
+            Signal::Penetration => penetration(x),
+            Signal::ForceGate => {
+                let d = penetration(x);
+                d.min(c.stiffness * d + c.damping * penetration_rate(x))
+            }
+            Signal::HandVelocity => x[2],
+            Signal::PenetrationRate => penetration_rate(x),
+            Signal::ForceRate => self.signal(sig, in_contact, x).0,
         }
     }
 
@@ -399,8 +425,8 @@ impl Dynamics {
         xb: &State,
     ) -> Option<f64> {
         let side = |v: f64| if rising { v > 0.0 } else { v <= 0.0 };
-        let (ga, da) = self.signal(sig, in_contact, xa);
-        let (gb, db) = self.signal(sig, in_contact, xb);
+        let ga = self.signal_value(sig, in_contact, xa);
+        let gb = self.signal_value(sig, in_contact, xb);
         let value = |t: f64| self.signal(sig, in_contact, &sol.state(t)).0;
         let mut hi = b;
         let mut fhi = gb;
@@ -408,6 +434,8 @@ impl Dynamics {
             // No sign change at the ends: look for a dip (or bump) between them, which the
             // derivatives announce by changing sign toward the crossing side.
             let toward = |d: f64| if rising { d > 0.0 } else { d < 0.0 };
+            let da = self.signal(sig, in_contact, xa).1;
+            let db = self.signal(sig, in_contact, xb).1;
             if !toward(da) || toward(db) {
                 return None;
             }
@@ -421,7 +449,8 @@ impl Dynamics {
             fhi = vm;
         }
         let xtol = 4.0 * f64::EPSILON * hi.abs();
-        let mut t = brent_root(value, a, hi, ga, fhi, xtol).unwrap_or(hi);
+        let with_rate = |t: f64| self.signal(sig, in_contact, &sol.state(t));
+        let mut t = newton_root(with_rate, a, hi, ga, fhi, xtol).unwrap_or(hi);
         // Step onto the new side.
         for _ in 0..64 {
             if side(value(t)) || t >= hi {
@@ -470,11 +499,13 @@ impl Dynamics {
         };
         see(xb, w);
         let stationary = |sig: Signal, w: &mut Watch| {
-            let (ga, _) = self.signal(sig, in_contact, xa);
-            let (gb, _) = self.signal(sig, in_contact, xb);
+            let ga = self.signal_value(sig, in_contact, xa);
+            let gb = self.signal_value(sig, in_contact, xb);
             if ga.signum() != gb.signum() && ga != 0.0 && gb != 0.0 {
-                let f = |t: f64| self.signal(sig, in_contact, &sol.state(t)).0;
-                if let Some(t) = brent_root(f, a, b, ga, gb, 4.0 * f64::EPSILON * b.abs()) {
+                let f = |t: f64| self.signal(sig, in_contact, &sol.state(t));
+                // The value at a stationary point is second-order in the time error, so a
+                // 1e-8 bracket gives it to rounding.
+                if let Some(t) = newton_root(f, a, b, ga, gb, 1e-8 * (b - a)) {
                     see(&sol.state(t), w);
                 }
             }
@@ -512,23 +543,33 @@ impl Dynamics {
         let sol = PhaseSolution::new(self, in_contact, x0);
         let (h0, hmax0) = step_scales(&sol.eigenvalues());
         let mut hmax = hmax0;
-        let mut h = h0.min(window / 64.0).max(window * 1e-300);
+        // In contact the gate starts at 0 and moves onto its side at once, so the first
+        // step may be a quarter of the oscillation cap; apart, the hand may come straight
+        // back, so the steps ramp up from the fastest time scale.
+        let first = if in_contact && hmax0.is_finite() { h0.max(0.25 * hmax0) } else { h0 };
+        let mut h = first.min(window / 64.0).max(window * 1e-300);
         let mut t = 0.0;
         let mut x = *x0;
         // The gate is ~0 at a phase start: make sure the first step lands on the phase's
         // own side, shrinking it for contacts much shorter than the step scale.
+        let mut first_state = sol.state(h);
         for _ in 0..200 {
-            let (g, _) = self.signal(gate, in_contact, &sol.state(h));
+            let g = self.signal_value(gate, in_contact, &first_state);
             let inside = if rising { g <= 0.0 } else { g > 0.0 };
             if inside || h < window * 1e-15 || h < 1e-300 {
                 break;
             }
             h *= 0.25;
+            first_state = sol.state(h);
         }
+        let mut cached = Some((h, first_state));
         let mut steps = 0usize;
         while t < window {
             let tn = (t + h).min(window);
-            let xn = sol.state(tn);
+            let xn = match cached.take() {
+                Some((tc, xc)) if tc == tn => xc,
+                _ => sol.state(tn),
+            };
             if let Some(te) = self.crossing_in_step(&sol, gate, in_contact, rising, t, &x, tn, &xn)
             {
                 let xe = sol.state(te);
@@ -657,6 +698,33 @@ impl Dynamics {
 /// assert!((first.e_r.unwrap() + 0.5677).abs() < 5e-5);
 /// ```
 pub fn simulate(scenario: &Scenario, settings: &SimulationSettings) -> Result<Simulation> {
+    match run(scenario, settings, false)? {
+        Run::Whole(sim) => Ok(sim),
+        Run::First(_) => unreachable!("a whole run was asked for"),
+    }
+}
+
+/// Simulates only the first contact of a scenario (the metrics of Eq. 9 and its
+/// extremes), without following the run further.
+///
+/// ```
+/// use vmitune::{simulation::first_contact, Scenario, SimulationSettings};
+/// let c = first_contact(&Scenario::paper_fig5(), &SimulationSettings::default()).unwrap();
+/// assert!((c.duration.unwrap() - 0.0534).abs() < 1e-3);
+/// ```
+pub fn first_contact(scenario: &Scenario, settings: &SimulationSettings) -> Result<ContactRecord> {
+    match run(scenario, settings, true)? {
+        Run::First(c) => Ok(c),
+        Run::Whole(sim) => Ok(sim.contacts[0]),
+    }
+}
+
+enum Run {
+    Whole(Simulation),
+    First(ContactRecord),
+}
+
+fn run(scenario: &Scenario, settings: &SimulationSettings, first_only: bool) -> Result<Run> {
     scenario.validate()?;
     settings.validate()?;
     let dyn_ = Dynamics::new(scenario);
@@ -708,6 +776,9 @@ pub fn simulate(scenario: &Scenario, settings: &SimulationSettings) -> Result<Si
                 max_penetration: watch.max_penetration,
                 sticky: watch.sticky,
             });
+            if first_only {
+                return Ok(Run::First(contacts[0]));
+            }
         }
         t += tau;
         x = xe;
@@ -729,7 +800,7 @@ pub fn simulate(scenario: &Scenario, settings: &SimulationSettings) -> Result<Si
         StopReason::Separated => dyn_.free_hand_sup(&x).map(|s| s.max(stroke)),
         _ => Some(stroke),
     };
-    Ok(Simulation {
+    Ok(Run::Whole(Simulation {
         scenario: *scenario,
         horizon,
         max_contacts: settings.max_contacts,
@@ -739,7 +810,7 @@ pub fn simulate(scenario: &Scenario, settings: &SimulationSettings) -> Result<Si
         final_time: t,
         final_state: x,
         stroke,
-    })
+    }))
 }
 
 /// One row of a trace, in the approach frame.

@@ -89,7 +89,14 @@ pub fn brent_root(
 /// is replaced by bisection, so it converges like bisection at worst and quadratically
 /// near a simple root. Stops when the step is below `xtol + 2ε·|x|`. Returns `None` if
 /// the values do not bracket a root.
-pub fn newton_root(mut f: impl FnMut(f64) -> (f64, f64), a: f64, b: f64, fa: f64, fb: f64, xtol: f64) -> Option<f64> {
+pub fn newton_root(
+    mut f: impl FnMut(f64) -> (f64, f64),
+    a: f64,
+    b: f64,
+    fa: f64,
+    fb: f64,
+    xtol: f64,
+) -> Option<f64> {
     if fa == 0.0 {
         return Some(a);
     }

@@ -106,7 +106,12 @@ fn aberth_roots(d: &[f64; 5], dd: &[f64; 4], s: &crate::model::Scenario) -> Opti
     let h = quad(mi + mt, s.hand.damping, s.hand.stiffness);
     let scale = abs(c[0]).max(abs(h[0])).max(1e-300);
     // Distinct, slightly rotated starts: Aberth needs no two starts equal.
-    let jitter = [C64::new(1.0, 1e-3), C64::new(1.0, -2e-3), C64::new(1.0, 3e-3), C64::new(1.0, -4e-3)];
+    let jitter = [
+        C64::new(1.0, 1e-3),
+        C64::new(1.0, -2e-3),
+        C64::new(1.0, 3e-3),
+        C64::new(1.0, -4e-3),
+    ];
     let mut z = [c[0], c[1], h[0], h[1]];
     for (k, zk) in z.iter_mut().enumerate() {
         *zk = *zk * jitter[k] + C64::new(1e-3 * scale * (k as f64 + 1.0), 0.0) * 1e-3;
@@ -208,22 +213,37 @@ impl PhaseSolution {
             if lambda[k].im != 0.0 {
                 let partner = (0..4)
                     .filter(|&j| j != k)
-                    .min_by(|&i, &j| abs(lambda[i] - lambda[k].conj()).total_cmp(&abs(lambda[j] - lambda[k].conj())))
+                    .min_by(|&i, &j| {
+                        abs(lambda[i] - lambda[k].conj())
+                            .total_cmp(&abs(lambda[j] - lambda[k].conj()))
+                    })
                     .unwrap_or(k);
                 let is_pair = abs(lambda[partner] - lambda[k].conj()) <= 1e-12 * rho;
                 if !is_pair {
-                    return PhaseSolution::Matrix { a: dynamics.contact, x0: *x0, lambda };
+                    return PhaseSolution::Matrix {
+                        a: dynamics.contact,
+                        x0: *x0,
+                        lambda,
+                    };
                 }
                 weight[k] = if lambda[k].im > 0.0 { 2.0 } else { 0.0 };
             }
         }
-        PhaseSolution::Modal { lambda, res, weight }
+        PhaseSolution::Modal {
+            lambda,
+            res,
+            weight,
+        }
     }
 
     /// The exact state `t` seconds after the phase start.
     pub fn state(&self, t: f64) -> State {
         match self {
-            PhaseSolution::Modal { lambda, res, weight } => {
+            PhaseSolution::Modal {
+                lambda,
+                res,
+                weight,
+            } => {
                 let mut x = [0.0; 4];
                 for k in 0..4 {
                     if weight[k] == 0.0 {

@@ -351,7 +351,11 @@ impl Dynamics {
         // Accelerations from the equations of motion (the phase matrix times the state).
         let accel = || {
             let s = &self.scenario;
-            let f = if in_contact { self.contact_force(x) } else { 0.0 };
+            let f = if in_contact {
+                self.contact_force(x)
+            } else {
+                0.0
+            };
             let ah = (f - s.hand.damping * x[2] - s.hand.stiffness * x[0]) / s.hand.mass;
             let at = -f / s.target.mass;
             (ah, at)
@@ -546,7 +550,11 @@ impl Dynamics {
         // In contact the gate starts at 0 and moves onto its side at once, so the first
         // step may be a quarter of the oscillation cap; apart, the hand may come straight
         // back, so the steps ramp up from the fastest time scale.
-        let first = if in_contact && hmax0.is_finite() { h0.max(0.25 * hmax0) } else { h0 };
+        let first = if in_contact && hmax0.is_finite() {
+            h0.max(0.25 * hmax0)
+        } else {
+            h0
+        };
         let mut h = first.min(window / 64.0).max(window * 1e-300);
         let mut t = 0.0;
         let mut x = *x0;

@@ -100,68 +100,107 @@ pub struct Averages {
     pub energy: Vmi,
 }
 
-const NODES: usize = 8;
+const NODES: usize = 12;
 const MAX_PANELS: usize = 512;
+const GRADING: usize = 3;
 const REL_TOL: f64 = 1e-11;
 
-fn rule() -> &'static (Vec<f64>, Vec<f64>) {
-    static RULE: OnceLock<(Vec<f64>, Vec<f64>)> = OnceLock::new();
-    RULE.get_or_init(|| gauss_legendre(NODES))
+/// Gauss–Legendre nodes `x`, weights `w` on `[-1, 1]`, and the integration matrix
+/// `S[k][j] = ∫_{-1}^{x_k} ℓ_j(y) dy` of the Lagrange basis on those nodes: `Σ_j S[k][j]·f(x_j)`
+/// is `∫_{-1}^{x_k} f` for every polynomial of degree below [`NODES`].
+struct Rule {
+    x: Vec<f64>,
+    w: Vec<f64>,
+    s: Vec<[f64; NODES]>,
+}
+
+fn rule() -> &'static Rule {
+    static RULE: OnceLock<Rule> = OnceLock::new();
+    RULE.get_or_init(|| {
+        let (x, w) = gauss_legendre(NODES);
+        let (y, v) = gauss_legendre(2 * NODES);
+        let basis = |j: usize, t: f64| {
+            (0..NODES)
+                .filter(|&m| m != j)
+                .map(|m| (t - x[m]) / (x[j] - x[m]))
+                .product::<f64>()
+        };
+        let s = (0..NODES)
+            .map(|k| {
+                let half = 0.5 * (x[k] + 1.0);
+                std::array::from_fn(|j| {
+                    (0..2 * NODES)
+                        .map(|i| v[i] * half * basis(j, -1.0 + half * (y[i] + 1.0)))
+                        .sum()
+                })
+            })
+            .collect();
+        Rule { x, w, s }
+    })
 }
 
 /// The averages of Eqs. (14) and (17) over a contact of duration `duration` (s) that
 /// starts with the hand at rest, from a function giving the hand velocity (m/s) and the
 /// contact force (N) at time `t` after the contact start.
 ///
-/// Composite Gauss–Legendre (8 nodes a panel) for the outer average, with the inner
-/// cumulative integrals `∫F`, `∫ẋ_h·F` to each outer node by the same rule on the
-/// partial panel; the number of panels doubles until two successive estimates agree to
-/// 1e-11 relative. A hand velocity that is not positive at any node makes both averages
+/// Composite Gauss–Legendre (12 nodes a panel) for the outer average; the inner
+/// cumulative integrals `∫F`, `∫ẋ_h·F` to each node are the sums over whole panels plus
+/// the integral of the panel's interpolating polynomial from its start to the node, on
+/// the same nodes (spectral integration), so each panel costs 12 samples. The first of
+/// `P` equal panels is graded geometrically toward `t = 0` (eight sub-panels, ratio 4),
+/// where both integrands are ratios of vanishing quantities and the inner integrals must
+/// be accurate relative to their own small size. `P` doubles until two successive
+/// estimates agree to 1e-11 relative. A hand
+/// velocity that is not positive at any node makes both averages
 /// [`Undefined::HandReverses`].
 pub fn contact_averages(duration: f64, sample: impl Fn(f64) -> (f64, f64)) -> Averages {
-    let (x, w) = rule();
+    let r = rule();
     let mut prev: Option<(f64, f64)> = None;
-    let mut panels = 2;
+    let mut panels = 1;
+    let undefined = |u| Averages {
+        impulse: Err(u),
+        energy: Err(u),
+    };
     loop {
         let h = duration / panels as f64;
         let (mut imp_acc, mut work_acc) = (0.0, 0.0);
         let (mut out_imp, mut out_energy) = (0.0, 0.0);
-        for j in 0..panels {
-            let a = j as f64 * h;
-            let (mut panel_imp, mut panel_work) = (0.0, 0.0);
+        let mut v = [0.0; NODES];
+        let mut f = [0.0; NODES];
+        let graded = (0..GRADING).map(|g| {
+            let lo = if g == 0 {
+                0.0
+            } else {
+                h * 0.25f64.powi((GRADING - g) as i32)
+            };
+            (lo, h * 0.25f64.powi((GRADING - 1 - g) as i32))
+        });
+        let uniform = (1..panels).map(|j| (j as f64 * h, (j + 1) as f64 * h));
+        for (a, b) in graded.chain(uniform) {
+            let h = b - a;
             for k in 0..NODES {
-                let tk = a + 0.5 * h * (1.0 + x[k]);
-                let (v, f) = sample(tk);
-                if v <= 0.0 || !v.is_finite() {
-                    let u = Undefined::HandReverses;
-                    return Averages {
-                        impulse: Err(u),
-                        energy: Err(u),
-                    };
+                let (vk, fk) = sample(a + 0.5 * h * (1.0 + r.x[k]));
+                if vk <= 0.0 || !vk.is_finite() || !fk.is_finite() {
+                    return undefined(Undefined::HandReverses);
                 }
-                panel_imp += w[k] * f;
-                panel_work += w[k] * v * f;
-                // Inner integrals from the panel start to tk.
-                let span = tk - a;
+                v[k] = vk;
+                f[k] = fk;
+            }
+            for k in 0..NODES {
                 let (mut ii, mut ww) = (0.0, 0.0);
                 for m in 0..NODES {
-                    let tm = a + 0.5 * span * (1.0 + x[m]);
-                    let (vm, fm) = sample(tm);
-                    ii += w[m] * fm;
-                    ww += w[m] * vm * fm;
+                    ii += r.s[k][m] * f[m];
+                    ww += r.s[k][m] * v[m] * f[m];
                 }
-                let imp = imp_acc + 0.5 * span * ii;
-                let work = work_acc + 0.5 * span * ww;
-                out_imp += w[k] * imp / v;
-                out_energy += w[k] * 2.0 * work / (v * v);
+                let imp = imp_acc + 0.5 * h * ii;
+                let work = work_acc + 0.5 * h * ww;
+                out_imp += 0.5 * h * r.w[k] * imp / v[k];
+                out_energy += 0.5 * h * r.w[k] * 2.0 * work / (v[k] * v[k]);
             }
-            imp_acc += 0.5 * h * panel_imp;
-            work_acc += 0.5 * h * panel_work;
+            imp_acc += 0.5 * h * (0..NODES).map(|k| r.w[k] * f[k]).sum::<f64>();
+            work_acc += 0.5 * h * (0..NODES).map(|k| r.w[k] * v[k] * f[k]).sum::<f64>();
         }
-        let est = (
-            0.5 * h * out_imp / duration,
-            0.5 * h * out_energy / duration,
-        );
+        let est = (out_imp / duration, out_energy / duration);
         if let Some(p) = prev {
             let close = |a: f64, b: f64| (a - b).abs() <= REL_TOL * a.abs().max(b.abs());
             if close(est.0, p.0) && close(est.1, p.1) {
@@ -172,11 +211,7 @@ pub fn contact_averages(duration: f64, sample: impl Fn(f64) -> (f64, f64)) -> Av
             }
         }
         if panels >= MAX_PANELS {
-            let u = Undefined::NotConverged;
-            return Averages {
-                impulse: Err(u),
-                energy: Err(u),
-            };
+            return undefined(Undefined::NotConverged);
         }
         prev = Some(est);
         panels *= 2;
@@ -239,8 +274,32 @@ pub fn contact_frequency(hand: &Impedance, target_mass: f64, contact_stiffness: 
 /// Hand velocity (m/s) at time `t` under the force `sin(ωt)` (N) from rest (Eq. 18), in
 /// closed form: the particular response `Im[H·e^{iωt}]`, `H = 1/(k − mω² + i·dω)`, plus
 /// the free response that cancels its initial state, propagated exactly.
+///
+/// Near `t = 0` the two parts cancel to `O(t²)`; there (`ω·t` and the hand's rates times
+/// `t` at most 0.5) the velocity is summed instead from its Taylor series, whose
+/// coefficients follow from Eq. (18): `m(n+2)(n+1)a_{n+2} + d(n+1)a_{n+1} + k·a_n = s_n`
+/// with `sin(ωt) = Σ s_n tⁿ` and `a_0 = a_1 = 0`.
 pub fn half_sine_hand_velocity(hand: &Impedance, omega: f64, t: f64) -> f64 {
     let (m, d, k) = (hand.mass, hand.damping, hand.stiffness);
+    let rate = omega.max(d / m).max((k / m).sqrt());
+    if rate * t <= 0.5 {
+        // x = Σ a_n tⁿ; v = Σ n·a_n·t^{n−1}, 30 terms: the tail is below 2^-30 of the sum.
+        let mut a = [0.0f64; 32];
+        let mut s_n = omega; // coefficient of t¹ in sin(ωt)
+        let mut v = 0.0;
+        let mut tp = 1.0; // t^{n+1}
+        for n in 0..30 {
+            let sn = if n % 2 == 1 { s_n } else { 0.0 };
+            if n % 2 == 1 {
+                s_n *= -omega * omega / ((n + 1) as f64 * (n + 2) as f64);
+            }
+            a[n + 2] = (sn - d * (n + 1) as f64 * a[n + 1] - k * a[n])
+                / (m * (n + 2) as f64 * (n + 1) as f64);
+            tp *= t;
+            v += (n + 2) as f64 * a[n + 2] * tp;
+        }
+        return v;
+    }
     let re = k - m * omega * omega;
     let im = d * omega;
     let n = re * re + im * im;

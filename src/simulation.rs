@@ -378,13 +378,15 @@ impl Dynamics {
                 (penetration_rate(x), at - ah)
             }
             Signal::ForceRate => {
-                let a = self.matrix(in_contact);
-                let dx = a * x;
-                let ddx = a * dx;
-                (
-                    c.stiffness * (dx[1] - dx[0]) + c.damping * (dx[3] - dx[2]),
-                    c.stiffness * (ddx[1] - ddx[0]) + c.damping * (ddx[3] - ddx[2]),
-                )
+                // Ḟ = k_c·δ̇ + d_c·δ̈ and F̈ = k_c·δ̈ + d_c·δ⃛, with the jerks from the
+                // time derivatives of the equations of motion.
+                let s = &self.scenario;
+                let (ah, at) = accel();
+                let dd = at - ah;
+                let fdot = c.stiffness * penetration_rate(x) + c.damping * dd;
+                let jh = (fdot - s.hand.damping * ah - s.hand.stiffness * x[2]) / s.hand.mass;
+                let jt = -fdot / s.target.mass;
+                (fdot, c.stiffness * dd + c.damping * (jt - jh))
             }
         }
     }
@@ -443,6 +445,32 @@ impl Dynamics {
             if !toward(da) || toward(db) {
                 return None;
             }
+            // The cubic Hermite interpolant of the ends is within h⁴·max|g⁗|/384 of the
+            // signal — a few 1e-5 of its scale at the step sizes used here — so when its
+            // extreme stays well on the old side, the signal's does too.
+            let h = b - a;
+            let scale = ga.abs().max(gb.abs()) + h * da.abs().max(db.abs());
+            let extreme = (1..16)
+                .map(|i| {
+                    let u = i as f64 / 16.0;
+                    let (h00, h10) = ((1.0 + 2.0 * u) * (1.0 - u).powi(2), u * (1.0 - u).powi(2));
+                    let (h01, h11) = (u * u * (3.0 - 2.0 * u), u * u * (u - 1.0));
+                    h00 * ga + h10 * h * da + h01 * gb + h11 * h * db
+                })
+                .fold(
+                    if rising {
+                        f64::NEG_INFINITY
+                    } else {
+                        f64::INFINITY
+                    },
+                    |m, v| {
+                        if rising { m.max(v) } else { m.min(v) }
+                    },
+                );
+            let margin = 0.25 * scale;
+            if (rising && extreme < -margin) || (!rising && extreme > margin) {
+                return None;
+            }
             let obj = |t: f64| if rising { -value(t) } else { value(t) };
             let (tm, fm) = crate::numerics::brent_min(obj, a, b, 1e-15 * b.abs().max(1e-300));
             let vm = if rising { -fm } else { fm };
@@ -455,12 +483,16 @@ impl Dynamics {
         let xtol = 4.0 * f64::EPSILON * hi.abs();
         let with_rate = |t: f64| self.signal(sig, in_contact, &sol.state(t));
         let mut t = newton_root(with_rate, a, hi, ga, fhi, xtol).unwrap_or(hi);
-        // Step onto the new side.
+        // Step onto the new side: the root is within rounding of `t`, but the signal may
+        // still be a hair on the old side there. Doubling nudges cross in a few steps and
+        // overshoot by at most twice the distance that was needed.
+        let mut nudge = xtol.max(f64::EPSILON * t.abs());
         for _ in 0..64 {
-            if side(value(t)) || t >= hi {
+            if t >= hi || side(value(t)) {
                 break;
             }
-            t = (t + xtol.max(f64::EPSILON * t.abs())).min(hi);
+            t = (t + nudge).min(hi);
+            nudge *= 2.0;
         }
         Some(t)
     }

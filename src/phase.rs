@@ -166,17 +166,17 @@ impl PhaseSolution {
         let nh: [f64; 5] = std::array::from_fn(|i| a1[i] + a2[i]);
         let (b1, b2) = (mul(&ph, &rt), mul(&q, &rh));
         let nt: [f64; 5] = std::array::from_fn(|i| b1[i] + b2[i]);
-        let mut lambda = match aberth_roots(&d, &dd, s) {
-            Some(r) => r,
+        let (mut lambda, polish) = match aberth_roots(&d, &dd, s) {
+            Some(r) => (r, 0),
             None => {
                 let eig = dynamics.contact.complex_eigenvalues();
-                [eig[0], eig[1], eig[2], eig[3]]
+                ([eig[0], eig[1], eig[2], eig[3]], 2)
             }
         };
-        // Polish each root by Newton on D, snap numerically real roots onto the real axis,
-        // then order them deterministically.
+        // Polish Schur's roots by Newton on D (Aberth's have converged already), snap
+        // numerically real roots onto the real axis, then order them deterministically.
         for l in lambda.iter_mut() {
-            for _ in 0..2 {
+            for _ in 0..polish {
                 let step = horner(&d, *l) / horner(&dd, *l);
                 if step.is_finite() {
                     *l -= step;

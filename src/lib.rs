@@ -35,10 +35,13 @@
 
 pub mod design;
 pub mod error;
+pub mod html;
 pub mod model;
 pub mod numerics;
 pub mod phase;
+pub mod plot;
 pub mod problem;
+pub mod progress;
 pub mod report;
 pub mod restitution;
 pub mod simulation;

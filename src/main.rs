@@ -3,14 +3,18 @@
 //! Exit codes: 0 success, 1 ran but no design / validation failed, 2 bad input or usage.
 
 use clap::{Args, Parser, Subcommand};
-use std::path::PathBuf;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use vmitune::design::validate::validate_design_with_progress;
 use vmitune::design::{
-    DesignOverrides, DesignProblem, Objective, RecommendReport, ValidationSettings, validate_design,
+    DesignOverrides, DesignProblem, Objective, RecommendReport, ValidationSettings,
 };
+use vmitune::plot::{MapAxis, MapInputs, MapSpec};
 use vmitune::problem::{ProblemFile, Range, ScenarioOverrides};
+use vmitune::progress::Progress;
 use vmitune::report::SimulateReport;
-use vmitune::sweep::{SweepParam, SweepSpec, sweep};
+use vmitune::sweep::{SweepParam, SweepSpec, sweep_with_progress};
 use vmitune::{Error, SeparationRule};
 
 #[derive(Parser, Debug)]
@@ -22,6 +26,9 @@ use vmitune::{Error, SeparationRule};
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// No progress bars (they are shown on stderr only when it is a terminal).
+    #[arg(long, global = true)]
+    quiet: bool,
 }
 
 #[derive(Subcommand, Debug)]
@@ -34,6 +41,8 @@ enum Command {
     Recommend(RecommendArgs),
     /// Re-verify a design over the problem's uncertainty set (corners, Monte Carlo draws, sweeps); exit 1 if it fails.
     Validate(ValidateArgs),
+    /// Draw a picture as SVG: a run's trace, the paper's Figs. 5, 6, 9, 10, or a design map.
+    Plot(PlotArgs),
 }
 
 fn parse_range(s: &str) -> Result<Range, String> {
@@ -56,6 +65,9 @@ struct RecommendArgs {
     /// Also write the JSON report to FILE (atomically).
     #[arg(long, value_name = "FILE")]
     output: Option<PathBuf>,
+    /// Also write a self-contained HTML report (inline SVG and CSS) to FILE (atomically).
+    #[arg(long, value_name = "FILE.html")]
+    html: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]
@@ -331,6 +343,162 @@ struct SweepArgs {
     csv: bool,
 }
 
+#[derive(Args, Debug)]
+struct PlotArgs {
+    #[command(subcommand)]
+    kind: PlotKind,
+}
+
+#[derive(Subcommand, Debug)]
+enum PlotKind {
+    /// Hand and target position, velocity and contact force over time, every contact of one run.
+    Trace(PlotTraceArgs),
+    /// The paper's Fig. 5: target velocity over time for hands A·[m_i d_i k_i] (default: the paper's case).
+    Fig5(PlotFig5Args),
+    /// The paper's Fig. 6: e_R against A for m_i, d_i, k_i and all three scaled (default: the paper's case).
+    Fig6(PlotFig6Args),
+    /// The paper's Fig. 9: simulated, impulse- and energy-predicted m_v against d_i (default: k_c = 5000 N/m).
+    Fig9(PlotVmArgs),
+    /// The paper's Fig. 10: as Fig. 9 (default: k_c = 50000 N/m).
+    Fig10(PlotVmArgs),
+    /// e_R over a 2-D log slice of the design space with the matching, margin and constraint contours.
+    Map(Box<PlotMapArgs>),
+}
+
+#[derive(Args, Debug)]
+struct PlotOut {
+    /// The SVG file to write (atomically).
+    #[arg(long, value_name = "FILE.svg")]
+    out: PathBuf,
+}
+
+#[derive(Args, Debug)]
+struct PlotTraceArgs {
+    #[command(flatten)]
+    scenario: ScenarioArgs,
+    #[command(flatten)]
+    out: PlotOut,
+    /// End of the plotted window, s [default: the whole run].
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    until: Option<f64>,
+}
+
+fn parse_values(s: &str) -> Result<Vec<f64>, String> {
+    s.split(',')
+        .map(|v| {
+            v.trim().parse::<f64>().map_err(|_| {
+                format!("values = {s}: expected numbers separated by commas, e.g. 0.5,1,3")
+            })
+        })
+        .collect()
+}
+
+#[derive(Args, Debug)]
+struct PlotFig5Args {
+    #[command(flatten)]
+    scenario: ScenarioArgs,
+    #[command(flatten)]
+    out: PlotOut,
+    /// Magnifications A, comma-separated (1 to 8) [default: 0.5,1,3,5,10].
+    #[arg(long, value_name = "A,A,...", value_parser = parse_values, allow_hyphen_values = true)]
+    values: Option<Vec<f64>>,
+    /// End of the plotted window, s [default: a quarter past the last contact].
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    until: Option<f64>,
+}
+
+#[derive(Args, Debug)]
+struct PlotFig6Args {
+    #[command(flatten)]
+    scenario: ScenarioArgs,
+    #[command(flatten)]
+    out: PlotOut,
+    /// First magnification A [default: 0.1].
+    #[arg(long, value_name = "A", allow_hyphen_values = true)]
+    from: Option<f64>,
+    /// Last magnification A [default: 10].
+    #[arg(long, value_name = "A", allow_hyphen_values = true)]
+    to: Option<f64>,
+    /// Number of evenly spaced values of A (1 to 100000) [default: 100].
+    #[arg(long, value_name = "N")]
+    steps: Option<usize>,
+}
+
+#[derive(Args, Debug)]
+struct PlotVmArgs {
+    #[command(flatten)]
+    scenario: ScenarioArgs,
+    #[command(flatten)]
+    out: PlotOut,
+    /// First d_i, N·s/m [default: 0].
+    #[arg(long, value_name = "N_S_PER_M", allow_hyphen_values = true)]
+    from: Option<f64>,
+    /// Last d_i, N·s/m [default: 100].
+    #[arg(long, value_name = "N_S_PER_M", allow_hyphen_values = true)]
+    to: Option<f64>,
+    /// Number of evenly spaced values of d_i (1 to 100000) [default: 51].
+    #[arg(long, value_name = "N")]
+    steps: Option<usize>,
+}
+
+fn parse_map_axis(s: &str) -> Result<MapAxis, String> {
+    s.parse::<MapAxis>().map_err(|e| e.to_string())
+}
+
+#[derive(Args, Debug)]
+struct PlotMapArgs {
+    #[command(flatten)]
+    scenario: ScenarioArgs,
+    #[command(flatten)]
+    out: PlotOut,
+    /// Parameter along x: mi (m_i, kg), di (d_i, N·s/m) or ki (k_i, N/m) [default: mi].
+    #[arg(long, value_name = "PARAM", value_parser = parse_map_axis)]
+    x: Option<MapAxis>,
+    /// Parameter along y: mi, di or ki [default: di].
+    #[arg(long, value_name = "PARAM", value_parser = parse_map_axis)]
+    y: Option<MapAxis>,
+    /// Range of x in its unit (LO:HI, log axis) [default: a factor 10 either side of the design].
+    #[arg(long = "x-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
+    x_range: Option<Range>,
+    /// Range of y in its unit (LO:HI, log axis) [default: a factor 10 either side of the design].
+    #[arg(long = "y-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
+    y_range: Option<Range>,
+    /// Grid nodes per axis (2 to 200), one full simulation each [default: 80].
+    #[arg(long, value_name = "N")]
+    resolution: Option<usize>,
+    /// The design to mark (m_i, d_i, k_i in kg, N·s/m, N/m); it also fixes the third parameter. Default: the scenario's hand, unmarked.
+    #[arg(long, value_name = "MI,DI,KI", allow_hyphen_values = true)]
+    design: Option<String>,
+    /// Margin γ of the margin contour e_R = −γe/(1−γ+e) [default: the problem's, else 0.2].
+    #[arg(long, value_name = "GAMMA", allow_hyphen_values = true)]
+    margin: Option<f64>,
+    /// Draw the boundary stroke = M (m).
+    #[arg(long = "max-stroke", value_name = "M", allow_hyphen_values = true)]
+    max_stroke: Option<f64>,
+    /// Draw the boundary peak force = N (N).
+    #[arg(long = "max-peak-force", value_name = "N", allow_hyphen_values = true)]
+    max_peak_force: Option<f64>,
+    /// Draw the boundary sqrt(k_i/m_i) = W (rad/s).
+    #[arg(
+        long = "max-natural-frequency",
+        value_name = "RAD_PER_S",
+        allow_hyphen_values = true
+    )]
+    max_natural_frequency: Option<f64>,
+    /// Draw the boundaries of the damping ratio range (LO:HI).
+    #[arg(long = "damping-ratio-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
+    damping_ratio_range: Option<Range>,
+    /// Draw design bounds on m_i, kg (LO:HI).
+    #[arg(long = "hand-mass-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
+    hand_mass_range: Option<Range>,
+    /// Draw design bounds on d_i, N·s/m (LO:HI).
+    #[arg(long = "hand-damping-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
+    hand_damping_range: Option<Range>,
+    /// Draw design bounds on k_i, N/m (LO:HI).
+    #[arg(long = "hand-stiffness-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
+    hand_stiffness_range: Option<Range>,
+}
+
 fn exit_code(e: &Error) -> u8 {
     match e {
         Error::Numerical { .. } => 1,
@@ -344,6 +512,52 @@ fn json<T: serde::Serialize>(v: &T) -> Result<String, Error> {
         message: e.to_string(),
     })
 }
+
+/// A progress bar on stderr, shown only when stderr is a terminal and not `--quiet`.
+struct Bar(indicatif::ProgressBar);
+
+impl Bar {
+    fn new(quiet: bool) -> Option<Bar> {
+        if quiet || !std::io::stderr().is_terminal() {
+            return None;
+        }
+        let bar = indicatif::ProgressBar::with_draw_target(
+            Some(0),
+            indicatif::ProgressDrawTarget::stderr(),
+        );
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "{msg:>11} [{bar:40}] {pos}/{len} ({elapsed}, about {eta} left)",
+        ) {
+            bar.set_style(style.progress_chars("=> "));
+        }
+        Some(Bar(bar))
+    }
+}
+
+impl Progress for Bar {
+    fn stage(&self, name: &str, total: u64) {
+        self.0.set_message(name.to_string());
+        self.0.set_length(total);
+        self.0.set_position(0);
+    }
+
+    fn advance(&self, n: u64) {
+        self.0.inc(n);
+    }
+}
+
+impl Drop for Bar {
+    fn drop(&mut self) {
+        self.0.finish_and_clear();
+    }
+}
+
+fn as_progress(bar: &Option<Bar>) -> Option<&dyn Progress> {
+    bar.as_ref().map(|b| b as &dyn Progress)
+}
+
+/// Sweeps at least this long show a progress bar.
+const SWEEP_BAR_STEPS: usize = 200;
 
 fn run_simulate(args: &SimulateArgs) -> Result<(), Error> {
     let problem = args.scenario.problem()?;
@@ -375,7 +589,7 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Error> {
     Ok(())
 }
 
-fn run_sweep(args: &SweepArgs) -> Result<(), Error> {
+fn run_sweep(args: &SweepArgs, quiet: bool) -> Result<(), Error> {
     let problem = args.scenario.problem()?;
     let o = args.scenario.overrides();
     let scenario = problem.scenario(&o)?;
@@ -387,7 +601,9 @@ fn run_sweep(args: &SweepArgs) -> Result<(), Error> {
         steps: args.steps,
         scale: args.scale,
     };
-    let report = sweep(&scenario, &settings, &spec)?;
+    let bar = Bar::new(quiet || args.steps < SWEEP_BAR_STEPS);
+    let report = sweep_with_progress(&scenario, &settings, &spec, as_progress(&bar))?;
+    drop(bar);
     if args.json {
         println!("{}", json(&report)?);
     } else if args.csv {
@@ -398,15 +614,26 @@ fn run_sweep(args: &SweepArgs) -> Result<(), Error> {
     Ok(())
 }
 
-fn run_recommend(args: &RecommendArgs) -> Result<bool, Error> {
+fn run_recommend(args: &RecommendArgs, quiet: bool) -> Result<bool, Error> {
     let file = args.scenario.problem()?;
     let o = args.design.overrides();
     let problem = DesignProblem::from_file(&file, &args.scenario.overrides(), &o)?;
-    let report = RecommendReport::new(&problem)?;
+    let bar = Bar::new(quiet);
+    let report = RecommendReport::with_progress(&problem, as_progress(&bar))?;
     let text = json(&report)?;
     if let Some(path) = &args.output {
         vmitune::report::write_atomic(path, format!("{text}\n").as_bytes())?;
     }
+    if let Some(path) = &args.html {
+        let page = vmitune::html::recommend_html(
+            &problem,
+            &report,
+            file.description.as_deref(),
+            as_progress(&bar),
+        )?;
+        vmitune::report::write_atomic(path, page.as_bytes())?;
+    }
+    drop(bar);
     if args.json {
         println!("{text}");
     } else {
@@ -421,7 +648,7 @@ fn run_recommend(args: &RecommendArgs) -> Result<bool, Error> {
     Ok(report.found())
 }
 
-fn run_validate(args: &ValidateArgs) -> Result<bool, Error> {
+fn run_validate(args: &ValidateArgs, quiet: bool) -> Result<bool, Error> {
     let (from_report, report_hand) = match &args.report {
         Some(path) => {
             let (file, hand) = vmitune::design::validate::read_report(path)?;
@@ -452,7 +679,9 @@ fn run_validate(args: &ValidateArgs) -> Result<bool, Error> {
             .sweep_points
             .unwrap_or(vmitune::design::validate::DEFAULT_SWEEP_POINTS),
     };
-    let report = validate_design(&problem, hand, &settings)?;
+    let bar = Bar::new(quiet);
+    let report = validate_design_with_progress(&problem, hand, &settings, as_progress(&bar))?;
+    drop(bar);
     let text = json(&report)?;
     if let Some(path) = &args.output {
         vmitune::report::write_atomic(path, format!("{text}\n").as_bytes())?;
@@ -463,6 +692,143 @@ fn run_validate(args: &ValidateArgs) -> Result<bool, Error> {
         print!("{}", report.to_text());
     }
     Ok(report.pass)
+}
+
+/// The problem file of a figure: `--problem`, else the paper's case shipped in problems/.
+fn figure_problem(scenario: &ScenarioArgs, default: &str) -> Result<ProblemFile, Error> {
+    match &scenario.problem {
+        Some(p) => ProblemFile::load(p),
+        None => ProblemFile::from_json(default, Path::new("built-in paper case")),
+    }
+}
+
+const PAPER_FIG5: &str = include_str!("../problems/paper-fig5.json");
+const PAPER_FIG9: &str = include_str!("../problems/paper-fig9.json");
+const PAPER_FIG10: &str = include_str!("../problems/paper-fig10.json");
+
+fn write_svg(out: &PlotOut, svg: &str) -> Result<(), Error> {
+    vmitune::report::write_atomic(&out.out, svg.as_bytes())
+}
+
+fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
+    match &args.kind {
+        PlotKind::Trace(a) => {
+            let problem = a.scenario.problem()?;
+            let o = a.scenario.overrides();
+            let sim = vmitune::simulate(&problem.scenario(&o)?, &problem.settings(&o)?)?;
+            write_svg(&a.out, &vmitune::plot::trace(&sim, a.until)?.svg)
+        }
+        PlotKind::Fig5(a) => {
+            let problem = figure_problem(&a.scenario, PAPER_FIG5)?;
+            let o = a.scenario.overrides();
+            let values = a
+                .values
+                .clone()
+                .unwrap_or_else(|| vmitune::plot::DEFAULT_FIG5_VALUES.to_vec());
+            let fig = vmitune::plot::fig5(
+                &problem.scenario(&o)?,
+                &problem.settings(&o)?,
+                &values,
+                a.until,
+            )?;
+            write_svg(&a.out, &fig.svg)
+        }
+        PlotKind::Fig6(a) => {
+            let problem = figure_problem(&a.scenario, PAPER_FIG5)?;
+            let o = a.scenario.overrides();
+            let fig = vmitune::plot::fig6(
+                &problem.scenario(&o)?,
+                &problem.settings(&o)?,
+                a.from.unwrap_or(vmitune::plot::FIG6_FROM),
+                a.to.unwrap_or(vmitune::plot::FIG6_TO),
+                a.steps.unwrap_or(vmitune::plot::FIG6_STEPS),
+            )?;
+            write_svg(&a.out, &fig.svg)
+        }
+        PlotKind::Fig9(a) | PlotKind::Fig10(a) => {
+            let (default, name) = match &args.kind {
+                PlotKind::Fig9(_) => (PAPER_FIG9, "Fig. 9"),
+                _ => (PAPER_FIG10, "Fig. 10"),
+            };
+            let problem = figure_problem(&a.scenario, default)?;
+            let o = a.scenario.overrides();
+            let fig = vmitune::plot::virtual_mass_figure(
+                &problem.scenario(&o)?,
+                &problem.settings(&o)?,
+                a.from.unwrap_or(0.0),
+                a.to.unwrap_or(100.0),
+                a.steps.unwrap_or(51),
+                name,
+            )?;
+            write_svg(&a.out, &fig.svg)
+        }
+        PlotKind::Map(a) => run_map(a, quiet),
+    }
+}
+
+fn run_map(a: &PlotMapArgs, quiet: bool) -> Result<(), Error> {
+    let file = a.scenario.problem()?;
+    let so = a.scenario.overrides();
+    let o = DesignOverrides {
+        margin: a.margin,
+        max_stroke: a.max_stroke,
+        max_peak_force: a.max_peak_force,
+        max_natural_frequency: a.max_natural_frequency,
+        damping_ratio_range: a.damping_ratio_range,
+        hand_mass_range: a.hand_mass_range,
+        hand_damping_range: a.hand_damping_range,
+        hand_stiffness_range: a.hand_stiffness_range,
+        ..DesignOverrides::default()
+    };
+    let problem = DesignProblem::from_file(&file, &so, &o)?;
+    let design = a
+        .design
+        .as_deref()
+        .map(vmitune::design::validate::parse_design)
+        .transpose()?;
+    let center = match design {
+        Some(d) => d,
+        None => file.scenario(&so)?.hand,
+    };
+    let explicit_bounds = [
+        a.hand_mass_range.or(file.hand.mass_range),
+        a.hand_damping_range.or(file.hand.damping_range),
+        a.hand_stiffness_range.or(file.hand.stiffness_range),
+    ]
+    .iter()
+    .any(Option::is_some);
+    let x = a.x.unwrap_or(MapAxis::Mi);
+    let y = a.y.unwrap_or(if x == MapAxis::Di {
+        MapAxis::Ki
+    } else {
+        MapAxis::Di
+    });
+    let mut spec = MapSpec::around(
+        center,
+        x,
+        y,
+        vmitune::plot::map::DEFAULT_SPAN,
+        a.resolution
+            .unwrap_or(vmitune::plot::map::DEFAULT_RESOLUTION),
+    );
+    if let Some(r) = a.x_range {
+        spec.x_range = (r.lo, r.hi);
+    }
+    if let Some(r) = a.y_range {
+        spec.y_range = (r.lo, r.hi);
+    }
+    let inputs = MapInputs {
+        scenario: problem.nominal,
+        settings: problem.simulation,
+        margin: problem.settings.margin,
+        constraints: problem.constraints,
+        bounds: explicit_bounds.then_some(problem.bounds),
+        design,
+    };
+    let bar = Bar::new(quiet);
+    let map = vmitune::plot::design_map(&inputs, &spec, as_progress(&bar))?;
+    drop(bar);
+    write_svg(&a.out, &map.figure.svg)
 }
 
 fn main() -> ExitCode {
@@ -484,9 +850,10 @@ fn main() -> ExitCode {
     };
     let result = match &cli.command {
         Command::Simulate(a) => run_simulate(a).map(|()| true),
-        Command::Sweep(a) => run_sweep(a).map(|()| true),
-        Command::Recommend(a) => run_recommend(a),
-        Command::Validate(a) => run_validate(a),
+        Command::Sweep(a) => run_sweep(a, cli.quiet).map(|()| true),
+        Command::Recommend(a) => run_recommend(a, cli.quiet),
+        Command::Validate(a) => run_validate(a, cli.quiet),
+        Command::Plot(a) => run_plot(a, cli.quiet).map(|()| true),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,

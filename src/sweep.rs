@@ -172,15 +172,29 @@ pub fn sweep(
     settings: &SimulationSettings,
     spec: &SweepSpec,
 ) -> Result<SweepReport> {
+    sweep_with_progress(base, settings, spec, None)
+}
+
+/// [`sweep`], reporting each finished row to `progress` (one stage, `sweeping`); the
+/// report does not depend on `progress`.
+pub fn sweep_with_progress(
+    base: &Scenario,
+    settings: &SimulationSettings,
+    spec: &SweepSpec,
+    progress: Option<&dyn crate::progress::Progress>,
+) -> Result<SweepReport> {
     spec.validate()?;
     base.validate()?;
     let boundary = matching_boundary(&base.contact, base.target.mass);
+    crate::progress::stage(progress, "sweeping", spec.steps as u64);
     let rows = spec
         .values()
         .par_iter()
         .map(|&value| {
             let scenario = base.with_hand(spec.hand(&base.hand, value));
-            let sim = simulate(&scenario, settings)?;
+            let sim = simulate(&scenario, settings);
+            crate::progress::advance(progress, 1);
+            let sim = sim?;
             let vm = first_contact_virtual_mass(&sim, boundary.restitution);
             let avg = simulated_averages(&sim);
             let p = predict(&scenario);

@@ -2,7 +2,7 @@
 
 use super::evaluate::{CaseResult, Evaluation};
 use super::problem::DesignProblem;
-use super::search::{SearchOutcome, SearchStats, search};
+use super::search::{SearchOutcome, SearchStats, search_with_progress};
 use crate::error::Result;
 use crate::restitution::matching_boundary;
 use crate::simulation::Outcome;
@@ -203,7 +203,16 @@ fn design_warnings(problem: &DesignProblem, e: &Evaluation) -> Vec<String> {
 impl RecommendReport {
     /// Runs the search and builds the report.
     pub fn new(problem: &DesignProblem) -> Result<Self> {
-        let result = search(problem)?;
+        Self::with_progress(problem, None)
+    }
+
+    /// [`RecommendReport::new`], reporting the search's stages to `progress`; the report
+    /// does not depend on `progress`.
+    pub fn with_progress(
+        problem: &DesignProblem,
+        progress: Option<&dyn crate::progress::Progress>,
+    ) -> Result<Self> {
+        let result = search_with_progress(problem, progress)?;
         let nominal = &problem.nominal;
         let b = matching_boundary(&nominal.contact, nominal.target.mass);
         let margin = problem.settings.margin;

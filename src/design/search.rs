@@ -6,6 +6,7 @@ use super::linear::{Feasibility, LinearConstraint, check_feasibility, trust_regi
 use super::problem::{DesignProblem, Objective};
 use crate::error::{Error, Result};
 use crate::model::Impedance;
+use crate::progress::{self, Progress};
 use crate::virtual_mass::predict;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -309,6 +310,15 @@ fn refine(
 
 /// Runs the whole search of `recommend`.
 pub fn search(problem: &DesignProblem) -> Result<SearchResult> {
+    search_with_progress(problem, None)
+}
+
+/// [`search`], reporting its stages (`screening`, `verifying`, `refining`, `validating`)
+/// to `progress`. The result does not depend on `progress`.
+pub fn search_with_progress(
+    problem: &DesignProblem,
+    progress: Option<&dyn Progress>,
+) -> Result<SearchResult> {
     problem.settings.validate()?;
     let lin = linear_constraints(problem);
     let mut stats = SearchStats {
@@ -379,12 +389,15 @@ pub fn search(problem: &DesignProblem) -> Result<SearchResult> {
     let target = boundary
         .virtual_mass_target(margin)
         .unwrap_or(f64::INFINITY);
+    progress::stage(progress, "screening", feasible.len() as u64);
     let screened: Vec<[f64; 3]> = feasible
         .par_iter()
         .filter(|z| {
-            predict(&problem.with_hand(hand_of(**z)))
+            let ok = predict(&problem.with_hand(hand_of(**z)))
                 .impulse
-                .is_ok_and(|m| m <= target)
+                .is_ok_and(|m| m <= target);
+            progress::advance(progress, 1);
+            ok
         })
         .copied()
         .collect();
@@ -393,9 +406,14 @@ pub fn search(problem: &DesignProblem) -> Result<SearchResult> {
     // Verify every survivor with the full simulation over the corner set.
     let corners = corner_set(problem);
     stats.corner_cases = corners.len();
+    progress::stage(progress, "verifying", screened.len() as u64);
     let verified = screened
         .par_iter()
-        .map(|z| evaluate_seq(problem, hand_of(*z), &corners))
+        .map(|z| {
+            let e = evaluate_seq(problem, hand_of(*z), &corners);
+            progress::advance(progress, 1);
+            e
+        })
         .collect::<Result<Vec<_>>>()?;
     stats.verified = verified.len();
     let objective = problem.settings.objective;
@@ -420,8 +438,10 @@ pub fn search(problem: &DesignProblem) -> Result<SearchResult> {
 
     // Refine the best few.
     let mut candidates = Vec::new();
+    progress::stage(progress, "refining", finalists.len().min(REFINED) as u64);
     for (i, f) in finalists.iter().take(REFINED).enumerate() {
         let (r, accepted) = refine(problem, &lin, &corners, f.clone(), i, &mut stats.clarabel)?;
+        progress::advance(progress, 1);
         stats.refined += accepted;
         if accepted > 0 {
             candidates.push(r);
@@ -436,9 +456,14 @@ pub fn search(problem: &DesignProblem) -> Result<SearchResult> {
         problem.settings.samples,
         problem.settings.seed,
     ));
+    progress::stage(progress, "validating", candidates.len() as u64);
     let validated = candidates
         .iter()
-        .map(|c| evaluate(problem, c.hand, &set))
+        .map(|c| {
+            let e = evaluate(problem, c.hand, &set);
+            progress::advance(progress, 1);
+            e
+        })
         .collect::<Result<Vec<_>>>()?;
     stats.validated = validated.len();
     let (good, bad): (Vec<_>, Vec<_>) = validated.into_iter().partition(|e| e.pass());

@@ -148,6 +148,20 @@ pub fn validate_design(
     hand: Impedance,
     settings: &ValidationSettings,
 ) -> Result<ValidationReport> {
+    validate_design_with_progress(problem, hand, settings, None)
+}
+
+/// Scenarios simulated between two progress reports of [`validate_design_with_progress`].
+const PROGRESS_CHUNK: usize = 64;
+
+/// [`validate_design`], reporting the scenarios done to `progress` (one stage,
+/// `validating`); the report does not depend on `progress`.
+pub fn validate_design_with_progress(
+    problem: &DesignProblem,
+    hand: Impedance,
+    settings: &ValidationSettings,
+    progress: Option<&dyn crate::progress::Progress>,
+) -> Result<ValidationReport> {
     settings.validate()?;
     hand.validate()?;
     let corners = corner_set(problem);
@@ -161,7 +175,19 @@ pub fn validate_design(
     let mut set = corners.clone();
     set.extend(samples.iter().copied());
     set.extend(sweeps.iter().copied());
-    let cases = evaluate_cases(problem, hand, &set)?;
+    let cases = match progress {
+        None => evaluate_cases(problem, hand, &set)?,
+        Some(p) => {
+            // The same cases in the same order, in chunks between reports.
+            p.stage("validating", set.len() as u64);
+            let mut cases = Vec::with_capacity(set.len());
+            for chunk in set.chunks(PROGRESS_CHUNK) {
+                cases.extend(evaluate_cases(problem, hand, chunk)?);
+                p.advance(chunk.len() as u64);
+            }
+            cases
+        }
+    };
     let ev: Evaluation = summarize(problem, hand, &cases);
     let margin = problem.settings.margin;
     let mut failures = Vec::new();

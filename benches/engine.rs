@@ -1,0 +1,136 @@
+//! Criterion benchmarks of the exact engine against the integrator people would use
+//! otherwise, and of the commands built on it. Run all with `bash benches/run_all.sh`
+//! (figures in BENCHMARKS.md).
+//!
+//! - `first_contact/exact`: one first contact of the paper's Fig. 5 case, single thread;
+//! - `first_contact/dopri5`: the same contact by an adaptive Dormand–Prince 5(4) with
+//!   dense-output event location (tests/common/reference.rs, written independently of the
+//!   engine) at the loosest tolerance that matches the exact `e_R` to 1e-9;
+//! - `full_run/exact`: every contact of the Fig. 5 case;
+//! - `prediction`: one VMI prediction (Eqs. 18–27);
+//! - `sweep_1000/threads=N`: a 1000-row sweep of `m_i` (Fig. 6) on N rayon threads;
+//! - `recommend/threads=N`: `recommend` on problems/upper-stage-1500kg.json (grid 32³,
+//!   1000 Monte Carlo samples) on N threads.
+
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use std::hint::black_box;
+use std::path::Path;
+use std::time::Duration;
+use vmitune::design::{DesignOverrides, DesignProblem, RecommendReport};
+use vmitune::problem::{ProblemFile, ScenarioOverrides};
+use vmitune::simulation::first_contact;
+use vmitune::sweep::{SweepParam, SweepSpec, sweep};
+use vmitune::{Scenario, SimulationSettings, predict, simulate};
+
+#[path = "../tests/common/reference.rs"]
+mod reference;
+use reference::{RefRule, RefScenario, reference_first_contact};
+
+fn paper() -> (Scenario, RefScenario) {
+    let s = Scenario::paper_fig5();
+    let r = RefScenario {
+        mi: s.hand.mass,
+        di: s.hand.damping,
+        ki: s.hand.stiffness,
+        mt: s.target.mass,
+        v0: s.target.approach_speed,
+        kc: s.contact.stiffness,
+        dc: s.contact.damping,
+        rule: RefRule::Penetration,
+    };
+    (s, r)
+}
+
+/// The loosest tolerance (from 1e-4 down by half decades) at which Dormand–Prince matches
+/// the exact e_R to 1e-9.
+fn matched_tolerance(exact: f64, r: &RefScenario) -> f64 {
+    let mut tol = 1e-4;
+    while tol > 1e-14 {
+        let c = reference_first_contact(r, tol, tol, 10.0).expect("contact ends");
+        if (c.e_r - exact).abs() <= 1e-9 {
+            return tol;
+        }
+        tol /= 10f64.sqrt();
+    }
+    tol
+}
+
+fn first_contact_benches(c: &mut Criterion) {
+    let (s, r) = paper();
+    let settings = SimulationSettings::default();
+    let exact = first_contact(&s, &settings).unwrap().e_r.unwrap();
+    let tol = matched_tolerance(exact, &r);
+    let dp = reference_first_contact(&r, tol, tol, 10.0).unwrap();
+    eprintln!(
+        "dopri5 matched tolerance: rtol = atol = {tol:.3e}, {} steps, |Δe_R| = {:.2e}",
+        dp.steps,
+        (dp.e_r - exact).abs()
+    );
+    let mut g = c.benchmark_group("first_contact");
+    g.bench_function("exact", |b| {
+        b.iter(|| first_contact(black_box(&s), &settings).unwrap())
+    });
+    g.bench_function("dopri5", |b| {
+        b.iter(|| reference_first_contact(black_box(&r), tol, tol, 10.0).unwrap())
+    });
+    g.finish();
+    c.bench_function("full_run/exact", |b| {
+        b.iter(|| simulate(black_box(&s), &settings).unwrap())
+    });
+    c.bench_function("prediction", |b| b.iter(|| predict(black_box(&s))));
+}
+
+fn pool(n: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build()
+        .unwrap()
+}
+
+fn sweep_benches(c: &mut Criterion) {
+    let (s, _) = paper();
+    let spec = SweepSpec {
+        param: SweepParam::Mi,
+        from: 0.5,
+        to: 10.0,
+        steps: 1000,
+        scale: true,
+    };
+    let settings = SimulationSettings::default();
+    let mut g = c.benchmark_group("sweep_1000");
+    g.sample_size(10);
+    for n in [1, 2] {
+        let p = pool(n);
+        g.bench_with_input(BenchmarkId::new("threads", n), &n, |b, _| {
+            b.iter(|| p.install(|| sweep(black_box(&s), &settings, &spec).unwrap()))
+        });
+    }
+    g.finish();
+}
+
+fn recommend_benches(c: &mut Criterion) {
+    let file = ProblemFile::load(Path::new("problems/upper-stage-1500kg.json")).unwrap();
+    let problem = DesignProblem::from_file(
+        &file,
+        &ScenarioOverrides::default(),
+        &DesignOverrides::default(),
+    )
+    .unwrap();
+    let mut g = c.benchmark_group("recommend");
+    g.sample_size(10).measurement_time(Duration::from_secs(60));
+    for n in [1, 2] {
+        let p = pool(n);
+        g.bench_with_input(BenchmarkId::new("threads", n), &n, |b, _| {
+            b.iter(|| p.install(|| RecommendReport::new(black_box(&problem)).unwrap()))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(
+    benches,
+    first_contact_benches,
+    sweep_benches,
+    recommend_benches
+);
+criterion_main!(benches);

@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Reproduces every figure in BENCHMARKS.md: criterion benches, the solve_ivp peer, thread
+# scaling, peak memory and cost scaling of recommend. Run from the repository root on an
+# otherwise idle machine: bash benches/run_all.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cargo build --release
+echo "== machine"; nproc; grep -m1 "model name" /proc/cpuinfo || true; free -g | head -2
+echo "== criterion (medians and ranges in target/criterion/*/new/estimates.json)"
+cargo bench --bench engine 2>&1 | grep -E "matched|time:|^[a-z_0-9/=]+ *$|Benchmarking [^:]+$" || true
+python3 - <<'PY'
+import glob, json
+for f in sorted(glob.glob("target/criterion/**/new/estimates.json", recursive=True)):
+    d = json.load(open(f))
+    name = f.split("target/criterion/")[1].rsplit("/new/", 1)[0]
+    m = d["median"]
+    print(f"{name:32s} median {m['point_estimate']/1e3:12.3f} us  95% CI [{m['confidence_interval']['lower_bound']/1e3:.3f}, {m['confidence_interval']['upper_bound']/1e3:.3f}] us")
+PY
+echo "== solve_ivp (pip install numpy scipy)"
+if python3 -c "import scipy" 2>/dev/null; then python3 benches/solve_ivp.py target/release/vmitune; else echo "scipy not installed: pip install numpy scipy"; fi
+echo "== recommend: wall time on 1 and 2 threads, peak memory (/usr/bin/time -v)"
+for n in 1 2; do
+  /usr/bin/time -v env RAYON_NUM_THREADS=$n target/release/vmitune recommend --problem problems/upper-stage-1500kg.json --json > /dev/null 2> /tmp/vmitune-time-$n.txt
+  echo "threads=$n: $(grep -E 'Elapsed|Maximum resident' /tmp/vmitune-time-$n.txt | sed 's/^\s*//' | tr '\n' ';')"
+done
+echo "== recommend cost against grid points and samples (2 threads)"
+for g in 8 16 32; do
+  s=$( { /usr/bin/time -f %e target/release/vmitune recommend --problem problems/upper-stage-1500kg.json --grid $g --samples 1000 > /dev/null; } 2>&1 )
+  echo "grid=$g (${g}^3 points), samples=1000: ${s} s"
+done
+for n in 0 1000 4000; do
+  s=$( { /usr/bin/time -f %e target/release/vmitune recommend --problem problems/upper-stage-1500kg.json --grid 16 --samples $n > /dev/null; } 2>&1 )
+  echo "grid=16, samples=$n: ${s} s"
+done

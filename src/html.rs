@@ -1,0 +1,470 @@
+//! The `recommend --html` report: one self-contained HTML page (inline CSS and SVG, no
+//! scripts, fonts or links to anything outside) with the inputs, the matching boundary,
+//! the recommended design and its alternatives, the robust validation, the trace of the
+//! nominal capture and the design maps around the design.
+
+use crate::design::problem::DesignProblem;
+use crate::design::report::{DesignJson, RecommendReport};
+use crate::error::Result;
+use crate::model::Impedance;
+use crate::plot::{self, MapAxis, MapInputs, MapSpec, num};
+use crate::problem::Range;
+use crate::progress::Progress;
+use crate::simulation::simulate;
+use std::fmt::Write;
+
+/// Grid nodes per axis of the report's design maps.
+pub const REPORT_MAP_RESOLUTION: usize = 48;
+
+/// Escapes text for HTML.
+pub fn escape(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '&' => out.push_str("&amp;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&#39;"),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+const STYLE: &str = r#"
+:root { color-scheme: light; }
+body { font-family: "DejaVu Sans", "Liberation Sans", Arial, sans-serif; color: #1d2330;
+  background: #f4f5f7; margin: 0; padding: 24px 32px 48px; line-height: 1.45; }
+main { max-width: 1100px; margin: 0 auto; }
+h1 { font-size: 26px; margin: 0 0 4px; }
+h2 { font-size: 19px; margin: 28px 0 10px; border-bottom: 2px solid #d5d9e0; padding-bottom: 4px; }
+p.lead { margin: 0 0 16px; color: #4a5263; }
+.status { display: inline-block; padding: 3px 12px; border-radius: 12px; font-weight: bold;
+  color: #fff; font-size: 15px; vertical-align: middle; margin-left: 10px; }
+.ok { background: #1e8e3e; } .bad { background: #c5221f; } .warn { background: #e37400; }
+.cards { display: flex; flex-wrap: wrap; gap: 12px; margin: 8px 0 4px; }
+.card { background: #fff; border: 1px solid #d5d9e0; border-radius: 8px; padding: 10px 16px;
+  min-width: 150px; }
+.card .k { font-size: 13px; color: #5f6878; } .card .v { font-size: 20px; font-weight: bold; }
+table { border-collapse: collapse; background: #fff; margin: 6px 0 10px; font-size: 14px; }
+th, td { border: 1px solid #d5d9e0; padding: 4px 10px; text-align: right; }
+table.designs { font-size: 13px; width: 100%; } table.designs th, table.designs td { padding: 4px 5px; }
+.scroll { overflow-x: auto; }
+.cols { display: flex; flex-wrap: wrap; gap: 0 28px; } .cols section { flex: 1 1 380px; }
+th { background: #e9ecf1; } td.l, th.l { text-align: left; }
+table.kv th { white-space: nowrap; }
+tr.best td { background: #e6f4ea; font-weight: bold; }
+ul.warnings li { color: #8a4b00; }
+figure { background: #fff; border: 1px solid #d5d9e0; border-radius: 8px; margin: 10px 0;
+  padding: 8px; }
+figure svg { display: block; max-width: 100%; height: auto; margin: 0 auto; }
+figcaption { font-size: 14px; color: #4a5263; padding: 6px 8px 2px; }
+footer { margin-top: 30px; font-size: 12px; color: #6b7385; }
+"#;
+
+fn opt(v: Option<f64>) -> String {
+    v.map_or("–".into(), num)
+}
+
+fn range(r: Option<Range>) -> String {
+    r.map_or("known".into(), |r| format!("{} … {}", num(r.lo), num(r.hi)))
+}
+
+fn card(out: &mut String, key: &str, value: &str) {
+    let _ = write!(
+        out,
+        "<div class=\"card\"><div class=\"k\">{}</div><div class=\"v\">{}</div></div>",
+        escape(key),
+        escape(value)
+    );
+}
+
+fn outcome(d: &DesignJson) -> String {
+    serde_json::to_value(d.outcome)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default()
+}
+
+fn design_rows(out: &mut String, rows: &[(&str, &DesignJson, bool)]) {
+    out.push_str(
+        "<div class=\"scroll\"><table class=\"designs\"><tr><th class=\"l\">design</th><th>m_i [kg]</th><th>d_i [N·s/m]</th>\
+         <th>k_i [N/m]</th><th>ω_n [rad/s]</th><th>ζ [–]</th><th>e_R (nominal)</th>\
+         <th>m_v simulated [kg]</th><th>m_v predicted [kg]</th><th>peak force [N]</th>\
+         <th>stroke [m]</th><th>worst utilization</th><th>contacts</th><th class=\"l\">outcome</th></tr>",
+    );
+    for (label, d, best) in rows {
+        let _ = write!(
+            out,
+            "<tr{}><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>\
+             <td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.4}</td><td>{}</td><td class=\"l\">{}</td></tr>",
+            if *best { " class=\"best\"" } else { "" },
+            escape(label),
+            num(d.hand_mass),
+            num(d.hand_damping),
+            num(d.hand_stiffness),
+            num(d.natural_frequency),
+            num(d.damping_ratio),
+            opt(d.e_r),
+            opt(d.virtual_mass.simulated),
+            opt(d.virtual_mass.predicted),
+            num(d.peak_force),
+            opt(d.stroke),
+            d.worst_utilization,
+            d.contacts,
+            escape(&outcome(d))
+        );
+    }
+    out.push_str("</table></div>");
+}
+
+fn kv_table(out: &mut String, rows: &[(&str, String)]) {
+    out.push_str("<table class=\"kv\">");
+    for (k, v) in rows {
+        let _ = write!(
+            out,
+            "<tr><th class=\"l\">{}</th><td class=\"l\">{}</td></tr>",
+            escape(k),
+            escape(v)
+        );
+    }
+    out.push_str("</table>");
+}
+
+/// The report page. `description` is the problem file's free text, if any. The trace and
+/// the maps are simulated here (the maps in parallel, reported to `progress` as
+/// `mapping`).
+pub fn recommend_html(
+    problem: &DesignProblem,
+    report: &RecommendReport,
+    description: Option<&str>,
+    progress: Option<&dyn Progress>,
+) -> Result<String> {
+    let mut body = String::new();
+    let (badge, class) = match report.status {
+        "recommended" => ("design recommended", "ok"),
+        "no_design" => ("no design", "bad"),
+        _ => ("infeasible constraints", "bad"),
+    };
+    let _ = write!(
+        body,
+        "<h1>Capture design report<span class=\"status {class}\">{badge}</span></h1>"
+    );
+    let n = &problem.nominal;
+    let _ = write!(
+        body,
+        "<p class=\"lead\">{}</p>",
+        escape(description.unwrap_or(
+            "Hand impedance (m_i, d_i, k_i) for capturing a free-flying target with a margin over its uncertainty."
+        ))
+    );
+
+    // Headline numbers.
+    body.push_str("<div class=\"cards\">");
+    let shown = report.recommended.as_ref().or(report.closest.as_ref());
+    if let Some(d) = shown {
+        card(
+            &mut body,
+            if report.recommended.is_some() {
+                "recommended m_i, d_i, k_i"
+            } else {
+                "closest m_i, d_i, k_i"
+            },
+            &format!(
+                "{} kg, {} N·s/m, {} N/m",
+                num(d.hand_mass),
+                num(d.hand_damping),
+                num(d.hand_stiffness)
+            ),
+        );
+        card(&mut body, "nominal e_R", &opt(d.e_r));
+    }
+    card(
+        &mut body,
+        "e_R limit (margin)",
+        &num(report.boundary.e_r_limit),
+    );
+    if let Some(r) = &report.robust {
+        card(
+            &mut body,
+            "robust validation",
+            &format!(
+                "{} of {} cases",
+                if r.pass { "PASS" } else { "FAIL" },
+                r.cases
+            ),
+        );
+        card(
+            &mut body,
+            "margin held at worst case",
+            &r.margin_held.map_or("–".into(), |m| format!("{m:.4}")),
+        );
+    }
+    body.push_str("</div>");
+
+    // Inputs and boundary, side by side.
+    body.push_str("<div class=\"cols\"><section><h2>Inputs</h2>");
+    let u = &problem.uncertainty;
+    let c = &problem.constraints;
+    let s = &problem.settings;
+    let b = &problem.bounds;
+    let lim =
+        |v: Option<f64>, unit: &str| v.map_or("none".into(), |v| format!("{} {unit}", num(v)));
+    kv_table(
+        &mut body,
+        &[
+            (
+                "target mass m_t",
+                format!("{} kg (range {})", num(n.target.mass), range(u.target_mass)),
+            ),
+            (
+                "approach speed v0",
+                format!(
+                    "{} m/s (range {})",
+                    num(n.target.approach_speed),
+                    range(u.approach_speed)
+                ),
+            ),
+            (
+                "contact stiffness k_c",
+                format!(
+                    "{} N/m (range {})",
+                    num(n.contact.stiffness),
+                    range(u.contact_stiffness)
+                ),
+            ),
+            (
+                "contact damping d_c",
+                format!(
+                    "{} N·s/m (range {})",
+                    num(n.contact.damping),
+                    range(u.contact_damping)
+                ),
+            ),
+            (
+                "end-of-contact rule",
+                n.contact.separation.as_str().to_string(),
+            ),
+            ("max stroke", lim(c.max_stroke, "m")),
+            ("max peak force", lim(c.max_peak_force, "N")),
+            (
+                "max natural frequency",
+                lim(c.max_natural_frequency, "rad/s"),
+            ),
+            (
+                "damping ratio range",
+                c.damping_ratio_range
+                    .map_or("none".into(), |r| format!("{} … {}", num(r.lo), num(r.hi))),
+            ),
+            (
+                "design bounds",
+                format!(
+                    "m_i {} … {} kg, d_i {} … {} N·s/m, k_i {} … {} N/m",
+                    num(b.mass.lo),
+                    num(b.mass.hi),
+                    num(b.damping.lo),
+                    num(b.damping.hi),
+                    num(b.stiffness.lo),
+                    num(b.stiffness.hi)
+                ),
+            ),
+            (
+                "search",
+                format!(
+                    "margin γ = {}, objective {}, grid {}³, {} samples, seed {}",
+                    num(s.margin),
+                    s.objective.as_str(),
+                    s.grid,
+                    s.samples,
+                    s.seed
+                ),
+            ),
+        ],
+    );
+
+    // Boundary.
+    let bd = &report.boundary;
+    body.push_str("</section><section><h2>Matching boundary</h2>");
+    kv_table(
+        &mut body,
+        &[
+            ("contact restitution e (nominal)", num(bd.restitution)),
+            (
+                "matching boundary m_t/e",
+                format!("{} kg", opt(bd.virtual_mass_limit)),
+            ),
+            ("margin γ", num(bd.margin)),
+            (
+                "margin target (1 − γ)·m_t/e",
+                format!("{} kg", opt(bd.virtual_mass_target)),
+            ),
+            ("largest first-contact e_R allowed", num(bd.e_r_limit)),
+        ],
+    );
+    body.push_str("</section></div>");
+
+    // Designs.
+    match report.status {
+        "recommended" => {
+            body.push_str("<h2>Recommended design and alternatives</h2>");
+            let mut rows = Vec::new();
+            let labels: Vec<String> = (1..=report.alternatives.len())
+                .map(|i| format!("alternative {i}"))
+                .collect();
+            if let Some(d) = &report.recommended {
+                rows.push(("recommended", d, true));
+            }
+            for (l, a) in labels.iter().zip(&report.alternatives) {
+                rows.push((l.as_str(), a, false));
+            }
+            design_rows(&mut body, &rows);
+        }
+        "no_design" => {
+            body.push_str("<h2>No design</h2><p>No design meets the margin and every constraint over the uncertainty set.</p>");
+            if let Some(d) = &report.closest {
+                design_rows(&mut body, &[("closest", d, false)]);
+                body.push_str("<ul class=\"warnings\">");
+                for f in &d.failures {
+                    let _ = write!(body, "<li>{}</li>", escape(f));
+                }
+                body.push_str("</ul>");
+            }
+            if let Some(m) = report.miss {
+                let _ = write!(body, "<p>It misses by {} %.</p>", num(100.0 * m));
+            }
+        }
+        _ => {
+            let _ = write!(
+                body,
+                "<h2>Infeasible</h2><p>The constraints conflict: {}.</p>",
+                escape(&report.conflicting.join(", "))
+            );
+        }
+    }
+
+    // Robust validation.
+    if let Some(r) = &report.robust {
+        body.push_str("<h2>Robust validation</h2>");
+        let w = &r.worst_case;
+        kv_table(
+            &mut body,
+            &[
+                ("verdict", (if r.pass { "PASS" } else { "FAIL" }).into()),
+                (
+                    "cases",
+                    format!(
+                        "{} ({} Monte Carlo samples, the rest nominal and corners)",
+                        r.cases, r.samples
+                    ),
+                ),
+                ("worst first-contact e_R", opt(r.worst_e_r)),
+                (
+                    "worst utilization m_v·e/((1−γ)·m_t)",
+                    format!("{:.4}", r.worst_utilization),
+                ),
+                (
+                    "margin held at the worst case, 1 − m_v·e/m_t",
+                    r.margin_held.map_or("–".into(), |m| format!("{m:.4}")),
+                ),
+                (
+                    "worst case",
+                    format!(
+                        "m_t = {} kg, v0 = {} m/s, k_c = {} N/m, d_c = {} N·s/m (e = {}, e_R limit {})",
+                        num(w.target_mass),
+                        num(w.approach_speed),
+                        num(w.contact_stiffness),
+                        num(w.contact_damping),
+                        num(w.restitution),
+                        num(w.e_r_limit)
+                    ),
+                ),
+                (
+                    "worst case results",
+                    format!(
+                        "m_v simulated {} kg, predicted {} kg, peak force {} N, {} contacts",
+                        opt(w.simulated),
+                        opt(w.predicted),
+                        num(w.peak_force),
+                        w.contacts
+                    ),
+                ),
+            ],
+        );
+    }
+    if !report.warnings.is_empty() {
+        body.push_str("<h2>Warnings</h2><ul class=\"warnings\">");
+        for w in &report.warnings {
+            let _ = write!(body, "<li>{}</li>", escape(w));
+        }
+        body.push_str("</ul>");
+    }
+    let st = &report.search;
+    let _ = write!(
+        body,
+        "<h2>Search</h2><p>{} grid points, {} feasible, {} screened in by the VMI prediction, \
+         {} verified by simulation over {} nominal and corner cases, {} passing, {} refined \
+         trust-region steps, {} validated over the whole set.</p>",
+        st.grid_points,
+        st.feasible,
+        st.screened,
+        st.verified,
+        st.corner_cases,
+        st.passing,
+        st.refined,
+        st.validated
+    );
+
+    // Pictures of the design (recommended, or the closest).
+    if let Some(d) = shown {
+        let hand = Impedance::new(d.hand_mass, d.hand_damping, d.hand_stiffness);
+        let sim = simulate(&problem.with_hand(hand), &problem.simulation)?;
+        let trace = plot::trace(&sim, None)?;
+        body.push_str("<h2>Nominal capture</h2><figure>");
+        body.push_str(&trace.svg);
+        let _ = write!(
+            body,
+            "<figcaption>The nominal scenario with the design: hand and target position, \
+             velocity and contact force through every contact of the run ({} contact{}, first e_R = {}).</figcaption></figure>",
+            sim.contacts.len(),
+            if sim.contacts.len() == 1 { "" } else { "s" },
+            opt(sim.first_contact().e_r)
+        );
+        let inputs = MapInputs {
+            scenario: problem.nominal,
+            settings: problem.simulation,
+            margin: problem.settings.margin,
+            constraints: problem.constraints,
+            bounds: Some(problem.bounds),
+            design: Some(hand),
+        };
+        body.push_str("<h2>Design maps around the design</h2>");
+        for (x, y) in [(MapAxis::Mi, MapAxis::Di), (MapAxis::Di, MapAxis::Ki)] {
+            let spec = MapSpec::around(hand, x, y, plot::map::DEFAULT_SPAN, REPORT_MAP_RESOLUTION);
+            let map = plot::design_map(&inputs, &spec, progress)?;
+            body.push_str("<figure>");
+            body.push_str(&map.figure.svg);
+            let _ = write!(
+                body,
+                "<figcaption>First-contact e_R of the nominal scenario over ({}, {}), a factor 10 \
+                 either side of the design, {} fixed at the design's value. Blue: the target \
+                 keeps pushing (contact kept); red: it bounces off. The design must lie on the \
+                 blue side of the margin contour.</figcaption></figure>",
+                x.symbol(),
+                y.symbol(),
+                if x == MapAxis::Mi { "k_i" } else { "m_i" }
+            );
+        }
+    }
+    let _ = write!(
+        body,
+        "<footer>vmitune {} · schema {} · all values SI (kg, N·s/m, N/m, m/s, m, N, s).</footer>",
+        env!("CARGO_PKG_VERSION"),
+        report.schema
+    );
+    Ok(format!(
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
+         <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n\
+         <title>vmitune capture report</title>\n<style>{STYLE}</style>\n</head>\n<body>\n<main>\n{body}\n</main>\n</body>\n</html>\n"
+    ))
+}

@@ -1,0 +1,416 @@
+//! The line figures: a run's trace and the paper's Figs. 5, 6, 9 and 10.
+
+use super::{Axis, Figure, LegendAt, PALETTE, Panel, Reference, Series, num, render_stack};
+use crate::error::{Error, Result};
+use crate::model::Scenario;
+use crate::simulation::{Simulation, SimulationSettings, StopReason, TraceRow, simulate};
+use crate::sweep::{SweepParam, SweepSpec, sweep};
+
+/// The paper's Fig. 5 magnifications `A` of `[m_i d_i k_i]`.
+pub const DEFAULT_FIG5_VALUES: [f64; 5] = [0.5, 1.0, 3.0, 5.0, 10.0];
+/// Default first `A` of Fig. 6.
+pub const FIG6_FROM: f64 = 0.1;
+/// Default last `A` of Fig. 6.
+pub const FIG6_TO: f64 = 10.0;
+/// Default number of `A` values of Fig. 6 (a step of 0.1).
+pub const FIG6_STEPS: usize = 100;
+
+/// Time buckets per plotted series: each keeps its first, smallest, largest and last
+/// sample, so that short contacts keep their peaks however long the run.
+const BUCKETS: usize = 700;
+/// Samples per shortest contact before decimation.
+const SAMPLES_PER_CONTACT: f64 = 40.0;
+/// Samples over the plotted window before decimation (at least).
+const SAMPLES_PER_WINDOW: f64 = 4000.0;
+/// Trace rows computed at most (over the whole run).
+const MAX_ROWS: f64 = 400_000.0;
+
+fn check_window(until: Option<f64>) -> Result<()> {
+    if let Some(u) = until
+        && !(u.is_finite() && u > 0.0)
+    {
+        return Err(Error::invalid(
+            "until",
+            u,
+            "a finite time > 0 s (the end of the plotted window)",
+        ));
+    }
+    Ok(())
+}
+
+/// A quarter past the end of the last contact of any of `sims` (their whole runs when
+/// shorter).
+fn default_window<'a>(sims: impl IntoIterator<Item = &'a Simulation>) -> f64 {
+    sims.into_iter()
+        .map(|r| {
+            let last = r
+                .contacts
+                .iter()
+                .map(|c| c.end.unwrap_or(r.final_time))
+                .fold(0.0, f64::max);
+            (1.25 * last).min(r.final_time)
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The plotted window of a run: `until` (default: a quarter past its last contact), at
+/// most the run's end.
+fn window(sim: &Simulation, until: Option<f64>) -> f64 {
+    until
+        .unwrap_or_else(|| default_window([sim]))
+        .min(sim.final_time)
+}
+
+/// The trace of `sim` over `[0, until]` from [`Simulation::trace`], sampled finely enough
+/// for its shortest contact.
+fn rows(sim: &Simulation, until: f64) -> Result<Vec<TraceRow>> {
+    let shortest = sim
+        .contacts
+        .iter()
+        .filter(|c| c.start <= until)
+        .filter_map(|c| c.duration)
+        .filter(|d| *d > 0.0)
+        .fold(f64::INFINITY, f64::min);
+    let mut step = (until / SAMPLES_PER_WINDOW).min(shortest / SAMPLES_PER_CONTACT);
+    step = step.max(sim.final_time / MAX_ROWS);
+    if !(step.is_finite() && step > 0.0) {
+        step = sim.final_time.max(1e-9) / SAMPLES_PER_WINDOW;
+    }
+    let mut rows = sim.trace(step)?;
+    rows.retain(|r| r.t <= until * (1.0 + 1e-12));
+    Ok(rows)
+}
+
+/// Keeps, in each of [`BUCKETS`] time buckets over `[0, until]`, the first, smallest,
+/// largest and last point, in time order.
+fn decimate(points: &[(f64, f64)], until: f64) -> Vec<(f64, f64)> {
+    if points.len() <= 4 * BUCKETS {
+        return points.to_vec();
+    }
+    let mut keep = vec![false; points.len()];
+    let bucket = |t: f64| ((t / until * BUCKETS as f64) as usize).min(BUCKETS - 1);
+    let mut start = 0;
+    while start < points.len() {
+        let b = bucket(points[start].0);
+        let mut end = start;
+        let (mut lo, mut hi) = (start, start);
+        while end < points.len() && bucket(points[end].0) == b {
+            if points[end].1 < points[lo].1 {
+                lo = end;
+            }
+            if points[end].1 > points[hi].1 {
+                hi = end;
+            }
+            end += 1;
+        }
+        for i in [start, lo, hi, end - 1] {
+            keep[i] = true;
+        }
+        start = end;
+    }
+    points
+        .iter()
+        .zip(keep)
+        .filter_map(|(p, k)| k.then_some(*p))
+        .collect()
+}
+
+fn series_of(
+    label: &str,
+    color: &str,
+    rows: &[TraceRow],
+    until: f64,
+    f: fn(&TraceRow) -> f64,
+) -> Series {
+    let pts: Vec<(f64, f64)> = rows.iter().map(|r| (r.t, f(r))).collect();
+    Series {
+        label: label.into(),
+        color: color.into(),
+        segments: vec![decimate(&pts, until)],
+    }
+}
+
+fn panel(title: &str, x_label: &str, y_label: &str, x: Axis, series: Vec<Series>) -> Panel {
+    let y = Axis::fit(series.iter().flat_map(|s| s.points().map(|p| p.1)));
+    Panel {
+        title: title.into(),
+        x_label: x_label.into(),
+        y_label: y_label.into(),
+        x,
+        y,
+        pixel_x: (0, 0),
+        pixel_y: (0, 0),
+        series,
+        references: Vec::new(),
+    }
+}
+
+fn scenario_caption(s: &Scenario) -> String {
+    format!(
+        "m_t = {} kg, v0 = {} m/s, k_c = {} N/m, d_c = {} N·s/m, {} rule",
+        num(s.target.mass),
+        num(s.target.approach_speed),
+        num(s.contact.stiffness),
+        num(s.contact.damping),
+        s.contact.separation.as_str()
+    )
+}
+
+fn hand_caption(s: &Scenario) -> String {
+    format!(
+        "m_i = {} kg, d_i = {} N·s/m, k_i = {} N/m",
+        num(s.hand.mass),
+        num(s.hand.damping),
+        num(s.hand.stiffness)
+    )
+}
+
+/// The trace of a run: hand and target position, velocity and contact force over
+/// `[0, until]` (default: a quarter past the end of the last contact, so every contact
+/// is shown; at most the whole run), one panel each, from
+/// [`Simulation::trace`]. Positions and velocities are in the approach frame.
+pub fn trace(sim: &Simulation, until: Option<f64>) -> Result<Figure> {
+    check_window(until)?;
+    let w = window(sim, until);
+    let rows = rows(sim, w)?;
+    let x = Axis::linear(0.0, w);
+    let t = "time t [s]";
+    let [c_hand, c_target, c_force] = [PALETTE[0], PALETTE[1], PALETTE[3]];
+    let first = sim.first_contact();
+    let title = format!(
+        "Capture trace: {}; {}\n{} contact{}, first e_R = {}; {}",
+        hand_caption(&sim.scenario),
+        scenario_caption(&sim.scenario),
+        sim.contacts.len(),
+        if sim.contacts.len() == 1 { "" } else { "s" },
+        first.e_r.map_or("undefined".into(), num),
+        if w < sim.final_time {
+            format!(
+                "shown to t = {} s of a {} s run",
+                num(w),
+                num(sim.final_time)
+            )
+        } else {
+            format!("the whole {} s run", num(sim.final_time))
+        }
+    );
+    let panels = vec![
+        (
+            panel(
+                "Position (approach frame)",
+                t,
+                "position [m]",
+                x,
+                vec![
+                    series_of("hand x_h", c_hand, &rows, w, |r| r.x_h),
+                    series_of("target x_t", c_target, &rows, w, |r| r.x_t),
+                ],
+            ),
+            LegendAt::UpperLeft,
+        ),
+        (
+            panel(
+                "Velocity",
+                t,
+                "velocity [m/s]",
+                x,
+                vec![
+                    series_of("hand v_h", c_hand, &rows, w, |r| r.v_h),
+                    series_of("target v_t", c_target, &rows, w, |r| r.v_t),
+                ],
+            ),
+            LegendAt::UpperRight,
+        ),
+        (
+            panel(
+                "Contact force",
+                t,
+                "force F [N]",
+                x,
+                vec![series_of("contact force F", c_force, &rows, w, |r| r.force)],
+            ),
+            LegendAt::UpperRight,
+        ),
+    ];
+    render_stack(1000, 1000, &title, panels)
+}
+
+/// The paper's Fig. 5: the target velocity over time for hands `A·[m_i d_i k_i]` of the
+/// base scenario, one series per `A` of `values`, over `[0, until]` (default: a quarter
+/// past the last contact of any run, at most the longest run). A run that ended before the window's end is
+/// continued at its final (free-flight) velocity.
+pub fn fig5(
+    base: &Scenario,
+    settings: &SimulationSettings,
+    values: &[f64],
+    until: Option<f64>,
+) -> Result<Figure> {
+    check_window(until)?;
+    if values.is_empty() || values.len() > PALETTE.len() {
+        return Err(Error::invalid(
+            "values",
+            values.len(),
+            format!("1 to {} magnifications A", PALETTE.len()),
+        ));
+    }
+    let mut runs = Vec::new();
+    for &a in values {
+        if !(a.is_finite() && a > 0.0) {
+            return Err(Error::invalid("values", a, "magnifications A > 0"));
+        }
+        let s = base.with_hand(base.hand.scaled(a));
+        runs.push((a, simulate(&s, settings)?));
+    }
+    let w = until.unwrap_or_else(|| default_window(runs.iter().map(|(_, r)| r)));
+    let mut series = Vec::new();
+    for (i, (a, sim)) in runs.iter().enumerate() {
+        let end = sim.final_time.min(w);
+        let mut pts: Vec<(f64, f64)> = rows(sim, end)?.iter().map(|r| (r.t, r.v_t)).collect();
+        let settled = matches!(sim.stop_reason, StopReason::Separated | StopReason::AtRest);
+        if sim.final_time < w && settled {
+            pts.push((w, sim.final_target_velocity()));
+        }
+        series.push(Series {
+            label: format!(
+                "A = {} (e_R = {})",
+                num(*a),
+                sim.first_contact().e_r.map_or("undefined".into(), num)
+            ),
+            color: PALETTE[i].into(),
+            segments: vec![decimate(&pts, w)],
+        });
+    }
+    let p = panel(
+        "",
+        "time t [s]",
+        "target velocity v_t [m/s]",
+        Axis::linear(0.0, w),
+        series,
+    );
+    let title = format!(
+        "Fig. 5: target velocity for [m_i d_i k_i] = A·[{} {} {}]\n{}",
+        num(base.hand.mass),
+        num(base.hand.damping),
+        num(base.hand.stiffness),
+        scenario_caption(base)
+    );
+    render_stack(1000, 620, &title, vec![(p, LegendAt::UpperRight)])
+}
+
+/// The paper's Fig. 6: first-contact `e_R` against the magnification `A` (from `from` to
+/// `to` in `steps` even steps) of `m_i`, `d_i`, `k_i` alone and of all three, by
+/// [`crate::sweep::sweep`]. Series in that order; undefined `e_R` breaks a line.
+pub fn fig6(
+    base: &Scenario,
+    settings: &SimulationSettings,
+    from: f64,
+    to: f64,
+    steps: usize,
+) -> Result<Figure> {
+    let params = [
+        (SweepParam::Mi, "m_i scaled"),
+        (SweepParam::Di, "d_i scaled"),
+        (SweepParam::Ki, "k_i scaled"),
+        (SweepParam::All, "all three scaled"),
+    ];
+    let mut series = Vec::new();
+    for (i, (param, label)) in params.iter().enumerate() {
+        let spec = SweepSpec {
+            param: *param,
+            from,
+            to,
+            steps,
+            scale: true,
+        };
+        let report = sweep(base, settings, &spec)?;
+        series.push(Series::from_optional(
+            *label,
+            PALETTE[i],
+            report.rows.iter().map(|r| (r.value, r.e_r)),
+        ));
+    }
+    let mut p = panel(
+        "",
+        "magnification A [–]",
+        "restitution of impedance e_R [–]",
+        Axis::linear(from, to),
+        series,
+    );
+    p.y = Axis::fit(
+        p.series
+            .iter()
+            .flat_map(|s| s.points().map(|q| q.1))
+            .chain([0.0]),
+    );
+    p.references.push(Reference {
+        label: "e_R = 0 (impedance matching)".into(),
+        color: "#000000".into(),
+        y: 0.0,
+    });
+    let title = format!(
+        "Fig. 6: e_R against A, base [m_i d_i k_i] = [{} {} {}]\n{}",
+        num(base.hand.mass),
+        num(base.hand.damping),
+        num(base.hand.stiffness),
+        scenario_caption(base)
+    );
+    render_stack(1000, 620, &title, vec![(p, LegendAt::LowerRight)])
+}
+
+/// The paper's Figs. 9 and 10: the simulated `m_v` (Eq. 11 inverted) and the impulse-
+/// (Eq. 14) and energy-based (Eq. 17) predictions against `d_i` (from `from` to `to` in
+/// `steps` even steps), by [`crate::sweep::sweep`]. `name` heads the title (e.g.
+/// `Fig. 9`). Undefined values break a line.
+pub fn virtual_mass_figure(
+    base: &Scenario,
+    settings: &SimulationSettings,
+    from: f64,
+    to: f64,
+    steps: usize,
+    name: &str,
+) -> Result<Figure> {
+    let spec = SweepSpec {
+        param: SweepParam::Di,
+        from,
+        to,
+        steps,
+        scale: false,
+    };
+    let report = sweep(base, settings, &spec)?;
+    let rows = &report.rows;
+    let series = vec![
+        Series::from_optional(
+            "simulated m_v (Eq. 11)",
+            PALETTE[0],
+            rows.iter().map(|r| (r.value, r.virtual_mass.simulated)),
+        ),
+        Series::from_optional(
+            "impulse-based prediction (Eq. 14)",
+            PALETTE[1],
+            rows.iter().map(|r| (r.value, r.prediction.impulse)),
+        ),
+        Series::from_optional(
+            "energy-based prediction (Eq. 17)",
+            PALETTE[2],
+            rows.iter().map(|r| (r.value, r.prediction.energy)),
+        ),
+    ];
+    let p = panel(
+        "",
+        "hand damping d_i [N·s/m]",
+        "virtual mass m_v [kg]",
+        Axis::linear(from, to),
+        series,
+    );
+    let title = format!(
+        "{name}: virtual mass against d_i, m_i = {} kg, k_i = {} N/m\n{}; m_t/e = {} kg",
+        num(base.hand.mass),
+        num(base.hand.stiffness),
+        scenario_caption(base),
+        report
+            .boundary
+            .virtual_mass_limit
+            .map_or("unbounded".into(), num)
+    );
+    render_stack(1000, 620, &title, vec![(p, LegendAt::UpperLeft)])
+}

@@ -1,0 +1,713 @@
+//! Pictures: every SVG parses as XML and holds the expected series, legend labels and axis
+//! labels with units; the Fig. 6 curve read back from the SVG's pixels crosses `e_R = 0`
+//! where the simulation does; the design map's contours lie on `e_R = 0` and on the margin
+//! limit and are the same whatever the thread count; the HTML report is self-contained;
+//! progress reporting leaves every result byte-identical.
+
+use std::path::Path;
+use std::process::Command;
+use vmitune::design::validate::{validate_design, validate_design_with_progress};
+use vmitune::design::{DesignOverrides, DesignProblem, RecommendReport, ValidationSettings};
+use vmitune::plot::{self, Figure, MapAxis, MapInputs, MapSpec};
+use vmitune::problem::{ProblemFile, ScenarioOverrides};
+use vmitune::progress::Counter;
+use vmitune::sweep::{SweepParam, SweepSpec, sweep, sweep_with_progress};
+use vmitune::{Impedance, Scenario, SimulationSettings, simulate};
+
+const BIN: &str = env!("CARGO_BIN_EXE_vmitune");
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn doc(svg: &str) -> roxmltree::Document<'_> {
+    roxmltree::Document::parse(svg).unwrap_or_else(|e| panic!("SVG is not XML: {e}"))
+}
+
+/// Every `<text>`, trimmed.
+fn texts(d: &roxmltree::Document) -> Vec<String> {
+    d.descendants()
+        .filter(|n| n.has_tag_name("text"))
+        .map(|n| n.text().unwrap_or("").trim().to_string())
+        .collect()
+}
+
+fn has_text(d: &roxmltree::Document, wanted: &str) -> bool {
+    texts(d).iter().any(|t| t == wanted)
+}
+
+fn assert_texts(svg: &str, wanted: &[&str]) {
+    let d = doc(svg);
+    let all = texts(&d);
+    for w in wanted {
+        assert!(has_text(&d, w), "no <text> {w:?} among {all:?}");
+    }
+}
+
+/// The `points` of every `<polyline>` with this stroke, parsed.
+fn polylines(svg: &str, stroke: &str) -> Vec<Vec<(f64, f64)>> {
+    doc(svg)
+        .descendants()
+        .filter(|n| n.has_tag_name("polyline"))
+        .filter(|n| {
+            n.attribute("stroke")
+                .is_some_and(|s| s.eq_ignore_ascii_case(stroke))
+        })
+        .map(|n| {
+            n.attribute("points")
+                .unwrap_or("")
+                .split_whitespace()
+                .map(|p| {
+                    let (x, y) = p.split_once(',').expect("x,y");
+                    (x.parse().unwrap(), y.parse().unwrap())
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Polylines of a data series: more than the two points of a legend sample.
+fn data_lines(svg: &str, stroke: &str) -> Vec<Vec<(f64, f64)>> {
+    polylines(svg, stroke)
+        .into_iter()
+        .filter(|l| l.len() > 2)
+        .collect()
+}
+
+fn fig5_settings() -> SimulationSettings {
+    SimulationSettings::default()
+}
+
+fn check_svg_root(fig: &Figure) {
+    let d = doc(&fig.svg);
+    let r = d.root_element();
+    assert!(r.has_tag_name("svg"));
+    assert_eq!(r.tag_name().namespace(), Some("http://www.w3.org/2000/svg"));
+}
+
+#[test]
+fn trace_shows_every_contact_with_units() {
+    let s = Scenario::paper_fig5();
+    let sim = simulate(&s, &fig5_settings()).unwrap();
+    assert!(
+        sim.contacts.len() >= 2,
+        "the Fig. 5 case has repeated contacts"
+    );
+    let fig = plot::trace(&sim, None).unwrap();
+    check_svg_root(&fig);
+    assert_texts(
+        &fig.svg,
+        &[
+            "hand x_h",
+            "target x_t",
+            "hand v_h",
+            "target v_t",
+            "contact force F",
+            "time t [s]",
+            "position [m]",
+            "velocity [m/s]",
+            "force F [N]",
+        ],
+    );
+    assert_eq!(fig.panels.len(), 3);
+    // One data polyline per series per panel: hand twice (blue), target twice (red), force.
+    assert_eq!(data_lines(&fig.svg, plot::PALETTE[0]).len(), 2);
+    assert_eq!(data_lines(&fig.svg, plot::PALETTE[1]).len(), 2);
+    assert_eq!(data_lines(&fig.svg, plot::PALETTE[3]).len(), 1);
+    let force = &fig.panels[2].series[0];
+    let w = fig.panels[2].x.hi;
+    for c in &sim.contacts {
+        let end = c.end.unwrap();
+        assert!(
+            end <= w,
+            "contact ending at {end} s is outside the window {w} s"
+        );
+        // The plotted force inside the contact reaches its peak (decimation keeps maxima).
+        let plotted = force
+            .points()
+            .filter(|p| p.0 >= c.start && p.0 <= end)
+            .map(|p| p.1)
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!(
+            plotted >= 0.97 * c.peak_force && plotted <= c.peak_force * (1.0 + 1e-9),
+            "contact at {} s: plotted peak {plotted} N, simulated {} N",
+            c.start,
+            c.peak_force
+        );
+    }
+    // A window, and a bad one.
+    let zoom = plot::trace(&sim, Some(0.06)).unwrap();
+    assert!((zoom.panels[0].x.hi - 0.06).abs() < 1e-12);
+    assert!(plot::trace(&sim, Some(-1.0)).is_err());
+}
+
+#[test]
+fn fig5_has_one_velocity_series_per_magnification() {
+    let s = Scenario::paper_fig5();
+    let values = plot::DEFAULT_FIG5_VALUES;
+    let fig = plot::fig5(&s, &fig5_settings(), &values, None).unwrap();
+    check_svg_root(&fig);
+    assert_texts(&fig.svg, &["time t [s]", "target velocity v_t [m/s]"]);
+    let d = doc(&fig.svg);
+    let all = texts(&d);
+    for a in ["0.5", "1", "3", "5", "10"] {
+        let prefix = format!("A = {a} (e_R = ");
+        assert!(
+            all.iter().any(|t| t.starts_with(&prefix)),
+            "no legend {prefix:?} in {all:?}"
+        );
+    }
+    let series = &fig.panels[0].series;
+    assert_eq!(series.len(), values.len());
+    for (i, s) in series.iter().enumerate() {
+        assert_eq!(
+            data_lines(&fig.svg, plot::PALETTE[i]).len(),
+            1,
+            "{}",
+            s.label
+        );
+        // Every run starts at v0 = 0.1 m/s.
+        let first = s.segments[0][0];
+        assert!(first.0 == 0.0 && (first.1 - 0.1).abs() < 1e-12);
+    }
+    // PHYSICS.md section 7: high A bounces (target ends moving back), low A keeps pushing.
+    let last = |k: usize| series[k].segments[0].last().unwrap().1;
+    assert!(last(4) < -0.01, "A = 10 bounces");
+    assert!(last(0).abs() < 0.01 && last(2).abs() < 0.01);
+    assert!(plot::fig5(&s, &fig5_settings(), &[], None).is_err());
+    assert!(plot::fig5(&s, &fig5_settings(), &[1.0, -2.0], None).is_err());
+}
+
+/// The first zero crossing (rising) of a polyline in data coordinates, interpolated.
+fn rising_zero(points: &[(f64, f64)]) -> Option<f64> {
+    points.windows(2).find_map(|w| {
+        let ((x0, y0), (x1, y1)) = (w[0], w[1]);
+        (y0 < 0.0 && y1 >= 0.0).then(|| x0 + (x1 - x0) * (-y0) / (y1 - y0))
+    })
+}
+
+#[test]
+fn fig6_zero_crossing_read_from_the_svg_matches_the_simulation() {
+    let s = Scenario::paper_fig5();
+    let settings = fig5_settings();
+    let (from, to, steps) = (plot::FIG6_FROM, plot::FIG6_TO, plot::FIG6_STEPS);
+    let fig = plot::fig6(&s, &settings, from, to, steps).unwrap();
+    check_svg_root(&fig);
+    assert_texts(
+        &fig.svg,
+        &[
+            "m_i scaled",
+            "d_i scaled",
+            "k_i scaled",
+            "all three scaled",
+            "e_R = 0 (impedance matching)",
+            "magnification A [–]",
+            "restitution of impedance e_R [–]",
+        ],
+    );
+    let panel = &fig.panels[0];
+    assert_eq!(panel.series.len(), 4);
+    for (i, series) in panel.series.iter().enumerate() {
+        assert!(
+            !data_lines(&fig.svg, &series.color).is_empty(),
+            "{} is drawn",
+            series.label
+        );
+        assert_eq!(series.color, plot::PALETTE[i]);
+    }
+    // The m_i curve: only the pixels of the SVG, mapped back through the axes. It may have
+    // a sticky stretch at small A (e_R ≈ 0+): take the crossing after the minimum.
+    let lines = data_lines(&fig.svg, plot::PALETTE[0]);
+    let data: Vec<(f64, f64)> = lines
+        .iter()
+        .flatten()
+        .map(|p| panel.from_pixel(*p))
+        .collect();
+    let lowest = data
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.1.total_cmp(&b.1.1))
+        .unwrap()
+        .0;
+    let from_svg = rising_zero(&data[lowest..]).expect("the m_i curve crosses e_R = 0");
+    // The same from the exported series.
+    let exported: Vec<(f64, f64)> = panel.series[0].points().copied().collect();
+    let lowest = exported
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.1.total_cmp(&b.1.1))
+        .unwrap()
+        .0;
+    let from_data = rising_zero(&exported[lowest..]).unwrap();
+
+    // The simulation's crossing: bisection on m_i = A·10 kg, d_i = 300, k_i = 50.
+    let e_r = |a: f64| {
+        let mut h = s.hand;
+        h.mass = a * s.hand.mass;
+        simulate(&s.with_hand(h), &settings)
+            .unwrap()
+            .first_contact()
+            .e_r
+            .unwrap()
+    };
+    let (mut lo, mut hi) = (3.0, 7.0);
+    assert!(e_r(lo) < 0.0 && e_r(hi) > 0.0);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if e_r(mid) < 0.0 { lo = mid } else { hi = mid }
+    }
+    let exact = 0.5 * (lo + hi);
+    assert!(
+        (exact - 5.0).abs() < 0.6,
+        "PHYSICS.md: around A = 5, got {exact}"
+    );
+    let step = (to - from) / (steps - 1) as f64;
+    eprintln!("Fig. 6 m_i crossing: SVG {from_svg}, plotted data {from_data}, simulation {exact}");
+    // The plot's resolution: one sample step of A (pixels are finer).
+    assert!(
+        (from_svg - exact).abs() <= step,
+        "SVG crossing {from_svg}, simulation {exact}, step {step}"
+    );
+    assert!(
+        (from_data - exact).abs() <= 0.1 * step,
+        "plotted data crossing {from_data}, simulation {exact}"
+    );
+}
+
+#[test]
+fn fig9_and_fig10_plot_the_three_virtual_masses() {
+    for (file, name) in [
+        ("problems/paper-fig9.json", "Fig. 9"),
+        ("problems/paper-fig10.json", "Fig. 10"),
+    ] {
+        let p = ProblemFile::load(&root().join(file)).unwrap();
+        let o = ScenarioOverrides::default();
+        let (s, settings) = (p.scenario(&o).unwrap(), p.settings(&o).unwrap());
+        let fig = plot::virtual_mass_figure(&s, &settings, 0.0, 100.0, 11, name).unwrap();
+        check_svg_root(&fig);
+        assert_texts(
+            &fig.svg,
+            &[
+                "simulated m_v (Eq. 11)",
+                "impulse-based prediction (Eq. 14)",
+                "energy-based prediction (Eq. 17)",
+                "hand damping d_i [N·s/m]",
+                "virtual mass m_v [kg]",
+            ],
+        );
+        let d = doc(&fig.svg);
+        assert!(
+            texts(&d).iter().any(|t| t.starts_with(name)),
+            "{name} title"
+        );
+        let report = sweep(
+            &s,
+            &settings,
+            &SweepSpec {
+                param: SweepParam::Di,
+                from: 0.0,
+                to: 100.0,
+                steps: 11,
+                scale: false,
+            },
+        )
+        .unwrap();
+        let series = &fig.panels[0].series;
+        assert_eq!(series.len(), 3);
+        for (k, r) in report.rows.iter().enumerate() {
+            assert_eq!(
+                series[0].segments[0][k],
+                (r.value, r.virtual_mass.simulated.unwrap())
+            );
+            assert_eq!(
+                series[1].segments[0][k],
+                (r.value, r.prediction.impulse.unwrap())
+            );
+            assert_eq!(
+                series[2].segments[0][k],
+                (r.value, r.prediction.energy.unwrap())
+            );
+        }
+        for s in series {
+            assert_eq!(data_lines(&fig.svg, &s.color).len(), 1, "{}", s.label);
+        }
+    }
+}
+
+fn paper_map_inputs() -> MapInputs {
+    let c = vmitune::design::problem::Constraints {
+        max_peak_force: Some(60.0),
+        max_stroke: Some(0.01),
+        max_natural_frequency: Some(3.0),
+        ..Default::default()
+    };
+    MapInputs {
+        scenario: Scenario::paper_fig5(),
+        settings: SimulationSettings::default(),
+        margin: 0.2,
+        constraints: c,
+        bounds: Some(vmitune::design::problem::HandBounds::scaled_to(50.0)),
+        design: Some(Impedance::new(20.0, 300.0, 50.0)),
+    }
+}
+
+#[test]
+fn design_map_contours_lie_on_their_levels_and_do_not_depend_on_threads() {
+    let inputs = paper_map_inputs();
+    let spec = MapSpec {
+        x: MapAxis::Mi,
+        y: MapAxis::Di,
+        x_range: (5.0, 100.0),
+        y_range: (30.0, 900.0),
+        resolution: 40,
+        center: Impedance::new(20.0, 300.0, 50.0),
+    };
+    let map = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap()
+        .install(|| plot::design_map(&inputs, &spec, None).unwrap());
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap()
+        .install(|| plot::design_map(&inputs, &spec, None).unwrap());
+    assert_eq!(map.figure.svg, one.figure.svg, "deterministic");
+
+    let svg = &map.figure.svg;
+    let d = doc(svg);
+    let all = texts(&d);
+    for prefix in [
+        "e_R = 0: matching boundary",
+        "margin γ = 0.2",
+        "peak force = 60 N",
+        "stroke = 0.01 m",
+        "natural frequency = 3 rad/s",
+        "design bounds",
+        "design (m_i, d_i, k_i) = (20 kg, 300 N·s/m, 50 N/m)",
+        "hand mass m_i [kg] (log)",
+        "hand damping d_i [N·s/m] (log)",
+        "e_R [–]",
+    ] {
+        assert!(
+            all.iter().any(|t| t.contains(prefix)),
+            "no text with {prefix:?} in {all:?}"
+        );
+    }
+    assert_eq!(map.data.e_r.len(), 40 * 40);
+    // One heat-map cell per node (plus the colour bar's 80).
+    let rects = d.descendants().filter(|n| n.has_tag_name("rect")).count();
+    assert!(rects >= 40 * 40 + 80, "{rects} rects");
+    let c = &map.data.contours;
+    assert!(c[0].label.starts_with("e_R = 0"));
+    assert!(c[1].label.contains("margin"));
+    assert!(!c[0].lines.is_empty() && !c[1].lines.is_empty());
+    // Both e_R contours are drawn as polylines in their colours.
+    assert!(!data_lines(svg, &c[0].color).is_empty());
+    assert!(!data_lines(svg, &c[1].color).is_empty());
+    // The margin level is the boundary's e_r_limit.
+    let b = vmitune::matching_boundary(&inputs.scenario.contact, inputs.scenario.target.mass);
+    assert_eq!(map.data.e_r_limit, b.e_r_limit(0.2));
+    // Away from the sticky jump, a contour point simulates to its level.
+    let mut checked = 0;
+    for (contour, level) in [(&c[0], 0.0), (&c[1], map.data.e_r_limit)] {
+        for line in &contour.lines {
+            for p in line.iter().step_by(7) {
+                let h = Impedance::new(p.0, p.1, 50.0);
+                let sim = simulate(&inputs.scenario.with_hand(h), &inputs.settings).unwrap();
+                let first = sim.first_contact();
+                if first.sticky {
+                    continue;
+                }
+                let e = first.e_r.unwrap();
+                if (e - level).abs() < 0.3 {
+                    assert!(
+                        (e - level).abs() < 0.02,
+                        "at {p:?}: e_R = {e}, level {level}"
+                    );
+                    checked += 1;
+                }
+            }
+        }
+    }
+    eprintln!("design map: {checked} contour points simulated to their levels");
+    assert!(checked >= 5, "{checked} contour points checked");
+    // The natural-frequency boundary is the vertical line m_i = k_i/ω² (k_i = 50).
+    let wn = c.iter().find(|c| c.label.starts_with("natural")).unwrap();
+    for p in wn.lines.iter().flatten() {
+        assert!((p.0 - 50.0 / 9.0).abs() < 1e-6 * 50.0, "{p:?}");
+    }
+    // Bad specs are refused.
+    let bad = MapSpec {
+        y: MapAxis::Mi,
+        ..spec
+    };
+    assert!(plot::design_map(&inputs, &bad, None).is_err());
+    let bad = MapSpec {
+        resolution: 201,
+        ..spec
+    };
+    assert!(plot::design_map(&inputs, &bad, None).is_err());
+    let bad = MapSpec {
+        x_range: (0.0, 10.0),
+        ..spec
+    };
+    assert!(plot::design_map(&inputs, &bad, None).is_err());
+}
+
+fn cubesat(grid: usize, samples: usize) -> (ProblemFile, DesignProblem) {
+    let file = ProblemFile::load(&root().join("problems/cubesat-12kg.json")).unwrap();
+    let o = DesignOverrides {
+        grid: Some(grid),
+        samples: Some(samples),
+        ..DesignOverrides::default()
+    };
+    let p = DesignProblem::from_file(&file, &ScenarioOverrides::default(), &o).unwrap();
+    (file, p)
+}
+
+#[test]
+fn html_report_is_self_contained_with_inline_svgs() {
+    let (file, problem) = cubesat(8, 20);
+    let report = RecommendReport::new(&problem).unwrap();
+    assert!(report.found());
+    let page = vmitune::html::recommend_html(&problem, &report, file.description.as_deref(), None)
+        .unwrap();
+    assert!(page.starts_with("<!DOCTYPE html>"));
+    assert!(page.trim_end().ends_with("</html>"));
+    for needle in [
+        "<style>",
+        "Inputs",
+        "Matching boundary",
+        "Recommended design",
+        "Robust validation",
+        "Nominal capture",
+        "Design maps",
+    ] {
+        assert!(page.contains(needle), "missing {needle}");
+    }
+    // Self-contained: no scripts, no links, no URL but the SVG namespace.
+    for banned in ["<script", "<link", "<img", "<iframe", "@import", "url("] {
+        assert!(!page.contains(banned), "contains {banned}");
+    }
+    let stripped = page.replace("http://www.w3.org/2000/svg", "");
+    assert!(
+        !stripped.contains("http"),
+        "a URL besides the SVG namespace"
+    );
+    // Three pictures (trace and two maps), each well-formed XML.
+    let svgs: Vec<&str> = page
+        .match_indices("<svg ")
+        .map(|(i, _)| {
+            let end = page[i..].find("</svg>").expect("closed") + i + "</svg>".len();
+            &page[i..end]
+        })
+        .collect();
+    assert_eq!(svgs.len(), 3);
+    for svg in svgs {
+        doc(svg);
+    }
+    // The recommended design is in the page.
+    let rec = report.recommended.as_ref().unwrap();
+    assert!(page.contains(&plot::num(rec.hand_mass)));
+}
+
+#[test]
+fn progress_reports_do_not_change_results() {
+    let (_, problem) = cubesat(8, 20);
+    let quiet = serde_json::to_string(&RecommendReport::new(&problem).unwrap()).unwrap();
+    let counter = Counter::new();
+    let loud =
+        serde_json::to_string(&RecommendReport::with_progress(&problem, Some(&counter)).unwrap())
+            .unwrap();
+    assert_eq!(quiet, loud);
+    let stages: Vec<String> = counter.stages().into_iter().map(|s| s.0).collect();
+    assert_eq!(stages, ["screening", "verifying", "refining", "validating"]);
+    let total: u64 = counter.stages().iter().map(|s| s.1).sum();
+    assert_eq!(counter.steps(), total, "every step of every stage reported");
+
+    let s = Scenario::paper_fig5();
+    let spec = SweepSpec {
+        param: SweepParam::Mi,
+        from: 0.5,
+        to: 8.0,
+        steps: 40,
+        scale: true,
+    };
+    let settings = SimulationSettings::default();
+    let counter = Counter::new();
+    assert_eq!(
+        sweep(&s, &settings, &spec).unwrap(),
+        sweep_with_progress(&s, &settings, &spec, Some(&counter)).unwrap()
+    );
+    assert_eq!(counter.steps(), 40);
+
+    let hand = report_hand(&problem);
+    let vs = ValidationSettings {
+        samples: 150,
+        seed: 3,
+        sweep_points: 5,
+    };
+    let counter = Counter::new();
+    let a = serde_json::to_string(&validate_design(&problem, hand, &vs).unwrap()).unwrap();
+    let b = serde_json::to_string(
+        &validate_design_with_progress(&problem, hand, &vs, Some(&counter)).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(a, b);
+    assert_eq!(counter.steps(), counter.stages()[0].1);
+    assert!(counter.steps() > 150);
+}
+
+fn report_hand(problem: &DesignProblem) -> Impedance {
+    let r = RecommendReport::new(problem).unwrap();
+    let d = r.recommended.unwrap();
+    Impedance::new(d.hand_mass, d.hand_damping, d.hand_stiffness)
+}
+
+fn temp(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("vmitune-plots-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn cli_plot_and_html() {
+    let dir = temp("cli");
+    let run = |args: &[&str]| {
+        Command::new(BIN)
+            .args(args)
+            .current_dir(root())
+            .output()
+            .expect("runs")
+    };
+    for (kind, label) in [
+        ("fig5", "target velocity v_t [m/s]"),
+        ("fig6", "m_i scaled"),
+        ("fig9", "simulated m_v (Eq. 11)"),
+        ("fig10", "energy-based prediction (Eq. 17)"),
+    ] {
+        let out = dir.join(format!("{kind}.svg"));
+        let o = run(&["plot", kind, "--out", out.to_str().unwrap()]);
+        assert!(
+            o.status.success(),
+            "{kind}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert!(
+            o.stderr.is_empty(),
+            "no progress bar when stderr is not a terminal"
+        );
+        let svg = std::fs::read_to_string(&out).unwrap();
+        assert_texts(&svg, &[label]);
+    }
+    let out = dir.join("trace.svg");
+    let o = run(&[
+        "plot",
+        "trace",
+        "--problem",
+        "problems/paper-fig5.json",
+        "--mi",
+        "30",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        std::fs::read_to_string(&out)
+            .unwrap()
+            .contains("m_i = 30 kg")
+    );
+    let out = dir.join("map.svg");
+    let o = run(&[
+        "plot",
+        "map",
+        "--problem",
+        "problems/upper-stage-1500kg.json",
+        "--design",
+        "600,5600,2400",
+        "--x",
+        "di",
+        "--y",
+        "ki",
+        "--resolution",
+        "12",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let svg = std::fs::read_to_string(&out).unwrap();
+    let d = doc(&svg);
+    let all = texts(&d);
+    assert!(
+        all.iter().any(|t| t.starts_with("peak force = 2000 N")),
+        "{all:?}"
+    );
+    assert!(all.iter().any(|t| t.contains("at m_i = 600 kg")), "{all:?}");
+    // Bad input: exit 2, nothing written.
+    let bad = dir.join("bad.svg");
+    for args in [
+        vec![
+            "plot",
+            "map",
+            "--problem",
+            "problems/paper-fig5.json",
+            "--resolution",
+            "500",
+        ],
+        vec![
+            "plot",
+            "map",
+            "--problem",
+            "problems/paper-fig5.json",
+            "--x",
+            "mi",
+            "--y",
+            "mi",
+        ],
+        vec!["plot", "trace", "--mt", "50"],
+        vec!["plot", "fig5", "--values", "1,x"],
+    ] {
+        let mut a = args.clone();
+        a.extend(["--out", bad.to_str().unwrap()]);
+        let o = run(&a);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert!(!bad.exists());
+    }
+    // recommend --html beside --json: the JSON is unchanged by the page.
+    let html = dir.join("report.html");
+    let o = run(&[
+        "recommend",
+        "--problem",
+        "problems/cubesat-12kg.json",
+        "--grid",
+        "8",
+        "--samples",
+        "20",
+        "--json",
+        "--html",
+        html.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let plain = run(&[
+        "recommend",
+        "--problem",
+        "problems/cubesat-12kg.json",
+        "--grid",
+        "8",
+        "--samples",
+        "20",
+        "--json",
+        "--quiet",
+    ]);
+    assert_eq!(o.stdout, plain.stdout);
+    let page = std::fs::read_to_string(&html).unwrap();
+    assert!(page.contains("<svg ") && page.contains("Capture design report"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

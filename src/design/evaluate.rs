@@ -51,6 +51,9 @@ pub struct CaseResult {
     pub contacts: usize,
     /// Outcome of the run.
     pub outcome: Outcome,
+    /// Target velocity relative to the equilibrium point at the end of the run, as a
+    /// fraction of `v0` (negative: moving away).
+    pub final_relative_velocity: f64,
     /// The first contact was sticky.
     pub sticky: bool,
 }
@@ -90,6 +93,7 @@ pub fn evaluate_case(
         stroke: sim.stroke.unwrap_or(f64::INFINITY),
         contacts: sim.contacts.len(),
         outcome: sim.outcome(),
+        final_relative_velocity: sim.final_state[3] / scenario.target.approach_speed,
         sticky: first.sticky,
     })
 }

@@ -194,6 +194,14 @@ fn design_warnings(problem: &DesignProblem, e: &Evaluation) -> Vec<String> {
             ));
         }
     }
+    if e.nominal.outcome == Outcome::Bounced {
+        w.push(format!(
+            "the first contact keeps the target (e_R = {}), but after {} contacts the hand's stiffness pushes it away at {:.1} % of v0: the grasp must close before then",
+            e.nominal.e_r.map_or("undefined".into(), |v| format!("{v:.4}")),
+            e.nominal.contacts,
+            -100.0 * e.nominal.final_relative_velocity
+        ));
+    }
     if e.nominal.outcome == Outcome::Horizon {
         w.push("the nominal run reached its horizon or contact bound before settling".into());
     }

@@ -79,6 +79,17 @@ impl Error {
     }
 }
 
+/// A number as a person reads it in a message: plain for ordinary magnitudes, in
+/// scientific notation for very large or small ones (never 301 digits for `1e300`).
+pub fn number(v: f64) -> String {
+    let a = v.abs();
+    if v.is_finite() && a != 0.0 && !(1e-4..1e7).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 /// Checks that `value` is finite and lies in `[lo, hi]` (or `(lo, hi]` when `lo_open`),
 /// naming `field` otherwise. Used by every model type's `validate`.
 pub(crate) fn check_range(
@@ -96,7 +107,7 @@ pub(crate) fn check_range(
         let bracket = if lo_open { "(" } else { "[" };
         Err(Error::invalid(
             field,
-            value,
+            number(value),
             format!("a finite number in {bracket}{lo:e}, {hi:e}] {unit}"),
         ))
     }

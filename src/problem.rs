@@ -190,6 +190,28 @@ pub struct ProblemFile {
     pub design: DesignSection,
 }
 
+/// A JSON error as one line naming the key it happened at (`hand.mass: invalid type …`),
+/// with control characters of the input escaped so that it stays one line.
+pub fn json_error_message(e: &serde_path_to_error::Error<serde_json::Error>) -> String {
+    let path = e.path().to_string();
+    let inner = e.inner().to_string();
+    let message = if path.is_empty() || path == "." {
+        inner
+    } else {
+        format!("{path}: {inner}")
+    };
+    message
+        .chars()
+        .flat_map(|c| {
+            if c.is_control() {
+                c.escape_default().collect::<Vec<_>>()
+            } else {
+                vec![c]
+            }
+        })
+        .collect()
+}
+
 /// Reads a whole file of at most [`MAX_FILE_BYTES`], refusing directories and larger files.
 pub fn read_bounded(path: &Path) -> Result<String> {
     let file_err = |message: String| Error::File {
@@ -223,10 +245,16 @@ impl ProblemFile {
                 message: "empty file; expected a JSON object".into(),
             });
         }
-        serde_json::from_str(text).map_err(|e| Error::Parse {
+        let err = |message: String| Error::Parse {
             path: origin.to_path_buf(),
-            message: e.to_string(),
-        })
+            message,
+        };
+        let mut de = serde_json::Deserializer::from_str(text);
+        let parsed: Self =
+            serde_path_to_error::deserialize(&mut de).map_err(|e| err(json_error_message(&e)))?;
+        // Nothing but white space may follow the object.
+        de.end().map_err(|e| err(e.to_string()))?;
+        Ok(parsed)
     }
 
     /// Reads and parses a problem file.

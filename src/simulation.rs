@@ -521,19 +521,21 @@ impl Dynamics {
         xb: &State,
         w: &mut Watch,
     ) {
-        let see = |x: &State, w: &mut Watch| {
+        // `sign`: whether this state's hand velocity counts for the sticky test; not at a
+        // stationary point of x_h, where it is zero up to rounding.
+        let see = |x: &State, w: &mut Watch, sign: bool| {
             w.stroke = w.stroke.max(x[0].abs());
             if in_contact {
                 w.peak_force = w.peak_force.max(self.contact_force(x));
                 w.max_penetration = w.max_penetration.max(penetration(x));
-                if x[2] > 0.0 {
+                if sign && x[2] > 0.0 {
                     w.hand_pushed = true;
-                } else if x[2] < 0.0 && w.hand_pushed {
+                } else if sign && x[2] < 0.0 && w.hand_pushed {
                     w.sticky = true;
                 }
             }
         };
-        see(xb, w);
+        // Stationary points inside the step first, then its end: in time order.
         let stationary = |sig: Signal, w: &mut Watch| {
             let ga = self.signal_value(sig, in_contact, xa);
             let gb = self.signal_value(sig, in_contact, xb);
@@ -542,7 +544,7 @@ impl Dynamics {
                 // The value at a stationary point is second-order in the time error, so a
                 // 1e-8 bracket gives it to rounding.
                 if let Some(t) = newton_root(f, a, b, ga, gb, 1e-8 * (b - a)) {
-                    see(&sol.state(t), w);
+                    see(&sol.state(t), w, sig != Signal::HandVelocity);
                 }
             }
         };
@@ -551,6 +553,7 @@ impl Dynamics {
             stationary(Signal::PenetrationRate, w);
             stationary(Signal::ForceRate, w);
         }
+        see(xb, w, true);
     }
 }
 

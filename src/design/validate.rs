@@ -275,8 +275,10 @@ pub fn read_report(path: &Path) -> Result<(crate::problem::ProblemFile, Impedanc
     let inputs = v
         .get("inputs")
         .ok_or_else(|| parse("missing \"inputs\"".into()))?;
-    let problem: crate::problem::ProblemFile =
-        serde_json::from_value(inputs.clone()).map_err(|e| parse(format!("inputs: {e}")))?;
+    let problem: crate::problem::ProblemFile = serde_path_to_error::deserialize(inputs.clone())
+        .map_err(|e: serde_path_to_error::Error<serde_json::Error>| {
+            parse(format!("inputs.{}", crate::problem::json_error_message(&e)))
+        })?;
     let rec = v.get("recommended").filter(|r| !r.is_null()).ok_or_else(|| {
         parse("\"recommended\" is null: the report has no design (status no_design or infeasible)".into())
     })?;

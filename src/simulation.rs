@@ -931,7 +931,7 @@ impl Simulation {
         if rows > MAX_TRACE_ROWS as f64 {
             return Err(crate::Error::invalid(
                 "trace_step",
-                step,
+                crate::error::number(step),
                 format!(
                     "at least {:e} s: the run lasts {:e} s and a trace is limited to {MAX_TRACE_ROWS} rows",
                     self.final_time

@@ -151,7 +151,7 @@ impl DesignSettings {
     /// Checks the margin, grid and samples.
     pub fn validate(&self) -> Result<()> {
         if !(self.margin.is_finite() && (0.0..1.0).contains(&self.margin)) {
-            return Err(Error::invalid("margin", self.margin, "a number in [0, 1)"));
+            return Err(Error::invalid("margin", crate::error::number(self.margin), "a number in [0, 1)"));
         }
         if !(2..=MAX_GRID).contains(&self.grid) {
             return Err(Error::invalid(
@@ -230,7 +230,7 @@ fn nominal(field: &str, value: Option<f64>, range: Option<Range>) -> Result<Opti
     match (value, range) {
         (Some(v), Some(r)) if !r.contains(v) => Err(Error::invalid(
             field,
-            v,
+            crate::error::number(v),
             format!("a value inside its range [{}, {}]", r.lo, r.hi),
         )),
         (Some(v), _) => Ok(Some(v)),

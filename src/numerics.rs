@@ -277,7 +277,12 @@ pub fn oscillator_propagator(m: f64, d: f64, k: f64, t: f64) -> [[f64; 2]; 2] {
         let delta = delta2.sqrt();
         let lo = ((sigma - delta) * t).exp();
         let hi = ((sigma + delta) * t).exp();
-        let es = lo * (2.0 * delta * t).exp_m1() / (2.0 * delta);
+        // (hi − lo)/(2Δ), without cancellation for small Δt and without 0·∞ for large Δt.
+        let es = if delta * t < 0.5 {
+            lo * (2.0 * delta * t).exp_m1() / (2.0 * delta)
+        } else {
+            (hi - lo) / (2.0 * delta)
+        };
         (0.5 * (hi + lo), es)
     } else if delta2 < 0.0 {
         let wd = (-delta2).sqrt();
@@ -335,6 +340,15 @@ mod tests {
                 assert!((q - exact).abs() < 1e-14, "n={n} p={p} q={q}");
             }
         }
+    }
+
+    #[test]
+    fn oscillator_stays_finite_long_after_a_strongly_overdamped_start() {
+        // (d/m)·t ≫ 745: e^{(σ−Δ)t} underflows while e^{2Δt} overflows.
+        let p = oscillator_propagator(0.01, 1e4, 1.0, 10.0);
+        assert!(p.iter().flatten().all(|v| v.is_finite()), "{p:?}");
+        // The slow mode e^{−(k/d)t}: x(t) ≈ x0·e^{−1e-3}.
+        assert!((p[0][0] - (-1e-3f64).exp()).abs() < 1e-6, "{p:?}");
     }
 
     #[test]

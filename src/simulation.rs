@@ -35,8 +35,9 @@ pub const AUTO_HORIZON_FACTOR: f64 = 200.0;
 pub const STOP_TOLERANCE: f64 = 0.05;
 /// A first-contact `|e_R|` at most this counts as impedance matching.
 pub const MATCHED_TOLERANCE: f64 = 0.01;
-/// Largest number of sampling steps of one phase before the run is refused as too stiff.
-const MAX_STEPS_PER_PHASE: usize = 20_000_000;
+/// Largest number of sampling steps of one run (all phases) before it is refused: a few
+/// seconds of work, so no valid input runs for minutes.
+const MAX_STEPS_PER_RUN: usize = 5_000_000;
 
 /// Settings of a run, with [`Default`] values; see [`SimulationSettings::validate`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -298,7 +299,13 @@ impl Dynamics {
             }
         }
         if d > 0.0 {
-            scale = scale.max(m / d);
+            // The hand carrying the target: a damper moving both masses.
+            scale = scale.max((m + s.target.mass) / d);
+        }
+        let (kc, dc) = (s.contact.stiffness, s.contact.damping);
+        if dc > 0.0 {
+            // A heavily damped contact creeps with time constant d_c/k_c.
+            scale = scale.max(dc / kc).max(s.reduced_mass() / dc);
         }
         (AUTO_HORIZON_FACTOR * scale).min(MAX_HORIZON)
     }
@@ -576,6 +583,7 @@ impl Dynamics {
         window: f64,
         e0: f64,
         w: &mut Watch,
+        budget: &mut usize,
     ) -> Result<PhaseEnd> {
         let gate = self.gate();
         let rising = !in_contact;
@@ -636,15 +644,17 @@ impl Dynamics {
             }
             h = (2.0 * h).min(hmax);
             steps += 1;
-            if steps > MAX_STEPS_PER_PHASE {
+            if *budget == 0 {
                 return Err(crate::Error::Numerical {
                     what: "simulation",
                     message: format!(
-                        "one phase needs more than {MAX_STEPS_PER_PHASE} sampling steps \
-                         (oscillation too fast for the horizon); shorten --horizon"
+                        "the run needs more than {MAX_STEPS_PER_RUN} sampling steps (oscillations \
+                         too fast for its horizon, or too many contacts); shorten --horizon or \
+                         lower --max-contacts"
                     ),
                 });
             }
+            *budget -= 1;
         }
         Ok(PhaseEnd::Window(x))
     }
@@ -781,6 +791,7 @@ fn run(scenario: &Scenario, settings: &SimulationSettings, first_only: bool) -> 
     let mut contacts = Vec::new();
     let mut segments = Vec::new();
     let mut stroke = 0.0_f64;
+    let mut budget = MAX_STEPS_PER_RUN;
     let stop_reason;
     loop {
         let mut watch = Watch::default();
@@ -791,7 +802,7 @@ fn run(scenario: &Scenario, settings: &SimulationSettings, first_only: bool) -> 
         } else {
             window.min(dyn_.reach_time(&x))
         };
-        let end = dyn_.scan_phase(in_contact, &x, search, e0, &mut watch)?;
+        let end = dyn_.scan_phase(in_contact, &x, search, e0, &mut watch, &mut budget)?;
         stroke = stroke.max(watch.stroke).max(x[0].abs());
         let (tau, xe, event) = match end {
             PhaseEnd::Event(tau, xe) => (tau, xe, true),

@@ -1,0 +1,1119 @@
+//! Every bad input the binary can be given (issue 4, "Bad input, faults and limits"):
+//! each must exit with code 2 within seconds, print exactly one line on stderr that names
+//! the field (flag or problem-file key) and the offending value, print nothing on stdout,
+//! and never panic. Every run is guarded by a 20 s timeout that kills the process and
+//! fails the test.
+
+use serde_json::{Value, json};
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_vmitune");
+const FIG5: &str = "problems/paper-fig5.json";
+const TARGET: &str = "problems/paper-target.json";
+/// A design that `validate` accepts, for rows that need one.
+const DESIGN: &str = "10,300,50";
+const TIMEOUT: Duration = Duration::from_secs(20);
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+struct Run {
+    code: Option<i32>,
+    stdout: String,
+    stderr: String,
+    elapsed: Duration,
+}
+
+/// Runs the binary from the crate root, killing it (and failing) after [`TIMEOUT`].
+fn run(args: &[&str]) -> Run {
+    let start = Instant::now();
+    let mut child = Command::new(BIN)
+        .args(args)
+        .current_dir(root())
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary starts");
+    let mut out = child.stdout.take().unwrap();
+    let mut err = child.stderr.take().unwrap();
+    let t_out = std::thread::spawn(move || {
+        let mut b = Vec::new();
+        let _ = out.read_to_end(&mut b);
+        b
+    });
+    let t_err = std::thread::spawn(move || {
+        let mut b = Vec::new();
+        let _ = err.read_to_end(&mut b);
+        b
+    });
+    let status = loop {
+        if let Some(s) = child.try_wait().expect("wait on the binary") {
+            break s;
+        }
+        if start.elapsed() > TIMEOUT {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{args:?}: still running after {TIMEOUT:?}; killed");
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    };
+    let elapsed = start.elapsed();
+    Run {
+        code: status.code(),
+        stdout: String::from_utf8_lossy(&t_out.join().unwrap()).into_owned(),
+        stderr: String::from_utf8_lossy(&t_err.join().unwrap()).into_owned(),
+        elapsed,
+    }
+}
+
+/// Exit code 2, nothing on stdout, exactly one line on stderr, no panic; the line names
+/// one of `fields` and one of `values`. Returns the line, or what is wrong.
+fn check_bad(args: &[&str], fields: &[&str], values: &[String]) -> Result<String, String> {
+    let r = run(args);
+    let err = r.stderr.clone();
+    if err.contains("panicked") {
+        return Err(format!("{args:?}: panicked:\n{err}"));
+    }
+    if r.code != Some(2) {
+        return Err(format!("{args:?}: exit code {:?}\n{err}", r.code));
+    }
+    if !r.stdout.is_empty() {
+        return Err(format!("{args:?}: stdout:\n{}", r.stdout));
+    }
+    let lines: Vec<&str> = err.trim_end().lines().collect();
+    if lines.len() != 1 {
+        return Err(format!("{args:?}: stderr is not one line:\n{err}"));
+    }
+    let line = lines[0];
+    if !fields.iter().any(|f| line.contains(f)) {
+        return Err(format!("{args:?}: {line:?} names none of {fields:?}"));
+    }
+    if !values.iter().any(|v| line.contains(v.as_str())) {
+        return Err(format!(
+            "{args:?}: {line:?} names none of the values {values:?}"
+        ));
+    }
+    Ok(line.to_string())
+}
+
+/// [`check_bad`], panicking on the first failure.
+#[track_caller]
+fn assert_bad(args: &[&str], fields: &[&str], values: &[String]) -> String {
+    check_bad(args, fields, values).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Collects the failures of many rows and fails with all of them.
+#[derive(Default)]
+struct Failures(Vec<String>);
+
+impl Failures {
+    fn check(&mut self, args: &[&str], fields: &[&str], values: &[String]) {
+        if let Err(e) = check_bad(args, fields, values) {
+            self.0.push(e);
+        }
+    }
+
+    #[track_caller]
+    fn assert_none(self, rows: usize) {
+        assert!(
+            self.0.is_empty(),
+            "{} of {rows} rows fail:\n{}",
+            self.0.len(),
+            self.0.join("\n")
+        );
+    }
+}
+
+/// Ways a number given as `text` may appear in a message: as typed, and as Rust prints
+/// the parsed `f64` (`{}` and `{:e}`).
+fn forms(text: &str) -> Vec<String> {
+    let mut v = vec![text.to_string()];
+    if let Ok(x) = text.parse::<f64>() {
+        v.push(format!("{x}"));
+        v.push(format!("{x:e}"));
+    }
+    v
+}
+
+fn strings(v: &[&str]) -> Vec<String> {
+    v.iter().map(|s| s.to_string()).collect()
+}
+
+/// A fresh temporary directory, removed on drop.
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new(name: &str) -> Self {
+        let nanos = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap()
+            .as_nanos();
+        let d = std::env::temp_dir().join(format!(
+            "vmitune-bad-input-{}-{name}-{nanos}",
+            std::process::id()
+        ));
+        std::fs::create_dir_all(&d).unwrap();
+        TempDir(d)
+    }
+
+    fn write(&self, name: &str, text: &str) -> String {
+        let p = self.0.join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    }
+
+    fn path(&self, name: &str) -> String {
+        self.0.join(name).to_str().unwrap().to_string()
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// A scalar parameter of the model or the run.
+struct Param {
+    /// Long flag.
+    flag: &'static str,
+    /// Problem-file key: section (or "" for top level) and name.
+    key: (&'static str, &'static str),
+    /// Spellings of the field that a message may use.
+    names: &'static [&'static str],
+    /// Zero is not physical.
+    zero_bad: bool,
+    /// Negative values are not physical.
+    negative_bad: bool,
+    /// Command to check it with.
+    command: Cmd,
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Cmd {
+    /// `simulate --problem FIG5`.
+    Simulate,
+    /// `validate --problem TARGET --design DESIGN` (no uncertainty: no draws).
+    Validate,
+}
+
+const PARAMS: &[Param] = &[
+    Param {
+        flag: "--hand-mass",
+        key: ("hand", "mass"),
+        names: &["hand_mass", "hand-mass", "hand.mass"],
+        zero_bad: true,
+        negative_bad: true,
+        command: Cmd::Simulate,
+    },
+    Param {
+        flag: "--hand-damping",
+        key: ("hand", "damping"),
+        names: &["hand_damping", "hand-damping", "hand.damping"],
+        zero_bad: false,
+        negative_bad: true,
+        command: Cmd::Simulate,
+    },
+    Param {
+        flag: "--hand-stiffness",
+        key: ("hand", "stiffness"),
+        names: &["hand_stiffness", "hand-stiffness", "hand.stiffness"],
+        zero_bad: false,
+        negative_bad: true,
+        command: Cmd::Simulate,
+    },
+    Param {
+        flag: "--target-mass",
+        key: ("target", "mass"),
+        names: &["target_mass", "target-mass", "target.mass"],
+        zero_bad: true,
+        negative_bad: true,
+        command: Cmd::Simulate,
+    },
+    Param {
+        flag: "--approach-speed",
+        key: ("target", "approach_speed"),
+        names: &["approach_speed", "approach-speed"],
+        zero_bad: true,
+        negative_bad: true,
+        command: Cmd::Simulate,
+    },
+    Param {
+        flag: "--contact-stiffness",
+        key: ("contact", "stiffness"),
+        names: &[
+            "contact_stiffness",
+            "contact-stiffness",
+            "contact.stiffness",
+        ],
+        zero_bad: true,
+        negative_bad: true,
+        command: Cmd::Simulate,
+    },
+    Param {
+        flag: "--contact-damping",
+        key: ("contact", "damping"),
+        names: &["contact_damping", "contact-damping", "contact.damping"],
+        zero_bad: false,
+        negative_bad: true,
+        command: Cmd::Simulate,
+    },
+    Param {
+        flag: "--restitution",
+        key: ("contact", "restitution"),
+        names: &["restitution"],
+        zero_bad: true,
+        negative_bad: true,
+        command: Cmd::Simulate,
+    },
+    Param {
+        flag: "--equilibrium-velocity",
+        key: ("", "equilibrium_velocity"),
+        names: &["equilibrium_velocity", "equilibrium-velocity"],
+        zero_bad: false,
+        negative_bad: false,
+        command: Cmd::Simulate,
+    },
+    Param {
+        flag: "--horizon",
+        key: ("simulation", "horizon"),
+        names: &["horizon"],
+        zero_bad: true,
+        negative_bad: true,
+        command: Cmd::Simulate,
+    },
+    Param {
+        flag: "--margin",
+        key: ("design", "margin"),
+        names: &["margin"],
+        zero_bad: false,
+        negative_bad: true,
+        command: Cmd::Validate,
+    },
+];
+
+/// Bad values of a parameter as command-line text.
+fn bad_values(p: &Param) -> Vec<&'static str> {
+    let mut v = vec!["NaN", "nan", "inf", "-inf", "1e300", "-1e300"];
+    if p.negative_bad {
+        v.extend(["-1", "-1e-300"]);
+    }
+    if p.zero_bad {
+        v.extend(["0", "-0"]);
+    }
+    v
+}
+
+fn base_args(cmd: Cmd) -> Vec<&'static str> {
+    match cmd {
+        Cmd::Simulate => vec!["simulate", "--problem", FIG5],
+        Cmd::Validate => vec!["validate", "--problem", TARGET, "--design", DESIGN],
+    }
+}
+
+/// `--flag VALUE` and `--flag=VALUE` for every bad value of every parameter.
+#[test]
+fn scenario_values_on_the_command_line() {
+    for p in PARAMS {
+        for v in bad_values(p) {
+            let mut a = base_args(p.command);
+            a.extend([p.flag, v]);
+            assert_bad(&a, p.names, &forms(v));
+            let joined = format!("{}={v}", p.flag);
+            let mut a = base_args(p.command);
+            a.push(&joined);
+            assert_bad(&a, p.names, &forms(v));
+        }
+    }
+    // Target and contact values go through `validate` (and so `recommend`) too.
+    for p in PARAMS {
+        if p.command == Cmd::Simulate && !p.flag.starts_with("--hand") {
+            let mut a = base_args(Cmd::Validate);
+            a.extend([p.flag, "NaN"]);
+            assert_bad(&a, p.names, &forms("NaN"));
+            let mut a = base_args(Cmd::Validate);
+            a.extend([p.flag, "1e300"]);
+            assert_bad(&a, p.names, &forms("1e300"));
+        }
+    }
+    // And through `sweep` and `recommend`.
+    for v in ["-1", "NaN", "0"] {
+        assert_bad(
+            &[
+                "sweep",
+                "--problem",
+                FIG5,
+                "--param",
+                "mi",
+                "--from",
+                "1",
+                "--to",
+                "2",
+                "--steps",
+                "3",
+                "--mt",
+                v,
+            ],
+            &["target_mass", "target-mass"],
+            &forms(v),
+        );
+        assert_bad(
+            &["recommend", "--problem", TARGET, "--kc", v],
+            &["contact_stiffness", "contact-stiffness"],
+            &forms(v),
+        );
+    }
+    // A sweep reaching a non-physical hand is refused before it runs.
+    assert_bad(
+        &[
+            "sweep",
+            "--problem",
+            FIG5,
+            "--param",
+            "mi",
+            "--from",
+            "-1",
+            "--to",
+            "2",
+            "--steps",
+            "3",
+        ],
+        &["hand_mass", "hand-mass"],
+        &forms("-1"),
+    );
+    for (from, to, field, v) in [
+        ("NaN", "2", "from", "NaN"),
+        ("1", "inf", "to", "inf"),
+        ("-inf", "2", "from", "-inf"),
+        ("1", "1e309", "to", "inf"),
+    ] {
+        assert_bad(
+            &[
+                "sweep",
+                "--problem",
+                FIG5,
+                "--param",
+                "mi",
+                "--from",
+                from,
+                "--to",
+                to,
+                "--steps",
+                "3",
+            ],
+            &[field],
+            &forms(v),
+        );
+    }
+}
+
+/// The base problem file of a parameter, as JSON.
+fn base_file(p: &Param) -> Value {
+    let path = root().join(match p.command {
+        Cmd::Simulate => FIG5,
+        Cmd::Validate => TARGET,
+    });
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+fn set_key(file: &mut Value, key: (&str, &str), v: Value) {
+    if key.0.is_empty() {
+        file[key.1] = v;
+    } else {
+        if file.get(key.0).is_none() {
+            file[key.0] = json!({});
+        }
+        file[key.0][key.1] = v;
+    }
+}
+
+fn file_args(p: &Param, path: &str) -> Vec<String> {
+    let mut a: Vec<String> = base_args(p.command).iter().map(|s| s.to_string()).collect();
+    a[2] = path.to_string();
+    a
+}
+
+/// The same values written into a problem file (JSON has no NaN or infinity: those are
+/// the `overflowing_numbers_…` test).
+#[test]
+fn scenario_values_in_problem_files() {
+    let dir = TempDir::new("values");
+    for p in PARAMS {
+        let mut vals: Vec<(&str, Value)> = vec![("1e300", json!(1e300)), ("-1e300", json!(-1e300))];
+        if p.negative_bad {
+            vals.push(("-1", json!(-1)));
+            vals.push(("-0.5", json!(-0.5)));
+        }
+        if p.zero_bad {
+            vals.push(("0", json!(0)));
+        }
+        for (text, v) in vals {
+            let mut f = base_file(p);
+            set_key(&mut f, p.key, v);
+            let path = dir.write("p.json", &f.to_string());
+            let a = file_args(p, &path);
+            let a: Vec<&str> = a.iter().map(|s| s.as_str()).collect();
+            assert_bad(&a, p.names, &forms(text));
+        }
+    }
+}
+
+/// Numbers too large for an `f64` in a problem file (`1e999`, the nearest JSON has to
+/// infinity) must name the key and the value, not only a line and column.
+#[test]
+#[ignore = "bug: 'hand.mass: number out of range at line L column C' does not name the value"]
+fn overflowing_numbers_in_problem_files_name_the_key() {
+    let dir = TempDir::new("overflow");
+    let (mut f_, mut rows) = (Failures::default(), 0);
+    for p in PARAMS {
+        for text in ["1e999", "-1e999"] {
+            let mut f = base_file(p);
+            set_key(&mut f, p.key, json!(0));
+            let s = f.to_string().replace(
+                &format!("\"{}\":0", p.key.1),
+                &format!("\"{}\":{text}", p.key.1),
+            );
+            assert!(s.contains(text), "{s}");
+            let path = dir.write("p.json", &s);
+            let a = file_args(p, &path);
+            let a: Vec<&str> = a.iter().map(|s| s.as_str()).collect();
+            let leaf = [p.key.1];
+            rows += 1;
+            f_.check(&a, &leaf, &strings(&[text]));
+        }
+    }
+    f_.assert_none(rows);
+}
+
+const RANGE_FLAGS: &[(&str, &str, &str)] = &[
+    ("--target-mass-range", "target", "mass_range"),
+    ("--approach-speed-range", "target", "approach_speed_range"),
+    ("--contact-stiffness-range", "contact", "stiffness_range"),
+    ("--contact-damping-range", "contact", "damping_range"),
+    ("--hand-mass-range", "hand", "mass_range"),
+    ("--hand-damping-range", "hand", "damping_range"),
+    ("--hand-stiffness-range", "hand", "stiffness_range"),
+    (
+        "--damping-ratio-range",
+        "constraints",
+        "damping_ratio_range",
+    ),
+];
+
+/// `LO:HI` ranges that do not parse: LO > HI, a missing side, non-numbers, NaN, inf.
+#[test]
+fn malformed_ranges_on_the_command_line() {
+    for (flag, _, _) in RANGE_FLAGS {
+        let name = &flag[2..];
+        let snake = name.replace('-', "_");
+        for v in [
+            "5:1", ":5", "5:", ":", "5", "a:b", "1:b", "nan:1", "1:inf", "1:2:3", "",
+        ] {
+            let mut a = base_args(Cmd::Validate);
+            a.extend([flag, v]);
+            let line = assert_bad(&a, &[name, &snake], &strings(&[v]));
+            assert!(line.contains("expected"), "{line}");
+        }
+    }
+}
+
+/// Ranges that parse but whose ends are not physical.
+#[test]
+fn unphysical_ranges_on_the_command_line() {
+    let rows: &[(&str, &str, &str)] = &[
+        ("--target-mass-range", "-5:60", "-5"),
+        ("--target-mass-range", "0:60", "0"),
+        ("--target-mass-range", "40:1e300", "1e300"),
+        ("--approach-speed-range", "0:0.2", "0"),
+        ("--approach-speed-range", "-0.1:0.2", "-0.1"),
+        ("--contact-stiffness-range", "0:1e5", "0"),
+        ("--contact-stiffness-range", "1e4:1e300", "1e300"),
+        ("--contact-damping-range", "-1:50", "-1"),
+        ("--hand-mass-range", "0:10", "0"),
+        ("--hand-mass-range", "-1:10", "-1"),
+        ("--hand-damping-range", "1:1e300", "1e300"),
+        ("--hand-stiffness-range", "-3:10", "-3"),
+        ("--damping-ratio-range", "-1:2", "-1"),
+    ];
+    for (flag, v, bad) in rows {
+        let name = &flag[2..];
+        let snake = name.replace('-', "_");
+        let mut a = base_args(Cmd::Validate);
+        a.extend([flag, v]);
+        assert_bad(&a, &[name, &snake], &forms(bad));
+    }
+    // A nominal value outside its own range.
+    assert_bad(
+        &[
+            "validate",
+            "--problem",
+            TARGET,
+            "--design",
+            DESIGN,
+            "--target-mass-range",
+            "60:70",
+        ],
+        &["target_mass", "target-mass"],
+        &forms("50"),
+    );
+}
+
+/// Ranges in problem files: LO > HI, a missing side, non-numbers, wrong shapes.
+#[test]
+fn malformed_ranges_in_problem_files() {
+    let dir = TempDir::new("ranges");
+    let (mut f_, mut rows) = (Failures::default(), 0);
+    for (_, section, key) in RANGE_FLAGS {
+        for (v, shown) in [
+            (json!([5, 1]), "5"),
+            (json!([5]), "1"),
+            (json!([]), "0"),
+            (json!([1, 2, 3]), "3"),
+            (json!(["a", 1]), "a"),
+            (json!([1, null]), "null"),
+            (json!("1:2"), "1:2"),
+            (json!(5), "5"),
+        ] {
+            let mut f: Value =
+                serde_json::from_str(&std::fs::read_to_string(root().join(TARGET)).unwrap())
+                    .unwrap();
+            set_key(&mut f, (section, key), v);
+            let path = dir.write("r.json", &f.to_string());
+            rows += 1;
+            f_.check(
+                &["validate", "--problem", &path, "--design", DESIGN],
+                &[key],
+                &strings(&[shown]),
+            );
+        }
+    }
+    f_.assert_none(rows);
+}
+
+/// Ranges in problem files that parse but whose ends are not physical.
+#[test]
+fn unphysical_ranges_in_problem_files() {
+    let dir = TempDir::new("uranges");
+    for (section, key, v, bad, names) in [
+        (
+            "target",
+            "mass_range",
+            json!([-5, 60]),
+            "-5",
+            ["target_mass_range", "mass_range"],
+        ),
+        (
+            "target",
+            "approach_speed_range",
+            json!([0, 1]),
+            "0",
+            ["approach_speed_range", "approach_speed_range"],
+        ),
+        (
+            "contact",
+            "stiffness_range",
+            json!([1e4, 1e300]),
+            "1e300",
+            ["contact_stiffness_range", "stiffness_range"],
+        ),
+        (
+            "hand",
+            "mass_range",
+            json!([0, 10]),
+            "0",
+            ["hand_mass_range", "mass_range"],
+        ),
+        (
+            "hand",
+            "stiffness_range",
+            json!([-1, 10]),
+            "-1",
+            ["hand_stiffness_range", "stiffness_range"],
+        ),
+    ] {
+        let mut f: Value =
+            serde_json::from_str(&std::fs::read_to_string(root().join(TARGET)).unwrap()).unwrap();
+        set_key(&mut f, (section, key), v);
+        let path = dir.write("r.json", &f.to_string());
+        assert_bad(
+            &["validate", "--problem", &path, "--design", DESIGN],
+            &names,
+            &forms(bad),
+        );
+    }
+}
+
+/// Values that are not numbers at all, or integers that overflow their type, are
+/// refused by the argument parser.
+#[test]
+fn non_numbers_on_the_command_line() {
+    for p in PARAMS {
+        for v in ["abc", "1,5", "0x10", "1e", "--"] {
+            let joined = format!("{}={v}", p.flag);
+            let mut a = base_args(p.command);
+            a.push(&joined);
+            assert_bad(&a, &[&p.flag[2..]], &strings(&[v]));
+        }
+    }
+    for (flag, v) in [
+        ("--max-contacts", "-1"),
+        ("--max-contacts", "1.5"),
+        ("--max-contacts", "99999999999999999999999"),
+        ("--grid", "99999999999999999999999"),
+        ("--samples", "-5"),
+        ("--samples", "1e6"),
+        ("--seed", "-1"),
+        ("--sweep-points", "many"),
+    ] {
+        let joined = format!("{flag}={v}");
+        let mut a = base_args(Cmd::Validate);
+        a.push(&joined);
+        assert_bad(&a, &[&flag[2..]], &strings(&[v]));
+    }
+    for v in ["abc", "-1", "1e40"] {
+        let joined = format!("--steps={v}");
+        assert_bad(
+            &[
+                "sweep",
+                "--problem",
+                FIG5,
+                "--param",
+                "mi",
+                "--from",
+                "1",
+                "--to",
+                "2",
+                &joined,
+            ],
+            &["steps"],
+            &strings(&[v]),
+        );
+    }
+}
+
+/// Counts and sizes far too large: refused at once, never run for minutes nor allocated.
+#[test]
+fn sizes_far_too_large() {
+    let v_rows: &[(&str, &str, &[&str])] = &[
+        ("--grid", "1000", &["grid"]),
+        ("--grid", "18446744073709551615", &["grid"]),
+        ("--grid", "1", &["grid"]),
+        ("--samples", "1000000", &["samples"]),
+        ("--samples", "18446744073709551615", &["samples"]),
+        (
+            "--sweep-points",
+            "1000000",
+            &["sweep_points", "sweep-points"],
+        ),
+        (
+            "--sweep-points",
+            "18446744073709551615",
+            &["sweep_points", "sweep-points"],
+        ),
+        (
+            "--max-contacts",
+            "99999999999",
+            &["max_contacts", "max-contacts"],
+        ),
+        (
+            "--max-contacts",
+            "18446744073709551615",
+            &["max_contacts", "max-contacts"],
+        ),
+        ("--max-contacts", "0", &["max_contacts", "max-contacts"]),
+        ("--horizon", "1e8", &["horizon"]),
+        ("--horizon", "1.7976931348623157e308", &["horizon"]),
+    ];
+    for (flag, v, names) in v_rows {
+        let mut a = base_args(Cmd::Validate);
+        a.extend([flag, v]);
+        assert_bad(&a, names, &forms(v));
+    }
+    for (flag, v, names) in [
+        ("--grid", "1000", &["grid"][..]),
+        ("--samples", "1000000", &["samples"]),
+        ("--horizon", "1e300", &["horizon"]),
+        (
+            "--max-contacts",
+            "99999999999",
+            &["max_contacts", "max-contacts"],
+        ),
+    ] {
+        assert_bad(
+            &["recommend", "--problem", TARGET, flag, v],
+            names,
+            &forms(v),
+        );
+    }
+    for (flag, v, names) in [
+        (
+            "--max-contacts",
+            "99999999999",
+            &["max_contacts", "max-contacts"][..],
+        ),
+        ("--horizon", "1e8", &["horizon"]),
+        ("--horizon", "1e300", &["horizon"]),
+    ] {
+        assert_bad(&["simulate", "--problem", FIG5, flag, v], names, &forms(v));
+    }
+    for v in ["0", "10000000", "18446744073709551615"] {
+        assert_bad(
+            &[
+                "sweep",
+                "--problem",
+                FIG5,
+                "--param",
+                "mi",
+                "--from",
+                "1",
+                "--to",
+                "2",
+                "--steps",
+                v,
+            ],
+            &["steps"],
+            &forms(v),
+        );
+    }
+    // A trace step that would write billions of rows.
+    let dir = TempDir::new("trace");
+    let trace = dir.path("t.csv");
+    assert_bad(
+        &[
+            "simulate",
+            "--problem",
+            FIG5,
+            "--trace",
+            &trace,
+            "--trace-step",
+            "1e-300",
+        ],
+        &["trace_step", "trace-step"],
+        &forms("1e-300"),
+    );
+    assert!(!Path::new(&trace).exists(), "a refused trace left a file");
+    // The same in problem files.
+    for (section, key, v, names) in [
+        ("design", "grid", json!(1_000_000u64), &["grid"][..]),
+        ("design", "grid", json!(u64::MAX), &["grid"]),
+        ("design", "samples", json!(10_000_000u64), &["samples"]),
+        (
+            "simulation",
+            "max_contacts",
+            json!(99_999_999_999u64),
+            &["max_contacts"],
+        ),
+        ("simulation", "max_contacts", json!(0), &["max_contacts"]),
+        ("simulation", "horizon", json!(1e8), &["horizon"]),
+    ] {
+        let mut f: Value =
+            serde_json::from_str(&std::fs::read_to_string(root().join(TARGET)).unwrap()).unwrap();
+        set_key(&mut f, (section, key), v.clone());
+        let path = dir.write("s.json", &f.to_string());
+        assert_bad(
+            &["recommend", "--problem", &path],
+            names,
+            &forms(&v.to_string()),
+        );
+    }
+}
+
+/// Files that cannot be read as a problem: each named, with what is wrong.
+#[test]
+fn unreadable_problem_files() {
+    let dir = TempDir::new("files");
+    let malformed = [
+        ("trunc.json", r#"{"hand": {"mass": 10,"#),
+        ("junk.json", "not json at all"),
+        ("array.json", "[1, 2, 3]"),
+        ("number.json", "42"),
+        ("nan.json", r#"{"hand": {"mass": NaN}}"#),
+        ("comment.json", "// a comment\n{}"),
+        ("bom.json", "\u{feff}{}"),
+    ];
+    for (name, text) in malformed {
+        let path = dir.write(name, text);
+        for cmd in ["simulate", "recommend"] {
+            assert_bad(&[cmd, "--problem", &path], &[name], &strings(&["line"]));
+        }
+    }
+    // Empty and blank files.
+    for (name, text) in [("empty.json", ""), ("blank.json", " \n\t\n")] {
+        let path = dir.write(name, text);
+        assert_bad(
+            &["simulate", "--problem", &path],
+            &[name],
+            &strings(&["empty"]),
+        );
+    }
+    // Invalid UTF-8.
+    let bin = dir.path("binary.json");
+    std::fs::write(&bin, [0xff, 0xfe, b'{', b'}']).unwrap();
+    assert_bad(
+        &["simulate", "--problem", &bin],
+        &["binary.json"],
+        &strings(&["UTF-8"]),
+    );
+    // A directory.
+    let d = dir.0.to_str().unwrap().to_string();
+    assert_bad(
+        &["simulate", "--problem", &d],
+        &[&d],
+        &strings(&["directory"]),
+    );
+    // A missing file.
+    let missing = dir.path("no-such-file.json");
+    for cmd in ["simulate", "recommend", "sweep"] {
+        let mut a = vec![cmd, "--problem", &missing];
+        if cmd == "sweep" {
+            a.extend(["--param", "mi", "--from", "1", "--to", "2", "--steps", "2"]);
+        }
+        assert_bad(
+            &a,
+            &["no-such-file.json"],
+            &strings(&["No such file", "not found"]),
+        );
+    }
+    // A 100 MB file (sparse): refused without reading it all.
+    let big = dir.path("big.json");
+    let f = std::fs::File::create(&big).unwrap();
+    f.set_len(100 << 20).unwrap();
+    drop(f);
+    for cmd in ["simulate", "recommend"] {
+        let r = run(&[cmd, "--problem", &big]);
+        assert!(r.elapsed < Duration::from_secs(2), "{cmd}: {:?}", r.elapsed);
+        assert_bad(
+            &[cmd, "--problem", &big],
+            &["big.json"],
+            &strings(&["larger than", "bytes"]),
+        );
+    }
+    // A 100 MB report for validate.
+    let r = run(&["validate", "--report", &big]);
+    assert!(r.elapsed < Duration::from_secs(2), "{:?}", r.elapsed);
+    assert_bad(
+        &["validate", "--report", &big],
+        &["big.json"],
+        &strings(&["larger than", "bytes"]),
+    );
+    std::fs::remove_file(&big).unwrap();
+}
+
+/// Values of the wrong JSON type must name the key and the value.
+#[test]
+fn wrong_types_in_problem_files() {
+    let dir = TempDir::new("types");
+    let mut f_ = Failures::default();
+    let rows: &[(&str, &str, Value, &str)] = &[
+        ("hand", "mass", json!("ten"), "ten"),
+        ("hand", "damping", json!(true), "true"),
+        ("hand", "stiffness", json!([50]), "sequence"),
+        ("target", "mass", json!({"kg": 50}), "map"),
+        ("target", "approach_speed", json!("0.1"), "0.1"),
+        // null is "not given": a required value is then missing.
+        ("contact", "stiffness", json!(null), "missing"),
+        ("contact", "separation", json!("sticky"), "sticky"),
+        ("contact", "separation", json!(1), "1"),
+        ("simulation", "max_contacts", json!(-1), "-1"),
+        ("simulation", "max_contacts", json!(1.5), "1.5"),
+        ("design", "grid", json!("big"), "big"),
+        ("design", "seed", json!(-3), "-3"),
+        ("", "description", json!(5), "5"),
+        ("", "hand", json!("robot"), "robot"),
+        ("", "equilibrium_velocity", json!("fast"), "fast"),
+    ];
+    for (section, key, v, shown) in rows {
+        let mut f: Value =
+            serde_json::from_str(&std::fs::read_to_string(root().join(FIG5)).unwrap()).unwrap();
+        set_key(&mut f, (section, key), v.clone());
+        let path = dir.write("t.json", &f.to_string());
+        f_.check(
+            &["simulate", "--problem", &path],
+            &[key],
+            &strings(&[shown]),
+        );
+    }
+    f_.assert_none(rows.len());
+}
+
+/// Unknown fields, at the top level and in every section.
+#[test]
+fn unknown_fields_in_problem_files() {
+    let dir = TempDir::new("unknown");
+    for section in [
+        "",
+        "hand",
+        "target",
+        "contact",
+        "simulation",
+        "constraints",
+        "design",
+    ] {
+        for key in ["colour", "Mass", "mass_rnage", "approach speed"] {
+            let mut f: Value =
+                serde_json::from_str(&std::fs::read_to_string(root().join(TARGET)).unwrap())
+                    .unwrap();
+            set_key(&mut f, (section, key), json!(1));
+            let path = dir.write("u.json", &f.to_string());
+            for cmd in ["simulate", "recommend"] {
+                let line = assert_bad(&[cmd, "--problem", &path], &[key], &strings(&[key]));
+                assert!(line.contains("unknown field"), "{line}");
+            }
+        }
+    }
+}
+
+/// `validate --design` that is not three numbers, or not a physical hand.
+#[test]
+fn validate_with_a_malformed_design() {
+    for d in [
+        "1,2", "a,b,c", "1,2,3,4", "", ",,", "1;2;3", "10,300,", "1 2 3",
+    ] {
+        let a = ["validate", "--problem", TARGET, "--design", d];
+        assert_bad(&a, &["design"], &strings(&[d]));
+    }
+    for (d, names, bad) in [
+        ("-10,300,50", &["hand_mass"][..], "-10"),
+        ("0,300,50", &["hand_mass"], "0"),
+        ("NaN,300,50", &["hand_mass"], "NaN"),
+        ("10,inf,50", &["hand_damping"], "inf"),
+        ("10,300,-50", &["hand_stiffness"], "-50"),
+        ("10,300,1e300", &["hand_stiffness"], "1e300"),
+    ] {
+        let joined = format!("--design={d}");
+        let a = ["validate", "--problem", TARGET, &joined];
+        assert_bad(&a, names, &forms(bad));
+    }
+    // Neither --design nor --report.
+    assert_bad(
+        &["validate", "--problem", TARGET],
+        &["design"],
+        &strings(&["--design"]),
+    );
+}
+
+/// `validate --report` with something that is not a recommend report.
+#[test]
+fn validate_with_a_report_that_is_not_a_recommend_report() {
+    let dir = TempDir::new("report");
+    // A problem file, a simulate report, a validate report, junk.
+    let sim = run(&["simulate", "--problem", FIG5, "--json"]);
+    assert_eq!(sim.code, Some(0), "{}", sim.stderr);
+    let sim_path = dir.write("simulate.json", &sim.stdout);
+    let val = run(&[
+        "validate",
+        "--problem",
+        TARGET,
+        "--design",
+        "20,300,50",
+        "--json",
+    ]);
+    assert!(matches!(val.code, Some(0 | 1)), "{}", val.stderr);
+    let val_path = dir.write("validate.json", &val.stdout);
+    for path in [FIG5.to_string(), sim_path, val_path] {
+        assert_bad(
+            &["validate", "--report", &path],
+            &[Path::new(&path).file_name().unwrap().to_str().unwrap()],
+            &strings(&["not a recommend report"]),
+        );
+    }
+    let junk = dir.write("junk.json", "{\"schema\": ");
+    assert_bad(
+        &["validate", "--report", &junk],
+        &["junk.json"],
+        &strings(&["line"]),
+    );
+    let missing = dir.path("missing.json");
+    assert_bad(
+        &["validate", "--report", &missing],
+        &["missing.json"],
+        &strings(&["No such file"]),
+    );
+    // A recommend report whose design is missing, or not numbers, or not physical.
+    let rows: &[(&str, &str, &[&str], &[&str])] = &[
+        (
+            "nodesign.json",
+            r#"{"schema": "vmitune.recommend/1", "inputs": {}, "recommended": null}"#,
+            &["recommended"],
+            &["null"],
+        ),
+        (
+            "noinputs.json",
+            r#"{"schema": "vmitune.recommend/1", "recommended": {"hand_mass": 1, "hand_damping": 1, "hand_stiffness": 1}}"#,
+            &["inputs"],
+            &["noinputs.json"],
+        ),
+        (
+            "string.json",
+            r#"{"schema": "vmitune.recommend/1", "inputs": {}, "recommended": {"hand_mass": "1", "hand_damping": 1, "hand_stiffness": 1}}"#,
+            &["hand_mass"],
+            &["string.json"],
+        ),
+        (
+            "negative.json",
+            r#"{"schema": "vmitune.recommend/1", "inputs": {}, "recommended": {"hand_mass": 1, "hand_damping": -1, "hand_stiffness": 1}}"#,
+            &["hand_damping"],
+            &["-1"],
+        ),
+        (
+            "badinputs.json",
+            r#"{"schema": "vmitune.recommend/1", "inputs": {"colour": 1}, "recommended": {"hand_mass": 1, "hand_damping": 1, "hand_stiffness": 1}}"#,
+            &["colour"],
+            &["badinputs.json"],
+        ),
+        (
+            "schema.json",
+            r#"{"schema": 7, "inputs": {}, "recommended": null}"#,
+            &["schema"],
+            &["schema.json"],
+        ),
+    ];
+    for (name, text, fields, values) in rows {
+        let path = dir.write(name, text);
+        assert_bad(&["validate", "--report", &path], fields, &strings(values));
+    }
+    // A directory.
+    let d = dir.0.to_str().unwrap().to_string();
+    assert_bad(
+        &["validate", "--report", &d],
+        &[&d],
+        &strings(&["directory"]),
+    );
+}
+
+/// An unknown key holding a newline is quoted verbatim by the parser's message, which
+/// then spans two lines of stderr.
+#[test]
+fn unknown_field_with_a_newline_in_its_name() {
+    let dir = TempDir::new("newline");
+    let path = dir.write("nl.json", "{\"hand\": {\"mass\\nx\": 1}}");
+    assert_bad(
+        &["simulate", "--problem", &path],
+        &["unknown field"],
+        &strings(&["mass"]),
+    );
+}
+
+/// Text after the problem's JSON object is refused, not silently dropped.
+#[test]
+fn trailing_characters_after_the_problem_are_refused() {
+    let dir = TempDir::new("trailing");
+    let fig5 = std::fs::read_to_string(root().join(FIG5)).unwrap();
+    for (name, text) in [
+        ("trailing.json", format!("{} extra", fig5.trim_end())),
+        ("two.json", format!("{fig5}\n{fig5}")),
+        ("comma.json", format!("{},", fig5.trim_end())),
+    ] {
+        let path = dir.write(name, &text);
+        assert_bad(
+            &["simulate", "--problem", &path],
+            &[name],
+            &strings(&["trailing", "line"]),
+        );
+    }
+}

@@ -1,0 +1,723 @@
+//! Numerically hard but valid scenarios (issue 4): stiffness ratios `k_c/k_i` up to 1e8,
+//! contacts lasting microseconds to minutes, damping ratios of exactly 1, no damping at
+//! all, Zeno-like chattering, a moving equilibrium point. Each runs `vmitune simulate
+//! --json` under a 20 s timeout and must give a correct answer (exit 0, JSON without NaN
+//! or infinity, every null explained) or a clear one-line refusal; closed forms and the
+//! independent reference integrator of tests/common/reference.rs check the answers.
+
+mod common;
+use common::reference::*;
+
+use serde_json::Value;
+use std::f64::consts::PI;
+use std::io::Read;
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_vmitune");
+const TIMEOUT: Duration = Duration::from_secs(20);
+
+struct Run {
+    code: Option<i32>,
+    stdout: String,
+    stderr: String,
+}
+
+/// Runs the binary under [`TIMEOUT`], killing it and failing the test if it hangs.
+fn run(args: &[String]) -> Run {
+    let start = Instant::now();
+    let mut child = Command::new(BIN)
+        .args(args)
+        .current_dir(Path::new(env!("CARGO_MANIFEST_DIR")))
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary starts");
+    let mut out = child.stdout.take().unwrap();
+    let mut err = child.stderr.take().unwrap();
+    let t_out = std::thread::spawn(move || {
+        let mut s = String::new();
+        let _ = out.read_to_string(&mut s);
+        s
+    });
+    let t_err = std::thread::spawn(move || {
+        let mut s = String::new();
+        let _ = err.read_to_string(&mut s);
+        s
+    });
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if start.elapsed() > TIMEOUT {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{args:?}: still running after {TIMEOUT:?}; killed");
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    };
+    Run {
+        code: status.code(),
+        stdout: t_out.join().unwrap(),
+        stderr: t_err.join().unwrap(),
+    }
+}
+
+/// A scenario given by flags.
+#[derive(Clone, Copy, Debug)]
+struct Case {
+    mi: f64,
+    di: f64,
+    ki: f64,
+    mt: f64,
+    v0: f64,
+    kc: f64,
+    dc: f64,
+    force: bool,
+    u: f64,
+}
+
+impl Case {
+    fn new(mi: f64, di: f64, ki: f64, mt: f64, v0: f64, kc: f64, dc: f64) -> Self {
+        Case {
+            mi,
+            di,
+            ki,
+            mt,
+            v0,
+            kc,
+            dc,
+            force: false,
+            u: 0.0,
+        }
+    }
+
+    fn force(mut self) -> Self {
+        self.force = true;
+        self
+    }
+
+    fn u(mut self, u: f64) -> Self {
+        self.u = u;
+        self
+    }
+
+    fn args(&self, extra: &[&str]) -> Vec<String> {
+        let mut a: Vec<String> = vec!["simulate".into()];
+        for (flag, v) in [
+            ("--hand-mass", self.mi),
+            ("--hand-damping", self.di),
+            ("--hand-stiffness", self.ki),
+            ("--target-mass", self.mt),
+            ("--approach-speed", self.v0),
+            ("--contact-stiffness", self.kc),
+            ("--contact-damping", self.dc),
+            ("--equilibrium-velocity", self.u),
+        ] {
+            // `{:?}` prints every f64 so that it parses back to the same value.
+            a.push(format!("{flag}={v:?}"));
+        }
+        a.push(format!(
+            "--separation={}",
+            if self.force { "force" } else { "penetration" }
+        ));
+        a.extend(extra.iter().map(|s| s.to_string()));
+        a.push("--json".into());
+        a
+    }
+
+    fn reference(&self) -> RefScenario {
+        RefScenario {
+            mi: self.mi,
+            di: self.di,
+            ki: self.ki,
+            mt: self.mt,
+            v0: self.v0,
+            kc: self.kc,
+            dc: self.dc,
+            rule: if self.force {
+                RefRule::Force
+            } else {
+                RefRule::Penetration
+            },
+        }
+    }
+}
+
+/// Every number in `v` is finite; returns how many there are.
+fn walk_numbers(v: &Value, path: &str) -> usize {
+    match v {
+        Value::Number(n) => {
+            let x = n.as_f64().unwrap_or(f64::NAN);
+            assert!(x.is_finite(), "{path} = {n}");
+            1
+        }
+        Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .map(|(i, x)| walk_numbers(x, &format!("{path}[{i}]")))
+            .sum(),
+        Value::Object(m) => m
+            .iter()
+            .map(|(k, x)| walk_numbers(x, &format!("{path}.{k}")))
+            .sum(),
+        _ => 0,
+    }
+}
+
+fn at<'a>(v: &'a Value, path: &str) -> &'a Value {
+    path.split('.').fold(v, |v, k| {
+        v.get(k)
+            .unwrap_or_else(|| panic!("missing key {path} (at {k})"))
+    })
+}
+
+fn num(v: &Value, path: &str) -> f64 {
+    at(v, path)
+        .as_f64()
+        .unwrap_or_else(|| panic!("{path} is not a number: {}", at(v, path)))
+}
+
+/// The checks every simulate report must pass: finite numbers only, the values that are
+/// never undefined present (serde_json writes a NaN as null), every null explained.
+fn check_report(args: &[String], text: &str) -> Value {
+    for bad in ["NaN", "nan", "inf", "Infinity"] {
+        assert!(
+            !text.contains(bad),
+            "{args:?}: output contains {bad:?}:\n{text}"
+        );
+    }
+    let v: Value = serde_json::from_str(text).unwrap_or_else(|e| panic!("{args:?}: {e}\n{text}"));
+    assert_eq!(at(&v, "schema"), "vmitune.simulate/1");
+    assert!(walk_numbers(&v, "") > 20);
+    for key in [
+        "scenario.hand_mass",
+        "scenario.hand_damping",
+        "scenario.hand_stiffness",
+        "scenario.target_mass",
+        "scenario.approach_speed",
+        "scenario.contact_stiffness",
+        "scenario.contact_damping",
+        "scenario.equilibrium_velocity",
+        "first_contact.start",
+        "first_contact.peak_force",
+        "first_contact.max_penetration",
+        "boundary.restitution",
+        "boundary.reduced_mass",
+        "prediction.omega",
+        "prediction.omega_free_end",
+        "prediction.duration",
+        "final.time",
+        "final.target_velocity",
+        "final.hand_velocity",
+        "final.relative_target_velocity",
+        "final.horizon",
+    ] {
+        assert!(at(&v, key).is_number(), "{args:?}: {key} = {}", at(&v, key));
+    }
+    let warnings: Vec<&str> = at(&v, "warnings")
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w.as_str().unwrap())
+        .collect();
+    let ended = !at(&v, "first_contact.end").is_null();
+    for key in [
+        "first_contact.duration",
+        "first_contact.e_r",
+        "first_contact.target_velocity",
+        "first_contact.hand_velocity",
+    ] {
+        assert_eq!(at(&v, key).is_null(), !ended, "{args:?}: {key}");
+    }
+    if !ended {
+        assert!(
+            warnings.iter().any(|w| w.contains("did not end")),
+            "{args:?}: {warnings:?}"
+        );
+        assert!(at(&v, "classification").is_null());
+    }
+    for (section, key) in [
+        ("virtual_mass", "simulated"),
+        ("virtual_mass", "impulse"),
+        ("virtual_mass", "energy"),
+        ("prediction", "impulse"),
+        ("prediction", "energy"),
+    ] {
+        if at(&v, section)[key].is_null() {
+            assert!(
+                at(&v, section)["undefined"][key].is_string(),
+                "{args:?}: {section}.{key} is null without a reason"
+            );
+        }
+    }
+    if at(&v, "boundary.virtual_mass_limit").is_null() {
+        assert_eq!(num(&v, "boundary.restitution"), 0.0, "{args:?}");
+    }
+    if at(&v, "final.stroke").is_null() {
+        assert_eq!(
+            num(&v, "scenario.hand_stiffness"),
+            0.0,
+            "{args:?}: stroke null"
+        );
+    }
+    let contacts = at(&v, "contacts").as_array().unwrap();
+    assert_eq!(
+        contacts.len() as u64,
+        at(&v, "final.contacts").as_u64().unwrap()
+    );
+    assert!(contacts.len() as u64 <= at(&v, "final.max_contacts").as_u64().unwrap());
+    for (i, c) in contacts.iter().enumerate() {
+        for key in [
+            "start",
+            "target_velocity_before",
+            "hand_velocity_before",
+            "peak_force",
+            "max_penetration",
+        ] {
+            assert!(
+                c[key].is_number(),
+                "{args:?}: contacts[{i}].{key} = {}",
+                c[key]
+            );
+        }
+        if i + 1 < contacts.len() {
+            assert!(c["end"].is_number(), "{args:?}: contacts[{i}] did not end");
+        }
+    }
+    assert!(num(&v, "final.time") <= num(&v, "final.horizon") * (1.0 + 1e-12));
+    // The stop reason is reported, and a run cut short says so.
+    let stop = at(&v, "final.stop_reason").as_str().unwrap();
+    assert!(
+        ["separated", "at_rest", "horizon", "max_contacts"].contains(&stop),
+        "{stop}"
+    );
+    if stop == "horizon" || stop == "max_contacts" {
+        assert_eq!(at(&v, "final.outcome"), "horizon");
+        assert!(!warnings.is_empty(), "{args:?}: {stop} without a warning");
+    }
+    v
+}
+
+/// Runs a scenario that must be answered: exit 0 and a clean report.
+fn simulate(case: &Case, extra: &[&str]) -> Value {
+    let args = case.args(extra);
+    let r = run(&args);
+    assert!(!r.stderr.contains("panicked"), "{args:?}: {}", r.stderr);
+    assert_eq!(r.code, Some(0), "{args:?}: {}", r.stderr);
+    check_report(&args, &r.stdout)
+}
+
+/// Runs a scenario that must be answered or refused clearly: exit 0 with a clean report,
+/// or exit 1 or 2 with exactly one line on stderr and nothing on stdout.
+fn simulate_or_refuse(case: &Case, extra: &[&str]) -> Option<Value> {
+    let args = case.args(extra);
+    let r = run(&args);
+    assert!(!r.stderr.contains("panicked"), "{args:?}: {}", r.stderr);
+    match r.code {
+        Some(0) => Some(check_report(&args, &r.stdout)),
+        Some(1 | 2) => {
+            assert!(r.stdout.is_empty(), "{args:?}: {}", r.stdout);
+            assert_eq!(
+                r.stderr.trim_end().lines().count(),
+                1,
+                "{args:?}: {}",
+                r.stderr
+            );
+            assert!(r.stderr.starts_with("vmitune: "), "{}", r.stderr);
+            println!("{args:?}: refused: {}", r.stderr.trim_end());
+            None
+        }
+        c => panic!("{args:?}: exit {c:?}: {}", r.stderr),
+    }
+}
+
+/// The first contact agrees with the reference integrator: `e_R` and the velocities at
+/// its end to 1e-8 of `v0`, the contact duration to 1e-8 relative. Where the end is
+/// ill-conditioned (the gate signal crosses 0 so slowly that its rounding noise moves
+/// the crossing), the duration may differ up to 1e-6 relative if the end states agree.
+fn compare_with_reference(case: &Case, v: &Value) {
+    let s = case.reference();
+    let dur = num(v, "first_contact.duration");
+    let r = reference_first_contact(&s, 1e-12, 1e-12, 10.0 * dur + 1.0)
+        .unwrap_or_else(|| panic!("{case:?}: the reference contact did not end"));
+    let e_r = num(v, "first_contact.e_r");
+    println!(
+        "{case:?}: e_R = {e_r:.15} (reference {:.15}), duration {dur:e} (reference {:e})",
+        r.e_r, r.end
+    );
+    assert!(
+        (e_r - r.e_r).abs() <= 1e-8,
+        "{case:?}: e_R {e_r} vs {}",
+        r.e_r
+    );
+    let u = case.u;
+    let vt = num(v, "first_contact.target_velocity") - u;
+    let vh = num(v, "first_contact.hand_velocity") - u;
+    let tol = 1e-8 * case.v0;
+    assert!(
+        (vt - r.state_at_end[3]).abs() <= tol,
+        "{case:?}: {vt} vs {:?}",
+        r.state_at_end
+    );
+    assert!(
+        (vh - r.state_at_end[2]).abs() <= tol,
+        "{case:?}: {vh} vs {:?}",
+        r.state_at_end
+    );
+    let dt = (dur - r.end).abs();
+    if dt > 1e-8 * r.end {
+        // Ill-conditioned end: the gate is flat there, so the same state is reached over
+        // a range of times; the end states already agree above.
+        let (ref_f, _) = reference_gate(case, &r.state_at_end);
+        println!(
+            "{case:?}: duration differs by {dt:e} s; the gate at the reference end is {ref_f:e}"
+        );
+        assert!(dt <= 1e-6 * r.end, "{case:?}: duration {dur} vs {}", r.end);
+        assert!(
+            ref_f.abs() <= 1e-9 * case.kc * case.v0 * r.end,
+            "{case:?}: gate {ref_f}"
+        );
+    }
+}
+
+/// The force and the penetration of a state (the two gate signals).
+fn reference_gate(case: &Case, x: &[f64; 4]) -> (f64, f64) {
+    let delta = x[1] - x[0];
+    (case.kc * delta + case.dc * (x[3] - x[2]), delta)
+}
+
+/// Conventional restitution of the linear contact for reduced mass `m` under the
+/// penetration rule (PHYSICS.md section 4).
+fn e_penetration(kc: f64, dc: f64, m: f64) -> f64 {
+    let zeta = dc / (2.0 * (kc * m).sqrt());
+    if zeta < 1.0 {
+        (-PI * zeta / (1.0 - zeta * zeta).sqrt()).exp()
+    } else {
+        0.0
+    }
+}
+
+fn pure_mass_e_r(mi: f64, mt: f64, e: f64) -> f64 {
+    (e * mi - mt) / (mi + mt)
+}
+
+#[test]
+fn stiffness_ratio_up_to_1e8() {
+    // k_c/k_i = 1e8 with light bodies and a stiff contact (the paper's masses are
+    // `stiffness_ratio_1e8_with_the_paper_masses`).
+    let c = Case::new(1.0, 1.0, 1.0, 1.0, 0.1, 1e8, 10.0);
+    let v = simulate(&c, &[]);
+    compare_with_reference(&c, &v);
+    let c = c.force();
+    let v = simulate(&c, &[]);
+    compare_with_reference(&c, &v);
+    // And the other way: k_i/k_c = 1e8 (a hand far stiffer than the contact).
+    let c = Case::new(10.0, 300.0, 1e6, 50.0, 0.1, 1e-2, 0.0);
+    if let Some(v) = simulate_or_refuse(&c, &[])
+        && !at(&v, "first_contact.e_r").is_null()
+    {
+        compare_with_reference(&c, &v);
+    }
+}
+
+#[test]
+fn microsecond_contacts() {
+    // Pure mass, equal masses, undamped: e_R = 0, duration π·sqrt(m̃/k_c) ≈ 0.22 µs.
+    let (m, kc) = (0.01, 1e12);
+    let c = Case::new(m, 0.0, 0.0, m, 0.1, kc, 0.0);
+    let v = simulate(&c, &[]);
+    let mr = 0.5 * m;
+    let dur = PI * (mr / kc).sqrt();
+    assert!(num(&v, "first_contact.e_r").abs() <= 1e-9, "{v}");
+    assert!((num(&v, "first_contact.duration") - dur).abs() <= 1e-9 * dur);
+    assert!((num(&v, "virtual_mass.simulated") - m).abs() <= 1e-9 * m);
+    // Damped: e_R = (e·m_i − m_t)/(m_i + m_t) = (e − 1)/2.
+    let c = Case::new(m, 0.0, 0.0, m, 0.1, kc, 10.0);
+    let v = simulate(&c, &[]);
+    let e = e_penetration(kc, 10.0, mr);
+    let expect = pure_mass_e_r(m, m, e);
+    assert!((num(&v, "first_contact.e_r") - expect).abs() <= 1e-9, "{v}");
+    compare_with_reference(&c, &v);
+    // An impedance hand at the same time scale.
+    let c = Case::new(m, 1.0, 1.0, m, 0.1, kc, 10.0);
+    let v = simulate(&c, &[]);
+    compare_with_reference(&c, &v);
+    let c = c.force();
+    let v = simulate(&c, &[]);
+    compare_with_reference(&c, &v);
+}
+
+#[test]
+fn minute_long_contacts() {
+    // Pure mass, 10 kg each, k_c = 0.01 N/m: the contact lasts π/ω_d ≈ 70 s.
+    let (m, kc, dc) = (10.0, 1e-2, 1e-3);
+    let c = Case::new(m, 0.0, 0.0, m, 0.1, kc, dc);
+    let v = simulate(&c, &[]);
+    let mr = 0.5 * m;
+    let beta = dc / (2.0 * mr);
+    let wd = (kc / mr - beta * beta).sqrt();
+    let dur = PI / wd;
+    assert!(dur > 60.0);
+    assert!(
+        (num(&v, "first_contact.duration") - dur).abs() <= 1e-9 * dur,
+        "{} vs {dur}",
+        num(&v, "first_contact.duration")
+    );
+    let expect = pure_mass_e_r(m, m, e_penetration(kc, dc, mr));
+    assert!((num(&v, "first_contact.e_r") - expect).abs() <= 1e-9, "{v}");
+    compare_with_reference(&c, &v);
+    // An impedance hand, sticky, about 100 s.
+    let c = Case::new(m, 1.0, 1e-2, m, 0.1, kc, 0.0);
+    let v = simulate(&c, &[]);
+    assert!(num(&v, "first_contact.duration") > 60.0);
+    compare_with_reference(&c, &v);
+    // Hours: k_c = 1e-6 N/m.
+    let c = Case::new(m, 0.0, 0.0, m, 0.1, 1e-6, 0.0);
+    let v = simulate(&c, &[]);
+    let dur = PI * (mr / 1e-6).sqrt();
+    assert!((num(&v, "first_contact.duration") - dur).abs() <= 1e-9 * dur);
+    assert!(num(&v, "first_contact.e_r").abs() <= 1e-9);
+}
+
+#[test]
+fn hand_damping_ratio_exactly_one() {
+    let (mi, ki) = (10.0_f64, 50.0_f64);
+    let di = 2.0 * (ki * mi).sqrt();
+    for c in [
+        Case::new(mi, di, ki, 50.0, 0.1, 5e4, 30.0),
+        Case::new(mi, di, ki, 50.0, 0.1, 5e4, 30.0).force(),
+        Case::new(mi, di, ki, 50.0, 0.1, 5e4, 0.0),
+        Case::new(mi, di, ki, 5.0, 0.1, 5e4, 0.0),
+    ] {
+        let v = simulate(&c, &[]);
+        compare_with_reference(&c, &v);
+        // Under exact critical damping the prediction is still defined (closed form for
+        // every damping regime).
+        assert!(at(&v, "prediction.impulse").is_number(), "{v}");
+    }
+}
+
+#[test]
+fn contact_damping_ratio_exactly_one() {
+    // A pure-mass hand, d_c = 2·sqrt(k_c·m̃): under the penetration rule e = 0, so
+    // e_R = −m_t/(m_i + m_t) (the two bodies end with the same velocity).
+    let (mi, mt, kc) = (10.0_f64, 50.0_f64, 5e4_f64);
+    let mr = mi * mt / (mi + mt);
+    let dc = 2.0 * (kc * mr).sqrt();
+    let c = Case::new(mi, 0.0, 0.0, mt, 0.1, kc, dc);
+    let v = simulate(&c, &[]);
+    if !at(&v, "first_contact.e_r").is_null() {
+        let e_r = num(&v, "first_contact.e_r");
+        assert!((e_r - (-mt / (mi + mt))).abs() <= 1e-9, "e_R = {e_r}");
+    } else {
+        // Or the contact never ends (δ → 0 without crossing), which must be reported.
+        assert_ne!(at(&v, "final.stop_reason"), "separated");
+    }
+    // The force rule: e = exp(−2) at critical damping.
+    let c = c.force();
+    let v = simulate(&c, &[]);
+    let expect = pure_mass_e_r(mi, mt, (-2.0f64).exp());
+    let e_r = num(&v, "first_contact.e_r");
+    assert!((e_r - expect).abs() <= 1e-9, "e_R = {e_r} vs {expect}");
+    compare_with_reference(&c, &v);
+    // Both with an impedance hand.
+    for c in [
+        Case::new(mi, 300.0, 50.0, mt, 0.1, kc, dc),
+        Case::new(mi, 300.0, 50.0, mt, 0.1, kc, dc).force(),
+    ] {
+        let v = simulate(&c, &[]);
+        if !at(&v, "first_contact.e_r").is_null() {
+            compare_with_reference(&c, &v);
+        }
+    }
+}
+
+#[test]
+fn undamped_hand_and_contact() {
+    // Pure mass: e = 1 and e_R = (m_i − m_t)/(m_i + m_t).
+    for (mi, mt) in [(10.0, 50.0), (50.0, 10.0), (7.0, 7.0)] {
+        let c = Case::new(mi, 0.0, 0.0, mt, 0.1, 5e4, 0.0);
+        let v = simulate(&c, &[]);
+        let expect = (mi - mt) / (mi + mt);
+        assert!(
+            (num(&v, "first_contact.e_r") - expect).abs() <= 1e-12,
+            "{v}"
+        );
+        assert_eq!(num(&v, "boundary.restitution"), 1.0);
+        assert!((num(&v, "virtual_mass.simulated") - mi).abs() <= 1e-9 * mi);
+    }
+    // With a spring: the contacts repeat; the run ends separated or its bound is reported.
+    let c = Case::new(10.0, 0.0, 50.0, 50.0, 0.1, 5e4, 0.0);
+    let v = simulate(&c, &[]);
+    compare_with_reference(&c, &v);
+    let v = simulate(&c, &["--max-contacts=2"]);
+    assert_eq!(at(&v, "final.stop_reason"), "max_contacts");
+    assert_eq!(at(&v, "final.contacts"), 2);
+    let v = simulate(&c, &["--horizon=0.2"]);
+    assert_eq!(at(&v, "final.stop_reason"), "horizon");
+    // A light hand on a spring bouncing on a heavy target without loss: many contacts.
+    let c = Case::new(1e-3, 0.0, 100.0, 100.0, 0.1, 1e6, 0.0);
+    let v = simulate(&c, &[]);
+    assert!(at(&v, "final.contacts").as_u64().unwrap() > 2, "{v}");
+    compare_with_reference(&c, &v);
+    // The bound on contacts is hit and reported.
+    let v = simulate(&c, &["--max-contacts=5"]);
+    assert_eq!(at(&v, "final.stop_reason"), "max_contacts");
+}
+
+#[test]
+fn zeno_like_chattering() {
+    for c in [
+        // A light hand on a spring bouncing on a heavy target with losses: the bounces
+        // shrink geometrically (a bouncing ball on the target).
+        Case::new(1e-3, 0.0, 100.0, 100.0, 0.1, 1e6, 20.0).force(),
+        Case::new(1e-3, 0.0, 100.0, 100.0, 0.1, 1e6, 20.0),
+        Case::new(1e-4, 0.0, 1e3, 1e4, 0.1, 1e8, 100.0).force(),
+        Case::new(1e-3, 0.0, 100.0, 100.0, 0.1, 1e6, 1.0).force(),
+        // A very light, heavily damped hand under the force rule: in
+        // `light_heavily_damped_hand_under_the_force_rule`.
+    ] {
+        if let Some(v) = simulate_or_refuse(&c, &[]) {
+            if !at(&v, "first_contact.e_r").is_null() {
+                compare_with_reference(&c, &v);
+            }
+            let contacts = at(&v, "contacts").as_array().unwrap();
+            // Contacts are in order and do not overlap.
+            for w in contacts.windows(2) {
+                let end = w[0]["end"].as_f64().unwrap();
+                assert!(end <= w[1]["start"].as_f64().unwrap(), "{c:?}");
+            }
+        }
+    }
+}
+
+/// k_c/k_i = 1e8 with the paper's masses: m_i = 10, d_i = 300, k_i = 0.01, m_t = 50,
+/// k_c = 1e6, d_c = 30, whose long free relaxation afterwards (d_i/m_i = 30 s⁻¹ over
+/// ~60000 s) once made the final hand velocity NaN (null).
+#[test]
+fn stiffness_ratio_1e8_with_the_paper_masses() {
+    let c = Case::new(10.0, 300.0, 1e-2, 50.0, 0.1, 1e6, 30.0);
+    let v = simulate(&c, &[]);
+    compare_with_reference(&c, &v);
+}
+
+/// Zeno-like chattering of a very light, heavily damped hand under the force rule
+/// (`d_i/m_i` = 1e6 to 1e8 s⁻¹), which once made the final hand velocity NaN (null).
+#[test]
+fn light_heavily_damped_hand_under_the_force_rule() {
+    for c in [
+        Case::new(1e-3, 1e3, 10.0, 10.0, 0.1, 1e5, 100.0).force(),
+        Case::new(1e-4, 1e4, 100.0, 100.0, 0.1, 1e7, 1e3).force(),
+        Case::new(1e-3, 1e3, 10.0, 10.0, 0.1, 1e5, 1e3).force(),
+    ] {
+        if let Some(v) = simulate_or_refuse(&c, &[])
+            && !at(&v, "first_contact.e_r").is_null()
+        {
+            compare_with_reference(&c, &v);
+        }
+    }
+}
+
+#[test]
+fn moving_equilibrium_point() {
+    // The force depends on relative motion only: e_R, the contact duration and the
+    // simulated virtual mass do not depend on u.
+    for base in [
+        Case::new(10.0, 300.0, 50.0, 50.0, 0.1, 5e4, 30.0),
+        Case::new(10.0, 300.0, 50.0, 50.0, 0.1, 5e4, 30.0).force(),
+        Case::new(10.0, 0.0, 0.0, 50.0, 0.1, 5e4, 30.0),
+    ] {
+        let v0 = simulate(&base, &[]);
+        compare_with_reference(&base, &v0);
+        for u in [0.5, -0.3, 1e-6, -0.1, 1e3, -1e3] {
+            let c = base.u(u);
+            let v = simulate(&c, &[]);
+            let tol = 1e-9 * (1.0 + u.abs() / c.v0);
+            for key in ["first_contact.e_r", "virtual_mass.simulated"] {
+                let (a, b) = (num(&v, key), num(&v0, key));
+                assert!(
+                    (a - b).abs() <= tol * b.abs().max(1.0),
+                    "{c:?}: {key} {a} vs {b}"
+                );
+            }
+            let (a, b) = (
+                num(&v, "first_contact.duration"),
+                num(&v0, "first_contact.duration"),
+            );
+            assert!((a - b).abs() <= 1e-9 * b, "{c:?}: {a} vs {b}");
+            assert_eq!(num(&v, "scenario.equilibrium_velocity"), u);
+            // Velocities are reported in the approach frame.
+            let vt = num(&v, "first_contact.target_velocity");
+            let e_r = num(&v, "first_contact.e_r");
+            assert!(
+                (vt - u + e_r * c.v0).abs() <= 1e-12 * (1.0 + u.abs()),
+                "{vt} {u} {e_r}"
+            );
+            if u.abs() < 10.0 {
+                compare_with_reference(&c, &v);
+            }
+        }
+    }
+}
+
+// Slow runs. The contract is an answer or a clear refusal, within the 20 s timeout.
+
+/// A critically damped contact under the penetration rule with a nearly free, heavy hand
+/// (`d_i ≈ 0.025`, `k_i = 0`): the contact never ends, and the automatic horizon is
+/// 200·m_i/d_i ≈ 1.5e6 s. The run must be answered (the horizon or rest reported) or
+/// refused within 20 s; it once took 500 s to fail.
+#[test]
+#[ignore = "bug: takes ~40 s, then exits 1 ('the run needs more than 500000 sampling steps …')"]
+fn critically_damped_contact_with_a_nearly_free_hand_is_quick() {
+    let c = Case::new(
+        183.33634163913356,
+        0.024626026751137297,
+        0.0,
+        4251.0324407952285,
+        0.006779415581768553,
+        61702.48652511609,
+        1916.4426134307362,
+    );
+    if let Some(v) = simulate_or_refuse(&c, &[]) {
+        assert_ne!(at(&v, "final.stop_reason"), "separated");
+        compare_with_reference(&c, &v);
+    }
+}
+
+/// A 1 mg hand (`m_i = 1e-6`) on a 1e6 N/m contact under the force rule, with the
+/// automatic horizon (200 s; the contact oscillation, ω ≈ 1e6 rad/s, dies out within
+/// microseconds): answered or refused within 20 s (it once took 16–50 s to fail).
+#[test]
+fn very_light_hand_under_the_force_rule_is_quick() {
+    let c = Case::new(1e-6, 1.0, 1.0, 1e3, 0.1, 1e6, 0.5).force();
+    if let Some(v) = simulate_or_refuse(&c, &[]) {
+        compare_with_reference(&c, &v);
+    }
+}
+
+/// Zeno-like chattering of a nearly free hand (`d_i = 0.01`, `k_i = 0`) on an equal
+/// target through a stiff, nearly critically damped contact: the hand is slowed by its
+/// damper, the target catches up, and the contacts repeat ever faster as the relative
+/// velocity vanishes. Answered (the contact bound reported) or refused within 20 s.
+#[test]
+#[ignore = "bug: takes ~37 s, then exits 1 ('the run needs more than 500000 sampling steps …')"]
+fn nearly_free_hand_chattering_is_quick() {
+    let c = Case::new(
+        0.1,
+        0.01,
+        0.0,
+        0.1,
+        0.001,
+        7697346.042617439,
+        1178.7684636149315,
+    );
+    if let Some(v) = simulate_or_refuse(&c, &[]) {
+        compare_with_reference(&c, &v);
+    }
+    if let Some(v) = simulate_or_refuse(&c, &["--max-contacts=100"]) {
+        assert_eq!(at(&v, "final.stop_reason"), "max_contacts");
+    }
+}

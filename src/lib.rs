@@ -33,10 +33,13 @@
 //! Units are SI (kg, N·s/m, N/m, m/s, s, N) everywhere.
 #![warn(missing_docs)]
 
+pub mod contact_law;
 pub mod design;
 pub mod error;
+pub mod geometry;
 pub mod html;
 pub mod model;
+pub mod nonlinear;
 pub mod numerics;
 pub mod phase;
 pub mod plot;

@@ -6,6 +6,7 @@ use clap::{Args, Parser, Subcommand};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use vmitune::contact_law::ContactLaw;
 use vmitune::design::validate::validate_design_with_progress;
 use vmitune::design::{
     DesignOverrides, DesignProblem, Objective, RecommendReport, ValidationSettings,
@@ -101,7 +102,7 @@ struct ValidateArgs {
 /// Uncertainty, bounds, constraints and search settings of a design problem.
 #[derive(Args, Debug)]
 struct DesignArgs {
-    /// Uncertainty range of the target mass m_t, kg (LO:HI).
+    /// Uncertainty range of the target mass m_t, kg (LO:HI; with target.geometry: of the body's mass).
     #[arg(long = "target-mass-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
     target_mass_range: Option<Range>,
     /// Uncertainty range of the approach speed v0, m/s (LO:HI).
@@ -208,7 +209,7 @@ struct ScenarioArgs {
         allow_hyphen_values = true
     )]
     hand_stiffness: Option<f64>,
-    /// Target mass m_t along the contact normal, kg.
+    /// Target mass m_t along the contact normal, kg (with target.geometry in the problem file: the body's mass, reduced to its effective mass).
     #[arg(
         long = "target-mass",
         visible_alias = "mt",
@@ -240,6 +241,9 @@ struct ScenarioArgs {
         allow_hyphen_values = true
     )]
     contact_damping: Option<f64>,
+    /// Contact force law (Eq. 2), replacing the problem file's contact model: JSON as in problem files' contact.law (e.g. '{"hunt_crossley": {"stiffness": 2e7, "restitution": 0.8}}'), or hertz:K[:N] (F = K·δ^N, N/m^N, N default 1.5) or linear:K[:D] (N/m, N·s/m). Non-linear laws: simulate only.
+    #[arg(long = "contact-law", value_name = "LAW", value_parser = parse_contact_law)]
+    contact_law: Option<ContactLaw>,
     /// End-of-contact rule: penetration (δ returns to 0, the paper's) or force (F would turn negative) [default: penetration].
     #[arg(long, value_name = "RULE", value_parser = parse_rule)]
     separation: Option<SeparationRule>,
@@ -262,6 +266,42 @@ struct ScenarioArgs {
     max_contacts: Option<usize>,
 }
 
+/// `--contact-law`: a JSON law (`{"hertz": {...}}`), `hertz:K[:N]` or `linear:K[:D]`.
+fn parse_contact_law(s: &str) -> Result<ContactLaw, String> {
+    let t = s.trim();
+    if t.starts_with('{') {
+        return serde_json::from_str::<ContactLaw>(t).map_err(|e| {
+            format!("{e} (expected a law as in problem files' contact.law, e.g. {{\"hertz\": {{\"stiffness\": 2e8}}}})")
+        });
+    }
+    let expected = "expected JSON as in problem files' contact.law, hertz:K[:N] or linear:K[:D]";
+    let mut parts = t.split(':');
+    let name = parts.next().unwrap_or_default().trim();
+    let nums: Vec<f64> = parts
+        .map(|p| p.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("{t}: {expected} (the values are numbers)"))?;
+    match (name, nums.as_slice()) {
+        ("hertz", [k]) => Ok(ContactLaw::Hertz {
+            stiffness: *k,
+            exponent: 1.5,
+        }),
+        ("hertz", [k, n]) => Ok(ContactLaw::Hertz {
+            stiffness: *k,
+            exponent: *n,
+        }),
+        ("linear", [k]) => Ok(ContactLaw::Linear {
+            stiffness: *k,
+            damping: 0.0,
+        }),
+        ("linear", [k, d]) => Ok(ContactLaw::Linear {
+            stiffness: *k,
+            damping: *d,
+        }),
+        _ => Err(format!("{t}: {expected}")),
+    }
+}
+
 fn parse_rule(s: &str) -> Result<SeparationRule, String> {
     s.parse::<SeparationRule>().map_err(|e| e.to_string())
 }
@@ -280,6 +320,7 @@ impl ScenarioArgs {
             approach_speed: self.approach_speed,
             contact_stiffness: self.contact_stiffness,
             contact_damping: self.contact_damping,
+            contact_law: self.contact_law,
             separation: self.separation,
             restitution: self.restitution,
             equilibrium_velocity: self.equilibrium_velocity,
@@ -300,7 +341,7 @@ impl ScenarioArgs {
 struct SimulateArgs {
     #[command(flatten)]
     scenario: ScenarioArgs,
-    /// Print one JSON object (schema vmitune.simulate/1) instead of the summary.
+    /// Print one JSON object (schema vmitune.simulate/1) instead of the summary (with contact_law and target_geometry when the problem gives them).
     #[arg(long)]
     json: bool,
     /// Write a CSV trace (t, x_h, x_t, v_h, v_t, force, in_contact; s, m, m/s, N) with the exact event times included.
@@ -564,14 +605,40 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Error> {
     let o = args.scenario.overrides();
     let scenario = problem.scenario(&o)?;
     let settings = problem.settings(&o)?;
-    let sim = vmitune::simulate(&scenario, &settings)?;
-    let report = SimulateReport::from_simulation(&sim);
-    if let Some(path) = &args.trace {
-        let step = match args.trace_step {
-            Some(s) => s,
-            None => sim.first_contact().duration.unwrap_or(sim.final_time) / 50.0,
-        };
-        let rows = sim.trace(step)?;
+    let rigid = problem.rigid_target(&o)?;
+    let step = |first: Option<f64>, total: f64| match args.trace_step {
+        Some(s) => s,
+        None => first.unwrap_or(total) / 50.0,
+    };
+    let (mut report, rows) = match problem.contact_law(&o) {
+        Some(law) if !law.is_linear() => {
+            let nl = vmitune::nonlinear::simulate(&scenario, &law, &settings)?;
+            let report = SimulateReport::from_nonlinear(&nl)?;
+            let rows = match &args.trace {
+                Some(_) => {
+                    Some(nl.trace(step(nl.first_contact().duration, nl.simulation.final_time))?)
+                }
+                None => None,
+            };
+            (report, rows)
+        }
+        law => {
+            let sim = vmitune::simulate(&scenario, &settings)?;
+            let mut report = SimulateReport::from_simulation(&sim);
+            if let Some(law) = law {
+                report = report.with_contact_law(&law)?;
+            }
+            let rows = match &args.trace {
+                Some(_) => Some(sim.trace(step(sim.first_contact().duration, sim.final_time))?),
+                None => None,
+            };
+            (report, rows)
+        }
+    };
+    if let Some(target) = &rigid {
+        report = report.with_target_geometry(target)?;
+    }
+    if let (Some(path), Some(rows)) = (&args.trace, rows) {
         let mut csv = String::from("t,x_h,x_t,v_h,v_t,force,in_contact\n");
         for r in rows {
             csv.push_str(&format!(
@@ -592,6 +659,7 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Error> {
 fn run_sweep(args: &SweepArgs, quiet: bool) -> Result<(), Error> {
     let problem = args.scenario.problem()?;
     let o = args.scenario.overrides();
+    problem.require_linear_law(&o, "sweep")?;
     let scenario = problem.scenario(&o)?;
     let settings = problem.settings(&o)?;
     let spec = SweepSpec {
@@ -616,6 +684,7 @@ fn run_sweep(args: &SweepArgs, quiet: bool) -> Result<(), Error> {
 
 fn run_recommend(args: &RecommendArgs, quiet: bool) -> Result<bool, Error> {
     let file = args.scenario.problem()?;
+    file.require_linear_law(&args.scenario.overrides(), "recommend")?;
     let o = args.design.overrides();
     let problem = DesignProblem::from_file(&file, &args.scenario.overrides(), &o)?;
     let bar = Bar::new(quiet);
@@ -660,6 +729,7 @@ fn run_validate(args: &ValidateArgs, quiet: bool) -> Result<bool, Error> {
         (Some(_), _) | (None, None) => args.scenario.problem()?,
         (None, Some(f)) => f,
     };
+    file.require_linear_law(&args.scenario.overrides(), "validate")?;
     let hand = match (&args.design, report_hand) {
         (Some(d), _) => vmitune::design::validate::parse_design(d)?,
         (None, Some(h)) => h,
@@ -715,12 +785,14 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
         PlotKind::Trace(a) => {
             let problem = a.scenario.problem()?;
             let o = a.scenario.overrides();
+            problem.require_linear_law(&o, "plot trace")?;
             let sim = vmitune::simulate(&problem.scenario(&o)?, &problem.settings(&o)?)?;
             write_svg(&a.out, &vmitune::plot::trace(&sim, a.until)?.svg)
         }
         PlotKind::Fig5(a) => {
             let problem = figure_problem(&a.scenario, PAPER_FIG5)?;
             let o = a.scenario.overrides();
+            problem.require_linear_law(&o, "plot fig5")?;
             let values = a
                 .values
                 .clone()
@@ -736,6 +808,7 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
         PlotKind::Fig6(a) => {
             let problem = figure_problem(&a.scenario, PAPER_FIG5)?;
             let o = a.scenario.overrides();
+            problem.require_linear_law(&o, "plot fig6")?;
             let fig = vmitune::plot::fig6(
                 &problem.scenario(&o)?,
                 &problem.settings(&o)?,
@@ -746,12 +819,13 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
             write_svg(&a.out, &fig.svg)
         }
         PlotKind::Fig9(a) | PlotKind::Fig10(a) => {
-            let (default, name) = match &args.kind {
-                PlotKind::Fig9(_) => (PAPER_FIG9, "Fig. 9"),
-                _ => (PAPER_FIG10, "Fig. 10"),
+            let (default, name, command) = match &args.kind {
+                PlotKind::Fig9(_) => (PAPER_FIG9, "Fig. 9", "plot fig9"),
+                _ => (PAPER_FIG10, "Fig. 10", "plot fig10"),
             };
             let problem = figure_problem(&a.scenario, default)?;
             let o = a.scenario.overrides();
+            problem.require_linear_law(&o, command)?;
             let fig = vmitune::plot::virtual_mass_figure(
                 &problem.scenario(&o)?,
                 &problem.settings(&o)?,
@@ -769,6 +843,7 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
 fn run_map(a: &PlotMapArgs, quiet: bool) -> Result<(), Error> {
     let file = a.scenario.problem()?;
     let so = a.scenario.overrides();
+    file.require_linear_law(&so, "plot map")?;
     let o = DesignOverrides {
         margin: a.margin,
         max_stroke: a.max_stroke,

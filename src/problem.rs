@@ -10,9 +10,27 @@
 //!   "contact": { "stiffness": 50000, "damping": 30, "separation": "penetration" }
 //! }
 //! ```
+//!
+//! Two optional keys go beyond the paper's 1-D linear contact (issue 7):
+//! - `contact.law` ([`ContactLaw`], e.g. `{"hertz": {"stiffness": 2e8}}`): the contact
+//!   force law of Eq. (2). The `linear` law is the same as `contact.stiffness`/`damping`
+//!   (giving both with different values is refused). Any other law replaces them: giving
+//!   `contact.stiffness` or `contact.damping` beside it is refused, and the scenario's
+//!   linear `k_c` is the law's equivalent stiffness ([`equivalent_contact_stiffness`]),
+//!   used only by the half-sine prediction. Only `simulate` runs non-linear laws
+//!   ([`ProblemFile::require_linear_law`] names the others' refusal).
+//! - `target.geometry` ([`TargetGeometry`]: inertia tensor, contact point, normal): the
+//!   target is a rigid body of mass `target.mass` (and `--target-mass`, and the ends of
+//!   `target.mass_range`), reduced to its effective mass along the normal
+//!   ([`RigidTarget::effective_mass`]), which becomes the scenario's `m_t`.
 
-use crate::error::{Error, Result};
-use crate::model::{Contact, Impedance, Scenario, SeparationRule, Target};
+use crate::contact_law::ContactLaw;
+use crate::error::{Error, Result, check_range, number};
+use crate::geometry::{RigidTarget, TargetGeometry};
+use crate::model::{
+    Contact, Impedance, MAX_COEFFICIENT, MAX_MASS, MIN_CONTACT_STIFFNESS, MIN_MASS, Scenario,
+    SeparationRule, Target,
+};
 use crate::simulation::SimulationSettings;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -94,14 +112,18 @@ pub struct HandSection {
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TargetSection {
-    /// `m_t`, kg.
+    /// `m_t`, kg (with `geometry`: the body's mass `m`, not `m_t`).
     pub mass: Option<f64>,
-    /// Uncertainty range of `m_t`, kg.
+    /// Uncertainty range of `m_t`, kg (with `geometry`: of the body's mass).
     pub mass_range: Option<Range>,
     /// `v0`, m/s.
     pub approach_speed: Option<f64>,
     /// Uncertainty range of `v0`, m/s.
     pub approach_speed_range: Option<Range>,
+    /// Inertia tensor, contact point and normal: the target is then a rigid body of mass
+    /// `mass`, reduced to its effective mass along the normal.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub geometry: Option<TargetGeometry>,
 }
 
 /// The `contact` section.
@@ -120,6 +142,9 @@ pub struct ContactSection {
     pub separation: Option<SeparationRule>,
     /// Measured restitution `e` replacing the computed one for the boundary.
     pub restitution: Option<f64>,
+    /// The contact force law (Eq. 2); absent: the linear law of `stiffness`, `damping`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub law: Option<ContactLaw>,
 }
 
 /// The `simulation` section.
@@ -280,6 +305,9 @@ pub struct ScenarioOverrides {
     pub contact_stiffness: Option<f64>,
     /// `d_c`, N·s/m.
     pub contact_damping: Option<f64>,
+    /// The contact law (`--contact-law`): replaces the problem file's whole contact model
+    /// (its `contact.law`, `contact.stiffness` and `contact.damping`).
+    pub contact_law: Option<ContactLaw>,
     /// End-of-contact rule.
     pub separation: Option<SeparationRule>,
     /// Measured restitution `e`.
@@ -299,17 +327,219 @@ fn required(v: Option<f64>, field: &str, flag: &str, key: &str) -> Result<f64> {
     })
 }
 
+/// The contact model of a problem: the linear law's values as given, or another law.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ContactModel {
+    /// The linear spring–dashpot of Eq. (3), `k_c` and `d_c` as given (each may be absent).
+    Linear {
+        /// `k_c`, N/m.
+        stiffness: Option<f64>,
+        /// `d_c`, N·s/m.
+        damping: Option<f64>,
+    },
+    /// A law other than [`ContactLaw::Linear`], validated.
+    Law(ContactLaw),
+}
+
+/// The linear stiffness (N/m) that stands in for a non-linear law in the scenario's
+/// `contact.stiffness` (the half-sine prediction of Eqs. 18–27 and the linear fields of
+/// reports): [`crate::nonlinear::equivalent_stiffness`] of the free collision of reduced
+/// mass `reduced_mass` (kg) at `speed` (m/s), i.e. the undamped linear contact that lasts
+/// as long; when that collision does not end (overdamped), the same of the law's spring
+/// term alone (`k·δ^n`, which always ends). Refused, naming `contact.law`, when it falls
+/// outside the linear stiffness range.
+pub fn equivalent_contact_stiffness(
+    law: &ContactLaw,
+    reduced_mass: f64,
+    speed: f64,
+) -> Result<f64> {
+    let k = match crate::nonlinear::equivalent_stiffness(law, reduced_mass, speed) {
+        Ok(k) => k,
+        Err(Error::Numerical { .. }) => {
+            let (stiffness, exponent) = law.spring();
+            crate::nonlinear::equivalent_stiffness(
+                &ContactLaw::Hertz {
+                    stiffness,
+                    exponent,
+                },
+                reduced_mass,
+                speed,
+            )?
+        }
+        Err(e) => return Err(e),
+    };
+    if !(k.is_finite() && (MIN_CONTACT_STIFFNESS..=MAX_COEFFICIENT).contains(&k)) {
+        return Err(Error::invalid(
+            "contact.law",
+            law.name(),
+            format!(
+                "a law whose equivalent linear stiffness lies in [{MIN_CONTACT_STIFFNESS:e}, \
+                 {MAX_COEFFICIENT:e}] N/m (it is {} N/m at m = {} kg, v0 = {} m/s)",
+                number(k),
+                number(reduced_mass),
+                number(speed)
+            ),
+        ));
+    }
+    Ok(k)
+}
+
 impl ProblemFile {
+    /// The contact law given (`--contact-law`, else `contact.law`), without checks; `None`
+    /// when the contact is given by `k_c`, `d_c` only (the linear law).
+    pub fn contact_law(&self, o: &ScenarioOverrides) -> Option<ContactLaw> {
+        o.contact_law.or(self.contact.law)
+    }
+
+    /// The contact law given, when it is not the linear one.
+    pub fn nonlinear_law(&self, o: &ScenarioOverrides) -> Option<ContactLaw> {
+        self.contact_law(o).filter(|l| !l.is_linear())
+    }
+
+    /// Refuses a non-linear contact law for `command` (which supports the linear law
+    /// only): `contact.law = <name>: expected the linear law for <command>; non-linear
+    /// laws are supported by simulate only (so far)`.
+    pub fn require_linear_law(&self, o: &ScenarioOverrides, command: &str) -> Result<()> {
+        match self.nonlinear_law(o) {
+            Some(law) => Err(Error::invalid(
+                "contact.law",
+                law.name(),
+                format!(
+                    "the linear law for {command}; non-linear laws are supported by simulate only (so far)"
+                ),
+            )),
+            None => Ok(()),
+        }
+    }
+
+    /// The contact model with the overrides applied. `--contact-law` replaces the file's
+    /// whole contact model; a law beside `k_c`/`d_c` (from the same level, or `--contact-
+    /// stiffness`/`--contact-damping` beside the file's law) is refused unless it is the
+    /// linear law with the same values. The law is validated.
+    pub fn contact_model(&self, o: &ScenarioOverrides) -> Result<ContactModel> {
+        let (law, law_key) = match (o.contact_law, self.contact.law) {
+            (Some(l), _) => (Some(l), "--contact-law"),
+            (None, Some(l)) => (Some(l), "contact.law"),
+            (None, None) => (None, ""),
+        };
+        let file = o.contact_law.is_none();
+        let given = |flag: Option<f64>, key: &'static str, file_value: Option<f64>, flag_name| {
+            flag.map(|v| (v, flag_name))
+                .or(file_value.filter(|_| file).map(|v| (v, key)))
+        };
+        let k = given(
+            o.contact_stiffness,
+            "contact.stiffness",
+            self.contact.stiffness,
+            "--contact-stiffness",
+        );
+        let d = given(
+            o.contact_damping,
+            "contact.damping",
+            self.contact.damping,
+            "--contact-damping",
+        );
+        let Some(law) = law else {
+            return Ok(ContactModel::Linear {
+                stiffness: k.map(|(v, _)| v),
+                damping: d.map(|(v, _)| v),
+            });
+        };
+        law.validate()?;
+        let name = law.name();
+        match law {
+            ContactLaw::Linear { stiffness, damping } => {
+                for (given, value, field, unit) in [
+                    (k, stiffness, "stiffness", "N/m"),
+                    (d, damping, "damping", "N·s/m"),
+                ] {
+                    if let Some((v, key)) = given
+                        && v != value
+                    {
+                        return Err(Error::invalid(
+                            key,
+                            number(v),
+                            format!(
+                                "the linear law's {field} in {law_key} ({} {unit}) when both \
+                                 are given; give only one of them",
+                                number(value)
+                            ),
+                        ));
+                    }
+                }
+                Ok(ContactModel::Linear {
+                    stiffness: Some(stiffness),
+                    damping: Some(damping),
+                })
+            }
+            _ => {
+                if let Some((v, key)) = k.or(d) {
+                    return Err(Error::invalid(
+                        key,
+                        number(v),
+                        format!(
+                            "no {key} beside {law_key} = {name}: the law gives the whole \
+                             contact force (with its own stiffness, in N/m^n); give only one \
+                             of them"
+                        ),
+                    ));
+                }
+                Ok(ContactModel::Law(law))
+            }
+        }
+    }
+
+    /// The target's geometry (`target.geometry`), if given.
+    pub fn target_geometry(&self) -> Option<TargetGeometry> {
+        self.target.geometry
+    }
+
+    /// The rigid target (body mass from `--target-mass`, else `target.mass`) when a
+    /// geometry is given, validated.
+    pub fn rigid_target(&self, o: &ScenarioOverrides) -> Result<Option<RigidTarget>> {
+        let Some(g) = self.target.geometry else {
+            return Ok(None);
+        };
+        let mass = required(
+            o.target_mass.or(self.target.mass),
+            "target_mass",
+            "--target-mass",
+            "target.mass",
+        )?;
+        check_range("target_mass", mass, MIN_MASS, false, MAX_MASS, "kg")?;
+        RigidTarget::new(mass, g).map(Some)
+    }
+
+    /// The mass along the contact normal (kg) of a body of mass `mass` (kg): the effective
+    /// mass when the problem gives a geometry, else `mass` itself.
+    pub fn target_mass_along_normal(&self, mass: f64) -> Result<f64> {
+        match self.target.geometry {
+            Some(g) => {
+                check_range("target_mass", mass, MIN_MASS, false, MAX_MASS, "kg")?;
+                RigidTarget::new(mass, g)?.effective_mass()
+            }
+            None => Ok(mass),
+        }
+    }
+
     /// The target and contact of the problem with the overrides applied, the hand left
     /// to the caller (`hand` may be any impedance, e.g. a design candidate).
+    ///
+    /// With `target.geometry`, `m_t` is the effective mass of the body of mass
+    /// `target.mass` (or `--target-mass`). With a non-linear `contact.law`, the contact's
+    /// `k_c` is its [`equivalent_contact_stiffness`] for the hand and target at `v0` and
+    /// `d_c = 0` (the law itself is [`ProblemFile::contact_law`]; the nonlinear engine
+    /// uses only the contact's separation rule).
     pub fn scenario_with_hand(&self, o: &ScenarioOverrides, hand: Impedance) -> Result<Scenario> {
+        let mass = required(
+            o.target_mass.or(self.target.mass),
+            "target_mass",
+            "--target-mass",
+            "target.mass",
+        )?;
+        let mass = self.target_mass_along_normal(mass)?;
         let target = Target::new(
-            required(
-                o.target_mass.or(self.target.mass),
-                "target_mass",
-                "--target-mass",
-                "target.mass",
-            )?,
+            mass,
             required(
                 o.approach_speed.or(self.target.approach_speed),
                 "approach_speed",
@@ -317,17 +547,29 @@ impl ProblemFile {
                 "target.approach_speed",
             )?,
         );
-        let contact = Contact::new(
-            required(
-                o.contact_stiffness.or(self.contact.stiffness),
-                "contact_stiffness",
-                "--contact-stiffness",
-                "contact.stiffness",
-            )?,
-            o.contact_damping.or(self.contact.damping).unwrap_or(0.0),
-            o.separation.or(self.contact.separation).unwrap_or_default(),
-        )
-        .with_restitution(o.restitution.or(self.contact.restitution));
+        let separation = o.separation.or(self.contact.separation).unwrap_or_default();
+        let (stiffness, damping) = match self.contact_model(o)? {
+            ContactModel::Linear { stiffness, damping } => (
+                stiffness.ok_or_else(|| Error::Missing {
+                    field: "contact_stiffness".into(),
+                    hint: "give --contact-stiffness or \"contact.stiffness\" in the problem file \
+                           (or a contact law: --contact-law or \"contact.law\")"
+                        .into(),
+                })?,
+                damping.unwrap_or(0.0),
+            ),
+            ContactModel::Law(law) => {
+                hand.validate()?;
+                target.validate()?;
+                let reduced = hand.mass * target.mass / (hand.mass + target.mass);
+                (
+                    equivalent_contact_stiffness(&law, reduced, target.approach_speed)?,
+                    0.0,
+                )
+            }
+        };
+        let contact = Contact::new(stiffness, damping, separation)
+            .with_restitution(o.restitution.or(self.contact.restitution));
         let scenario = Scenario::new(hand, target, contact).with_equilibrium_velocity(
             o.equilibrium_velocity
                 .or(self.equilibrium_velocity)

@@ -4,14 +4,17 @@
 //! A value that is not defined is `null`, and its reason is in the enclosing object's
 //! `undefined` map under the value's key.
 
+use crate::contact_law::{ContactLaw, ForceLaw};
 use crate::error::Result;
-use crate::model::Scenario;
+use crate::geometry::{RigidTarget, TargetGeometry};
+use crate::model::{Contact, Scenario};
+use crate::nonlinear::NonlinearSimulation;
 use crate::restitution::{Boundary, RestitutionSource, matching_boundary};
 use crate::simulation::{
     Classification, ContactRecord, Outcome, Simulation, SimulationSettings, StopReason, simulate,
 };
 use crate::virtual_mass::{
-    Averages, Prediction, Vmi, first_contact_virtual_mass, predict, simulated_averages,
+    Averages, Prediction, Undefined, Vmi, first_contact_virtual_mass, predict, simulated_averages,
 };
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -220,6 +223,73 @@ pub struct FinalJson {
     pub max_contacts: usize,
 }
 
+/// The contact law of a run, when one is given (`contact.law`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ContactLawJson {
+    /// `linear`, `hertz`, `hunt_crossley`, `lankarani_nikravesh` or `general`.
+    pub name: &'static str,
+    /// The law as given (the problem file's form).
+    pub law: ContactLaw,
+    /// The law in the general form of Eq. (2), `F = d·δ^p·δ̇^q + k·δ^n` (N/mⁿ, N·s^q/m^(p+q)),
+    /// with a hysteresis law's damping `d = α·k` resolved.
+    pub resolved: ForceLaw,
+    /// For a non-linear law: the linear stiffness (N/m) in `scenario.contact_stiffness`,
+    /// whose undamped contact lasts as long as the free collision through the law at `v0`;
+    /// the half-sine prediction uses it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub equivalent_stiffness: Option<f64>,
+}
+
+/// A rigid target's effective mass and the motion its first contact imparts.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TargetGeometryJson {
+    /// The body's mass `m`, kg.
+    pub body_mass: f64,
+    /// `m_eff = 1/(1/m + (r×n)ᵀ·J⁻¹·(r×n))`, kg: `scenario.target_mass`.
+    pub effective_mass: f64,
+    /// Inertia tensor (kg·m²), contact point (m) and normal as given.
+    pub geometry: TargetGeometry,
+    /// Normal impulse of the first contact on the target `P = m_eff·(v_t − v_t')`, N·s.
+    pub impulse: Option<f64>,
+    /// Change of the centre of mass velocity `P·n/m`, m/s, in the frame of the geometry.
+    pub velocity_change: Option<[f64; 3]>,
+    /// Change of the angular velocity `J⁻¹·(r×n)·P`, rad/s, in the frame of the geometry.
+    pub spin_imparted: Option<[f64; 3]>,
+    /// `|Δω|`, rad/s.
+    pub spin_rate: Option<f64>,
+    /// Reasons for `null` values.
+    pub undefined: UndefinedMap,
+}
+
+impl TargetGeometryJson {
+    /// From a rigid target and its first contact.
+    pub fn new(target: &RigidTarget, first: &ContactRecord) -> Result<Self> {
+        let body_mass = target.mass;
+        let effective_mass = target.effective_mass()?;
+        let mut undefined = UndefinedMap::new();
+        let imparted = match first.target_velocity_after {
+            Some(after) => Some(target.imparted(first.target_velocity_before, after)?),
+            None => {
+                let reason = Undefined::ContactNotEnded.reason();
+                for key in ["impulse", "velocity_change", "spin_imparted", "spin_rate"] {
+                    undefined.insert(key, reason);
+                }
+                None
+            }
+        };
+        Ok(TargetGeometryJson {
+            body_mass,
+            effective_mass,
+            geometry: target.geometry,
+            impulse: imparted.map(|i| i.impulse),
+            velocity_change: imparted.map(|i| i.velocity_change),
+            spin_imparted: imparted.map(|i| i.spin),
+            spin_rate: imparted.map(|i| i.spin_rate),
+            undefined,
+        })
+    }
+}
+
 /// The `simulate` report.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct SimulateReport {
@@ -227,6 +297,13 @@ pub struct SimulateReport {
     pub schema: &'static str,
     /// The inputs.
     pub scenario: ScenarioEcho,
+    /// The contact law, when one is given (absent: the linear law of the scenario's
+    /// `contact_stiffness`, `contact_damping`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub contact_law: Option<ContactLawJson>,
+    /// The rigid target, when a geometry is given (absent: a point mass `target_mass`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub target_geometry: Option<TargetGeometryJson>,
     /// First contact.
     pub first_contact: FirstContactJson,
     /// Matching boundary.
@@ -279,9 +356,102 @@ impl SimulateReport {
     pub fn from_simulation(sim: &Simulation) -> Self {
         let scenario = &sim.scenario;
         let boundary = matching_boundary(&scenario.contact, scenario.target.mass);
-        let vm = first_contact_virtual_mass(sim, boundary.restitution);
         let averages = simulated_averages(sim);
         let prediction = predict(scenario);
+        Self::assemble(sim, scenario, &boundary, &averages, &prediction)
+    }
+
+    /// The report of a run through a non-linear contact law ([`crate::nonlinear`]).
+    ///
+    /// The boundary is [`crate::nonlinear::matching_boundary`] at the scenario's `v0` (or
+    /// the measured `e` when the contact gives one), the averages the simulated motion's
+    /// ([`NonlinearSimulation::first_contact_averages`]); the half-sine prediction (linear
+    /// by construction) uses the law's equivalent stiffness
+    /// ([`crate::problem::equivalent_contact_stiffness`] for the hand and target at `v0`),
+    /// which the echoed scenario shows as `contact_stiffness` (with `contact_damping` 0),
+    /// and a warning says so. For [`ContactLaw::Linear`] the prediction and the echo use
+    /// the law's own `k_c`, `d_c`.
+    pub fn from_nonlinear(nl: &NonlinearSimulation) -> Result<Self> {
+        let sim = &nl.simulation;
+        let given = &sim.scenario;
+        let law = nl.law;
+        let (mt, v0) = (given.target.mass, given.target.approach_speed);
+        // The linear law is its own linear contact; another law stands in by its k_eq.
+        let (k_c, d_c, k_eq) = match law {
+            ContactLaw::Linear { stiffness, damping } => (stiffness, damping, None),
+            _ => {
+                let k =
+                    crate::problem::equivalent_contact_stiffness(&law, given.reduced_mass(), v0)?;
+                (k, 0.0, Some(k))
+            }
+        };
+        let linear = Scenario {
+            contact: Contact::new(k_c, d_c, given.contact.separation)
+                .with_restitution(given.contact.restitution),
+            ..*given
+        };
+        let boundary = match given.contact.restitution {
+            Some(_) => matching_boundary(&linear.contact, mt),
+            None => crate::nonlinear::matching_boundary(&law, given.contact.separation, mt, v0)?,
+        };
+        let averages = nl.first_contact_averages();
+        let prediction = predict(&linear);
+        let mut report = Self::assemble(sim, &linear, &boundary, &averages, &prediction);
+        if let Some(k) = k_eq {
+            report.warnings.push(format!(
+                "contact law {}: the half-sine prediction uses its equivalent linear stiffness \
+                 k_c = {} N/m (the undamped linear contact lasting as long as the law's free \
+                 collision at v0 = {} m/s); through a non-linear law the boundary's e depends \
+                 on the approach speed",
+                law.name(),
+                crate::error::number(k),
+                crate::error::number(v0)
+            ));
+        }
+        report.contact_law = Some(ContactLawJson {
+            name: law.name(),
+            law,
+            resolved: nl.force_law,
+            equivalent_stiffness: k_eq,
+        });
+        Ok(report)
+    }
+
+    /// Adds the `contact_law` echo of a linear law given as `contact.law` (the run is the
+    /// exact engine's; nothing else changes). A non-linear law's report comes from
+    /// [`SimulateReport::from_nonlinear`].
+    pub fn with_contact_law(mut self, law: &ContactLaw) -> Result<Self> {
+        self.contact_law = Some(ContactLawJson {
+            name: law.name(),
+            law: *law,
+            resolved: law.resolve(self.scenario.approach_speed)?,
+            equivalent_stiffness: None,
+        });
+        Ok(self)
+    }
+
+    /// Adds the `target_geometry` of a rigid target (whose effective mass is the run's
+    /// `m_t`): the spin and velocity change its first contact imparts.
+    pub fn with_target_geometry(mut self, target: &RigidTarget) -> Result<Self> {
+        let first = self
+            .contacts
+            .first()
+            .ok_or_else(|| crate::Error::Numerical {
+                what: "simulate report",
+                message: "the run has no contact".into(),
+            })?;
+        self.target_geometry = Some(TargetGeometryJson::new(target, first)?);
+        Ok(self)
+    }
+
+    fn assemble(
+        sim: &Simulation,
+        scenario: &Scenario,
+        boundary: &Boundary,
+        averages: &Averages,
+        prediction: &Prediction,
+    ) -> Self {
+        let vm = first_contact_virtual_mass(sim, boundary.restitution);
         let mut warnings = run_warnings(sim);
         if let (Ok(s), Ok(p)) = (vm, prediction.impulse) {
             let dev = (p - s).abs() / s;
@@ -295,10 +465,12 @@ impl SimulateReport {
         SimulateReport {
             schema: SIMULATE_SCHEMA,
             scenario: scenario.into(),
+            contact_law: None,
+            target_geometry: None,
             first_contact: sim.first_contact().into(),
-            boundary: (&boundary).into(),
-            virtual_mass: VirtualMassJson::new(&vm, &averages),
-            prediction: (&prediction).into(),
+            boundary: boundary.into(),
+            virtual_mass: VirtualMassJson::new(&vm, averages),
+            prediction: prediction.into(),
             contacts: sim.contacts.clone(),
             final_: FinalJson {
                 time: sim.final_time,
@@ -336,6 +508,37 @@ impl SimulateReport {
             s.contact_damping,
             s.separation
         );
+        if let Some(l) = &self.contact_law {
+            let r = &l.resolved;
+            let _ = writeln!(
+                out,
+                "law        {}: F = d·δ^p·δ̇^q + k·δ^n with k = {}, n = {}, d = {}, p = {}, q = {}{}",
+                l.name,
+                crate::error::number(r.stiffness),
+                r.exponent,
+                crate::error::number(r.damping),
+                r.penetration_exponent,
+                r.rate_exponent,
+                match l.equivalent_stiffness {
+                    Some(k) => format!(" (k_c above: its equivalent stiffness {k:.6e} N/m)"),
+                    None => String::new(),
+                }
+            );
+        }
+        if let Some(g) = &self.target_geometry {
+            let spin = match (g.spin_imparted, g.spin_rate, g.impulse) {
+                (Some(w), Some(rate), Some(p)) => format!(
+                    "first contact imparts P = {p:.6e} N·s, Δω = [{:.6e}, {:.6e}, {:.6e}] rad/s (|Δω| = {rate:.6e} rad/s)",
+                    w[0], w[1], w[2]
+                ),
+                _ => "the first contact did not end: no imparted spin".into(),
+            };
+            let _ = writeln!(
+                out,
+                "target     rigid body of {} kg, effective mass {:.6} kg along the normal; {spin}",
+                g.body_mass, g.effective_mass
+            );
+        }
         let _ = writeln!(
             out,
             "first      e_R = {}  duration = {} s  peak force = {:.6} N  max penetration = {:.6e} m{}",

@@ -131,8 +131,12 @@ fn check_problem(path: &Path) {
         Some("force") => SeparationRule::Force,
         _ => SeparationRule::Penetration,
     };
+    // A target with a geometry is reduced to its effective mass along the normal.
+    let file = vmitune::problem::ProblemFile::load(path).unwrap();
+    let along = |m: f64| file.target_mass_along_normal(m).unwrap();
+    let mass_range = range(&problem, "target", "mass", mt);
     let ranges = [
-        range(&problem, "target", "mass", mt),
+        (along(mass_range.0), along(mass_range.1)),
         range(&problem, "target", "approach_speed", v0),
         range(&problem, "contact", "stiffness", kc),
         range(&problem, "contact", "damping", dc),

@@ -2,6 +2,7 @@
 //! hand, the constraints, the margin and the objective.
 
 use crate::error::{Error, Result, check_range};
+use crate::geometry::TargetGeometry;
 use crate::model::{Impedance, MAX_COEFFICIENT, MAX_MASS, Scenario};
 use crate::problem::{ProblemFile, Range, ScenarioOverrides};
 use crate::simulation::SimulationSettings;
@@ -64,7 +65,8 @@ impl std::str::FromStr for Objective {
 /// The target and contact with their uncertainty ranges (`None`: known exactly).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Uncertainty {
-    /// Range of `m_t`, kg.
+    /// Range of `m_t`, kg: the mass along the contact normal (for a target with a
+    /// geometry, the effective masses of the ends of the body's mass range).
     pub target_mass: Option<Range>,
     /// Range of `v0`, m/s.
     pub approach_speed: Option<Range>,
@@ -151,7 +153,11 @@ impl DesignSettings {
     /// Checks the margin, grid and samples.
     pub fn validate(&self) -> Result<()> {
         if !(self.margin.is_finite() && (0.0..1.0).contains(&self.margin)) {
-            return Err(Error::invalid("margin", crate::error::number(self.margin), "a number in [0, 1)"));
+            return Err(Error::invalid(
+                "margin",
+                crate::error::number(self.margin),
+                "a number in [0, 1)",
+            ));
         }
         if !(2..=MAX_GRID).contains(&self.grid) {
             return Err(Error::invalid(
@@ -186,6 +192,20 @@ pub struct DesignProblem {
     pub settings: DesignSettings,
     /// Simulation settings of every verification.
     pub simulation: SimulationSettings,
+    /// The rigid target, when the problem gives `target.geometry`: `nominal.target.mass`
+    /// and `uncertainty.target_mass` are then effective masses along the normal.
+    pub rigid_target: Option<RigidTargetSpec>,
+}
+
+/// A target given as a rigid body (`target.geometry`), as the problem file gives it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct RigidTargetSpec {
+    /// The body's mass `m`, kg.
+    pub mass: f64,
+    /// Uncertainty range of the body's mass, kg.
+    pub mass_range: Option<Range>,
+    /// Inertia tensor, contact point and normal.
+    pub geometry: TargetGeometry,
 }
 
 /// Design values given on the command line; each overrides the problem file's.
@@ -247,17 +267,34 @@ fn positive_range(field: &str, r: Range, max: f64, unit: &str) -> Result<Range> 
 
 impl DesignProblem {
     /// The design problem of a problem file with command-line overrides applied.
+    ///
+    /// Only the linear contact law is supported (a non-linear `contact.law` is refused,
+    /// naming it). With `target.geometry`, the target's mass and mass range are the body's,
+    /// and the problem's `m_t` (nominal and range ends) their effective masses along the
+    /// normal, with the inertia tensor as given.
     pub fn from_file(
         file: &ProblemFile,
         so: &ScenarioOverrides,
         o: &DesignOverrides,
     ) -> Result<Self> {
+        file.require_linear_law(so, "a design problem (recommend, validate, plot map)")?;
         let t = &file.target;
         let c = &file.contact;
         let target_mass_range = o.target_mass_range.or(t.mass_range);
         let approach_speed_range = o.approach_speed_range.or(t.approach_speed_range);
         let contact_stiffness_range = o.contact_stiffness_range.or(c.stiffness_range);
         let contact_damping_range = o.contact_damping_range.or(c.damping_range);
+        // A linear `contact.law` (or `--contact-law`) gives k_c and d_c.
+        let (law_stiffness, law_damping) = match file.contact_model(so)? {
+            crate::problem::ContactModel::Linear { stiffness, damping } => (stiffness, damping),
+            crate::problem::ContactModel::Law(law) => {
+                return Err(Error::invalid(
+                    "contact.law",
+                    law.name(),
+                    "the linear law for a design problem",
+                ));
+            }
+        };
         let so = ScenarioOverrides {
             target_mass: nominal("target_mass", so.target_mass.or(t.mass), target_mass_range)?,
             approach_speed: nominal(
@@ -267,14 +304,10 @@ impl DesignProblem {
             )?,
             contact_stiffness: nominal(
                 "contact_stiffness",
-                so.contact_stiffness.or(c.stiffness),
+                law_stiffness,
                 contact_stiffness_range,
             )?,
-            contact_damping: nominal(
-                "contact_damping",
-                so.contact_damping.or(c.damping),
-                contact_damping_range,
-            )?,
+            contact_damping: nominal("contact_damping", law_damping, contact_damping_range)?,
             ..so.clone()
         };
         // The hand is replaced by every candidate; a placeholder validates the rest.
@@ -324,6 +357,30 @@ impl DesignProblem {
             MAX_COEFFICIENT,
             "N·s/m",
         )?;
+        // With a geometry, the body's mass range becomes a range of effective masses
+        // (m_eff increases with m).
+        let (target_mass_range, rigid_target) = match file.target_geometry() {
+            Some(geometry) => {
+                let along = |m: f64| file.target_mass_along_normal(m);
+                let mapped = target_mass_range
+                    .map(|r| -> Result<Range> {
+                        Ok(Range {
+                            lo: along(r.lo)?,
+                            hi: along(r.hi)?,
+                        })
+                    })
+                    .transpose()?;
+                let spec = RigidTargetSpec {
+                    mass: so
+                        .target_mass
+                        .expect("the nominal target mass was required"),
+                    mass_range: target_mass_range,
+                    geometry,
+                };
+                (mapped, Some(spec))
+            }
+            None => (target_mass_range, None),
+        };
         let defaults = HandBounds::scaled_to(nominal.target.mass);
         let h = &file.hand;
         let bounds = HandBounds {
@@ -398,6 +455,7 @@ impl DesignProblem {
             constraints,
             settings,
             simulation,
+            rigid_target,
         })
     }
 
@@ -420,11 +478,21 @@ impl DesignProblem {
                 stiffness_range: Some(self.bounds.stiffness),
                 ..Default::default()
             },
-            target: TargetSection {
-                mass: Some(n.target.mass),
-                mass_range: u.target_mass,
-                approach_speed: Some(n.target.approach_speed),
-                approach_speed_range: u.approach_speed,
+            target: match &self.rigid_target {
+                Some(r) => TargetSection {
+                    mass: Some(r.mass),
+                    mass_range: r.mass_range,
+                    approach_speed: Some(n.target.approach_speed),
+                    approach_speed_range: u.approach_speed,
+                    geometry: Some(r.geometry),
+                },
+                None => TargetSection {
+                    mass: Some(n.target.mass),
+                    mass_range: u.target_mass,
+                    approach_speed: Some(n.target.approach_speed),
+                    approach_speed_range: u.approach_speed,
+                    geometry: None,
+                },
             },
             contact: ContactSection {
                 stiffness: Some(n.contact.stiffness),
@@ -433,6 +501,7 @@ impl DesignProblem {
                 damping_range: u.contact_damping,
                 separation: Some(n.contact.separation),
                 restitution: n.contact.restitution,
+                law: None,
             },
             equilibrium_velocity: Some(n.equilibrium_velocity),
             simulation: SimulationSection {

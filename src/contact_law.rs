@@ -1,0 +1,638 @@
+//! The paper's general contact law (Eq. 2) and its named presets.
+//!
+//! ```text
+//! F = d·δ^p·δ̇^q + k·δ^n        (δ > 0 the penetration, δ̇ its rate)
+//! ```
+//!
+//! `δ̇^q` is read as `sgn(δ̇)·|δ̇|^q` (its odd extension), so the damping term opposes the
+//! motion in both directions for every `q > 0`.
+//!
+//! Presets ([`ContactLaw`]):
+//! - [`ContactLaw::Linear`]: `n = 1, p = 0, q = 1`, the spring–dashpot of Eq. (3), the model
+//!   of the exact engine ([`crate::simulation`]). It is the only *adhesive* law: its force
+//!   is not clamped, so under the `penetration` rule the Kelvin–Voigt pull before `δ = 0`
+//!   is kept exactly as the paper (and the exact engine) has it.
+//! - [`ContactLaw::Hertz`]: `F = k·δ^n`, `n = 1.5` by default, undamped.
+//! - [`ContactLaw::HuntCrossley`] and [`ContactLaw::LankaraniNikravesh`]: the Hertz spring
+//!   with the hysteresis damping `d = α·k`, `p = n`, `q = 1`,
+//!   i.e. `F = k·δ^n·(1 + α·δ̇)`, with `α` derived from a restitution `e` given at an
+//!   impact speed `v_ref`:
+//!   - Hunt & Crossley, "Coefficient of restitution interpreted as damping in
+//!     vibroimpact", ASME J. Appl. Mech. 42:440–445 (1975), in the form in which it is
+//!     usually written since Marhefka & Orin, "A compliant contact model with nonlinear
+//!     damping for simulation of robotic systems", IEEE Trans. SMC-A 29(6):566–572 (1999):
+//!     `α = 3(1 − e)/(2·v_ref)`, i.e. `F = k·δ^n·(1 + (3(1 − e)/2)·δ̇/v_ref)`;
+//!   - Lankarani & Nikravesh, "A contact force model with hysteresis damping for impact
+//!     analysis of multibody systems", ASME J. Mech. Des. 112:369–376 (1990):
+//!     `α = 3(1 − e²)/(4·v_ref)`, i.e. `F = k·δ^n·(1 + (3(1 − e²)/4)·δ̇/v_ref)`.
+//!
+//!   Both derivations assume `e` close to 1 (the energy lost is small and the hysteresis
+//!   loop is estimated along the undamped trajectory): the restitution a free collision
+//!   through them actually has, `e*`, is close to `e` only for small `1 − e`. Exactly
+//!   (from the phase-plane integral `∫ v dv/(1 + αv) = 0` between `v_ref` and `−e*·v_ref`,
+//!   independent of `k`, `n` and the masses), `ln((1 + a)/(1 − a·e*)) = a·(1 + e*)` with
+//!   `a = α·v_ref`. For `e ≥ 0.7`, Hunt–Crossley gives `e* − e ≈ (0.76…1.0)·(1 − e)²`
+//!   (`e = 0.95 → 0.952`, `0.9 → 0.909`, `0.7 → 0.768`; `0.5 → 0.663`) and
+//!   Lankarani–Nikravesh `e* − e ≈ (1.07…1.5)·(1 − e)²` (`0.95 → 0.954`, `0.9 → 0.913`,
+//!   `0.7 → 0.796`; `0.5 → 0.725`);
+//!   [`crate::nonlinear::restitution_at_speed`] gives it by simulation.
+//!   `v_ref` is `reference_speed` when given, else the approach speed `v0` of the scenario
+//!   (the first impact's relative speed). `α` is a property of the material, fixed once
+//!   resolved: at another impact speed `v` the restitution differs (to first order
+//!   `1 − e(v) ∝ α·v`), which is why a nonlinear law's `e` depends on the impact speed.
+//! - [`ContactLaw::General`]: every coefficient and exponent of Eq. (2) given.
+//!
+//! **No adhesion.** Every law but `Linear` is clamped: the force is `max(0, F)`, and only
+//! `δ > 0` counts (`δ^x` is evaluated at `max(δ, 0)`). Under the `penetration` rule a
+//! contact lasts while `δ > 0`, with zero force wherever the raw law would pull; under
+//! the `force` rule it ends where the raw force falls to 0 (both rules give the same
+//! free two-body collision for a clamped law: after the force vanishes the bodies fly
+//! apart uniformly).
+//!
+//! In problem files (`contact.law`), externally tagged, snake case:
+//!
+//! ```json
+//! {"linear": {"stiffness": 50000, "damping": 30}}
+//! {"hertz": {"stiffness": 2.0e8, "exponent": 1.5}}
+//! {"hunt_crossley": {"stiffness": 2.0e8, "exponent": 1.5, "restitution": 0.8}}
+//! {"lankarani_nikravesh": {"stiffness": 2.0e8, "restitution": 0.8, "reference_speed": 0.05}}
+//! {"general": {"stiffness": 2.0e8, "exponent": 1.5, "damping": 1e8,
+//!              "penetration_exponent": 1.5, "rate_exponent": 1}}
+//! ```
+
+use crate::error::{Error, Result, check_range};
+use crate::model::{Contact, MAX_SPEED, MIN_APPROACH_SPEED, SeparationRule};
+use serde::{Deserialize, Serialize};
+
+/// Largest coefficient (`k`, `d`) of a law accepted, in its own units (N/mⁿ, N·s^q/m^(p+q)).
+pub const MAX_LAW_COEFFICIENT: f64 = 1e16;
+/// Smallest stiffness `k` accepted, N/mⁿ.
+pub const MIN_LAW_STIFFNESS: f64 = 1e-6;
+/// Accepted range of the stiffness exponent `n`.
+pub const EXPONENT_RANGE: (f64, f64) = (1.0, 3.0);
+/// Accepted range of the penetration exponent `p` of the damping term.
+pub const PENETRATION_EXPONENT_RANGE: (f64, f64) = (0.0, 3.0);
+/// Accepted range of the rate exponent `q` of the damping term (lower end excluded).
+pub const RATE_EXPONENT_RANGE: (f64, f64) = (0.0, 2.0);
+
+fn hertz_exponent() -> f64 {
+    1.5
+}
+
+/// A contact law of the family of Eq. (2); see the [module documentation](self).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum ContactLaw {
+    /// `F = k_c·δ + d_c·δ̇` (Eq. 3), adhesive (not clamped): the exact engine's model.
+    Linear {
+        /// `k_c`, N/m.
+        stiffness: f64,
+        /// `d_c`, N·s/m.
+        damping: f64,
+    },
+    /// `F = k·δ^n`, undamped (Hertz: `n = 1.5`).
+    Hertz {
+        /// `k`, N/mⁿ (for two spheres `(4/3)·E*·sqrt(R*)`).
+        stiffness: f64,
+        /// `n` (default 1.5).
+        #[serde(default = "hertz_exponent")]
+        exponent: f64,
+    },
+    /// `F = k·δ^n·(1 + (3(1 − e)/2)·δ̇/v_ref)` (Hunt & Crossley 1975 as written by
+    /// Marhefka & Orin 1999), clamped at 0.
+    HuntCrossley {
+        /// `k`, N/mⁿ.
+        stiffness: f64,
+        /// `n` (default 1.5).
+        #[serde(default = "hertz_exponent")]
+        exponent: f64,
+        /// The restitution `e` the damping is built from, in `(0, 1]`.
+        restitution: f64,
+        /// `v_ref`, m/s: the impact speed at which `e` holds; default the scenario's `v0`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        reference_speed: Option<f64>,
+    },
+    /// `F = k·δ^n·(1 + (3(1 − e²)/4)·δ̇/v_ref)` (Lankarani & Nikravesh 1990), clamped at 0.
+    LankaraniNikravesh {
+        /// `k`, N/mⁿ.
+        stiffness: f64,
+        /// `n` (default 1.5).
+        #[serde(default = "hertz_exponent")]
+        exponent: f64,
+        /// The restitution `e` the damping is built from, in `(0, 1]`.
+        restitution: f64,
+        /// `v_ref`, m/s: the impact speed at which `e` holds; default the scenario's `v0`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        reference_speed: Option<f64>,
+    },
+    /// `F = d·δ^p·δ̇^q + k·δ^n`, every parameter given, clamped at 0.
+    General {
+        /// `k`, N/mⁿ.
+        stiffness: f64,
+        /// `n`.
+        exponent: f64,
+        /// `d`, N·s^q/m^(p+q).
+        damping: f64,
+        /// `p`.
+        penetration_exponent: f64,
+        /// `q`.
+        rate_exponent: f64,
+    },
+}
+
+/// A contact law resolved to the general form of Eq. (2), ready to evaluate.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct ForceLaw {
+    /// `k`, N/mⁿ.
+    pub stiffness: f64,
+    /// `n`.
+    pub exponent: f64,
+    /// `d`, N·s^q/m^(p+q).
+    pub damping: f64,
+    /// `p`.
+    pub penetration_exponent: f64,
+    /// `q`.
+    pub rate_exponent: f64,
+    /// Whether the force may pull (`Linear` only); otherwise it is clamped at 0.
+    pub adhesive: bool,
+}
+
+/// `sgn(v)·|v|^q`, exact for `q = 1`.
+fn signed_pow(v: f64, q: f64) -> f64 {
+    if q == 1.0 {
+        v
+    } else {
+        v.signum() * v.abs().powf(q)
+    }
+}
+
+/// `x^e` for `x ≥ 0`, exact for `e = 0` and `e = 1`.
+fn pow(x: f64, e: f64) -> f64 {
+    if e == 0.0 {
+        1.0
+    } else if e == 1.0 {
+        x
+    } else if e == 2.0 {
+        x * x
+    } else if e == 1.5 {
+        x * x.sqrt()
+    } else {
+        x.powf(e)
+    }
+}
+
+impl ForceLaw {
+    /// Whether this is the linear spring–dashpot of Eq. (3), `n = 1, p = 0, q = 1`.
+    pub fn is_linear(&self) -> bool {
+        self.exponent == 1.0 && self.penetration_exponent == 0.0 && self.rate_exponent == 1.0
+    }
+
+    /// The raw law `d·δ^p·δ̇^q + k·δ^n` (N), before clamping; for a clamped law `δ` is
+    /// taken as `max(δ, 0)`.
+    pub fn raw(&self, delta: f64, rate: f64) -> f64 {
+        if self.adhesive {
+            // Linear: analytic in δ (the exact engine's contact matrix).
+            return self.stiffness * delta + self.damping * rate;
+        }
+        let x = delta.max(0.0);
+        let spring = self.stiffness * pow(x, self.exponent);
+        if self.damping == 0.0 {
+            spring
+        } else {
+            spring
+                + self.damping
+                    * pow(x, self.penetration_exponent)
+                    * signed_pow(rate, self.rate_exponent)
+        }
+    }
+
+    /// The contact force `F` (N): [`ForceLaw::raw`], clamped at 0 unless adhesive.
+    pub fn force(&self, delta: f64, rate: f64) -> f64 {
+        let f = self.raw(delta, rate);
+        if self.adhesive { f } else { f.max(0.0) }
+    }
+
+    /// Energy stored in the spring term at penetration `δ`, `k·δ^(n+1)/(n+1)`, J.
+    pub fn potential(&self, delta: f64) -> f64 {
+        let x = if self.adhesive { delta } else { delta.max(0.0) };
+        if self.exponent == 1.0 {
+            0.5 * self.stiffness * x * x
+        } else {
+            self.stiffness * pow(x, self.exponent + 1.0) / (self.exponent + 1.0)
+        }
+    }
+
+    /// Whether the damping term acts (a nonzero `d`).
+    pub fn is_damped(&self) -> bool {
+        self.damping > 0.0
+    }
+}
+
+impl ContactLaw {
+    /// The linear law of an existing contact (its `k_c`, `d_c`).
+    pub fn from_contact(contact: &Contact) -> Self {
+        ContactLaw::Linear {
+            stiffness: contact.stiffness,
+            damping: contact.damping,
+        }
+    }
+
+    /// The law's name as in files: `linear`, `hertz`, `hunt_crossley`,
+    /// `lankarani_nikravesh`, `general`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            ContactLaw::Linear { .. } => "linear",
+            ContactLaw::Hertz { .. } => "hertz",
+            ContactLaw::HuntCrossley { .. } => "hunt_crossley",
+            ContactLaw::LankaraniNikravesh { .. } => "lankarani_nikravesh",
+            ContactLaw::General { .. } => "general",
+        }
+    }
+
+    /// Whether this is the `Linear` preset (which the exact engine simulates).
+    pub fn is_linear(&self) -> bool {
+        matches!(self, ContactLaw::Linear { .. })
+    }
+
+    /// The linear contact this law is, with the separation rule `rule`; `None` unless
+    /// `Linear`.
+    pub fn as_linear_contact(&self, rule: SeparationRule) -> Option<Contact> {
+        match *self {
+            ContactLaw::Linear { stiffness, damping } => {
+                Some(Contact::new(stiffness, damping, rule))
+            }
+            _ => None,
+        }
+    }
+
+    /// The stiffness `k` (N/mⁿ) and exponent `n` of the spring term.
+    pub fn spring(&self) -> (f64, f64) {
+        match *self {
+            ContactLaw::Linear { stiffness, .. } => (stiffness, 1.0),
+            ContactLaw::Hertz {
+                stiffness,
+                exponent,
+            }
+            | ContactLaw::HuntCrossley {
+                stiffness,
+                exponent,
+                ..
+            }
+            | ContactLaw::LankaraniNikravesh {
+                stiffness,
+                exponent,
+                ..
+            }
+            | ContactLaw::General {
+                stiffness,
+                exponent,
+                ..
+            } => (stiffness, exponent),
+        }
+    }
+
+    /// The impact speed (m/s) at which a `HuntCrossley` or `LankaraniNikravesh` law's
+    /// damping is derived, when given; `None` for the other laws or when it defaults.
+    pub fn reference_speed(&self) -> Option<f64> {
+        match *self {
+            ContactLaw::HuntCrossley {
+                reference_speed, ..
+            }
+            | ContactLaw::LankaraniNikravesh {
+                reference_speed, ..
+            } => reference_speed,
+            _ => None,
+        }
+    }
+
+    /// The same law with its reference speed fixed at `v_ref` where it defaults (so that
+    /// its damping no longer follows the scenario's approach speed). Other laws unchanged.
+    #[must_use]
+    pub fn with_default_reference_speed(self, v_ref: f64) -> Self {
+        match self {
+            ContactLaw::HuntCrossley {
+                stiffness,
+                exponent,
+                restitution,
+                reference_speed,
+            } => ContactLaw::HuntCrossley {
+                stiffness,
+                exponent,
+                restitution,
+                reference_speed: reference_speed.or(Some(v_ref)),
+            },
+            ContactLaw::LankaraniNikravesh {
+                stiffness,
+                exponent,
+                restitution,
+                reference_speed,
+            } => ContactLaw::LankaraniNikravesh {
+                stiffness,
+                exponent,
+                restitution,
+                reference_speed: reference_speed.or(Some(v_ref)),
+            },
+            other => other,
+        }
+    }
+
+    /// Checks every parameter: finite and in its range, naming the problem-file key
+    /// (`contact.law.<name>.<field>`) otherwise.
+    pub fn validate(&self) -> Result<()> {
+        let name = self.name();
+        let field = |f: &str| format!("contact.law.{name}.{f}");
+        let stiffness = |k: f64| {
+            check_range(
+                &field("stiffness"),
+                k,
+                MIN_LAW_STIFFNESS,
+                false,
+                MAX_LAW_COEFFICIENT,
+                "(N/m^n)",
+            )
+        };
+        let exponent = |n: f64| {
+            check_range(
+                &field("exponent"),
+                n,
+                EXPONENT_RANGE.0,
+                false,
+                EXPONENT_RANGE.1,
+                "(dimensionless)",
+            )
+        };
+        let restitution =
+            |e: f64| check_range(&field("restitution"), e, 0.0, true, 1.0, "(dimensionless)");
+        let speed = |v: Option<f64>| match v {
+            Some(v) => check_range(
+                &field("reference_speed"),
+                v,
+                MIN_APPROACH_SPEED,
+                false,
+                MAX_SPEED,
+                "m/s",
+            ),
+            None => Ok(()),
+        };
+        match *self {
+            ContactLaw::Linear { stiffness, damping } => {
+                check_range(
+                    &field("stiffness"),
+                    stiffness,
+                    crate::model::MIN_CONTACT_STIFFNESS,
+                    false,
+                    crate::model::MAX_COEFFICIENT,
+                    "N/m",
+                )?;
+                check_range(
+                    &field("damping"),
+                    damping,
+                    0.0,
+                    false,
+                    crate::model::MAX_COEFFICIENT,
+                    "N·s/m",
+                )
+            }
+            ContactLaw::Hertz {
+                stiffness: k,
+                exponent: n,
+            } => {
+                stiffness(k)?;
+                exponent(n)
+            }
+            ContactLaw::HuntCrossley {
+                stiffness: k,
+                exponent: n,
+                restitution: e,
+                reference_speed: v,
+            }
+            | ContactLaw::LankaraniNikravesh {
+                stiffness: k,
+                exponent: n,
+                restitution: e,
+                reference_speed: v,
+            } => {
+                stiffness(k)?;
+                exponent(n)?;
+                restitution(e)?;
+                speed(v)
+            }
+            ContactLaw::General {
+                stiffness: k,
+                exponent: n,
+                damping,
+                penetration_exponent,
+                rate_exponent,
+            } => {
+                stiffness(k)?;
+                exponent(n)?;
+                check_range(
+                    &field("damping"),
+                    damping,
+                    0.0,
+                    false,
+                    MAX_LAW_COEFFICIENT,
+                    "(N·s^q/m^(p+q))",
+                )?;
+                check_range(
+                    &field("penetration_exponent"),
+                    penetration_exponent,
+                    PENETRATION_EXPONENT_RANGE.0,
+                    false,
+                    PENETRATION_EXPONENT_RANGE.1,
+                    "(dimensionless)",
+                )?;
+                if !(rate_exponent.is_finite()
+                    && rate_exponent > RATE_EXPONENT_RANGE.0
+                    && rate_exponent <= RATE_EXPONENT_RANGE.1)
+                {
+                    return Err(Error::invalid(
+                        field("rate_exponent"),
+                        rate_exponent,
+                        format!(
+                            "a finite number in ({}, {}] (dimensionless)",
+                            RATE_EXPONENT_RANGE.0, RATE_EXPONENT_RANGE.1
+                        ),
+                    ));
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// The hysteresis factor `α` (s/m) of `F = k·δ^n·(1 + α·δ̇)` for `HuntCrossley`
+    /// (`3(1 − e)/(2·v_ref)`) and `LankaraniNikravesh` (`3(1 − e²)/(4·v_ref)`), with
+    /// `v_ref` the law's reference speed or else `default_speed`; `None` for other laws.
+    pub fn hysteresis_factor(&self, default_speed: f64) -> Option<f64> {
+        match *self {
+            ContactLaw::HuntCrossley {
+                restitution: e,
+                reference_speed,
+                ..
+            } => Some(1.5 * (1.0 - e) / reference_speed.unwrap_or(default_speed)),
+            ContactLaw::LankaraniNikravesh {
+                restitution: e,
+                reference_speed,
+                ..
+            } => Some(0.75 * (1.0 - e * e) / reference_speed.unwrap_or(default_speed)),
+            _ => None,
+        }
+    }
+
+    /// The law in the general form of Eq. (2). `default_speed` (m/s) is the reference
+    /// speed of `HuntCrossley` and `LankaraniNikravesh` laws that give none (the scenario's
+    /// approach speed); ignored by the other laws. Validates the law and the speed.
+    pub fn resolve(&self, default_speed: f64) -> Result<ForceLaw> {
+        self.validate()?;
+        let (stiffness, exponent) = self.spring();
+        Ok(match *self {
+            ContactLaw::Linear { damping, .. } => ForceLaw {
+                stiffness,
+                exponent: 1.0,
+                damping,
+                penetration_exponent: 0.0,
+                rate_exponent: 1.0,
+                adhesive: true,
+            },
+            ContactLaw::Hertz { .. } => ForceLaw {
+                stiffness,
+                exponent,
+                damping: 0.0,
+                penetration_exponent: exponent,
+                rate_exponent: 1.0,
+                adhesive: false,
+            },
+            ContactLaw::HuntCrossley { .. } | ContactLaw::LankaraniNikravesh { .. } => {
+                if self.reference_speed().is_none() {
+                    check_range(
+                        "approach_speed",
+                        default_speed,
+                        MIN_APPROACH_SPEED,
+                        false,
+                        MAX_SPEED,
+                        "m/s (the default reference speed of the contact law)",
+                    )?;
+                }
+                let alpha = self
+                    .hysteresis_factor(default_speed)
+                    .expect("a hysteresis law");
+                ForceLaw {
+                    stiffness,
+                    exponent,
+                    damping: alpha * stiffness,
+                    penetration_exponent: exponent,
+                    rate_exponent: 1.0,
+                    adhesive: false,
+                }
+            }
+            ContactLaw::General {
+                damping,
+                penetration_exponent,
+                rate_exponent,
+                ..
+            } => ForceLaw {
+                stiffness,
+                exponent,
+                damping,
+                penetration_exponent,
+                rate_exponent,
+                adhesive: false,
+            },
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_presets_and_refuses_unknown_fields() {
+        let l: ContactLaw = serde_json::from_str(r#"{"hertz": {"stiffness": 1e8}}"#).unwrap();
+        assert_eq!(
+            l,
+            ContactLaw::Hertz {
+                stiffness: 1e8,
+                exponent: 1.5
+            }
+        );
+        let hc: ContactLaw =
+            serde_json::from_str(r#"{"hunt_crossley": {"stiffness": 1e8, "restitution": 0.8}}"#)
+                .unwrap();
+        let alpha = hc.hysteresis_factor(0.1).unwrap();
+        assert!((alpha - 3.0).abs() < 1e-14, "{alpha}");
+        // Resolved: d = α·k, p = n, q = 1, clamped.
+        let f = hc.resolve(0.1).unwrap();
+        assert!((f.damping - 3e8).abs() < 1e-6 && f.penetration_exponent == 1.5 && !f.adhesive);
+        let ln: ContactLaw = serde_json::from_str(
+            r#"{"lankarani_nikravesh": {"stiffness": 1e8, "restitution": 0.8, "reference_speed": 0.2}}"#,
+        )
+        .unwrap();
+        // α = 3(1 − 0.64)/(4·0.2) = 1.35 s/m, whatever the default speed.
+        assert!((ln.hysteresis_factor(7.0).unwrap() - 1.35).abs() < 1e-14);
+        let err =
+            serde_json::from_str::<ContactLaw>(r#"{"hertz": {"stiffness": 1, "stifness": 2}}"#)
+                .unwrap_err();
+        assert!(err.to_string().contains("stifness"), "{err}");
+        assert!(serde_json::from_str::<ContactLaw>(r#"{"hooke": {"stiffness": 1}}"#).is_err());
+    }
+
+    #[test]
+    fn validation_names_the_field() {
+        let bad = ContactLaw::HuntCrossley {
+            stiffness: 1e8,
+            exponent: 1.5,
+            restitution: 1.2,
+            reference_speed: None,
+        };
+        let msg = bad.validate().unwrap_err().to_string();
+        assert!(
+            msg.contains("contact.law.hunt_crossley.restitution"),
+            "{msg}"
+        );
+        assert!(msg.contains("1.2"), "{msg}");
+        let bad = ContactLaw::General {
+            stiffness: 1e8,
+            exponent: 1.5,
+            damping: 1.0,
+            penetration_exponent: 0.0,
+            rate_exponent: 0.0,
+        };
+        let msg = bad.validate().unwrap_err().to_string();
+        assert!(msg.contains("rate_exponent"), "{msg}");
+        let bad = ContactLaw::Hertz {
+            stiffness: f64::NAN,
+            exponent: 1.5,
+        };
+        assert!(
+            bad.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("stiffness")
+        );
+    }
+
+    #[test]
+    fn force_is_clamped_except_linear() {
+        let lin = ContactLaw::Linear {
+            stiffness: 100.0,
+            damping: 10.0,
+        }
+        .resolve(1.0)
+        .unwrap();
+        assert_eq!(lin.force(0.01, -1.0), 100.0 * 0.01 - 10.0);
+        let hc = ContactLaw::HuntCrossley {
+            stiffness: 100.0,
+            exponent: 1.5,
+            restitution: 0.5,
+            reference_speed: Some(0.1),
+        }
+        .resolve(1.0)
+        .unwrap();
+        // α = 3·0.5/(2·0.1) = 7.5 s/m: F = kδ^1.5 (1 + 7.5 δ̇).
+        let f = hc.raw(0.04, -1.0);
+        assert!((f - 100.0 * 0.008 * (1.0 - 7.5)).abs() < 1e-12, "{f}");
+        assert_eq!(hc.force(0.04, -1.0), 0.0);
+        assert_eq!(hc.force(-0.04, 1.0), 0.0);
+    }
+}

@@ -41,8 +41,10 @@
 
 use crate::contact_law::{ContactLaw, ForceLaw};
 use crate::error::{Error, Result, check_range};
-use crate::model::{MAX_MASS, MAX_SPEED, MIN_APPROACH_SPEED, MIN_MASS, Scenario, SeparationRule};
-use crate::numerics::{brent_min, brent_root, gauss_legendre, oscillator_propagator};
+use crate::model::{
+    Impedance, MAX_MASS, MAX_SPEED, MIN_APPROACH_SPEED, MIN_MASS, Scenario, SeparationRule,
+};
+use crate::numerics::{brent_min, brent_root, gauss_legendre};
 use crate::restitution::{Boundary, RestitutionSource};
 use crate::simulation::{
     AUTO_HORIZON_FACTOR, ContactRecord, Dynamics, MAX_HORIZON, MAX_TRACE_ROWS, Segment, Simulation,
@@ -943,7 +945,10 @@ fn run(
     loop {
         let window = horizon - t;
         let search = if mode == Mode::Free {
-            window.min(reach_time(&plant, &to_state(&y)))
+            window.min(crate::simulation::reach_time(
+                &Impedance::new(plant.mi, plant.di, plant.ki),
+                &to_state(&y),
+            ))
         } else {
             window
         };
@@ -1151,7 +1156,11 @@ fn run(
     }
     let final_state = to_state(&y);
     let stroke = match stop_reason {
-        StopReason::Separated => free_hand_sup(&plant, &final_state).map(|s| s.max(stroke)),
+        StopReason::Separated => crate::simulation::free_hand_sup(
+            &Impedance::new(plant.mi, plant.di, plant.ki),
+            &final_state,
+        )
+        .map(|s| s.max(stroke)),
         _ => Some(stroke),
     };
     Ok(NonlinearSimulation {
@@ -1171,78 +1180,6 @@ fn run(
         first,
         settings: *settings,
     })
-}
-
-/// Longest time after state `x` (apart) within which the bodies can still meet again
-/// (the exact engine's bound, PHYSICS.md section 2): the hand's position is bounded by
-/// `±sqrt(2E/k_i)` when `k_i > 0`, lies between `x_h` and `x_h + ẋ_h·m_i/d_i` when
-/// `k_i = 0 < d_i`, and moves uniformly when `k_i = d_i = 0`.
-fn reach_time(p: &Plant, x: &State) -> f64 {
-    let (m, d, k) = (p.mi, p.di, p.ki);
-    let (xh, xt, vh, vt) = (x[0], x[1], x[2], x[3]);
-    if k > 0.0 {
-        if vt >= 0.0 {
-            return f64::INFINITY;
-        }
-        let bound = ((m * vh * vh + k * xh * xh) / k).sqrt();
-        ((xt + bound) / -vt).max(0.0) * (1.0 + 1e-9) + f64::MIN_POSITIVE
-    } else if d > 0.0 {
-        if vt >= 0.0 {
-            return f64::INFINITY;
-        }
-        let lowest = xh.min(xh + vh * m / d);
-        ((xt - lowest) / -vt).max(0.0) * (1.0 + 1e-9) + f64::MIN_POSITIVE
-    } else if vt > vh {
-        f64::INFINITY
-    } else {
-        0.0
-    }
-}
-
-/// Largest `|x_h|` the free hand reaches from state `x` on, m; `None` if unbounded.
-fn free_hand_sup(p: &Plant, x: &State) -> Option<f64> {
-    let (m, d, k) = (p.mi, p.di, p.ki);
-    let (xh, vh) = (x[0], x[2]);
-    if k == 0.0 {
-        return if d > 0.0 {
-            Some(xh.abs().max((xh + vh * m / d).abs()))
-        } else if vh == 0.0 {
-            Some(xh.abs())
-        } else {
-            None
-        };
-    }
-    let mut best = xh.abs();
-    if vh == 0.0 {
-        return Some(best);
-    }
-    let prop = |t: f64| oscillator_propagator(m, d, k, t);
-    let v_at = |t: f64| {
-        let q = prop(t);
-        q[1][0] * xh + q[1][1] * vh
-    };
-    let zeta = d / (2.0 * (k * m).sqrt());
-    let span = if zeta < 1.0 {
-        std::f64::consts::PI / ((k / m) * (1.0 - zeta * zeta)).sqrt()
-    } else {
-        60.0 * (d / k).max(m / d)
-    };
-    let n = 256;
-    let (mut ta, mut va) = (0.0, vh);
-    for i in 1..=n {
-        let tb = span * i as f64 / n as f64;
-        let vb = v_at(tb);
-        if vb.signum() != va.signum() {
-            if let Some(t) = brent_root(v_at, ta, tb, va, vb, 4.0 * f64::EPSILON * tb) {
-                let q = prop(t);
-                best = best.max((q[0][0] * xh + q[0][1] * vh).abs());
-            }
-            return Some(best);
-        }
-        ta = tb;
-        va = vb;
-    }
-    Some(best)
 }
 
 impl NonlinearSimulation {

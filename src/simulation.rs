@@ -667,78 +667,88 @@ impl Dynamics {
     /// when `k_i = 0 < d_i`, and it moves uniformly when `k_i = d_i = 0`. A target moving
     /// away uniformly passes below that bound in finite time.
     fn reach_time(&self, x: &State) -> f64 {
-        let s = &self.scenario;
-        let (m, d, k) = (s.hand.mass, s.hand.damping, s.hand.stiffness);
-        let (xh, xt, vh, vt) = (x[0], x[1], x[2], x[3]);
-        if k > 0.0 {
-            if vt >= 0.0 {
-                return f64::INFINITY;
-            }
-            let bound = ((m * vh * vh + k * xh * xh) / k).sqrt();
-            ((xt + bound) / -vt).max(0.0) * (1.0 + 1e-9) + f64::MIN_POSITIVE
-        } else if d > 0.0 {
-            if vt >= 0.0 {
-                return f64::INFINITY;
-            }
-            let lowest = xh.min(xh + vh * m / d);
-            ((xt - lowest) / -vt).max(0.0) * (1.0 + 1e-9) + f64::MIN_POSITIVE
-        } else {
-            // Uniform motion of both: they meet again only if the target is faster.
-            if vt > vh { f64::INFINITY } else { 0.0 }
-        }
+        reach_time(&self.scenario.hand, x)
     }
 
     /// Largest `|x_h|` the free hand reaches from state `x` on, m; `None` if unbounded.
     fn free_hand_sup(&self, x: &State) -> Option<f64> {
-        let s = &self.scenario;
-        let (m, d, k) = (s.hand.mass, s.hand.damping, s.hand.stiffness);
-        let (xh, vh) = (x[0], x[2]);
-        if k == 0.0 {
-            return if d > 0.0 {
-                Some(xh.abs().max((xh + vh * m / d).abs()))
-            } else if vh == 0.0 {
-                Some(xh.abs())
-            } else {
-                None
-            };
+        free_hand_sup(&self.scenario.hand, x)
+    }
+}
+
+/// Longest time after state `x` (apart) within which the bodies can still meet again, s
+/// (see `Dynamics::reach_time`); shared with the nonlinear engine.
+pub(crate) fn reach_time(hand: &crate::model::Impedance, x: &State) -> f64 {
+    let (m, d, k) = (hand.mass, hand.damping, hand.stiffness);
+    let (xh, xt, vh, vt) = (x[0], x[1], x[2], x[3]);
+    if k > 0.0 {
+        if vt >= 0.0 {
+            return f64::INFINITY;
         }
-        // With k > 0 the later extremes shrink (the energy at an extreme is k·x²/2 and
-        // does not grow), so the sup is at the start or at the first zero of ẋ_h.
-        let mut best = xh.abs();
-        if vh == 0.0 {
+        let bound = ((m * vh * vh + k * xh * xh) / k).sqrt();
+        ((xt + bound) / -vt).max(0.0) * (1.0 + 1e-9) + f64::MIN_POSITIVE
+    } else if d > 0.0 {
+        if vt >= 0.0 {
+            return f64::INFINITY;
+        }
+        let lowest = xh.min(xh + vh * m / d);
+        ((xt - lowest) / -vt).max(0.0) * (1.0 + 1e-9) + f64::MIN_POSITIVE
+    } else {
+        // Uniform motion of both: they meet again only if the target is faster.
+        if vt > vh { f64::INFINITY } else { 0.0 }
+    }
+}
+
+/// Largest `|x_h|` the free hand reaches from state `x` on, m; `None` if unbounded.
+/// Shared with the nonlinear engine.
+pub(crate) fn free_hand_sup(hand: &crate::model::Impedance, x: &State) -> Option<f64> {
+    let (m, d, k) = (hand.mass, hand.damping, hand.stiffness);
+    let (xh, vh) = (x[0], x[2]);
+    if k == 0.0 {
+        return if d > 0.0 {
+            Some(xh.abs().max((xh + vh * m / d).abs()))
+        } else if vh == 0.0 {
+            Some(xh.abs())
+        } else {
+            None
+        };
+    }
+    // With k > 0 the later extremes shrink (the energy at an extreme is k·x²/2 and
+    // does not grow), so the sup is at the start or at the first zero of ẋ_h.
+    let mut best = xh.abs();
+    if vh == 0.0 {
+        return Some(best);
+    }
+    let p = |t: f64| crate::numerics::oscillator_propagator(m, d, k, t);
+    let v_at = |t: f64| {
+        let q = p(t);
+        q[1][0] * xh + q[1][1] * vh
+    };
+    // The first zero of ẋ_h comes within half a damped period (under-damped) or a few
+    // slow time constants (over-damped, at most one zero).
+    let zeta = d / (2.0 * (k * m).sqrt());
+    let span = if zeta < 1.0 {
+        std::f64::consts::PI / ((k / m) * (1.0 - zeta * zeta)).sqrt()
+    } else {
+        60.0 * (d / k).max(m / d)
+    };
+    let n = 256;
+    let mut ta = 0.0;
+    let mut va = vh;
+    for i in 1..=n {
+        let tb = span * i as f64 / n as f64;
+        let vb = v_at(tb);
+        if vb.signum() != va.signum() {
+            if let Some(t) = brent_root(v_at, ta, tb, va, vb, 4.0 * f64::EPSILON * tb) {
+                let q = p(t);
+                best = best.max((q[0][0] * xh + q[0][1] * vh).abs());
+            }
             return Some(best);
         }
-        let p = |t: f64| crate::numerics::oscillator_propagator(m, d, k, t);
-        let v_at = |t: f64| {
-            let q = p(t);
-            q[1][0] * xh + q[1][1] * vh
-        };
-        // The first zero of ẋ_h comes within half a damped period (under-damped) or a few
-        // slow time constants (over-damped, at most one zero).
-        let zeta = d / (2.0 * (k * m).sqrt());
-        let span = if zeta < 1.0 {
-            std::f64::consts::PI / ((k / m) * (1.0 - zeta * zeta)).sqrt()
-        } else {
-            60.0 * (d / k).max(m / d)
-        };
-        let n = 256;
-        let mut ta = 0.0;
-        let mut va = vh;
-        for i in 1..=n {
-            let tb = span * i as f64 / n as f64;
-            let vb = v_at(tb);
-            if vb.signum() != va.signum() {
-                if let Some(t) = brent_root(v_at, ta, tb, va, vb, 4.0 * f64::EPSILON * tb) {
-                    let q = p(t);
-                    best = best.max((q[0][0] * xh + q[0][1] * vh).abs());
-                }
-                return Some(best);
-            }
-            ta = tb;
-            va = vb;
-        }
-        Some(best)
+        ta = tb;
+        va = vb;
     }
+    Some(best)
 }
 
 /// Simulates every contact of a scenario until the target moves away for good, the run

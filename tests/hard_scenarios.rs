@@ -670,7 +670,7 @@ fn moving_equilibrium_point() {
 /// 200·m_i/d_i ≈ 1.5e6 s. The run must be answered (the horizon or rest reported) or
 /// refused within 20 s; it once took 500 s to fail.
 #[test]
-#[ignore = "bug: takes ~40 s, then exits 1 ('the run needs more than 500000 sampling steps …')"]
+#[ignore = "bug: takes ~100 s, then exits 1 ('the run needs more than 5000000 sampling steps …')"]
 fn critically_damped_contact_with_a_nearly_free_hand_is_quick() {
     let c = Case::new(
         183.33634163913356,
@@ -703,7 +703,7 @@ fn very_light_hand_under_the_force_rule_is_quick() {
 /// damper, the target catches up, and the contacts repeat ever faster as the relative
 /// velocity vanishes. Answered (the contact bound reported) or refused within 20 s.
 #[test]
-#[ignore = "bug: takes ~37 s, then exits 1 ('the run needs more than 500000 sampling steps …')"]
+#[ignore = "bug: takes ~40 s (then exit 0, the contact bound of 1000 reported)"]
 fn nearly_free_hand_chattering_is_quick() {
     let c = Case::new(
         0.1,

@@ -509,7 +509,7 @@ proptest! {
 
     /// At the end of the whole run the state is finite and the energy has not grown.
     #[test]
-    #[ignore = "bug: numerics::oscillator_propagator returns NaN for a strongly over-damped free hand (0·∞ in its over-damped branch): see final_state_of_an_overdamped_free_hand_is_finite"]
+    #[ignore = "bug: some valid scenarios run for more than 20 s before being refused: see light_free_hand_pushed_by_a_heavy_target_is_simulated"]
     fn energy_never_grows_over_the_run(s in scenarios()) {
         let Some(sim) = full_run(&s)? else { return Ok(()) };
         let d = Dynamics::new(&s);
@@ -544,7 +544,7 @@ proptest! {
 
     /// No number in a simulate report is NaN or infinite, and every null has a reason.
     #[test]
-    #[ignore = "bug: final.hand_velocity is NaN (null in JSON) after a strongly over-damped free phase (numerics::oscillator_propagator): see final_state_of_an_overdamped_free_hand_is_finite"]
+    #[ignore = "bug: some valid scenarios run for more than 20 s before being refused: see light_free_hand_pushed_by_a_heavy_target_is_simulated"]
     fn simulate_report_has_no_nan(s in scenarios(), u in prop_oneof![Just(0.0), -1.0..1.0f64]) {
         let s = s.with_equilibrium_velocity(u);
         let Some(sim) = full_run(&s)? else { return Ok(()) };
@@ -613,7 +613,7 @@ proptest! {
 
     /// A valid scenario is simulated with the default settings, not refused.
     #[test]
-    #[ignore = "bug: valid scenarios are refused ('the run needs more than 500000 sampling steps'): see light_free_hand_pushed_by_a_heavy_target_is_simulated"]
+    #[ignore = "bug: valid scenarios are refused ('the run needs more than 5000000 sampling steps'): see light_free_hand_pushed_by_a_heavy_target_is_simulated"]
     fn valid_scenarios_are_not_refused(s in scenarios()) {
         let r = simulate(&s, &SimulationSettings::default());
         prop_assert!(r.is_ok(), "{:?}: {}", s, r.unwrap_err());
@@ -639,9 +639,9 @@ proptest! {
 }
 
 /// Regression: a light, strongly over-damped hand (`d_i/m_i ≈ 2.7e4 s⁻¹`) flying free for
-/// about 10 s after the first contact. In `numerics::oscillator_propagator`'s over-damped
-/// branch `lo = exp((σ−δ)t)` underflows to 0 while `exp_m1(2δt)` overflows to ∞, and
-/// `0·∞ = NaN` becomes the final hand position and velocity.
+/// about 10 s after the first contact. `numerics::oscillator_propagator`'s over-damped
+/// branch once computed `exp((σ−δ)t)·exp_m1(2δt)`, which is `0·∞ = NaN` there, and made
+/// the final hand position and velocity NaN.
 #[test]
 fn final_state_of_an_overdamped_free_hand_is_finite() {
     let s = Scenario::new(
@@ -669,8 +669,8 @@ fn final_state_of_an_overdamped_free_hand_is_finite() {
 
 /// Regression: a 4668 kg target on a 0.1 kg hand held by a 1686 N·s/m damper, through a
 /// 100 N/m contact: the target rides the contact spring for about 22 s and bounces
-/// (`e_R ≈ 0.52`), but the automatic horizon is 19.9 s (200 × π·sqrt(m̃/k_c) with the
-/// reduced mass ≈ m_i), so the first contact is reported as not ended and `e_R` as null.
+/// (`e_R ≈ 0.52`); the automatic horizon was once 19.9 s (200 × π·sqrt(m̃/k_c) with the
+/// reduced mass ≈ m_i), so the first contact was reported as not ended and `e_R` as null.
 #[test]
 fn first_contact_of_a_heavy_target_on_a_damper_hand_ends() {
     let s = Scenario::new(
@@ -692,10 +692,10 @@ fn first_contact_of_a_heavy_target_on_a_damper_hand_ends() {
 /// Regression: a 127 kg target pushing a 0.1 kg, nearly free hand (`d_i = 0.01`, `k_i = 0`)
 /// through an undamped 100 N/m contact. The hand bounces ahead, its damper slows it, the
 /// target catches up: a contact every few seconds over the 2000 s automatic horizon. The
-/// run is refused after 0.6 s with "the run needs more than 500000 sampling steps …;
+/// run is refused after ~27 s with "the run needs more than 5000000 sampling steps …;
 /// shorten --horizon or lower --max-contacts" (with `--max-contacts 10` it takes 10 ms).
 #[test]
-#[ignore = "bug: refused ('the run needs more than 500000 sampling steps') although each phase is smooth"]
+#[ignore = "bug: refused after ~27 s ('the run needs more than 5000000 sampling steps …') although each phase is smooth"]
 fn light_free_hand_pushed_by_a_heavy_target_is_simulated() {
     let s = Scenario::new(
         Impedance::new(0.1, 0.01, 0.0),

@@ -19,12 +19,66 @@
 //!
 //! **Apart** the hand is a damped oscillator, propagated exactly by
 //! [`crate::numerics::oscillator_propagator`], and the target moves uniformly.
+//!
+//! **Relative coordinates.** A phase is solved for the [`RelativeState`]
+//! `Y = (x_h, δ, ẋ_h, δ̇)` with `δ = x_t − x_h`, not for `(x_h, x_t, ẋ_h, ẋ_t)`: a hand
+//! without stiffness drifts with the target for kilometres while `δ` shrinks to
+//! femtometres, and `x_t − x_h` would be rounding noise long before the contact ends.
+//! In these coordinates `δ` has its own residues, from `N_t − N_h` with the terms in
+//! `a = x_h(0)` and `b = ẋ_h(0)` cancelled by hand:
+//!
+//! ```text
+//! N_δ = m_t·(k_i·a·s + d_i·b·s + k_i·b)
+//!     + (m_i s² + d_i s + k_i)·(m_t·δ₀·s + m_t·δ̇₀ + d_c·δ₀) + m_t·d_c·δ₀·s²,
+//! ```
+//!
+//! which carries `a` only through `k_i`: with `k_i = 0` the solution for `δ` is
+//! independent of where the pair has drifted to.
 
 use crate::numerics::oscillator_propagator;
 use crate::simulation::{Dynamics, State};
 use nalgebra::{Complex, Matrix4};
 
 type C64 = Complex<f64>;
+
+/// A state in relative coordinates, `Y = (x_h, δ, ẋ_h, δ̇)` with `δ = x_t − x_h` the
+/// penetration (PHYSICS.md section 1), in the equilibrium point's frame.
+pub type RelativeState = nalgebra::Vector4<f64>;
+
+/// `(x_h, x_t, ẋ_h, ẋ_t)` to relative coordinates (exact up to one rounding of `δ`).
+pub fn to_relative(x: &State) -> RelativeState {
+    RelativeState::new(x[0], x[1] - x[0], x[2], x[3] - x[2])
+}
+
+/// Relative coordinates back to `(x_h, x_t, ẋ_h, ẋ_t)`.
+pub fn from_relative(y: &RelativeState) -> State {
+    State::new(y[0], y[0] + y[1], y[2], y[2] + y[3])
+}
+
+/// The phase matrix `A'` of `Ẏ = A'·Y` in relative coordinates: in contact
+/// `δ̈ = (k_i·x_h + d_i·ẋ_h)/m_i − (k_c·δ + d_c·δ̇)/m̃` (`1/m̃ = 1/m_i + 1/m_t`), apart the
+/// same with `k_c = d_c = 0`.
+pub fn relative_matrix(scenario: &crate::model::Scenario, in_contact: bool) -> Matrix4<f64> {
+    let (mi, di, ki) = (
+        scenario.hand.mass,
+        scenario.hand.damping,
+        scenario.hand.stiffness,
+    );
+    let (kc, dc) = if in_contact {
+        (scenario.contact.stiffness, scenario.contact.damping)
+    } else {
+        (0.0, 0.0)
+    };
+    let inv_red = 1.0 / mi + 1.0 / scenario.target.mass;
+    #[rustfmt::skip]
+    let a = Matrix4::new(
+        0.0, 0.0, 1.0, 0.0,
+        0.0, 0.0, 0.0, 1.0,
+        -ki / mi, kc / mi, -di / mi, dc / mi,
+        ki / mi, -kc * inv_red, di / mi, -dc * inv_red,
+    );
+    a
+}
 
 /// Roots closer than this (relative to the spectral radius) count as repeated.
 const REPEATED: f64 = 1e-5;
@@ -36,27 +90,31 @@ pub enum PhaseSolution {
     Modal {
         /// Roots of `D`.
         lambda: [C64; 4],
-        /// Residues of `x_h` and `x_t` at each root.
+        /// Residues of `x_h` and `δ` at each root.
         res: [[C64; 2]; 4],
         /// Weight of each root in the real sum: 1 for a real root, 2 for the upper root of
         /// a conjugate pair (which stands for both), 0 for the lower one.
         weight: [f64; 4],
     },
-    /// In contact with (nearly) repeated roots: `exp(A·t)·x0`.
+    /// In contact with (nearly) repeated roots: `exp(A'·t)·Y0`.
     Matrix {
-        /// The phase matrix.
+        /// The phase matrix in relative coordinates, [`relative_matrix`].
         a: Matrix4<f64>,
         /// The start state.
-        x0: State,
+        x0: RelativeState,
         /// Its eigenvalues.
         lambda: [C64; 4],
+        /// Amplitude scale `(|r_h|+|r_δ|)·(|λ|+1)` of each isolated root's mode at the phase
+        /// start (its residues are accurate: `D'(λ)` is far from 0); `None` for a root in a
+        /// cluster, whose residues cancel and are not computed.
+        isolated: [Option<f64>; 4],
     },
     /// Apart.
     Free {
         /// `m_i, d_i, k_i`.
         hand: (f64, f64, f64),
         /// The start state.
-        x0: State,
+        x0: RelativeState,
     },
 }
 
@@ -141,8 +199,8 @@ fn aberth_roots(d: &[f64; 5], dd: &[f64; 4], s: &crate::model::Scenario) -> Opti
 }
 
 impl PhaseSolution {
-    /// The solution of a phase of `dynamics` from state `x0`.
-    pub fn new(dynamics: &Dynamics, in_contact: bool, x0: &State) -> Self {
+    /// The solution of a phase of `dynamics` from state `x0` (relative coordinates).
+    pub fn new(dynamics: &Dynamics, in_contact: bool, x0: &RelativeState) -> Self {
         let s = &dynamics.scenario;
         let (mi, di, ki) = (s.hand.mass, s.hand.damping, s.hand.stiffness);
         if !in_contact {
@@ -159,13 +217,20 @@ impl PhaseSolution {
         let (p1, p2) = (mul(&ph, &pt), mul(&q, &q));
         let d: [f64; 5] = std::array::from_fn(|i| p1[i] - p2[i]);
         let dd: [f64; 4] = std::array::from_fn(|i| d[i] * (4 - i) as f64);
-        let (a, c, b, v) = (x0[0], x0[1], x0[2], x0[3]);
-        let rh = [mi * a, mi * b + (di + dc) * a - dc * c];
-        let rt = [mt * c, mt * v + dc * c - dc * a];
+        let (a, delta, b, rate) = (x0[0], x0[1], x0[2], x0[3]);
+        let rh = [mi * a, mi * b + di * a - dc * delta];
+        let rt = [mt * (a + delta), mt * (b + rate) + dc * delta];
         let (a1, a2) = (mul(&rh, &pt), mul(&q, &rt));
         let nh: [f64; 5] = std::array::from_fn(|i| a1[i] + a2[i]);
-        let (b1, b2) = (mul(&ph, &rt), mul(&q, &rh));
-        let nt: [f64; 5] = std::array::from_fn(|i| b1[i] + b2[i]);
+        // N_δ = N_t − N_h with the cancelling terms in a and b removed (module doc).
+        let w = mt * rate + dc * delta;
+        let nd: [f64; 5] = [
+            0.0,
+            mi * mt * delta,
+            mi * w + (di + dc) * mt * delta,
+            di * w + ki * mt * delta + mt * (ki * a + di * b),
+            ki * w + mt * ki * b,
+        ];
         let (mut lambda, polish) = match aberth_roots(&d, &dd, s) {
             Some(r) => (r, 0),
             None => {
@@ -194,18 +259,31 @@ impl PhaseSolution {
                 gap = gap.min(abs(lambda[i] - lambda[j]));
             }
         }
-        let distinct = gap > REPEATED * rho && lambda.iter().all(|l| l.is_finite());
-        if !distinct {
-            return PhaseSolution::Matrix {
-                a: dynamics.contact,
-                x0: *x0,
-                lambda,
-            };
-        }
         let res = lambda.map(|l| {
             let den = horner(&dd, l);
-            [horner(&nh, l) / den, horner(&nt, l) / den]
+            [horner(&nh, l) / den, horner(&nd, l) / den]
         });
+        let matrix = || {
+            // A root far from every other has an accurate residue: its mode's amplitude
+            // tells when a fast oscillation has died out (`live_frequency`).
+            let isolated = std::array::from_fn(|k| {
+                let alone = (0..4)
+                    .filter(|&j| j != k)
+                    .all(|j| abs(lambda[k] - lambda[j]) > REPEATED * rho);
+                let amp = (abs(res[k][0]) + abs(res[k][1])) * (abs(lambda[k]) + 1.0);
+                (alone && amp.is_finite()).then_some(amp)
+            });
+            PhaseSolution::Matrix {
+                a: relative_matrix(s, true),
+                x0: *x0,
+                lambda,
+                isolated,
+            }
+        };
+        let distinct = gap > REPEATED * rho && lambda.iter().all(|l| l.is_finite());
+        if !distinct {
+            return matrix();
+        }
         // Complex roots of a real polynomial come in conjugate pairs with conjugate
         // residues: sum the upper one twice (its real part) and skip its partner.
         let mut weight = [1.0; 4];
@@ -220,11 +298,7 @@ impl PhaseSolution {
                     .unwrap_or(k);
                 let is_pair = abs(lambda[partner] - lambda[k].conj()) <= 1e-12 * rho;
                 if !is_pair {
-                    return PhaseSolution::Matrix {
-                        a: dynamics.contact,
-                        x0: *x0,
-                        lambda,
-                    };
+                    return matrix();
                 }
                 weight[k] = if lambda[k].im > 0.0 { 2.0 } else { 0.0 };
             }
@@ -236,8 +310,8 @@ impl PhaseSolution {
         }
     }
 
-    /// The exact state `t` seconds after the phase start.
-    pub fn state(&self, t: f64) -> State {
+    /// The exact state `t` seconds after the phase start, in relative coordinates.
+    pub fn state(&self, t: f64) -> RelativeState {
         match self {
             PhaseSolution::Modal {
                 lambda,
@@ -257,19 +331,23 @@ impl PhaseSolution {
                     x[2] += (lambda[k] * p0).re;
                     x[3] += (lambda[k] * p1).re;
                 }
-                State::new(x[0], x[1], x[2], x[3])
+                RelativeState::new(x[0], x[1], x[2], x[3])
             }
             PhaseSolution::Matrix { a, x0, .. } => (a * t).exp() * x0,
             PhaseSolution::Free {
                 hand: (m, d, k),
                 x0,
             } => {
+                // The target moves uniformly: δ(t) = δ0 + δ̇0·t + (1 − p00)·x_h0 +
+                // (t − p01)·ẋ_h0, and δ̇(t) = δ̇0 + ẋ_h0 − ẋ_h(t).
                 let p = oscillator_propagator(*m, *d, *k, t);
-                State::new(
-                    p[0][0] * x0[0] + p[0][1] * x0[2],
-                    x0[1] + x0[3] * t,
-                    p[1][0] * x0[0] + p[1][1] * x0[2],
-                    x0[3],
+                let (a, delta, b, rate) = (x0[0], x0[1], x0[2], x0[3]);
+                let vh = p[1][0] * a + p[1][1] * b;
+                RelativeState::new(
+                    p[0][0] * a + p[0][1] * b,
+                    delta + rate * t + (1.0 - p[0][0]) * a + (t - p[0][1]) * b,
+                    vh,
+                    rate + (b - vh),
                 )
             }
         }
@@ -318,7 +396,22 @@ impl PhaseSolution {
                     .map(|k| lambda[k].im.abs())
                     .fold(0.0, f64::max)
             }
-            _ => self
+            PhaseSolution::Matrix {
+                lambda, isolated, ..
+            } => {
+                // The clustered modes' amplitudes are unknown: the state itself stands in
+                // for them (the modes sum to it), and a clustered oscillation stays live.
+                let x = self.state(t);
+                let state_scale = x[0].abs() + x[1].abs() + x[2].abs() + x[3].abs();
+                let amp: [Option<f64>; 4] =
+                    std::array::from_fn(|k| isolated[k].map(|a| a * (lambda[k].re * t).exp()));
+                let top = amp.iter().flatten().copied().fold(state_scale, f64::max);
+                (0..4)
+                    .filter(|&k| amp[k].is_none_or(|a| a >= 1e-12 * top))
+                    .map(|k| lambda[k].im.abs())
+                    .fold(0.0, f64::max)
+            }
+            PhaseSolution::Free { .. } => self
                 .eigenvalues()
                 .iter()
                 .map(|l| l.im.abs())
@@ -337,10 +430,10 @@ mod tests {
         let s = Scenario::paper_fig5();
         let dynamics = Dynamics::new(&s);
         let x0 = State::new(0.001, 0.0015, 0.02, 0.05);
-        let sol = PhaseSolution::new(&dynamics, true, &x0);
+        let sol = PhaseSolution::new(&dynamics, true, &to_relative(&x0));
         assert!(matches!(sol, PhaseSolution::Modal { .. }));
         for t in [0.0, 1e-4, 0.01, 0.05, 0.3, 2.0] {
-            let a = sol.state(t);
+            let a = from_relative(&sol.state(t));
             let b = dynamics.propagate(true, &x0, t);
             for i in 0..4 {
                 assert!(
@@ -349,16 +442,52 @@ mod tests {
                 );
             }
         }
-        let free = PhaseSolution::new(&dynamics, false, &x0);
-        let (a, b) = (free.state(0.7), dynamics.propagate(false, &x0, 0.7));
+        let free = PhaseSolution::new(&dynamics, false, &to_relative(&x0));
+        let (a, b) = (
+            from_relative(&free.state(0.7)),
+            dynamics.propagate(false, &x0, 0.7),
+        );
         assert!((a - b).abs().max() < 1e-14);
+    }
+
+    #[test]
+    fn penetration_does_not_depend_on_where_a_springless_pair_has_drifted() {
+        // k_i = 0: the equations depend on x_h only through δ, so a phase started a
+        // kilometre away gives the same δ(t) to rounding of δ itself — which x_t − x_h of
+        // kilometre-scale positions (rounding ~1e-13 m) could not.
+        for (di, dc) in [(300.0, 30.0), (0.025, 1916.0)] {
+            let mut s =
+                Scenario::paper_fig5().with_hand(crate::model::Impedance::new(10.0, di, 0.0));
+            s.contact.damping = dc;
+            let d = Dynamics::new(&s);
+            let near = RelativeState::new(0.0, 1e-12, 0.02, -3e-11);
+            let far = RelativeState::new(1e3, 1e-12, 0.02, -3e-11);
+            for in_contact in [true, false] {
+                let (a, b) = (
+                    PhaseSolution::new(&d, in_contact, &near),
+                    PhaseSolution::new(&d, in_contact, &far),
+                );
+                for t in [1e-3, 0.1, 10.0, 1e3] {
+                    let (ya, yb) = (a.state(t), b.state(t));
+                    let scale = ya[1].abs() + 1e-3 * ya[3].abs();
+                    assert!(
+                        (ya[1] - yb[1]).abs() <= 1e-9 * scale.max(1e-300),
+                        "{di} {dc} {in_contact} t={t}: δ {} vs {}",
+                        ya[1],
+                        yb[1]
+                    );
+                    assert!((ya[0] + 1e3 - yb[0]).abs() <= 1e-12 * 1e3);
+                }
+            }
+        }
     }
 
     #[test]
     fn repeated_roots_fall_back_to_the_matrix_exponential() {
         // A pure-mass hand: D has a double root at 0.
         let s = Scenario::paper_fig5().with_hand(crate::model::Impedance::new(10.0, 0.0, 0.0));
-        let sol = PhaseSolution::new(&Dynamics::new(&s), true, &State::new(0.0, 0.0, 0.0, 0.1));
+        let y0 = RelativeState::new(0.0, 0.0, 0.0, 0.1);
+        let sol = PhaseSolution::new(&Dynamics::new(&s), true, &y0);
         assert!(matches!(sol, PhaseSolution::Matrix { .. }));
     }
 }

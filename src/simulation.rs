@@ -14,7 +14,7 @@
 use crate::error::{Result, check_range};
 use crate::model::{Scenario, SeparationRule};
 use crate::numerics::{brent_root, newton_root};
-use crate::phase::PhaseSolution;
+use crate::phase::{PhaseSolution, RelativeState, from_relative};
 use nalgebra::{Matrix4, Vector4};
 use serde::Serialize;
 
@@ -352,37 +352,53 @@ enum Signal {
 }
 
 impl Dynamics {
-    /// Value and time derivative of a signal at state `x` in a phase.
-    fn signal(&self, sig: Signal, in_contact: bool, x: &State) -> (f64, f64) {
+    /// Contact force `F = k_c·δ + d_c·δ̇` (Eq. 3) of a relative state, N.
+    fn force_of(&self, y: &RelativeState) -> f64 {
+        let c = &self.scenario.contact;
+        c.stiffness * y[1] + c.damping * y[3]
+    }
+
+    /// [`Dynamics::energy`] of a relative state, J.
+    fn energy_of(&self, y: &RelativeState, in_contact: bool) -> f64 {
+        let s = &self.scenario;
+        let vt = y[2] + y[3];
+        let kinetic = 0.5 * s.hand.mass * y[2] * y[2] + 0.5 * s.target.mass * vt * vt;
+        let hand = 0.5 * s.hand.stiffness * y[0] * y[0];
+        let contact = if in_contact {
+            0.5 * s.contact.stiffness * y[1] * y[1]
+        } else {
+            0.0
+        };
+        kinetic + hand + contact
+    }
+
+    /// Value and time derivative of a signal at relative state `x` in a phase.
+    fn signal(&self, sig: Signal, in_contact: bool, x: &RelativeState) -> (f64, f64) {
         let c = &self.scenario.contact;
         // Accelerations from the equations of motion (the phase matrix times the state).
         let accel = || {
             let s = &self.scenario;
-            let f = if in_contact {
-                self.contact_force(x)
-            } else {
-                0.0
-            };
+            let f = if in_contact { self.force_of(x) } else { 0.0 };
             let ah = (f - s.hand.damping * x[2] - s.hand.stiffness * x[0]) / s.hand.mass;
             let at = -f / s.target.mass;
             (ah, at)
         };
         match sig {
-            Signal::Penetration => (penetration(x), penetration_rate(x)),
+            Signal::Penetration => (x[1], x[3]),
             Signal::ForceGate => {
-                let d = penetration(x);
-                let f = c.stiffness * d + c.damping * penetration_rate(x);
+                let d = x[1];
+                let f = c.stiffness * d + c.damping * x[3];
                 if d <= f {
-                    (d, penetration_rate(x))
+                    (d, x[3])
                 } else {
                     let (ah, at) = accel();
-                    (f, c.stiffness * penetration_rate(x) + c.damping * (at - ah))
+                    (f, c.stiffness * x[3] + c.damping * (at - ah))
                 }
             }
             Signal::HandVelocity => (x[2], accel().0),
             Signal::PenetrationRate => {
                 let (ah, at) = accel();
-                (penetration_rate(x), at - ah)
+                (x[3], at - ah)
             }
             Signal::ForceRate => {
                 // Ḟ = k_c·δ̇ + d_c·δ̈ and F̈ = k_c·δ̈ + d_c·δ⃛, with the jerks from the
@@ -390,7 +406,7 @@ impl Dynamics {
                 let s = &self.scenario;
                 let (ah, at) = accel();
                 let dd = at - ah;
-                let fdot = c.stiffness * penetration_rate(x) + c.damping * dd;
+                let fdot = c.stiffness * x[3] + c.damping * dd;
                 let jh = (fdot - s.hand.damping * ah - s.hand.stiffness * x[2]) / s.hand.mass;
                 let jt = -fdot / s.target.mass;
                 (fdot, c.stiffness * dd + c.damping * (jt - jh))
@@ -399,16 +415,16 @@ impl Dynamics {
     }
 
     /// The value of a signal alone (cheaper than [`Dynamics::signal`]).
-    fn signal_value(&self, sig: Signal, in_contact: bool, x: &State) -> f64 {
+    fn signal_value(&self, sig: Signal, in_contact: bool, x: &RelativeState) -> f64 {
         let c = &self.scenario.contact;
         match sig {
-            Signal::Penetration => penetration(x),
+            Signal::Penetration => x[1],
             Signal::ForceGate => {
-                let d = penetration(x);
-                d.min(c.stiffness * d + c.damping * penetration_rate(x))
+                let d = x[1];
+                d.min(c.stiffness * d + c.damping * x[3])
             }
             Signal::HandVelocity => x[2],
-            Signal::PenetrationRate => penetration_rate(x),
+            Signal::PenetrationRate => x[3],
             Signal::ForceRate => self.signal(sig, in_contact, x).0,
         }
     }
@@ -433,9 +449,9 @@ impl Dynamics {
         in_contact: bool,
         rising: bool,
         a: f64,
-        xa: &State,
+        xa: &RelativeState,
         b: f64,
-        xb: &State,
+        xb: &RelativeState,
     ) -> Option<f64> {
         let side = |v: f64| if rising { v > 0.0 } else { v <= 0.0 };
         let ga = self.signal_value(sig, in_contact, xa);
@@ -523,18 +539,18 @@ impl Dynamics {
         sol: &PhaseSolution,
         in_contact: bool,
         a: f64,
-        xa: &State,
+        xa: &RelativeState,
         b: f64,
-        xb: &State,
+        xb: &RelativeState,
         w: &mut Watch,
     ) {
         // `sign`: whether this state's hand velocity counts for the sticky test; not at a
         // stationary point of x_h, where it is zero up to rounding.
-        let see = |x: &State, w: &mut Watch, sign: bool| {
+        let see = |x: &RelativeState, w: &mut Watch, sign: bool| {
             w.stroke = w.stroke.max(x[0].abs());
             if in_contact {
-                w.peak_force = w.peak_force.max(self.contact_force(x));
-                w.max_penetration = w.max_penetration.max(penetration(x));
+                w.peak_force = w.peak_force.max(self.force_of(x));
+                w.max_penetration = w.max_penetration.max(x[1]);
                 if sign && x[2] > 0.0 {
                     w.hand_pushed = true;
                 } else if sign && x[2] < 0.0 && w.hand_pushed {
@@ -564,14 +580,44 @@ impl Dynamics {
     }
 }
 
+/// The sampling steps left to a run, and what to tell the user when they run out.
+struct Budget {
+    left: usize,
+    /// The run's horizon, s.
+    horizon: f64,
+    /// Whether the horizon is the automatic one.
+    automatic: bool,
+}
+
+impl Budget {
+    fn refusal(&self) -> crate::Error {
+        let horizon = if self.automatic {
+            format!(
+                "the automatic horizon of {:e} s ({AUTO_HORIZON_FACTOR}× the slowest time scale)",
+                self.horizon
+            )
+        } else {
+            format!("the horizon of {:e} s given", self.horizon)
+        };
+        crate::Error::Numerical {
+            what: "simulation",
+            message: format!(
+                "the run needs more than {MAX_STEPS_PER_RUN} sampling steps within {horizon} \
+                 (oscillations too fast for so long a run, or too many contacts); give a \
+                 shorter --horizon or a lower --max-contacts"
+            ),
+        }
+    }
+}
+
 /// How a phase scan ended.
 enum PhaseEnd {
     /// The gate crossed at this phase time.
-    Event(f64, State),
+    Event(f64, RelativeState),
     /// The window ended with this state (no crossing).
-    Window(State),
+    Window(RelativeState),
     /// In contact with the energy decayed to nothing at this phase time.
-    AtRest(f64, State),
+    AtRest(f64, RelativeState),
 }
 
 impl Dynamics {
@@ -579,11 +625,11 @@ impl Dynamics {
     fn scan_phase(
         &self,
         in_contact: bool,
-        x0: &State,
+        x0: &RelativeState,
         window: f64,
         e0: f64,
         w: &mut Watch,
-        budget: &mut usize,
+        budget: &mut Budget,
     ) -> Result<PhaseEnd> {
         let gate = self.gate();
         let rising = !in_contact;
@@ -628,10 +674,21 @@ impl Dynamics {
                 return Ok(PhaseEnd::Event(te, xe));
             }
             self.watch_step(&sol, in_contact, t, &x, tn, &xn, w);
+            let t_prev = t;
             t = tn;
             x = xn;
-            if in_contact && self.energy(&x, true) <= 1e-24 * e0 {
-                return Ok(PhaseEnd::AtRest(t, x));
+            let rest = 1e-24 * e0;
+            if in_contact && self.energy_of(&x, true) <= rest {
+                // The energy never grows in contact: the moment it fell to the rest level
+                // lies in the last step, which may be long once the oscillations have died.
+                let excess = |tau: f64| self.energy_of(&sol.state(tau), true) - rest;
+                let (fa, fb) = (excess(t_prev), excess(t));
+                let tr = if fa > 0.0 {
+                    brent_root(excess, t_prev, t, fa, fb, 1e-12 * t).unwrap_or(t)
+                } else {
+                    t
+                };
+                return Ok(PhaseEnd::AtRest(tr, sol.state(tr)));
             }
             // Once the fast oscillations have died out, the step may grow past their cap.
             if steps % 64 == 63 {
@@ -644,17 +701,10 @@ impl Dynamics {
             }
             h = (2.0 * h).min(hmax);
             steps += 1;
-            if *budget == 0 {
-                return Err(crate::Error::Numerical {
-                    what: "simulation",
-                    message: format!(
-                        "the run needs more than {MAX_STEPS_PER_RUN} sampling steps (oscillations \
-                         too fast for its horizon, or too many contacts); shorten --horizon or \
-                         lower --max-contacts"
-                    ),
-                });
+            if budget.left == 0 {
+                return Err(budget.refusal());
             }
-            *budget -= 1;
+            budget.left -= 1;
         }
         Ok(PhaseEnd::Window(x))
     }
@@ -794,14 +844,19 @@ fn run(scenario: &Scenario, settings: &SimulationSettings, first_only: bool) -> 
     let u = scenario.equilibrium_velocity;
     let v0 = scenario.target.approach_speed;
     let horizon = settings.horizon.unwrap_or_else(|| dyn_.auto_horizon());
-    let mut x = State::new(0.0, 0.0, 0.0, v0);
-    let e0 = dyn_.energy(&x, true);
+    // Relative coordinates (x_h, δ, ẋ_h, δ̇): the target arrives at v0 on a resting hand.
+    let mut x = RelativeState::new(0.0, 0.0, 0.0, v0);
+    let e0 = dyn_.energy_of(&x, true);
     let mut t = 0.0;
     let mut in_contact = true;
     let mut contacts = Vec::new();
     let mut segments = Vec::new();
     let mut stroke = 0.0_f64;
-    let mut budget = MAX_STEPS_PER_RUN;
+    let mut budget = Budget {
+        left: MAX_STEPS_PER_RUN,
+        horizon,
+        automatic: settings.horizon.is_none(),
+    };
     let stop_reason;
     loop {
         let mut watch = Watch::default();
@@ -810,7 +865,7 @@ fn run(scenario: &Scenario, settings: &SimulationSettings, first_only: bool) -> 
         let search = if in_contact {
             window
         } else {
-            window.min(dyn_.reach_time(&x))
+            window.min(dyn_.reach_time(&from_relative(&x)))
         };
         let end = dyn_.scan_phase(in_contact, &x, search, e0, &mut watch, &mut budget)?;
         stroke = stroke.max(watch.stroke).max(x[0].abs());
@@ -822,21 +877,22 @@ fn run(scenario: &Scenario, settings: &SimulationSettings, first_only: bool) -> 
         segments.push(Segment {
             start: t,
             end: t + tau,
-            state: start_state,
+            state: from_relative(&start_state),
             in_contact,
         });
         if in_contact {
-            let rel0 = start_state[3];
+            // Target velocities (equilibrium frame) before and after: ẋ_t = ẋ_h + δ̇.
+            let (vt0, vt1) = (start_state[2] + start_state[3], xe[2] + xe[3]);
             contacts.push(ContactRecord {
                 start: t,
                 end: event.then_some(t + tau),
                 duration: event.then_some(tau),
-                e_r: event.then(|| -xe[3] / rel0),
-                target_velocity_before: start_state[3] + u,
-                target_velocity_after: event.then_some(xe[3] + u),
+                e_r: event.then(|| -vt1 / vt0),
+                target_velocity_before: vt0 + u,
+                target_velocity_after: event.then_some(vt1 + u),
                 hand_velocity_before: start_state[2] + u,
                 hand_velocity_after: event.then_some(xe[2] + u),
-                peak_force: watch.peak_force.max(dyn_.contact_force(&start_state)),
+                peak_force: watch.peak_force.max(dyn_.force_of(&start_state)),
                 max_penetration: watch.max_penetration,
                 sticky: watch.sticky,
             });
@@ -860,6 +916,7 @@ fn run(scenario: &Scenario, settings: &SimulationSettings, first_only: bool) -> 
         }
         in_contact = !in_contact;
     }
+    let x = from_relative(&x);
     let stroke = match stop_reason {
         StopReason::Separated => dyn_.free_hand_sup(&x).map(|s| s.max(stroke)),
         _ => Some(stroke),
@@ -997,5 +1054,34 @@ impl Simulation {
             out.push(row(seg.end, &xe, seg.in_contact));
         }
         Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_refusal_quotes_the_horizon_and_whether_it_was_automatic() {
+        let auto = Budget {
+            left: 0,
+            horizon: 1.5e6,
+            automatic: true,
+        }
+        .refusal()
+        .to_string();
+        assert!(
+            auto.contains("automatic horizon of 1.5e6 s") && auto.contains("200× the slowest"),
+            "{auto}"
+        );
+        let given = Budget {
+            left: 0,
+            horizon: 30.0,
+            automatic: false,
+        }
+        .refusal()
+        .to_string();
+        assert!(given.contains("the horizon of 3e1 s given"), "{given}");
+        assert!(!given.contains('\n'));
     }
 }

@@ -6,63 +6,18 @@
 //! independent reference integrator of tests/common/reference.rs check the answers.
 
 mod common;
+use common::cli::{Run, run_with_timeout};
 use common::reference::*;
 
 use serde_json::Value;
 use std::f64::consts::PI;
-use std::io::Read;
-use std::path::Path;
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-const BIN: &str = env!("CARGO_BIN_EXE_vmitune");
 const TIMEOUT: Duration = Duration::from_secs(20);
-
-struct Run {
-    code: Option<i32>,
-    stdout: String,
-    stderr: String,
-}
 
 /// Runs the binary under [`TIMEOUT`], killing it and failing the test if it hangs.
 fn run(args: &[String]) -> Run {
-    let start = Instant::now();
-    let mut child = Command::new(BIN)
-        .args(args)
-        .current_dir(Path::new(env!("CARGO_MANIFEST_DIR")))
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("the binary starts");
-    let mut out = child.stdout.take().unwrap();
-    let mut err = child.stderr.take().unwrap();
-    let t_out = std::thread::spawn(move || {
-        let mut s = String::new();
-        let _ = out.read_to_string(&mut s);
-        s
-    });
-    let t_err = std::thread::spawn(move || {
-        let mut s = String::new();
-        let _ = err.read_to_string(&mut s);
-        s
-    });
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        if start.elapsed() > TIMEOUT {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("{args:?}: still running after {TIMEOUT:?}; killed");
-        }
-        std::thread::sleep(Duration::from_millis(2));
-    };
-    Run {
-        code: status.code(),
-        stdout: t_out.join().unwrap(),
-        stderr: t_err.join().unwrap(),
-    }
+    run_with_timeout(args, TIMEOUT)
 }
 
 /// A scenario given by flags.
@@ -665,12 +620,15 @@ fn moving_equilibrium_point() {
 
 // Slow runs. The contract is an answer or a clear refusal, within the 20 s timeout.
 
-/// A critically damped contact under the penetration rule with a nearly free, heavy hand
-/// (`d_i ≈ 0.025`, `k_i = 0`): the contact never ends, and the automatic horizon is
-/// 200·m_i/d_i ≈ 1.5e6 s. The run must be answered (the horizon or rest reported) or
-/// refused within 20 s; it once took 500 s to fail.
+/// A strongly damped contact under the penetration rule with a nearly free, heavy hand
+/// (`d_i ≈ 0.025`, `k_i = 0`): after a few contacts the target pushes the hand along
+/// for good, the pair slowing together with time constant `(m_i+m_t)/d_i ≈ 1.8e5 s`
+/// while `δ = m_t·d_i·v/((m_i+m_t)·k_c)` stays positive. The automatic horizon is 1e7 s.
+/// It once took 100 s to be refused (the sampling step stayed at the contact
+/// oscillation's scale long after it had died out), then, answered fast, ended the push
+/// by rounding noise — `x_t − x_h` of kilometre-scale positions — and chattered through
+/// 988 noise contacts. Now the last contact lasts until the pair is at rest.
 #[test]
-#[ignore = "bug: takes ~100 s, then exits 1 ('the run needs more than 5000000 sampling steps …')"]
 fn critically_damped_contact_with_a_nearly_free_hand_is_quick() {
     let c = Case::new(
         183.33634163913356,
@@ -681,29 +639,52 @@ fn critically_damped_contact_with_a_nearly_free_hand_is_quick() {
         61702.48652511609,
         1916.4426134307362,
     );
-    if let Some(v) = simulate_or_refuse(&c, &[]) {
-        assert_ne!(at(&v, "final.stop_reason"), "separated");
-        compare_with_reference(&c, &v);
-    }
+    let v = simulate(&c, &[]);
+    assert_eq!(at(&v, "final.stop_reason"), "at_rest");
+    let contacts = v["contacts"].as_array().unwrap();
+    assert!(contacts.len() < 20, "{} contacts", contacts.len());
+    let last = contacts.last().unwrap();
+    assert!(last["end"].is_null(), "{last}");
+    // Rest: the energy fell by 1e24, so the speed by 1e12, after a push of about
+    // ln(1e12)·(m_i+m_t)/d_i.
+    let tau = (c.mi + c.mt) / c.di;
+    let t_end = num(&v, "final.time");
+    let push = t_end - last["start"].as_f64().unwrap();
+    assert!(
+        (push / tau - 1e12_f64.ln()).abs() < 1.0,
+        "push {push} s, τ {tau} s"
+    );
+    compare_with_reference(&c, &v);
 }
 
 /// A 1 mg hand (`m_i = 1e-6`) on a 1e6 N/m contact under the force rule, with the
-/// automatic horizon (200 s; the contact oscillation, ω ≈ 1e6 rad/s, dies out within
-/// microseconds): answered or refused within 20 s (it once took 16–50 s to fail).
+/// automatic horizon (the contact oscillation, ω ≈ 1e6 rad/s, dies out within
+/// microseconds): answered within 20 s (it was once refused after 4 s). The contact then
+/// lasts about half a period of the target on the hand's spring (98 s), far beyond what
+/// an explicit integrator can follow at the 1e6 rad/s stability limit, so the check is
+/// the limit this case is close to: a massless hand behind a rigid contact makes the
+/// target meet the hand's own spring–damper, whose force-rule restitution is the closed
+/// form of `contact_restitution(k_i, d_i, m_t)` (Schwager & Pöschel). The corrections
+/// are of order `k_i/k_c = 1e-6` relative in the frequency and `m_i/m_t = 1e-9`.
 #[test]
 fn very_light_hand_under_the_force_rule_is_quick() {
     let c = Case::new(1e-6, 1.0, 1.0, 1e3, 0.1, 1e6, 0.5).force();
-    if let Some(v) = simulate_or_refuse(&c, &[]) {
-        compare_with_reference(&c, &v);
-    }
+    let v = simulate(&c, &[]);
+    let e_r = num(&v, "first_contact.e_r");
+    let spring = vmitune::model::Contact::new(c.ki, c.di, vmitune::model::SeparationRule::Force);
+    let limit = vmitune::restitution::contact_restitution(&spring, c.mt);
+    assert!((e_r - limit).abs() < 1e-6, "e_R {e_r} vs limit {limit}");
+    // The hand pushes the target back: the contact is sticky.
+    assert_eq!(v["first_contact"]["sticky"], true, "{}", v["first_contact"]);
 }
 
-/// Zeno-like chattering of a nearly free hand (`d_i = 0.01`, `k_i = 0`) on an equal
-/// target through a stiff, nearly critically damped contact: the hand is slowed by its
-/// damper, the target catches up, and the contacts repeat ever faster as the relative
-/// velocity vanishes. Answered (the contact bound reported) or refused within 20 s.
+/// A nearly free hand (`d_i = 0.01`, `k_i = 0`) on an equal target through a stiff,
+/// nearly critically damped contact: the first contact leaves both at about v0/2, the
+/// hand's damper slows it, the target catches up, and the second contact never ends:
+/// the pair slows together (time constant `(m_i+m_t)/d_i = 20 s`) with `δ > 0`. This
+/// once took 40 s and reported 1000 contacts chattering at the rounding level of
+/// `x_t − x_h`; then, answered fast, a separation by rounding noise at 435 s.
 #[test]
-#[ignore = "bug: takes ~40 s (then exit 0, the contact bound of 1000 reported)"]
 fn nearly_free_hand_chattering_is_quick() {
     let c = Case::new(
         0.1,
@@ -714,10 +695,15 @@ fn nearly_free_hand_chattering_is_quick() {
         7697346.042617439,
         1178.7684636149315,
     );
-    if let Some(v) = simulate_or_refuse(&c, &[]) {
-        compare_with_reference(&c, &v);
-    }
-    if let Some(v) = simulate_or_refuse(&c, &["--max-contacts=100"]) {
-        assert_eq!(at(&v, "final.stop_reason"), "max_contacts");
-    }
+    let v = simulate(&c, &[]);
+    compare_with_reference(&c, &v);
+    assert_eq!(at(&v, "final.stop_reason"), "at_rest");
+    let contacts = v["contacts"].as_array().unwrap();
+    assert_eq!(contacts.len(), 2, "{contacts:?}");
+    assert!(contacts[1]["end"].is_null());
+    let tau = (c.mi + c.mt) / c.di;
+    let push = num(&v, "final.time") - contacts[1]["start"].as_f64().unwrap();
+    assert!((push / tau - 1e12_f64.ln()).abs() < 1.0, "push {push} s");
+    let v = simulate(&c, &["--max-contacts=1"]);
+    assert_eq!(at(&v, "final.stop_reason"), "max_contacts");
 }

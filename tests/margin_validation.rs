@@ -6,64 +6,29 @@
 //!   `m_v ≤ m_t/e`, `−1 < e_R ≤ 1`, energy never grows in the first contact, the pure-mass
 //!   hand matches its closed form, and no report field is NaN or infinite.
 
+mod common;
+use common::cli::{root, run_with_timeout};
+
 use proptest::prelude::*;
 use serde_json::Value;
-use std::io::Read;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::path::PathBuf;
+use std::time::Duration;
 use vmitune::design::DesignProblem;
 use vmitune::problem::ProblemFile;
 use vmitune::report::SimulateReport;
 use vmitune::simulation::Dynamics;
 use vmitune::virtual_mass::{Undefined, first_contact_virtual_mass};
 use vmitune::{
-    Contact, Impedance, Scenario, SeparationRule, SimulationSettings, Target, contact_restitution,
-    matching_boundary, simulate,
+    Contact, Impedance, Scenario, SeparationRule, SimulationSettings, StopReason, Target,
+    contact_restitution, matching_boundary, simulate,
 };
 
-const BIN: &str = env!("CARGO_BIN_EXE_vmitune");
 const TIMEOUT: Duration = Duration::from_secs(120);
 
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// Runs the binary from the crate root under a timeout: (exit code, stdout, stderr).
+/// Runs the binary from the crate root under [`TIMEOUT`]: (exit code, stdout, stderr).
 fn run(args: &[&str]) -> (Option<i32>, String, String) {
-    let start = Instant::now();
-    let mut child = Command::new(BIN)
-        .args(args)
-        .current_dir(root())
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("the binary starts");
-    let mut out = child.stdout.take().unwrap();
-    let mut err = child.stderr.take().unwrap();
-    let t_out = std::thread::spawn(move || {
-        let mut s = String::new();
-        let _ = out.read_to_string(&mut s);
-        s
-    });
-    let t_err = std::thread::spawn(move || {
-        let mut s = String::new();
-        let _ = err.read_to_string(&mut s);
-        s
-    });
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        if start.elapsed() > TIMEOUT {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("{args:?}: still running after {TIMEOUT:?}; killed");
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    };
-    (status.code(), t_out.join().unwrap(), t_err.join().unwrap())
+    let r = run_with_timeout(args, TIMEOUT);
+    (r.code, r.stdout, r.stderr)
 }
 
 fn parse(args: &[&str], stdout: &str) -> Value {
@@ -509,7 +474,6 @@ proptest! {
 
     /// At the end of the whole run the state is finite and the energy has not grown.
     #[test]
-    #[ignore = "bug: some valid scenarios run for more than 20 s before being refused: see light_free_hand_pushed_by_a_heavy_target_is_simulated"]
     fn energy_never_grows_over_the_run(s in scenarios()) {
         let Some(sim) = full_run(&s)? else { return Ok(()) };
         let d = Dynamics::new(&s);
@@ -544,7 +508,6 @@ proptest! {
 
     /// No number in a simulate report is NaN or infinite, and every null has a reason.
     #[test]
-    #[ignore = "bug: some valid scenarios run for more than 20 s before being refused: see light_free_hand_pushed_by_a_heavy_target_is_simulated"]
     fn simulate_report_has_no_nan(s in scenarios(), u in prop_oneof![Just(0.0), -1.0..1.0f64]) {
         let s = s.with_equilibrium_velocity(u);
         let Some(sim) = full_run(&s)? else { return Ok(()) };
@@ -613,7 +576,6 @@ proptest! {
 
     /// A valid scenario is simulated with the default settings, not refused.
     #[test]
-    #[ignore = "bug: valid scenarios are refused ('the run needs more than 5000000 sampling steps'): see light_free_hand_pushed_by_a_heavy_target_is_simulated"]
     fn valid_scenarios_are_not_refused(s in scenarios()) {
         let r = simulate(&s, &SimulationSettings::default());
         prop_assert!(r.is_ok(), "{:?}: {}", s, r.unwrap_err());
@@ -691,17 +653,27 @@ fn first_contact_of_a_heavy_target_on_a_damper_hand_ends() {
 
 /// Regression: a 127 kg target pushing a 0.1 kg, nearly free hand (`d_i = 0.01`, `k_i = 0`)
 /// through an undamped 100 N/m contact. The hand bounces ahead, its damper slows it, the
-/// target catches up: a contact every few seconds over the 2000 s automatic horizon. The
-/// run is refused after ~27 s with "the run needs more than 5000000 sampling steps …;
-/// shorten --horizon or lower --max-contacts" (with `--max-contacts 10` it takes 10 ms).
+/// target catches up, until the pair moves on together and the hand's damper brings it
+/// to rest. It was once refused after ~27 s with "the run needs more than 5000000
+/// sampling steps": the step stayed at the contact oscillation's scale after it had died.
 #[test]
-#[ignore = "bug: refused after ~27 s ('the run needs more than 5000000 sampling steps …') although each phase is smooth"]
 fn light_free_hand_pushed_by_a_heavy_target_is_simulated() {
     let s = Scenario::new(
         Impedance::new(0.1, 0.01, 0.0),
         Target::new(127.19247559518138, 0.001),
         Contact::new(100.0, 0.0, SeparationRule::Penetration),
     );
-    let sim = simulate(&s, &SimulationSettings::default());
-    assert!(sim.is_ok(), "{}", sim.unwrap_err());
+    let sim = simulate(&s, &SimulationSettings::default()).unwrap();
+    assert_eq!(sim.stop_reason, StopReason::AtRest);
+    // The energy at the start of each phase never grows (only d_i dissipates).
+    let d = Dynamics::new(&s);
+    let energies: Vec<f64> = sim
+        .segments
+        .iter()
+        .map(|g| d.energy(&g.state, g.in_contact))
+        .collect();
+    let e0 = energies[0];
+    for w in energies.windows(2) {
+        assert!(w[1] <= w[0] + 1e-12 * e0, "{} > {}", w[1], w[0]);
+    }
 }

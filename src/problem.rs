@@ -237,6 +237,25 @@ pub fn json_error_message(e: &serde_path_to_error::Error<serde_json::Error>) -> 
         .collect()
 }
 
+/// The number literal a "number out of range" error of serde_json points at (`1e999`):
+/// the run of number characters ending at the error's line and column.
+fn out_of_range_literal(text: &str, e: &serde_json::Error) -> Option<String> {
+    if !e.to_string().starts_with("number out of range") {
+        return None;
+    }
+    let line = text.lines().nth(e.line().checked_sub(1)?)?;
+    let is_number = |c: char| c.is_ascii_digit() || matches!(c, '.' | 'e' | 'E' | '+' | '-');
+    // The column counts bytes up to the last one read, which lies inside the literal or
+    // just past it; take the whole run of number characters around it.
+    let end = e.column().min(line.len());
+    let end = line.get(..end)?.rfind(is_number)? + 1;
+    let start = line[..end]
+        .rfind(|c: char| !is_number(c))
+        .map_or(0, |i| i + 1);
+    let literal = &line[start..end];
+    (!literal.is_empty() && literal.len() <= 64).then(|| literal.to_string())
+}
+
 /// Reads a whole file of at most [`MAX_FILE_BYTES`], refusing directories and larger files.
 pub fn read_bounded(path: &Path) -> Result<String> {
     let file_err = |message: String| Error::File {
@@ -275,8 +294,18 @@ impl ProblemFile {
             message,
         };
         let mut de = serde_json::Deserializer::from_str(text);
-        let parsed: Self =
-            serde_path_to_error::deserialize(&mut de).map_err(|e| err(json_error_message(&e)))?;
+        let parsed: Self = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+            let mut message = json_error_message(&e);
+            if let Some(literal) = out_of_range_literal(text, e.inner()) {
+                // serde_json names the place, not the number: quote it.
+                message = message.replacen(
+                    "number out of range",
+                    &format!("{literal} is out of range (expected a finite number)"),
+                    1,
+                );
+            }
+            err(message)
+        })?;
         // Nothing but white space may follow the object.
         de.end().map_err(|e| err(e.to_string()))?;
         Ok(parsed)

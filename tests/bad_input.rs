@@ -4,71 +4,22 @@
 //! and never panic. Every run is guarded by a 20 s timeout that kills the process and
 //! fails the test.
 
-use serde_json::{Value, json};
-use std::io::Read;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+mod common;
+use common::cli::{Run, root, run_with_timeout};
 
-const BIN: &str = env!("CARGO_BIN_EXE_vmitune");
+use serde_json::{Value, json};
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
 const FIG5: &str = "problems/paper-fig5.json";
 const TARGET: &str = "problems/paper-target.json";
 /// A design that `validate` accepts, for rows that need one.
 const DESIGN: &str = "10,300,50";
 const TIMEOUT: Duration = Duration::from_secs(20);
 
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-struct Run {
-    code: Option<i32>,
-    stdout: String,
-    stderr: String,
-    elapsed: Duration,
-}
-
 /// Runs the binary from the crate root, killing it (and failing) after [`TIMEOUT`].
 fn run(args: &[&str]) -> Run {
-    let start = Instant::now();
-    let mut child = Command::new(BIN)
-        .args(args)
-        .current_dir(root())
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("the binary starts");
-    let mut out = child.stdout.take().unwrap();
-    let mut err = child.stderr.take().unwrap();
-    let t_out = std::thread::spawn(move || {
-        let mut b = Vec::new();
-        let _ = out.read_to_end(&mut b);
-        b
-    });
-    let t_err = std::thread::spawn(move || {
-        let mut b = Vec::new();
-        let _ = err.read_to_end(&mut b);
-        b
-    });
-    let status = loop {
-        if let Some(s) = child.try_wait().expect("wait on the binary") {
-            break s;
-        }
-        if start.elapsed() > TIMEOUT {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("{args:?}: still running after {TIMEOUT:?}; killed");
-        }
-        std::thread::sleep(Duration::from_millis(2));
-    };
-    let elapsed = start.elapsed();
-    Run {
-        code: status.code(),
-        stdout: String::from_utf8_lossy(&t_out.join().unwrap()).into_owned(),
-        stderr: String::from_utf8_lossy(&t_err.join().unwrap()).into_owned(),
-        elapsed,
-    }
+    run_with_timeout(args, TIMEOUT)
 }
 
 /// Exit code 2, nothing on stdout, exactly one line on stderr, no panic; the line names
@@ -466,7 +417,6 @@ fn scenario_values_in_problem_files() {
 /// Numbers too large for an `f64` in a problem file (`1e999`, the nearest JSON has to
 /// infinity) must name the key and the value, not only a line and column.
 #[test]
-#[ignore = "bug: 'hand.mass: number out of range at line L column C' does not name the value"]
 fn overflowing_numbers_in_problem_files_name_the_key() {
     let dir = TempDir::new("overflow");
     let (mut f_, mut rows) = (Failures::default(), 0);

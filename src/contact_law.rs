@@ -291,6 +291,23 @@ impl ContactLaw {
         }
     }
 
+    /// The same law with the stiffness `k` of its spring term (N/mⁿ; `k_c` in N/m for
+    /// `Linear`) replaced by `stiffness`; every other parameter unchanged (so the
+    /// hysteresis laws keep their `α`, and their damping `d = α·k` follows `k`). This is
+    /// how `recommend` and `validate` apply a `contact.stiffness_range` to a law.
+    #[must_use]
+    pub fn with_stiffness(self, stiffness: f64) -> Self {
+        let mut law = self;
+        match &mut law {
+            ContactLaw::Linear { stiffness: k, .. }
+            | ContactLaw::Hertz { stiffness: k, .. }
+            | ContactLaw::HuntCrossley { stiffness: k, .. }
+            | ContactLaw::LankaraniNikravesh { stiffness: k, .. }
+            | ContactLaw::General { stiffness: k, .. } => *k = stiffness,
+        }
+        law
+    }
+
     /// The impact speed (m/s) at which a `HuntCrossley` or `LankaraniNikravesh` law's
     /// damping is derived, when given; `None` for the other laws or when it defaults.
     pub fn reference_speed(&self) -> Option<f64> {

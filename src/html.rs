@@ -141,6 +141,15 @@ pub fn recommend_html(
     description: Option<&str>,
     progress: Option<&dyn Progress>,
 ) -> Result<String> {
+    if let Some(law) = problem.law {
+        // Its trace and design maps are drawn by the exact linear engine.
+        return Err(crate::Error::invalid(
+            "contact.law",
+            law.name(),
+            "the linear law for the HTML report (its trace and design maps are drawn by the \
+             exact linear engine)",
+        ));
+    }
     let mut body = String::new();
     let (badge, class) = match report.status {
         "recommended" => ("design recommended", "ok"),

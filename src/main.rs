@@ -241,7 +241,7 @@ struct ScenarioArgs {
         allow_hyphen_values = true
     )]
     contact_damping: Option<f64>,
-    /// Contact force law (Eq. 2), replacing the problem file's contact model: JSON as in problem files' contact.law (e.g. '{"hunt_crossley": {"stiffness": 2e7, "restitution": 0.8}}'), or hertz:K[:N] (F = K·δ^N, N/m^N, N default 1.5) or linear:K[:D] (N/m, N·s/m). Non-linear laws: simulate only.
+    /// Contact force law (Eq. 2), replacing the problem file's contact model: JSON as in problem files' contact.law (e.g. '{"hunt_crossley": {"stiffness": 2e7, "restitution": 0.8}}'), or hertz:K[:N] (F = K·δ^N, N/m^N, N default 1.5) or linear:K[:D] (N/m, N·s/m). Non-linear laws run in simulate, sweep, recommend, validate and plot trace (Runge–Kutta engine).
     #[arg(long = "contact-law", value_name = "LAW", value_parser = parse_contact_law)]
     contact_law: Option<ContactLaw>,
     /// End-of-contact rule: penetration (δ returns to 0, the paper's) or force (F would turn negative) [default: penetration].
@@ -659,7 +659,6 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Error> {
 fn run_sweep(args: &SweepArgs, quiet: bool) -> Result<(), Error> {
     let problem = args.scenario.problem()?;
     let o = args.scenario.overrides();
-    problem.require_linear_law(&o, "sweep")?;
     let scenario = problem.scenario(&o)?;
     let settings = problem.settings(&o)?;
     let spec = SweepSpec {
@@ -670,7 +669,12 @@ fn run_sweep(args: &SweepArgs, quiet: bool) -> Result<(), Error> {
         scale: args.scale,
     };
     let bar = Bar::new(quiet || args.steps < SWEEP_BAR_STEPS);
-    let report = sweep_with_progress(&scenario, &settings, &spec, as_progress(&bar))?;
+    let report = match problem.nonlinear_law(&o) {
+        Some(law) => {
+            vmitune::sweep::sweep_nonlinear(&scenario, &law, &settings, &spec, as_progress(&bar))?
+        }
+        None => sweep_with_progress(&scenario, &settings, &spec, as_progress(&bar))?,
+    };
     drop(bar);
     if args.json {
         println!("{}", json(&report)?);
@@ -684,9 +688,16 @@ fn run_sweep(args: &SweepArgs, quiet: bool) -> Result<(), Error> {
 
 fn run_recommend(args: &RecommendArgs, quiet: bool) -> Result<bool, Error> {
     let file = args.scenario.problem()?;
-    file.require_linear_law(&args.scenario.overrides(), "recommend")?;
     let o = args.design.overrides();
     let problem = DesignProblem::from_file(&file, &args.scenario.overrides(), &o)?;
+    if args.html.is_some() {
+        // Refused before the search starts.
+        file.require_linear_law(
+            &args.scenario.overrides(),
+            "recommend --html",
+            MAP_IS_LINEAR,
+        )?;
+    }
     let bar = Bar::new(quiet);
     let report = RecommendReport::with_progress(&problem, as_progress(&bar))?;
     let text = json(&report)?;
@@ -729,7 +740,6 @@ fn run_validate(args: &ValidateArgs, quiet: bool) -> Result<bool, Error> {
         (Some(_), _) | (None, None) => args.scenario.problem()?,
         (None, Some(f)) => f,
     };
-    file.require_linear_law(&args.scenario.overrides(), "validate")?;
     let hand = match (&args.design, report_hand) {
         (Some(d), _) => vmitune::design::validate::parse_design(d)?,
         (None, Some(h)) => h,
@@ -772,6 +782,15 @@ fn figure_problem(scenario: &ScenarioArgs, default: &str) -> Result<ProblemFile,
     }
 }
 
+/// Why the paper's figures refuse a non-linear law.
+const PAPER_FIGURES_ARE_LINEAR: &str = "the paper's Figs. 5, 6, 9 and 10 are drawn for \
+     its linear contact (Eq. 3), Figs. 9 and 10 against the half-sine prediction, which is \
+     linear by construction; use sweep or plot trace for a non-linear law";
+/// Why the design map refuses a non-linear law.
+const MAP_IS_LINEAR: &str = "the map's e_R = 0 and margin contours are drawn at one \
+     boundary e, which through a non-linear law changes with the approach speed, and it \
+     shades thousands of exact linear runs; use validate or sweep for a non-linear law";
+
 const PAPER_FIG5: &str = include_str!("../problems/paper-fig5.json");
 const PAPER_FIG9: &str = include_str!("../problems/paper-fig9.json");
 const PAPER_FIG10: &str = include_str!("../problems/paper-fig10.json");
@@ -785,14 +804,23 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
         PlotKind::Trace(a) => {
             let problem = a.scenario.problem()?;
             let o = a.scenario.overrides();
-            problem.require_linear_law(&o, "plot trace")?;
-            let sim = vmitune::simulate(&problem.scenario(&o)?, &problem.settings(&o)?)?;
-            write_svg(&a.out, &vmitune::plot::trace(&sim, a.until)?.svg)
+            let scenario = problem.scenario(&o)?;
+            let settings = problem.settings(&o)?;
+            let svg = match problem.nonlinear_law(&o) {
+                Some(law) => {
+                    let nl = vmitune::nonlinear::simulate(&scenario, &law, &settings)?;
+                    vmitune::plot::trace_nonlinear(&nl, a.until)?.svg
+                }
+                None => {
+                    vmitune::plot::trace(&vmitune::simulate(&scenario, &settings)?, a.until)?.svg
+                }
+            };
+            write_svg(&a.out, &svg)
         }
         PlotKind::Fig5(a) => {
             let problem = figure_problem(&a.scenario, PAPER_FIG5)?;
             let o = a.scenario.overrides();
-            problem.require_linear_law(&o, "plot fig5")?;
+            problem.require_linear_law(&o, "plot fig5", PAPER_FIGURES_ARE_LINEAR)?;
             let values = a
                 .values
                 .clone()
@@ -808,7 +836,7 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
         PlotKind::Fig6(a) => {
             let problem = figure_problem(&a.scenario, PAPER_FIG5)?;
             let o = a.scenario.overrides();
-            problem.require_linear_law(&o, "plot fig6")?;
+            problem.require_linear_law(&o, "plot fig6", PAPER_FIGURES_ARE_LINEAR)?;
             let fig = vmitune::plot::fig6(
                 &problem.scenario(&o)?,
                 &problem.settings(&o)?,
@@ -825,7 +853,7 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
             };
             let problem = figure_problem(&a.scenario, default)?;
             let o = a.scenario.overrides();
-            problem.require_linear_law(&o, command)?;
+            problem.require_linear_law(&o, command, PAPER_FIGURES_ARE_LINEAR)?;
             let fig = vmitune::plot::virtual_mass_figure(
                 &problem.scenario(&o)?,
                 &problem.settings(&o)?,
@@ -843,7 +871,7 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
 fn run_map(a: &PlotMapArgs, quiet: bool) -> Result<(), Error> {
     let file = a.scenario.problem()?;
     let so = a.scenario.overrides();
-    file.require_linear_law(&so, "plot map")?;
+    file.require_linear_law(&so, "plot map", MAP_IS_LINEAR)?;
     let o = DesignOverrides {
         margin: a.margin,
         max_stroke: a.max_stroke,

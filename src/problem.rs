@@ -17,8 +17,9 @@
 //!   (giving both with different values is refused). Any other law replaces them: giving
 //!   `contact.stiffness` or `contact.damping` beside it is refused, and the scenario's
 //!   linear `k_c` is the law's equivalent stiffness ([`equivalent_contact_stiffness`]),
-//!   used only by the half-sine prediction. Only `simulate` runs non-linear laws
-//!   ([`ProblemFile::require_linear_law`] names the others' refusal).
+//!   used only by the half-sine prediction. `simulate`, `sweep`, `recommend`,
+//!   `validate` and `plot trace` run non-linear laws; the paper's figures and the design
+//!   map refuse them ([`ProblemFile::require_linear_law`]).
 //! - `target.geometry` ([`TargetGeometry`]: inertia tensor, contact point, normal): the
 //!   target is a rigid body of mass `target.mass` (and `--target-mass`, and the ends of
 //!   `target.mass_range`), reduced to its effective mass along the normal
@@ -396,17 +397,19 @@ impl ProblemFile {
         self.contact_law(o).filter(|l| !l.is_linear())
     }
 
-    /// Refuses a non-linear contact law for `command` (which supports the linear law
-    /// only): `contact.law = <name>: expected the linear law for <command>; non-linear
-    /// laws are supported by simulate only (so far)`.
-    pub fn require_linear_law(&self, o: &ScenarioOverrides, command: &str) -> Result<()> {
+    /// Refuses a non-linear contact law for `command`, which is defined for the linear
+    /// law only: `contact.law = <name>: expected the linear law for <command>: <why>`.
+    pub fn require_linear_law(
+        &self,
+        o: &ScenarioOverrides,
+        command: &str,
+        why: &str,
+    ) -> Result<()> {
         match self.nonlinear_law(o) {
             Some(law) => Err(Error::invalid(
                 "contact.law",
                 law.name(),
-                format!(
-                    "the linear law for {command}; non-linear laws are supported by simulate only (so far)"
-                ),
+                format!("the linear law for {command}: {why}"),
             )),
             None => Ok(()),
         }

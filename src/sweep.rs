@@ -164,6 +164,10 @@ pub struct SweepReport {
     pub boundary: crate::report::BoundaryJson,
     /// One row per value, in order.
     pub rows: Vec<SweepRow>,
+    /// With a non-linear contact law ([`sweep_nonlinear`]): the law, as in `simulate`
+    /// (`equivalent_stiffness` at the base hand); absent for the linear law.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub contact_law: Option<crate::report::ContactLawJson>,
 }
 
 /// Runs a sweep: every row in parallel (rayon), returned in order.
@@ -228,6 +232,86 @@ pub fn sweep_with_progress(
         sweep: *spec,
         boundary: (&boundary).into(),
         rows,
+        contact_law: None,
+    })
+}
+
+/// [`sweep_with_progress`] through a non-linear contact law: every row a Runge–Kutta run
+/// ([`crate::nonlinear::simulate`], all contacts). `base` is the scenario of
+/// [`crate::problem::ProblemFile::scenario`] (its `k_c` the law's equivalent stiffness at
+/// the base hand, used only by the echo). The boundary is the law's at the base `m_t` and
+/// `v0` (a fixed point of simulated free collisions, or the measured `e`); the rows'
+/// `virtual_mass.impulse`/`energy` are the averages of Eqs. 14 and 17 over the simulated
+/// non-linear first contact, and their `prediction` is the half-sine one with the law's
+/// equivalent stiffness at the row's reduced mass (linear by construction).
+pub fn sweep_nonlinear(
+    base: &Scenario,
+    law: &crate::contact_law::ContactLaw,
+    settings: &SimulationSettings,
+    spec: &SweepSpec,
+    progress: Option<&dyn crate::progress::Progress>,
+) -> Result<SweepReport> {
+    spec.validate()?;
+    base.validate()?;
+    let (mt, v0) = (base.target.mass, base.target.approach_speed);
+    let boundary = match base.contact.restitution {
+        Some(_) => matching_boundary(&base.contact, mt),
+        None => crate::nonlinear::matching_boundary(law, base.contact.separation, mt, v0)?,
+    };
+    crate::progress::stage(progress, "sweeping", spec.steps as u64);
+    let rows = spec
+        .values()
+        .par_iter()
+        .map(|&value| {
+            let hand = spec.hand(&base.hand, value);
+            let mut scenario = base.with_hand(hand);
+            let nl = crate::nonlinear::simulate(&scenario, law, settings);
+            crate::progress::advance(progress, 1);
+            let nl = nl?;
+            let sim = &nl.simulation;
+            let vm = first_contact_virtual_mass(sim, boundary.restitution);
+            let avg = nl.first_contact_averages();
+            scenario.validate()?;
+            scenario.contact.stiffness =
+                crate::problem::equivalent_contact_stiffness(law, scenario.reduced_mass(), v0)?;
+            scenario.contact.damping = 0.0;
+            let p = predict(&scenario);
+            let mut undefined = UndefinedMap::new();
+            let first = sim.first_contact();
+            Ok(SweepRow {
+                value,
+                hand_mass: hand.mass,
+                hand_damping: hand.damping,
+                hand_stiffness: hand.stiffness,
+                e_r: first.e_r,
+                classification: sim.classification(),
+                duration: first.duration,
+                contacts: sim.contacts.len(),
+                virtual_mass: RowVirtualMass {
+                    simulated: vmi_value(&vm, "virtual_mass.simulated", &mut undefined),
+                    impulse: vmi_value(&avg.impulse, "virtual_mass.impulse", &mut undefined),
+                    energy: vmi_value(&avg.energy, "virtual_mass.energy", &mut undefined),
+                },
+                prediction: RowPrediction {
+                    impulse: vmi_value(&p.impulse, "prediction.impulse", &mut undefined),
+                    energy: vmi_value(&p.energy, "prediction.energy", &mut undefined),
+                },
+                undefined,
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok(SweepReport {
+        schema: SWEEP_SCHEMA,
+        scenario: base.into(),
+        sweep: *spec,
+        boundary: (&boundary).into(),
+        rows,
+        contact_law: Some(crate::report::ContactLawJson {
+            name: law.name(),
+            law: *law,
+            resolved: law.resolve(v0)?,
+            equivalent_stiffness: Some(base.contact.stiffness),
+        }),
     })
 }
 

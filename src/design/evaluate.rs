@@ -56,6 +56,10 @@ pub struct CaseResult {
     pub final_relative_velocity: f64,
     /// The first contact was sticky.
     pub sticky: bool,
+    /// With a non-linear contact law: the law, the impact speed and the `e(v)` this
+    /// scenario was held to ([`super::nonlinear`]); absent for the linear law.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub law: Option<super::nonlinear::LawCaseInfo>,
 }
 
 /// Simulates one scenario with margin `γ`.
@@ -95,6 +99,7 @@ pub fn evaluate_case(
         outcome: sim.outcome(),
         final_relative_velocity: sim.final_state[3] / scenario.target.approach_speed,
         sticky: first.sticky,
+        law: None,
     })
 }
 

@@ -13,9 +13,13 @@
 //!    solves, keeping a step only when the full simulation confirms it ([`search`]);
 //! 5. validates the finalists over the corners plus seeded Monte Carlo draws and
 //!    recommends the best that passes ([`report`]).
+//!
+//! With a non-linear contact law ([`DesignProblem::law`]) every scenario has its own
+//! boundary `m_t/e(v)` and every verification is a Runge–Kutta run ([`nonlinear`]).
 
 pub mod evaluate;
 pub mod linear;
+pub mod nonlinear;
 pub mod problem;
 pub mod report;
 pub mod search;

@@ -1,6 +1,7 @@
 //! The design problem of `recommend`: the uncertain target and contact, the bounds on the
 //! hand, the constraints, the margin and the objective.
 
+use crate::contact_law::ContactLaw;
 use crate::error::{Error, Result, check_range};
 use crate::geometry::TargetGeometry;
 use crate::model::{Impedance, MAX_COEFFICIENT, MAX_MASS, Scenario};
@@ -16,6 +17,10 @@ pub const DEFAULT_GRID: usize = 32;
 pub const MAX_GRID: usize = 100;
 /// Default number of Monte Carlo samples.
 pub const DEFAULT_SAMPLES: usize = 1000;
+/// Default number of Monte Carlo samples with a non-linear contact law: each sample of
+/// every validated design is a Runge–Kutta run (milliseconds, not microseconds), and its
+/// boundary `m_t/e(v)` a simulated free collision.
+pub const DEFAULT_NONLINEAR_SAMPLES: usize = 200;
 /// Largest number of Monte Carlo samples accepted.
 pub const MAX_SAMPLES: usize = 100_000;
 /// Default seed.
@@ -70,7 +75,7 @@ pub struct Uncertainty {
     pub target_mass: Option<Range>,
     /// Range of `v0`, m/s.
     pub approach_speed: Option<Range>,
-    /// Range of `k_c`, N/m.
+    /// Range of `k_c`, N/m (with a non-linear law: of the law's stiffness `k`, N/mⁿ).
     pub contact_stiffness: Option<Range>,
     /// Range of `d_c`, N·s/m.
     pub contact_damping: Option<Range>,
@@ -195,6 +200,15 @@ pub struct DesignProblem {
     /// The rigid target, when the problem gives `target.geometry`: `nominal.target.mass`
     /// and `uncertainty.target_mass` are then effective masses along the normal.
     pub rigid_target: Option<RigidTargetSpec>,
+    /// The contact law when the scenarios are simulated by the Runge–Kutta engine
+    /// ([`crate::nonlinear`], see [`super::nonlinear`]); `None`: the exact linear engine.
+    /// Its reference speed (hysteresis laws) is fixed at the nominal `v0`, so that its `α`
+    /// is the material's and `e` depends on each scenario's impact speed. Every scenario
+    /// (`nominal`, corners, draws) then carries the law's stiffness `k` (N/mⁿ) in
+    /// `contact.stiffness` (for the linear law `k_c` and `d_c` as usual) and
+    /// `uncertainty.contact_stiffness` is a range of `k`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub law: Option<ContactLaw>,
 }
 
 /// A target given as a rigid body (`target.geometry`), as the problem file gives it.
@@ -268,32 +282,47 @@ fn positive_range(field: &str, r: Range, max: f64, unit: &str) -> Result<Range> 
 impl DesignProblem {
     /// The design problem of a problem file with command-line overrides applied.
     ///
-    /// Only the linear contact law is supported (a non-linear `contact.law` is refused,
-    /// naming it). With `target.geometry`, the target's mass and mass range are the body's,
-    /// and the problem's `m_t` (nominal and range ends) their effective masses along the
-    /// normal, with the inertia tensor as given.
+    /// A non-linear `contact.law` (or `--contact-law`) makes a problem for the Runge–Kutta
+    /// engine ([`DesignProblem::law`]): `contact.stiffness_range` is then a range of the
+    /// law's `k` (N/mⁿ) holding its nominal `k`, a `contact.damping_range` is refused, and
+    /// the default number of samples is [`DEFAULT_NONLINEAR_SAMPLES`]. With
+    /// `target.geometry`, the target's mass and mass range are the body's, and the
+    /// problem's `m_t` (nominal and range ends) their effective masses along the normal,
+    /// with the inertia tensor as given.
     pub fn from_file(
         file: &ProblemFile,
         so: &ScenarioOverrides,
         o: &DesignOverrides,
     ) -> Result<Self> {
-        file.require_linear_law(so, "a design problem (recommend, validate, plot map)")?;
         let t = &file.target;
         let c = &file.contact;
         let target_mass_range = o.target_mass_range.or(t.mass_range);
         let approach_speed_range = o.approach_speed_range.or(t.approach_speed_range);
         let contact_stiffness_range = o.contact_stiffness_range.or(c.stiffness_range);
         let contact_damping_range = o.contact_damping_range.or(c.damping_range);
-        // A linear `contact.law` (or `--contact-law`) gives k_c and d_c.
-        let (law_stiffness, law_damping) = match file.contact_model(so)? {
-            crate::problem::ContactModel::Linear { stiffness, damping } => (stiffness, damping),
-            crate::problem::ContactModel::Law(law) => {
-                return Err(Error::invalid(
-                    "contact.law",
-                    law.name(),
-                    "the linear law for a design problem",
-                ));
+        // A linear `contact.law` (or `--contact-law`) gives k_c and d_c; another law its k.
+        let (law, law_stiffness, law_damping) = match file.contact_model(so)? {
+            crate::problem::ContactModel::Linear { stiffness, damping } => {
+                (None, stiffness, damping)
             }
+            crate::problem::ContactModel::Law(law) => {
+                if let Some(r) = contact_damping_range {
+                    return Err(Error::invalid(
+                        "contact_damping_range",
+                        format!("{}:{}", r.lo, r.hi),
+                        format!(
+                            "no damping range beside contact.law = {}: the law's damping is \
+                             part of the law (give contact.stiffness_range for its k, N/m^n)",
+                            law.name()
+                        ),
+                    ));
+                }
+                (Some(law), Some(law.spring().0), None)
+            }
+        };
+        let stiffness_field = match &law {
+            Some(l) => format!("contact.law.{}.stiffness", l.name()),
+            None => "contact_stiffness".to_string(),
         };
         let so = ScenarioOverrides {
             target_mass: nominal("target_mass", so.target_mass.or(t.mass), target_mass_range)?,
@@ -302,16 +331,37 @@ impl DesignProblem {
                 so.approach_speed.or(t.approach_speed),
                 approach_speed_range,
             )?,
-            contact_stiffness: nominal(
-                "contact_stiffness",
-                law_stiffness,
-                contact_stiffness_range,
-            )?,
+            contact_stiffness: nominal(&stiffness_field, law_stiffness, contact_stiffness_range)?,
             contact_damping: nominal("contact_damping", law_damping, contact_damping_range)?,
             ..so.clone()
         };
         // The hand is replaced by every candidate; a placeholder validates the rest.
-        let nominal = file.scenario_with_hand(&so, Impedance::new(1.0, 0.0, 0.0))?;
+        let placeholder = Impedance::new(1.0, 0.0, 0.0);
+        let (nominal, law) = match law {
+            None => (file.scenario_with_hand(&so, placeholder)?, None),
+            Some(law) => {
+                // The target, rule and u through a linear stand-in contact (validated),
+                // then the law's k in `contact.stiffness`.
+                let stand_in = ScenarioOverrides {
+                    contact_law: Some(ContactLaw::Linear {
+                        stiffness: 1.0,
+                        damping: 0.0,
+                    }),
+                    contact_stiffness: None,
+                    contact_damping: None,
+                    ..so.clone()
+                };
+                let mut s = file.scenario_with_hand(&stand_in, placeholder)?;
+                let k = so.contact_stiffness.expect("a law has a stiffness");
+                s.contact.stiffness = k;
+                s.contact.damping = 0.0;
+                let law = law
+                    .with_stiffness(k)
+                    .with_default_reference_speed(s.target.approach_speed);
+                law.validate()?;
+                (s, Some(law))
+            }
+        };
         let check_unc = |field: &str,
                          r: Option<Range>,
                          lo: f64,
@@ -341,14 +391,24 @@ impl DesignProblem {
             crate::model::MAX_SPEED,
             "m/s",
         )?;
-        check_unc(
-            "contact_stiffness_range",
-            contact_stiffness_range,
-            crate::model::MIN_CONTACT_STIFFNESS,
-            false,
-            MAX_COEFFICIENT,
-            "N/m",
-        )?;
+        match law {
+            None => check_unc(
+                "contact_stiffness_range",
+                contact_stiffness_range,
+                crate::model::MIN_CONTACT_STIFFNESS,
+                false,
+                MAX_COEFFICIENT,
+                "N/m",
+            )?,
+            Some(_) => check_unc(
+                "contact_stiffness_range",
+                contact_stiffness_range,
+                crate::contact_law::MIN_LAW_STIFFNESS,
+                false,
+                crate::contact_law::MAX_LAW_COEFFICIENT,
+                "N/m^n (the contact law's stiffness k)",
+            )?,
+        }
         check_unc(
             "contact_damping_range",
             contact_damping_range,
@@ -438,7 +498,11 @@ impl DesignProblem {
             margin: o.margin.or(fd.margin).unwrap_or(DEFAULT_MARGIN),
             objective,
             grid: o.grid.or(fd.grid).unwrap_or(DEFAULT_GRID),
-            samples: o.samples.or(fd.samples).unwrap_or(DEFAULT_SAMPLES),
+            samples: o.samples.or(fd.samples).unwrap_or(if law.is_some() {
+                DEFAULT_NONLINEAR_SAMPLES
+            } else {
+                DEFAULT_SAMPLES
+            }),
             seed: o.seed.or(fd.seed).unwrap_or(DEFAULT_SEED),
         };
         settings.validate()?;
@@ -456,6 +520,7 @@ impl DesignProblem {
             settings,
             simulation,
             rigid_target,
+            law,
         })
     }
 
@@ -494,14 +559,26 @@ impl DesignProblem {
                     geometry: None,
                 },
             },
-            contact: ContactSection {
-                stiffness: Some(n.contact.stiffness),
-                stiffness_range: u.contact_stiffness,
-                damping: Some(n.contact.damping),
-                damping_range: u.contact_damping,
-                separation: Some(n.contact.separation),
-                restitution: n.contact.restitution,
-                law: None,
+            contact: match self.law {
+                // A non-linear law is the whole contact model; the stiffness range is its k's.
+                Some(law) if !law.is_linear() => ContactSection {
+                    stiffness: None,
+                    stiffness_range: u.contact_stiffness,
+                    damping: None,
+                    damping_range: None,
+                    separation: Some(n.contact.separation),
+                    restitution: n.contact.restitution,
+                    law: Some(law.with_stiffness(n.contact.stiffness)),
+                },
+                _ => ContactSection {
+                    stiffness: Some(n.contact.stiffness),
+                    stiffness_range: u.contact_stiffness,
+                    damping: Some(n.contact.damping),
+                    damping_range: u.contact_damping,
+                    separation: Some(n.contact.separation),
+                    restitution: n.contact.restitution,
+                    law: None,
+                },
             },
             equilibrium_velocity: Some(n.equilibrium_velocity),
             simulation: SimulationSection {
@@ -522,6 +599,18 @@ impl DesignProblem {
                 seed: Some(s.seed),
             },
         }
+    }
+
+    /// The same problem simulated by the Runge–Kutta engine through the linear law of
+    /// its contact (`k_c`, `d_c`): a check of the non-linear design path against the exact
+    /// one (the engines agree to 1e-9 in `e_R`). A problem that already has a law is
+    /// returned unchanged.
+    #[must_use]
+    pub fn through_runge_kutta(mut self) -> Self {
+        if self.law.is_none() {
+            self.law = Some(ContactLaw::from_contact(&self.nominal.contact));
+        }
+        self
     }
 
     /// The nominal scenario with a candidate hand.

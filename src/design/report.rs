@@ -26,6 +26,73 @@ pub struct RecommendBoundary {
     pub e_r_limit: f64,
 }
 
+/// The boundary of a non-linear law at one approach speed (nominal `m_t` and `k`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SpeedBoundaryJson {
+    /// Approach (impact) speed, m/s.
+    pub approach_speed: f64,
+    /// `e(v)`.
+    pub restitution: f64,
+    /// `m_t/e(v)`, kg.
+    pub virtual_mass_limit: Option<f64>,
+}
+
+/// The contact law of a design problem simulated by the Runge–Kutta engine.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DesignLawJson {
+    /// The law's name.
+    pub name: &'static str,
+    /// The law (nominal stiffness, reference speed fixed at the nominal `v0`).
+    pub law: crate::contact_law::ContactLaw,
+    /// The engine of every verification, refinement and validation run: `runge-kutta`.
+    pub engine: &'static str,
+    /// How `e` was obtained: `simulated free collision per scenario` or `measured`.
+    pub restitution_source: &'static str,
+    /// `e(v)` and `m_t/e(v)` at the ends and middle of the approach-speed range.
+    pub boundary_by_speed: Vec<SpeedBoundaryJson>,
+}
+
+impl DesignLawJson {
+    /// The law echo of a problem (`None` for the exact linear engine).
+    pub fn of(problem: &DesignProblem) -> Result<Option<Self>> {
+        let Some(law) = problem.law else {
+            return Ok(None);
+        };
+        let n = &problem.nominal;
+        let v0 = n.target.approach_speed;
+        let mut speeds = vec![v0];
+        if let Some(r) = problem.uncertainty.approach_speed {
+            speeds = vec![r.lo, v0, r.hi];
+            speeds.dedup();
+        }
+        let boundary_by_speed = speeds
+            .into_iter()
+            .map(|v| {
+                let mut s = *n;
+                s.target.approach_speed = v;
+                let l = super::nonlinear::case_law(problem, &s)?;
+                let b = super::nonlinear::case_boundary(&l, &s)?;
+                Ok(SpeedBoundaryJson {
+                    approach_speed: v,
+                    restitution: b.restitution,
+                    virtual_mass_limit: b.virtual_mass_limit,
+                })
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok(Some(DesignLawJson {
+            name: law.name(),
+            law,
+            engine: super::nonlinear::ENGINE,
+            restitution_source: if n.contact.restitution.is_some() {
+                "measured"
+            } else {
+                "simulated free collision per scenario"
+            },
+            boundary_by_speed,
+        }))
+    }
+}
+
 /// Virtual masses of a design at the nominal scenario.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct DesignVirtualMass {
@@ -161,6 +228,10 @@ pub struct RecommendReport {
     pub search: SearchStats,
     /// Things a planner should know.
     pub warnings: Vec<String>,
+    /// With a non-linear contact law: the law, the engine and `e(v)` across the speed
+    /// range (absent for the linear law).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub contact_law: Option<DesignLawJson>,
 }
 
 fn design_warnings(problem: &DesignProblem, e: &Evaluation) -> Vec<String> {
@@ -222,7 +293,13 @@ impl RecommendReport {
     ) -> Result<Self> {
         let result = search_with_progress(problem, progress)?;
         let nominal = &problem.nominal;
-        let b = matching_boundary(&nominal.contact, nominal.target.mass);
+        let b = match problem.law {
+            Some(_) => super::nonlinear::case_boundary(
+                &super::nonlinear::case_law(problem, nominal)?,
+                nominal,
+            )?,
+            None => matching_boundary(&nominal.contact, nominal.target.mass),
+        };
         let margin = problem.settings.margin;
         let mut report = RecommendReport {
             schema: RECOMMEND_SCHEMA,
@@ -243,6 +320,7 @@ impl RecommendReport {
             alternatives: Vec::new(),
             search: result.stats,
             warnings: Vec::new(),
+            contact_law: DesignLawJson::of(problem)?,
         };
         let samples = result
             .validation_cases
@@ -296,13 +374,39 @@ impl RecommendReport {
         let opt = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.5}"));
         let _ = writeln!(
             out,
-            "boundary  e = {:.5}   m_t/e = {} kg   margin γ = {}   target m_v ≤ {} kg   e_R ≤ {:.5}",
+            "boundary  e = {:.5}   m_t/e = {} kg   margin γ = {}   target m_v ≤ {} kg   e_R ≤ {:.5}{}",
             b.restitution,
             opt(b.virtual_mass_limit),
             b.margin,
             opt(b.virtual_mass_target),
-            b.e_r_limit
+            b.e_r_limit,
+            if self.contact_law.is_some() {
+                "   (nominal v0)"
+            } else {
+                ""
+            }
         );
+        if let Some(l) = &self.contact_law {
+            let by_speed: Vec<String> = l
+                .boundary_by_speed
+                .iter()
+                .map(|b| {
+                    format!(
+                        "e({} m/s) = {:.5}, m_t/e = {} kg",
+                        b.approach_speed,
+                        b.restitution,
+                        opt(b.virtual_mass_limit)
+                    )
+                })
+                .collect();
+            let _ = writeln!(
+                out,
+                "law       {} through the {} engine; {}",
+                l.name,
+                l.engine,
+                by_speed.join("; ")
+            );
+        }
         let row = |label: &str, d: &DesignJson| {
             format!(
                 "{label:<12} {:>11.5} {:>11.5} {:>11.5} {:>9} {:>10} {:>11.4} {:>11} {:>7.4}\n",
@@ -378,6 +482,13 @@ impl RecommendReport {
             "search    {} grid points, {} feasible, {} screened, {} verified, {} passing, {} refined steps",
             s.grid_points, s.feasible, s.screened, s.verified, s.passing, s.refined
         );
+        if let Some(n) = &s.nonlinear {
+            let _ = writeln!(
+                out,
+                "verified  by the {} engine: {} linearized-ranked, {} round(s) of up to {} verified, {} scenario boundaries e(v) simulated",
+                n.engine, n.linearized, n.verify_rounds, n.verify_budget, n.boundary_cases
+            );
+        }
         for w in &self.warnings {
             let _ = writeln!(out, "warning   {w}");
         }

@@ -12,7 +12,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 /// Finalists refined by the trust region.
-const REFINED: usize = 4;
+pub(crate) const REFINED: usize = 4;
 /// Trust-region iterations per finalist.
 const TR_ITERATIONS: usize = 8;
 /// Finite-difference step in log space.
@@ -20,7 +20,7 @@ const FD_STEP: f64 = 1e-3;
 /// `match` aims the linearised worst-case utilization at this value (just inside 1).
 const MATCH_AIM: f64 = 0.997;
 /// Candidates validated over the whole uncertainty set.
-const VALIDATED: usize = 8;
+pub(crate) const VALIDATED: usize = 8;
 /// Alternatives reported.
 const ALTERNATIVES: usize = 3;
 /// Near-ties of `match`: utilizations within this of the best count as equal, and the
@@ -73,15 +73,15 @@ pub fn linear_constraints(problem: &DesignProblem) -> Vec<LinearConstraint> {
     out
 }
 
-fn hand_of(z: [f64; 3]) -> Impedance {
+pub(crate) fn hand_of(z: [f64; 3]) -> Impedance {
     Impedance::new(z[0].exp(), z[1].exp(), z[2].exp())
 }
 
-fn z_of(h: &Impedance) -> [f64; 3] {
+pub(crate) fn z_of(h: &Impedance) -> [f64; 3] {
     [h.mass.ln(), h.damping.ln(), h.stiffness.ln()]
 }
 
-fn satisfies(constraints: &[LinearConstraint], z: &[f64; 3]) -> bool {
+pub(crate) fn satisfies(constraints: &[LinearConstraint], z: &[f64; 3]) -> bool {
     constraints.iter().all(|c| c.residual(z) <= 1e-9)
 }
 
@@ -121,6 +121,10 @@ pub struct SearchStats {
     pub validated: usize,
     /// Every Clarabel solve.
     pub clarabel: Vec<SolveRecord>,
+    /// With a non-linear contact law: how the Runge–Kutta verification was budgeted
+    /// (absent for the linear law).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub nonlinear: Option<super::nonlinear::NonlinearSearchStats>,
 }
 
 /// The outcome of the search.
@@ -184,7 +188,7 @@ fn best_index(evals: &[Evaluation], objective: Objective) -> Option<usize> {
 }
 
 /// Orders evaluations best first by repeated [`best_index`].
-fn ranked(mut evals: Vec<Evaluation>, objective: Objective) -> Vec<Evaluation> {
+pub(crate) fn ranked(mut evals: Vec<Evaluation>, objective: Objective) -> Vec<Evaluation> {
     let mut out = Vec::with_capacity(evals.len());
     while let Some(i) = best_index(&evals, objective) {
         out.push(evals.remove(i));
@@ -192,11 +196,17 @@ fn ranked(mut evals: Vec<Evaluation>, objective: Objective) -> Vec<Evaluation> {
     out
 }
 
-/// Refines one finalist by trust-region steps whose subproblem Clarabel solves.
-fn refine(
+/// A full verification of a hand over a fixed scenario set (the corners).
+pub(crate) type Verify<'a> = dyn Fn(Impedance) -> Result<Evaluation> + Sync + 'a;
+
+/// Refines one finalist by trust-region steps whose subproblem Clarabel solves. `probe`
+/// verifies the finite-difference probes (called in parallel, so sequential inside) and
+/// `trial` the steps (parallel inside).
+pub(crate) fn refine(
     problem: &DesignProblem,
     lin: &[LinearConstraint],
-    corners: &[crate::model::Scenario],
+    probe: &Verify<'_>,
+    trial: &Verify<'_>,
     start: Evaluation,
     finalist: usize,
     log: &mut Vec<SolveRecord>,
@@ -225,7 +235,7 @@ fn refine(
             .map(|j| {
                 let mut z = z0;
                 z[j] += FD_STEP;
-                evaluate_seq(problem, hand_of(z), corners)
+                probe(hand_of(z))
             })
             .collect::<Result<Vec<_>>>()?;
         for (j, e) in probes.iter().enumerate() {
@@ -293,7 +303,7 @@ fn refine(
             radius *= 0.25;
             continue;
         }
-        let trial = evaluate(problem, hand_of(z1), corners)?;
+        let trial = trial(hand_of(z1))?;
         let better = trial.pass() && trial.cost(objective) < cur.cost(objective);
         if better {
             record.accepted = Some(true);
@@ -331,6 +341,7 @@ pub fn search_with_progress(
         corner_cases: 0,
         validated: 0,
         clarabel: Vec::new(),
+        nonlinear: None,
     };
     let feas = check_feasibility(&lin).map_err(|e| Error::Numerical {
         what: "feasibility check",
@@ -379,6 +390,9 @@ pub fn search_with_progress(
         .filter(|z| satisfies(&lin, z))
         .collect();
     stats.feasible = feasible.len();
+    if problem.law.is_some() {
+        return super::nonlinear::search_from_grid(problem, &lin, &feasible, stats, progress);
+    }
 
     // Screen by the nominal VMI prediction with the margin.
     let margin = problem.settings.margin;
@@ -440,7 +454,15 @@ pub fn search_with_progress(
     let mut candidates = Vec::new();
     progress::stage(progress, "refining", finalists.len().min(REFINED) as u64);
     for (i, f) in finalists.iter().take(REFINED).enumerate() {
-        let (r, accepted) = refine(problem, &lin, &corners, f.clone(), i, &mut stats.clarabel)?;
+        let (r, accepted) = refine(
+            problem,
+            &lin,
+            &|h| evaluate_seq(problem, h, &corners),
+            &|h| evaluate(problem, h, &corners),
+            f.clone(),
+            i,
+            &mut stats.clarabel,
+        )?;
         progress::advance(progress, 1);
         stats.refined += accepted;
         if accepted > 0 {
@@ -466,9 +488,20 @@ pub fn search_with_progress(
         })
         .collect::<Result<Vec<_>>>()?;
     stats.validated = validated.len();
+    Ok(SearchResult {
+        outcome: conclude(problem, validated),
+        stats,
+        validation_cases: set.len(),
+    })
+}
+
+/// The outcome from the candidates validated over the whole set: the best that passes
+/// and the next best as alternatives, or the closest when none passes.
+pub(crate) fn conclude(problem: &DesignProblem, validated: Vec<Evaluation>) -> SearchOutcome {
+    let objective = problem.settings.objective;
     let (good, bad): (Vec<_>, Vec<_>) = validated.into_iter().partition(|e| e.pass());
     let mut good = ranked(good, objective);
-    let outcome = if good.is_empty() {
+    if good.is_empty() {
         let closest = bad.into_iter().min_by(|a, b| {
             a.excess(&problem.constraints)
                 .total_cmp(&b.excess(&problem.constraints))
@@ -483,10 +516,5 @@ pub fn search_with_progress(
             best,
             alternatives: good,
         }
-    };
-    Ok(SearchResult {
-        outcome,
-        stats,
-        validation_cases: set.len(),
-    })
+    }
 }

@@ -103,6 +103,10 @@ pub struct ValidationReport {
     pub failures: Vec<Failure>,
     /// The summary of what fails at the worst case (empty when it passes).
     pub summary: Vec<String>,
+    /// With a non-linear contact law: the law and the engine of every case (absent for
+    /// the linear law, whose cases the exact engine simulates).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub contact_law: Option<super::report::DesignLawJson>,
 }
 
 /// What one case fails, against the problem's margin and constraints.
@@ -175,18 +179,21 @@ pub fn validate_design_with_progress(
     let mut set = corners.clone();
     set.extend(samples.iter().copied());
     set.extend(sweeps.iter().copied());
-    let cases = match progress {
-        None => evaluate_cases(problem, hand, &set)?,
-        Some(p) => {
-            // The same cases in the same order, in chunks between reports.
-            p.stage("validating", set.len() as u64);
-            let mut cases = Vec::with_capacity(set.len());
-            for chunk in set.chunks(PROGRESS_CHUNK) {
-                cases.extend(evaluate_cases(problem, hand, chunk)?);
-                p.advance(chunk.len() as u64);
+    let cases = match problem.law {
+        Some(_) => validate_law_cases(problem, hand, &set, progress)?,
+        None => match progress {
+            None => evaluate_cases(problem, hand, &set)?,
+            Some(p) => {
+                // The same cases in the same order, in chunks between reports.
+                p.stage("validating", set.len() as u64);
+                let mut cases = Vec::with_capacity(set.len());
+                for chunk in set.chunks(PROGRESS_CHUNK) {
+                    cases.extend(evaluate_cases(problem, hand, chunk)?);
+                    p.advance(chunk.len() as u64);
+                }
+                cases
             }
-            cases
-        }
+        },
     };
     let ev: Evaluation = summarize(problem, hand, &cases);
     let margin = problem.settings.margin;
@@ -206,15 +213,21 @@ pub fn validate_design_with_progress(
         }
     }
     let w = &ev.worst;
-    let e = matching_boundary(
-        &crate::model::Contact {
-            stiffness: w.contact_stiffness,
-            damping: w.contact_damping,
-            ..problem.nominal.contact
-        },
-        w.target_mass,
-    )
-    .restitution;
+    let e = match problem.law {
+        // The worst case's own e(v).
+        Some(_) => w.restitution,
+        None => {
+            matching_boundary(
+                &crate::model::Contact {
+                    stiffness: w.contact_stiffness,
+                    damping: w.contact_damping,
+                    ..problem.nominal.contact
+                },
+                w.target_mass,
+            )
+            .restitution
+        }
+    };
     let margin_held = w.simulated.map(|m| 1.0 - m * e / w.target_mass);
     Ok(ValidationReport {
         schema: VALIDATE_SCHEMA,
@@ -234,7 +247,34 @@ pub fn validate_design_with_progress(
         failure_count,
         failures,
         summary: ev.failures,
+        contact_law: super::report::DesignLawJson::of(problem)?,
     })
+}
+
+/// The cases of a problem with a contact law, by the Runge–Kutta engine: every
+/// scenario's boundary `e(v)` first (one stage, `boundaries`), then the runs
+/// (`validating`, in chunks between reports); the same results with or without
+/// `progress`.
+fn validate_law_cases(
+    problem: &DesignProblem,
+    hand: Impedance,
+    set: &[crate::model::Scenario],
+    progress: Option<&dyn crate::progress::Progress>,
+) -> Result<Vec<CaseResult>> {
+    use super::nonlinear::{evaluate_law_cases, prepare};
+    crate::progress::stage(progress, "boundaries", set.len() as u64);
+    let mut prepared = Vec::with_capacity(set.len());
+    for chunk in set.chunks(PROGRESS_CHUNK) {
+        prepared.extend(prepare(problem, chunk)?);
+        crate::progress::advance(progress, chunk.len() as u64);
+    }
+    crate::progress::stage(progress, "validating", set.len() as u64);
+    let mut cases = Vec::with_capacity(set.len());
+    for chunk in prepared.chunks(PROGRESS_CHUNK) {
+        cases.extend(evaluate_law_cases(problem, hand, chunk)?);
+        crate::progress::advance(progress, chunk.len() as u64);
+    }
+    Ok(cases)
 }
 
 /// Parses `MI,DI,KI` (kg, N·s/m, N/m).
@@ -322,6 +362,12 @@ impl ValidationReport {
             self.worst_case.contact_stiffness,
             self.worst_case.contact_damping
         ));
+        if let Some(l) = &self.contact_law {
+            out.push_str(&format!(
+                "law {} through the {} engine: each case held to m_t/e(v) at its own impact speed\n",
+                l.name, l.engine
+            ));
+        }
         for s in &self.summary {
             out.push_str(&format!("fails: {s}\n"));
         }

@@ -64,6 +64,15 @@ fn window(sim: &Simulation, until: Option<f64>) -> f64 {
 /// The trace of `sim` over `[0, until]` from [`Simulation::trace`], sampled finely enough
 /// for its shortest contact.
 fn rows(sim: &Simulation, until: f64) -> Result<Vec<TraceRow>> {
+    rows_by(sim, until, |step| sim.trace(step))
+}
+
+/// [`rows`] with the trace of any engine (`trace(step)`).
+fn rows_by(
+    sim: &Simulation,
+    until: f64,
+    trace: impl Fn(f64) -> Result<Vec<TraceRow>>,
+) -> Result<Vec<TraceRow>> {
     let shortest = sim
         .contacts
         .iter()
@@ -76,7 +85,7 @@ fn rows(sim: &Simulation, until: f64) -> Result<Vec<TraceRow>> {
     if !(step.is_finite() && step > 0.0) {
         step = sim.final_time.max(1e-9) / SAMPLES_PER_WINDOW;
     }
-    let mut rows = sim.trace(step)?;
+    let mut rows = trace(step)?;
     rows.retain(|r| r.t <= until * (1.0 + 1e-12));
     Ok(rows)
 }
@@ -173,6 +182,25 @@ pub fn trace(sim: &Simulation, until: Option<f64>) -> Result<Figure> {
     check_window(until)?;
     let w = window(sim, until);
     let rows = rows(sim, w)?;
+    trace_figure(sim, w, &rows)
+}
+
+/// [`trace`] of a run through a non-linear contact law, from
+/// [`crate::nonlinear::NonlinearSimulation::trace`] (the Runge–Kutta engine's dense output,
+/// with its event times).
+pub fn trace_nonlinear(
+    nl: &crate::nonlinear::NonlinearSimulation,
+    until: Option<f64>,
+) -> Result<Figure> {
+    check_window(until)?;
+    let sim = &nl.simulation;
+    let w = window(sim, until);
+    let rows = rows_by(sim, w, |step| nl.trace(step))?;
+    trace_figure(sim, w, &rows)
+}
+
+fn trace_figure(sim: &Simulation, w: f64, rows: &[TraceRow]) -> Result<Figure> {
+    let rows = rows.to_vec();
     let x = Axis::linear(0.0, w);
     let t = "time t [s]";
     let [c_hand, c_target, c_force] = [PALETTE[0], PALETTE[1], PALETTE[3]];

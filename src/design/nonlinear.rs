@@ -1,0 +1,518 @@
+//! `recommend` and `validate` through a contact law of Eq. (2) ([`crate::contact_law`]),
+//! with every verification by the Runge–Kutta engine ([`crate::nonlinear`]).
+//!
+//! **The boundary of each scenario.** Through a non-linear law the restitution of the
+//! contact surface depends on the impact speed, `e = e(v)` (and, for some laws, on the
+//! masses), so the matching boundary `m_t/e(v)` (PHYSICS.md section 4) belongs to each
+//! scenario, not to the problem: every scenario of the uncertainty set — the nominal one,
+//! the corners of `m_t`, `v0` and the law's stiffness `k`, the Monte Carlo draws and the
+//! one-parameter sweeps — gets its own, the fixed point `e = e_law(m_t/(1 + e), v0)` of
+//! simulated free collisions ([`crate::nonlinear::matching_boundary`]; a measured
+//! `contact.restitution` replaces it). It does not depend on the hand, so [`prepare`]
+//! computes it once per scenario and every candidate shares it.
+//!
+//! **What is held to the margin** `m_v ≤ (1 − γ)·m_t/e(v)` (section 6), in every scenario,
+//! comes from the Runge–Kutta run of that scenario:
+//! - the simulated `m_v` (Eq. 11 inverted) of its first contact, with that scenario's
+//!   `e(v)` (exactly `e_R ≤ −γ·e/(1 − γ + e)`);
+//! - as the second, predicted `m_v` ([`CaseResult::predicted`]): for a non-linear law the
+//!   impulse-based average of Eq. (14) over the simulated first contact (the half-sine
+//!   force of Eqs. 18–27 approximates the *linear* contact, so it has no meaning of its
+//!   own for a Hertzian force); for the linear law the paper's half-sine prediction, as
+//!   on the exact path (so that both paths hold the same two numbers).
+//!
+//! **The search** ([`search_from_grid`], after the same Clarabel feasibility check and
+//! log grid as the linear path, [`super::search`]):
+//! 1. *screen* by the nominal half-sine prediction with the law's equivalent stiffness
+//!    `k_eq` at the candidate's reduced mass ([`crate::nonlinear::equivalent_stiffness`])
+//!    against the nominal `(1 − γ)·m_t/e(v0)`;
+//! 2. *rank* every survivor by the exact linear engine over the corners, each corner's law
+//!    replaced by the linear contact whose free collision at the candidate's reduced mass
+//!    lasts as long and rebounds as much ([`linearized_contact`]), held to the corner's
+//!    `e(v)`: a filter at microseconds a run, never reported;
+//! 3. *verify* the ranked survivors best first (for `match`: nearest the margin boundary
+//!    from below) by the Runge–Kutta engine over the nominal scenario and every corner, in
+//!    rounds of [`VERIFY_BUDGET`], until [`super::search`]'s number of finalists pass or
+//!    [`VERIFY_ROUNDS`] rounds are spent;
+//! 4. *refine* the best few by the linear path's trust-region steps, every probe and step
+//!    verified by the Runge–Kutta engine;
+//! 5. *validate* the finalists by the Runge–Kutta engine over the corners plus the seeded
+//!    draws (default [`super::problem::DEFAULT_NONLINEAR_SAMPLES`]).
+
+use super::evaluate::{
+    CaseResult, Evaluation, corner_set, evaluate_seq, monte_carlo_set, summarize,
+};
+use super::linear::LinearConstraint;
+use super::problem::DesignProblem;
+use super::search::{
+    REFINED, SearchOutcome, SearchResult, SearchStats, VALIDATED, conclude, hand_of, ranked, refine,
+};
+use crate::contact_law::ContactLaw;
+use crate::error::{Error, Result};
+use crate::model::{Contact, Impedance, Scenario, SeparationRule};
+use crate::progress::{self, Progress};
+use crate::restitution::Boundary;
+use crate::simulation::SimulationSettings;
+use crate::virtual_mass::{first_contact_virtual_mass, predict};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::collections::HashMap;
+
+/// The engine named in reports for every verification of this path.
+pub const ENGINE: &str = "runge-kutta";
+/// Candidates verified by the Runge–Kutta engine per round.
+pub const VERIFY_BUDGET: usize = 64;
+/// Largest number of verification rounds.
+pub const VERIFY_ROUNDS: usize = 4;
+
+/// What a scenario of a non-linear problem was held to, for reports.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct LawCaseInfo {
+    /// The engine that simulated it (`runge-kutta`).
+    pub engine: &'static str,
+    /// The law's name.
+    pub law: &'static str,
+    /// The law's stiffness `k` in this scenario, N/mⁿ.
+    pub law_stiffness: f64,
+    /// The first impact's relative speed (the scenario's `v0`), m/s.
+    pub impact_speed: f64,
+    /// `e(v)`: the boundary restitution at this impact speed and target mass.
+    pub restitution: f64,
+    /// `m_t/e(v)`, kg (`null` when `e = 0`).
+    pub virtual_mass_limit: Option<f64>,
+}
+
+/// A scenario of the uncertainty set made ready for the Runge–Kutta engine.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LawCase {
+    /// The scenario (its hand is replaced by each candidate).
+    pub scenario: Scenario,
+    /// The law with this scenario's stiffness.
+    pub law: ContactLaw,
+    /// Its boundary: `e(v)` at its impact speed and target mass.
+    pub boundary: Boundary,
+}
+
+fn no_law() -> Error {
+    Error::Numerical {
+        what: "non-linear design",
+        message: "the design problem has no contact law".into(),
+    }
+}
+
+/// The problem's law with the stiffness of scenario `s` (for the linear law, its `k_c`
+/// and `d_c`).
+pub fn case_law(problem: &DesignProblem, s: &Scenario) -> Result<ContactLaw> {
+    Ok(match problem.law.ok_or_else(no_law)? {
+        ContactLaw::Linear { .. } => ContactLaw::from_contact(&s.contact),
+        law => law.with_stiffness(s.contact.stiffness),
+    })
+}
+
+/// The boundary of one scenario: a measured `e` as given, else the fixed point of
+/// simulated free collisions at its impact speed and target mass.
+pub fn case_boundary(law: &ContactLaw, s: &Scenario) -> Result<Boundary> {
+    match s.contact.restitution {
+        Some(_) => Ok(crate::restitution::matching_boundary(
+            &s.contact,
+            s.target.mass,
+        )),
+        None => crate::nonlinear::matching_boundary(
+            law,
+            s.contact.separation,
+            s.target.mass,
+            s.target.approach_speed,
+        ),
+    }
+}
+
+/// The scenarios with their laws and boundaries, computed in parallel (in order).
+pub fn prepare(problem: &DesignProblem, scenarios: &[Scenario]) -> Result<Vec<LawCase>> {
+    scenarios
+        .par_iter()
+        .map(|s| {
+            let law = case_law(problem, s)?;
+            Ok(LawCase {
+                scenario: *s,
+                law,
+                boundary: case_boundary(&law, s)?,
+            })
+        })
+        .collect()
+}
+
+/// Simulates one scenario with the hand `hand` by the Runge–Kutta engine (every
+/// contact), with margin `γ` and the scenario's own `e(v)`.
+pub fn evaluate_law_case(
+    case: &LawCase,
+    hand: Impedance,
+    margin: f64,
+    settings: &SimulationSettings,
+) -> Result<CaseResult> {
+    let scenario = case.scenario.with_hand(hand);
+    let nl = crate::nonlinear::simulate(&scenario, &case.law, settings)?;
+    let sim = &nl.simulation;
+    let b = &case.boundary;
+    let e = b.restitution;
+    let mt = scenario.target.mass;
+    let util = |m: f64| m * e / ((1.0 - margin) * mt);
+    let simulated = first_contact_virtual_mass(sim, e).ok();
+    let (predicted, predicted_energy) = if case.law.is_linear() {
+        let p = predict(&scenario);
+        (p.impulse.ok(), p.energy.ok())
+    } else {
+        let a = nl.first_contact_averages();
+        (a.impulse.ok(), a.energy.ok())
+    };
+    let first = sim.first_contact();
+    Ok(CaseResult {
+        target_mass: mt,
+        approach_speed: scenario.target.approach_speed,
+        contact_stiffness: scenario.contact.stiffness,
+        contact_damping: nl.force_law.damping,
+        restitution: e,
+        e_r: first.e_r,
+        e_r_limit: b.e_r_limit(margin),
+        simulated,
+        predicted,
+        predicted_energy,
+        utilization: simulated.map_or(f64::INFINITY, util),
+        predicted_utilization: predicted.map_or(f64::INFINITY, util),
+        peak_force: sim
+            .contacts
+            .iter()
+            .map(|c| c.peak_force)
+            .fold(0.0, f64::max),
+        stroke: sim.stroke.unwrap_or(f64::INFINITY),
+        contacts: sim.contacts.len(),
+        outcome: sim.outcome(),
+        final_relative_velocity: sim.final_state[3] / scenario.target.approach_speed,
+        sticky: first.sticky,
+        law: Some(LawCaseInfo {
+            engine: ENGINE,
+            law: case.law.name(),
+            law_stiffness: case.law.spring().0,
+            impact_speed: scenario.target.approach_speed,
+            restitution: e,
+            virtual_mass_limit: b.virtual_mass_limit,
+        }),
+    })
+}
+
+/// Every case for `hand`, in order, simulated in parallel.
+pub fn evaluate_law_cases(
+    problem: &DesignProblem,
+    hand: Impedance,
+    cases: &[LawCase],
+) -> Result<Vec<CaseResult>> {
+    let margin = problem.settings.margin;
+    cases
+        .par_iter()
+        .map(|c| evaluate_law_case(c, hand, margin, &problem.simulation))
+        .collect()
+}
+
+/// Verifies `hand` over `cases` (the first is the nominal one), in parallel.
+pub fn evaluate_law(
+    problem: &DesignProblem,
+    hand: Impedance,
+    cases: &[LawCase],
+) -> Result<Evaluation> {
+    Ok(summarize(
+        problem,
+        hand,
+        &evaluate_law_cases(problem, hand, cases)?,
+    ))
+}
+
+/// Sequential [`evaluate_law`], for callers that are already parallel.
+pub fn evaluate_law_seq(
+    problem: &DesignProblem,
+    hand: Impedance,
+    cases: &[LawCase],
+) -> Result<Evaluation> {
+    let margin = problem.settings.margin;
+    let results = cases
+        .iter()
+        .map(|c| evaluate_law_case(c, hand, margin, &problem.simulation))
+        .collect::<Result<Vec<_>>>()?;
+    Ok(summarize(problem, hand, &results))
+}
+
+/// The linear stand-in of `law` for a free collision of reduced mass `m̃` (kg) at impact
+/// speed `v` (m/s): `(k_eq, contact)` where `k_eq = m̃·(π/T)²` is the undamped linear
+/// stiffness lasting as long as the law's collision (`T` its duration) and `contact` the
+/// Kelvin–Voigt contact (`penetration` rule) that lasts as long *and* rebounds with the
+/// same `e_c`: `ζ = −ln e_c/sqrt(π² + ln² e_c)`, `ω0 = (π/T)/sqrt(1 − ζ²)`,
+/// `k_c = m̃·ω0²`, `d_c = 2ζ·m̃·ω0` (inverting PHYSICS.md section 4's closed form).
+/// `None` when the collision does not end or does not rebound, or the stand-in is outside
+/// the linear model's ranges. Used for screening only.
+pub fn linearized_contact(
+    law: &ContactLaw,
+    reduced_mass: f64,
+    speed: f64,
+) -> Result<Option<(f64, Contact)>> {
+    let resolved = law.resolve(speed)?;
+    let c = crate::nonlinear::free_collision(
+        &resolved,
+        SeparationRule::Penetration,
+        reduced_mass,
+        speed,
+    )?;
+    let Some(t) = c.duration.filter(|t| *t > 0.0) else {
+        return Ok(None);
+    };
+    let e = c.restitution;
+    if !(e > 0.0 && e <= 1.0) {
+        return Ok(None);
+    }
+    let pi = std::f64::consts::PI;
+    let wd = pi / t;
+    let l = e.ln();
+    let zeta = -l / (pi * pi + l * l).sqrt();
+    let w0 = wd / (1.0 - zeta * zeta).sqrt();
+    let m = reduced_mass;
+    let contact = Contact::new(
+        m * w0 * w0,
+        2.0 * zeta * m * w0,
+        SeparationRule::Penetration,
+    );
+    let k_eq = m * wd * wd;
+    Ok((contact.validate().is_ok() && k_eq.is_finite()).then_some((k_eq, contact)))
+}
+
+/// How the Runge–Kutta verification of a non-linear `recommend` was budgeted.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct NonlinearSearchStats {
+    /// The engine of every verification, refinement and validation run (`runge-kutta`).
+    pub engine: &'static str,
+    /// The law's name.
+    pub law: &'static str,
+    /// Screened-in candidates ranked by the linearized exact engine over the corners.
+    pub linearized: usize,
+    /// Candidates verified per round ([`VERIFY_BUDGET`]).
+    pub verify_budget: usize,
+    /// Verification rounds spent (at most [`VERIFY_ROUNDS`]).
+    pub verify_rounds: usize,
+    /// Scenarios whose boundary `e(v)` was computed by simulated free collisions.
+    pub boundary_cases: usize,
+}
+
+/// The linear stand-ins of one hand mass for each corner: `(k_eq, contact)`.
+type StandIns = Vec<Option<(f64, Contact)>>;
+
+/// The rest of [`super::search::search_with_progress`] for a problem with a law, from the
+/// grid points that meet the linear constraints.
+pub fn search_from_grid(
+    problem: &DesignProblem,
+    lin: &[LinearConstraint],
+    feasible: &[[f64; 3]],
+    mut stats: SearchStats,
+    progress: Option<&dyn Progress>,
+) -> Result<SearchResult> {
+    let law = problem.law.ok_or_else(no_law)?;
+    let margin = problem.settings.margin;
+    let objective = problem.settings.objective;
+    let corner_scenarios = corner_set(problem);
+    let corners = prepare(problem, &corner_scenarios)?;
+    stats.corner_cases = corners.len();
+
+    // Linear stand-ins per distinct hand mass of the grid and corner (exact for the
+    // linear law), computed once.
+    let mut masses: Vec<f64> = feasible.iter().map(|z| z[0]).collect();
+    masses.sort_by(f64::total_cmp);
+    masses.dedup();
+    let stand_ins: HashMap<u64, StandIns> = masses
+        .par_iter()
+        .map(|&lnm| {
+            let mi = lnm.exp();
+            let per_corner = corners
+                .iter()
+                .map(|c| {
+                    let s = &c.scenario;
+                    if c.law.is_linear() {
+                        return Some((s.contact.stiffness, s.contact));
+                    }
+                    let m = mi * s.target.mass / (mi + s.target.mass);
+                    let (k_eq, fitted) =
+                        linearized_contact(&c.law, m, s.target.approach_speed).ok()??;
+                    let e = c.boundary.restitution;
+                    let fitted = if e > 0.0 && e <= 1.0 {
+                        fitted.with_restitution(Some(e))
+                    } else {
+                        fitted
+                    };
+                    Some((k_eq, fitted))
+                })
+                .collect();
+            (lnm.to_bits(), per_corner)
+        })
+        .collect();
+
+    // 1. Screen by the nominal half-sine prediction at k_eq.
+    let target = corners[0]
+        .boundary
+        .virtual_mass_target(margin)
+        .unwrap_or(f64::INFINITY);
+    progress::stage(progress, "screening", feasible.len() as u64);
+    let screened: Vec<[f64; 3]> = feasible
+        .par_iter()
+        .filter(|z| {
+            let ok = match stand_ins[&z[0].to_bits()][0] {
+                Some((k_eq, _)) => {
+                    let mut s = problem.with_hand(hand_of(**z));
+                    if !law.is_linear() {
+                        s.contact = Contact::new(k_eq, 0.0, s.contact.separation);
+                    }
+                    predict(&s).impulse.is_ok_and(|m| m <= target)
+                }
+                // No stand-in: the prediction cannot screen it out.
+                None => true,
+            };
+            progress::advance(progress, 1);
+            ok
+        })
+        .copied()
+        .collect();
+    stats.screened = screened.len();
+
+    // 2. Rank by the linearized exact engine over the corners (a filter only).
+    let proxy_problem = DesignProblem {
+        law: None,
+        ..*problem
+    };
+    progress::stage(progress, "ranking", screened.len() as u64);
+    let proxies: Vec<(Impedance, Option<Evaluation>)> = screened
+        .par_iter()
+        .map(|z| {
+            let hand = hand_of(*z);
+            let set: Option<Vec<Scenario>> = stand_ins[&z[0].to_bits()]
+                .iter()
+                .zip(&corners)
+                .map(|(si, c)| {
+                    si.map(|(_, contact)| Scenario {
+                        contact,
+                        ..c.scenario
+                    })
+                })
+                .collect();
+            let proxy = set.and_then(|set| evaluate_seq(&proxy_problem, hand, &set).ok());
+            progress::advance(progress, 1);
+            (hand, proxy)
+        })
+        .collect();
+    let linearized = proxies.iter().filter(|(_, p)| p.is_some()).count();
+    let mut pass = Vec::new();
+    let mut fail = Vec::new();
+    let mut unranked = Vec::new();
+    for (hand, proxy) in proxies {
+        match proxy {
+            Some(p) if p.pass() => pass.push(p),
+            Some(p) => fail.push(p),
+            None => unranked.push(hand),
+        }
+    }
+    fail.sort_by(|a, b| {
+        a.excess(&problem.constraints)
+            .total_cmp(&b.excess(&problem.constraints))
+    });
+    let queue: Vec<Impedance> = ranked(pass, objective)
+        .into_iter()
+        .chain(fail)
+        .map(|e| e.hand)
+        .chain(unranked)
+        .collect();
+
+    // 3. Verify by the Runge–Kutta engine, best ranked first, in rounds.
+    let rounds_needed = queue.len().div_ceil(VERIFY_BUDGET).min(VERIFY_ROUNDS);
+    progress::stage(
+        progress,
+        "verifying",
+        queue.len().min(VERIFY_BUDGET * VERIFY_ROUNDS) as u64,
+    );
+    let mut verified: Vec<Evaluation> = Vec::new();
+    let mut rounds = 0;
+    for batch in queue.chunks(VERIFY_BUDGET).take(rounds_needed) {
+        let evals = batch
+            .par_iter()
+            .map(|h| {
+                let e = evaluate_law_seq(problem, *h, &corners);
+                progress::advance(progress, 1);
+                e
+            })
+            .collect::<Result<Vec<_>>>()?;
+        verified.extend(evals);
+        rounds += 1;
+        if verified.iter().filter(|e| e.pass()).count() >= VALIDATED {
+            break;
+        }
+    }
+    stats.verified = verified.len();
+    let (passing, failing): (Vec<_>, Vec<_>) = verified.into_iter().partition(|e| e.pass());
+    stats.passing = passing.len();
+    let mut nonlinear = NonlinearSearchStats {
+        engine: ENGINE,
+        law: law.name(),
+        linearized,
+        verify_budget: VERIFY_BUDGET,
+        verify_rounds: rounds,
+        boundary_cases: corners.len(),
+    };
+    let mut finalists = ranked(passing, objective);
+    finalists.truncate(VALIDATED);
+    if finalists.is_empty() {
+        let closest = failing.into_iter().min_by(|a, b| {
+            a.excess(&problem.constraints)
+                .total_cmp(&b.excess(&problem.constraints))
+        });
+        stats.nonlinear = Some(nonlinear);
+        return Ok(SearchResult {
+            outcome: SearchOutcome::NoDesign { closest },
+            stats,
+            validation_cases: corners.len(),
+        });
+    }
+
+    // 4. Refine the best few, every probe and step by the Runge–Kutta engine.
+    let mut candidates = Vec::new();
+    progress::stage(progress, "refining", finalists.len().min(REFINED) as u64);
+    for (i, f) in finalists.iter().take(REFINED).enumerate() {
+        let (r, accepted) = refine(
+            problem,
+            lin,
+            &|h| evaluate_law_seq(problem, h, &corners),
+            &|h| evaluate_law(problem, h, &corners),
+            f.clone(),
+            i,
+            &mut stats.clarabel,
+        )?;
+        progress::advance(progress, 1);
+        stats.refined += accepted;
+        if accepted > 0 {
+            candidates.push(r);
+        }
+    }
+    candidates.extend(finalists);
+
+    // 5. Validate over the corners plus the seeded draws, each with its own e(v).
+    let draws = monte_carlo_set(problem, problem.settings.samples, problem.settings.seed);
+    let mut set = corners;
+    set.extend(prepare(problem, &draws)?);
+    nonlinear.boundary_cases = set.len();
+    progress::stage(progress, "validating", candidates.len() as u64);
+    let validated = candidates
+        .iter()
+        .map(|c| {
+            let e = evaluate_law(problem, c.hand, &set);
+            progress::advance(progress, 1);
+            e
+        })
+        .collect::<Result<Vec<_>>>()?;
+    stats.validated = validated.len();
+    stats.nonlinear = Some(nonlinear);
+    Ok(SearchResult {
+        outcome: conclude(problem, validated),
+        stats,
+        validation_cases: set.len(),
+    })
+}

@@ -582,7 +582,7 @@ fn a_free_hand_has_its_own_mass_as_every_virtual_mass_through_a_hertz_contact() 
 }
 
 // ---------------------------------------------------------------------------------------
-// The law in problem files and on the command line (`simulate` only, so far).
+// The law in problem files and on the command line.
 
 const BIN: &str = env!("CARGO_BIN_EXE_vmitune");
 const HERTZ_GEOMETRY: &str = "problems-nonlinear/hertz-geometry.json";
@@ -729,75 +729,60 @@ fn simulate_writes_a_nonlinear_trace() {
 }
 
 #[test]
-fn other_commands_refuse_a_nonlinear_law_naming_it() {
+fn the_linear_pictures_refuse_a_nonlinear_law_naming_it() {
+    // simulate, sweep, recommend, validate and plot trace run the law
+    // (tests/nonlinear_design.rs); the paper's figures and the design map are linear.
     let p = HERTZ_GEOMETRY;
     for (command, args) in [
-        ("recommend", vec!["recommend", "--problem", p]),
-        ("recommend", vec!["recommend", "--problem", p, "--json"]),
-        (
-            "validate",
-            vec!["validate", "--problem", p, "--design", "100,300,10"],
-        ),
-        (
-            "sweep",
-            vec![
-                "sweep",
-                "--problem",
-                p,
-                "--param",
-                "mi",
-                "--from",
-                "1",
-                "--to",
-                "2",
-                "--steps",
-                "2",
-            ],
-        ),
-        (
-            "plot trace",
-            vec!["plot", "trace", "--problem", p, "--out", "/dev/null"],
-        ),
         (
             "plot map",
             vec!["plot", "map", "--problem", p, "--out", "/dev/null"],
         ),
         (
+            "plot fig5",
+            vec!["plot", "fig5", "--problem", p, "--out", "/dev/null"],
+        ),
+        (
             "plot fig6",
             vec!["plot", "fig6", "--problem", p, "--out", "/dev/null"],
+        ),
+        (
+            "plot fig9",
+            vec!["plot", "fig9", "--problem", p, "--out", "/dev/null"],
         ),
     ] {
         let (code, out, err) = vmitune(&args);
         assert_eq!(code, 2, "{args:?}: {err}");
         assert!(out.is_empty(), "{args:?}: {out}");
-        assert_eq!(
-            err,
-            format!(
-                "vmitune: contact.law = hunt_crossley: expected the linear law for {command}; \
-                 non-linear laws are supported by simulate only (so far)\n"
-            ),
-            "{args:?}"
+        assert!(
+            err.starts_with(&format!(
+                "vmitune: contact.law = hunt_crossley: expected the linear law for {command}: "
+            )),
+            "{args:?}: {err}"
         );
+        assert_eq!(err.lines().count(), 1, "{err}");
     }
     // The flag too.
     let (code, _, err) = vmitune(&[
-        "recommend",
-        "--problem",
-        "problems/paper-target.json",
+        "plot",
+        "fig10",
         "--contact-law",
         "hertz:2e8",
+        "--out",
+        "/dev/null",
     ]);
     assert_eq!(code, 2, "{err}");
-    assert!(err.starts_with("vmitune: contact.law = hertz: expected the linear law for recommend"));
-    // The library refuses too.
-    let file = vmitune::problem::ProblemFile::load(&root().join(p)).unwrap();
-    let err =
-        vmitune::design::DesignProblem::from_file(&file, &Default::default(), &Default::default())
-            .unwrap_err();
     assert!(
-        err.to_string().contains("contact.law = hunt_crossley"),
+        err.starts_with("vmitune: contact.law = hertz: expected the linear law for plot fig10: "),
         "{err}"
     );
+    // The library builds a design problem for the Runge–Kutta engine.
+    let file = vmitune::problem::ProblemFile::load(&root().join(p)).unwrap();
+    let problem =
+        vmitune::design::DesignProblem::from_file(&file, &Default::default(), &Default::default())
+            .unwrap();
+    assert_eq!(problem.law.map(|l| l.name()), Some("hunt_crossley"));
+    assert_eq!(problem.nominal.contact.stiffness, 2e7);
 }
 
 #[test]

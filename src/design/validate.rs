@@ -352,15 +352,26 @@ impl ValidationReport {
             "cases {} ({} corners with nominal, {} samples, {} sweep points); {} fail\n",
             self.cases, self.corners, self.samples, self.sweep_points, self.failure_count
         ));
+        let w = &self.worst_case;
+        let contact = match &w.law {
+            Some(l) => format!(
+                "law k = {} N/m^n, e(v) = {:.6}, m_t/e(v) = {} kg",
+                w.contact_stiffness,
+                l.restitution,
+                opt(l.virtual_mass_limit)
+            ),
+            None => format!(
+                "k_c = {} N/m, d_c = {} N·s/m",
+                w.contact_stiffness, w.contact_damping
+            ),
+        };
         out.push_str(&format!(
-            "worst e_R = {}, utilization = {:.6}, margin held = {}, at m_t = {} kg, v0 = {} m/s, k_c = {} N/m, d_c = {} N·s/m\n",
+            "worst e_R = {}, utilization = {:.6}, margin held = {}, at m_t = {} kg, v0 = {} m/s, {contact}\n",
             opt(self.worst_e_r),
             self.worst_utilization,
             opt(self.margin_held),
-            self.worst_case.target_mass,
-            self.worst_case.approach_speed,
-            self.worst_case.contact_stiffness,
-            self.worst_case.contact_damping
+            w.target_mass,
+            w.approach_speed,
         ));
         if let Some(l) = &self.contact_law {
             out.push_str(&format!(

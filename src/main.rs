@@ -108,7 +108,7 @@ struct DesignArgs {
     /// Uncertainty range of the approach speed v0, m/s (LO:HI).
     #[arg(long = "approach-speed-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
     approach_speed_range: Option<Range>,
-    /// Uncertainty range of the contact stiffness k_c, N/m (LO:HI).
+    /// Uncertainty range of the contact stiffness k_c, N/m (LO:HI; with a non-linear contact law: of the law's stiffness k, N/m^n).
     #[arg(long = "contact-stiffness-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
     contact_stiffness_range: Option<Range>,
     /// Uncertainty range of the contact damping d_c, N·s/m (LO:HI).
@@ -148,7 +148,7 @@ struct DesignArgs {
     /// Grid points per axis of the log-spaced grid (2 to 100) [default: 32].
     #[arg(long, value_name = "N")]
     grid: Option<usize>,
-    /// Monte Carlo samples over the uncertainty set (0 to 100000) [default: 1000].
+    /// Monte Carlo samples over the uncertainty set (0 to 100000) [default: 1000; 200 with a non-linear contact law, each sample a Runge–Kutta run].
     #[arg(long, value_name = "N")]
     samples: Option<usize>,
     /// Seed of the Monte Carlo draws [default: 1].

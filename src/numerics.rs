@@ -126,6 +126,14 @@ pub fn newton_root(
         }
         let tol = xtol + 2.0 * f64::EPSILON * x.abs();
         let newton = x - fx / dfx;
+        // Converged: the Newton correction is below the tolerance. (Testing this before
+        // the bracket test matters: at a root computed to full precision the correction
+        // may be exactly 0, `newton == x` sits on the bracket's end, and a bisection of
+        // the whole bracket would follow.)
+        if newton.is_finite() && (newton - x).abs() <= tol {
+            let (l, h) = (lo.min(hi), lo.max(hi));
+            return Some(if (l..=h).contains(&newton) { newton } else { x });
+        }
         let inside = newton.is_finite() && (newton - lo) * (newton - hi) < 0.0;
         let step = if inside && (newton - x).abs() < 0.5 * last_step {
             newton - x
@@ -317,6 +325,26 @@ mod tests {
         let r = newton_root(g, -1.0, 2.0, -1.0, 2f64.cbrt(), 1e-12).unwrap();
         assert!(r.abs() < 1e-11, "{r}");
         assert!(newton_root(f, 0.0, 1.0, 1.0, 1f64.cos(), 1e-15).is_none());
+    }
+
+    #[test]
+    fn newton_stops_when_its_correction_vanishes_at_a_bracket_end() {
+        // At the root the value is a hair positive and the correction rounds to 0, so
+        // the Newton point equals the new upper end of the bracket: that is convergence,
+        // not a reason to bisect the whole bracket (which once cost 28 evaluations).
+        let mut evals = 0;
+        let f = |x: f64| {
+            evals += 1;
+            let v = if (x - 0.3).abs() < 1e-15 {
+                1e-30
+            } else {
+                x - 0.3
+            };
+            (v, 1.0)
+        };
+        let r = newton_root(f, 0.0, 1.0, -0.3, 0.7, 1e-15).unwrap();
+        assert!((r - 0.3).abs() < 1e-15, "{r}");
+        assert!(evals <= 3, "{evals} evaluations");
     }
 
     #[test]

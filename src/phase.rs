@@ -353,6 +353,40 @@ impl PhaseSolution {
         }
     }
 
+    /// The modal phasors `w_k·e^{λ_k t}` of a [`PhaseSolution::Modal`] phase (`None` for
+    /// the others): with them the state at `t + h` is [`PhaseSolution::state_of_phasors`]
+    /// of their products with the phasors of `h`, without a transcendental function.
+    pub fn phasors(&self, t: f64) -> Option<[C64; 4]> {
+        match self {
+            PhaseSolution::Modal { lambda, weight, .. } => Some(std::array::from_fn(|k| {
+                if weight[k] == 0.0 || t == 0.0 {
+                    C64::new(weight[k], 0.0)
+                } else {
+                    (lambda[k] * t).exp() * weight[k]
+                }
+            })),
+            _ => None,
+        }
+    }
+
+    /// The state of a [`PhaseSolution::Modal`] phase from its phasors at some time (see
+    /// [`PhaseSolution::phasors`]; the weights are in the phasors).
+    pub fn state_of_phasors(&self, p: &[C64; 4]) -> RelativeState {
+        let PhaseSolution::Modal { lambda, res, .. } = self else {
+            unreachable!("phasors exist only for modal phases")
+        };
+        let mut x = [0.0; 4];
+        for k in 0..4 {
+            let p0 = res[k][0] * p[k];
+            let p1 = res[k][1] * p[k];
+            x[0] += p0.re;
+            x[1] += p1.re;
+            x[2] += (lambda[k] * p0).re;
+            x[3] += (lambda[k] * p1).re;
+        }
+        RelativeState::new(x[0], x[1], x[2], x[3])
+    }
+
     /// The phase's eigenvalues (apart: the hand's two and the target's double zero).
     pub fn eigenvalues(&self) -> [C64; 4] {
         match self {

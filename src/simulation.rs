@@ -661,11 +661,42 @@ impl Dynamics {
         }
         let mut cached = Some((h, first_state));
         let mut steps = 0usize;
+        // Modal phases step their phasors: e^{λ(t+h)} = e^{λt}·e^{λh}, with e^{λh} computed
+        // once per step size and the phasors recomputed exactly every 64 steps (the
+        // products drift by about one rounding per step; the samples only bracket events,
+        // which are then solved on the exact solution).
+        let mut phasor = sol.phasors(0.0);
+        let mut step_phasor: Option<(f64, [nalgebra::Complex<f64>; 4])> = None;
         while t < window {
             let tn = (t + h).min(window);
             let xn = match cached.take() {
-                Some((tc, xc)) if tc == tn => xc,
-                _ => sol.state(tn),
+                Some((tc, xc)) if tc == tn => {
+                    phasor = sol.phasors(tn);
+                    xc
+                }
+                _ => match phasor.as_mut() {
+                    Some(p) if tn == t + h && steps % 64 != 63 => {
+                        let q = match step_phasor {
+                            Some((hq, q)) if hq == h => q,
+                            _ => {
+                                let PhaseSolution::Modal { lambda, .. } = &sol else {
+                                    unreachable!("phasors exist only for modal phases")
+                                };
+                                let q = lambda.map(|l| (l * h).exp());
+                                step_phasor = Some((h, q));
+                                q
+                            }
+                        };
+                        for k in 0..4 {
+                            p[k] *= q[k];
+                        }
+                        sol.state_of_phasors(p)
+                    }
+                    _ => {
+                        phasor = sol.phasors(tn);
+                        sol.state(tn)
+                    }
+                },
             };
             if let Some(te) = self.crossing_in_step(&sol, gate, in_contact, rising, t, &x, tn, &xn)
             {

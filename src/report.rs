@@ -576,15 +576,27 @@ impl SimulateReport {
             self.prediction.omega
         );
         let f = &self.final_;
+        // The names of the JSON output (`final.outcome`, `final.stop_reason`).
+        let name = |v: serde_json::Result<serde_json::Value>| {
+            v.ok()
+                .and_then(|v| v.as_str().map(str::to_string))
+                .unwrap_or_default()
+        };
+        let outcome = match f.outcome {
+            Outcome::Horizon => "undetermined (cut short)".to_string(),
+            o => name(serde_json::to_value(o)),
+        };
+        let stroke = match f.stroke {
+            Some(s) => format!("{s:.6e} m"),
+            None => "unbounded (the free hand drifts on)".to_string(),
+        };
         let _ = writeln!(
             out,
-            "run        {} contacts, {:?} at t = {:.6} s ({:?}), target velocity {:.6e} m/s, stroke {} m",
+            "run        {} contacts until t = {:.6} s (stop: {}), outcome {outcome}, target velocity {:.6e} m/s, stroke {stroke}",
             f.contacts,
-            f.outcome,
             f.time,
-            f.stop_reason,
+            name(serde_json::to_value(f.stop_reason)),
             f.target_velocity,
-            n(f.stroke)
         );
         for w in &self.warnings {
             let _ = writeln!(out, "warning    {w}");

@@ -131,8 +131,9 @@ pub fn newton_root(
         // may be exactly 0, `newton == x` sits on the bracket's end, and a bisection of
         // the whole bracket would follow.)
         if newton.is_finite() && (newton - x).abs() <= tol {
-            let (l, h) = (lo.min(hi), lo.max(hi));
-            return Some(if (l..=h).contains(&newton) { newton } else { x });
+            // The last point evaluated, within `tol` of the root (callers may reuse what
+            // they computed there).
+            return Some(x);
         }
         let inside = newton.is_finite() && (newton - lo) * (newton - hi) < 0.0;
         let step = if inside && (newton - x).abs() < 0.5 * last_step {

@@ -440,7 +440,8 @@ impl Dynamics {
 
     /// First time in `(0, b]` after state `x0` (at phase time 0) at which `sig` leaves the
     /// side it is on at `a` (`rising`: from ≤ 0 to > 0; else from > 0 to ≤ 0), searched on
-    /// `[a, b]` with states `xa`, `xb`. Returns the phase time just on the new side.
+    /// `[a, b]` with states `xa`, `xb`. Returns the phase time just on the new side and
+    /// the state there.
     #[allow(clippy::too_many_arguments)]
     fn crossing_in_step(
         &self,
@@ -452,11 +453,23 @@ impl Dynamics {
         xa: &RelativeState,
         b: f64,
         xb: &RelativeState,
-    ) -> Option<f64> {
+    ) -> Option<(f64, RelativeState)> {
         let side = |v: f64| if rising { v > 0.0 } else { v <= 0.0 };
         let ga = self.signal_value(sig, in_contact, xa);
         let gb = self.signal_value(sig, in_contact, xb);
-        let value = |t: f64| self.signal(sig, in_contact, &sol.state(t)).0;
+        // The last state evaluated, reused when the search ends where it last looked.
+        let last = std::cell::Cell::new((f64::NAN, *xa));
+        let state = |t: f64| {
+            let (tl, xl) = last.get();
+            if tl == t {
+                xl
+            } else {
+                let x = sol.state(t);
+                last.set((t, x));
+                x
+            }
+        };
+        let value = |t: f64| self.signal(sig, in_contact, &state(t)).0;
         let mut hi = b;
         let mut fhi = gb;
         if !side(gb) {
@@ -504,7 +517,7 @@ impl Dynamics {
             fhi = vm;
         }
         let xtol = 4.0 * f64::EPSILON * hi.abs();
-        let with_rate = |t: f64| self.signal(sig, in_contact, &sol.state(t));
+        let with_rate = |t: f64| self.signal(sig, in_contact, &state(t));
         let mut t = newton_root(with_rate, a, hi, ga, fhi, xtol).unwrap_or(hi);
         // Step onto the new side: the root is within rounding of `t`, but the signal may
         // still be a hair on the old side there. Doubling nudges cross in a few steps and
@@ -517,7 +530,7 @@ impl Dynamics {
             t = (t + nudge).min(hi);
             nudge *= 2.0;
         }
-        Some(t)
+        Some((t, state(t)))
     }
 }
 
@@ -563,11 +576,18 @@ impl Dynamics {
             let ga = self.signal_value(sig, in_contact, xa);
             let gb = self.signal_value(sig, in_contact, xb);
             if ga.signum() != gb.signum() && ga != 0.0 && gb != 0.0 {
-                let f = |t: f64| self.signal(sig, in_contact, &sol.state(t));
+                let last = std::cell::Cell::new((f64::NAN, *xa));
+                let f = |t: f64| {
+                    let x = sol.state(t);
+                    last.set((t, x));
+                    self.signal(sig, in_contact, &x)
+                };
                 // The value at a stationary point is second-order in the time error, so a
                 // 1e-8 bracket gives it to rounding.
                 if let Some(t) = newton_root(f, a, b, ga, gb, 1e-8 * (b - a)) {
-                    see(&sol.state(t), w, sig != Signal::HandVelocity);
+                    let (tl, xl) = last.get();
+                    let x = if tl == t { xl } else { sol.state(t) };
+                    see(&x, w, sig != Signal::HandVelocity);
                 }
             }
         };
@@ -698,9 +718,9 @@ impl Dynamics {
                     }
                 },
             };
-            if let Some(te) = self.crossing_in_step(&sol, gate, in_contact, rising, t, &x, tn, &xn)
+            if let Some((te, xe)) =
+                self.crossing_in_step(&sol, gate, in_contact, rising, t, &x, tn, &xn)
             {
-                let xe = sol.state(te);
                 self.watch_step(&sol, in_contact, t, &x, te, &xe, w);
                 return Ok(PhaseEnd::Event(te, xe));
             }

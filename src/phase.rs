@@ -377,6 +377,10 @@ impl PhaseSolution {
         };
         let mut x = [0.0; 4];
         for k in 0..4 {
+            if p[k].re == 0.0 && p[k].im == 0.0 {
+                // The lower root of a conjugate pair (weight 0), or a mode decayed to 0.
+                continue;
+            }
             let p0 = res[k][0] * p[k];
             let p1 = res[k][1] * p[k];
             x[0] += p0.re;

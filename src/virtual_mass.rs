@@ -280,35 +280,327 @@ pub fn contact_frequency(hand: &Impedance, target_mass: f64, contact_stiffness: 
 /// coefficients follow from Eq. (18): `m(n+2)(n+1)a_{n+2} + d(n+1)a_{n+1} + k·a_n = s_n`
 /// with `sin(ωt) = Σ s_n tⁿ` and `a_0 = a_1 = 0`.
 pub fn half_sine_hand_velocity(hand: &Impedance, omega: f64, t: f64) -> f64 {
-    let (m, d, k) = (hand.mass, hand.damping, hand.stiffness);
-    let rate = omega.max(d / m).max((k / m).sqrt());
-    if rate * t <= 0.5 {
-        // x = Σ a_n tⁿ; v = Σ n·a_n·t^{n−1}, 30 terms: the tail is below 2^-30 of the sum.
-        let mut a = [0.0f64; 32];
+    HalfSine::new(hand, omega).sample(t).0
+}
+
+/// Terms of the Taylor series of the half-sine response (an entire function: at
+/// `rate·t ≤ 0.5` the coefficients fall like `0.5ⁿ/n!` and the tail is below rounding).
+const TAYLOR_TERMS: usize = 30;
+
+/// The hand's response to the half-sine force `F = sin(ωt)` from rest (Eq. 18), with
+/// everything that does not depend on `t` computed once per prediction: the Taylor
+/// coefficients of `ẋ_h` and of the work `W = ∫ẋ_h·F dt`, the frequency response `H`
+/// and the free response's initial state.
+struct HalfSine {
+    hand: Impedance,
+    omega: f64,
+    /// Up to this time the Taylor series are summed, s.
+    taylor_until: f64,
+    /// `ẋ_h = t·Σ c_n·tⁿ`, `c_n = (n+2)·a_{n+2}`.
+    velocity: [f64; TAYLOR_TERMS],
+    /// `W = t⁴·Σ w_n·tⁿ`.
+    work: [f64; TAYLOR_TERMS],
+    /// `H = a + i·b`.
+    a: f64,
+    b: f64,
+}
+
+impl HalfSine {
+    fn new(hand: &Impedance, omega: f64) -> Self {
+        let (m, d, k) = (hand.mass, hand.damping, hand.stiffness);
+        let rate = omega.max(d / m).max((k / m).sqrt());
+        let mut a = [0.0f64; TAYLOR_TERMS + 2];
+        let mut velocity = [0.0; TAYLOR_TERMS];
+        // sin(ωt) = Σ sines[n]·tⁿ.
+        let mut sines = [0.0; TAYLOR_TERMS];
         let mut s_n = omega; // coefficient of t¹ in sin(ωt)
-        let mut v = 0.0;
-        let mut tp = 1.0; // t^{n+1}
-        for n in 0..30 {
+        for n in 0..TAYLOR_TERMS {
             let sn = if n % 2 == 1 { s_n } else { 0.0 };
+            sines[n] = sn;
             if n % 2 == 1 {
                 s_n *= -omega * omega / ((n + 1) as f64 * (n + 2) as f64);
             }
             a[n + 2] = (sn - d * (n + 1) as f64 * a[n + 1] - k * a[n])
                 / (m * (n + 2) as f64 * (n + 1) as f64);
-            tp *= t;
-            v += (n + 2) as f64 * a[n + 2] * tp;
+            velocity[n] = (n + 2) as f64 * a[n + 2];
         }
-        return v;
+        // ẋ_h·F = Σ_p (Σ_j c_{j−1}·s_{p−j}) t^p from p = 3 on (ẋ_h = O(t²), F = O(t)), so
+        // W = Σ_p [..]·t^{p+1}/(p+1) = t⁴·Σ_n w_n tⁿ with p = n + 3.
+        // The last two terms would need velocity terms beyond the series: left at 0.
+        let work = std::array::from_fn(|n| {
+            let p = n + 3;
+            if p > TAYLOR_TERMS {
+                return 0.0;
+            }
+            let conv: f64 = (1..p).map(|j| velocity[j - 1] * sines[p - j]).sum();
+            conv / (p + 1) as f64
+        });
+        let re = k - m * omega * omega;
+        let im = d * omega;
+        let nn = re * re + im * im;
+        HalfSine {
+            hand: *hand,
+            omega,
+            taylor_until: 0.5 / rate,
+            velocity,
+            work,
+            a: re / nn,
+            b: -im / nn,
+        }
     }
-    let re = k - m * omega * omega;
-    let im = d * omega;
-    let n = re * re + im * im;
-    let (a, b) = (re / n, -im / n); // H = a + i·b
-    let p = oscillator_propagator(m, d, k, t);
-    let (x0, v0) = (-b, -a * omega);
-    let v_hom = p[1][0] * x0 + p[1][1] * v0;
-    let v_part = a * omega * (omega * t).cos() - b * omega * (omega * t).sin();
-    v_hom + v_part
+
+    /// `(ẋ_h, F, ∫_0^t F dt)` at time `t`; `∫F = (1 − cos ωt)/ω = 2·sin²(ωt/2)/ω`, exact
+    /// relative to its size near `t = 0`.
+    fn sample(&self, t: f64) -> (f64, f64, f64) {
+        let omega = self.omega;
+        let (sh, ch) = (0.5 * omega * t).sin_cos();
+        let (sin, cos) = (2.0 * sh * ch, (ch - sh) * (ch + sh));
+        let impulse = 2.0 * sh * sh / omega;
+        if t <= self.taylor_until {
+            let v = t * self.velocity.iter().rev().fold(0.0, |acc, c| acc * t + c);
+            return (v, sin, impulse);
+        }
+        let (m, d, k) = (self.hand.mass, self.hand.damping, self.hand.stiffness);
+        let (a, b) = (self.a, self.b);
+        let p = oscillator_propagator(m, d, k, t);
+        let (x0, v0) = (-b, -a * omega);
+        let v_hom = p[1][0] * x0 + p[1][1] * v0;
+        let v_part = a * omega * cos - b * omega * sin;
+        (v_hom + v_part, sin, impulse)
+    }
+
+    /// `W = ∫_0^t ẋ_h·F dt` from its Taylor series, for `t ≤ taylor_until`.
+    fn work_series(&self, t: f64) -> f64 {
+        let t2 = t * t;
+        t2 * t2 * self.work.iter().rev().fold(0.0, |acc, c| acc * t + c)
+    }
+}
+
+/// One panel of the prediction's quadrature: `∫(∫F)/ẋ_h` (Eq. 14's outer integrand,
+/// with `∫F` exact), `∫2/ẋ_h²`, `∫2(W − W(a))/ẋ_h²` and `ΔW = ∫ẋ_h·F`; Eq. (17)'s outer
+/// integral over the panel is `W(a)·∫2/ẋ_h² + ∫2(W − W(a))/ẋ_h²`.
+#[derive(Clone, Copy, Debug, Default)]
+struct HalfSinePanel {
+    impulse: f64,
+    inv_v2: f64,
+    work: f64,
+    dw: f64,
+}
+
+impl HalfSinePanel {
+    /// `self` followed by `o` as one panel.
+    fn then(&self, o: &HalfSinePanel) -> HalfSinePanel {
+        HalfSinePanel {
+            impulse: self.impulse + o.impulse,
+            inv_v2: self.inv_v2 + o.inv_v2,
+            work: self.work + o.work + self.dw * o.inv_v2,
+            dw: self.dw + o.dw,
+        }
+    }
+}
+
+/// Most panels of one prediction before its averages count as not converged.
+const MAX_HALF_SINE_PANELS: usize = 4096;
+/// Deepest bisection of a prediction's initial panel.
+const MAX_DEPTH: u32 = 48;
+
+impl HalfSine {
+    /// The panel `[a, b]`: 12 Gauss–Legendre nodes for the outer integrals; `W − W(a)` at
+    /// the nodes from the Taylor series up to `taylor_until`, else by integrating the
+    /// panel's interpolating polynomial of `ẋ_h·F` from `a` to each node (spectral
+    /// integration on the same nodes).
+    fn panel(&self, a: f64, b: f64) -> Result<HalfSinePanel, Undefined> {
+        let r = rule();
+        let h = 0.5 * (b - a);
+        let mut v = [0.0; NODES];
+        let mut vf = [0.0; NODES];
+        let mut p = HalfSinePanel::default();
+        for k in 0..NODES {
+            let (vk, fk, ik) = self.sample(a + h * (1.0 + r.x[k]));
+            if vk <= 0.0 || !vk.is_finite() || !fk.is_finite() {
+                return Err(Undefined::HandReverses);
+            }
+            v[k] = vk;
+            vf[k] = vk * fk;
+            p.impulse += h * r.w[k] * ik / vk;
+            p.inv_v2 += h * r.w[k] * 2.0 / (vk * vk);
+        }
+        if b <= self.taylor_until {
+            let wa = self.work_series(a);
+            for (k, vk) in v.iter().enumerate() {
+                let wk = self.work_series(a + h * (1.0 + r.x[k])) - wa;
+                p.work += h * r.w[k] * 2.0 * wk / (vk * vk);
+            }
+            p.dw = self.work_series(b) - wa;
+        } else {
+            for k in 0..NODES {
+                let wk = h * (0..NODES).map(|m| r.s[k][m] * vf[m]).sum::<f64>();
+                p.work += h * r.w[k] * 2.0 * wk / (v[k] * v[k]);
+                p.dw += h * r.w[k] * vf[k];
+            }
+        }
+        Ok(p)
+    }
+
+    /// The initial panels: `[0, taylor_until]`, then geometrically growing ones (ratio 4)
+    /// to the end of the contact, which follow a fast transient of a heavily damped hand.
+    fn initial_panels(&self, duration: f64) -> Vec<(f64, f64)> {
+        let mut out = Vec::new();
+        let mut a = 0.0;
+        let mut b = self.taylor_until.min(duration);
+        loop {
+            out.push((a, b));
+            if b >= duration {
+                return out;
+            }
+            a = b;
+            b = if 4.0 * b >= 0.75 * duration {
+                duration
+            } else {
+                4.0 * b
+            };
+        }
+    }
+
+    /// The averages of Eqs. (14) and (17) over `[0, duration]` (only Eq. 14's when
+    /// `energy` is false), each on its own adaptive mesh: a panel is bisected until its
+    /// halves agree with it to 1e-11 of the contact's total (in proportion to its width),
+    /// depth-first in time order, so the refinement goes where the integrand needs it —
+    /// toward the end of the contact, where a heavily damped hand's `ẋ_h` nearly vanishes
+    /// and `1/ẋ_h` peaks. The totals the tolerance refers to are the initial panels'
+    /// estimates, replaced by the result when that is more than twice smaller. A hand
+    /// velocity that is not positive at a node makes the averages
+    /// [`Undefined::HandReverses`]; more than 4096 panels, [`Undefined::NotConverged`].
+    fn averages(&self, duration: f64, energy: bool) -> Averages {
+        let undefined = |u| Averages {
+            impulse: Err(u),
+            energy: Err(u),
+        };
+        let initial = match self
+            .initial_panels(duration)
+            .into_iter()
+            .map(|(a, b)| self.panel(a, b).map(|p| (a, b, p)))
+            .collect::<Result<Vec<_>, _>>()
+        {
+            Ok(p) => p,
+            Err(u) => return undefined(u),
+        };
+        let first = initial
+            .iter()
+            .fold(HalfSinePanel::default(), |acc, p| acc.then(&p.2));
+        let mut scale = [first.impulse.abs(), first.work.abs(), first.dw.abs()];
+        let mut need = [true, energy];
+        let mut out: [Vmi; 2] = [Err(Undefined::NotConverged); 2];
+        for _ in 0..3 {
+            let total = match self.adapt(duration, &initial, scale, need) {
+                Ok(t) => t,
+                Err(u) => {
+                    for i in 0..2 {
+                        if need[i] {
+                            out[i] = Err(u);
+                        }
+                    }
+                    break;
+                }
+            };
+            let got = [total.impulse.abs(), total.work.abs(), total.dw.abs()];
+            let settled = [
+                got[0] >= 0.5 * scale[0],
+                got[1] >= 0.5 * scale[1] && got[2] >= 0.5 * scale[2],
+            ];
+            for i in 0..2 {
+                if need[i] && settled[i] {
+                    out[i] = Ok(if i == 0 { total.impulse } else { total.work } / duration);
+                    need[i] = false;
+                }
+            }
+            if !need[0] && !need[1] {
+                break;
+            }
+            scale = std::array::from_fn(|i| got[i].min(scale[i]));
+        }
+        if !energy {
+            out[1] = Err(Undefined::NotConverged);
+        } else if out[0].is_err() {
+            // The impulse average is the impulse mesh's alone, whatever the energy mesh
+            // met (a node where the energy mesh alone sampled, or its panel budget).
+            out[0] = self.averages(duration, false).impulse;
+        }
+        Averages {
+            impulse: out[0],
+            energy: out[1],
+        }
+    }
+
+    /// The adaptive sums behind [`HalfSine::averages`]: `need[0]` the impulse mesh,
+    /// `need[1]` the energy mesh, tolerances relative to `scale` (impulse, energy, `W`).
+    /// The impulse total does not depend on whether the energy mesh is refined too.
+    fn adapt(
+        &self,
+        duration: f64,
+        initial: &[(f64, f64, HalfSinePanel)],
+        scale: [f64; 3],
+        need: [bool; 2],
+    ) -> Result<HalfSinePanel, Undefined> {
+        let mut total = HalfSinePanel::default();
+        let mut panels = 0usize;
+        // Pending panels, the next in time order on top: (a, b, depth, estimate, needs).
+        let mut stack: Vec<(f64, f64, u32, HalfSinePanel, [bool; 2])> = initial
+            .iter()
+            .rev()
+            .map(|&(a, b, p)| (a, b, 0, p, need))
+            .collect();
+        while let Some((a, b, depth, whole, need)) = stack.pop() {
+            let m = 0.5 * (a + b);
+            let left = self.panel(a, m)?;
+            let right = self.panel(m, b)?;
+            let halves = left.then(&right);
+            let frac = REL_TOL * (b - a) / duration;
+            let close = |x: f64, y: f64, s: f64| {
+                (x - y).abs() <= (frac * s).max(64.0 * f64::EPSILON * x.abs().max(y.abs()))
+            };
+            let wa = total.dw;
+            let imp_ok = close(whole.impulse, halves.impulse, scale[0]);
+            let work_ok = close(
+                wa * whole.inv_v2 + whole.work,
+                wa * halves.inv_v2 + halves.work,
+                scale[1],
+            ) && close(whole.dw, halves.dw, scale[2]);
+            let mut rest = need;
+            if need[0] && imp_ok {
+                total.impulse += halves.impulse;
+                rest[0] = false;
+            }
+            if need[1] && work_ok {
+                total.work += wa * halves.inv_v2 + halves.work;
+                total.dw += halves.dw;
+                rest[1] = false;
+            }
+            if rest[0] || rest[1] {
+                if depth >= MAX_DEPTH {
+                    return Err(Undefined::NotConverged);
+                }
+                panels += 2;
+                if panels > MAX_HALF_SINE_PANELS {
+                    return Err(Undefined::NotConverged);
+                }
+                stack.push((m, b, depth + 1, right, rest));
+                stack.push((a, m, depth + 1, left, rest));
+            }
+        }
+        Ok(total)
+    }
+}
+
+/// The impulse-based prediction of [`predict`] alone (Eq. 14 on the half-sine force),
+/// kg: the same number, bit for bit, at about half the cost. What `recommend` screens and
+/// verifies by.
+pub fn predict_impulse(scenario: &Scenario) -> Vmi {
+    let hand = scenario.hand;
+    let omega = contact_frequency(&hand, scenario.target.mass, scenario.contact.stiffness);
+    HalfSine::new(&hand, omega)
+        .averages(std::f64::consts::PI / omega, false)
+        .impulse
 }
 
 /// The prediction of Eqs. (18)–(27) for a scenario's hand, target and contact stiffness.
@@ -326,14 +618,126 @@ pub fn predict(scenario: &Scenario) -> Prediction {
     let omega = contact_frequency(&hand, scenario.target.mass, scenario.contact.stiffness);
     let omega_free_end = (scenario.contact.stiffness / scenario.reduced_mass()).sqrt();
     let duration = std::f64::consts::PI / omega;
-    let avg = contact_averages(duration, |t| {
-        (half_sine_hand_velocity(&hand, omega, t), (omega * t).sin())
-    });
+    let avg = HalfSine::new(&hand, omega).averages(duration, true);
     Prediction {
         omega,
         omega_free_end,
         duration,
         impulse: avg.impulse,
         energy: avg.energy,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Scenario;
+
+    /// Hands from the paper's to heavily damped ones whose `ẋ_h` nearly vanishes at the
+    /// end of the half-sine (`d_i/m_i ≫ ω`), against a 1.5 t target.
+    fn hands() -> Vec<(Impedance, f64, f64)> {
+        let mut out = vec![
+            (Impedance::new(10.0, 300.0, 50.0), 50.0, 50_000.0),
+            (Impedance::new(10.0, 0.0, 50.0), 50.0, 5_000.0),
+            (Impedance::new(10.0, 100.0, 50.0), 50.0, 50_000.0),
+            (Impedance::new(774.0, 2902.0, 21224.0), 1500.0, 2e5),
+            (Impedance::new(15.0, 33957.0, 71369.0), 1500.0, 2e5),
+            (Impedance::new(15.0, 61516.9, 3657.5), 1500.0, 2e5),
+            (Impedance::new(18.7, 45704.8, 103466.8), 1500.0, 2e5),
+        ];
+        // Critically damped and over-damped hands.
+        out.push((Impedance::new(4.0, 8.0, 4.0), 50.0, 5_000.0));
+        out.push((Impedance::new(4.0, 800.0, 4.0), 50.0, 5_000.0));
+        out
+    }
+
+    fn scenario(hand: Impedance, mt: f64, kc: f64) -> Scenario {
+        let mut s = Scenario::paper_fig5().with_hand(hand);
+        s.target.mass = mt;
+        s.contact.stiffness = kc;
+        s
+    }
+
+    #[test]
+    fn the_impulse_alone_is_the_predictions_impulse_bit_for_bit() {
+        for (h, mt, kc) in hands() {
+            let s = scenario(h, mt, kc);
+            assert_eq!(predict_impulse(&s), predict(&s).impulse, "{h:?}");
+        }
+    }
+
+    #[test]
+    fn predictions_match_a_uniform_mesh_where_that_converges() {
+        // The general-purpose averages on the same response (uniform panels doubled until
+        // two agree to 1e-11, graded toward t = 0), where they converge.
+        for (h, mt, kc) in hands() {
+            let s = scenario(h, mt, kc);
+            let p = predict(&s);
+            let r = contact_averages(p.duration, |t| {
+                (half_sine_hand_velocity(&h, p.omega, t), (p.omega * t).sin())
+            });
+            let (Ok(ri), Ok(re)) = (r.impulse, r.energy) else {
+                continue;
+            };
+            let (pi, pe) = (p.impulse.unwrap(), p.energy.unwrap());
+            assert!((pi - ri).abs() <= 1e-10 * ri, "{h:?}: impulse {pi} vs {ri}");
+            assert!((pe - re).abs() <= 1e-9 * re, "{h:?}: energy {pe} vs {re}");
+        }
+    }
+
+    #[test]
+    fn a_hand_whose_velocity_nearly_vanishes_at_the_end_still_converges() {
+        // d_i/m_i = 5500/s against ω ≈ 153 rad/s: ẋ_h(T) is 1.6 % of its peak, and 1/ẋ_h
+        // peaks there; 512 uniform panels did not converge.
+        let h = Impedance::new(15.0, 82799.3, 150000.0);
+        let s = scenario(h, 1500.0, 2e5);
+        let p = predict(&s);
+        let (pi, pe) = (p.impulse.unwrap(), p.energy.unwrap());
+        // Against a brute-force midpoint rule on 2·10⁶ cells (inner integrals cumulative):
+        // its error is O(h²) away from the ends, which are resolved by the cell count.
+        let n = 2_000_000;
+        let dt = p.duration / n as f64;
+        let (mut imp, mut work, mut oi, mut oe) = (0.0, 0.0, 0.0, 0.0);
+        let resp = HalfSine::new(&h, p.omega);
+        for i in 0..n {
+            let t = (i as f64 + 0.5) * dt;
+            let (v, f, _) = resp.sample(t);
+            let (imp_mid, work_mid) = (imp + 0.5 * f * dt, work + 0.5 * v * f * dt);
+            oi += imp_mid / v * dt;
+            oe += 2.0 * work_mid / (v * v) * dt;
+            imp += f * dt;
+            work += v * f * dt;
+        }
+        let (ri, re) = (oi / p.duration, oe / p.duration);
+        assert!((pi - ri).abs() <= 1e-6 * ri, "impulse {pi} vs {ri}");
+        assert!((pe - re).abs() <= 1e-5 * re, "energy {pe} vs {re}");
+    }
+
+    #[test]
+    fn the_taylor_series_meet_the_closed_form() {
+        for (h, mt, kc) in hands() {
+            let omega = contact_frequency(&h, mt, kc);
+            let r = HalfSine::new(&h, omega);
+            let t = r.taylor_until;
+            // Just past the switch, by the closed form, and just before, by the series.
+            let (v_closed, _, _) = r.sample(t * (1.0 + 1e-12));
+            let (v_series, _, _) = r.sample(t);
+            assert!((v_closed - v_series).abs() <= 1e-9 * v_series, "{h:?}");
+            // The work series against the quadrature of ẋ_h·F on [0, t].
+            let (x, w) = crate::numerics::gauss_legendre(24);
+            let quad: f64 = x
+                .iter()
+                .zip(&w)
+                .map(|(xi, wi)| {
+                    let (v, f, _) = r.sample(0.5 * t * (1.0 + xi));
+                    0.5 * t * wi * v * f
+                })
+                .sum();
+            let series = r.work_series(t);
+            assert!(
+                (quad - series).abs() <= 1e-12 * series,
+                "{h:?}: {quad} vs {series}"
+            );
+        }
     }
 }

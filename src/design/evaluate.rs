@@ -3,9 +3,11 @@
 
 use super::problem::{Constraints, DesignProblem, Objective};
 use crate::model::{Impedance, Scenario};
-use crate::restitution::matching_boundary;
-use crate::simulation::{Outcome, simulate};
-use crate::virtual_mass::{first_contact_virtual_mass, predict};
+use crate::restitution::{Boundary, matching_boundary};
+use crate::simulation::{Outcome, Simulation, first_contact, simulate};
+use crate::virtual_mass::{
+    Prediction, first_contact_virtual_mass, predict, predict_impulse, simulated_virtual_mass,
+};
 use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -66,13 +68,24 @@ pub fn evaluate_case(
 ) -> crate::Result<CaseResult> {
     let sim = simulate(scenario, settings)?;
     let b = matching_boundary(&scenario.contact, scenario.target.mass);
+    Ok(case_result(scenario, margin, &b, &sim, &predict(scenario)))
+}
+
+/// The result of one scenario from its full run `sim` and its prediction `p`, with the
+/// scenario's matching boundary `b` and margin `γ`.
+pub fn case_result(
+    scenario: &Scenario,
+    margin: f64,
+    b: &Boundary,
+    sim: &Simulation,
+    p: &Prediction,
+) -> CaseResult {
     let e = b.restitution;
     let mt = scenario.target.mass;
     let util = |m: f64| m * e / ((1.0 - margin) * mt);
-    let simulated = first_contact_virtual_mass(&sim, e).ok();
-    let p = predict(scenario);
+    let simulated = first_contact_virtual_mass(sim, e).ok();
     let first = sim.first_contact();
-    Ok(CaseResult {
+    CaseResult {
         target_mass: mt,
         approach_speed: scenario.target.approach_speed,
         contact_stiffness: scenario.contact.stiffness,
@@ -95,7 +108,7 @@ pub fn evaluate_case(
         outcome: sim.outcome(),
         final_relative_velocity: sim.final_state[3] / scenario.target.approach_speed,
         sticky: first.sticky,
-    })
+    }
 }
 
 /// A candidate verified over a set of scenarios.
@@ -261,6 +274,239 @@ pub fn summarize(problem: &DesignProblem, hand: Impedance, results: &[CaseResult
     }
 }
 
+/// Largest gap allowed between a first-contact `e_R` (utilization) from
+/// [`first_contact`] and the same from [`simulate`]'s first contact (the same engine
+/// code, so they agree to rounding): a candidate whose utilization is within it of the
+/// margin test is decided by the full runs instead.
+const FIRST_CONTACT_SLACK: f64 = 1e-12;
+
+/// A candidate's pass or fail over a scenario set, decided with as little simulation as
+/// the numbers allow but always as [`evaluate`] would decide it ([`Evaluation::pass`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Verdict {
+    /// Some scenario fails the margin or a constraint.
+    Fail,
+    /// Every scenario passes.
+    Pass {
+        /// Largest first-contact utilization over the set ([`Evaluation::worst_utilization`]).
+        worst_utilization: f64,
+    },
+}
+
+/// Decides [`Verdict`]s over one scenario set (the first being the nominal one).
+///
+/// The margin test needs only the first contact (`e_R` and the simulated `m_v` of
+/// Eq. 11 inverted) and the impulse-based prediction (Eq. 14), so those come first, each
+/// scenario's first contact ([`first_contact`]) before any prediction, and the first
+/// failure ends the candidate. The stroke and peak-force limits concern the whole run;
+/// they are settled by the energy bounds of [`stroke_bound`] and [`peak_force_bound`] when
+/// those are within the limits, else by full runs ([`simulate`]), again stopping at the
+/// first failure. Scenario order changes the work, never the verdict.
+pub struct Verifier<'a> {
+    problem: &'a DesignProblem,
+    scenarios: &'a [Scenario],
+    boundaries: Vec<Boundary>,
+    /// Smallest virtual-mass target `(1 − γ)·m_t/e` first: the likeliest to fail.
+    first_order: Vec<usize>,
+    /// Largest kinetic energy `m_t·v0²/2` first: the longest stroke.
+    run_order: Vec<usize>,
+}
+
+/// An upper bound on the stroke `max |x_h − x_hd|` of a whole run, m (infinite without
+/// a spring): the energy `½m_i·ẋ_h² + ½k_i·x_h² + ½m_t·ẋ_t² (+ ½k_c·δ² in contact)` in
+/// the equilibrium point's frame starts at `½m_t·v0²` and never grows (its rate is
+/// `−d_i·ẋ_h² − d_c·δ̇²`, and a separation only drops the contact term), so
+/// `½k_i·x_h² ≤ ½m_t·v0²`, i.e. `|x_h| ≤ v0·sqrt(m_t/k_i)`.
+pub fn stroke_bound(s: &Scenario) -> f64 {
+    if s.hand.stiffness > 0.0 {
+        s.target.approach_speed * (s.target.mass / s.hand.stiffness).sqrt()
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// An upper bound on the peak contact force `k_c·δ + d_c·δ̇` over every contact of a
+/// whole run, N: with the energy `E ≤ ½m_t·v0²` of [`stroke_bound`],
+/// `k_c·δ + d_c·|ẋ_t − ẋ_h| ≤ sqrt(2E·(k_c + d_c²·(1/m_t + 1/m_i)))` by Cauchy–Schwarz.
+pub fn peak_force_bound(s: &Scenario) -> f64 {
+    let e0 = 0.5 * s.target.mass * s.target.approach_speed.powi(2);
+    let c = &s.contact;
+    (2.0 * e0 * (c.stiffness + c.damping.powi(2) * (1.0 / s.target.mass + 1.0 / s.hand.mass)))
+        .sqrt()
+}
+
+/// Contacts of the run that [`Verifier`] simulates first; the rest of the run only when
+/// they do not settle it.
+const PREFIX_CONTACTS: usize = 8;
+
+/// Whether the rest of a run cut by its contact bound (`sim`, stopped at the start of a
+/// further contact) stays within the stroke and peak-force limits: the energy bounds of
+/// [`stroke_bound`] and [`peak_force_bound`] from the energy left at the cut, which never
+/// grows after it, together with the extremes of the run so far.
+fn rest_within(sim: &Simulation, c: &Constraints) -> bool {
+    let s = &sim.scenario;
+    let x = &sim.final_state;
+    let delta = (x[1] - x[0]).max(0.0);
+    let energy = 0.5
+        * (s.hand.mass * x[2] * x[2]
+            + s.hand.stiffness * x[0] * x[0]
+            + s.target.mass * x[3] * x[3]
+            + s.contact.stiffness * delta * delta);
+    let stroke_rest = if s.hand.stiffness > 0.0 {
+        (2.0 * energy / s.hand.stiffness).sqrt()
+    } else {
+        f64::INFINITY
+    };
+    let k = &s.contact;
+    let force_rest = (2.0
+        * energy
+        * (k.stiffness + k.damping.powi(2) * (1.0 / s.target.mass + 1.0 / s.hand.mass)))
+        .sqrt();
+    let stroke = sim.stroke.unwrap_or(f64::INFINITY).max(stroke_rest);
+    let peak = sim
+        .contacts
+        .iter()
+        .map(|c| c.peak_force)
+        .fold(force_rest, f64::max);
+    c.max_stroke.is_none_or(|l| stroke * (1.0 + 1e-9) <= l)
+        && c.max_peak_force.is_none_or(|l| peak * (1.0 + 1e-9) <= l)
+}
+
+impl<'a> Verifier<'a> {
+    /// A verifier of `problem`'s candidates over `scenarios`.
+    pub fn new(problem: &'a DesignProblem, scenarios: &'a [Scenario]) -> Self {
+        let margin = problem.settings.margin;
+        let boundaries: Vec<Boundary> = scenarios
+            .iter()
+            .map(|s| matching_boundary(&s.contact, s.target.mass))
+            .collect();
+        let target = |i: usize| {
+            boundaries[i]
+                .virtual_mass_target(margin)
+                .unwrap_or(f64::INFINITY)
+        };
+        let mut first_order: Vec<usize> = (0..scenarios.len()).collect();
+        first_order.sort_by(|&a, &b| target(a).total_cmp(&target(b)).then(a.cmp(&b)));
+        let energy =
+            |i: usize| scenarios[i].target.mass * scenarios[i].target.approach_speed.powi(2);
+        let mut run_order: Vec<usize> = (0..scenarios.len()).collect();
+        run_order.sort_by(|&a, &b| energy(b).total_cmp(&energy(a)).then(a.cmp(&b)));
+        Verifier {
+            problem,
+            scenarios,
+            boundaries,
+            first_order,
+            run_order,
+        }
+    }
+
+    /// The verdict on `hand`; `nominal_impulse` is the impulse-based prediction of the
+    /// first scenario when the caller already has it (the screening's).
+    pub fn verdict(
+        &self,
+        hand: Impedance,
+        nominal_impulse: Option<crate::virtual_mass::Vmi>,
+    ) -> crate::Result<Verdict> {
+        let p = self.problem;
+        let (margin, settings, c) = (p.settings.margin, &p.simulation, &p.constraints);
+        let limit = 1.0 + UTILIZATION_TOLERANCE;
+        let mut worst = f64::NEG_INFINITY;
+        let mut near_limit = false;
+        for &i in &self.first_order {
+            let s = self.scenarios[i].with_hand(hand);
+            let fc = first_contact(&s, settings)?;
+            let e = self.boundaries[i].restitution;
+            let mt = s.target.mass;
+            let m_v = fc.target_velocity_after.and_then(|after| {
+                simulated_virtual_mass(
+                    mt,
+                    e,
+                    fc.hand_velocity_before,
+                    fc.target_velocity_before,
+                    after,
+                )
+                .ok()
+            });
+            let u = m_v.map_or(f64::INFINITY, |m| m * e / ((1.0 - margin) * mt));
+            // The first contact's peak force is at most the run's.
+            let force_excess = c.max_peak_force.map_or(0.0, |f| fc.peak_force / f - 1.0);
+            if u > limit + FIRST_CONTACT_SLACK
+                || fc.e_r.is_some_and(|e_r| e_r <= -1.0)
+                || force_excess > FIRST_CONTACT_SLACK
+            {
+                return Ok(Verdict::Fail);
+            }
+            near_limit |= u > limit - FIRST_CONTACT_SLACK || force_excess > -FIRST_CONTACT_SLACK;
+            worst = worst.max(u);
+        }
+        for &i in &self.first_order {
+            let s = self.scenarios[i].with_hand(hand);
+            let m = match nominal_impulse {
+                Some(m) if i == 0 => m,
+                _ => predict_impulse(&s),
+            };
+            let e = self.boundaries[i].restitution;
+            let u = m.map_or(f64::INFINITY, |m| m * e / ((1.0 - margin) * s.target.mass));
+            if u > limit {
+                return Ok(Verdict::Fail);
+            }
+        }
+        if near_limit {
+            let full = evaluate_seq(p, hand, self.scenarios)?;
+            return Ok(if full.pass() {
+                Verdict::Pass {
+                    worst_utilization: full.worst_utilization,
+                }
+            } else {
+                Verdict::Fail
+            });
+        }
+        let within = |bound: fn(&Scenario) -> f64, limit: Option<f64>| {
+            limit.is_none_or(|l| {
+                self.scenarios
+                    .iter()
+                    .all(|s| bound(&s.with_hand(hand)) * (1.0 + 1e-9) <= l)
+            })
+        };
+        if within(stroke_bound, c.max_stroke) && within(peak_force_bound, c.max_peak_force) {
+            return Ok(Verdict::Pass {
+                worst_utilization: worst,
+            });
+        }
+        // Each run's first contacts, then, when those neither fail nor bound the rest
+        // within the limits, the whole run.
+        let prefix = settings.max_contacts(PREFIX_CONTACTS.min(settings.max_contacts));
+        let exceeds = |sim: &Simulation| {
+            let stroke = sim.stroke.unwrap_or(f64::INFINITY);
+            let peak = sim
+                .contacts
+                .iter()
+                .map(|c| c.peak_force)
+                .fold(0.0, f64::max);
+            c.max_stroke.is_some_and(|l| stroke > l) || c.max_peak_force.is_some_and(|l| peak > l)
+        };
+        for &i in &self.run_order {
+            let s = self.scenarios[i].with_hand(hand);
+            let sim = simulate(&s, &prefix)?;
+            if exceeds(&sim) {
+                return Ok(Verdict::Fail);
+            }
+            if sim.stop_reason != crate::simulation::StopReason::MaxContacts
+                || prefix.max_contacts == settings.max_contacts
+                || rest_within(&sim, c)
+            {
+                continue;
+            }
+            if exceeds(&simulate(&s, settings)?) {
+                return Ok(Verdict::Fail);
+            }
+        }
+        Ok(Verdict::Pass {
+            worst_utilization: worst,
+        })
+    }
+}
+
 /// The uncertain parameters with a non-degenerate range, as `(index, range)`:
 /// 0 `m_t`, 1 `v0`, 2 `k_c`, 3 `d_c`.
 fn uncertain(problem: &DesignProblem) -> Vec<(usize, crate::problem::Range)> {
@@ -340,4 +586,107 @@ pub fn monte_carlo_set(problem: &DesignProblem, n: usize, seed: u64) -> Vec<Scen
             s
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::design::DesignOverrides;
+    use crate::problem::{ProblemFile, ScenarioOverrides};
+
+    pub(crate) fn problem(file: &str, o: &DesignOverrides) -> DesignProblem {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("problems")
+            .join(file);
+        let f = ProblemFile::load(&path).unwrap();
+        DesignProblem::from_file(&f, &ScenarioOverrides::default(), o).unwrap()
+    }
+
+    /// Every hand of a `n³` log grid over the problem's box.
+    fn grid(p: &DesignProblem, n: usize) -> Vec<Impedance> {
+        let b = p.bounds.log_box();
+        let at =
+            |j: usize, i: usize| (b[j].0 + (b[j].1 - b[j].0) * i as f64 / (n - 1) as f64).exp();
+        (0..n * n * n)
+            .map(|i| Impedance::new(at(0, i / (n * n)), at(1, (i / n) % n), at(2, i % n)))
+            .collect()
+    }
+
+    #[test]
+    fn first_contact_alone_is_the_full_runs_first_contact() {
+        let p = problem("upper-stage-1500kg.json", &DesignOverrides::default());
+        for hand in grid(&p, 5) {
+            for s in corner_set(&p) {
+                let s = s.with_hand(hand);
+                let alone = first_contact(&s, &p.simulation).unwrap();
+                let full = simulate(&s, &p.simulation).unwrap();
+                assert_eq!(alone, full.contacts[0], "{s:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn energy_bounds_hold_over_whole_runs() {
+        let p = problem("upper-stage-1500kg.json", &DesignOverrides::default());
+        let mut tight = (0.0f64, 0.0f64);
+        for hand in grid(&p, 6) {
+            for s in corner_set(&p) {
+                let s = s.with_hand(hand);
+                let sim = simulate(&s, &p.simulation).unwrap();
+                let stroke = sim.stroke.unwrap();
+                let peak = sim
+                    .contacts
+                    .iter()
+                    .map(|c| c.peak_force)
+                    .fold(0.0, f64::max);
+                assert!(stroke <= stroke_bound(&s) * (1.0 + 1e-12), "{s:?}");
+                assert!(peak <= peak_force_bound(&s) * (1.0 + 1e-12), "{s:?}");
+                tight.0 = tight.0.max(stroke / stroke_bound(&s));
+                tight.1 = tight.1.max(peak / peak_force_bound(&s));
+            }
+        }
+        // Not vacuous: some runs come close to each bound.
+        assert!(tight.0 > 0.5 && tight.1 > 0.5, "{tight:?}");
+    }
+
+    #[test]
+    fn verdicts_are_the_full_evaluations_pass() {
+        // The default problem (energy bounds settle most candidates), a tight stroke
+        // (full runs settle them), a tight force, and a margin on a free-flying CubeSat.
+        let tight = |stroke: Option<f64>, force: Option<f64>| DesignOverrides {
+            max_stroke: stroke,
+            max_peak_force: force,
+            ..DesignOverrides::default()
+        };
+        let cases = [
+            ("upper-stage-1500kg.json", DesignOverrides::default()),
+            ("upper-stage-1500kg.json", tight(Some(0.02), None)),
+            ("upper-stage-1500kg.json", tight(None, Some(600.0))),
+            ("cubesat-12kg.json", tight(Some(0.01), Some(50.0))),
+        ];
+        for (file, o) in cases {
+            let p = problem(file, &o);
+            let corners = corner_set(&p);
+            let v = Verifier::new(&p, &corners);
+            let (mut pass, mut fail) = (0, 0);
+            for hand in grid(&p, 8) {
+                let full = evaluate_seq(&p, hand, &corners).unwrap();
+                let verdict = v.verdict(hand, None).unwrap();
+                let expected = if full.pass() {
+                    pass += 1;
+                    Verdict::Pass {
+                        worst_utilization: full.worst_utilization,
+                    }
+                } else {
+                    fail += 1;
+                    Verdict::Fail
+                };
+                assert_eq!(verdict, expected, "{file} {o:?}: {hand:?}");
+            }
+            assert!(
+                pass > 0 && fail > 0,
+                "{file} {o:?}: {pass} pass, {fail} fail"
+            );
+        }
+    }
 }

@@ -7,8 +7,9 @@
 //! 1. checks the linear constraints in `z = (ln m_i, ln d_i, ln k_i)` with Clarabel and
 //!    names a conflicting subset when they are infeasible ([`linear`]);
 //! 2. screens a log-spaced grid by the nominal VMI prediction with the margin;
-//! 3. verifies every survivor with the full simulation over the nominal scenario and
-//!    every corner of the uncertainty box ([`evaluate`]);
+//! 3. verifies every survivor over the nominal scenario and every corner of the
+//!    uncertainty box, with the verdict of the full simulation of each, reached by the
+//!    first contacts and predictions alone where they settle it ([`evaluate::Verifier`]);
 //! 4. refines the best few by trust-region steps whose convex subproblems Clarabel
 //!    solves, keeping a step only when the full simulation confirms it ([`search`]);
 //! 5. validates the finalists over the corners plus seeded Monte Carlo draws and

@@ -1,13 +1,21 @@
-//! The search of `recommend`: Clarabel feasibility, log-grid with VMI screening, full
-//! verification, trust-region refinement and robust validation.
+//! The search of `recommend`: Clarabel feasibility, log-grid with VMI screening,
+//! verification over the corners, trust-region refinement and robust validation.
+//!
+//! Every grid survivor's pass or fail over the corners is what the full simulation of
+//! each corner gives, but it is decided by the cheapest evidence that settles it
+//! ([`Verifier`]: first contacts, impulse predictions, energy bounds, then full runs);
+//! the candidates that the ranking reads whole-run quantities of (and the finalists)
+//! are evaluated in full, by decreasing utilization until the ranking is settled.
 
-use super::evaluate::{Evaluation, corner_set, evaluate, evaluate_seq, monte_carlo_set};
+use super::evaluate::{
+    Evaluation, Verdict, Verifier, corner_set, evaluate, evaluate_seq, monte_carlo_set,
+};
 use super::linear::{Feasibility, LinearConstraint, check_feasibility, trust_region_step};
 use super::problem::{DesignProblem, Objective};
 use crate::error::{Error, Result};
 use crate::model::Impedance;
 use crate::progress::{self, Progress};
-use crate::virtual_mass::predict;
+use crate::virtual_mass::{Vmi, predict_impulse};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -109,7 +117,7 @@ pub struct SearchStats {
     pub feasible: usize,
     /// Of those, meeting the margin with the nominal VMI prediction (screened in).
     pub screened: usize,
-    /// Candidates verified with the full simulation over the corner set.
+    /// Candidates verified over the corner set (each verdict the full simulation's).
     pub verified: usize,
     /// Of those, passing over the corner set.
     pub passing: usize,
@@ -158,27 +166,31 @@ pub struct SearchResult {
 
 /// Picks the best of `evals` by the objective (`match`: the largest worst-case
 /// utilization, near-ties to the lower peak force), returning its index.
-fn best_index(evals: &[Evaluation], objective: Objective) -> Option<usize> {
+fn best_index<E: std::borrow::Borrow<Evaluation>>(
+    evals: &[E],
+    objective: Objective,
+) -> Option<usize> {
     if evals.is_empty() {
         return None;
     }
+    let ev = |i: usize| evals[i].borrow();
     let by_cost = |a: &usize, b: &usize| {
-        evals[*a]
+        ev(*a)
             .cost(objective)
-            .total_cmp(&evals[*b].cost(objective))
+            .total_cmp(&ev(*b).cost(objective))
             .then(a.cmp(b))
     };
     let first = (0..evals.len()).min_by(by_cost)?;
     if objective != Objective::Match {
         return Some(first);
     }
-    let top = evals[first].worst_utilization;
+    let top = ev(first).worst_utilization;
     (0..evals.len())
-        .filter(|&i| evals[i].worst_utilization >= top - MATCH_TIE)
+        .filter(|&i| ev(i).worst_utilization >= top - MATCH_TIE)
         .min_by(|a, b| {
-            evals[*a]
+            ev(*a)
                 .max_peak_force
-                .total_cmp(&evals[*b].max_peak_force)
+                .total_cmp(&ev(*b).max_peak_force)
                 .then(a.cmp(b))
         })
 }
@@ -190,6 +202,90 @@ fn ranked(mut evals: Vec<Evaluation>, objective: Objective) -> Vec<Evaluation> {
         out.push(evals.remove(i));
     }
     out
+}
+
+/// Candidates fully evaluated at a time while [`top_ranked`] looks for the top of the
+/// ranking (enough to keep two threads busy).
+const RANK_BATCH: usize = 16;
+/// Largest gap allowed between a passing candidate's worst utilization from its first
+/// contacts ([`Verdict::Pass`]) and from its full evaluation (the same engine code, so
+/// they agree to rounding).
+const RANK_SLACK: f64 = 1e-12;
+
+/// The first `k` of [`ranked`] over the full evaluations of the `passing` candidates
+/// (`(z, worst utilization)` in grid order) over `corners`, evaluating only the
+/// candidates that decide them, `batch` at a time (in parallel).
+///
+/// For `match` the ranking reads the worst-case utilization, known for every candidate
+/// from its verdict, and, among those within [`MATCH_TIE`] of the best remaining, the
+/// peak force of the whole run: so the candidates are evaluated by decreasing
+/// utilization until the next one is more than [`MATCH_TIE`] below the best remaining
+/// evaluated one, before each pick. The other objectives rank by whole-run quantities:
+/// every candidate is evaluated.
+fn top_ranked(
+    problem: &DesignProblem,
+    passing: &[([f64; 3], f64)],
+    corners: &[crate::model::Scenario],
+    k: usize,
+    batch: usize,
+) -> Result<Vec<Evaluation>> {
+    let objective = problem.settings.objective;
+    let full = |i: usize| evaluate_seq(problem, hand_of(passing[i].0), corners);
+    if objective != Objective::Match {
+        let evals = (0..passing.len())
+            .into_par_iter()
+            .map(full)
+            .collect::<Result<Vec<_>>>()?;
+        let mut out = ranked(evals, objective);
+        out.truncate(k);
+        return Ok(out);
+    }
+    let n = passing.len();
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| passing[b].1.total_cmp(&passing[a].1).then(a.cmp(&b)));
+    let mut evals: Vec<Option<Evaluation>> = vec![None; n];
+    let mut removed = vec![false; n];
+    let mut frontier = 0;
+    let mut out = Vec::with_capacity(k);
+    while out.len() < k {
+        loop {
+            let top = (0..n)
+                .filter(|&i| !removed[i])
+                .filter_map(|i| evals[i].as_ref())
+                .map(|e| e.worst_utilization)
+                .fold(f64::NEG_INFINITY, f64::max);
+            match order.get(frontier) {
+                Some(&next) if passing[next].1 >= top - MATCH_TIE - RANK_SLACK => {}
+                _ => break,
+            }
+            let batch = &order[frontier..(frontier + batch.max(1)).min(n)];
+            let done = batch
+                .par_iter()
+                .map(|&i| full(i))
+                .collect::<Result<Vec<_>>>()?;
+            for (&i, e) in batch.iter().zip(done) {
+                debug_assert!(e.pass(), "a passing verdict's evaluation fails: {e:?}");
+                // Only passing evaluations are ranked.
+                removed[i] = !e.pass();
+                evals[i] = Some(e);
+            }
+            frontier += batch.len();
+        }
+        let remaining: Vec<usize> = (0..n)
+            .filter(|&i| !removed[i] && evals[i].is_some())
+            .collect();
+        let view: Vec<&Evaluation> = remaining
+            .iter()
+            .filter_map(|&i| evals[i].as_ref())
+            .collect();
+        let Some(j) = best_index(&view, objective) else {
+            break;
+        };
+        let i = remaining[j];
+        removed[i] = true;
+        out.extend(evals[i].take());
+    }
+    Ok(out)
 }
 
 /// Refines one finalist by trust-region steps whose subproblem Clarabel solves.
@@ -390,43 +486,53 @@ pub fn search_with_progress(
         .virtual_mass_target(margin)
         .unwrap_or(f64::INFINITY);
     progress::stage(progress, "screening", feasible.len() as u64);
-    let screened: Vec<[f64; 3]> = feasible
+    let screened: Vec<([f64; 3], Vmi)> = feasible
         .par_iter()
-        .filter(|z| {
-            let ok = predict(&problem.with_hand(hand_of(**z)))
-                .impulse
-                .is_ok_and(|m| m <= target);
+        .filter_map(|z| {
+            let m = predict_impulse(&problem.with_hand(hand_of(*z)));
             progress::advance(progress, 1);
-            ok
+            m.is_ok_and(|m| m <= target).then_some((*z, m))
         })
-        .copied()
         .collect();
     stats.screened = screened.len();
 
-    // Verify every survivor with the full simulation over the corner set.
+    // Verify every survivor over the corner set: a verdict for each, as the full
+    // simulation of every corner would give it (`Verifier`), then the full evaluations
+    // that the ranking needs.
     let corners = corner_set(problem);
     stats.corner_cases = corners.len();
     progress::stage(progress, "verifying", screened.len() as u64);
-    let verified = screened
+    let verifier = Verifier::new(problem, &corners);
+    let verdicts = screened
         .par_iter()
-        .map(|z| {
-            let e = evaluate_seq(problem, hand_of(*z), &corners);
+        .map(|(z, m)| {
+            let v = verifier.verdict(hand_of(*z), Some(*m));
             progress::advance(progress, 1);
-            e
+            v
         })
         .collect::<Result<Vec<_>>>()?;
-    stats.verified = verified.len();
+    stats.verified = verdicts.len();
     let objective = problem.settings.objective;
-    let (passing, failing): (Vec<_>, Vec<_>) = verified.into_iter().partition(|e| e.pass());
+    let passing: Vec<([f64; 3], f64)> = screened
+        .iter()
+        .zip(&verdicts)
+        .filter_map(|((z, _), v)| match v {
+            Verdict::Pass { worst_utilization } => Some((*z, *worst_utilization)),
+            Verdict::Fail => None,
+        })
+        .collect();
     stats.passing = passing.len();
-    let closest_nominal = failing.into_iter().min_by(|a, b| {
-        a.excess(&problem.constraints)
-            .total_cmp(&b.excess(&problem.constraints))
-    });
-
-    let mut finalists = ranked(passing, objective);
-    finalists.truncate(VALIDATED);
-    if finalists.is_empty() {
+    if passing.is_empty() {
+        // The closest design needs every candidate's full evaluation.
+        let closest_nominal = screened
+            .par_iter()
+            .map(|(z, _)| evaluate_seq(problem, hand_of(*z), &corners))
+            .collect::<Result<Vec<_>>>()?
+            .into_iter()
+            .min_by(|a, b| {
+                a.excess(&problem.constraints)
+                    .total_cmp(&b.excess(&problem.constraints))
+            });
         return Ok(SearchResult {
             outcome: SearchOutcome::NoDesign {
                 closest: closest_nominal,
@@ -435,6 +541,7 @@ pub fn search_with_progress(
             validation_cases: corners.len(),
         });
     }
+    let finalists = top_ranked(problem, &passing, &corners, VALIDATED, RANK_BATCH)?;
 
     // Refine the best few.
     let mut candidates = Vec::new();
@@ -489,4 +596,51 @@ pub fn search_with_progress(
         stats,
         validation_cases: set.len(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::design::DesignOverrides;
+    use crate::problem::{ProblemFile, ScenarioOverrides};
+
+    fn problem(file: &str, o: &DesignOverrides) -> DesignProblem {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("problems")
+            .join(file);
+        let f = ProblemFile::load(&path).unwrap();
+        DesignProblem::from_file(&f, &ScenarioOverrides::default(), o).unwrap()
+    }
+
+    #[test]
+    fn the_top_of_the_ranking_is_that_of_every_full_evaluation() {
+        for (file, margin) in [
+            ("upper-stage-1500kg.json", None),
+            ("upper-stage-1500kg.json", Some(0.05)),
+            ("paper-target.json", None),
+        ] {
+            let o = DesignOverrides {
+                margin,
+                ..DesignOverrides::default()
+            };
+            let p = problem(file, &o);
+            let corners = corner_set(&p);
+            let n = 10;
+            let b = p.bounds.log_box();
+            let at = |j: usize, i: usize| b[j].0 + (b[j].1 - b[j].0) * i as f64 / (n - 1) as f64;
+            let (passing, all): (Vec<([f64; 3], f64)>, Vec<Evaluation>) = (0..n * n * n)
+                .map(|i| [at(0, i / (n * n)), at(1, (i / n) % n), at(2, i % n)])
+                .map(|z| (z, evaluate_seq(&p, hand_of(z), &corners).unwrap()))
+                .filter(|(_, e)| e.pass())
+                .map(|(z, e)| ((z, e.worst_utilization), e))
+                .unzip();
+            assert!(all.len() > 2 * VALIDATED, "{file}: {} pass", all.len());
+            let mut expected = ranked(all, Objective::Match);
+            expected.truncate(VALIDATED);
+            for batch in [1, 3, RANK_BATCH] {
+                let got = top_ranked(&p, &passing, &corners, VALIDATED, batch).unwrap();
+                assert_eq!(got, expected, "{file} {margin:?}, batch {batch}");
+            }
+        }
+    }
 }

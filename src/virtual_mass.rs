@@ -408,8 +408,9 @@ impl HalfSine {
     /// The panel `[a, b]`: 12 Gauss–Legendre nodes for the outer integrals; `W − W(a)` at
     /// the nodes from the Taylor series up to `taylor_until`, else by integrating the
     /// panel's interpolating polynomial of `ẋ_h·F` from `a` to each node (spectral
-    /// integration on the same nodes).
-    fn panel(&self, a: f64, b: f64) -> Result<HalfSinePanel, Undefined> {
+    /// integration on the same nodes). Without `energy`, only the impulse sum (the same
+    /// number either way).
+    fn panel(&self, a: f64, b: f64, energy: bool) -> Result<HalfSinePanel, Undefined> {
         let r = rule();
         let h = 0.5 * (b - a);
         let mut v = [0.0; NODES];
@@ -424,6 +425,9 @@ impl HalfSine {
             vf[k] = vk * fk;
             p.impulse += h * r.w[k] * ik / vk;
             p.inv_v2 += h * r.w[k] * 2.0 / (vk * vk);
+        }
+        if !energy {
+            return Ok(p);
         }
         if b <= self.taylor_until {
             let wa = self.work_series(a);
@@ -479,7 +483,7 @@ impl HalfSine {
         let initial = match self
             .initial_panels(duration)
             .into_iter()
-            .map(|(a, b)| self.panel(a, b).map(|p| (a, b, p)))
+            .map(|(a, b)| self.panel(a, b, energy).map(|p| (a, b, p)))
             .collect::<Result<Vec<_>, _>>()
         {
             Ok(p) => p,
@@ -552,8 +556,8 @@ impl HalfSine {
             .collect();
         while let Some((a, b, depth, whole, need)) = stack.pop() {
             let m = 0.5 * (a + b);
-            let left = self.panel(a, m)?;
-            let right = self.panel(m, b)?;
+            let left = self.panel(a, m, need[1])?;
+            let right = self.panel(m, b, need[1])?;
             let halves = left.then(&right);
             let frac = REL_TOL * (b - a) / duration;
             let close = |x: f64, y: f64, s: f64| {

@@ -7,7 +7,8 @@
 //!   dense-output event location (tests/common/reference.rs, written independently of the
 //!   engine) at the loosest tolerance that matches the exact `e_R` to 1e-9;
 //! - `full_run/exact`: every contact of the Fig. 5 case;
-//! - `prediction`: one VMI prediction (Eqs. 18–27);
+//! - `prediction`: one VMI prediction (Eqs. 18–27); `prediction_impulse`: its impulse
+//!   average alone (what `recommend` screens and verifies by);
 //! - `sweep_1000/threads=N`: a 1000-row sweep of `m_i` (Fig. 6) on N rayon threads;
 //! - `recommend/threads=N`: `recommend` on problems/upper-stage-1500kg.json (grid 32³,
 //!   1000 Monte Carlo samples) on N threads.
@@ -20,6 +21,7 @@ use vmitune::design::{DesignOverrides, DesignProblem, RecommendReport};
 use vmitune::problem::{ProblemFile, ScenarioOverrides};
 use vmitune::simulation::first_contact;
 use vmitune::sweep::{SweepParam, SweepSpec, sweep};
+use vmitune::virtual_mass::predict_impulse;
 use vmitune::{Scenario, SimulationSettings, predict, simulate};
 
 #[path = "../tests/common/reference.rs"]
@@ -78,6 +80,9 @@ fn first_contact_benches(c: &mut Criterion) {
         b.iter(|| simulate(black_box(&s), &settings).unwrap())
     });
     c.bench_function("prediction", |b| b.iter(|| predict(black_box(&s))));
+    c.bench_function("prediction_impulse", |b| {
+        b.iter(|| predict_impulse(black_box(&s)))
+    });
 }
 
 fn pool(n: usize) -> rayon::ThreadPool {

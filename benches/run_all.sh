@@ -4,31 +4,45 @@
 # otherwise idle machine: bash benches/run_all.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
+T="${CARGO_TARGET_DIR:-target}"
+B="$T/release/vmitune"
 cargo build --release
 echo "== machine"; nproc; grep -m1 "model name" /proc/cpuinfo || true; free -g | head -2
+echo "== load (other work on the same cores skews the wall-clock figures)"; uptime
 echo "== criterion (medians and ranges in target/criterion/*/new/estimates.json)"
 cargo bench --bench engine 2>&1 | grep -E "matched|time:|^[a-z_0-9/=]+ *$|Benchmarking [^:]+$" || true
 python3 - <<'PY'
 import glob, json
-for f in sorted(glob.glob("target/criterion/**/new/estimates.json", recursive=True)):
+import os
+t = os.environ.get("CARGO_TARGET_DIR", "target")
+for f in sorted(glob.glob(f"{t}/criterion/**/new/estimates.json", recursive=True)):
     d = json.load(open(f))
-    name = f.split("target/criterion/")[1].rsplit("/new/", 1)[0]
+    name = f.split("criterion/")[1].rsplit("/new/", 1)[0]
     m = d["median"]
     print(f"{name:32s} median {m['point_estimate']/1e3:12.3f} us  95% CI [{m['confidence_interval']['lower_bound']/1e3:.3f}, {m['confidence_interval']['upper_bound']/1e3:.3f}] us")
 PY
 echo "== solve_ivp (pip install numpy scipy)"
-if python3 -c "import scipy" 2>/dev/null; then python3 benches/solve_ivp.py target/release/vmitune; else echo "scipy not installed: pip install numpy scipy"; fi
+if python3 -c "import scipy" 2>/dev/null; then python3 benches/solve_ivp.py "$B"; else echo "scipy not installed: pip install numpy scipy"; fi
 echo "== recommend: wall time on 1 and 2 threads, peak memory (/usr/bin/time -v)"
-for n in 1 2; do
-  /usr/bin/time -v env RAYON_NUM_THREADS=$n target/release/vmitune recommend --problem problems/upper-stage-1500kg.json --json > /dev/null 2> /tmp/vmitune-time-$n.txt
-  echo "threads=$n: $(grep -E 'Elapsed|Maximum resident' /tmp/vmitune-time-$n.txt | sed 's/^\s*//' | tr '\n' ';')"
+for run in 1 2 3 4 5; do
+  for n in 1 2; do
+    /usr/bin/time -v env RAYON_NUM_THREADS=$n "$B" recommend --problem problems/upper-stage-1500kg.json --json > /dev/null 2> /tmp/vmitune-time-$n.txt
+    echo "run $run threads=$n: $(grep -E 'Elapsed|Maximum resident' /tmp/vmitune-time-$n.txt | sed 's/^\s*//' | tr '\n' ';')"
+  done
 done
 echo "== recommend cost against grid points and samples (2 threads)"
 for g in 8 16 32; do
-  s=$( { /usr/bin/time -f %e target/release/vmitune recommend --problem problems/upper-stage-1500kg.json --grid $g --samples 1000 > /dev/null; } 2>&1 )
+  s=$( { /usr/bin/time -f %e "$B" recommend --problem problems/upper-stage-1500kg.json --grid $g --samples 1000 > /dev/null; } 2>&1 )
   echo "grid=$g (${g}^3 points), samples=1000: ${s} s"
 done
 for n in 0 1000 4000; do
-  s=$( { /usr/bin/time -f %e target/release/vmitune recommend --problem problems/upper-stage-1500kg.json --grid 16 --samples $n > /dev/null; } 2>&1 )
+  s=$( { /usr/bin/time -f %e "$B" recommend --problem problems/upper-stage-1500kg.json --grid 16 --samples $n > /dev/null; } 2>&1 )
   echo "grid=16, samples=$n: ${s} s"
 done
+echo "== recommend instruction count (callgrind: repeatable whatever the load; about 3 min)"
+if command -v valgrind > /dev/null; then
+  valgrind --tool=callgrind --callgrind-out-file=/tmp/vmitune-callgrind.out "$B" recommend --problem problems/upper-stage-1500kg.json --quiet > /dev/null 2> /tmp/vmitune-callgrind.txt
+  grep -E "refs" /tmp/vmitune-callgrind.txt
+else
+  echo "valgrind not installed"
+fi

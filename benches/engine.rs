@@ -11,7 +11,10 @@
 //!   average alone (what `recommend` screens and verifies by);
 //! - `sweep_1000/threads=N`: a 1000-row sweep of `m_i` (Fig. 6) on N rayon threads;
 //! - `recommend/threads=N`: `recommend` on problems/upper-stage-1500kg.json (grid 32³,
-//!   1000 Monte Carlo samples) on N threads.
+//!   1000 Monte Carlo samples) on N threads;
+//! - `nonlinear/*`: the Runge–Kutta engine on problems-nonlinear/hertz-geometry.json (a
+//!   Hunt–Crossley contact): one first contact, one whole run, and the matching boundary
+//!   `e(v0)` by simulated free collisions.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -85,6 +88,35 @@ fn first_contact_benches(c: &mut Criterion) {
     });
 }
 
+fn nonlinear_benches(c: &mut Criterion) {
+    let file = ProblemFile::load(Path::new("problems-nonlinear/hertz-geometry.json")).unwrap();
+    let o = ScenarioOverrides::default();
+    let s = file.scenario(&o).unwrap();
+    let law = file
+        .contact_law(&o)
+        .expect("the problem gives a contact law");
+    let settings = SimulationSettings::default();
+    let mut g = c.benchmark_group("nonlinear");
+    g.bench_function("first_contact", |b| {
+        b.iter(|| vmitune::nonlinear::first_contact(black_box(&s), &law, &settings).unwrap())
+    });
+    g.bench_function("full_run", |b| {
+        b.iter(|| vmitune::nonlinear::simulate(black_box(&s), &law, &settings).unwrap())
+    });
+    g.bench_function("boundary", |b| {
+        b.iter(|| {
+            vmitune::nonlinear::matching_boundary(
+                &law,
+                s.contact.separation,
+                black_box(s.target.mass),
+                s.target.approach_speed,
+            )
+            .unwrap()
+        })
+    });
+    g.finish();
+}
+
 fn pool(n: usize) -> rayon::ThreadPool {
     rayon::ThreadPoolBuilder::new()
         .num_threads(n)
@@ -135,6 +167,7 @@ fn recommend_benches(c: &mut Criterion) {
 criterion_group!(
     benches,
     first_contact_benches,
+    nonlinear_benches,
     sweep_benches,
     recommend_benches
 );

@@ -312,14 +312,14 @@ impl Dynamics {
 }
 
 /// Sampling step scales of a phase: `(h0, h_max)`, the first step and the cap, from its
-/// eigenvalues: `h0 = 0.02/ρ` (ρ the spectral radius) and `h_max = π/(8·ω)` for its
+/// eigenvalues: `h0 = 0.02/ρ` (ρ the spectral radius) and `h_max = π/(4·ω)` for its
 /// fastest oscillation `ω` (unbounded without one).
 fn step_scales(eig: &[nalgebra::Complex<f64>; 4]) -> (f64, f64) {
     let rho = eig.iter().map(|l| l.norm()).fold(0.0, f64::max);
     let omega = eig.iter().map(|l| l.im.abs()).fold(0.0, f64::max);
     let h0 = if rho > 0.0 { 0.02 / rho } else { f64::INFINITY };
     let hmax = if omega > 0.0 {
-        std::f64::consts::PI / (8.0 * omega)
+        std::f64::consts::PI / (4.0 * omega)
     } else {
         f64::INFINITY
     };
@@ -482,8 +482,8 @@ impl Dynamics {
                 return None;
             }
             // The cubic Hermite interpolant of the ends is within h⁴·max|g⁗|/384 of the
-            // signal — a few 1e-5 of its scale at the step sizes used here — so when its
-            // extreme stays well on the old side, the signal's does too.
+            // signal — about 1e-3 of its scale, (π/4)⁴/384, at the step sizes used here —
+            // so when its extreme stays well on the old side, the signal's does too.
             let h = b - a;
             let scale = ga.abs().max(gb.abs()) + h * da.abs().max(db.abs());
             let extreme = (1..16)
@@ -654,13 +654,18 @@ impl Dynamics {
         let gate = self.gate();
         let rising = !in_contact;
         let sol = PhaseSolution::new(self, in_contact, x0);
-        let (h0, hmax0) = step_scales(&sol.eigenvalues());
+        let eig = sol.eigenvalues();
+        let (h0, hmax0) = step_scales(&eig);
         let mut hmax = hmax0;
         // In contact the gate starts at 0 and moves onto its side at once, so the first
-        // step may be a quarter of the oscillation cap; apart, the hand may come straight
-        // back, so the steps ramp up from the fastest time scale.
+        // step may be a quarter of the oscillation cap — but no longer than a tenth of
+        // the fastest decay time: a heavily damped contact's transient (real roots, or
+        // a nearly critical pair whose oscillation is slow) holds the largest
+        // penetration and force long before a slow oscillation's quarter period. Apart,
+        // the hand may come straight back, so the steps ramp up from the fastest scale.
+        let fastest_decay = eig.iter().map(|l| l.re.abs()).fold(0.0, f64::max);
         let first = if in_contact && hmax0.is_finite() {
-            h0.max(0.25 * hmax0)
+            h0.max((0.25 * hmax0).min(0.1 / fastest_decay))
         } else {
             h0
         };
@@ -745,7 +750,7 @@ impl Dynamics {
             if steps % 64 == 63 {
                 let w_live = sol.live_frequency(t);
                 hmax = if w_live > 0.0 {
-                    std::f64::consts::PI / (8.0 * w_live)
+                    std::f64::consts::PI / (4.0 * w_live)
                 } else {
                     f64::INFINITY
                 };

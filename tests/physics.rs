@@ -9,6 +9,7 @@ mod common;
 
 use common::reference::{RefRule, RefScenario, reference_first_contact};
 use std::f64::consts::PI;
+use vmitune::phase::{PhaseSolution, RelativeState};
 use vmitune::problem::ProblemFile;
 use vmitune::simulation::{ContactRecord, Dynamics, Simulation};
 use vmitune::virtual_mass::{
@@ -1162,4 +1163,120 @@ fn invalid_inputs_name_the_field() {
     }
     let err = simulate(&base, &SimulationSettings::default().horizon(Some(-1.0))).unwrap_err();
     assert!(err.to_string().contains("horizon"), "{err}");
+}
+
+/// The first contact's watched extremes — peak force, maximum penetration — and the
+/// sticky flag are those of the exact motion: no sample of the contact (20 001 evenly
+/// spaced, 20 000 log-spaced toward its start) exceeds them, and a golden-section search around the best sample reaches them
+/// to 1e-9. Over 1000 random scenarios (log-uniform masses, dampings, stiffnesses; both
+/// end-of-contact rules), so that the engine's sampling steps cannot skip a global
+/// extreme between two of its samples (they once skipped the whole transient of a heavily
+/// damped contact). The motion sampled is the phase's closed form in relative
+/// coordinates (`PhaseSolution`, checked against `exp(A·t)` and the reference integrator
+/// elsewhere): `x_t − x_h` of `exp(A·t)·x0` is only good to about 1e-8 of `δ` here.
+#[test]
+fn first_contact_extremes_are_those_of_a_dense_sampling() {
+    let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+    let mut uniform = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    // Largest value of f on [a, b] by golden-section search (f unimodal there).
+    let golden_max = |f: &dyn Fn(f64) -> f64, mut a: f64, mut b: f64| {
+        let g = 0.5 * (5f64.sqrt() - 1.0);
+        for _ in 0..80 {
+            let (c, d) = (b - g * (b - a), a + g * (b - a));
+            if f(c) > f(d) {
+                b = d;
+            } else {
+                a = c;
+            }
+        }
+        f(0.5 * (a + b))
+    };
+    let mut checked = 0;
+    for i in 0..1000 {
+        let mut log = |lo: f64, hi: f64| (lo.ln() + (hi.ln() - lo.ln()) * uniform()).exp();
+        let mut s = Scenario::new(
+            Impedance::new(log(0.1, 1e3), log(0.1, 1e4), log(0.1, 1e5)),
+            Target::new(log(0.1, 1e4), log(1e-3, 1.0)),
+            Contact::new(log(1e2, 1e7), log(0.1, 1e4), SeparationRule::Penetration),
+        );
+        if i % 2 == 1 {
+            s.contact.separation = SeparationRule::Force;
+        }
+        let sim = simulate(&s, &SimulationSettings::default().max_contacts(1)).unwrap();
+        let c = sim.first_contact();
+        let Some(end) = c.end else { continue };
+        let d = Dynamics::new(&s);
+        let y0 = RelativeState::new(0.0, 0.0, 0.0, s.target.approach_speed);
+        let sol = PhaseSolution::new(&d, true, &y0);
+        let (kc, dc) = (s.contact.stiffness, s.contact.damping);
+        let force = |t: f64| {
+            let y = sol.state(t);
+            kc * y[1] + dc * y[3]
+        };
+        let pen = |t: f64| sol.state(t)[1];
+        // 20 001 even samples, and 20 000 log-spaced over 12 decades before the end for
+        // the early transients of stiff contacts.
+        let n = 20_000;
+        let mut times: Vec<f64> = (0..=n).map(|k| end * k as f64 / n as f64).collect();
+        times.extend((0..n).map(|k| end * 10f64.powf(-12.0 * (1.0 - k as f64 / n as f64))));
+        times.sort_by(f64::total_cmp);
+        let (mut best_f, mut best_p) = ((0.0_f64, 0), (0.0_f64, 0));
+        let (mut pushed, mut sticky) = (false, false);
+        for (k, &t) in times.iter().enumerate() {
+            let x = sol.state(t);
+            if force(t) > best_f.0 {
+                best_f = (force(t), k);
+            }
+            if x[1] > best_p.0 {
+                best_p = (x[1], k);
+            }
+            pushed |= x[2] > 1e-9 * s.target.approach_speed;
+            sticky |= pushed && x[2] < -1e-9 * s.target.approach_speed;
+        }
+        let around = |k: usize| {
+            (
+                times[k.saturating_sub(1)],
+                times[(k + 1).min(times.len() - 1)],
+            )
+        };
+        let (fa, fb) = around(best_f.1);
+        let (pa, pb) = around(best_p.1);
+        let (f_ref, p_ref) = (
+            golden_max(&force, fa, fb).max(best_f.0),
+            golden_max(&pen, pa, pb).max(best_p.0),
+        );
+        let ctx = format!("{s:?}: {c:?}");
+        let (pf, mp) = (c.peak_force, c.max_penetration);
+        // The samples carry the closed form's rounding (about 1e-11 of F where large
+        // residues cancel, as at t → 0 of a stiff contact): 1e-9 is far below any skipped
+        // extreme and far above that rounding.
+        assert!(
+            pf >= best_f.0 * (1.0 - 1e-9),
+            "peak force {pf} < sampled {}; {ctx}",
+            best_f.0
+        );
+        assert!(
+            rel(pf, f_ref) < 1e-9,
+            "peak force {pf} vs searched {f_ref}; {ctx}"
+        );
+        assert!(
+            mp >= best_p.0 * (1.0 - 1e-9),
+            "penetration {mp} < sampled {}; {ctx}",
+            best_p.0
+        );
+        assert!(
+            rel(mp, p_ref) < 1e-9,
+            "penetration {mp} vs searched {p_ref}; {ctx}"
+        );
+        if sticky {
+            assert!(c.sticky, "the hand reverses in the samples; {ctx}");
+        }
+        checked += 1;
+    }
+    assert!(checked > 700, "{checked} contacts ended");
 }

@@ -10,6 +10,42 @@ use crate::virtual_mass::{first_contact_virtual_mass, predict, simulated_average
 use rayon::prelude::*;
 use serde::Serialize;
 
+impl SweepRow {
+    /// The row of swept value `value` for `hand`: the run `sim`, its simulated virtual
+    /// mass `vm` and averages `avg` (Eqs. 11, 14, 17), and the prediction `p`.
+    fn new(
+        value: f64,
+        hand: Impedance,
+        sim: &crate::simulation::Simulation,
+        vm: &crate::virtual_mass::Vmi,
+        avg: &crate::virtual_mass::Averages,
+        p: &crate::virtual_mass::Prediction,
+    ) -> Self {
+        let mut undefined = UndefinedMap::new();
+        let first = sim.first_contact();
+        SweepRow {
+            value,
+            hand_mass: hand.mass,
+            hand_damping: hand.damping,
+            hand_stiffness: hand.stiffness,
+            e_r: first.e_r,
+            classification: sim.classification(),
+            duration: first.duration,
+            contacts: sim.contacts.len(),
+            virtual_mass: RowVirtualMass {
+                simulated: vmi_value(vm, "virtual_mass.simulated", &mut undefined),
+                impulse: vmi_value(&avg.impulse, "virtual_mass.impulse", &mut undefined),
+                energy: vmi_value(&avg.energy, "virtual_mass.energy", &mut undefined),
+            },
+            prediction: RowPrediction {
+                impulse: vmi_value(&p.impulse, "prediction.impulse", &mut undefined),
+                energy: vmi_value(&p.energy, "prediction.energy", &mut undefined),
+            },
+            undefined,
+        }
+    }
+}
+
 /// Schema name of the `sweep` report.
 pub const SWEEP_SCHEMA: &str = "vmitune.sweep/1";
 /// Largest number of sweep steps accepted.
@@ -202,28 +238,7 @@ pub fn sweep_with_progress(
             let vm = first_contact_virtual_mass(&sim, boundary.restitution);
             let avg = simulated_averages(&sim);
             let p = predict(&scenario);
-            let mut undefined = UndefinedMap::new();
-            let first = sim.first_contact();
-            Ok(SweepRow {
-                value,
-                hand_mass: scenario.hand.mass,
-                hand_damping: scenario.hand.damping,
-                hand_stiffness: scenario.hand.stiffness,
-                e_r: first.e_r,
-                classification: sim.classification(),
-                duration: first.duration,
-                contacts: sim.contacts.len(),
-                virtual_mass: RowVirtualMass {
-                    simulated: vmi_value(&vm, "virtual_mass.simulated", &mut undefined),
-                    impulse: vmi_value(&avg.impulse, "virtual_mass.impulse", &mut undefined),
-                    energy: vmi_value(&avg.energy, "virtual_mass.energy", &mut undefined),
-                },
-                prediction: RowPrediction {
-                    impulse: vmi_value(&p.impulse, "prediction.impulse", &mut undefined),
-                    energy: vmi_value(&p.energy, "prediction.energy", &mut undefined),
-                },
-                undefined,
-            })
+            Ok(SweepRow::new(value, scenario.hand, &sim, &vm, &avg, &p))
         })
         .collect::<Result<Vec<_>>>()?;
     Ok(SweepReport {
@@ -276,28 +291,7 @@ pub fn sweep_nonlinear(
                 crate::problem::equivalent_contact_stiffness(law, scenario.reduced_mass(), v0)?;
             scenario.contact.damping = 0.0;
             let p = predict(&scenario);
-            let mut undefined = UndefinedMap::new();
-            let first = sim.first_contact();
-            Ok(SweepRow {
-                value,
-                hand_mass: hand.mass,
-                hand_damping: hand.damping,
-                hand_stiffness: hand.stiffness,
-                e_r: first.e_r,
-                classification: sim.classification(),
-                duration: first.duration,
-                contacts: sim.contacts.len(),
-                virtual_mass: RowVirtualMass {
-                    simulated: vmi_value(&vm, "virtual_mass.simulated", &mut undefined),
-                    impulse: vmi_value(&avg.impulse, "virtual_mass.impulse", &mut undefined),
-                    energy: vmi_value(&avg.energy, "virtual_mass.energy", &mut undefined),
-                },
-                prediction: RowPrediction {
-                    impulse: vmi_value(&p.impulse, "prediction.impulse", &mut undefined),
-                    energy: vmi_value(&p.energy, "prediction.energy", &mut undefined),
-                },
-                undefined,
-            })
+            Ok(SweepRow::new(value, hand, sim, &vm, &avg, &p))
         })
         .collect::<Result<Vec<_>>>()?;
     Ok(SweepReport {

@@ -45,7 +45,8 @@ use super::evaluate::{
 use super::linear::LinearConstraint;
 use super::problem::DesignProblem;
 use super::search::{
-    REFINED, SearchOutcome, SearchResult, SearchStats, VALIDATED, conclude, hand_of, ranked, refine,
+    SearchOutcome, SearchResult, SearchStats, VALIDATED, conclude, hand_of, ranked,
+    refine_finalists,
 };
 use crate::contact_law::ContactLaw;
 use crate::error::{Error, Result};
@@ -474,25 +475,15 @@ pub fn search_from_grid(
     }
 
     // 4. Refine the best few, every probe and step by the Runge–Kutta engine.
-    let mut candidates = Vec::new();
-    progress::stage(progress, "refining", finalists.len().min(REFINED) as u64);
-    for (i, f) in finalists.iter().take(REFINED).enumerate() {
-        let (r, accepted) = refine(
-            problem,
-            lin,
-            &|h| evaluate_law_seq(problem, h, &corners),
-            &|h| evaluate_law(problem, h, &corners),
-            f.clone(),
-            i,
-            &mut stats.clarabel,
-        )?;
-        progress::advance(progress, 1);
-        stats.refined += accepted;
-        if accepted > 0 {
-            candidates.push(r);
-        }
-    }
-    candidates.extend(finalists);
+    let candidates = refine_finalists(
+        problem,
+        lin,
+        &|h| evaluate_law_seq(problem, h, &corners),
+        &|h| evaluate_law(problem, h, &corners),
+        finalists,
+        &mut stats,
+        progress,
+    )?;
 
     // 5. Validate over the corners plus the seeded draws, each with its own e(v).
     let draws = monte_carlo_set(problem, problem.settings.samples, problem.settings.seed);

@@ -557,25 +557,15 @@ pub fn search_with_progress(
     let finalists = top_ranked(problem, &passing, &corners, VALIDATED, RANK_BATCH)?;
 
     // Refine the best few.
-    let mut candidates = Vec::new();
-    progress::stage(progress, "refining", finalists.len().min(REFINED) as u64);
-    for (i, f) in finalists.iter().take(REFINED).enumerate() {
-        let (r, accepted) = refine(
-            problem,
-            &lin,
-            &|h| evaluate_seq(problem, h, &corners),
-            &|h| evaluate(problem, h, &corners),
-            f.clone(),
-            i,
-            &mut stats.clarabel,
-        )?;
-        progress::advance(progress, 1);
-        stats.refined += accepted;
-        if accepted > 0 {
-            candidates.push(r);
-        }
-    }
-    candidates.extend(finalists);
+    let candidates = refine_finalists(
+        problem,
+        &lin,
+        &|h| evaluate_seq(problem, h, &corners),
+        &|h| evaluate(problem, h, &corners),
+        finalists,
+        &mut stats,
+        progress,
+    )?;
 
     // Validate over the whole uncertainty set: corners plus seeded Monte Carlo draws.
     let mut set = corners.clone();
@@ -599,6 +589,39 @@ pub fn search_with_progress(
         stats,
         validation_cases: set.len(),
     })
+}
+
+/// The [`REFINED`] best `finalists` refined ([`refine`], probes by `probe`, steps by
+/// `trial`), followed by every finalist: the candidates to validate.
+pub(crate) fn refine_finalists(
+    problem: &DesignProblem,
+    lin: &[LinearConstraint],
+    probe: &Verify<'_>,
+    trial: &Verify<'_>,
+    finalists: Vec<Evaluation>,
+    stats: &mut SearchStats,
+    progress: Option<&dyn Progress>,
+) -> Result<Vec<Evaluation>> {
+    let mut candidates = Vec::new();
+    progress::stage(progress, "refining", finalists.len().min(REFINED) as u64);
+    for (i, f) in finalists.iter().take(REFINED).enumerate() {
+        let (r, accepted) = refine(
+            problem,
+            lin,
+            probe,
+            trial,
+            f.clone(),
+            i,
+            &mut stats.clarabel,
+        )?;
+        progress::advance(progress, 1);
+        stats.refined += accepted;
+        if accepted > 0 {
+            candidates.push(r);
+        }
+    }
+    candidates.extend(finalists);
+    Ok(candidates)
 }
 
 /// The outcome from the candidates validated over the whole set: the best that passes

@@ -6,7 +6,7 @@ use crate::model::{Impedance, Scenario};
 use crate::restitution::{Boundary, matching_boundary};
 use crate::simulation::{Outcome, Simulation, first_contact, simulate};
 use crate::virtual_mass::{
-    Prediction, first_contact_virtual_mass, predict, predict_impulse, simulated_virtual_mass,
+    Vmi, first_contact_virtual_mass, predict, predict_impulse, simulated_virtual_mass,
 };
 use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
@@ -72,17 +72,25 @@ pub fn evaluate_case(
 ) -> crate::Result<CaseResult> {
     let sim = simulate(scenario, settings)?;
     let b = matching_boundary(&scenario.contact, scenario.target.mass);
-    Ok(case_result(scenario, margin, &b, &sim, &predict(scenario)))
+    let p = predict(scenario);
+    Ok(case_result(
+        scenario,
+        margin,
+        &b,
+        &sim,
+        (p.impulse, p.energy),
+    ))
 }
 
-/// The result of one scenario from its full run `sim` and its prediction `p`, with the
-/// scenario's matching boundary `b` and margin `γ`.
+/// The result of one scenario from its full run `sim` and its predicted virtual masses
+/// `(impulse-based, energy-based)` (Eqs. 14, 17), with the scenario's matching boundary
+/// `b` and margin `γ`.
 pub fn case_result(
     scenario: &Scenario,
     margin: f64,
     b: &Boundary,
     sim: &Simulation,
-    p: &Prediction,
+    (impulse, energy): (Vmi, Vmi),
 ) -> CaseResult {
     let e = b.restitution;
     let mt = scenario.target.mass;
@@ -98,10 +106,10 @@ pub fn case_result(
         e_r: first.e_r,
         e_r_limit: b.e_r_limit(margin),
         simulated,
-        predicted: p.impulse.ok(),
-        predicted_energy: p.energy.ok(),
+        predicted: impulse.ok(),
+        predicted_energy: energy.ok(),
         utilization: simulated.map_or(f64::INFINITY, util),
-        predicted_utilization: p.impulse.map_or(f64::INFINITY, util),
+        predicted_utilization: impulse.map_or(f64::INFINITY, util),
         peak_force: sim
             .contacts
             .iter()

@@ -40,7 +40,7 @@
 //!    draws (default [`super::problem::DEFAULT_NONLINEAR_SAMPLES`]).
 
 use super::evaluate::{
-    CaseResult, Evaluation, corner_set, evaluate_seq, monte_carlo_set, summarize,
+    CaseResult, Evaluation, case_result, corner_set, evaluate_seq, monte_carlo_set, summarize,
 };
 use super::linear::LinearConstraint;
 use super::problem::DesignProblem;
@@ -54,7 +54,7 @@ use crate::model::{Contact, Impedance, Scenario, SeparationRule};
 use crate::progress::{self, Progress};
 use crate::restitution::Boundary;
 use crate::simulation::SimulationSettings;
-use crate::virtual_mass::{first_contact_virtual_mass, predict};
+use crate::virtual_mass::predict;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::HashMap;
@@ -154,50 +154,25 @@ pub fn evaluate_law_case(
     let nl = crate::nonlinear::simulate(&scenario, &case.law, settings)?;
     let sim = &nl.simulation;
     let b = &case.boundary;
-    let e = b.restitution;
-    let mt = scenario.target.mass;
-    let util = |m: f64| m * e / ((1.0 - margin) * mt);
-    let simulated = first_contact_virtual_mass(sim, e).ok();
-    let (predicted, predicted_energy) = if case.law.is_linear() {
+    let predicted = if case.law.is_linear() {
         let p = predict(&scenario);
-        (p.impulse.ok(), p.energy.ok())
+        (p.impulse, p.energy)
     } else {
         let a = nl.first_contact_averages();
-        (a.impulse.ok(), a.energy.ok())
+        (a.impulse, a.energy)
     };
-    let first = sim.first_contact();
-    Ok(CaseResult {
-        target_mass: mt,
-        approach_speed: scenario.target.approach_speed,
-        contact_stiffness: scenario.contact.stiffness,
-        contact_damping: nl.force_law.damping,
-        restitution: e,
-        e_r: first.e_r,
-        e_r_limit: b.e_r_limit(margin),
-        simulated,
-        predicted,
-        predicted_energy,
-        utilization: simulated.map_or(f64::INFINITY, util),
-        predicted_utilization: predicted.map_or(f64::INFINITY, util),
-        peak_force: sim
-            .contacts
-            .iter()
-            .map(|c| c.peak_force)
-            .fold(0.0, f64::max),
-        stroke: sim.stroke.unwrap_or(f64::INFINITY),
-        contacts: sim.contacts.len(),
-        outcome: sim.outcome(),
-        final_relative_velocity: sim.final_state[3] / scenario.target.approach_speed,
-        sticky: first.sticky,
-        law: Some(LawCaseInfo {
-            engine: ENGINE,
-            law: case.law.name(),
-            law_stiffness: case.law.spring().0,
-            impact_speed: scenario.target.approach_speed,
-            restitution: e,
-            virtual_mass_limit: b.virtual_mass_limit,
-        }),
-    })
+    let mut result = case_result(&scenario, margin, b, sim, predicted);
+    // The law's damping `d` of Eq. 2, and what this scenario was held to.
+    result.contact_damping = nl.force_law.damping;
+    result.law = Some(LawCaseInfo {
+        engine: ENGINE,
+        law: case.law.name(),
+        law_stiffness: case.law.spring().0,
+        impact_speed: scenario.target.approach_speed,
+        restitution: b.restitution,
+        virtual_mass_limit: b.virtual_mass_limit,
+    });
+    Ok(result)
 }
 
 /// Every case for `hand`, in order, simulated in parallel.

@@ -1,15 +1,16 @@
 //! Exact simulation of the linear contact model (PHYSICS.md sections 1 and 2).
 //!
 //! Each phase (in contact, apart) is linear and time-invariant, `Ẋ = A·X`, so its state
-//! is propagated exactly with the state-transition matrix `exp(A·t)`; no step size
-//! affects the solution. The engine works in the frame of the equilibrium point
+//! is known exactly at any time ([`crate::phase`]: the residues of its Laplace-domain
+//! solution, or `exp(A·t)`, solved for the penetration `δ` itself); no step size affects
+//! the solution. The engine works in the frame of the equilibrium point
 //! (`x' = x − u·t`), in which the equations are those of `u = 0` (the force depends only
 //! on relative motion), and reports positions and velocities in the approach frame.
 //!
 //! Events (contact start and end, stationary points) are located by sampling the exact
 //! solution on a grid fine enough for the phase's fastest oscillation, with a derivative
-//! test for dips between samples, and then by Brent's method on the exact solution, to
-//! about 1e-15 relative in time.
+//! test for dips between samples, and then by safeguarded Newton steps on the exact
+//! solution, to about 1e-15 relative in time.
 
 use crate::error::{Result, check_range};
 use crate::model::{Scenario, SeparationRule};

@@ -1,15 +1,14 @@
 //! The `vmitune` binary: `simulate` and `sweep` output, flags over problem files, bad
 //! inputs, determinism of the parallel sweep.
 
+mod common;
+use common::cli::{at, num, root};
+
 use serde_json::Value;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::{Command, Output};
 
 const FIG5: &str = "problems/paper-fig5.json";
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
 
 fn vmitune_env(args: &[&str], env: &[(&str, &str)]) -> Output {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_vmitune"));
@@ -40,20 +39,6 @@ fn json(args: &[&str]) -> Value {
     let v: Value = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{args:?}: {e}\n{text}"));
     assert!(v.is_object());
     v
-}
-
-/// `v.a.b.c`, panicking with the path when missing.
-fn at<'a>(v: &'a Value, path: &str) -> &'a Value {
-    path.split('.').fold(v, |v, k| {
-        v.get(k)
-            .unwrap_or_else(|| panic!("missing key {path} (at {k}) in {v}"))
-    })
-}
-
-fn num(v: &Value, path: &str) -> f64 {
-    at(v, path)
-        .as_f64()
-        .unwrap_or_else(|| panic!("{path} is not a number: {}", at(v, path)))
 }
 
 /// A fresh directory for one test's files.

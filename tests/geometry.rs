@@ -2,6 +2,9 @@
 //! impulse imparts (`vmitune::geometry`), against hand-computed cases; and the shipped
 //! problem that uses a target geometry with a nonlinear contact law.
 
+mod common;
+use common::cli::{json_of, root, vmitune};
+
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use vmitune::contact_law::ContactLaw;
 use vmitune::geometry::{RigidTarget, TargetGeometry};
@@ -256,31 +259,7 @@ fn the_shipped_problem_uses_a_geometry_and_a_nonlinear_law() {
 // ---------------------------------------------------------------------------------------
 // A geometry in problem files: it changes only m_t, so every command takes it.
 
-const BIN: &str = env!("CARGO_BIN_EXE_vmitune");
 const MICROSAT: &str = "problems/microsat-offset-contact.json";
-
-fn root() -> std::path::PathBuf {
-    std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn vmitune(args: &[&str]) -> (i32, String, String) {
-    let out = std::process::Command::new(BIN)
-        .current_dir(root())
-        .args(args)
-        .output()
-        .expect("run vmitune");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8(out.stdout).unwrap(),
-        String::from_utf8(out.stderr).unwrap(),
-    )
-}
-
-fn json_of(args: &[&str]) -> serde_json::Value {
-    let (code, out, err) = vmitune(args);
-    assert_eq!(code, 0, "{args:?}: {err}");
-    serde_json::from_str(&out).unwrap_or_else(|e| panic!("{args:?}: {e}\n{out}"))
-}
 
 /// The microsatellite's effective mass written out: `r × n = (0, −z, y)` for
 /// `n = (−1, 0, 0)`, `r = (0.5, y, z)`, and `J⁻¹` by hand from its x–z block.

@@ -6,7 +6,7 @@
 //! independent reference integrator of tests/common/reference.rs check the answers.
 
 mod common;
-use common::cli::{Run, run_with_timeout};
+use common::cli::{Run, at, num, run_with_timeout};
 use common::reference::*;
 
 use serde_json::Value;
@@ -120,19 +120,6 @@ fn walk_numbers(v: &Value, path: &str) -> usize {
             .sum(),
         _ => 0,
     }
-}
-
-fn at<'a>(v: &'a Value, path: &str) -> &'a Value {
-    path.split('.').fold(v, |v, k| {
-        v.get(k)
-            .unwrap_or_else(|| panic!("missing key {path} (at {k})"))
-    })
-}
-
-fn num(v: &Value, path: &str) -> f64 {
-    at(v, path)
-        .as_f64()
-        .unwrap_or_else(|| panic!("{path} is not a number: {}", at(v, path)))
 }
 
 /// The checks every simulate report must pass: finite numbers only, the values that are

@@ -8,6 +8,7 @@
 
 mod common;
 use common::cli::{root, run_with_timeout};
+use common::tempdir::TempDir;
 
 use proptest::prelude::*;
 use serde_json::Value;
@@ -33,29 +34,6 @@ fn run(args: &[&str]) -> (Option<i32>, String, String) {
 
 fn parse(args: &[&str], stdout: &str) -> Value {
     serde_json::from_str(stdout).unwrap_or_else(|e| panic!("{args:?}: {e}\n{stdout}"))
-}
-
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(name: &str) -> Self {
-        let nanos = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .unwrap()
-            .as_nanos();
-        let d = std::env::temp_dir().join(format!(
-            "vmitune-margin-{}-{name}-{nanos}",
-            std::process::id()
-        ));
-        std::fs::create_dir_all(&d).unwrap();
-        TempDir(d)
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
 }
 
 fn problems() -> Vec<PathBuf> {

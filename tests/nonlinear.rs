@@ -4,6 +4,9 @@
 //!   constant derived from the energy integral (Gamma functions computed here);
 //! - Hunt–Crossley and Lankarani–Nikravesh: the restitution their damping was built from.
 
+mod common;
+use common::cli::{json_of, root, vmitune};
+
 use vmitune::contact_law::ContactLaw;
 use vmitune::nonlinear::{
     self, free_collision, matching_boundary, restitution_at_speed, restitution_at_speed_under,
@@ -584,32 +587,8 @@ fn a_free_hand_has_its_own_mass_as_every_virtual_mass_through_a_hertz_contact() 
 // ---------------------------------------------------------------------------------------
 // The law in problem files and on the command line.
 
-const BIN: &str = env!("CARGO_BIN_EXE_vmitune");
 const HERTZ_GEOMETRY: &str = "problems-nonlinear/hertz-geometry.json";
 const FIG5: &str = "problems/paper-fig5.json";
-
-fn root() -> std::path::PathBuf {
-    std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn vmitune(args: &[&str]) -> (i32, String, String) {
-    let out = std::process::Command::new(BIN)
-        .current_dir(root())
-        .args(args)
-        .output()
-        .expect("run vmitune");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8(out.stdout).unwrap(),
-        String::from_utf8(out.stderr).unwrap(),
-    )
-}
-
-fn json_of(args: &[&str]) -> serde_json::Value {
-    let (code, out, err) = vmitune(args);
-    assert_eq!(code, 0, "{args:?}: {err}");
-    serde_json::from_str(&out).unwrap_or_else(|e| panic!("{args:?}: {e}\n{out}"))
-}
 
 fn temp_problem(name: &str, text: &str) -> std::path::PathBuf {
     let p = std::env::temp_dir().join(format!("vmitune-nl-{}-{name}.json", std::process::id()));

@@ -5,9 +5,11 @@
 //! made too heavy; the linear law through the Runge–Kutta path against the exact path;
 //! and the speed dependence of the Hunt–Crossley restitution.
 
+mod common;
+use common::cli::{root, vmitune};
+
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::sync::OnceLock;
 use vmitune::contact_law::ContactLaw;
 use vmitune::design::{DesignOverrides, DesignProblem, RecommendReport, ValidationSettings};
@@ -19,23 +21,6 @@ const PROBLEM: &str = "problems-nonlinear/hertz-geometry.json";
 /// The margin and the stroke limit of [`PROBLEM`].
 const MARGIN: f64 = 0.2;
 const MAX_STROKE: f64 = 0.1;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn vmitune(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_vmitune"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("run vmitune");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 fn f(v: &Value, path: &[&str]) -> f64 {
     let mut x = v;

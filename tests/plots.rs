@@ -4,7 +4,9 @@
 //! limit and are the same whatever the thread count; the HTML report is self-contained;
 //! progress reporting leaves every result byte-identical.
 
-use std::path::Path;
+mod common;
+use common::cli::root;
+
 use std::process::Command;
 use vmitune::design::validate::{validate_design, validate_design_with_progress};
 use vmitune::design::{DesignOverrides, DesignProblem, RecommendReport, ValidationSettings};
@@ -15,10 +17,6 @@ use vmitune::sweep::{SweepParam, SweepSpec, sweep, sweep_with_progress};
 use vmitune::{Impedance, Scenario, SimulationSettings, simulate};
 
 const BIN: &str = env!("CARGO_BIN_EXE_vmitune");
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
 
 fn doc(svg: &str) -> roxmltree::Document<'_> {
     roxmltree::Document::parse(svg).unwrap_or_else(|e| panic!("SVG is not XML: {e}"))

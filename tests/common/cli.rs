@@ -66,3 +66,37 @@ pub fn run_with_timeout<S: AsRef<OsStr> + std::fmt::Debug>(args: &[S], timeout: 
         elapsed,
     }
 }
+
+/// Longest any single test run of the binary may take before it is killed (a bound
+/// against hangs, not a timing target).
+pub const DEFAULT_TIMEOUT: Duration = Duration::from_secs(600);
+
+/// Runs the binary from the crate root under [`DEFAULT_TIMEOUT`]: (exit code, or −1 if
+/// killed by a signal; stdout; stderr).
+pub fn vmitune(args: &[&str]) -> (i32, String, String) {
+    let r = run_with_timeout(args, DEFAULT_TIMEOUT);
+    (r.code.unwrap_or(-1), r.stdout, r.stderr)
+}
+
+/// Runs the binary, which must exit 0, and parses its stdout as JSON.
+pub fn json_of(args: &[&str]) -> serde_json::Value {
+    let (code, out, err) = vmitune(args);
+    assert_eq!(code, 0, "{args:?}: {err}");
+    serde_json::from_str(&out).unwrap_or_else(|e| panic!("{args:?}: {e}\n{out}"))
+}
+
+/// The value at a dotted `path` (`first_contact.e_r`) of a JSON report; panics naming the
+/// missing key.
+pub fn at<'a>(v: &'a serde_json::Value, path: &str) -> &'a serde_json::Value {
+    path.split('.').fold(v, |v, k| {
+        v.get(k)
+            .unwrap_or_else(|| panic!("missing key {path} (at {k}) in {v}"))
+    })
+}
+
+/// The number at a dotted `path` of a JSON report; panics if it is not one.
+pub fn num(v: &serde_json::Value, path: &str) -> f64 {
+    at(v, path)
+        .as_f64()
+        .unwrap_or_else(|| panic!("{path} is not a number: {}", at(v, path)))
+}

@@ -532,14 +532,19 @@ impl ProblemFile {
         let Some(g) = self.target.geometry else {
             return Ok(None);
         };
-        let mass = required(
+        let mass = self.body_mass(o)?;
+        check_range("target_mass", mass, MIN_MASS, false, MAX_MASS, "kg")?;
+        RigidTarget::new(mass, g).map(Some)
+    }
+
+    /// The target's body mass, kg: `--target-mass`, else `target.mass` (required).
+    fn body_mass(&self, o: &ScenarioOverrides) -> Result<f64> {
+        required(
             o.target_mass.or(self.target.mass),
             "target_mass",
             "--target-mass",
             "target.mass",
-        )?;
-        check_range("target_mass", mass, MIN_MASS, false, MAX_MASS, "kg")?;
-        RigidTarget::new(mass, g).map(Some)
+        )
     }
 
     /// The mass along the contact normal (kg) of a body of mass `mass` (kg): the effective
@@ -563,13 +568,7 @@ impl ProblemFile {
     /// `d_c = 0` (the law itself is [`ProblemFile::contact_law`]; the nonlinear engine
     /// uses only the contact's separation rule).
     pub fn scenario_with_hand(&self, o: &ScenarioOverrides, hand: Impedance) -> Result<Scenario> {
-        let mass = required(
-            o.target_mass.or(self.target.mass),
-            "target_mass",
-            "--target-mass",
-            "target.mass",
-        )?;
-        let mass = self.target_mass_along_normal(mass)?;
+        let mass = self.target_mass_along_normal(self.body_mass(o)?)?;
         let target = Target::new(
             mass,
             required(

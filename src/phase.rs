@@ -140,28 +140,131 @@ fn mul<const N: usize, const M: usize>(a: &[f64; N], b: &[f64; M]) -> [f64; 5] {
     out
 }
 
+/// `e^{λt}`, with a real exponential alone for a real root.
+#[inline]
+pub(crate) fn mode_exp(l: C64, t: f64) -> C64 {
+    if l.im == 0.0 {
+        C64::new((l.re * t).exp(), 0.0)
+    } else {
+        let m = (l.re * t).exp();
+        let (sin, cos) = (l.im * t).sin_cos();
+        C64::new(m * cos, m * sin)
+    }
+}
+
+/// The two roots of `a s² + b s + c` (`a > 0`), the real ones by the cancellation-free
+/// formula, a complex pair upper root first.
+fn quadratic_roots(a: f64, b: f64, c: f64) -> [C64; 2] {
+    let disc = b * b - 4.0 * a * c;
+    if disc >= 0.0 {
+        let q = -0.5 * (b + b.signum() * disc.sqrt());
+        let r1 = if q != 0.0 { q / a } else { 0.0 };
+        let r2 = if q != 0.0 { c / q } else { 0.0 };
+        [C64::new(r1, 0.0), C64::new(r2, 0.0)]
+    } else {
+        let (re, im) = (-0.5 * b / a, 0.5 * (-disc).sqrt() / a);
+        [C64::new(re, im), C64::new(re, -im)]
+    }
+}
+
+/// The roots of the characteristic quartic `d` (derivative `dd`) from its two quadratic
+/// factors, in real arithmetic (Bairstow's idea): the monic quartic
+/// `s⁴ + c₁s³ + c₂s² + c₃s + c₄ = (s² + p s + q)(s² + r s + u)` is solved by Newton on
+/// `(p, q)`, with `u = c₄/q` and `r = c₁ − p`, from the uncoupled contact mode
+/// `m̃ s² + d_c s + k_c` (`p = d_c/m̃`, `q = k_c/m̃`). Each root of the two factors is then
+/// polished by Newton on `D` itself, which removes what the factors' coefficients lost to
+/// rounding. `None` if the factors or the polish do not converge (the caller then uses
+/// the Aberth–Ehrlich iteration).
+fn factor_roots(d: &[f64; 5], dd: &[f64; 4], s: &crate::model::Scenario) -> Option<[C64; 4]> {
+    let [c1, c2, c3, c4] = [d[1] / d[0], d[2] / d[0], d[3] / d[0], d[4] / d[0]];
+    if c4 <= 0.0 || !(c1.is_finite() && c2.is_finite() && c3.is_finite() && c4.is_finite()) {
+        return None;
+    }
+    let (mi, mt) = (s.hand.mass, s.target.mass);
+    let m_red = mi * mt / (mi + mt);
+    let (mut p, mut q) = (s.contact.damping / m_red, s.contact.stiffness / m_red);
+    let mut converged = false;
+    for _ in 0..40 {
+        let u = c4 / q;
+        let r = c1 - p;
+        // Residuals of the s² and s¹ coefficients, and their Jacobian in (p, q)
+        // (u_q = −u/q, r_p = −1).
+        let g1 = q + u + p * r - c2;
+        let g2 = p * u + q * r - c3;
+        let u_q = -u / q;
+        let (j11, j12) = (r - p, 1.0 + u_q);
+        let (j21, j22) = (u - q, p * u_q + r);
+        let det = j11 * j22 - j12 * j21;
+        let (dp, dq) = ((g1 * j22 - g2 * j12) / det, (j11 * g2 - j21 * g1) / det);
+        if !(dp.is_finite() && dq.is_finite()) {
+            return None;
+        }
+        p -= dp;
+        q -= dq;
+        if q <= 0.0 {
+            return None;
+        }
+        if dp.abs() <= 1e-13 * (p.abs() + q.sqrt()) && dq.abs() <= 1e-13 * q {
+            converged = true;
+            break;
+        }
+    }
+    if !converged {
+        return None;
+    }
+    let u = c4 / q;
+    // r from whichever of c₁ = p + r and c₃ = p·u + q·r loses less to cancellation.
+    let r = if p.abs() <= (c3.abs() + (p * u).abs()) / q {
+        c1 - p
+    } else {
+        (c3 - p * u) / q
+    };
+    let [a, b] = quadratic_roots(1.0, p, q);
+    let [c, e] = quadratic_roots(1.0, r, u);
+    let mut z = [a, b, c, e];
+    for k in 0..4 {
+        // A conjugate pair's lower root is its upper one's conjugate.
+        if z[k].im < 0.0 && k % 2 == 1 && z[k - 1].im > 0.0 {
+            z[k] = z[k - 1].conj();
+            continue;
+        }
+        let real = z[k].im == 0.0;
+        let mut done = false;
+        for _ in 0..4 {
+            let step = if real {
+                let x = z[k].re;
+                let f = d.iter().fold(0.0, |acc, &k| acc * x + k);
+                let df = dd.iter().fold(0.0, |acc, &k| acc * x + k);
+                C64::new(f / df, 0.0)
+            } else {
+                horner(d, z[k]) / horner(dd, z[k])
+            };
+            if !step.is_finite() {
+                return None;
+            }
+            z[k] -= step;
+            if abs(step) <= 1e-15 * abs(z[k]) {
+                done = true;
+                break;
+            }
+        }
+        if !done {
+            return None;
+        }
+    }
+    Some(z)
+}
+
 /// The roots of the characteristic quartic `d` (derivative `dd`) by the Aberth–Ehrlich
 /// iteration, started from the uncoupled modes: the contact's relative oscillation
 /// `m̃ s² + d_c s + k_c` and the hand carrying the target, `(m_i+m_t) s² + d_i s + k_i`.
 /// `None` if it does not converge to 1e-15 relative in 80 iterations (the caller then
 /// uses the Schur decomposition of `A`).
 fn aberth_roots(d: &[f64; 5], dd: &[f64; 4], s: &crate::model::Scenario) -> Option<[C64; 4]> {
-    let quad = |a: f64, b: f64, c: f64| -> [C64; 2] {
-        let disc = b * b - 4.0 * a * c;
-        if disc >= 0.0 {
-            let q = -0.5 * (b + b.signum() * disc.sqrt());
-            let r1 = if q != 0.0 { q / a } else { 0.0 };
-            let r2 = if q != 0.0 { c / q } else { 0.0 };
-            [C64::new(r1, 0.0), C64::new(r2, 0.0)]
-        } else {
-            let (re, im) = (-0.5 * b / a, 0.5 * (-disc).sqrt() / a);
-            [C64::new(re, im), C64::new(re, -im)]
-        }
-    };
     let (mi, mt) = (s.hand.mass, s.target.mass);
     let m_red = mi * mt / (mi + mt);
-    let c = quad(m_red, s.contact.damping, s.contact.stiffness);
-    let h = quad(mi + mt, s.hand.damping, s.hand.stiffness);
+    let c = quadratic_roots(m_red, s.contact.damping, s.contact.stiffness);
+    let h = quadratic_roots(mi + mt, s.hand.damping, s.hand.stiffness);
     let scale = abs(c[0]).max(abs(h[0])).max(1e-300);
     // Distinct, slightly rotated starts: Aberth needs no two starts equal.
     let jitter = [
@@ -231,7 +334,8 @@ impl PhaseSolution {
             di * w + ki * mt * delta + mt * (ki * a + di * b),
             ki * w + mt * ki * b,
         ];
-        let (mut lambda, polish) = match aberth_roots(&d, &dd, s) {
+        let roots = factor_roots(&d, &dd, s).or_else(|| aberth_roots(&d, &dd, s));
+        let (mut lambda, polish) = match roots {
             Some(r) => (r, 0),
             None => {
                 let eig = dynamics.contact.complex_eigenvalues();
@@ -323,7 +427,7 @@ impl PhaseSolution {
                     if weight[k] == 0.0 {
                         continue;
                     }
-                    let e = (lambda[k] * t).exp() * weight[k];
+                    let e = mode_exp(lambda[k], t) * weight[k];
                     let p0 = res[k][0] * e;
                     let p1 = res[k][1] * e;
                     x[0] += p0.re;
@@ -362,7 +466,23 @@ impl PhaseSolution {
                 if weight[k] == 0.0 || t == 0.0 {
                     C64::new(weight[k], 0.0)
                 } else {
-                    (lambda[k] * t).exp() * weight[k]
+                    mode_exp(lambda[k], t) * weight[k]
+                }
+            })),
+            _ => None,
+        }
+    }
+
+    /// The factors `e^{λ_k h}` that step the phasors of a [`PhaseSolution::Modal`] phase
+    /// by `h` (0 for the lower root of a conjugate pair, which has no phasor); `None` for
+    /// the others.
+    pub fn phasor_steps(&self, h: f64) -> Option<[C64; 4]> {
+        match self {
+            PhaseSolution::Modal { lambda, weight, .. } => Some(std::array::from_fn(|k| {
+                if weight[k] == 0.0 {
+                    C64::new(0.0, 0.0)
+                } else {
+                    mode_exp(lambda[k], h)
                 }
             })),
             _ => None,

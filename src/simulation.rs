@@ -705,10 +705,9 @@ impl Dynamics {
                         let q = match step_phasor {
                             Some((hq, q)) if hq == h => q,
                             _ => {
-                                let PhaseSolution::Modal { lambda, .. } = &sol else {
-                                    unreachable!("phasors exist only for modal phases")
-                                };
-                                let q = lambda.map(|l| (l * h).exp());
+                                let q = sol
+                                    .phasor_steps(h)
+                                    .expect("phasors exist only for modal phases");
                                 step_phasor = Some((h, q));
                                 q
                             }

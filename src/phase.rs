@@ -95,6 +95,9 @@ pub enum PhaseSolution {
         /// Weight of each root in the real sum: 1 for a real root, 2 for the upper root of
         /// a conjugate pair (which stands for both), 0 for the lower one.
         weight: [f64; 4],
+        /// The state's coefficients of each mode, `w_k·(r_h, r_δ, λ_k·r_h, λ_k·r_δ)`:
+        /// `Y(t) = Re Σ_k coef_k·e^{λ_k t}`, two products per component and mode.
+        coef: [[C64; 4]; 4],
     },
     /// In contact with (nearly) repeated roots: `exp(A'·t)·Y0`.
     Matrix {
@@ -407,10 +410,15 @@ impl PhaseSolution {
                 weight[k] = if lambda[k].im > 0.0 { 2.0 } else { 0.0 };
             }
         }
+        let coef = std::array::from_fn(|k| {
+            let (w, l, [rh, rd]) = (weight[k], lambda[k], res[k]);
+            [rh * w, rd * w, l * rh * w, l * rd * w]
+        });
         PhaseSolution::Modal {
             lambda,
             res,
             weight,
+            coef,
         }
     }
 
@@ -419,21 +427,19 @@ impl PhaseSolution {
         match self {
             PhaseSolution::Modal {
                 lambda,
-                res,
                 weight,
+                coef,
+                ..
             } => {
                 let mut x = [0.0; 4];
                 for k in 0..4 {
                     if weight[k] == 0.0 {
                         continue;
                     }
-                    let e = mode_exp(lambda[k], t) * weight[k];
-                    let p0 = res[k][0] * e;
-                    let p1 = res[k][1] * e;
-                    x[0] += p0.re;
-                    x[1] += p1.re;
-                    x[2] += (lambda[k] * p0).re;
-                    x[3] += (lambda[k] * p1).re;
+                    let e = mode_exp(lambda[k], t);
+                    for j in 0..4 {
+                        x[j] += coef[k][j].re * e.re - coef[k][j].im * e.im;
+                    }
                 }
                 RelativeState::new(x[0], x[1], x[2], x[3])
             }
@@ -457,20 +463,13 @@ impl PhaseSolution {
         }
     }
 
-    /// The modal phasors `w_k·e^{λ_k t}` of a [`PhaseSolution::Modal`] phase (`None` for
-    /// the others): with them the state at `t + h` is [`PhaseSolution::state_of_phasors`]
-    /// of their products with the phasors of `h`, without a transcendental function.
+    /// The modal phasors `e^{λ_k t}` of a [`PhaseSolution::Modal`] phase (0 for the lower
+    /// root of a conjugate pair, which its upper root stands for; `None` for the other
+    /// phases): with them the state at `t + h` is [`PhaseSolution::state_of_phasors`] of
+    /// their products with [`PhaseSolution::phasor_steps`] of `h`, without a
+    /// transcendental function.
     pub fn phasors(&self, t: f64) -> Option<[C64; 4]> {
-        match self {
-            PhaseSolution::Modal { lambda, weight, .. } => Some(std::array::from_fn(|k| {
-                if weight[k] == 0.0 || t == 0.0 {
-                    C64::new(weight[k], 0.0)
-                } else {
-                    mode_exp(lambda[k], t) * weight[k]
-                }
-            })),
-            _ => None,
-        }
+        self.phasor_steps(t)
     }
 
     /// The factors `e^{λ_k h}` that step the phasors of a [`PhaseSolution::Modal`] phase
@@ -481,6 +480,8 @@ impl PhaseSolution {
             PhaseSolution::Modal { lambda, weight, .. } => Some(std::array::from_fn(|k| {
                 if weight[k] == 0.0 {
                     C64::new(0.0, 0.0)
+                } else if h == 0.0 {
+                    C64::new(1.0, 0.0)
                 } else {
                     mode_exp(lambda[k], h)
                 }
@@ -490,23 +491,16 @@ impl PhaseSolution {
     }
 
     /// The state of a [`PhaseSolution::Modal`] phase from its phasors at some time (see
-    /// [`PhaseSolution::phasors`]; the weights are in the phasors).
+    /// [`PhaseSolution::phasors`]).
     pub fn state_of_phasors(&self, p: &[C64; 4]) -> RelativeState {
-        let PhaseSolution::Modal { lambda, res, .. } = self else {
+        let PhaseSolution::Modal { coef, .. } = self else {
             unreachable!("phasors exist only for modal phases")
         };
         let mut x = [0.0; 4];
-        for k in 0..4 {
-            if p[k].re == 0.0 && p[k].im == 0.0 {
-                // The lower root of a conjugate pair (weight 0), or a mode decayed to 0.
-                continue;
+        for (c, p) in coef.iter().zip(p) {
+            for j in 0..4 {
+                x[j] += c[j].re * p.re - c[j].im * p.im;
             }
-            let p0 = res[k][0] * p[k];
-            let p1 = res[k][1] * p[k];
-            x[0] += p0.re;
-            x[1] += p1.re;
-            x[2] += (lambda[k] * p0).re;
-            x[3] += (lambda[k] * p1).re;
         }
         RelativeState::new(x[0], x[1], x[2], x[3])
     }

@@ -97,6 +97,29 @@ pub fn newton_root(
     fb: f64,
     xtol: f64,
 ) -> Option<f64> {
+    let jet = |x: f64| {
+        let (v, d) = f(x);
+        [v, d, 0.0]
+    };
+    halley_root(jet, a, b, fa, fb, xtol, None)
+}
+
+/// Halley's method, safeguarded as [`newton_root`] is, for a root of `f` in `[a, b]`,
+/// where `f` returns the value and its first two derivatives: the step
+/// `−2·f·f′/(2·f′² − f·f″)` converges cubically near a simple root (with `f″ = 0` it is
+/// Newton's step). The search starts at `start` where it lies strictly inside the
+/// bracket, else at the secant point of the ends: a good start only saves evaluations,
+/// the bracket, the safeguards and the stopping rule being the same. Returns `None` if
+/// the values do not bracket a root.
+pub fn halley_root(
+    mut f: impl FnMut(f64) -> [f64; 3],
+    a: f64,
+    b: f64,
+    fa: f64,
+    fb: f64,
+    xtol: f64,
+    start: Option<f64>,
+) -> Option<f64> {
     if fa == 0.0 {
         return Some(a);
     }
@@ -108,14 +131,18 @@ pub fn newton_root(
     }
     // Orient so that f(lo) < 0 < f(hi).
     let (mut lo, mut hi) = if fa < 0.0 { (a, b) } else { (b, a) };
-    // Start from the secant point, which is exact for a linear f.
-    let mut x = a - fa * (b - a) / (fb - fa);
-    if !x.is_finite() || x <= a.min(b) || x >= a.max(b) {
+    let (left, right) = (a.min(b), a.max(b));
+    // Start from the given point, else the secant point (exact for a linear f).
+    let mut x = match start {
+        Some(x) if x > left && x < right => x,
+        _ => a - fa * (b - a) / (fb - fa),
+    };
+    if !(x > left && x < right) {
         x = 0.5 * (a + b);
     }
     let mut last_step = (b - a).abs();
     for _ in 0..100 {
-        let (fx, dfx) = f(x);
+        let [fx, dfx, ddfx] = f(x);
         if fx == 0.0 {
             return Some(x);
         }
@@ -125,19 +152,25 @@ pub fn newton_root(
             hi = x;
         }
         let tol = xtol + 2.0 * f64::EPSILON * x.abs();
-        let newton = x - fx / dfx;
-        // Converged: the Newton correction is below the tolerance. (Testing this before
-        // the bracket test matters: at a root computed to full precision the correction
-        // may be exactly 0, `newton == x` sits on the bracket's end, and a bisection of
-        // the whole bracket would follow.)
-        if newton.is_finite() && (newton - x).abs() <= tol {
+        // Halley's step, or Newton's where Halley's denominator would turn it around.
+        let den = 2.0 * dfx * dfx - fx * ddfx;
+        let next = if den > 0.0 {
+            x - 2.0 * fx * dfx / den
+        } else {
+            x - fx / dfx
+        };
+        // Converged: the correction is below the tolerance. (Testing this before the
+        // bracket test matters: at a root computed to full precision the correction may
+        // be exactly 0, `next == x` sits on the bracket's end, and a bisection of the
+        // whole bracket would follow.)
+        if next.is_finite() && (next - x).abs() <= tol {
             // The last point evaluated, within `tol` of the root (callers may reuse what
             // they computed there).
             return Some(x);
         }
-        let inside = newton.is_finite() && (newton - lo) * (newton - hi) < 0.0;
-        let step = if inside && (newton - x).abs() < 0.5 * last_step {
-            newton - x
+        let inside = next.is_finite() && (next - lo) * (next - hi) < 0.0;
+        let step = if inside && (next - x).abs() < 0.5 * last_step {
+            next - x
         } else {
             0.5 * (lo + hi) - x
         };
@@ -148,6 +181,36 @@ pub fn newton_root(
         }
     }
     Some(x)
+}
+
+/// The root in `(0, 1)` of the cubic Hermite interpolant of a function from its values
+/// `ga`, `gb` and derivatives `da`, `db` (with respect to the interval's own variable) at
+/// the ends of `[0, 1]`, by Newton from the secant point: within about `max|g⁗|/384` of
+/// the function's root, a start for [`halley_root`]. `None` if the ends do not bracket
+/// a root or Newton leaves the interval.
+pub fn cubic_hermite_root(ga: f64, da: f64, gb: f64, db: f64) -> Option<f64> {
+    if ga.signum() == gb.signum() || ga == 0.0 || gb == 0.0 {
+        return None;
+    }
+    // p(u) = ga + da·u + c2·u² + c3·u³.
+    let c2 = 3.0 * (gb - ga) - 2.0 * da - db;
+    let c3 = 2.0 * (ga - gb) + da + db;
+    let mut u = ga / (ga - gb);
+    for _ in 0..8 {
+        let p = ga + u * (da + u * (c2 + u * c3));
+        let dp = da + u * (2.0 * c2 + u * 3.0 * c3);
+        let step = p / dp;
+        u -= step;
+        if !(u > 0.0 && u < 1.0) {
+            return None;
+        }
+        // The interpolant is only ~1e-3 of the interval off the function: its own root
+        // need not be found more closely than this.
+        if step.abs() <= 1e-5 {
+            break;
+        }
+    }
+    Some(u)
 }
 
 /// Golden-section search with parabolic steps (Brent's `fmin`) for the minimum of `f`
@@ -326,6 +389,24 @@ mod tests {
         let r = newton_root(g, -1.0, 2.0, -1.0, 2f64.cbrt(), 1e-12).unwrap();
         assert!(r.abs() < 1e-11, "{r}");
         assert!(newton_root(f, 0.0, 1.0, 1.0, 1f64.cos(), 1e-15).is_none());
+    }
+
+    #[test]
+    fn halley_converges_cubically_from_a_hermite_start() {
+        // cos on [1, 2]: from the cubic Hermite start (within 1e-2 of π/2) Halley needs
+        // three evaluations to 1e-15.
+        let (a, b) = (1.0_f64, 2.0_f64);
+        let u = cubic_hermite_root(a.cos(), -a.sin(), b.cos(), -b.sin()).unwrap();
+        assert!((a + u - std::f64::consts::FRAC_PI_2).abs() < 1e-2, "{u}");
+        let mut evals = 0;
+        let f = |x: f64| {
+            evals += 1;
+            [x.cos(), -x.sin(), -x.cos()]
+        };
+        let r = halley_root(f, a, b, a.cos(), b.cos(), 1e-15, Some(a + u)).unwrap();
+        assert!((r - std::f64::consts::FRAC_PI_2).abs() < 1e-15, "{r}");
+        assert!(evals <= 3, "{evals} evaluations");
+        assert!(cubic_hermite_root(1.0, 0.0, 2.0, 0.0).is_none());
     }
 
     #[test]

@@ -173,32 +173,43 @@ fn quadratic_roots(a: f64, b: f64, c: f64) -> [C64; 2] {
 /// The roots of the characteristic quartic `d` (derivative `dd`) from its two quadratic
 /// factors, in real arithmetic (Bairstow's idea): the monic quartic
 /// `s⁴ + c₁s³ + c₂s² + c₃s + c₄ = (s² + p s + q)(s² + r s + u)` is solved by Newton on
-/// `(p, q)`, with `u = c₄/q` and `r = c₁ − p`, from the uncoupled contact mode
-/// `m̃ s² + d_c s + k_c` (`p = d_c/m̃`, `q = k_c/m̃`). Each root of the two factors is then
-/// polished by Newton on `D` itself, which removes what the factors' coefficients lost to
-/// rounding. `None` if the factors or the polish do not converge (the caller then uses
-/// the Aberth–Ehrlich iteration).
+/// `(p, q)`, with `u = c₄/q` and `r = c₁ − p`, from the contact's relative oscillation
+/// with the hand's impedance as a perturbation, `m̃ s² + (d_c + μ²d_i) s + k_c + μ²k_i`
+/// (`μ = m_t/(m_i+m_t)`). A root close to another is then
+/// polished by Newton on `D` itself. `None` if the factors or the polish do not converge
+/// (the caller then uses the Aberth–Ehrlich iteration).
 fn factor_roots(d: &[f64; 5], dd: &[f64; 4], s: &crate::model::Scenario) -> Option<[C64; 4]> {
     let [c1, c2, c3, c4] = [d[1] / d[0], d[2] / d[0], d[3] / d[0], d[4] / d[0]];
     if c4 <= 0.0 || !(c1.is_finite() && c2.is_finite() && c3.is_finite() && c4.is_finite()) {
         return None;
     }
+    // The relative oscillation with the hand's impedance as a perturbation: the centre of
+    // mass stays put, so the hand moves by −μ·δ (μ = m_t/(m_i+m_t)) and adds μ²·d_i and
+    // μ²·k_i to the contact's damping and stiffness.
     let (mi, mt) = (s.hand.mass, s.target.mass);
     let m_red = mi * mt / (mi + mt);
-    let (mut p, mut q) = (s.contact.damping / m_red, s.contact.stiffness / m_red);
+    let mu2 = (mt / (mi + mt)).powi(2);
+    let (mut p, mut q) = (
+        (s.contact.damping + mu2 * s.hand.damping) / m_red,
+        (s.contact.stiffness + mu2 * s.hand.stiffness) / m_red,
+    );
     let mut converged = false;
     for _ in 0..40 {
-        let u = c4 / q;
+        let inv_q = 1.0 / q;
+        let u = c4 * inv_q;
         let r = c1 - p;
         // Residuals of the s² and s¹ coefficients, and their Jacobian in (p, q)
         // (u_q = −u/q, r_p = −1).
         let g1 = q + u + p * r - c2;
         let g2 = p * u + q * r - c3;
-        let u_q = -u / q;
+        let u_q = -u * inv_q;
         let (j11, j12) = (r - p, 1.0 + u_q);
         let (j21, j22) = (u - q, p * u_q + r);
-        let det = j11 * j22 - j12 * j21;
-        let (dp, dq) = ((g1 * j22 - g2 * j12) / det, (j11 * g2 - j21 * g1) / det);
+        let inv_det = 1.0 / (j11 * j22 - j12 * j21);
+        let (dp, dq) = (
+            (g1 * j22 - g2 * j12) * inv_det,
+            (j11 * g2 - j21 * g1) * inv_det,
+        );
         if !(dp.is_finite() && dq.is_finite()) {
             return None;
         }
@@ -207,7 +218,8 @@ fn factor_roots(d: &[f64; 5], dd: &[f64; 4], s: &crate::model::Scenario) -> Opti
         if q <= 0.0 {
             return None;
         }
-        if dp.abs() <= 1e-13 * (p.abs() + q.sqrt()) && dq.abs() <= 1e-13 * q {
+        // Quadratic convergence: a correction below 1e-8 leaves an error near 1e-16.
+        if dp * dp <= 1e-16 * (p * p + q) && dq.abs() <= 1e-8 * q {
             converged = true;
             break;
         }
@@ -225,10 +237,18 @@ fn factor_roots(d: &[f64; 5], dd: &[f64; 4], s: &crate::model::Scenario) -> Opti
     let [a, b] = quadratic_roots(1.0, p, q);
     let [c, e] = quadratic_roots(1.0, r, u);
     let mut z = [a, b, c, e];
+    // A root well apart from the others is as accurate as the factors' coefficients,
+    // a few roundings. One within 1e-2 of its size of another is sensitive to them and
+    // is polished by Newton on D itself (a conjugate pair's lower root is its upper
+    // one's conjugate).
     for k in 0..4 {
-        // A conjugate pair's lower root is its upper one's conjugate.
         if z[k].im < 0.0 && k % 2 == 1 && z[k - 1].im > 0.0 {
             z[k] = z[k - 1].conj();
+            continue;
+        }
+        let size = z[k].norm_sqr();
+        let crowded = (0..4).any(|j| j != k && (z[k] - z[j]).norm_sqr() < 1e-4 * size);
+        if !crowded {
             continue;
         }
         let real = z[k].im == 0.0;
@@ -354,23 +374,69 @@ impl PhaseSolution {
                     *l -= step;
                 }
             }
-            if l.im.abs() <= 1e-13 * abs(*l) {
+            if l.im != 0.0 && l.im * l.im <= 1e-26 * l.norm_sqr() {
                 l.im = 0.0;
             }
         }
         lambda.sort_by(|x, y| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)));
-        let rho = lambda.iter().map(|l| abs(*l)).fold(0.0, f64::max);
-        let mut gap = f64::INFINITY;
+        // Squared magnitudes and distances: no square roots on the common path.
+        let rho2 = lambda.iter().map(|l| l.norm_sqr()).fold(0.0, f64::max);
+        let mut gap2 = f64::INFINITY;
         for i in 0..4 {
             for j in (i + 1)..4 {
-                gap = gap.min(abs(lambda[i] - lambda[j]));
+                gap2 = gap2.min((lambda[i] - lambda[j]).norm_sqr());
             }
         }
-        let res = lambda.map(|l| {
+        let finite = lambda.iter().all(|l| l.is_finite());
+        let distinct = finite && gap2 > REPEATED * REPEATED * rho2;
+        // Complex roots of a real polynomial come in conjugate pairs with conjugate
+        // residues: sum the upper one twice (its real part) and skip its partner.
+        let mut weight = [1.0; 4];
+        let mut paired = distinct;
+        for k in 0..4 {
+            if !paired || lambda[k].im == 0.0 {
+                continue;
+            }
+            let target = lambda[k].conj();
+            let mut nearest = f64::INFINITY;
+            for (j, l) in lambda.iter().enumerate() {
+                if j != k {
+                    nearest = nearest.min((l - target).norm_sqr());
+                }
+            }
+            paired = nearest <= 1e-24 * rho2;
+            weight[k] = if lambda[k].im > 0.0 { 2.0 } else { 0.0 };
+        }
+        // Residues N(λ)/D'(λ), the lower root of a pair taking its partner's conjugate
+        // (only the Matrix fallback's amplitudes read it).
+        let residues = |l: C64| {
             let den = horner(&dd, l);
-            [horner(&nh, l) / den, horner(&nd, l) / den]
-        });
-        let matrix = || {
+            let inv = den.conj() * (1.0 / den.norm_sqr());
+            [horner(&nh, l) * inv, horner(&nd, l) * inv]
+        };
+        let mut res = [[C64::new(0.0, 0.0); 2]; 4];
+        for k in 0..4 {
+            if !paired || weight[k] != 0.0 {
+                res[k] = residues(lambda[k]);
+            }
+        }
+        if paired {
+            for k in 0..4 {
+                if weight[k] == 0.0 {
+                    let target = lambda[k].conj();
+                    let partner = (0..4)
+                        .filter(|&j| weight[j] == 2.0)
+                        .min_by(|&i, &j| {
+                            (lambda[i] - target)
+                                .norm_sqr()
+                                .total_cmp(&(lambda[j] - target).norm_sqr())
+                        })
+                        .unwrap_or(k);
+                    res[k] = [res[partner][0].conj(), res[partner][1].conj()];
+                }
+            }
+        } else {
+            let rho = rho2.sqrt();
             // A root far from every other has an accurate residue: its mode's amplitude
             // tells when a fast oscillation has died out (`live_frequency`).
             let isolated = std::array::from_fn(|k| {
@@ -380,40 +446,18 @@ impl PhaseSolution {
                 let amp = (abs(res[k][0]) + abs(res[k][1])) * (abs(lambda[k]) + 1.0);
                 (alone && amp.is_finite()).then_some(amp)
             });
-            PhaseSolution::Matrix {
+            return PhaseSolution::Matrix {
                 a: relative_matrix(s, true),
                 x0: *x0,
                 lambda,
                 isolated,
-            }
-        };
-        let distinct = gap > REPEATED * rho && lambda.iter().all(|l| l.is_finite());
-        if !distinct {
-            return matrix();
+            };
         }
-        // Complex roots of a real polynomial come in conjugate pairs with conjugate
-        // residues: sum the upper one twice (its real part) and skip its partner.
-        let mut weight = [1.0; 4];
+        let mut coef = [[C64::new(0.0, 0.0); 4]; 4];
         for k in 0..4 {
-            if lambda[k].im != 0.0 {
-                let partner = (0..4)
-                    .filter(|&j| j != k)
-                    .min_by(|&i, &j| {
-                        abs(lambda[i] - lambda[k].conj())
-                            .total_cmp(&abs(lambda[j] - lambda[k].conj()))
-                    })
-                    .unwrap_or(k);
-                let is_pair = abs(lambda[partner] - lambda[k].conj()) <= 1e-12 * rho;
-                if !is_pair {
-                    return matrix();
-                }
-                weight[k] = if lambda[k].im > 0.0 { 2.0 } else { 0.0 };
-            }
-        }
-        let coef = std::array::from_fn(|k| {
             let (w, l, [rh, rd]) = (weight[k], lambda[k], res[k]);
-            [rh * w, rd * w, l * rh * w, l * rd * w]
-        });
+            coef[k] = [rh * w, rd * w, l * rh * w, l * rd * w];
+        }
         PhaseSolution::Modal {
             lambda,
             res,

@@ -14,9 +14,9 @@
 
 use crate::error::{Result, check_range};
 use crate::model::{Scenario, SeparationRule};
-use crate::numerics::{brent_root, newton_root};
+use crate::numerics::{brent_root, cubic_hermite_root, halley_root};
 use crate::phase::{PhaseSolution, RelativeState, from_relative};
-use nalgebra::{Matrix4, Vector4};
+use nalgebra::{Complex, Matrix4, Vector4};
 use serde::Serialize;
 
 /// State `X = [x_h, x_t, ẋ_h, ẋ_t]` in the equilibrium point's frame.
@@ -221,6 +221,10 @@ pub struct Dynamics {
     pub contact: Matrix4<f64>,
     /// `A` apart: the hand relaxes under its impedance, the target flies free.
     pub free: Matrix4<f64>,
+    /// The last two rows of the phase matrix in relative coordinates
+    /// ([`crate::phase::relative_matrix`]), apart and in contact: `ẍ_h` and `δ̈` of a
+    /// [`RelativeState`].
+    rows: [[[f64; 4]; 2]; 2],
 }
 
 impl Dynamics {
@@ -247,10 +251,23 @@ impl Dynamics {
             -ki / mi, 0.0, -di / mi, 0.0,
             0.0, 0.0, 0.0, 0.0,
         );
+        // `ẍ_h = (k_c·δ + d_c·δ̇ − k_i·x_h − d_i·ẋ_h)/m_i` and
+        // `δ̈ = (k_i·x_h + d_i·ẋ_h)/m_i − (k_c·δ + d_c·δ̇)/m̃` (`relative_matrix`).
+        let (inv_mi, inv_red) = (1.0 / mi, 1.0 / mi + 1.0 / mt);
+        let hand_row = [-ki * inv_mi, 0.0, -di * inv_mi, 0.0];
+        let rel_row = [ki * inv_mi, 0.0, di * inv_mi, 0.0];
+        let rows = [
+            [hand_row, rel_row],
+            [
+                [hand_row[0], kc * inv_mi, hand_row[2], dc * inv_mi],
+                [rel_row[0], -kc * inv_red, rel_row[2], -dc * inv_red],
+            ],
+        ];
         Dynamics {
             scenario: *scenario,
             contact,
             free,
+            rows,
         }
     }
 
@@ -316,7 +333,7 @@ impl Dynamics {
 /// eigenvalues: `h0 = 0.02/ρ` (ρ the spectral radius) and `h_max = π/(4·ω)` for its
 /// fastest oscillation `ω` (unbounded without one).
 fn step_scales(eig: &[nalgebra::Complex<f64>; 4]) -> (f64, f64) {
-    let rho = eig.iter().map(|l| l.norm()).fold(0.0, f64::max);
+    let rho = eig.iter().map(|l| l.norm_sqr()).fold(0.0, f64::max).sqrt();
     let omega = eig.iter().map(|l| l.im.abs()).fold(0.0, f64::max);
     let h0 = if rho > 0.0 { 0.02 / rho } else { f64::INFINITY };
     let hmax = if omega > 0.0 {
@@ -373,46 +390,42 @@ impl Dynamics {
         kinetic + hand + contact
     }
 
-    /// Value and time derivative of a signal at relative state `x` in a phase.
-    fn signal(&self, sig: Signal, in_contact: bool, x: &RelativeState) -> (f64, f64) {
+    /// A signal and its first `N − 1` time derivatives at relative state `x` in a phase.
+    /// Every signal is linear in the state (the force gate on whichever side of its
+    /// minimum `x` is), so its derivatives are those of `Y`, `Y^{(k)} = A'ᵏ·Y`: products
+    /// by the two non-trivial rows of `A'`, no division.
+    fn jet<const N: usize>(&self, sig: Signal, in_contact: bool, x: &RelativeState) -> [f64; N] {
+        let [r0, r1] = &self.rows[usize::from(in_contact)];
         let c = &self.scenario.contact;
-        // Accelerations from the equations of motion (the phase matrix times the state).
-        let accel = || {
-            let s = &self.scenario;
-            let f = if in_contact { self.force_of(x) } else { 0.0 };
-            let ah = (f - s.hand.damping * x[2] - s.hand.stiffness * x[0]) / s.hand.mass;
-            let at = -f / s.target.mass;
-            (ah, at)
+        let force_side = sig == Signal::ForceGate && x[1] > c.stiffness * x[1] + c.damping * x[3];
+        // The signal as `w_δ·δ + w_r·δ̇` of `Y^{(k + shift)}`, or the hand velocity.
+        let (wd, wr, shift) = match sig {
+            Signal::Penetration => (1.0, 0.0, 0),
+            Signal::ForceGate if !force_side => (1.0, 0.0, 0),
+            Signal::ForceGate => (c.stiffness, c.damping, 0),
+            Signal::PenetrationRate => (0.0, 1.0, 0),
+            Signal::ForceRate => (c.stiffness, c.damping, 1),
+            Signal::HandVelocity => (0.0, 0.0, 0),
         };
-        match sig {
-            Signal::Penetration => (x[1], x[3]),
-            Signal::ForceGate => {
-                let d = x[1];
-                let f = c.stiffness * d + c.damping * x[3];
-                if d <= f {
-                    (d, x[3])
-                } else {
-                    let (ah, at) = accel();
-                    (f, c.stiffness * x[3] + c.damping * (at - ah))
-                }
+        let hand = sig == Signal::HandVelocity;
+        let mut out = [0.0; N];
+        let mut y = [x[0], x[1], x[2], x[3]];
+        for k in 0..N + shift {
+            if k >= shift {
+                out[k - shift] = if hand { y[2] } else { wd * y[1] + wr * y[3] };
             }
-            Signal::HandVelocity => (x[2], accel().0),
-            Signal::PenetrationRate => {
-                let (ah, at) = accel();
-                (x[3], at - ah)
-            }
-            Signal::ForceRate => {
-                // Ḟ = k_c·δ̇ + d_c·δ̈ and F̈ = k_c·δ̈ + d_c·δ⃛, with the jerks from the
-                // time derivatives of the equations of motion.
-                let s = &self.scenario;
-                let (ah, at) = accel();
-                let dd = at - ah;
-                let fdot = c.stiffness * x[3] + c.damping * dd;
-                let jh = (fdot - s.hand.damping * ah - s.hand.stiffness * x[2]) / s.hand.mass;
-                let jt = -fdot / s.target.mass;
-                (fdot, c.stiffness * dd + c.damping * (jt - jh))
+            if k + 1 < N + shift {
+                let dot = |r: &[f64; 4]| r[0] * y[0] + r[1] * y[1] + r[2] * y[2] + r[3] * y[3];
+                y = [y[2], y[3], dot(r0), dot(r1)];
             }
         }
+        out
+    }
+
+    /// Value and time derivative of a signal at relative state `x` in a phase.
+    fn signal(&self, sig: Signal, in_contact: bool, x: &RelativeState) -> (f64, f64) {
+        let [g, d] = self.jet(sig, in_contact, x);
+        (g, d)
     }
 
     /// The value of a signal alone (cheaper than [`Dynamics::signal`]).
@@ -426,7 +439,7 @@ impl Dynamics {
             }
             Signal::HandVelocity => x[2],
             Signal::PenetrationRate => x[3],
-            Signal::ForceRate => self.signal(sig, in_contact, x).0,
+            Signal::ForceRate => self.jet::<1>(sig, in_contact, x)[0],
         }
     }
 
@@ -439,40 +452,52 @@ impl Dynamics {
         }
     }
 
-    /// First time in `(0, b]` after state `x0` (at phase time 0) at which `sig` leaves the
-    /// side it is on at `a` (`rising`: from ≤ 0 to > 0; else from > 0 to ≤ 0), searched on
-    /// `[a, b]` with states `xa`, `xb`. Returns the phase time just on the new side and
-    /// the state there.
-    #[allow(clippy::too_many_arguments)]
+    /// The first time in the step `[a, b]` at which `sig` reaches 0, from its values of
+    /// opposite signs at the ends, to `xtol`, with the exact state there: Halley's method
+    /// on the exact solution ([`halley_root`], the signal's second derivative coming from
+    /// the phase matrix), started at the root of the cubic Hermite interpolant of the
+    /// ends' values and slopes ([`cubic_hermite_root`]; about 1e-3 of a quarter-period
+    /// step off), so that two or three exact evaluations end the search. `None` if the
+    /// values do not bracket a root.
+    fn root_in_step(
+        &self,
+        sol: &PhaseSolution,
+        sig: Signal,
+        in_contact: bool,
+        (a, xa, ga): (f64, &RelativeState, f64),
+        (b, xb, gb): (f64, &RelativeState, f64),
+        xtol: f64,
+    ) -> Option<(f64, RelativeState)> {
+        let h = b - a;
+        let [_, da] = self.jet::<2>(sig, in_contact, xa);
+        let [_, db] = self.jet::<2>(sig, in_contact, xb);
+        let start = cubic_hermite_root(ga, da * h, gb, db * h).map(|u| a + u * h);
+        let mut last = (f64::NAN, *xa);
+        let f = |t: f64| {
+            let x = sol.state(t);
+            last = (t, x);
+            self.jet::<3>(sig, in_contact, &x)
+        };
+        let t = halley_root(f, a, b, ga, gb, xtol, start)?;
+        Some((t, if last.0 == t { last.1 } else { sol.state(t) }))
+    }
+
+    /// First time in `(a, b]` at which `sig` leaves the side it is on at sample `sa`
+    /// (`rising`: from ≤ 0 to > 0; else from > 0 to ≤ 0), the step ending at sample `sb`.
+    /// Returns the phase time just on the new side and the state there.
     fn crossing_in_step(
         &self,
         sol: &PhaseSolution,
         sig: Signal,
         in_contact: bool,
         rising: bool,
-        a: f64,
-        xa: &RelativeState,
-        b: f64,
-        xb: &RelativeState,
+        sa: &Sample,
+        sb: &Sample,
     ) -> Option<(f64, RelativeState)> {
         let side = |v: f64| if rising { v > 0.0 } else { v <= 0.0 };
-        let ga = self.signal_value(sig, in_contact, xa);
-        let gb = self.signal_value(sig, in_contact, xb);
-        // The last state evaluated, reused when the search ends where it last looked.
-        let last = std::cell::Cell::new((f64::NAN, *xa));
-        let state = |t: f64| {
-            let (tl, xl) = last.get();
-            if tl == t {
-                xl
-            } else {
-                let x = sol.state(t);
-                last.set((t, x));
-                x
-            }
-        };
-        let value = |t: f64| self.signal(sig, in_contact, &state(t)).0;
-        let mut hi = b;
-        let mut fhi = gb;
+        let (a, xa, ga) = (sa.t, &sa.x, sa.gate);
+        let (b, xb, gb) = (sb.t, &sb.x, sb.gate);
+        let (mut hi, mut xhi, mut fhi) = (b, *xb, gb);
         if !side(gb) {
             // No sign change at the ends: look for a dip (or bump) between them, which the
             // derivatives announce by changing sign toward the crossing side.
@@ -508,30 +533,63 @@ impl Dynamics {
             if (rising && extreme < -margin) || (!rising && extreme > margin) {
                 return None;
             }
+            let value = |t: f64| self.signal_value(sig, in_contact, &sol.state(t));
             let obj = |t: f64| if rising { -value(t) } else { value(t) };
             let (tm, fm) = crate::numerics::brent_min(obj, a, b, 1e-15 * b.abs().max(1e-300));
             let vm = if rising { -fm } else { fm };
             if !side(vm) {
                 return None;
             }
-            hi = tm;
-            fhi = vm;
+            (hi, xhi, fhi) = (tm, sol.state(tm), vm);
         }
         let xtol = 4.0 * f64::EPSILON * hi.abs();
-        let with_rate = |t: f64| self.signal(sig, in_contact, &state(t));
-        let mut t = newton_root(with_rate, a, hi, ga, fhi, xtol).unwrap_or(hi);
+        let (mut t, mut x) = self
+            .root_in_step(sol, sig, in_contact, (a, xa, ga), (hi, &xhi, fhi), xtol)
+            .unwrap_or((hi, xhi));
         // Step onto the new side: the root is within rounding of `t`, but the signal may
         // still be a hair on the old side there. Doubling nudges cross in a few steps and
         // overshoot by at most twice the distance that was needed.
         let mut nudge = xtol.max(f64::EPSILON * t.abs());
         for _ in 0..64 {
-            if t >= hi || side(value(t)) {
+            if t >= hi || side(self.signal_value(sig, in_contact, &x)) {
                 break;
             }
             t = (t + nudge).min(hi);
+            x = if t == hi { xhi } else { sol.state(t) };
             nudge *= 2.0;
         }
-        Some((t, state(t)))
+        Some((t, x))
+    }
+}
+
+/// A sampled time of a phase scan, with the signals the scan watches there.
+#[derive(Clone, Copy, Debug)]
+struct Sample {
+    /// Phase time, s.
+    t: f64,
+    /// The state.
+    x: RelativeState,
+    /// The gate's value.
+    gate: f64,
+    /// `ẋ_h`, `δ̇` and `Ḟ` (0 apart): their sign changes mark the stationary points of
+    /// the stroke, the penetration and the contact force.
+    rates: [f64; 3],
+}
+
+impl Dynamics {
+    /// The sample of a phase at time `t` with state `x`.
+    fn sample(&self, gate: Signal, in_contact: bool, t: f64, x: RelativeState) -> Sample {
+        let force_rate = if in_contact {
+            self.jet::<1>(Signal::ForceRate, true, &x)[0]
+        } else {
+            0.0
+        };
+        Sample {
+            t,
+            x,
+            gate: self.signal_value(gate, in_contact, &x),
+            rates: [x[2], x[3], force_rate],
+        }
     }
 }
 
@@ -546,16 +604,13 @@ struct Watch {
 }
 
 impl Dynamics {
-    /// Updates the watched extremes over one sampled step `[a, b]` of a phase.
-    #[allow(clippy::too_many_arguments)]
+    /// Updates the watched extremes over one sampled step, from sample `sa` to `sb`.
     fn watch_step(
         &self,
         sol: &PhaseSolution,
         in_contact: bool,
-        a: f64,
-        xa: &RelativeState,
-        b: f64,
-        xb: &RelativeState,
+        sa: &Sample,
+        sb: &Sample,
         w: &mut Watch,
     ) {
         // `sign`: whether this state's hand velocity counts for the sticky test; not at a
@@ -573,31 +628,24 @@ impl Dynamics {
             }
         };
         // Stationary points inside the step first, then its end: in time order.
-        let stationary = |sig: Signal, w: &mut Watch| {
-            let ga = self.signal_value(sig, in_contact, xa);
-            let gb = self.signal_value(sig, in_contact, xb);
+        let watched = [
+            Signal::HandVelocity,
+            Signal::PenetrationRate,
+            Signal::ForceRate,
+        ];
+        for (i, &sig) in watched.iter().enumerate().take(if in_contact { 3 } else { 1 }) {
+            let (ga, gb) = (sa.rates[i], sb.rates[i]);
             if ga.signum() != gb.signum() && ga != 0.0 && gb != 0.0 {
-                let last = std::cell::Cell::new((f64::NAN, *xa));
-                let f = |t: f64| {
-                    let x = sol.state(t);
-                    last.set((t, x));
-                    self.signal(sig, in_contact, &x)
-                };
                 // The value at a stationary point is second-order in the time error, so a
                 // 1e-8 bracket gives it to rounding.
-                if let Some(t) = newton_root(f, a, b, ga, gb, 1e-8 * (b - a)) {
-                    let (tl, xl) = last.get();
-                    let x = if tl == t { xl } else { sol.state(t) };
+                let xtol = 1e-8 * (sb.t - sa.t);
+                let (a, b) = ((sa.t, &sa.x, ga), (sb.t, &sb.x, gb));
+                if let Some((_, x)) = self.root_in_step(sol, sig, in_contact, a, b, xtol) {
                     see(&x, w, sig != Signal::HandVelocity);
                 }
             }
-        };
-        stationary(Signal::HandVelocity, w);
-        if in_contact {
-            stationary(Signal::PenetrationRate, w);
-            stationary(Signal::ForceRate, w);
         }
-        see(xb, w, true);
+        see(&sb.x, w, true);
     }
 }
 
@@ -671,11 +719,25 @@ impl Dynamics {
             h0
         };
         let mut h = first.min(window / 64.0).max(window * 1e-300);
-        let mut t = 0.0;
-        let mut x = *x0;
+        // Modal phases step their phasors: e^{λ(t+h)} = e^{λt}·e^{λh}, with e^{λh} computed
+        // once per step size — or squared from the last one when the step doubles, at most
+        // three times in a row — and the phasors recomputed exactly every 64 steps (the
+        // products drift by about one rounding per step; the samples only bracket events,
+        // which are then solved on the exact solution).
+        let mut phasor = sol.phasors(0.0);
+        let mut step_phasor: Option<(f64, [Complex<f64>; 4], u32)> = None;
+        let state_after = |h: f64, step_phasor: &mut Option<(f64, [Complex<f64>; 4], u32)>| {
+            match sol.phasor_steps(h) {
+                Some(q) => {
+                    *step_phasor = Some((h, q, 0));
+                    sol.state_of_phasors(&q)
+                }
+                None => sol.state(h),
+            }
+        };
         // The gate is ~0 at a phase start: make sure the first step lands on the phase's
         // own side, shrinking it for contacts much shorter than the step scale.
-        let mut first_state = sol.state(h);
+        let mut first_state = state_after(h, &mut step_phasor);
         for _ in 0..200 {
             let g = self.signal_value(gate, in_contact, &first_state);
             let inside = if rising { g <= 0.0 } else { g > 0.0 };
@@ -683,32 +745,35 @@ impl Dynamics {
                 break;
             }
             h *= 0.25;
-            first_state = sol.state(h);
+            first_state = state_after(h, &mut step_phasor);
         }
         let mut cached = Some((h, first_state));
         let mut steps = 0usize;
-        // Modal phases step their phasors: e^{λ(t+h)} = e^{λt}·e^{λh}, with e^{λh} computed
-        // once per step size and the phasors recomputed exactly every 64 steps (the
-        // products drift by about one rounding per step; the samples only bracket events,
-        // which are then solved on the exact solution).
-        let mut phasor = sol.phasors(0.0);
-        let mut step_phasor: Option<(f64, [nalgebra::Complex<f64>; 4])> = None;
-        while t < window {
+        let mut cur = self.sample(gate, in_contact, 0.0, *x0);
+        while cur.t < window {
+            let t = cur.t;
             let tn = (t + h).min(window);
             let xn = match cached.take() {
                 Some((tc, xc)) if tc == tn => {
-                    phasor = sol.phasors(tn);
+                    if let (Some(p), Some((_, q, _))) = (phasor.as_mut(), step_phasor) {
+                        *p = q;
+                    }
                     xc
                 }
                 _ => match phasor.as_mut() {
                     Some(p) if tn == t + h && steps % 64 != 63 => {
                         let q = match step_phasor {
-                            Some((hq, q)) if hq == h => q,
+                            Some((hq, q, _)) if hq == h => q,
+                            Some((hq, q, n)) if 2.0 * hq == h && n < 3 => {
+                                let q = q.map(|v| v * v);
+                                step_phasor = Some((h, q, n + 1));
+                                q
+                            }
                             _ => {
                                 let q = sol
                                     .phasor_steps(h)
                                     .expect("phasors exist only for modal phases");
-                                step_phasor = Some((h, q));
+                                step_phasor = Some((h, q, 0));
                                 q
                             }
                         };
@@ -717,22 +782,24 @@ impl Dynamics {
                         }
                         sol.state_of_phasors(p)
                     }
-                    _ => {
-                        phasor = sol.phasors(tn);
-                        sol.state(tn)
+                    Some(p) => {
+                        *p = sol.phasors(tn).expect("a modal phase has phasors");
+                        sol.state_of_phasors(p)
                     }
+                    None => sol.state(tn),
                 },
             };
-            if let Some((te, xe)) =
-                self.crossing_in_step(&sol, gate, in_contact, rising, t, &x, tn, &xn)
+            let next = self.sample(gate, in_contact, tn, xn);
+            if let Some((te, xe)) = self.crossing_in_step(&sol, gate, in_contact, rising, &cur, &next)
             {
-                self.watch_step(&sol, in_contact, t, &x, te, &xe, w);
+                let end = self.sample(gate, in_contact, te, xe);
+                self.watch_step(&sol, in_contact, &cur, &end, w);
                 return Ok(PhaseEnd::Event(te, xe));
             }
-            self.watch_step(&sol, in_contact, t, &x, tn, &xn, w);
+            self.watch_step(&sol, in_contact, &cur, &next, w);
             let t_prev = t;
-            t = tn;
-            x = xn;
+            cur = next;
+            let (t, x) = (tn, xn);
             let rest = 1e-24 * e0;
             if in_contact && self.energy_of(&x, true) <= rest {
                 // The energy never grows in contact: the moment it fell to the rest level
@@ -762,7 +829,7 @@ impl Dynamics {
             }
             budget.left -= 1;
         }
-        Ok(PhaseEnd::Window(x))
+        Ok(PhaseEnd::Window(cur.x))
     }
 
     /// Longest time after state `x` (apart) within which the bodies can still meet again,
@@ -930,16 +997,18 @@ fn run(scenario: &Scenario, settings: &SimulationSettings, first_only: bool) -> 
             PhaseEnd::Window(xe) => (search, xe, false),
             PhaseEnd::AtRest(tau, xe) => (tau, xe, false),
         };
-        segments.push(Segment {
-            start: t,
-            end: t + tau,
-            state: from_relative(&start_state),
-            in_contact,
-        });
+        if !first_only {
+            segments.push(Segment {
+                start: t,
+                end: t + tau,
+                state: from_relative(&start_state),
+                in_contact,
+            });
+        }
         if in_contact {
             // Target velocities (equilibrium frame) before and after: ẋ_t = ẋ_h + δ̇.
             let (vt0, vt1) = (start_state[2] + start_state[3], xe[2] + xe[3]);
-            contacts.push(ContactRecord {
+            let record = ContactRecord {
                 start: t,
                 end: event.then_some(t + tau),
                 duration: event.then_some(tau),
@@ -951,10 +1020,11 @@ fn run(scenario: &Scenario, settings: &SimulationSettings, first_only: bool) -> 
                 peak_force: watch.peak_force.max(dyn_.force_of(&start_state)),
                 max_penetration: watch.max_penetration,
                 sticky: watch.sticky,
-            });
+            };
             if first_only {
-                return Ok(Run::First(contacts[0]));
+                return Ok(Run::First(record));
             }
+            contacts.push(record);
         }
         t += tau;
         x = xe;

@@ -397,27 +397,29 @@ impl Dynamics {
     fn jet<const N: usize>(&self, sig: Signal, in_contact: bool, x: &RelativeState) -> [f64; N] {
         let [r0, r1] = &self.rows[usize::from(in_contact)];
         let c = &self.scenario.contact;
-        let force_side = sig == Signal::ForceGate && x[1] > c.stiffness * x[1] + c.damping * x[3];
-        // The signal as `w_δ·δ + w_r·δ̇` of `Y^{(k + shift)}`, or the hand velocity.
-        let (wd, wr, shift) = match sig {
-            Signal::Penetration => (1.0, 0.0, 0),
-            Signal::ForceGate if !force_side => (1.0, 0.0, 0),
-            Signal::ForceGate => (c.stiffness, c.damping, 0),
-            Signal::PenetrationRate => (0.0, 1.0, 0),
-            Signal::ForceRate => (c.stiffness, c.damping, 1),
-            Signal::HandVelocity => (0.0, 0.0, 0),
-        };
-        let hand = sig == Signal::HandVelocity;
+        // `Y` and its first `N` derivatives (one more than asked for: `Ḟ` is one order up).
+        let mut ys = [[0.0; 4]; 5];
+        ys[0] = [x[0], x[1], x[2], x[3]];
+        for k in 1..=N.min(4) {
+            let y = ys[k - 1];
+            ys[k] = [
+                y[2],
+                y[3],
+                r0[0] * y[0] + r0[1] * y[1] + r0[2] * y[2] + r0[3] * y[3],
+                r1[0] * y[0] + r1[1] * y[1] + r1[2] * y[2] + r1[3] * y[3],
+            ];
+        }
+        let force = |y: &[f64; 4]| c.stiffness * y[1] + c.damping * y[3];
         let mut out = [0.0; N];
-        let mut y = [x[0], x[1], x[2], x[3]];
-        for k in 0..N + shift {
-            if k >= shift {
-                out[k - shift] = if hand { y[2] } else { wd * y[1] + wr * y[3] };
+        match sig {
+            Signal::Penetration => (0..N).for_each(|k| out[k] = ys[k][1]),
+            Signal::HandVelocity => (0..N).for_each(|k| out[k] = ys[k][2]),
+            Signal::PenetrationRate => (0..N).for_each(|k| out[k] = ys[k][3]),
+            Signal::ForceRate => (0..N).for_each(|k| out[k] = force(&ys[k + 1])),
+            Signal::ForceGate if x[1] > force(&ys[0]) => {
+                (0..N).for_each(|k| out[k] = force(&ys[k]))
             }
-            if k + 1 < N + shift {
-                let dot = |r: &[f64; 4]| r[0] * y[0] + r[1] * y[1] + r[2] * y[2] + r[3] * y[3];
-                y = [y[2], y[3], dot(r0), dot(r1)];
-            }
+            Signal::ForceGate => (0..N).for_each(|k| out[k] = ys[k][1]),
         }
         out
     }

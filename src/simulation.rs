@@ -424,13 +424,7 @@ impl Dynamics {
         out
     }
 
-    /// Value and time derivative of a signal at relative state `x` in a phase.
-    fn signal(&self, sig: Signal, in_contact: bool, x: &RelativeState) -> (f64, f64) {
-        let [g, d] = self.jet(sig, in_contact, x);
-        (g, d)
-    }
-
-    /// The value of a signal alone (cheaper than [`Dynamics::signal`]).
+    /// The value of a signal alone (cheaper than [`Dynamics::jet`]).
     fn signal_value(&self, sig: Signal, in_contact: bool, x: &RelativeState) -> f64 {
         let c = &self.scenario.contact;
         match sig {
@@ -484,7 +478,7 @@ impl Dynamics {
         Some((t, if last.0 == t { last.1 } else { sol.state(t) }))
     }
 
-    /// First time in `(a, b]` at which `sig` leaves the side it is on at sample `sa`
+    /// First time in `(a, b]` at which the gate `sig` leaves the side it is on at sample `sa`
     /// (`rising`: from ≤ 0 to > 0; else from > 0 to ≤ 0), the step ending at sample `sb`.
     /// Returns the phase time just on the new side and the state there.
     fn crossing_in_step(
@@ -504,8 +498,7 @@ impl Dynamics {
             // No sign change at the ends: look for a dip (or bump) between them, which the
             // derivatives announce by changing sign toward the crossing side.
             let toward = |d: f64| if rising { d > 0.0 } else { d < 0.0 };
-            let da = self.signal(sig, in_contact, xa).1;
-            let db = self.signal(sig, in_contact, xb).1;
+            let (da, db) = (sa.gate_rate, sb.gate_rate);
             if !toward(da) || toward(db) {
                 return None;
             }
@@ -571,8 +564,9 @@ struct Sample {
     t: f64,
     /// The state.
     x: RelativeState,
-    /// The gate's value.
+    /// The gate's value and time derivative.
     gate: f64,
+    gate_rate: f64,
     /// `ẋ_h`, `δ̇` and `Ḟ` (0 apart): their sign changes mark the stationary points of
     /// the stroke, the penetration and the contact force.
     rates: [f64; 3],
@@ -586,10 +580,12 @@ impl Dynamics {
         } else {
             0.0
         };
+        let [gate, gate_rate] = self.jet(gate, in_contact, &x);
         Sample {
             t,
             x,
-            gate: self.signal_value(gate, in_contact, &x),
+            gate,
+            gate_rate,
             rates: [x[2], x[3], force_rate],
         }
     }
@@ -635,7 +631,11 @@ impl Dynamics {
             Signal::PenetrationRate,
             Signal::ForceRate,
         ];
-        for (i, &sig) in watched.iter().enumerate().take(if in_contact { 3 } else { 1 }) {
+        for (i, &sig) in watched
+            .iter()
+            .enumerate()
+            .take(if in_contact { 3 } else { 1 })
+        {
             let (ga, gb) = (sa.rates[i], sb.rates[i]);
             if ga.signum() != gb.signum() && ga != 0.0 && gb != 0.0 {
                 // The value at a stationary point is second-order in the time error, so a
@@ -728,15 +728,16 @@ impl Dynamics {
         // which are then solved on the exact solution).
         let mut phasor = sol.phasors(0.0);
         let mut step_phasor: Option<(f64, [Complex<f64>; 4], u32)> = None;
-        let state_after = |h: f64, step_phasor: &mut Option<(f64, [Complex<f64>; 4], u32)>| {
-            match sol.phasor_steps(h) {
+        let state_after =
+            |h: f64, step_phasor: &mut Option<(f64, [Complex<f64>; 4], u32)>| match sol
+                .phasor_steps(h)
+            {
                 Some(q) => {
                     *step_phasor = Some((h, q, 0));
                     sol.state_of_phasors(&q)
                 }
                 None => sol.state(h),
-            }
-        };
+            };
         // The gate is ~0 at a phase start: make sure the first step lands on the phase's
         // own side, shrinking it for contacts much shorter than the step scale.
         let mut first_state = state_after(h, &mut step_phasor);
@@ -792,7 +793,8 @@ impl Dynamics {
                 },
             };
             let next = self.sample(gate, in_contact, tn, xn);
-            if let Some((te, xe)) = self.crossing_in_step(&sol, gate, in_contact, rising, &cur, &next)
+            if let Some((te, xe)) =
+                self.crossing_in_step(&sol, gate, in_contact, rising, &cur, &next)
             {
                 let end = self.sample(gate, in_contact, te, xe);
                 self.watch_step(&sol, in_contact, &cur, &end, w);

@@ -400,7 +400,8 @@ impl Dynamics {
         // `Y` and its first `N` derivatives (one more than asked for: `Ḟ` is one order up).
         let mut ys = [[0.0; 4]; 5];
         ys[0] = [x[0], x[1], x[2], x[3]];
-        for k in 1..=N.min(4) {
+        let orders = if sig == Signal::ForceRate { N } else { N - 1 };
+        for k in 1..=orders.min(4) {
             let y = ys[k - 1];
             ys[k] = [
                 y[2],

@@ -13,9 +13,12 @@
 //!
 //! With the four roots `λ_k` of `D` distinct, `x(t) = Σ_k r_k·e^{λ_k t}` with residues
 //! `r_k = N(λ_k)/D'(λ_k)`, and `ẋ(t) = Σ_k λ_k·r_k·e^{λ_k t}`: the state at any time costs
-//! four complex exponentials. When two roots (nearly) coincide — critical damping, a free
-//! hand's double root at 0 — the residues lose accuracy, and the phase uses the
-//! state-transition matrix `exp(A·t)` instead.
+//! one exponential per real root and one complex exponential per conjugate pair. The roots
+//! come from `D`'s two quadratic factors, found by Newton in real arithmetic from the
+//! contact's relative oscillation (Aberth–Ehrlich, then Schur, as fallbacks). When two
+//! roots (nearly) coincide — critical damping, a free hand's double root at 0 — the
+//! residues lose accuracy, and the phase uses the state-transition matrix `exp(A·t)`
+//! instead.
 //!
 //! **Apart** the hand is a damped oscillator, propagated exactly by
 //! [`crate::numerics::oscillator_propagator`], and the target moves uniformly.
@@ -408,7 +411,7 @@ impl PhaseSolution {
             weight[k] = if lambda[k].im > 0.0 { 2.0 } else { 0.0 };
         }
         // Residues N(λ)/D'(λ), the lower root of a pair taking its partner's conjugate
-        // (only the Matrix fallback's amplitudes read it).
+        // (read only for its mode's amplitude, by `live_frequency`).
         let residues = |l: C64| {
             let den = horner(&dd, l);
             let inv = den.conj() * (1.0 / den.norm_sqr());

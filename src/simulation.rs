@@ -9,8 +9,10 @@
 //!
 //! Events (contact start and end, stationary points) are located by sampling the exact
 //! solution on a grid fine enough for the phase's fastest oscillation, with a derivative
-//! test for dips between samples, and then by safeguarded Newton steps on the exact
-//! solution, to about 1e-15 relative in time.
+//! test for dips between samples, and then by safeguarded Halley steps on the exact
+//! solution (the signals' derivatives come from the phase matrix), started from the root
+//! of the cubic Hermite interpolant of the bracketing samples, to about 1e-15 relative in
+//! time.
 
 use crate::error::{Result, check_range};
 use crate::model::{Scenario, SeparationRule};
@@ -400,8 +402,8 @@ impl Dynamics {
         // `Y` and its first `N` derivatives (one more than asked for: `Ḟ` is one order up).
         let mut ys = [[0.0; 4]; 5];
         ys[0] = [x[0], x[1], x[2], x[3]];
-        let orders = if sig == Signal::ForceRate { N } else { N - 1 };
-        for k in 1..=orders.min(4) {
+        // All `N` orders whatever the signal: a loop of constant length unrolls.
+        for k in 1..=N.min(4) {
             let y = ys[k - 1];
             ys[k] = [
                 y[2],

@@ -206,7 +206,7 @@ pub fn cubic_hermite_root(ga: f64, da: f64, gb: f64, db: f64) -> Option<f64> {
         }
         // The interpolant is only ~1e-3 of the interval off the function: its own root
         // need not be found more closely than this.
-        if step.abs() <= 1e-4 {
+        if step.abs() <= 1e-3 {
             break;
         }
     }

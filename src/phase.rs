@@ -413,6 +413,12 @@ impl PhaseSolution {
         // Residues N(λ)/D'(λ), the lower root of a pair taking its partner's conjugate
         // (read only for its mode's amplitude, by `live_frequency`).
         let residues = |l: C64| {
+            if l.im == 0.0 {
+                let x = l.re;
+                let real = |c: &[f64]| c.iter().fold(0.0, |acc, &k| acc * x + k);
+                let inv = 1.0 / real(&dd);
+                return [C64::new(real(&nh) * inv, 0.0), C64::new(real(&nd) * inv, 0.0)];
+            }
             let den = horner(&dd, l);
             let inv = den.conj() * (1.0 / den.norm_sqr());
             [horner(&nh, l) * inv, horner(&nd, l) * inv]

@@ -417,7 +417,10 @@ impl PhaseSolution {
                 let x = l.re;
                 let real = |c: &[f64]| c.iter().fold(0.0, |acc, &k| acc * x + k);
                 let inv = 1.0 / real(&dd);
-                return [C64::new(real(&nh) * inv, 0.0), C64::new(real(&nd) * inv, 0.0)];
+                return [
+                    C64::new(real(&nh) * inv, 0.0),
+                    C64::new(real(&nd) * inv, 0.0),
+                ];
             }
             let den = horner(&dd, l);
             let inv = den.conj() * (1.0 / den.norm_sqr());

@@ -368,6 +368,44 @@ pub fn oscillator_propagator(m: f64, d: f64, k: f64, t: f64) -> [[f64; 2]; 2] {
     [[ec - sigma * es, es], [-(k / m) * es, ec + sigma * es]]
 }
 
+/// The first time `t > 0` at which the velocity of the damped oscillator
+/// `m·ẍ + d·ẋ + k·x = 0` (`k > 0`) started at `(x0, v0)` vanishes, in closed form; `None`
+/// if it never does (an over-damped oscillator heading back without overshoot).
+///
+/// With the notation of [`oscillator_propagator`], `ẋ(t) = e^{σt}·(v0·C + β·S)` with
+/// `β = σ·v0 − (k/m)·x0`, so the zero solves `tan(ω_d t) = −v0·ω_d/β` (under-damped: the
+/// first positive branch), `tanh(Δt) = −v0·Δ/β` (over-damped: one zero at most) or
+/// `t = −v0/β` (critical), each the limit of the others as `Δ → 0`.
+pub fn oscillator_velocity_zero(m: f64, d: f64, k: f64, x0: f64, v0: f64) -> Option<f64> {
+    let sigma = -0.5 * d / m;
+    let w2 = k / m;
+    let delta2 = sigma * sigma - w2;
+    let beta = sigma * v0 - w2 * x0;
+    let t = if delta2 < 0.0 {
+        // v0·cos(ωt) + (β/ω)·sin(ωt) = R·sin(ωt + φ): zero where ωt + φ is a multiple of π.
+        let w = (-delta2).sqrt();
+        let phi = v0.atan2(beta / w);
+        let theta = (std::f64::consts::PI - phi).rem_euclid(std::f64::consts::PI);
+        let theta = if theta > 0.0 {
+            theta
+        } else {
+            std::f64::consts::PI
+        };
+        theta / w
+    } else {
+        let delta = delta2.sqrt();
+        let z = -v0 * delta / beta;
+        if delta == 0.0 {
+            -v0 / beta
+        } else if z > 0.0 && z < 1.0 {
+            z.atanh() / delta
+        } else {
+            return None;
+        }
+    };
+    (t.is_finite() && t > 0.0).then_some(t)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -407,6 +445,44 @@ mod tests {
         assert!((r - std::f64::consts::FRAC_PI_2).abs() < 1e-15, "{r}");
         assert!(evals <= 3, "{evals} evaluations");
         assert!(cubic_hermite_root(1.0, 0.0, 2.0, 0.0).is_none());
+    }
+
+    #[test]
+    fn oscillator_velocity_zero_is_where_the_propagated_velocity_changes_sign() {
+        // Under-, nearly critically, critically and over-damped hands, both directions.
+        for (m, d, k) in [
+            (10.0, 30.0, 50.0),
+            (10.0, 2.0 * (500.0_f64).sqrt() * (1.0 - 1e-9), 50.0),
+            (10.0, 2.0 * (500.0_f64).sqrt(), 50.0),
+            (10.0, 300.0, 50.0),
+        ] {
+            for (x0, v0) in [(0.01, 0.2), (-0.02, 0.1), (0.03, -0.01), (0.0, 0.05)] {
+                let v = |t: f64| {
+                    let p = oscillator_propagator(m, d, k, t);
+                    p[1][0] * x0 + p[1][1] * v0
+                };
+                // Dense sampling up to a few slow time constants.
+                let horizon = 20.0 * (d / k).max(m / d).max((m / k).sqrt());
+                let n = 200_000;
+                let first = (1..=n)
+                    .map(|i| horizon * i as f64 / n as f64)
+                    .find(|&t| v(t).signum() != v0.signum());
+                // A nearly critical hand's next zero may come ages later, when nothing is
+                // left of the motion: beyond the sampled horizon it counts as none.
+                let zero = oscillator_velocity_zero(m, d, k, x0, v0).filter(|&t| t <= horizon);
+                match (zero, first) {
+                    (Some(t), Some(s)) => {
+                        assert!(
+                            (t - s).abs() <= 2.0 * horizon / n as f64,
+                            "{m} {d} {k}: {t} vs {s}"
+                        );
+                        assert!(v(t).abs() <= 1e-12 * v0.abs().max(1e-3), "{}", v(t));
+                    }
+                    (None, None) => {}
+                    (a, b) => panic!("{m} {d} {k} {x0} {v0}: {a:?} vs sampled {b:?}"),
+                }
+            }
+        }
     }
 
     #[test]

@@ -899,34 +899,9 @@ pub(crate) fn free_hand_sup(hand: &crate::model::Impedance, x: &State) -> Option
     if vh == 0.0 {
         return Some(best);
     }
-    let p = |t: f64| crate::numerics::oscillator_propagator(m, d, k, t);
-    let v_at = |t: f64| {
-        let q = p(t);
-        q[1][0] * xh + q[1][1] * vh
-    };
-    // The first zero of ẋ_h comes within half a damped period (under-damped) or a few
-    // slow time constants (over-damped, at most one zero).
-    let zeta = d / (2.0 * (k * m).sqrt());
-    let span = if zeta < 1.0 {
-        std::f64::consts::PI / ((k / m) * (1.0 - zeta * zeta)).sqrt()
-    } else {
-        60.0 * (d / k).max(m / d)
-    };
-    let n = 256;
-    let mut ta = 0.0;
-    let mut va = vh;
-    for i in 1..=n {
-        let tb = span * i as f64 / n as f64;
-        let vb = v_at(tb);
-        if vb.signum() != va.signum() {
-            if let Some(t) = brent_root(v_at, ta, tb, va, vb, 4.0 * f64::EPSILON * tb) {
-                let q = p(t);
-                best = best.max((q[0][0] * xh + q[0][1] * vh).abs());
-            }
-            return Some(best);
-        }
-        ta = tb;
-        va = vb;
+    if let Some(t) = crate::numerics::oscillator_velocity_zero(m, d, k, xh, vh) {
+        let q = crate::numerics::oscillator_propagator(m, d, k, t);
+        best = best.max((q[0][0] * xh + q[0][1] * vh).abs());
     }
     Some(best)
 }

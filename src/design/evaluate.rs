@@ -219,14 +219,19 @@ pub fn evaluate_seq(
 
 /// The evaluation of a hand from its per-scenario results (the first is the nominal one).
 pub fn summarize(problem: &DesignProblem, hand: Impedance, results: &[CaseResult]) -> Evaluation {
-    let mut worst = 0;
-    for (i, r) in results.iter().enumerate() {
-        if r.utilization > results[worst].utilization {
-            worst = i;
-        }
-    }
     let max = |f: fn(&CaseResult) -> f64| results.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
-    let worst_utilization = results[worst].utilization;
+    // The worst case is the first within 1e-12 (relative) of the largest utilization:
+    // cases equal in exact arithmetic are not ranked by their rounding. (A first contact
+    // from rest is linear in v0, so corners that differ only in v0 tie, and which one
+    // came out larger in the last digits used to depend on how the roots were found.)
+    let worst_utilization = max(|r| r.utilization);
+    let worst = results
+        .iter()
+        .position(|r| {
+            r.utilization == worst_utilization
+                || r.utilization >= worst_utilization - 1e-12 * worst_utilization.abs()
+        })
+        .unwrap_or(0);
     let worst_predicted_utilization = max(|r| r.predicted_utilization);
     let max_peak_force = max(|r| r.peak_force);
     let max_stroke = max(|r| r.stroke);

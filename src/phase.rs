@@ -216,13 +216,19 @@ fn factor_roots(d: &[f64; 5], dd: &[f64; 4], s: &crate::model::Scenario) -> Opti
         if !(dp.is_finite() && dq.is_finite()) {
             return None;
         }
-        p -= dp;
-        q -= dq;
-        if q <= 0.0 {
-            return None;
+        // A full step from a poor start may throw q (a product of two roots of a stable
+        // system, hence positive) below 0: shorten it until q stays positive.
+        let mut lambda = 1.0;
+        while q - lambda * dq <= 0.0 {
+            lambda *= 0.5;
+            if lambda < 1e-6 {
+                return None;
+            }
         }
+        p -= lambda * dp;
+        q -= lambda * dq;
         // Quadratic convergence: a correction below 1e-8 leaves an error near 1e-16.
-        if dp * dp <= 1e-16 * (p * p + q) && dq.abs() <= 1e-8 * q {
+        if lambda == 1.0 && dp * dp <= 1e-16 * (p * p + q) && dq.abs() <= 1e-8 * q {
             converged = true;
             break;
         }
@@ -231,19 +237,27 @@ fn factor_roots(d: &[f64; 5], dd: &[f64; 4], s: &crate::model::Scenario) -> Opti
         return None;
     }
     let u = c4 / q;
-    // r from whichever of c₁ = p + r and c₃ = p·u + q·r loses less to cancellation.
-    let r = if p.abs() <= (c3.abs() + (p * u).abs()) / q {
-        c1 - p
+    // r from whichever of c₁ = p + r and c₃ = p·u + q·r loses less to cancellation, with
+    // the rounding that subtraction leaves in it.
+    let (r, r_err) = if p.abs() <= (c3.abs() + (p * u).abs()) / q {
+        (c1 - p, f64::EPSILON * (c1.abs() + p.abs()))
     } else {
-        (c3 - p * u) / q
+        (
+            (c3 - p * u) / q,
+            f64::EPSILON * (c3.abs() + (p * u).abs()) / q,
+        )
     };
     let [a, b] = quadratic_roots(1.0, p, q);
     let [c, e] = quadratic_roots(1.0, r, u);
+    // An error δr moves the second factor's roots by about δr·|z|/|z₁ − z₂| — relative
+    // to themselves, δr/|z₁ − z₂|: r from a cancelling subtraction (a very fast first
+    // factor) can leave them far less accurate than rounding.
+    let loose = r_err * r_err > 1e-28 * (c - e).norm_sqr();
     let mut z = [a, b, c, e];
     // A root well apart from the others is as accurate as the factors' coefficients,
-    // a few roundings. One within 1e-2 of its size of another is sensitive to them and
-    // is polished by Newton on D itself (a conjugate pair's lower root is its upper
-    // one's conjugate).
+    // a few roundings. One within 1e-2 of its size of another is sensitive to them, and
+    // is polished by Newton on D itself, as are the second factor's roots when r is
+    // loose (a conjugate pair's lower root is its upper one's conjugate).
     for k in 0..4 {
         if z[k].im < 0.0 && k % 2 == 1 && z[k - 1].im > 0.0 {
             z[k] = z[k - 1].conj();
@@ -251,7 +265,8 @@ fn factor_roots(d: &[f64; 5], dd: &[f64; 4], s: &crate::model::Scenario) -> Opti
         }
         let size = z[k].norm_sqr();
         let crowded = (0..4).any(|j| j != k && (z[k] - z[j]).norm_sqr() < 1e-4 * size);
-        if !crowded {
+        let polish = crowded || (loose && k >= 2);
+        if !polish {
             continue;
         }
         let real = z[k].im == 0.0;
@@ -688,6 +703,61 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn quadratic_factors_give_the_roots_aberth_gives() {
+        // 4000 log-uniform hands, targets and contacts over wide ranges: the factors
+        // converge on 95 % of them at least (97 % with this seed), their roots are
+        // Aberth's to 1e-10 of the spectral radius (the roots of a nearly repeated pair
+        // are only that well determined), and each is a root of D to the rounding of
+        // its terms.
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut log_uniform = |lo: f64, hi: f64| (rng.random_range(lo.ln()..hi.ln())).exp();
+        let (mut factored, mut total) = (0, 0);
+        for _ in 0..4000 {
+            let mut s = Scenario::paper_fig5().with_hand(crate::model::Impedance::new(
+                log_uniform(1e-2, 1e4),
+                log_uniform(1e-3, 1e5),
+                log_uniform(1e-3, 1e5),
+            ));
+            s.target.mass = log_uniform(1e-1, 1e5);
+            s.contact.stiffness = log_uniform(1e1, 1e8);
+            s.contact.damping = log_uniform(1e-3, 1e5);
+            let (mi, di, ki) = (s.hand.mass, s.hand.damping, s.hand.stiffness);
+            let (mt, kc, dc) = (s.target.mass, s.contact.stiffness, s.contact.damping);
+            let (p1, p2) = (
+                mul(&[mi, di + dc, ki + kc], &[mt, dc, kc]),
+                mul(&[dc, kc], &[dc, kc]),
+            );
+            let d: [f64; 5] = std::array::from_fn(|i| p1[i] - p2[i]);
+            let dd: [f64; 4] = std::array::from_fn(|i| d[i] * (4 - i) as f64);
+            total += 1;
+            // A few cases (strongly overdamped modes paired differently from the start,
+            // near-repeated roots) defeat the factors, and Aberth's iteration, or Schur,
+            // takes over.
+            let Some(f) = factor_roots(&d, &dd, &s) else {
+                continue;
+            };
+            factored += 1;
+            let Some(a) = aberth_roots(&d, &dd, &s) else {
+                continue;
+            };
+            let rho = a.iter().map(|l| abs(*l)).fold(0.0, f64::max);
+            for z in f {
+                let nearest = a.iter().map(|l| abs(*l - z)).fold(f64::INFINITY, f64::min);
+                assert!(nearest <= 1e-10 * rho, "{s:?}: {z} vs {a:?}");
+                // |D(z)| against the size of its terms at |z|.
+                let terms = d.iter().fold(0.0, |acc, &k| acc * abs(z) + k.abs());
+                assert!(abs(horner(&d, z)) <= 1e-11 * terms, "{s:?}: D({z})");
+            }
+        }
+        // The factors are the common path, not an exception.
+        assert!(
+            factored * 100 >= total * 95,
+            "{factored} of {total} factored"
+        );
     }
 
     #[test]

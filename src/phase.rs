@@ -178,9 +178,10 @@ fn quadratic_roots(a: f64, b: f64, c: f64) -> [C64; 2] {
 /// `s⁴ + c₁s³ + c₂s² + c₃s + c₄ = (s² + p s + q)(s² + r s + u)` is solved by Newton on
 /// `(p, q)`, with `u = c₄/q` and `r = c₁ − p`, from the contact's relative oscillation
 /// with the hand's impedance as a perturbation, `m̃ s² + (d_c + μ²d_i) s + k_c + μ²k_i`
-/// (`μ = m_t/(m_i+m_t)`). A root close to another is then
-/// polished by Newton on `D` itself. `None` if the factors or the polish do not converge
-/// (the caller then uses the Aberth–Ehrlich iteration).
+/// (`μ = m_t/(m_i+m_t)`). A root close to another, and the second factor's roots when
+/// `r` came from a cancelling subtraction, are then polished by Newton on `D` itself.
+/// `None` if the factors or the polish do not converge (the caller then uses the
+/// Aberth–Ehrlich iteration).
 fn factor_roots(d: &[f64; 5], dd: &[f64; 4], s: &crate::model::Scenario) -> Option<[C64; 4]> {
     let [c1, c2, c3, c4] = [d[1] / d[0], d[2] / d[0], d[3] / d[0], d[4] / d[0]];
     if c4 <= 0.0 || !(c1.is_finite() && c2.is_finite() && c3.is_finite() && c4.is_finite()) {
@@ -218,17 +219,17 @@ fn factor_roots(d: &[f64; 5], dd: &[f64; 4], s: &crate::model::Scenario) -> Opti
         }
         // A full step from a poor start may throw q (a product of two roots of a stable
         // system, hence positive) below 0: shorten it until q stays positive.
-        let mut lambda = 1.0;
-        while q - lambda * dq <= 0.0 {
-            lambda *= 0.5;
-            if lambda < 1e-6 {
+        let mut fraction = 1.0;
+        while q - fraction * dq <= 0.0 {
+            fraction *= 0.5;
+            if fraction < 1e-6 {
                 return None;
             }
         }
-        p -= lambda * dp;
-        q -= lambda * dq;
+        p -= fraction * dp;
+        q -= fraction * dq;
         // Quadratic convergence: a correction below 1e-8 leaves an error near 1e-16.
-        if lambda == 1.0 && dp * dp <= 1e-16 * (p * p + q) && dq.abs() <= 1e-8 * q {
+        if fraction == 1.0 && dp * dp <= 1e-16 * (p * p + q) && dq.abs() <= 1e-8 * q {
             converged = true;
             break;
         }

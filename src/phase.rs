@@ -537,25 +537,18 @@ impl PhaseSolution {
 
     /// The modal phasors `e^{λ_k t}` of a [`PhaseSolution::Modal`] phase (0 for the lower
     /// root of a conjugate pair, which its upper root stands for; `None` for the other
-    /// phases): with them the state at `t + h` is [`PhaseSolution::state_of_phasors`] of
-    /// their products with [`PhaseSolution::phasor_steps`] of `h`, without a
-    /// transcendental function.
+    /// phases). The same function of a step `h` gives the factors that step them: the
+    /// state at `t + h` is [`PhaseSolution::state_of_phasors`] of the products of the
+    /// phasors of `t` and of `h`, without a transcendental function.
     pub fn phasors(&self, t: f64) -> Option<[C64; 4]> {
-        self.phasor_steps(t)
-    }
-
-    /// The factors `e^{λ_k h}` that step the phasors of a [`PhaseSolution::Modal`] phase
-    /// by `h` (0 for the lower root of a conjugate pair, which has no phasor); `None` for
-    /// the others.
-    pub fn phasor_steps(&self, h: f64) -> Option<[C64; 4]> {
         match self {
             PhaseSolution::Modal { lambda, weight, .. } => Some(std::array::from_fn(|k| {
                 if weight[k] == 0.0 {
                     C64::new(0.0, 0.0)
-                } else if h == 0.0 {
+                } else if t == 0.0 {
                     C64::new(1.0, 0.0)
                 } else {
-                    mode_exp(lambda[k], h)
+                    mode_exp(lambda[k], t)
                 }
             })),
             _ => None,

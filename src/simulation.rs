@@ -731,16 +731,15 @@ impl Dynamics {
         // which are then solved on the exact solution).
         let mut phasor = sol.phasors(0.0);
         let mut step_phasor: Option<(f64, [Complex<f64>; 4], u32)> = None;
-        let state_after =
-            |h: f64, step_phasor: &mut Option<(f64, [Complex<f64>; 4], u32)>| match sol
-                .phasor_steps(h)
-            {
+        let state_after = |h: f64, step_phasor: &mut Option<(f64, [Complex<f64>; 4], u32)>| {
+            match sol.phasors(h) {
                 Some(q) => {
                     *step_phasor = Some((h, q, 0));
                     sol.state_of_phasors(&q)
                 }
                 None => sol.state(h),
-            };
+            }
+        };
         // The gate is ~0 at a phase start: make sure the first step lands on the phase's
         // own side, shrinking it for contacts much shorter than the step scale.
         let mut first_state = state_after(h, &mut step_phasor);
@@ -776,9 +775,8 @@ impl Dynamics {
                                 q
                             }
                             _ => {
-                                let q = sol
-                                    .phasor_steps(h)
-                                    .expect("phasors exist only for modal phases");
+                                let q =
+                                    sol.phasors(h).expect("phasors exist only for modal phases");
                                 step_phasor = Some((h, q, 0));
                                 q
                             }

@@ -438,29 +438,30 @@ fn help_names_units_and_aliases() {
 /// short and "unbounded" for the stroke of a free hand that drifts on.
 #[test]
 fn the_run_line_names_the_outcome_and_stop_reason_as_the_json_does() {
-    let o = vmitune(&["simulate", "--problem", "problems/paper-fig5.json"]);
-    let text = stdout(&o);
-    let line = text.lines().find(|l| l.starts_with("run ")).unwrap();
+    let run_line = |args: &[&str]| {
+        let text = stdout(&vmitune(args));
+        text.lines()
+            .find(|l| l.starts_with("run "))
+            .unwrap()
+            .to_string()
+    };
+    let line = run_line(&["simulate", "--problem", "problems/paper-fig5.json"]);
     assert!(
         line.contains("(stop: separated), outcome stopped"),
         "{line}"
     );
-    let o = vmitune(&[
+    let line = run_line(&[
         "simulate", "--mi", "1", "--di", "0", "--ki", "1", "--mt", "1e6", "--v0", "1", "--kc",
         "1e4", "--dc", "0",
     ]);
-    let text = stdout(&o);
-    let line = text.lines().find(|l| l.starts_with("run ")).unwrap();
     assert!(
         line.contains("(stop: max_contacts), outcome undetermined"),
         "{line}"
     );
-    let o = vmitune(&[
+    let line = run_line(&[
         "simulate", "--mi", "1", "--di", "0", "--ki", "0", "--mt", "1e3", "--v0", "1", "--kc",
         "1e10", "--dc", "1",
     ]);
-    let text = stdout(&o);
-    let line = text.lines().find(|l| l.starts_with("run ")).unwrap();
     assert!(
         line.contains("outcome pushing") && line.contains("stroke unbounded"),
         "{line}"

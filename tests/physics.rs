@@ -1251,28 +1251,22 @@ fn first_contact_extremes_are_those_of_a_dense_sampling() {
             golden_max(&pen, pa, pb).max(best_p.0),
         );
         let ctx = format!("{s:?}: {c:?}");
-        let (pf, mp) = (c.peak_force, c.max_penetration);
         // The samples carry the closed form's rounding (about 1e-11 of F where large
         // residues cancel, as at t → 0 of a stiff contact): 1e-9 is far below any skipped
         // extreme and far above that rounding.
-        assert!(
-            pf >= best_f.0 * (1.0 - 1e-9),
-            "peak force {pf} < sampled {}; {ctx}",
-            best_f.0
-        );
-        assert!(
-            rel(pf, f_ref) < 1e-9,
-            "peak force {pf} vs searched {f_ref}; {ctx}"
-        );
-        assert!(
-            mp >= best_p.0 * (1.0 - 1e-9),
-            "penetration {mp} < sampled {}; {ctx}",
-            best_p.0
-        );
-        assert!(
-            rel(mp, p_ref) < 1e-9,
-            "penetration {mp} vs searched {p_ref}; {ctx}"
-        );
+        for (what, got, sampled, searched) in [
+            ("peak force", c.peak_force, best_f.0, f_ref),
+            ("penetration", c.max_penetration, best_p.0, p_ref),
+        ] {
+            assert!(
+                got >= sampled * (1.0 - 1e-9),
+                "{what} {got} < sampled {sampled}; {ctx}"
+            );
+            assert!(
+                rel(got, searched) < 1e-9,
+                "{what} {got} vs searched {searched}; {ctx}"
+            );
+        }
         if sticky {
             assert!(c.sticky, "the hand reverses in the samples; {ctx}");
         }

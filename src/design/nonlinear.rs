@@ -46,7 +46,7 @@ use super::linear::LinearConstraint;
 use super::problem::DesignProblem;
 use super::search::{
     SearchOutcome, SearchResult, SearchStats, VALIDATED, conclude, hand_of, ranked,
-    refine_finalists,
+    refine_finalists, validate_candidates,
 };
 use crate::contact_law::ContactLaw;
 use crate::error::{Error, Result};
@@ -465,16 +465,8 @@ pub fn search_from_grid(
     let mut set = corners;
     set.extend(prepare(problem, &draws)?);
     nonlinear.boundary_cases = set.len();
-    progress::stage(progress, "validating", candidates.len() as u64);
-    let validated = candidates
-        .iter()
-        .map(|c| {
-            let e = evaluate_law(problem, c.hand, &set);
-            progress::advance(progress, 1);
-            e
-        })
-        .collect::<Result<Vec<_>>>()?;
-    stats.validated = validated.len();
+    let validate = |h| evaluate_law(problem, h, &set);
+    let validated = validate_candidates(&candidates, &validate, &mut stats, progress)?;
     stats.nonlinear = Some(nonlinear);
     Ok(SearchResult {
         outcome: conclude(problem, validated),

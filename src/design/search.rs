@@ -574,21 +574,34 @@ pub fn search_with_progress(
         problem.settings.samples,
         problem.settings.seed,
     ));
-    progress::stage(progress, "validating", candidates.len() as u64);
-    let validated = candidates
-        .iter()
-        .map(|c| {
-            let e = evaluate(problem, c.hand, &set);
-            progress::advance(progress, 1);
-            e
-        })
-        .collect::<Result<Vec<_>>>()?;
-    stats.validated = validated.len();
+    let validate = |h| evaluate(problem, h, &set);
+    let validated = validate_candidates(&candidates, &validate, &mut stats, progress)?;
     Ok(SearchResult {
         outcome: conclude(problem, validated),
         stats,
         validation_cases: set.len(),
     })
+}
+
+/// The last stage of both searches: every refined candidate evaluated by `validate`
+/// (over the whole uncertainty set), in order, under the "validating" progress stage.
+pub(crate) fn validate_candidates(
+    candidates: &[Evaluation],
+    validate: &Verify<'_>,
+    stats: &mut SearchStats,
+    progress: Option<&dyn Progress>,
+) -> Result<Vec<Evaluation>> {
+    progress::stage(progress, "validating", candidates.len() as u64);
+    let validated = candidates
+        .iter()
+        .map(|c| {
+            let e = validate(c.hand);
+            progress::advance(progress, 1);
+            e
+        })
+        .collect::<Result<Vec<_>>>()?;
+    stats.validated = validated.len();
+    Ok(validated)
 }
 
 /// The [`REFINED`] best `finalists` refined ([`refine`], probes by `probe`, steps by

@@ -241,14 +241,7 @@ pub fn sweep_with_progress(
             Ok(SweepRow::new(value, scenario.hand, &sim, &vm, &avg, &p))
         })
         .collect::<Result<Vec<_>>>()?;
-    Ok(SweepReport {
-        schema: SWEEP_SCHEMA,
-        scenario: base.into(),
-        sweep: *spec,
-        boundary: (&boundary).into(),
-        rows,
-        contact_law: None,
-    })
+    Ok(SweepReport::new(base, spec, &boundary, rows, None))
 }
 
 /// [`sweep_with_progress`] through a non-linear contact law: every row a Runge–Kutta run
@@ -294,22 +287,40 @@ pub fn sweep_nonlinear(
             Ok(SweepRow::new(value, hand, sim, &vm, &avg, &p))
         })
         .collect::<Result<Vec<_>>>()?;
-    Ok(SweepReport {
-        schema: SWEEP_SCHEMA,
-        scenario: base.into(),
-        sweep: *spec,
-        boundary: (&boundary).into(),
+    let contact_law = crate::report::ContactLawJson {
+        name: law.name(),
+        law: *law,
+        resolved: law.resolve(v0)?,
+        equivalent_stiffness: Some(base.contact.stiffness),
+    };
+    Ok(SweepReport::new(
+        base,
+        spec,
+        &boundary,
         rows,
-        contact_law: Some(crate::report::ContactLawJson {
-            name: law.name(),
-            law: *law,
-            resolved: law.resolve(v0)?,
-            equivalent_stiffness: Some(base.contact.stiffness),
-        }),
-    })
+        Some(contact_law),
+    ))
 }
 
 impl SweepReport {
+    /// The report of the sweep `spec` of `base`, whatever the contact law.
+    fn new(
+        base: &Scenario,
+        spec: &SweepSpec,
+        boundary: &crate::restitution::Boundary,
+        rows: Vec<SweepRow>,
+        contact_law: Option<crate::report::ContactLawJson>,
+    ) -> Self {
+        SweepReport {
+            schema: SWEEP_SCHEMA,
+            scenario: base.into(),
+            sweep: *spec,
+            boundary: boundary.into(),
+            rows,
+            contact_law,
+        }
+    }
+
     /// CSV with a header; undefined values are empty cells.
     pub fn to_csv(&self) -> String {
         let c = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x:e}"));

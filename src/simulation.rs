@@ -374,8 +374,7 @@ enum Signal {
 impl Dynamics {
     /// Contact force `F = k_c·δ + d_c·δ̇` (Eq. 3) of a relative state, N.
     fn force_of(&self, y: &RelativeState) -> f64 {
-        let c = &self.scenario.contact;
-        c.stiffness * y[1] + c.damping * y[3]
+        self.force_of_array(&[y[0], y[1], y[2], y[3]])
     }
 
     /// [`Dynamics::energy`] of a relative state, J.
@@ -397,13 +396,20 @@ impl Dynamics {
     /// minimum `x` is), so its derivatives are those of `Y`, `Y^{(k)} = A'ᵏ·Y`: products
     /// by the two non-trivial rows of `A'`, no division.
     fn jet<const N: usize>(&self, sig: Signal, in_contact: bool, x: &RelativeState) -> [f64; N] {
-        let [r0, r1] = &self.rows[usize::from(in_contact)];
-        let c = &self.scenario.contact;
-        // `Y` and its first `N` derivatives (one more than asked for: `Ḟ` is one order up).
+        // `Y` and its first `N` derivatives (one more than asked for: `Ḟ` is one order up);
+        // all `N` orders whatever the signal: a loop of constant length unrolls.
         let mut ys = [[0.0; 4]; 5];
+        self.derivatives(in_contact, x, &mut ys[..=N.min(4)]);
+        let branch = self.force_branch(sig, &ys[0]);
+        std::array::from_fn(|k| self.signal_of(sig, branch, &ys[k..]))
+    }
+
+    /// `Y, Ẏ, Ÿ, …` at relative state `x` into `ys` (as many orders as it holds): each
+    /// order from the last by the two non-trivial rows of `A'`.
+    fn derivatives(&self, in_contact: bool, x: &RelativeState, ys: &mut [[f64; 4]]) {
+        let [r0, r1] = &self.rows[usize::from(in_contact)];
         ys[0] = [x[0], x[1], x[2], x[3]];
-        // All `N` orders whatever the signal: a loop of constant length unrolls.
-        for k in 1..=N.min(4) {
+        for k in 1..ys.len() {
             let y = ys[k - 1];
             ys[k] = [
                 y[2],
@@ -412,19 +418,32 @@ impl Dynamics {
                 r1[0] * y[0] + r1[1] * y[1] + r1[2] * y[2] + r1[3] * y[3],
             ];
         }
-        let force = |y: &[f64; 4]| c.stiffness * y[1] + c.damping * y[3];
-        let mut out = [0.0; N];
+    }
+
+    /// Whether the force gate reads the force (not `δ`) at state `y`: the side of its
+    /// minimum the state is on. False for the other signals.
+    fn force_branch(&self, sig: Signal, y: &[f64; 4]) -> bool {
+        sig == Signal::ForceGate && y[1] > self.force_of_array(y)
+    }
+
+    /// `F = k_c·δ + d_c·δ̇` of a relative state (or of one of its derivatives).
+    fn force_of_array(&self, y: &[f64; 4]) -> f64 {
+        let c = &self.scenario.contact;
+        c.stiffness * y[1] + c.damping * y[3]
+    }
+
+    /// A signal from `Y` and its derivatives (`ys[0] = Y`, `ys[1] = Ẏ`, …): linear in them,
+    /// so `ys[k..]` gives its `k`-th derivative. `ForceRate` reads `ys[1]`; the force gate
+    /// its side, `branch`.
+    fn signal_of(&self, sig: Signal, branch: bool, ys: &[[f64; 4]]) -> f64 {
         match sig {
-            Signal::Penetration => (0..N).for_each(|k| out[k] = ys[k][1]),
-            Signal::HandVelocity => (0..N).for_each(|k| out[k] = ys[k][2]),
-            Signal::PenetrationRate => (0..N).for_each(|k| out[k] = ys[k][3]),
-            Signal::ForceRate => (0..N).for_each(|k| out[k] = force(&ys[k + 1])),
-            Signal::ForceGate if x[1] > force(&ys[0]) => {
-                (0..N).for_each(|k| out[k] = force(&ys[k]))
-            }
-            Signal::ForceGate => (0..N).for_each(|k| out[k] = ys[k][1]),
+            Signal::Penetration => ys[0][1],
+            Signal::HandVelocity => ys[0][2],
+            Signal::PenetrationRate => ys[0][3],
+            Signal::ForceRate => self.force_of_array(&ys[1]),
+            Signal::ForceGate if branch => self.force_of_array(&ys[0]),
+            Signal::ForceGate => ys[0][1],
         }
-        out
     }
 
     /// The value of a signal alone (cheaper than [`Dynamics::jet`]).
@@ -458,6 +477,11 @@ impl Dynamics {
     /// ends' values and slopes ([`cubic_hermite_root`]; about 1e-3 of a quarter-period
     /// step off), so that two or three exact evaluations end the search. `None` if the
     /// values do not bracket a root.
+    ///
+    /// In a modal phase the search usually costs one exact state: at the Hermite start,
+    /// where the solution's Taylor expansion ([`Expansion`]) then stands in for it, as
+    /// exactly, for the Halley steps and the state at the root. The expansion is returned
+    /// for the caller's own evaluations near the root.
     fn root_in_step(
         &self,
         sol: &PhaseSolution,
@@ -466,11 +490,20 @@ impl Dynamics {
         (a, xa, ga): (f64, &RelativeState, f64),
         (b, xb, gb): (f64, &RelativeState, f64),
         xtol: f64,
-    ) -> Option<(f64, RelativeState)> {
+    ) -> Option<(f64, RelativeState, Option<Expansion>)> {
         let h = b - a;
         let [_, da] = self.jet::<2>(sig, in_contact, xa);
         let [_, db] = self.jet::<2>(sig, in_contact, xb);
-        let start = cubic_hermite_root(ga, da * h, gb, db * h).map(|u| a + u * h);
+        let mut start = cubic_hermite_root(ga, da * h, gb, db * h).map(|u| a + u * h);
+        if let Some(t0) = start
+            && let Some(e) = self.expansion(sol, in_contact, t0)
+        {
+            match e.root(self, sig, (a, b), xtol) {
+                Ok((t, x)) => return Some((t, x, Some(e))),
+                // Out of the expansion's reach: the exact solution takes over from there.
+                Err(t) => start = t.or(start),
+            }
+        }
         let mut last = (f64::NAN, *xa);
         let f = |t: f64| {
             let x = sol.state(t);
@@ -478,7 +511,23 @@ impl Dynamics {
             self.jet::<3>(sig, in_contact, &x)
         };
         let t = halley_root(f, a, b, ga, gb, xtol, start)?;
-        Some((t, if last.0 == t { last.1 } else { sol.state(t) }))
+        Some((t, if last.0 == t { last.1 } else { sol.state(t) }, None))
+    }
+
+    /// The Taylor expansion of a modal phase's solution about phase time `t0`, from the
+    /// exact state there; `None` for other phases.
+    fn expansion(&self, sol: &PhaseSolution, in_contact: bool, t0: f64) -> Option<Expansion> {
+        let PhaseSolution::Modal { lambda, .. } = sol else {
+            return None;
+        };
+        let mut ys = [[0.0; 4]; TAYLOR_ORDER + 2];
+        self.derivatives(in_contact, &sol.state(t0), &mut ys);
+        let fastest = lambda.iter().map(|l| l.norm_sqr()).fold(0.0, f64::max);
+        Some(Expansion {
+            t0,
+            ys,
+            reach_sqr: TAYLOR_REACH / fastest,
+        })
     }
 
     /// First time in `(a, b]` at which the gate `sig` leaves the side it is on at sample `sa`
@@ -541,9 +590,14 @@ impl Dynamics {
             (hi, xhi, fhi) = (tm, sol.state(tm), vm);
         }
         let xtol = 4.0 * f64::EPSILON * hi.abs();
-        let (mut t, mut x) = self
+        let (mut t, mut x, expansion) = self
             .root_in_step(sol, sig, in_contact, (a, xa, ga), (hi, &xhi, fhi), xtol)
-            .unwrap_or((hi, xhi));
+            .unwrap_or((hi, xhi, None));
+        let state = |t: f64| {
+            expansion
+                .and_then(|e| e.state(t))
+                .unwrap_or_else(|| sol.state(t))
+        };
         // Step onto the new side: the root is within rounding of `t`, but the signal may
         // still be a hair on the old side there. Doubling nudges cross in a few steps and
         // overshoot by at most twice the distance that was needed.
@@ -553,10 +607,124 @@ impl Dynamics {
                 break;
             }
             t = (t + nudge).min(hi);
-            x = if t == hi { xhi } else { sol.state(t) };
+            x = if t == hi { xhi } else { state(t) };
             nudge *= 2.0;
         }
         Some((t, x))
+    }
+}
+
+/// Order of the Taylor expansions of [`Expansion`].
+const TAYLOR_ORDER: usize = 5;
+
+/// `1/k!` for `k = 0..=TAYLOR_ORDER`.
+const INV_FACTORIAL: [f64; TAYLOR_ORDER + 1] = [1.0, 1.0, 0.5, 1.0 / 6.0, 1.0 / 24.0, 1.0 / 120.0];
+
+/// `(|λ|·|s|)²` up to which a mode's Taylor remainder factor `(|λ|·|s|)⁶/6!·e^{|λ|·|s|}`
+/// stays below `ε` (there `|λ|·|s| < 0.0074`).
+const TAYLOR_REACH: f64 = 5.41e-5;
+
+/// The exact solution of a modal phase near a phase time `t0` where its exact state is
+/// known, as its Taylor polynomial
+///
+/// ```text
+/// Y(t0 + s) = Σ_{k ≤ 5} Y⁽ᵏ⁾(t0)·sᵏ/k! + R(s),   Y⁽ᵏ⁾ = A'ᵏ·Y,
+/// ```
+///
+/// whose coefficients cost products by the rows of `A'`, no transcendental function.
+/// Component `j` is `Re Σ_k coef_kj·e^{λ_k t}`, so (Lagrange's form) its remainder is at
+/// most `Σ_k |coef_kj·e^{λ_k t0}|·(|λ_k|·|s|)⁶/6!·e^{|λ_k|·|s|}`. The expansion answers
+/// only within `(ρ·|s|)² ≤` [`TAYLOR_REACH`] of `t0` (`ρ` the fastest `|λ_k|`), where that
+/// is below `ε·Σ_k |coef_kj·e^{λ_k t0}|`, one rounding of the closed form's own sum: there
+/// it is as exact as the closed form.
+#[derive(Clone, Copy, Debug)]
+struct Expansion {
+    /// Phase time of the expansion point, s.
+    t0: f64,
+    /// `Y⁽ᵏ⁾(t0)` for `k = 0..=TAYLOR_ORDER + 1` (one order more for `Ḟ`).
+    ys: [[f64; 4]; TAYLOR_ORDER + 2],
+    /// Largest `s²` within the expansion's reach, s².
+    reach_sqr: f64,
+}
+
+impl Expansion {
+    /// Whether offset `s` is within the expansion's reach.
+    fn within(&self, s: f64) -> bool {
+        s * s <= self.reach_sqr
+    }
+
+    /// The state at phase time `t`; `None` where the remainder may exceed one rounding.
+    fn state(&self, t: f64) -> Option<RelativeState> {
+        let s = t - self.t0;
+        if !self.within(s) {
+            return None;
+        }
+        let (mut y, mut power) = ([0.0; 4], 1.0);
+        for (yk, inv) in self.ys.iter().zip(INV_FACTORIAL) {
+            for j in 0..4 {
+                y[j] += yk[j] * (power * inv);
+            }
+            power *= s;
+        }
+        Some(RelativeState::new(y[0], y[1], y[2], y[3]))
+    }
+
+    /// The root of `sig` in `(a, b)` nearest `t0`, to `xtol`, by Halley's method on the
+    /// signal's Taylor polynomial, with the state there. Within the expansion's reach the
+    /// signal's remainder, too, is below one rounding of its modal sum (every signal is
+    /// a linear function of the state and its derivatives): the root is as exact as the
+    /// closed form's. `Err` with the last iterate (a start for the exact solution) where
+    /// the iterates leave the bracket or the expansion's reach, or do not converge.
+    fn root(
+        &self,
+        dyn_: &Dynamics,
+        sig: Signal,
+        (a, b): (f64, f64),
+        xtol: f64,
+    ) -> std::result::Result<(f64, RelativeState), Option<f64>> {
+        let branch = dyn_.force_branch(sig, &self.ys[0]);
+        // The signal's Taylor coefficients `g⁽ᵏ⁾(t0)/k!`.
+        let g: [f64; TAYLOR_ORDER + 1] =
+            std::array::from_fn(|k| dyn_.signal_of(sig, branch, &self.ys[k..]) * INV_FACTORIAL[k]);
+        let (lo, hi) = (a - self.t0, b - self.t0);
+        let mut s = 0.0_f64;
+        let mut converged = false;
+        for _ in 0..8 {
+            // The polynomial and its first two derivatives at `s`, by Horner.
+            let (mut v, mut d1, mut d2) = (g[TAYLOR_ORDER], 0.0, 0.0);
+            for &c in g[..TAYLOR_ORDER].iter().rev() {
+                d2 = d2 * s + 2.0 * d1;
+                d1 = d1 * s + v;
+                v = v * s + c;
+            }
+            let den = 2.0 * d1 * d1 - v * d2;
+            let step = if den > 0.0 {
+                2.0 * v * d1 / den
+            } else {
+                v / d1
+            };
+            if !step.is_finite() {
+                return Err(None);
+            }
+            s -= step;
+            if !(s > lo && s < hi) {
+                return Err(None);
+            }
+            if step.abs() <= xtol + 2.0 * f64::EPSILON * (self.t0 + s).abs() {
+                converged = true;
+                break;
+            }
+        }
+        let t = self.t0 + s;
+        if !converged || !self.within(s) {
+            return Err(Some(t));
+        }
+        let x = self.state(t).expect("within the expansion's reach");
+        // The force gate must read the same side at the root as at `t0`.
+        if dyn_.force_branch(sig, &[x[0], x[1], x[2], x[3]]) != branch {
+            return Err(Some(t));
+        }
+        Ok((t, x))
     }
 }
 
@@ -645,7 +813,7 @@ impl Dynamics {
                 // 1e-8 bracket gives it to rounding.
                 let xtol = 1e-8 * (sb.t - sa.t);
                 let (a, b) = ((sa.t, &sa.x, ga), (sb.t, &sb.x, gb));
-                if let Some((_, x)) = self.root_in_step(sol, sig, in_contact, a, b, xtol) {
+                if let Some((_, x, _)) = self.root_in_step(sol, sig, in_contact, a, b, xtol) {
                     see(&x, w, sig != Signal::HandVelocity);
                 }
             }
@@ -1166,6 +1334,92 @@ impl Simulation {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn taylor_reach_keeps_the_remainder_factor_below_one_rounding() {
+        let z: f64 = TAYLOR_REACH;
+        assert!(z * z * z / 720.0 * z.sqrt().exp() <= f64::EPSILON);
+        // Not needlessly short: 0.2 % further would break it.
+        let z = 1.002 * z;
+        assert!(z * z * z / 720.0 * z.sqrt().exp() > f64::EPSILON);
+    }
+
+    #[test]
+    fn an_expansion_is_the_closed_form_to_rounding_within_its_reach() {
+        // 500 log-uniform contacts (as in phase.rs's root tests): at offsets across the
+        // expansion's reach about times through the contact, its state is the closed
+        // form's to a few roundings of the modal sum, and its roots are the exact
+        // solution's (Halley on closed-form states).
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mut log_uniform = |lo: f64, hi: f64| (rng.random_range(lo.ln()..hi.ln())).exp();
+        let (mut modal, mut roots, mut tried) = (0, 0, 0);
+        for _ in 0..500 {
+            let mut s = Scenario::paper_fig5().with_hand(crate::model::Impedance::new(
+                log_uniform(1e-1, 1e3),
+                log_uniform(1e-2, 1e4),
+                log_uniform(1e-2, 1e4),
+            ));
+            s.target.mass = log_uniform(1e0, 1e4);
+            s.contact.stiffness = log_uniform(1e2, 1e7);
+            s.contact.damping = log_uniform(1e-2, 1e4);
+            let dyn_ = Dynamics::new(&s);
+            let x0 = RelativeState::new(0.0, 0.0, 0.0, s.target.approach_speed);
+            let sol = PhaseSolution::new(&dyn_, true, &x0);
+            let PhaseSolution::Modal { lambda, coef, .. } = &sol else {
+                continue;
+            };
+            modal += 1;
+            // Mode k's part of component j at time t, |coef_kj·e^{λ_k t}|.
+            let part = |k: usize, j: usize, t: f64| coef[k][j].norm() * (lambda[k].re * t).exp();
+            let omega = lambda.iter().map(|l| l.norm()).fold(0.0, f64::max);
+            for t0 in [0.3, 1.0, 2.5].map(|u| u / omega) {
+                let e = dyn_.expansion(&sol, true, t0).unwrap();
+                let reach = e.reach_sqr.sqrt();
+                for u in [-0.999, -0.5, -0.01, 0.01, 0.5, 0.999] {
+                    let t = t0 + u * reach;
+                    let (got, want) = (e.state(t).unwrap(), sol.state(t));
+                    for j in 0..4 {
+                        let rounding: f64 =
+                            f64::EPSILON * (0..4).map(|k| part(k, j, t0)).sum::<f64>();
+                        assert!(
+                            (got[j] - want[j]).abs() <= 8.0 * rounding,
+                            "{s:?} t={t:e} component {j}: {:e} vs {:e}",
+                            got[j],
+                            want[j]
+                        );
+                    }
+                }
+                assert!(e.state(t0 + 1.01 * reach).is_none());
+            }
+            // The first zero of δ̇ (the largest penetration), bracketed on the exact
+            // solution and solved there, and from expansions about points around it.
+            let rate = |t: f64| sol.state(t)[3];
+            let Some(i) = (1..400).find(|&i| rate(i as f64 * 0.05 / omega) <= 0.0) else {
+                continue;
+            };
+            let (a, b) = ((i - 1) as f64 * 0.05 / omega, i as f64 * 0.05 / omega);
+            let jet = |t: f64| dyn_.jet::<3>(Signal::PenetrationRate, true, &sol.state(t));
+            let xtol = 4.0 * f64::EPSILON * b;
+            let want = halley_root(jet, a, b, rate(a), rate(b), xtol, None).unwrap();
+            for u in [-0.6, 0.3, 0.9] {
+                let reach = (TAYLOR_REACH / omega.powi(2)).sqrt();
+                let e = dyn_.expansion(&sol, true, want + u * reach).unwrap();
+                let bracket = (e.t0 - reach, e.t0 + reach);
+                tried += 1;
+                if let Ok((got, _)) = e.root(&dyn_, Signal::PenetrationRate, bracket, xtol) {
+                    // Both as exact as the rounding of the modal sum lets a root be.
+                    let noise: f64 = (0..4).map(|k| part(k, 3, want)).sum();
+                    let slope = dyn_.jet::<2>(Signal::PenetrationRate, true, &sol.state(want))[1];
+                    let tol = 4.0 * xtol + 16.0 * f64::EPSILON * noise / slope.abs();
+                    assert!((got - want).abs() <= tol, "{s:?}: {got:e} vs {want:e}");
+                    roots += 1;
+                }
+            }
+        }
+        assert!(modal >= 400, "{modal} modal contacts");
+        assert!(roots * 10 >= tried * 9, "{roots} of {tried} roots found");
+    }
 
     #[test]
     fn a_refusal_quotes_the_horizon_and_whether_it_was_automatic() {

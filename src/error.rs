@@ -92,6 +92,10 @@ pub fn number(v: f64) -> String {
 
 /// Checks that `value` is finite and lies in `[lo, hi]` (or `(lo, hi]` when `lo_open`),
 /// naming `field` otherwise. Used by every model type's `validate`.
+///
+/// Inlined, with the refusal out of line: every simulation validates its scenario, and
+/// the checks that pass should cost a comparison each.
+#[inline]
 pub(crate) fn check_range(
     field: &str,
     value: f64,
@@ -104,11 +108,18 @@ pub(crate) fn check_range(
     if ok {
         Ok(())
     } else {
-        let bracket = if lo_open { "(" } else { "[" };
-        Err(Error::invalid(
-            field,
-            number(value),
-            format!("a finite number in {bracket}{lo:e}, {hi:e}] {unit}"),
-        ))
+        Err(out_of_range(field, value, lo, lo_open, hi, unit))
     }
+}
+
+/// The refusal of [`check_range`].
+#[cold]
+#[inline(never)]
+fn out_of_range(field: &str, value: f64, lo: f64, lo_open: bool, hi: f64, unit: &str) -> Error {
+    let bracket = if lo_open { "(" } else { "[" };
+    Error::invalid(
+        field,
+        number(value),
+        format!("a finite number in {bracket}{lo:e}, {hi:e}] {unit}"),
+    )
 }

@@ -98,9 +98,10 @@ pub enum PhaseSolution {
         /// Weight of each root in the real sum: 1 for a real root, 2 for the upper root of
         /// a conjugate pair (which stands for both), 0 for the lower one.
         weight: [f64; 4],
-        /// The state's coefficients of each mode, `w_k·(r_h, r_δ, λ_k·r_h, λ_k·r_δ)`:
-        /// `Y(t) = Re Σ_k coef_k·e^{λ_k t}`, two products per component and mode.
-        coef: [[C64; 4]; 4],
+        /// The state's coefficients of each mode, `coef_k = w_k·(r_h, r_δ, λ_k·r_h, λ_k·r_δ)`,
+        /// real and imaginary parts apart: `Y(t) = Re Σ_k coef_k·e^{λ_k t}`, two products
+        /// per component and mode, four components at a time.
+        coef: [[[f64; 4]; 4]; 2],
     },
     /// In contact with (nearly) repeated roots: `exp(A'·t)·Y0`.
     Matrix {
@@ -481,10 +482,12 @@ impl PhaseSolution {
                 isolated,
             };
         }
-        let mut coef = [[C64::new(0.0, 0.0); 4]; 4];
+        let mut coef = [[[0.0; 4]; 4]; 2];
         for k in 0..4 {
             let (w, l, [rh, rd]) = (weight[k], lambda[k], res[k]);
-            coef[k] = [rh * w, rd * w, l * rh * w, l * rd * w];
+            let c = [rh * w, rd * w, l * rh * w, l * rd * w];
+            coef[0][k] = c.map(|v| v.re);
+            coef[1][k] = c.map(|v| v.im);
         }
         PhaseSolution::Modal {
             lambda,
@@ -510,7 +513,7 @@ impl PhaseSolution {
                     }
                     let e = mode_exp(lambda[k], t);
                     for j in 0..4 {
-                        x[j] += coef[k][j].re * e.re - coef[k][j].im * e.im;
+                        x[j] += coef[0][k][j] * e.re - coef[1][k][j] * e.im;
                     }
                 }
                 RelativeState::new(x[0], x[1], x[2], x[3])
@@ -562,9 +565,9 @@ impl PhaseSolution {
             unreachable!("phasors exist only for modal phases")
         };
         let mut x = [0.0; 4];
-        for (c, p) in coef.iter().zip(p) {
+        for k in 0..4 {
             for j in 0..4 {
-                x[j] += c[j].re * p.re - c[j].im * p.im;
+                x[j] += coef[0][k][j] * p[k].re - coef[1][k][j] * p[k].im;
             }
         }
         RelativeState::new(x[0], x[1], x[2], x[3])

@@ -1371,7 +1371,9 @@ mod tests {
             };
             modal += 1;
             // Mode k's part of component j at time t, |coef_kj·e^{λ_k t}|.
-            let part = |k: usize, j: usize, t: f64| coef[k][j].norm() * (lambda[k].re * t).exp();
+            let part = |k: usize, j: usize, t: f64| {
+                coef[0][k][j].hypot(coef[1][k][j]) * (lambda[k].re * t).exp()
+            };
             let omega = lambda.iter().map(|l| l.norm()).fold(0.0, f64::max);
             for t0 in [0.3, 1.0, 2.5].map(|u| u / omega) {
                 let e = dyn_.expansion(&sol, true, t0).unwrap();

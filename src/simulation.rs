@@ -880,14 +880,19 @@ impl Dynamics {
         let (h0, hmax0) = step_scales(&eig);
         let mut hmax = hmax0;
         // In contact the gate starts at 0 and moves onto its side at once, so the first
-        // step may be a quarter of the oscillation cap — but no longer than a tenth of
-        // the fastest decay time: a heavily damped contact's transient (real roots, or
-        // a nearly critical pair whose oscillation is slow) holds the largest
+        // step may be the oscillation cap (an eighth of the fastest period, as every
+        // later step) — but no longer than a tenth of the decay time of the modes that
+        // decay faster than they turn: a heavily damped contact's transient (real roots,
+        // or a nearly critical pair whose oscillation is slow) holds the largest
         // penetration and force long before a slow oscillation's quarter period. Apart,
         // the hand may come straight back, so the steps ramp up from the fastest scale.
-        let fastest_decay = eig.iter().map(|l| l.re.abs()).fold(0.0, f64::max);
+        let overdamped_decay = eig
+            .iter()
+            .filter(|l| l.re.abs() >= l.im.abs())
+            .map(|l| l.re.abs())
+            .fold(0.0, f64::max);
         let first = if in_contact && hmax0.is_finite() {
-            h0.max((0.25 * hmax0).min(0.1 / fastest_decay))
+            h0.max(hmax0.min(0.1 / overdamped_decay))
         } else {
             h0
         };

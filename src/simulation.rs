@@ -533,6 +533,7 @@ impl Dynamics {
     /// First time in `(a, b]` at which the gate `sig` leaves the side it is on at sample `sa`
     /// (`rising`: from ≤ 0 to > 0; else from > 0 to ≤ 0), the step ending at sample `sb`.
     /// Returns the phase time just on the new side and the state there.
+    #[inline(never)]
     fn crossing_in_step(
         &self,
         sol: &PhaseSolution,
@@ -772,8 +773,55 @@ struct Watch {
     sticky: bool,
 }
 
+impl Watch {
+    /// Takes state `x` into the extremes. `sign`: whether its hand velocity counts for
+    /// the sticky test; not at a stationary point of `x_h`, where it is zero up to
+    /// rounding.
+    #[inline]
+    fn see(&mut self, dyn_: &Dynamics, in_contact: bool, x: &RelativeState, sign: bool) {
+        self.stroke = self.stroke.max(x[0].abs());
+        if in_contact {
+            self.peak_force = self.peak_force.max(dyn_.force_of(x));
+            self.max_penetration = self.max_penetration.max(x[1]);
+            if sign && x[2] > 0.0 {
+                self.hand_pushed = true;
+            } else if sign && x[2] < 0.0 && self.hand_pushed {
+                self.sticky = true;
+            }
+        }
+    }
+}
+
+impl Sample {
+    /// Whether nothing happens in the step from this sample to `next`: the gate ends on
+    /// its side without its rates announcing a dip ([`Dynamics::crossing_in_step`]
+    /// returns `None` at once), and none of the first `watched` rates changes sign
+    /// ([`Dynamics::watch_step`] searches no stationary point). Such a step only takes
+    /// its end sample into the extremes.
+    #[inline]
+    fn quiet_to(&self, next: &Sample, rising: bool, watched: usize) -> bool {
+        // As `crossing_in_step` tests them: the end on the new side, or the rate turning
+        // toward it at the start and not at the end.
+        let toward = |d: f64| if rising { d > 0.0 } else { d < 0.0 };
+        let crossed = if rising {
+            next.gate > 0.0
+        } else {
+            next.gate <= 0.0
+        };
+        let dip = toward(self.gate_rate) && !toward(next.gate_rate);
+        if crossed || dip {
+            return false;
+        }
+        (0..watched).all(|i| {
+            let (ga, gb) = (self.rates[i], next.rates[i]);
+            ga.signum() == gb.signum() || ga == 0.0 || gb == 0.0
+        })
+    }
+}
+
 impl Dynamics {
     /// Updates the watched extremes over one sampled step, from sample `sa` to `sb`.
+    #[inline(never)]
     fn watch_step(
         &self,
         sol: &PhaseSolution,
@@ -782,31 +830,15 @@ impl Dynamics {
         sb: &Sample,
         w: &mut Watch,
     ) {
-        // `sign`: whether this state's hand velocity counts for the sticky test; not at a
-        // stationary point of x_h, where it is zero up to rounding.
-        let see = |x: &RelativeState, w: &mut Watch, sign: bool| {
-            w.stroke = w.stroke.max(x[0].abs());
-            if in_contact {
-                w.peak_force = w.peak_force.max(self.force_of(x));
-                w.max_penetration = w.max_penetration.max(x[1]);
-                if sign && x[2] > 0.0 {
-                    w.hand_pushed = true;
-                } else if sign && x[2] < 0.0 && w.hand_pushed {
-                    w.sticky = true;
-                }
-            }
-        };
+        let see = |x: &RelativeState, w: &mut Watch, sign: bool| w.see(self, in_contact, x, sign);
         // Stationary points inside the step first, then its end: in time order.
         let watched = [
             Signal::HandVelocity,
             Signal::PenetrationRate,
             Signal::ForceRate,
         ];
-        for (i, &sig) in watched
-            .iter()
-            .enumerate()
-            .take(if in_contact { 3 } else { 1 })
-        {
+        let n = if in_contact { 3 } else { 1 };
+        for (i, &sig) in watched.iter().enumerate().take(n) {
             let (ga, gb) = (sa.rates[i], sb.rates[i]);
             if ga.signum() != gb.signum() && ga != 0.0 && gb != 0.0 {
                 // The value at a stationary point is second-order in the time error, so a
@@ -926,6 +958,8 @@ impl Dynamics {
             first_state = state_after(h, &mut step_phasor);
         }
         let mut cached = Some((h, first_state));
+        // The watched rates: `ẋ_h` always, `δ̇` and `Ḟ` in contact (`Sample::rates`).
+        let watched = if in_contact { 3 } else { 1 };
         let mut steps = 0usize;
         let mut cur = self.sample(gate, in_contact, 0.0, *x0);
         while cur.t < window {
@@ -967,14 +1001,18 @@ impl Dynamics {
                 },
             };
             let next = self.sample(gate, in_contact, tn, xn);
-            if let Some((te, xe)) =
-                self.crossing_in_step(&sol, gate, in_contact, rising, &cur, &next)
-            {
-                let end = self.sample(gate, in_contact, te, xe);
-                self.watch_step(&sol, in_contact, &cur, &end, w);
-                return Ok(PhaseEnd::Event(te, xe));
+            if cur.quiet_to(&next, rising, watched) {
+                w.see(self, in_contact, &next.x, true);
+            } else {
+                if let Some((te, xe)) =
+                    self.crossing_in_step(&sol, gate, in_contact, rising, &cur, &next)
+                {
+                    let end = self.sample(gate, in_contact, te, xe);
+                    self.watch_step(&sol, in_contact, &cur, &end, w);
+                    return Ok(PhaseEnd::Event(te, xe));
+                }
+                self.watch_step(&sol, in_contact, &cur, &next, w);
             }
-            self.watch_step(&sol, in_contact, &cur, &next, w);
             let t_prev = t;
             cur = next;
             let (t, x) = (tn, xn);

@@ -277,7 +277,8 @@ fn simulate_or_refuse(case: &Case, extra: &[&str]) -> Option<Value> {
 }
 
 /// The first contact agrees with the reference integrator: `e_R` and the velocities at
-/// its end to 1e-8 of `v0`, the contact duration to 1e-8 relative. Where the end is
+/// its end to 1e-8 of `v0`, the contact duration, the largest penetration and the peak
+/// force to 1e-8 relative. Where the end is
 /// ill-conditioned (the gate signal crosses 0 so slowly that its rounding noise moves
 /// the crossing), the duration may differ up to 1e-6 relative if the end states agree.
 fn compare_with_reference(case: &Case, v: &Value) {
@@ -321,6 +322,17 @@ fn compare_with_reference(case: &Case, v: &Value) {
         assert!(
             ref_f.abs() <= 1e-9 * case.kc * case.v0 * r.end,
             "{case:?}: gate {ref_f}"
+        );
+    }
+    // The record's extremes, located independently on the reference's dense output.
+    for (field, want) in [
+        ("first_contact.max_penetration", r.max_penetration),
+        ("first_contact.peak_force", r.peak_force),
+    ] {
+        let got = num(v, field);
+        assert!(
+            (got - want).abs() <= 1e-8 * want.abs(),
+            "{case:?}: {field} {got} vs {want}"
         );
     }
 }

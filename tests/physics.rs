@@ -882,6 +882,20 @@ fn exact_engine_agrees_with_reference_integrator() {
             (vh - r.state_at_end[2]).abs() < 1e-9 * v0,
             "{name}: hand velocity"
         );
+        // The record's extremes, located independently on the reference's dense output.
+        assert!(
+            rel(c.max_penetration, r.max_penetration) < 1e-9,
+            "{name}: largest penetration {} vs {}",
+            c.max_penetration,
+            r.max_penetration
+        );
+        assert!(
+            rel(c.peak_force, r.peak_force) < 1e-9,
+            "{name}: peak force {} vs {}",
+            c.peak_force,
+            r.peak_force
+        );
+        assert_eq!(c.sticky, r.sticky, "{name}: sticky");
     }
 }
 

@@ -1,6 +1,8 @@
 //! Independent reference integrator for the first contact of the 1-D linear
 //! impedance/contact model: adaptive Dormand-Prince 5(4) with dense output and a
-//! Brent root-finder for the end-of-contact event. Std only; no closed forms.
+//! Brent root-finder for the end-of-contact event and, as the exact engine reports them,
+//! the largest penetration, the peak force and the sticky test. Std only; no closed
+//! forms.
 #![allow(dead_code)]
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -27,6 +29,25 @@ pub struct RefFirstContact {
     pub state_at_end: [f64; 4],
     pub e_r: f64,
     pub steps: usize,
+    /// Largest `δ` over the contact (its stationary points located on the dense output
+    /// by Brent); `NaN` when not asked for.
+    pub max_penetration: f64,
+    /// Largest `F = k_c·δ + d_c·δ̇`, from its start, the step ends and the stationary
+    /// points of `F`; `NaN` when not asked for.
+    pub peak_force: f64,
+    /// The hand moved into the target (`ẋ_h > 0`) and later back (`ẋ_h < 0`) at the
+    /// step ends during the contact; false when not asked for.
+    pub sticky: bool,
+}
+
+/// What the reference integrator locates besides the end of the contact.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RefOutputs {
+    /// The end and the state there only.
+    End,
+    /// Also the largest penetration, the peak force and the sticky test: what the exact
+    /// engine's first-contact record holds.
+    Record,
 }
 
 type V4 = [f64; 4];
@@ -186,12 +207,24 @@ fn brent(g: impl Fn(f64) -> f64, mut a: f64, mut b: f64, mut fa: f64, mut fb: f6
 /// Error test per component: |err_i| <= atol * scale_i + rtol * max(|y_i|, |y_new_i|),
 /// scale = v0/omega for positions, v0 for velocities, omega = sqrt(kc*(1/mi+1/mt)).
 /// The end-of-contact event is located on the 4th-order dense output with Brent's
-/// method (~1e-14 relative in time). Returns None if the contact has not ended by t_max.
+/// method (~1e-14 relative in time), and so are the stationary points of `δ` and `F`.
+/// Returns None if the contact has not ended by t_max.
 pub fn reference_first_contact(
     s: &RefScenario,
     rtol: f64,
     atol: f64,
     t_max: f64,
+) -> Option<RefFirstContact> {
+    reference_first_contact_with(s, rtol, atol, t_max, RefOutputs::Record)
+}
+
+/// [`reference_first_contact`], locating only what `outputs` asks for.
+pub fn reference_first_contact_with(
+    s: &RefScenario,
+    rtol: f64,
+    atol: f64,
+    t_max: f64,
+    outputs: RefOutputs,
 ) -> Option<RefFirstContact> {
     let omega = (s.kc * (1.0 / s.mi + 1.0 / s.mt)).sqrt();
     let scale = [s.v0 / omega, s.v0 / omega, s.v0, s.v0];
@@ -207,6 +240,7 @@ pub fn reference_first_contact(
     let mut steps = 0usize;
     // Last sampled point with event > 0 (t = 0 itself has event = 0 or is excluded).
     let mut last_pos: Option<(f64, f64)> = None;
+    let mut watch = RefWatch::new(s, &y);
 
     while t < t_max {
         h = h.min(t_max - t);
@@ -270,13 +304,22 @@ pub fn reference_first_contact(
                 let g = |tt: f64| event(s, &dense.eval(tt));
                 let te = brent(g, ta, tj, ga, gj);
                 let xe = dense.eval(te);
+                if outputs == RefOutputs::Record {
+                    watch.step(s, &dense, (t, y, k1), (te, xe, rhs(s, &xe)));
+                }
                 return Some(RefFirstContact {
                     end: te,
                     state_at_end: xe,
                     e_r: -xe[3] / s.v0,
                     steps,
+                    max_penetration: watch.value(outputs, watch.max_penetration),
+                    peak_force: watch.value(outputs, watch.peak_force),
+                    sticky: outputs == RefOutputs::Record && watch.sticky,
                 });
             }
+        }
+        if outputs == RefOutputs::Record {
+            watch.step(s, &dense, (t, y, k1), (tn, yn, k7));
         }
         // PI step-size control (Hairer's DOPRI5).
         let fac = (err.max(1e-16).powf(expo1) / facold.powf(beta) / safe)
@@ -293,6 +336,78 @@ pub fn reference_first_contact(
         h = hnew;
     }
     None
+}
+
+/// The extremes of a contact, from the step ends and the stationary points between them.
+struct RefWatch {
+    max_penetration: f64,
+    peak_force: f64,
+    pushed: bool,
+    sticky: bool,
+}
+
+fn force(s: &RefScenario, x: &V4) -> f64 {
+    s.kc * (x[1] - x[0]) + s.dc * (x[3] - x[2])
+}
+
+/// dF/dt = k_c·δ̇ + d_c·δ̈ from a state and its derivative `k = rhs(x)`.
+fn force_rate(s: &RefScenario, x: &V4, k: &V4) -> f64 {
+    s.kc * (x[3] - x[2]) + s.dc * (k[3] - k[2])
+}
+
+impl RefWatch {
+    fn new(s: &RefScenario, y0: &V4) -> Self {
+        RefWatch {
+            max_penetration: y0[1] - y0[0],
+            peak_force: force(s, y0),
+            pushed: false,
+            sticky: false,
+        }
+    }
+
+    fn value(&self, outputs: RefOutputs, v: f64) -> f64 {
+        if outputs == RefOutputs::Record {
+            v
+        } else {
+            f64::NAN
+        }
+    }
+
+    /// Over one step (or its part up to the end of the contact), from `a` to `b`, each
+    /// a time, the state and its derivative (the integrator's stages give them): a
+    /// stationary maximum of δ or F in between (its rate falling through 0) is located
+    /// by Brent on the dense output, as an integrator's event function would be.
+    fn step(
+        &mut self,
+        s: &RefScenario,
+        dense: &Dense,
+        (ta, xa, ka): (f64, V4, V4),
+        (tb, xb, kb): (f64, V4, V4),
+    ) {
+        let rate = |x: &V4| x[3] - x[2];
+        let (ra, rb) = (rate(&xa), rate(&xb));
+        if ra > 0.0 && rb <= 0.0 {
+            let tm = brent(|t| rate(&dense.eval(t)), ta, tb, ra, rb);
+            let xm = dense.eval(tm);
+            self.max_penetration = self.max_penetration.max(xm[1] - xm[0]);
+        }
+        let (fa, fb) = (force_rate(s, &xa, &ka), force_rate(s, &xb, &kb));
+        if fa > 0.0 && fb <= 0.0 {
+            let f_rate = |t: f64| {
+                let x = dense.eval(t);
+                force_rate(s, &x, &rhs(s, &x))
+            };
+            let tm = brent(f_rate, ta, tb, fa, fb);
+            self.peak_force = self.peak_force.max(force(s, &dense.eval(tm)));
+        }
+        self.max_penetration = self.max_penetration.max(xb[1] - xb[0]);
+        self.peak_force = self.peak_force.max(force(s, &xb));
+        if xb[2] > 0.0 {
+            self.pushed = true;
+        } else if xb[2] < 0.0 && self.pushed {
+            self.sticky = true;
+        }
+    }
 }
 
 /// Mechanical energy, counting the impedance spring and (while delta > 0) the contact spring.

@@ -5,7 +5,9 @@
 //! - `first_contact/exact`: one first contact of the paper's Fig. 5 case, single thread;
 //! - `first_contact/dopri5`: the same contact by an adaptive Dormand–Prince 5(4) with
 //!   dense-output event location (tests/common/reference.rs, written independently of the
-//!   engine) at the loosest tolerance that matches the exact `e_R` to 1e-9;
+//!   engine) at the loosest tolerance that matches the exact `e_R` to 1e-9, locating what
+//!   the exact record holds: the end, the largest penetration, the peak force and the
+//!   sticky test; `first_contact/dopri5_end_only`: the same, locating the end alone;
 //! - `full_run/exact`: every contact of the Fig. 5 case;
 //! - `prediction`: one VMI prediction (Eqs. 18–27); `prediction_impulse`: its impulse
 //!   average alone (what `recommend` screens and verifies by);
@@ -29,7 +31,7 @@ use vmitune::{Scenario, SimulationSettings, predict, simulate};
 
 #[path = "../tests/common/reference.rs"]
 mod reference;
-use reference::{RefRule, RefScenario, reference_first_contact};
+use reference::{RefOutputs, RefRule, RefScenario, reference_first_contact_with};
 
 fn paper() -> (Scenario, RefScenario) {
     let s = Scenario::paper_fig5();
@@ -51,7 +53,8 @@ fn paper() -> (Scenario, RefScenario) {
 fn matched_tolerance(exact: f64, r: &RefScenario) -> f64 {
     let mut tol = 1e-4;
     while tol > 1e-14 {
-        let c = reference_first_contact(r, tol, tol, 10.0).expect("contact ends");
+        let c =
+            reference_first_contact_with(r, tol, tol, 10.0, RefOutputs::End).expect("contact ends");
         if (c.e_r - exact).abs() <= 1e-9 {
             return tol;
         }
@@ -63,21 +66,33 @@ fn matched_tolerance(exact: f64, r: &RefScenario) -> f64 {
 fn first_contact_benches(c: &mut Criterion) {
     let (s, r) = paper();
     let settings = SimulationSettings::default();
-    let exact = first_contact(&s, &settings).unwrap().e_r.unwrap();
+    let record = first_contact(&s, &settings).unwrap();
+    let exact = record.e_r.unwrap();
     let tol = matched_tolerance(exact, &r);
-    let dp = reference_first_contact(&r, tol, tol, 10.0).unwrap();
+    let dp = reference_first_contact_with(&r, tol, tol, 10.0, RefOutputs::Record).unwrap();
+    let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
     eprintln!(
-        "dopri5 matched tolerance: rtol = atol = {tol:.3e}, {} steps, |Δe_R| = {:.2e}",
+        "dopri5 matched tolerance: rtol = atol = {tol:.3e}, {} steps, |Δe_R| = {:.2e}, \
+         peak force {:.1e} and largest penetration {:.1e} relative off, sticky {} (exact {})",
         dp.steps,
-        (dp.e_r - exact).abs()
+        (dp.e_r - exact).abs(),
+        rel(dp.peak_force, record.peak_force),
+        rel(dp.max_penetration, record.max_penetration),
+        dp.sticky,
+        record.sticky,
     );
     let mut g = c.benchmark_group("first_contact");
     g.bench_function("exact", |b| {
         b.iter(|| first_contact(black_box(&s), &settings).unwrap())
     });
-    g.bench_function("dopri5", |b| {
-        b.iter(|| reference_first_contact(black_box(&r), tol, tol, 10.0).unwrap())
-    });
+    for (name, outputs) in [
+        ("dopri5", RefOutputs::Record),
+        ("dopri5_end_only", RefOutputs::End),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter(|| reference_first_contact_with(black_box(&r), tol, tol, 10.0, outputs).unwrap())
+        });
+    }
     g.finish();
     c.bench_function("full_run/exact", |b| {
         b.iter(|| simulate(black_box(&s), &settings).unwrap())

@@ -691,19 +691,17 @@ impl Expansion {
         let mut s = 0.0_f64;
         let mut converged = false;
         for _ in 0..8 {
-            // The polynomial and its first two derivatives at `s`, by Horner.
-            let (mut v, mut d1, mut d2) = (g[TAYLOR_ORDER], 0.0, 0.0);
+            // The polynomial and its first three derivatives at `s`, by Horner.
+            let (mut v, mut d1, mut d2, mut d3) = (g[TAYLOR_ORDER], 0.0, 0.0, 0.0);
             for &c in g[..TAYLOR_ORDER].iter().rev() {
+                d3 = d3 * s + 3.0 * d2;
                 d2 = d2 * s + 2.0 * d1;
                 d1 = d1 * s + v;
                 v = v * s + c;
             }
             let den = 2.0 * d1 * d1 - v * d2;
-            let step = if den > 0.0 {
-                2.0 * v * d1 / den
-            } else {
-                v / d1
-            };
+            let halley = den > 0.0;
+            let step = if halley { 2.0 * v * d1 / den } else { v / d1 };
             if !step.is_finite() {
                 return Err(None);
             }
@@ -711,7 +709,20 @@ impl Expansion {
             if !(s > lo && s < hi) {
                 return Err(None);
             }
-            if step.abs() <= xtol + 2.0 * f64::EPSILON * (self.t0 + s).abs() {
+            let tol = xtol + 2.0 * f64::EPSILON * (self.t0 + s).abs();
+            // Converged when the step is below the tolerance, or — close in, where the
+            // step's own size is the error it corrects — when the error it leaves,
+            // `|f″²/(4f′²) − f‴/(6f′)|·step³` after Halley's step (`|f″/(2f′)|·step²`
+            // after Newton's), is below a quarter of it: that saves the iteration that
+            // would only confirm.
+            let inv = 1.0 / d1;
+            let (u, w) = (d2 * inv, d3 * inv);
+            let left = if halley {
+                (0.25 * u * u - w / 6.0).abs() * step.abs().powi(3)
+            } else {
+                (0.5 * u).abs() * step * step
+            };
+            if step.abs() <= tol || ((u * step).abs() <= 1e-2 && 4.0 * left <= tol) {
                 converged = true;
                 break;
             }

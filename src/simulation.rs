@@ -471,17 +471,16 @@ impl Dynamics {
     }
 
     /// The first time in the step `[a, b]` at which `sig` reaches 0, from its values of
-    /// opposite signs at the ends, to `xtol`, with the exact state there: Halley's method
+    /// opposite signs at the ends, to `xtol`, with the exact state there. The search
+    /// starts at the root of the cubic Hermite interpolant of the ends' values and slopes
+    /// ([`cubic_hermite_root`]; about 1e-3 of an eighth-period step off). In a modal phase
+    /// it then costs one exact state, there: the solution's Taylor expansion about it
+    /// ([`Expansion`]), as exact within its reach, carries Halley's steps and gives the
+    /// state at the root, and is returned for the caller's own evaluations near the root.
+    /// Elsewhere, or where the iterates leave the expansion's reach, Halley's method runs
     /// on the exact solution ([`halley_root`], the signal's second derivative coming from
-    /// the phase matrix), started at the root of the cubic Hermite interpolant of the
-    /// ends' values and slopes ([`cubic_hermite_root`]; about 1e-3 of a quarter-period
-    /// step off), so that two or three exact evaluations end the search. `None` if the
-    /// values do not bracket a root.
-    ///
-    /// In a modal phase the search usually costs one exact state: at the Hermite start,
-    /// where the solution's Taylor expansion ([`Expansion`]) then stands in for it, as
-    /// exactly, for the Halley steps and the state at the root. The expansion is returned
-    /// for the caller's own evaluations near the root.
+    /// the phase matrix): two or three exact evaluations. `None` if the values do not
+    /// bracket a root.
     fn root_in_step(
         &self,
         sol: &PhaseSolution,
@@ -657,9 +656,11 @@ impl Expansion {
     /// The state at phase time `t`; `None` where the remainder may exceed one rounding.
     fn state(&self, t: f64) -> Option<RelativeState> {
         let s = t - self.t0;
-        if !self.within(s) {
-            return None;
-        }
+        self.within(s).then(|| self.state_at_offset(s))
+    }
+
+    /// The state at offset `s` from `t0` (within the reach).
+    fn state_at_offset(&self, s: f64) -> RelativeState {
         let (mut y, mut power) = ([0.0; 4], 1.0);
         for (yk, inv) in self.ys.iter().zip(INV_FACTORIAL) {
             for j in 0..4 {
@@ -667,7 +668,7 @@ impl Expansion {
             }
             power *= s;
         }
-        Some(RelativeState::new(y[0], y[1], y[2], y[3]))
+        RelativeState::new(y[0], y[1], y[2], y[3])
     }
 
     /// The root of `sig` in `(a, b)` nearest `t0`, to `xtol`, by Halley's method on the
@@ -731,7 +732,7 @@ impl Expansion {
         if !converged || !self.within(s) {
             return Err(Some(t));
         }
-        let x = self.state(t).expect("within the expansion's reach");
+        let x = self.state_at_offset(s);
         // The force gate must read the same side at the root as at `t0`.
         if dyn_.force_branch(sig, &[x[0], x[1], x[2], x[3]]) != branch {
             return Err(Some(t));

@@ -185,9 +185,9 @@ pub fn halley_root(
 
 /// The root in `(0, 1)` of the cubic Hermite interpolant of a function from its values
 /// `ga`, `gb` and derivatives `da`, `db` (with respect to the interval's own variable) at
-/// the ends of `[0, 1]`, by Newton from the secant point: within about `max|g⁗|/384` of
-/// the function's root, a start for [`halley_root`]. `None` if the ends do not bracket
-/// a root or Newton leaves the interval.
+/// the ends of `[0, 1]`, by Halley's method from the secant point: within about
+/// `max|g⁗|/384` of the function's root, a start for [`halley_root`]. `None` if the ends
+/// do not bracket a root or the iterates leave the interval.
 pub fn cubic_hermite_root(ga: f64, da: f64, gb: f64, db: f64) -> Option<f64> {
     if ga.signum() == gb.signum() || ga == 0.0 || gb == 0.0 {
         return None;
@@ -199,14 +199,25 @@ pub fn cubic_hermite_root(ga: f64, da: f64, gb: f64, db: f64) -> Option<f64> {
     for _ in 0..8 {
         let p = ga + u * (da + u * (c2 + u * c3));
         let dp = da + u * (2.0 * c2 + u * 3.0 * c3);
-        let step = p / dp;
+        let ddp = 2.0 * c2 + 6.0 * c3 * u;
+        let den = 2.0 * dp * dp - p * ddp;
+        let halley = den > 0.0;
+        let step = if halley { 2.0 * p * dp / den } else { p / dp };
         u -= step;
         if !(u > 0.0 && u < 1.0) {
             return None;
         }
         // The interpolant is only ~1e-3 of the interval off the function: its own root
-        // need not be found more closely than this.
-        if step.abs() <= 1e-3 {
+        // need not be found more closely than this. Halley's step leaves an error of
+        // about |p″²/(4p′²) − p‴/(6p′)|·step³ (p‴ = 6·c3), Newton's |p″/(2p′)|·step².
+        let inv = 1.0 / dp;
+        let (r2, r3) = (ddp * inv, 6.0 * c3 * inv);
+        let left = if halley {
+            (0.25 * r2 * r2 - r3 / 6.0).abs() * step.abs().powi(3)
+        } else {
+            (0.5 * r2).abs() * step * step
+        };
+        if step.abs() <= 1e-3 || left <= 1e-4 {
             break;
         }
     }

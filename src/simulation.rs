@@ -691,14 +691,18 @@ impl Expansion {
         let (lo, hi) = (a - self.t0, b - self.t0);
         let mut s = 0.0_f64;
         let mut converged = false;
-        for _ in 0..8 {
-            // The polynomial and its first three derivatives at `s`, by Horner.
-            let (mut v, mut d1, mut d2, mut d3) = (g[TAYLOR_ORDER], 0.0, 0.0, 0.0);
-            for &c in g[..TAYLOR_ORDER].iter().rev() {
-                d3 = d3 * s + 3.0 * d2;
-                d2 = d2 * s + 2.0 * d1;
-                d1 = d1 * s + v;
-                v = v * s + c;
+        for i in 0..8 {
+            // The polynomial and its first three derivatives at `s`: at `s = 0` its
+            // coefficients, else by Horner.
+            let (mut v, mut d1, mut d2, mut d3) = (g[0], g[1], 2.0 * g[2], 6.0 * g[3]);
+            if i > 0 {
+                (v, d1, d2, d3) = (g[TAYLOR_ORDER], 0.0, 0.0, 0.0);
+                for &c in g[..TAYLOR_ORDER].iter().rev() {
+                    d3 = d3 * s + 3.0 * d2;
+                    d2 = d2 * s + 2.0 * d1;
+                    d1 = d1 * s + v;
+                    v = v * s + c;
+                }
             }
             let den = 2.0 * d1 * d1 - v * d2;
             let halley = den > 0.0;

@@ -828,9 +828,11 @@ impl Sample {
         if crossed || dip {
             return false;
         }
+        // No sign change: a positive product, or a zero end (`watch_step` tests signs
+        // exactly; a product that underflows only sends the step there).
         (0..watched).all(|i| {
             let (ga, gb) = (self.rates[i], next.rates[i]);
-            ga.signum() == gb.signum() || ga == 0.0 || gb == 0.0
+            ga * gb > 0.0 || ga == 0.0 || gb == 0.0
         })
     }
 }

@@ -183,6 +183,20 @@ pub fn halley_root(
     Some(x)
 }
 
+/// The error a root-finding step of size `step` leaves, close in (where the step's own
+/// size is the error it corrects), from the function's first three derivatives at the
+/// point it was taken from: `|f″²/(4f′²) − f‴/(6f′)|·step³` after Halley's step,
+/// `|f″/(2f′)|·step²` after Newton's (`halley` false).
+pub(crate) fn error_after_step(halley: bool, [d1, d2, d3]: [f64; 3], step: f64) -> f64 {
+    let inv = 1.0 / d1;
+    let (r2, r3) = (d2 * inv, d3 * inv);
+    if halley {
+        (0.25 * r2 * r2 - r3 / 6.0).abs() * step.abs().powi(3)
+    } else {
+        (0.5 * r2).abs() * step * step
+    }
+}
+
 /// The root in `(0, 1)` of the cubic Hermite interpolant of a function from its values
 /// `ga`, `gb` and derivatives `da`, `db` (with respect to the interval's own variable) at
 /// the ends of `[0, 1]`, by Halley's method from the secant point: within about
@@ -208,16 +222,8 @@ pub fn cubic_hermite_root(ga: f64, da: f64, gb: f64, db: f64) -> Option<f64> {
             return None;
         }
         // The interpolant is only ~1e-3 of the interval off the function: its own root
-        // need not be found more closely than this. Halley's step leaves an error of
-        // about |p″²/(4p′²) − p‴/(6p′)|·step³ (p‴ = 6·c3), Newton's |p″/(2p′)|·step².
-        let inv = 1.0 / dp;
-        let (r2, r3) = (ddp * inv, 6.0 * c3 * inv);
-        let left = if halley {
-            (0.25 * r2 * r2 - r3 / 6.0).abs() * step.abs().powi(3)
-        } else {
-            (0.5 * r2).abs() * step * step
-        };
-        if step.abs() <= 1e-3 || left <= 1e-4 {
+        // need not be found more closely than this.
+        if step.abs() <= 1e-3 || error_after_step(halley, [dp, ddp, 6.0 * c3], step) <= 1e-4 {
             break;
         }
     }

@@ -16,7 +16,7 @@
 
 use crate::error::{Result, check_range};
 use crate::model::{Scenario, SeparationRule};
-use crate::numerics::{brent_root, cubic_hermite_root, halley_root};
+use crate::numerics::{brent_root, cubic_hermite_root, error_after_step, halley_root};
 use crate::phase::{PhaseSolution, RelativeState, from_relative};
 use nalgebra::{Complex, Matrix4, Vector4};
 use serde::Serialize;
@@ -715,19 +715,13 @@ impl Expansion {
                 return Err(None);
             }
             let tol = xtol + 2.0 * f64::EPSILON * (self.t0 + s).abs();
-            // Converged when the step is below the tolerance, or — close in, where the
-            // step's own size is the error it corrects — when the error it leaves,
-            // `|f″²/(4f′²) − f‴/(6f′)|·step³` after Halley's step (`|f″/(2f′)|·step²`
-            // after Newton's), is below a quarter of it: that saves the iteration that
+            // Converged when the step is below the tolerance, or — close in — when the
+            // error it leaves is below a quarter of it: that saves the iteration that
             // would only confirm.
-            let inv = 1.0 / d1;
-            let (u, w) = (d2 * inv, d3 * inv);
-            let left = if halley {
-                (0.25 * u * u - w / 6.0).abs() * step.abs().powi(3)
-            } else {
-                (0.5 * u).abs() * step * step
-            };
-            if step.abs() <= tol || ((u * step).abs() <= 1e-2 && 4.0 * left <= tol) {
+            let close_in = (d2 * step).abs() <= 1e-2 * d1.abs();
+            if step.abs() <= tol
+                || (close_in && 4.0 * error_after_step(halley, [d1, d2, d3], step) <= tol)
+            {
                 converged = true;
                 break;
             }

@@ -448,20 +448,16 @@ impl Dynamics {
 
     /// The value of a signal alone (cheaper than [`Dynamics::jet`]).
     fn signal_value(&self, sig: Signal, in_contact: bool, x: &RelativeState) -> f64 {
-        let c = &self.scenario.contact;
-        match sig {
-            Signal::Penetration => x[1],
-            Signal::ForceGate => {
-                let d = x[1];
-                d.min(c.stiffness * d + c.damping * x[3])
-            }
-            Signal::HandVelocity => x[2],
-            Signal::PenetrationRate => x[3],
-            Signal::ForceRate => self.jet::<1>(sig, in_contact, x)[0],
+        if sig == Signal::ForceRate {
+            // The one signal that reads `Ẏ`.
+            return self.jet::<1>(sig, in_contact, x)[0];
         }
+        let y = [x[0], x[1], x[2], x[3]];
+        self.signal_of(sig, self.force_branch(sig, &y), &[y])
     }
 
-    /// The signal that ends a contact (falls to ≤ 0) or starts one (rises above 0).
+    /// The signal that ends a contact (falls to ≤ 0) or starts one (rises above 0); see
+    /// [`on_new_side`].
     fn gate(&self) -> Signal {
         match self.scenario.contact.separation {
             SeparationRule::Penetration => Signal::Penetration,
@@ -542,16 +538,15 @@ impl Dynamics {
         sa: &Sample,
         sb: &Sample,
     ) -> Option<(f64, RelativeState)> {
-        let side = |v: f64| if rising { v > 0.0 } else { v <= 0.0 };
+        let side = |v: f64| on_new_side(v, rising);
         let (a, xa, ga) = (sa.t, &sa.x, sa.gate);
         let (b, xb, gb) = (sb.t, &sb.x, sb.gate);
         let (mut hi, mut xhi, mut fhi) = (b, *xb, gb);
         if !side(gb) {
             // No sign change at the ends: look for a dip (or bump) between them, which the
             // derivatives announce by changing sign toward the crossing side.
-            let toward = |d: f64| if rising { d > 0.0 } else { d < 0.0 };
             let (da, db) = (sa.gate_rate, sb.gate_rate);
-            if !toward(da) || toward(db) {
+            if !toward_new_side(da, rising) || toward_new_side(db, rising) {
                 return None;
             }
             // The cubic Hermite interpolant of the ends is within h⁴·max|g⁗|/384 of the
@@ -612,6 +607,37 @@ impl Dynamics {
         }
         Some((t, x))
     }
+}
+
+/// Whether a gate value `v` is on the side a phase's event crosses to: above 0 when the
+/// gate is `rising` (a contact starts), at or below 0 otherwise (it ends).
+fn on_new_side(v: f64, rising: bool) -> bool {
+    if rising { v > 0.0 } else { v <= 0.0 }
+}
+
+/// Whether a gate's rate `d` heads toward the new side ([`on_new_side`]).
+fn toward_new_side(d: f64, rising: bool) -> bool {
+    if rising { d > 0.0 } else { d < 0.0 }
+}
+
+/// Whether a watched rate changes sign between two samples, `ga` and `gb` both nonzero:
+/// a stationary point of what it is the rate of lies between them.
+fn sign_change(ga: f64, gb: f64) -> bool {
+    (ga < 0.0 && gb > 0.0) || (ga > 0.0 && gb < 0.0)
+}
+
+/// The rates a phase scan watches, in [`Sample::rates`]'s order: `ẋ_h` (the stroke, the
+/// hand's reversal), `δ̇` (the largest penetration) and `Ḟ` (the peak force); apart only
+/// the first.
+const WATCHED: [Signal; 3] = [
+    Signal::HandVelocity,
+    Signal::PenetrationRate,
+    Signal::ForceRate,
+];
+
+/// [`WATCHED`] in a phase.
+fn watched(in_contact: bool) -> &'static [Signal] {
+    &WATCHED[..if in_contact { 3 } else { 1 }]
 }
 
 /// Order of the Taylor expansions of [`Expansion`].
@@ -749,8 +775,8 @@ struct Sample {
     /// The gate's value and time derivative.
     gate: f64,
     gate_rate: f64,
-    /// `ẋ_h`, `δ̇` and `Ḟ` (0 apart): their sign changes mark the stationary points of
-    /// the stroke, the penetration and the contact force.
+    /// The [`WATCHED`] rates `ẋ_h`, `δ̇` and `Ḟ` (0 apart): their sign changes mark the
+    /// stationary points of the stroke, the penetration and the contact force.
     rates: [f64; 3],
 }
 
@@ -812,22 +838,10 @@ impl Sample {
     fn quiet_to(&self, next: &Sample, rising: bool, watched: usize) -> bool {
         // As `crossing_in_step` tests them: the end on the new side, or the rate turning
         // toward it at the start and not at the end.
-        let toward = |d: f64| if rising { d > 0.0 } else { d < 0.0 };
-        let crossed = if rising {
-            next.gate > 0.0
-        } else {
-            next.gate <= 0.0
-        };
-        let dip = toward(self.gate_rate) && !toward(next.gate_rate);
-        if crossed || dip {
-            return false;
-        }
-        // No sign change: a positive product, or a zero end (`watch_step` tests signs
-        // exactly; a product that underflows only sends the step there).
-        (0..watched).all(|i| {
-            let (ga, gb) = (self.rates[i], next.rates[i]);
-            ga * gb > 0.0 || ga == 0.0 || gb == 0.0
-        })
+        let crossed = on_new_side(next.gate, rising);
+        let dip =
+            toward_new_side(self.gate_rate, rising) && !toward_new_side(next.gate_rate, rising);
+        !crossed && !dip && (0..watched).all(|i| !sign_change(self.rates[i], next.rates[i]))
     }
 }
 
@@ -844,15 +858,9 @@ impl Dynamics {
     ) {
         let see = |x: &RelativeState, w: &mut Watch, sign: bool| w.see(self, in_contact, x, sign);
         // Stationary points inside the step first, then its end: in time order.
-        let watched = [
-            Signal::HandVelocity,
-            Signal::PenetrationRate,
-            Signal::ForceRate,
-        ];
-        let n = if in_contact { 3 } else { 1 };
-        for (i, &sig) in watched.iter().enumerate().take(n) {
+        for (i, &sig) in watched(in_contact).iter().enumerate() {
             let (ga, gb) = (sa.rates[i], sb.rates[i]);
-            if ga.signum() != gb.signum() && ga != 0.0 && gb != 0.0 {
+            if sign_change(ga, gb) {
                 // The value at a stationary point is second-order in the time error, so a
                 // 1e-8 bracket gives it to rounding.
                 let xtol = 1e-8 * (sb.t - sa.t);
@@ -962,7 +970,7 @@ impl Dynamics {
         let mut first_state = state_after(h, &mut step_phasor);
         for _ in 0..200 {
             let g = self.signal_value(gate, in_contact, &first_state);
-            let inside = if rising { g <= 0.0 } else { g > 0.0 };
+            let inside = !on_new_side(g, rising);
             if inside || h < window * 1e-15 || h < 1e-300 {
                 break;
             }
@@ -970,8 +978,7 @@ impl Dynamics {
             first_state = state_after(h, &mut step_phasor);
         }
         let mut cached = Some((h, first_state));
-        // The watched rates: `ẋ_h` always, `δ̇` and `Ḟ` in contact (`Sample::rates`).
-        let watched = if in_contact { 3 } else { 1 };
+        let n_watched = watched(in_contact).len();
         let mut steps = 0usize;
         let mut cur = self.sample(gate, in_contact, 0.0, *x0);
         while cur.t < window {
@@ -1013,7 +1020,7 @@ impl Dynamics {
                 },
             };
             let next = self.sample(gate, in_contact, tn, xn);
-            if cur.quiet_to(&next, rising, watched) {
+            if cur.quiet_to(&next, rising, n_watched) {
                 w.see(self, in_contact, &next.x, true);
             } else {
                 if let Some((te, xe)) =

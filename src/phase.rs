@@ -130,8 +130,14 @@ fn abs(z: C64) -> f64 {
     (z.re * z.re + z.im * z.im).sqrt()
 }
 
+/// The polynomial `c` (highest power first) at complex `z`.
 fn horner(c: &[f64], z: C64) -> C64 {
     c.iter().fold(C64::new(0.0, 0.0), |acc, &k| acc * z + k)
+}
+
+/// The polynomial `c` (highest power first) at real `x`, in real arithmetic.
+fn horner_real(c: &[f64], x: f64) -> f64 {
+    c.iter().fold(0.0, |acc, &k| acc * x + k)
 }
 
 /// Product of two polynomials (highest power first) of degrees `N−1` and `M−1`, written
@@ -276,9 +282,7 @@ fn factor_roots(d: &[f64; 5], dd: &[f64; 4], s: &crate::model::Scenario) -> Opti
         for _ in 0..4 {
             let step = if real {
                 let x = z[k].re;
-                let f = d.iter().fold(0.0, |acc, &k| acc * x + k);
-                let df = dd.iter().fold(0.0, |acc, &k| acc * x + k);
-                C64::new(f / df, 0.0)
+                C64::new(horner_real(d, x) / horner_real(dd, x), 0.0)
             } else {
                 horner(d, z[k]) / horner(dd, z[k])
             };
@@ -412,6 +416,8 @@ impl PhaseSolution {
         // Complex roots of a real polynomial come in conjugate pairs with conjugate
         // residues: sum the upper one twice (its real part) and skip its partner.
         let mut weight = [1.0; 4];
+        // Each complex root's partner: the root nearest its conjugate.
+        let mut partner = [0; 4];
         let mut paired = distinct;
         for k in 0..4 {
             if !paired || lambda[k].im == 0.0 {
@@ -420,8 +426,9 @@ impl PhaseSolution {
             let target = lambda[k].conj();
             let mut nearest = f64::INFINITY;
             for (j, l) in lambda.iter().enumerate() {
-                if j != k {
-                    nearest = nearest.min((l - target).norm_sqr());
+                let gap = (l - target).norm_sqr();
+                if j != k && gap < nearest {
+                    (nearest, partner[k]) = (gap, j);
                 }
             }
             paired = nearest <= 1e-24 * rho2;
@@ -431,12 +438,10 @@ impl PhaseSolution {
         // (read only for its mode's amplitude, by `live_frequency`).
         let residues = |l: C64| {
             if l.im == 0.0 {
-                let x = l.re;
-                let real = |c: &[f64]| c.iter().fold(0.0, |acc, &k| acc * x + k);
-                let inv = 1.0 / real(&dd);
+                let inv = 1.0 / horner_real(&dd, l.re);
                 return [
-                    C64::new(real(&nh) * inv, 0.0),
-                    C64::new(real(&nd) * inv, 0.0),
+                    C64::new(horner_real(&nh, l.re) * inv, 0.0),
+                    C64::new(horner_real(&nd, l.re) * inv, 0.0),
                 ];
             }
             let den = horner(&dd, l);
@@ -452,16 +457,8 @@ impl PhaseSolution {
         if paired {
             for k in 0..4 {
                 if weight[k] == 0.0 {
-                    let target = lambda[k].conj();
-                    let partner = (0..4)
-                        .filter(|&j| weight[j] == 2.0)
-                        .min_by(|&i, &j| {
-                            (lambda[i] - target)
-                                .norm_sqr()
-                                .total_cmp(&(lambda[j] - target).norm_sqr())
-                        })
-                        .unwrap_or(k);
-                    res[k] = [res[partner][0].conj(), res[partner][1].conj()];
+                    let [h, d] = res[partner[k]];
+                    res[k] = [h.conj(), d.conj()];
                 }
             }
         } else {

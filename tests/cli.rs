@@ -3,9 +3,9 @@
 
 mod common;
 use common::cli::{at, num, root};
+use common::tempdir::TempDir;
 
 use serde_json::Value;
-use std::path::PathBuf;
 use std::process::{Command, Output};
 
 const FIG5: &str = "problems/paper-fig5.json";
@@ -39,14 +39,6 @@ fn json(args: &[&str]) -> Value {
     let v: Value = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{args:?}: {e}\n{text}"));
     assert!(v.is_object());
     v
-}
-
-/// A fresh directory for one test's files.
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("vmitune-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
 }
 
 #[test]
@@ -222,7 +214,8 @@ fn sweep_csv() {
 
 #[test]
 fn trace_csv() {
-    let dir = temp_dir("trace");
+    let dir = TempDir::new("cli-trace");
+    let dir = &dir.0;
     let path = dir.join("trace.csv");
     let p = path.to_str().unwrap();
     let v = json(&[
@@ -266,7 +259,6 @@ fn trace_csv() {
     let peak = rows.iter().map(|r| r[5]).fold(f64::MIN, f64::max);
     assert!(peak <= num(&v, "first_contact.peak_force") * (1.0 + 1e-12));
     assert!(peak > 0.95 * num(&v, "first_contact.peak_force"));
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// Exit code 2, nothing on stdout, and exactly one line on stderr that names `field`.
@@ -320,7 +312,8 @@ fn bad_values_exit_2_naming_the_field() {
 
 #[test]
 fn unknown_field_in_a_problem_file_is_named() {
-    let dir = temp_dir("unknown");
+    let dir = TempDir::new("cli-unknown");
+    let dir = &dir.0;
     let path = dir.join("bad.json");
     std::fs::write(
         &path,
@@ -335,7 +328,6 @@ fn unknown_field_in_a_problem_file_is_named() {
     );
     std::fs::write(&path, r#"{"hand": {}, "colour": "red"}"#).unwrap();
     assert_bad_input(&["simulate", "--problem", path.to_str().unwrap()], "colour");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// Values refused by the argument parser itself (not by the library's validation).

@@ -6,6 +6,7 @@
 
 mod common;
 use common::cli::root;
+use common::tempdir::TempDir;
 
 use std::process::Command;
 use vmitune::design::validate::{validate_design, validate_design_with_progress};
@@ -563,15 +564,10 @@ fn report_hand(problem: &DesignProblem) -> Impedance {
     Impedance::new(d.hand_mass, d.hand_damping, d.hand_stiffness)
 }
 
-fn temp(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("vmitune-plots-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 #[test]
 fn cli_plot_and_html() {
-    let dir = temp("cli");
+    let dir = TempDir::new("plots-cli");
+    let dir = &dir.0;
     let run = |args: &[&str]| {
         Command::new(BIN)
             .args(args)
@@ -707,5 +703,4 @@ fn cli_plot_and_html() {
     assert_eq!(o.stdout, plain.stdout);
     let page = std::fs::read_to_string(&html).unwrap();
     assert!(page.contains("<svg ") && page.contains("Capture design report"));
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -86,7 +86,47 @@ pub fn relative_matrix(scenario: &crate::model::Scenario, in_contact: bool) -> M
 /// Roots closer than this (relative to the spectral radius) count as repeated.
 const REPEATED: f64 = 1e-5;
 
+/// The independent modes of a [`PhaseSolution::Modal`] phase: its real roots first, then
+/// the upper root of each conjugate pair, which stands for both (complex roots of a real
+/// polynomial come in conjugate pairs with conjugate residues). A real mode's terms are
+/// real, so it costs one product per component; a pair's, two.
+#[derive(Clone, Copy, Debug)]
+pub struct Modes {
+    /// Number of real modes (the first ones).
+    pub real: usize,
+    /// Number of modes, real and paired.
+    pub count: usize,
+    /// Root of each mode (the first `count`).
+    pub lambda: [C64; 4],
+    /// The state's coefficients of each mode, `coef_k = w_k·(r_h, r_δ, λ_k·r_h, λ_k·r_δ)`
+    /// with `w_k` 1 for a real root and 2 for a pair, real and imaginary parts apart:
+    /// `Y(t) = Re Σ_k coef_k·e^{λ_k t}`.
+    pub coef: [[[f64; 4]; 4]; 2],
+}
+
+impl Modes {
+    /// `Re Σ_k coef_k·p_k` for the modes' phasors `p` (`e^{λ_k t}` at some time).
+    #[inline]
+    fn sum(&self, p: &[C64; 4]) -> RelativeState {
+        let [re, im] = &self.coef;
+        let mut x = [0.0; 4];
+        for k in 0..self.real {
+            for j in 0..4 {
+                x[j] += re[k][j] * p[k].re;
+            }
+        }
+        for k in self.real..self.count {
+            for j in 0..4 {
+                x[j] += re[k][j] * p[k].re - im[k][j] * p[k].im;
+            }
+        }
+        RelativeState::new(x[0], x[1], x[2], x[3])
+    }
+}
+
 /// The exact solution of one phase.
+// A modal phase is the common, hot case: boxing it would allocate once per phase.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug)]
 pub enum PhaseSolution {
     /// In contact, distinct roots: `x(t) = Σ_k r_k·e^{λ_k t}` per position component.
@@ -95,13 +135,8 @@ pub enum PhaseSolution {
         lambda: [C64; 4],
         /// Residues of `x_h` and `δ` at each root.
         res: [[C64; 2]; 4],
-        /// Weight of each root in the real sum: 1 for a real root, 2 for the upper root of
-        /// a conjugate pair (which stands for both), 0 for the lower one.
-        weight: [f64; 4],
-        /// The state's coefficients of each mode, `coef_k = w_k·(r_h, r_δ, λ_k·r_h, λ_k·r_δ)`,
-        /// real and imaginary parts apart: `Y(t) = Re Σ_k coef_k·e^{λ_k t}`, two products
-        /// per component and mode, four components at a time.
-        coef: [[[f64; 4]; 4]; 2],
+        /// The independent modes, [`Modes`].
+        modes: Modes,
     },
     /// In contact with (nearly) repeated roots: `exp(A'·t)·Y0`.
     Matrix {
@@ -479,41 +514,44 @@ impl PhaseSolution {
                 isolated,
             };
         }
-        let mut coef = [[[0.0; 4]; 4]; 2];
-        for k in 0..4 {
-            let (w, l, [rh, rd]) = (weight[k], lambda[k], res[k]);
-            let c = [rh * w, rd * w, l * rh * w, l * rd * w];
-            coef[0][k] = c.map(|v| v.re);
-            coef[1][k] = c.map(|v| v.im);
+        // Real modes first, then the pairs, each in root order.
+        let mut modes = Modes {
+            real: 0,
+            count: 0,
+            lambda: [C64::new(0.0, 0.0); 4],
+            coef: [[[0.0; 4]; 4]; 2],
+        };
+        for real in [true, false] {
+            for k in 0..4 {
+                let (w, l, [rh, rd]) = (weight[k], lambda[k], res[k]);
+                if w == 0.0 || (l.im == 0.0) != real {
+                    continue;
+                }
+                let c = [rh * w, rd * w, l * rh * w, l * rd * w];
+                modes.coef[0][modes.count] = c.map(|v| v.re);
+                modes.coef[1][modes.count] = c.map(|v| v.im);
+                modes.lambda[modes.count] = l;
+                modes.count += 1;
+            }
+            if real {
+                modes.real = modes.count;
+            }
         }
-        PhaseSolution::Modal {
-            lambda,
-            res,
-            weight,
-            coef,
-        }
+        PhaseSolution::Modal { lambda, res, modes }
     }
 
     /// The exact state `t` seconds after the phase start, in relative coordinates.
     pub fn state(&self, t: f64) -> RelativeState {
         match self {
-            PhaseSolution::Modal {
-                lambda,
-                weight,
-                coef,
-                ..
-            } => {
-                let mut x = [0.0; 4];
-                for k in 0..4 {
-                    if weight[k] == 0.0 {
-                        continue;
+            PhaseSolution::Modal { modes, .. } => {
+                let p = std::array::from_fn(|k| {
+                    if k < modes.count {
+                        mode_exp(modes.lambda[k], t)
+                    } else {
+                        C64::new(0.0, 0.0)
                     }
-                    let e = mode_exp(lambda[k], t);
-                    for j in 0..4 {
-                        x[j] += coef[0][k][j] * e.re - coef[1][k][j] * e.im;
-                    }
-                }
-                RelativeState::new(x[0], x[1], x[2], x[3])
+                });
+                modes.sum(&p)
             }
             PhaseSolution::Matrix { a, x0, .. } => (a * t).exp() * x0,
             PhaseSolution::Free {
@@ -535,20 +573,20 @@ impl PhaseSolution {
         }
     }
 
-    /// The modal phasors `e^{λ_k t}` of a [`PhaseSolution::Modal`] phase (0 for the lower
-    /// root of a conjugate pair, which its upper root stands for; `None` for the other
-    /// phases). The same function of a step `h` gives the factors that step them: the
-    /// state at `t + h` is [`PhaseSolution::state_of_phasors`] of the products of the
-    /// phasors of `t` and of `h`, without a transcendental function.
+    /// The phasors `e^{λ_k t}` of a [`PhaseSolution::Modal`] phase's [`Modes`] (0 past
+    /// the last; `None` for the other phases). The same function of a step `h` gives the
+    /// factors that step them: the state at `t + h` is [`PhaseSolution::state_of_phasors`]
+    /// of the products of the phasors of `t` and of `h`, without a transcendental
+    /// function.
     pub fn phasors(&self, t: f64) -> Option<[C64; 4]> {
         match self {
-            PhaseSolution::Modal { lambda, weight, .. } => Some(std::array::from_fn(|k| {
-                if weight[k] == 0.0 {
+            PhaseSolution::Modal { modes, .. } => Some(std::array::from_fn(|k| {
+                if k >= modes.count {
                     C64::new(0.0, 0.0)
                 } else if t == 0.0 {
                     C64::new(1.0, 0.0)
                 } else {
-                    mode_exp(lambda[k], t)
+                    mode_exp(modes.lambda[k], t)
                 }
             })),
             _ => None,
@@ -558,16 +596,10 @@ impl PhaseSolution {
     /// The state of a [`PhaseSolution::Modal`] phase from its phasors at some time (see
     /// [`PhaseSolution::phasors`]).
     pub fn state_of_phasors(&self, p: &[C64; 4]) -> RelativeState {
-        let PhaseSolution::Modal { coef, .. } = self else {
+        let PhaseSolution::Modal { modes, .. } = self else {
             unreachable!("phasors exist only for modal phases")
         };
-        let mut x = [0.0; 4];
-        for k in 0..4 {
-            for j in 0..4 {
-                x[j] += coef[0][k][j] * p[k].re - coef[1][k][j] * p[k].im;
-            }
-        }
-        RelativeState::new(x[0], x[1], x[2], x[3])
+        modes.sum(p)
     }
 
     /// The phase's eigenvalues (apart: the hand's two and the target's double zero).

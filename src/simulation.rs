@@ -1428,9 +1428,10 @@ mod tests {
             let dyn_ = Dynamics::new(&s);
             let x0 = RelativeState::new(0.0, 0.0, 0.0, s.target.approach_speed);
             let sol = PhaseSolution::new(&dyn_, true, &x0);
-            let PhaseSolution::Modal { lambda, coef, .. } = &sol else {
+            let PhaseSolution::Modal { modes, .. } = &sol else {
                 continue;
             };
+            let (lambda, coef) = (&modes.lambda, &modes.coef);
             modal += 1;
             // Mode k's part of component j at time t, |coef_kj·e^{λ_k t}|.
             let part = |k: usize, j: usize, t: f64| {

@@ -183,17 +183,23 @@ pub fn halley_root(
     Some(x)
 }
 
-/// The error a root-finding step of size `step` leaves, close in (where the step's own
-/// size is the error it corrects), from the function's first three derivatives at the
-/// point it was taken from: `|f″²/(4f′²) − f‴/(6f′)|·step³` after Halley's step,
-/// `|f″/(2f′)|·step²` after Newton's (`halley` false).
-pub(crate) fn error_after_step(halley: bool, [d1, d2, d3]: [f64; 3], step: f64) -> f64 {
-    let inv = 1.0 / d1;
-    let (r2, r3) = (d2 * inv, d3 * inv);
+/// Whether the error a root-finding step of size `step` leaves, close in (where the
+/// step's own size is the error it corrects), is at most `tol`, from the function's first
+/// three derivatives at the point it was taken from: the error is
+/// `|f″²/(4f′²) − f‴/(6f′)|·step³` after Halley's step and `|f″/(2f′)|·step²` after
+/// Newton's (`halley` false). Tested with the powers of `f′` multiplied over, without a
+/// division: it runs once per iteration, on the critical path of every event search.
+pub(crate) fn error_after_step_within(
+    halley: bool,
+    [d1, d2, d3]: [f64; 3],
+    step: f64,
+    tol: f64,
+) -> bool {
+    let s = step.abs();
     if halley {
-        (0.25 * r2 * r2 - r3 / 6.0).abs() * step.abs().powi(3)
+        (0.25 * d2 * d2 - d1 * d3 * (1.0 / 6.0)).abs() * (s * s * s) <= tol * (d1 * d1)
     } else {
-        (0.5 * r2).abs() * step * step
+        (0.5 * d2).abs() * (s * s) <= tol * d1.abs()
     }
 }
 
@@ -223,7 +229,7 @@ pub fn cubic_hermite_root(ga: f64, da: f64, gb: f64, db: f64) -> Option<f64> {
         }
         // The interpolant is only ~1e-3 of the interval off the function: its own root
         // need not be found more closely than this.
-        if step.abs() <= 1e-3 || error_after_step(halley, [dp, ddp, 6.0 * c3], step) <= 1e-4 {
+        if step.abs() <= 1e-3 || error_after_step_within(halley, [dp, ddp, 6.0 * c3], step, 1e-4) {
             break;
         }
     }

@@ -16,7 +16,7 @@
 
 use crate::error::{Result, check_range};
 use crate::model::{Scenario, SeparationRule};
-use crate::numerics::{brent_root, cubic_hermite_root, error_after_step, halley_root};
+use crate::numerics::{brent_root, cubic_hermite_root, error_after_step_within, halley_root};
 use crate::phase::{PhaseSolution, RelativeState, from_relative};
 use nalgebra::{Complex, Matrix4, Vector4};
 use serde::Serialize;
@@ -746,7 +746,7 @@ impl Expansion {
             // would only confirm.
             let close_in = (d2 * step).abs() <= 1e-2 * d1.abs();
             if step.abs() <= tol
-                || (close_in && 4.0 * error_after_step(halley, [d1, d2, d3], step) <= tol)
+                || (close_in && error_after_step_within(halley, [d1, d2, d3], step, 0.25 * tol))
             {
                 converged = true;
                 break;

@@ -486,12 +486,43 @@ impl Dynamics {
         (b, xb, gb): (f64, &RelativeState, f64),
         xtol: f64,
     ) -> Option<(f64, RelativeState, Option<Expansion>)> {
+        let start = self.hermite_start(sig, in_contact, (a, xa, ga), (b, xb, gb));
+        let at_start = start.map(|t0| (t0, sol.state(t0)));
+        self.root_from_start(sol, sig, in_contact, (a, xa, ga), (b, gb), xtol, at_start)
+    }
+
+    /// The root of the cubic Hermite interpolant of `sig` between the ends of a step: the
+    /// start of [`Dynamics::root_in_step`].
+    fn hermite_start(
+        &self,
+        sig: Signal,
+        in_contact: bool,
+        (a, xa, ga): (f64, &RelativeState, f64),
+        (b, xb, gb): (f64, &RelativeState, f64),
+    ) -> Option<f64> {
         let h = b - a;
         let [_, da] = self.jet::<2>(sig, in_contact, xa);
         let [_, db] = self.jet::<2>(sig, in_contact, xb);
-        let mut start = cubic_hermite_root(ga, da * h, gb, db * h).map(|u| a + u * h);
-        if let Some(t0) = start
-            && let Some(e) = self.expansion(sol, in_contact, t0)
+        cubic_hermite_root(ga, da * h, gb, db * h).map(|u| a + u * h)
+    }
+
+    /// [`Dynamics::root_in_step`] from its start and the exact state there, computed by
+    /// the caller (which may compute several before searching from any: the exact
+    /// states are long chains of dependent operations, and side by side they overlap).
+    #[allow(clippy::too_many_arguments)]
+    fn root_from_start(
+        &self,
+        sol: &PhaseSolution,
+        sig: Signal,
+        in_contact: bool,
+        (a, xa, ga): (f64, &RelativeState, f64),
+        (b, gb): (f64, f64),
+        xtol: f64,
+        at_start: Option<(f64, RelativeState)>,
+    ) -> Option<(f64, RelativeState, Option<Expansion>)> {
+        let mut start = at_start.map(|(t0, _)| t0);
+        if let Some((t0, x0)) = at_start
+            && let Some(e) = self.expansion(sol, in_contact, t0, &x0)
         {
             match e.root(self, sig, (a, b), xtol) {
                 Ok((t, x)) => return Some((t, x, Some(e))),
@@ -510,13 +541,19 @@ impl Dynamics {
     }
 
     /// The Taylor expansion of a modal phase's solution about phase time `t0`, from the
-    /// exact state there; `None` for other phases.
-    fn expansion(&self, sol: &PhaseSolution, in_contact: bool, t0: f64) -> Option<Expansion> {
+    /// exact state `x0` there; `None` for other phases.
+    fn expansion(
+        &self,
+        sol: &PhaseSolution,
+        in_contact: bool,
+        t0: f64,
+        x0: &RelativeState,
+    ) -> Option<Expansion> {
         let PhaseSolution::Modal { lambda, .. } = sol else {
             return None;
         };
         let mut ys = [[0.0; 4]; TAYLOR_ORDER + 2];
-        self.derivatives(in_contact, &sol.state(t0), &mut ys);
+        self.derivatives(in_contact, x0, &mut ys);
         let fastest = lambda.iter().map(|l| l.norm_sqr()).fold(0.0, f64::max);
         Some(Expansion {
             t0,
@@ -857,17 +894,33 @@ impl Dynamics {
         w: &mut Watch,
     ) {
         let see = |x: &RelativeState, w: &mut Watch, sign: bool| w.see(self, in_contact, x, sign);
+        // The value at a stationary point is second-order in the time error, so a 1e-8
+        // bracket gives it to rounding.
+        let xtol = 1e-8 * (sb.t - sa.t);
+        let sigs = watched(in_contact);
+        let ends = |i: usize| ((sa.t, &sa.x, sa.rates[i]), (sb.t, &sb.x, sb.rates[i]));
+        // The searches' starts and the exact states there first, all of them: the states
+        // then overlap in the processor (in a step with two stationary points, typically
+        // the largest penetration and the peak force, close together). `at_start[i]`:
+        // whether rate `i` is searched, and if so its start and the state there, if any.
+        let mut at_start = [None; 3];
+        for (i, &sig) in sigs.iter().enumerate() {
+            if sign_change(sa.rates[i], sb.rates[i]) {
+                let (a, b) = ends(i);
+                at_start[i] = Some(self.hermite_start(sig, in_contact, a, b));
+            }
+        }
+        let at_start = at_start.map(|s| s.map(|t0| t0.map(|t0| (t0, sol.state(t0)))));
         // Stationary points inside the step first, then its end: in time order.
-        for (i, &sig) in watched(in_contact).iter().enumerate() {
-            let (ga, gb) = (sa.rates[i], sb.rates[i]);
-            if sign_change(ga, gb) {
-                // The value at a stationary point is second-order in the time error, so a
-                // 1e-8 bracket gives it to rounding.
-                let xtol = 1e-8 * (sb.t - sa.t);
-                let (a, b) = ((sa.t, &sa.x, ga), (sb.t, &sb.x, gb));
-                if let Some((_, x, _)) = self.root_in_step(sol, sig, in_contact, a, b, xtol) {
-                    see(&x, w, sig != Signal::HandVelocity);
-                }
+        for (i, &sig) in sigs.iter().enumerate() {
+            let Some(start) = at_start[i] else {
+                continue;
+            };
+            let (a, (tb, _, gb)) = ends(i);
+            if let Some((_, x, _)) =
+                self.root_from_start(sol, sig, in_contact, a, (tb, gb), xtol, start)
+            {
+                see(&x, w, sig != Signal::HandVelocity);
             }
         }
         see(&sb.x, w, true);
@@ -1439,7 +1492,7 @@ mod tests {
             };
             let omega = lambda.iter().map(|l| l.norm()).fold(0.0, f64::max);
             for t0 in [0.3, 1.0, 2.5].map(|u| u / omega) {
-                let e = dyn_.expansion(&sol, true, t0).unwrap();
+                let e = dyn_.expansion(&sol, true, t0, &sol.state(t0)).unwrap();
                 let reach = e.reach_sqr.sqrt();
                 for u in [-0.999, -0.5, -0.01, 0.01, 0.5, 0.999] {
                     let t = t0 + u * reach;
@@ -1469,7 +1522,8 @@ mod tests {
             let want = halley_root(jet, a, b, rate(a), rate(b), xtol, None).unwrap();
             for u in [-0.6, 0.3, 0.9] {
                 let reach = (TAYLOR_REACH / omega.powi(2)).sqrt();
-                let e = dyn_.expansion(&sol, true, want + u * reach).unwrap();
+                let t0 = want + u * reach;
+                let e = dyn_.expansion(&sol, true, t0, &sol.state(t0)).unwrap();
                 let bracket = (e.t0 - reach, e.t0 + reach);
                 tried += 1;
                 if let Ok((got, _)) = e.root(&dyn_, Signal::PenetrationRate, bracket, xtol) {

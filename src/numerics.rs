@@ -227,8 +227,8 @@ pub fn cubic_hermite_root(ga: f64, da: f64, gb: f64, db: f64) -> Option<f64> {
         if !(u > 0.0 && u < 1.0) {
             return None;
         }
-        // The interpolant is only ~1e-3 of the interval off the function: its own root
-        // need not be found more closely than this.
+        // The interpolant is only a few 1e-3 of the interval off the function: its own
+        // root need not be found more closely than 1e-3.
         if step.abs() <= 1e-3 || error_after_step_within(halley, [dp, ddp, 6.0 * c3], step, 1e-4) {
             break;
         }

@@ -331,18 +331,30 @@ impl Dynamics {
     }
 }
 
+/// The sampling steps' cap, `h_max = π/(3·ω)`, a sixth of the period of the fastest
+/// oscillation `ω` (unbounded without one). It is the longest step at which an event's
+/// cubic Hermite start stays well within the reach of the expansion that polishes it, so
+/// that each event costs one exact state: the start is within about
+/// `(ω·h)⁴/384 = (π/3)⁴/384 ≈ 3e-3` of a step of the root, the reach is
+/// `sqrt(TAYLOR_REACH)/ρ ≤ 0.0074/ω ≈ 7e-3` of a step ([`TAYLOR_REACH`]). (An eighth of
+/// the period left a tenfold margin and took a third more samples; a quarter puts the
+/// starts out of reach.)
+fn step_cap(omega: f64) -> f64 {
+    if omega > 0.0 {
+        std::f64::consts::PI / (3.0 * omega)
+    } else {
+        f64::INFINITY
+    }
+}
+
 /// Sampling step scales of a phase: `(h0, h_max)`, the first step and the cap, from its
-/// eigenvalues: `h0 = 0.02/ρ` (ρ the spectral radius) and `h_max = π/(4·ω)` for its
-/// fastest oscillation `ω` (unbounded without one).
+/// eigenvalues: `h0 = 0.02/ρ` (ρ the spectral radius) and `h_max` = [`step_cap`] of its
+/// fastest oscillation.
 fn step_scales(eig: &[nalgebra::Complex<f64>; 4]) -> (f64, f64) {
     let rho = eig.iter().map(|l| l.norm_sqr()).fold(0.0, f64::max).sqrt();
     let omega = eig.iter().map(|l| l.im.abs()).fold(0.0, f64::max);
     let h0 = if rho > 0.0 { 0.02 / rho } else { f64::INFINITY };
-    let hmax = if omega > 0.0 {
-        std::f64::consts::PI / (4.0 * omega)
-    } else {
-        f64::INFINITY
-    };
+    let hmax = step_cap(omega);
     (h0.min(hmax), hmax)
 }
 
@@ -469,7 +481,7 @@ impl Dynamics {
     /// The first time in the step `[a, b]` at which `sig` reaches 0, from its values of
     /// opposite signs at the ends, to `xtol`, with the exact state there. The search
     /// starts at the root of the cubic Hermite interpolant of the ends' values and slopes
-    /// ([`cubic_hermite_root`]; about 1e-3 of an eighth-period step off). In a modal phase
+    /// ([`cubic_hermite_root`]; a few 1e-3 of a step off, [`step_cap`]). In a modal phase
     /// it then costs one exact state, there: the solution's Taylor expansion about it
     /// ([`Expansion`]), as exact within its reach, carries Halley's steps and gives the
     /// state at the root, and is returned for the caller's own evaluations near the root.
@@ -587,7 +599,7 @@ impl Dynamics {
                 return None;
             }
             // The cubic Hermite interpolant of the ends is within h⁴·max|g⁗|/384 of the
-            // signal — about 1e-3 of its scale, (π/4)⁴/384, at the step sizes used here —
+            // signal — about 3e-3 of its scale, (π/3)⁴/384, at the step sizes used here —
             // so when its extreme stays well on the old side, the signal's does too.
             let h = b - a;
             let scale = ga.abs().max(gb.abs()) + h * da.abs().max(db.abs());
@@ -985,7 +997,7 @@ impl Dynamics {
         let (h0, hmax0) = step_scales(&eig);
         let mut hmax = hmax0;
         // In contact the gate starts at 0 and moves onto its side at once, so the first
-        // step may be the oscillation cap (an eighth of the fastest period, as every
+        // step may be the oscillation cap (a sixth of the fastest period, as every
         // later step) — but no longer than a tenth of the decay time of the modes that
         // decay faster than they turn: a heavily damped contact's transient (real roots,
         // or a nearly critical pair whose oscillation is slow) holds the largest
@@ -1103,12 +1115,7 @@ impl Dynamics {
             }
             // Once the fast oscillations have died out, the step may grow past their cap.
             if steps % 64 == 63 {
-                let w_live = sol.live_frequency(t);
-                hmax = if w_live > 0.0 {
-                    std::f64::consts::PI / (4.0 * w_live)
-                } else {
-                    f64::INFINITY
-                };
+                hmax = step_cap(sol.live_frequency(t));
             }
             h = (2.0 * h).min(hmax);
             steps += 1;

@@ -241,20 +241,20 @@ fn factor_roots(d: &[f64; 5], dd: &[f64; 4], s: &crate::model::Scenario) -> Opti
     );
     let mut converged = false;
     for _ in 0..40 {
-        let inv_q = 1.0 / q;
-        let u = c4 * inv_q;
         let r = c1 - p;
-        // Residuals of the s² and s¹ coefficients, and their Jacobian in (p, q)
-        // (u_q = −u/q, r_p = −1).
-        let g1 = q + u + p * r - c2;
-        let g2 = p * u + q * r - c3;
-        let u_q = -u * inv_q;
-        let (j11, j12) = (r - p, 1.0 + u_q);
-        let (j21, j22) = (u - q, p * u_q + r);
-        let inv_det = 1.0 / (j11 * j22 - j12 * j21);
+        // Residuals of the s² and s¹ coefficients, g₁ = q + u + p·r − c₂ and
+        // g₂ = p·u + q·r − c₃, and their Jacobian in (p, q) (u_q = −u/q, r_p = −1),
+        // J = [[r − p, 1 − c₄/q²], [c₄/q − q, r − p·c₄/q²]]. Newton's step J⁻¹·g is
+        // taken with the quotients by q multiplied over, so that it costs one division,
+        // not two in a row: with G = q·g, J₁₂' = q²·J₁₂ = −q·J₂₁ and J₂₂' = q²·J₂₂,
+        // q³·det J = J₁₁·J₂₂'·q + J₁₂'², dp = (G₁·J₂₂' − G₂·J₁₂')/(q³·det J) and
+        // dq = q·(J₁₁·G₂·q + J₁₂'·G₁)/(q³·det J). The same step, rounded otherwise.
+        let (g1, g2) = (q * q + c4 + (p * r - c2) * q, p * c4 + (q * r - c3) * q);
+        let (j11, j12, j22) = (r - p, q * q - c4, r * q * q - p * c4);
+        let inv_det = 1.0 / (j11 * j22 * q + j12 * j12);
         let (dp, dq) = (
             (g1 * j22 - g2 * j12) * inv_det,
-            (j11 * g2 - j21 * g1) * inv_det,
+            q * (j11 * g2 * q + j12 * g1) * inv_det,
         );
         if !(dp.is_finite() && dq.is_finite()) {
             return None;

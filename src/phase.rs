@@ -337,17 +337,35 @@ fn factor_roots(d: &[f64; 5], dd: &[f64; 4], s: &crate::model::Scenario) -> Opti
     Some(z)
 }
 
-/// The roots of the characteristic quartic `d` (derivative `dd`) by the Aberth–Ehrlich
-/// iteration, started from the uncoupled modes: the contact's relative oscillation
-/// `m̃ s² + d_c s + k_c` and the hand carrying the target, `(m_i+m_t) s² + d_i s + k_i`.
-/// `None` if it does not converge to 1e-15 relative in 80 iterations (the caller then
-/// uses the Schur decomposition of `A`).
-fn aberth_roots(d: &[f64; 5], dd: &[f64; 4], s: &crate::model::Scenario) -> Option<[C64; 4]> {
+/// The uncoupled modes of a contact, approximations of its four roots: the contact's
+/// relative oscillation `m̃ s² + d_c s + k_c` and the hand carrying the target,
+/// `(m_i+m_t) s² + d_i s + k_i`.
+fn uncoupled_modes(s: &crate::model::Scenario) -> [C64; 4] {
     let (mi, mt) = (s.hand.mass, s.target.mass);
     let m_red = mi * mt / (mi + mt);
     let c = quadratic_roots(m_red, s.contact.damping, s.contact.stiffness);
     let h = quadratic_roots(mi + mt, s.hand.damping, s.hand.stiffness);
-    let scale = abs(c[0]).max(abs(h[0])).max(1e-300);
+    [c[0], c[1], h[0], h[1]]
+}
+
+/// Most QR iterations [`schur_eigenvalues`] allows (a 4×4 matrix takes a few tens).
+const SCHUR_ITERATIONS: usize = 10_000;
+
+/// The eigenvalues of `a` from its Schur decomposition, `None` if the QR iteration has not
+/// converged within [`SCHUR_ITERATIONS`]. (nalgebra's `complex_eigenvalues` iterates
+/// without a bound, and for some matrices with a double root at 0 never returns.)
+fn schur_eigenvalues(a: Matrix4<f64>) -> Option<[C64; 4]> {
+    let schur = nalgebra::linalg::Schur::try_new(a, f64::EPSILON, SCHUR_ITERATIONS)?;
+    let e = schur.complex_eigenvalues();
+    Some([e[0], e[1], e[2], e[3]])
+}
+
+/// The roots of the characteristic quartic `d` (derivative `dd`) by the Aberth–Ehrlich
+/// iteration, started from the [`uncoupled_modes`]. `None` if it does not converge to
+/// 1e-15 relative in 80 iterations (the caller then uses the Schur decomposition of `A`).
+fn aberth_roots(d: &[f64; 5], dd: &[f64; 4], s: &crate::model::Scenario) -> Option<[C64; 4]> {
+    let [c0, c1, h0, h1] = uncoupled_modes(s);
+    let scale = abs(c0).max(abs(h0)).max(1e-300);
     // Distinct, slightly rotated starts: Aberth needs no two starts equal.
     let jitter = [
         C64::new(1.0, 1e-3),
@@ -355,7 +373,7 @@ fn aberth_roots(d: &[f64; 5], dd: &[f64; 4], s: &crate::model::Scenario) -> Opti
         C64::new(1.0, 3e-3),
         C64::new(1.0, -4e-3),
     ];
-    let mut z = [c[0], c[1], h[0], h[1]];
+    let mut z = [c0, c1, h0, h1];
     for (k, zk) in z.iter_mut().enumerate() {
         *zk = *zk * jitter[k] + C64::new(1e-3 * scale * (k as f64 + 1.0), 0.0) * 1e-3;
     }
@@ -417,14 +435,20 @@ impl PhaseSolution {
             ki * w + mt * ki * b,
         ];
         let roots = factor_roots(&d, &dd, s).or_else(|| aberth_roots(&d, &dd, s));
+        // Then Schur's QR iteration on `A`, or on `A'` (the same eigenvalues, other
+        // roundings), and as a last resort the uncoupled modes: whichever is taken, a
+        // cluster of roots is solved by `exp(A'·t)`, for which the eigenvalues only set
+        // the sampling steps.
         let (mut lambda, polish) = match roots {
             Some(r) => (r, 0),
             None => {
-                let eig = dynamics.contact.complex_eigenvalues();
-                ([eig[0], eig[1], eig[2], eig[3]], 2)
+                let eig = schur_eigenvalues(dynamics.contact)
+                    .or_else(|| schur_eigenvalues(relative_matrix(s, true)))
+                    .unwrap_or_else(|| uncoupled_modes(s));
+                (eig, 2)
             }
         };
-        // Polish Schur's roots by Newton on D (Aberth's have converged already), snap
+        // Polish those roots by Newton on D (Aberth's have converged already), snap
         // numerically real roots onto the real axis, then order them deterministically.
         for l in lambda.iter_mut() {
             for _ in 0..polish {

@@ -239,23 +239,25 @@ impl Dynamics {
         );
         let mt = scenario.target.mass;
         let (kc, dc) = (scenario.contact.stiffness, scenario.contact.damping);
+        // Products by the inverse masses: two divisions, not twelve.
+        let (inv_mi, inv_mt) = (1.0 / mi, 1.0 / mt);
         #[rustfmt::skip]
         let contact = Matrix4::new(
             0.0, 0.0, 1.0, 0.0,
             0.0, 0.0, 0.0, 1.0,
-            -(ki + kc) / mi, kc / mi, -(di + dc) / mi, dc / mi,
-            kc / mt, -kc / mt, dc / mt, -dc / mt,
+            -(ki + kc) * inv_mi, kc * inv_mi, -(di + dc) * inv_mi, dc * inv_mi,
+            kc * inv_mt, -kc * inv_mt, dc * inv_mt, -dc * inv_mt,
         );
         #[rustfmt::skip]
         let free = Matrix4::new(
             0.0, 0.0, 1.0, 0.0,
             0.0, 0.0, 0.0, 1.0,
-            -ki / mi, 0.0, -di / mi, 0.0,
+            -ki * inv_mi, 0.0, -di * inv_mi, 0.0,
             0.0, 0.0, 0.0, 0.0,
         );
         // `ẍ_h = (k_c·δ + d_c·δ̇ − k_i·x_h − d_i·ẋ_h)/m_i` and
         // `δ̈ = (k_i·x_h + d_i·ẋ_h)/m_i − (k_c·δ + d_c·δ̇)/m̃` (`relative_matrix`).
-        let (inv_mi, inv_red) = (1.0 / mi, 1.0 / mi + 1.0 / mt);
+        let inv_red = inv_mi + inv_mt;
         let hand_row = [-ki * inv_mi, 0.0, -di * inv_mi, 0.0];
         let rel_row = [ki * inv_mi, 0.0, di * inv_mi, 0.0];
         let rows = [
@@ -336,9 +338,10 @@ impl Dynamics {
 /// cubic Hermite start stays well within the reach of the expansion that polishes it, so
 /// that each event costs one exact state: the start is within about
 /// `(ω·h)⁴/384 = (π/3)⁴/384 ≈ 3e-3` of a step of the root, the reach is
-/// `sqrt(TAYLOR_REACH)/ρ ≤ 0.0074/ω ≈ 7e-3` of a step ([`TAYLOR_REACH`]). (An eighth of
-/// the period left a tenfold margin and took a third more samples; a quarter puts the
-/// starts out of reach.)
+/// `sqrt(TAYLOR_REACH)/ρ ≤ 0.0074/ω ≈ 7e-3` of a step ([`TAYLOR_REACH`]). An eighth of
+/// the period left a tenfold margin, and took 6 samples for the first contact of
+/// Fig. 5 where a sixth takes 4; at a quarter the start's bound, `(π/2)⁴/384 ≈ 1.6e-2`,
+/// exceeds the reach, `≈ 4.7e-3` of a step.
 fn step_cap(omega: f64) -> f64 {
     if omega > 0.0 {
         std::f64::consts::PI / (3.0 * omega)

@@ -503,7 +503,7 @@ impl Dynamics {
     ) -> Option<(f64, RelativeState, Option<Expansion>)> {
         let start = self.hermite_start(sig, in_contact, (a, xa, ga), (b, xb, gb));
         let at_start = start.map(|t0| (t0, sol.state(t0)));
-        self.root_from_start(sol, sig, in_contact, (a, xa, ga), (b, gb), xtol, at_start)
+        self.root_from_start(sol, sig, in_contact, (a, ga), (b, gb), xtol, at_start)
     }
 
     /// The root of the cubic Hermite interpolant of `sig` between the ends of a step: the
@@ -530,7 +530,7 @@ impl Dynamics {
         sol: &PhaseSolution,
         sig: Signal,
         in_contact: bool,
-        (a, xa, ga): (f64, &RelativeState, f64),
+        (a, ga): (f64, f64),
         (b, gb): (f64, f64),
         xtol: f64,
         at_start: Option<(f64, RelativeState)>,
@@ -545,14 +545,19 @@ impl Dynamics {
                 Err(t) => start = t.or(start),
             }
         }
-        let mut last = (f64::NAN, *xa);
+        // The last exact state evaluated, often at the point Halley returns.
+        let mut last = None;
         let f = |t: f64| {
             let x = sol.state(t);
-            last = (t, x);
+            last = Some((t, x));
             self.jet::<3>(sig, in_contact, &x)
         };
         let t = halley_root(f, a, b, ga, gb, xtol, start)?;
-        Some((t, if last.0 == t { last.1 } else { sol.state(t) }, None))
+        let x = match last {
+            Some((tl, x)) if tl == t => x,
+            _ => sol.state(t),
+        };
+        Some((t, x, None))
     }
 
     /// The Taylor expansion of a modal phase's solution about phase time `t0`, from the
@@ -598,7 +603,7 @@ impl Dynamics {
             // No sign change at the ends: look for a dip (or bump) between them, which the
             // derivatives announce by changing sign toward the crossing side.
             let (da, db) = (sa.gate_rate, sb.gate_rate);
-            if !toward_new_side(da, rising) || toward_new_side(db, rising) {
+            if !dip_announced(da, db, rising) {
                 return None;
             }
             // The cubic Hermite interpolant of the ends is within h⁴·max|g⁗|/384 of the
@@ -670,6 +675,12 @@ fn on_new_side(v: f64, rising: bool) -> bool {
 /// Whether a gate's rate `d` heads toward the new side ([`on_new_side`]).
 fn toward_new_side(d: f64, rising: bool) -> bool {
     if rising { d > 0.0 } else { d < 0.0 }
+}
+
+/// Whether a gate's rates at the ends of a step, `da` and `db`, announce a dip (or bump)
+/// toward the new side between them: heading toward it at the start, not at the end.
+fn dip_announced(da: f64, db: f64, rising: bool) -> bool {
+    toward_new_side(da, rising) && !toward_new_side(db, rising)
 }
 
 /// Whether a watched rate changes sign between two samples, `ga` and `gb` both nonzero:
@@ -891,8 +902,7 @@ impl Sample {
         // As `crossing_in_step` tests them: the end on the new side, or the rate turning
         // toward it at the start and not at the end.
         let crossed = on_new_side(next.gate, rising);
-        let dip =
-            toward_new_side(self.gate_rate, rising) && !toward_new_side(next.gate_rate, rising);
+        let dip = dip_announced(self.gate_rate, next.gate_rate, rising);
         !crossed && !dip && (0..watched).all(|i| !sign_change(self.rates[i], next.rates[i]))
     }
 }
@@ -913,7 +923,6 @@ impl Dynamics {
         // bracket gives it to rounding.
         let xtol = 1e-8 * (sb.t - sa.t);
         let sigs = watched(in_contact);
-        let ends = |i: usize| ((sa.t, &sa.x, sa.rates[i]), (sb.t, &sb.x, sb.rates[i]));
         // The searches' starts and the exact states there first, all of them: the states
         // then overlap in the processor (in a step with two stationary points, typically
         // the largest penetration and the peak force, close together). `at_start[i]`:
@@ -921,7 +930,7 @@ impl Dynamics {
         let mut at_start = [None; 3];
         for (i, &sig) in sigs.iter().enumerate() {
             if sign_change(sa.rates[i], sb.rates[i]) {
-                let (a, b) = ends(i);
+                let (a, b) = ((sa.t, &sa.x, sa.rates[i]), (sb.t, &sb.x, sb.rates[i]));
                 at_start[i] = Some(self.hermite_start(sig, in_contact, a, b));
             }
         }
@@ -931,10 +940,8 @@ impl Dynamics {
             let Some(start) = at_start[i] else {
                 continue;
             };
-            let (a, (tb, _, gb)) = ends(i);
-            if let Some((_, x, _)) =
-                self.root_from_start(sol, sig, in_contact, a, (tb, gb), xtol, start)
-            {
+            let (a, b) = ((sa.t, sa.rates[i]), (sb.t, sb.rates[i]));
+            if let Some((_, x, _)) = self.root_from_start(sol, sig, in_contact, a, b, xtol, start) {
                 see(&x, w, sig != Signal::HandVelocity);
             }
         }

@@ -201,7 +201,9 @@ pub(crate) fn mode_exp(l: C64, t: f64) -> C64 {
 }
 
 /// The two roots of `a s² + b s + c` (`a > 0`), the real ones by the cancellation-free
-/// formula, a complex pair upper root first.
+/// formula, a complex pair upper root first. Inlined: the factors' calls are monic, and
+/// their divisions by `a = 1` fold away.
+#[inline(always)]
 fn quadratic_roots(a: f64, b: f64, c: f64) -> [C64; 2] {
     let disc = b * b - 4.0 * a * c;
     if disc >= 0.0 {
@@ -225,19 +227,23 @@ fn quadratic_roots(a: f64, b: f64, c: f64) -> [C64; 2] {
 /// `None` if the factors or the polish do not converge (the caller then uses the
 /// Aberth–Ehrlich iteration).
 fn factor_roots(d: &[f64; 5], dd: &[f64; 4], s: &crate::model::Scenario) -> Option<[C64; 4]> {
-    let [c1, c2, c3, c4] = [d[1] / d[0], d[2] / d[0], d[3] / d[0], d[4] / d[0]];
+    let inv_d0 = 1.0 / d[0];
+    let [c1, c2, c3, c4] = [d[1] * inv_d0, d[2] * inv_d0, d[3] * inv_d0, d[4] * inv_d0];
     if c4 <= 0.0 || !(c1.is_finite() && c2.is_finite() && c3.is_finite() && c4.is_finite()) {
         return None;
     }
     // The relative oscillation with the hand's impedance as a perturbation: the centre of
     // mass stays put, so the hand moves by −μ·δ (μ = m_t/(m_i+m_t)) and adds μ²·d_i and
     // μ²·k_i to the contact's damping and stiffness.
+    // With M = m_i + m_t, (d_c + μ²d_i)/m̃ = (d_c·M² + m_t²·d_i)/(m_i·m_t·M), and the
+    // same for k: one division.
     let (mi, mt) = (s.hand.mass, s.target.mass);
-    let m_red = mi * mt / (mi + mt);
-    let mu2 = (mt / (mi + mt)).powi(2);
+    let sum = mi + mt;
+    let inv = 1.0 / (mi * mt * sum);
+    let (sum2, mt2) = (sum * sum, mt * mt);
     let (mut p, mut q) = (
-        (s.contact.damping + mu2 * s.hand.damping) / m_red,
-        (s.contact.stiffness + mu2 * s.hand.stiffness) / m_red,
+        (s.contact.damping * sum2 + mt2 * s.hand.damping) * inv,
+        (s.contact.stiffness * sum2 + mt2 * s.hand.stiffness) * inv,
     );
     let mut converged = false;
     for _ in 0..40 {
@@ -335,6 +341,18 @@ fn factor_roots(d: &[f64; 5], dd: &[f64; 4], s: &crate::model::Scenario) -> Opti
         }
     }
     Some(z)
+}
+
+/// Sorts four roots by real part, then imaginary part (`total_cmp`): a deterministic
+/// order whichever path found them. A sorting network of five compare-exchanges, without
+/// the general sort's branches and calls.
+fn sort_roots(z: &mut [C64; 4]) {
+    let before = |x: &C64, y: &C64| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)).is_gt();
+    for (i, j) in [(0, 1), (2, 3), (0, 2), (1, 3), (1, 2)] {
+        if before(&z[i], &z[j]) {
+            z.swap(i, j);
+        }
+    }
 }
 
 /// The uncoupled modes of a contact, approximations of its four roots: the contact's
@@ -461,7 +479,7 @@ impl PhaseSolution {
                 l.im = 0.0;
             }
         }
-        lambda.sort_by(|x, y| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)));
+        sort_roots(&mut lambda);
         // Squared magnitudes and distances: no square roots on the common path.
         let rho2 = lambda.iter().map(|l| l.norm_sqr()).fold(0.0, f64::max);
         let mut gap2 = f64::INFINITY;
@@ -483,13 +501,27 @@ impl PhaseSolution {
                 continue;
             }
             let target = lambda[k].conj();
-            let mut nearest = f64::INFINITY;
-            for (j, l) in lambda.iter().enumerate() {
-                let gap = (l - target).norm_sqr();
-                if j != k && gap < nearest {
-                    (nearest, partner[k]) = (gap, j);
+            // In root order an exact conjugate (the factors' pairs) is a neighbour: the
+            // full search only where it is not.
+            let exact = [k.wrapping_sub(1), k + 1]
+                .into_iter()
+                .find(|&j| j < 4 && lambda[j] == target);
+            let nearest = match exact {
+                Some(j) => {
+                    partner[k] = j;
+                    0.0
                 }
-            }
+                None => {
+                    let mut nearest = f64::INFINITY;
+                    for (j, l) in lambda.iter().enumerate() {
+                        let gap = (l - target).norm_sqr();
+                        if j != k && gap < nearest {
+                            (nearest, partner[k]) = (gap, j);
+                        }
+                    }
+                    nearest
+                }
+            };
             paired = nearest <= 1e-24 * rho2;
             weight[k] = if lambda[k].im > 0.0 { 2.0 } else { 0.0 };
         }

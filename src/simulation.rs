@@ -497,28 +497,13 @@ impl Dynamics {
         sol: &PhaseSolution,
         sig: Signal,
         in_contact: bool,
-        (a, xa, ga): (f64, &RelativeState, f64),
-        (b, xb, gb): (f64, &RelativeState, f64),
+        (a, ga, da): (f64, f64, f64),
+        (b, gb, db): (f64, f64, f64),
         xtol: f64,
     ) -> Option<(f64, RelativeState, Option<Expansion>)> {
-        let start = self.hermite_start(sig, in_contact, (a, xa, ga), (b, xb, gb));
+        let start = hermite_start((a, ga, da), (b, gb, db));
         let at_start = start.map(|t0| (t0, sol.state(t0)));
         self.root_from_start(sol, sig, in_contact, (a, ga), (b, gb), xtol, at_start)
-    }
-
-    /// The root of the cubic Hermite interpolant of `sig` between the ends of a step: the
-    /// start of [`Dynamics::root_in_step`].
-    fn hermite_start(
-        &self,
-        sig: Signal,
-        in_contact: bool,
-        (a, xa, ga): (f64, &RelativeState, f64),
-        (b, xb, gb): (f64, &RelativeState, f64),
-    ) -> Option<f64> {
-        let h = b - a;
-        let [_, da] = self.jet::<2>(sig, in_contact, xa);
-        let [_, db] = self.jet::<2>(sig, in_contact, xb);
-        cubic_hermite_root(ga, da * h, gb, db * h).map(|u| a + u * h)
     }
 
     /// [`Dynamics::root_in_step`] from its start and the exact state there, computed by
@@ -596,7 +581,7 @@ impl Dynamics {
         sb: &Sample,
     ) -> Option<(f64, RelativeState)> {
         let side = |v: f64| on_new_side(v, rising);
-        let (a, xa, ga) = (sa.t, &sa.x, sa.gate);
+        let (a, ga) = (sa.t, sa.gate);
         let (b, xb, gb) = (sb.t, &sb.x, sb.gate);
         let (mut hi, mut xhi, mut fhi) = (b, *xb, gb);
         if !side(gb) {
@@ -642,8 +627,21 @@ impl Dynamics {
             (hi, xhi, fhi) = (tm, sol.state(tm), vm);
         }
         let xtol = 4.0 * f64::EPSILON * hi.abs();
+        // The gate's rate at the bracket's end: the sample's, or at a dip's extreme.
+        let dhi = if hi == b {
+            sb.gate_rate
+        } else {
+            self.jet::<2>(sig, in_contact, &xhi)[1]
+        };
         let (mut t, mut x, expansion) = self
-            .root_in_step(sol, sig, in_contact, (a, xa, ga), (hi, &xhi, fhi), xtol)
+            .root_in_step(
+                sol,
+                sig,
+                in_contact,
+                (a, ga, sa.gate_rate),
+                (hi, fhi, dhi),
+                xtol,
+            )
             .unwrap_or((hi, xhi, None));
         let state = |t: f64| {
             expansion
@@ -664,6 +662,14 @@ impl Dynamics {
         }
         Some((t, x))
     }
+}
+
+/// The root of the cubic Hermite interpolant of a signal between the ends of a step,
+/// from its values and time derivatives there (the samples carry both): the start of
+/// [`Dynamics::root_in_step`].
+fn hermite_start((a, ga, da): (f64, f64, f64), (b, gb, db): (f64, f64, f64)) -> Option<f64> {
+    let h = b - a;
+    cubic_hermite_root(ga, da * h, gb, db * h).map(|u| a + u * h)
 }
 
 /// Whether a gate value `v` is on the side a phase's event crosses to: above 0 when the
@@ -930,8 +936,12 @@ impl Dynamics {
         let mut at_start = [None; 3];
         for (i, &sig) in sigs.iter().enumerate() {
             if sign_change(sa.rates[i], sb.rates[i]) {
-                let (a, b) = ((sa.t, &sa.x, sa.rates[i]), (sb.t, &sb.x, sb.rates[i]));
-                at_start[i] = Some(self.hermite_start(sig, in_contact, a, b));
+                let [_, da] = self.jet::<2>(sig, in_contact, &sa.x);
+                let [_, db] = self.jet::<2>(sig, in_contact, &sb.x);
+                at_start[i] = Some(hermite_start(
+                    (sa.t, sa.rates[i], da),
+                    (sb.t, sb.rates[i], db),
+                ));
             }
         }
         let at_start = at_start.map(|s| s.map(|t0| t0.map(|t0| (t0, sol.state(t0)))));

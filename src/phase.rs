@@ -122,6 +122,30 @@ impl Modes {
         }
         RelativeState::new(x[0], x[1], x[2], x[3])
     }
+
+    /// `Re Σ_k coef_k·e^{λ_k t}`: [`Modes::sum`] of the phasors at `t`, each mode's
+    /// exponential taken where its terms are summed (one real exponential for a real
+    /// mode, one complex for a pair).
+    fn at(&self, t: f64) -> RelativeState {
+        let [re, im] = &self.coef;
+        let mut x = [0.0; 4];
+        for (rk, l) in re.iter().zip(&self.lambda).take(self.real) {
+            let e = (l.re * t).exp();
+            for j in 0..4 {
+                x[j] += rk[j] * e;
+            }
+        }
+        for k in self.real..self.count {
+            let l = self.lambda[k];
+            let m = (l.re * t).exp();
+            let (sin, cos) = (l.im * t).sin_cos();
+            let (pr, pi) = (m * cos, m * sin);
+            for j in 0..4 {
+                x[j] += re[k][j] * pr - im[k][j] * pi;
+            }
+        }
+        RelativeState::new(x[0], x[1], x[2], x[3])
+    }
 }
 
 /// The exact solution of one phase.
@@ -599,16 +623,7 @@ impl PhaseSolution {
     /// The exact state `t` seconds after the phase start, in relative coordinates.
     pub fn state(&self, t: f64) -> RelativeState {
         match self {
-            PhaseSolution::Modal { modes, .. } => {
-                let p = std::array::from_fn(|k| {
-                    if k < modes.count {
-                        mode_exp(modes.lambda[k], t)
-                    } else {
-                        C64::new(0.0, 0.0)
-                    }
-                });
-                modes.sum(&p)
-            }
+            PhaseSolution::Modal { modes, .. } => modes.at(t),
             PhaseSolution::Matrix { a, x0, .. } => (a * t).exp() * x0,
             PhaseSolution::Free {
                 hand: (m, d, k),

@@ -265,10 +265,26 @@ fn factor_roots(d: &[f64; 5], dd: &[f64; 4], s: &crate::model::Scenario) -> Opti
     let sum = mi + mt;
     let inv = 1.0 / (mi * mt * sum);
     let (sum2, mt2) = (sum * sum, mt * mt);
-    let (mut p, mut q) = (
+    let (p0, q0) = (
         (s.contact.damping * sum2 + mt2 * s.hand.damping) * inv,
         (s.contact.stiffness * sum2 + mt2 * s.hand.stiffness) * inv,
     );
+    // A closer start where the hand's modes are slow: the second factor taken as the
+    // hand carrying the target, `s² + (d_i s + k_i)/M`, the first solved from c₁ and c₂
+    // given it, then one sweep of u = c₄/q, r = (c₃ − p·u)/q, p = c₁ − r,
+    // q = c₂ − u − p·r. Where that moves q by more than a tenth from the perturbation's,
+    // the hand's modes are not slow, and the perturbation's start is kept.
+    let inv_sum = 1.0 / sum;
+    let (r0, u0) = (s.hand.damping * inv_sum, s.hand.stiffness * inv_sum);
+    let p1 = c1 - r0;
+    let q1 = c2 - u0 - p1 * r0;
+    let inv_q1 = 1.0 / q1;
+    let u1 = c4 * inv_q1;
+    let r1 = (c3 - p1 * u1) * inv_q1;
+    let p2 = c1 - r1;
+    let q2 = c2 - u1 - p2 * r1;
+    let swept = q1 > 0.0 && q2 > 0.0 && p2.is_finite() && (q2 - q0).abs() <= 0.1 * q0;
+    let (mut p, mut q) = if swept { (p2, q2) } else { (p0, q0) };
     let mut converged = false;
     for _ in 0..40 {
         let r = c1 - p;

@@ -343,6 +343,13 @@ fn factor_roots(d: &[f64; 5], dd: &[f64; 4], s: &crate::model::Scenario) -> Opti
     // factor) can leave them far less accurate than rounding.
     let loose = r_err * r_err > 1e-28 * (c - e).norm_sqr();
     let mut z = [a, b, c, e];
+    // Two roots of different factors are at least the difference of their moduli apart:
+    // where every modulus of one factor is more than 1 % below every modulus of the
+    // other, no root is within 1e-2 of its size of the other factor's, and only the
+    // roots of one factor need comparing.
+    let m2 = z.map(|v| v.norm_sqr());
+    let apart =
+        m2[2].max(m2[3]) < 0.98 * m2[0].min(m2[1]) || m2[0].max(m2[1]) < 0.98 * m2[2].min(m2[3]);
     // A root well apart from the others is as accurate as the factors' coefficients,
     // a few roundings. One within 1e-2 of its size of another is sensitive to them, and
     // is polished by Newton on D itself, as are the second factor's roots when r is
@@ -353,7 +360,8 @@ fn factor_roots(d: &[f64; 5], dd: &[f64; 4], s: &crate::model::Scenario) -> Opti
             continue;
         }
         let size = z[k].norm_sqr();
-        let crowded = (0..4).any(|j| j != k && (z[k] - z[j]).norm_sqr() < 1e-4 * size);
+        let near = |j: usize| j != k && (z[k] - z[j]).norm_sqr() < 1e-4 * size;
+        let crowded = if apart { near(k ^ 1) } else { (0..4).any(near) };
         let polish = crowded || (loose && k >= 2);
         if !polish {
             continue;

@@ -618,29 +618,41 @@ impl PhaseSolution {
                 isolated,
             };
         }
-        // Real modes first, then the pairs, each in root order.
-        let mut modes = Modes {
-            real: 0,
-            count: 0,
-            lambda: [C64::new(0.0, 0.0); 4],
-            coef: [[[0.0; 4]; 4]; 2],
-        };
-        for real in [true, false] {
+        // Real modes first, then the pairs, each in root order: the roots' order first,
+        // then each mode's slot filled once, in turn (a running count kept in memory
+        // would put a store and a load between every two slots).
+        let mut order = [0; 4];
+        let (mut count, mut real) = (0, 0);
+        for real_pass in [true, false] {
             for k in 0..4 {
-                let (w, l, [rh, rd]) = (weight[k], lambda[k], res[k]);
-                if w == 0.0 || (l.im == 0.0) != real {
-                    continue;
+                if weight[k] != 0.0 && (lambda[k].im == 0.0) == real_pass {
+                    order[count] = k;
+                    count += 1;
                 }
-                let c = [rh * w, rd * w, l * rh * w, l * rd * w];
-                modes.coef[0][modes.count] = c.map(|v| v.re);
-                modes.coef[1][modes.count] = c.map(|v| v.im);
-                modes.lambda[modes.count] = l;
-                modes.count += 1;
             }
-            if real {
-                modes.real = modes.count;
+            if real_pass {
+                real = count;
             }
         }
+        let zero = C64::new(0.0, 0.0);
+        let terms: [[C64; 4]; 4] = std::array::from_fn(|m| {
+            let k = order[m];
+            let (w, l, [rh, rd]) = (weight[k], lambda[k], res[k]);
+            if m < count {
+                [rh * w, rd * w, l * rh * w, l * rd * w]
+            } else {
+                [zero; 4]
+            }
+        });
+        let modes = Modes {
+            real,
+            count,
+            lambda: std::array::from_fn(|m| if m < count { lambda[order[m]] } else { zero }),
+            coef: [
+                terms.map(|c| c.map(|v| v.re)),
+                terms.map(|c| c.map(|v| v.im)),
+            ],
+        };
         PhaseSolution::Modal { lambda, res, modes }
     }
 

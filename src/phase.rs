@@ -587,12 +587,13 @@ impl PhaseSolution {
             let inv = den.conj() * (1.0 / den.norm_sqr());
             [horner(&nh, l) * inv, horner(&nd, l) * inv]
         };
-        let mut res = [[C64::new(0.0, 0.0); 2]; 4];
-        for k in 0..4 {
+        let mut res: [[C64; 2]; 4] = std::array::from_fn(|k| {
             if !paired || weight[k] != 0.0 {
-                res[k] = residues(lambda[k]);
+                residues(lambda[k])
+            } else {
+                [C64::new(0.0, 0.0); 2]
             }
-        }
+        });
         if paired {
             for k in 0..4 {
                 if weight[k] == 0.0 {

@@ -15,7 +15,8 @@
 //! `r_k = N(λ_k)/D'(λ_k)`, and `ẋ(t) = Σ_k λ_k·r_k·e^{λ_k t}`: the state at any time costs
 //! one exponential per real root and one complex exponential per conjugate pair. The roots
 //! come from `D`'s two quadratic factors, found by Newton in real arithmetic from the
-//! contact's relative oscillation (Aberth–Ehrlich, then Schur, as fallbacks). When two
+//! contact's relative oscillation or, where the hand's modes are slow, from the hand
+//! carrying the target (Aberth–Ehrlich, then Schur, as fallbacks). When two
 //! roots (nearly) coincide — critical damping, a free hand's double root at 0 — the
 //! residues lose accuracy, and the phase uses the state-transition matrix `exp(A·t)`
 //! instead.
@@ -246,7 +247,9 @@ fn quadratic_roots(a: f64, b: f64, c: f64) -> [C64; 2] {
 /// `s⁴ + c₁s³ + c₂s² + c₃s + c₄ = (s² + p s + q)(s² + r s + u)` is solved by Newton on
 /// `(p, q)`, with `u = c₄/q` and `r = c₁ − p`, from the contact's relative oscillation
 /// with the hand's impedance as a perturbation, `m̃ s² + (d_c + μ²d_i) s + k_c + μ²k_i`
-/// (`μ = m_t/(m_i+m_t)`). A root close to another, and the second factor's roots when
+/// (`μ = m_t/(m_i+m_t)`), or — closer, where the hand's modes are slow beside the
+/// contact's — from the second factor taken as the hand carrying the target, swept once
+/// through the coefficients. A root close to another, and the second factor's roots when
 /// `r` came from a cancelling subtraction, are then polished by Newton on `D` itself.
 /// `None` if the factors or the polish do not converge (the caller then uses the
 /// Aberth–Ehrlich iteration).

@@ -109,40 +109,32 @@ impl Modes {
     /// `Re Σ_k coef_k·p_k` for the modes' phasors `p` (`e^{λ_k t}` at some time).
     #[inline]
     fn sum(&self, p: &[C64; 4]) -> RelativeState {
-        let [re, im] = &self.coef;
-        let mut x = [0.0; 4];
-        for k in 0..self.real {
-            for j in 0..4 {
-                x[j] += re[k][j] * p[k].re;
-            }
-        }
-        for k in self.real..self.count {
-            for j in 0..4 {
-                x[j] += re[k][j] * p[k].re - im[k][j] * p[k].im;
-            }
-        }
-        RelativeState::new(x[0], x[1], x[2], x[3])
+        self.sum_of(|k| p[k])
     }
 
     /// `Re Σ_k coef_k·e^{λ_k t}`: [`Modes::sum`] of the phasors at `t`, each mode's
     /// exponential taken where its terms are summed (one real exponential for a real
     /// mode, one complex for a pair).
     fn at(&self, t: f64) -> RelativeState {
+        self.sum_of(|k| mode_exp(self.lambda[k], t))
+    }
+
+    /// `Re Σ_k coef_k·p(k)` for phasors `p(k)`, taken as each mode's terms are summed;
+    /// a real mode reads only the real part of its phasor.
+    #[inline(always)]
+    fn sum_of(&self, p: impl Fn(usize) -> C64) -> RelativeState {
         let [re, im] = &self.coef;
         let mut x = [0.0; 4];
-        for (rk, l) in re.iter().zip(&self.lambda).take(self.real) {
-            let e = (l.re * t).exp();
+        for (k, rk) in re.iter().enumerate().take(self.real) {
+            let e = p(k).re;
             for j in 0..4 {
                 x[j] += rk[j] * e;
             }
         }
         for k in self.real..self.count {
-            let l = self.lambda[k];
-            let m = (l.re * t).exp();
-            let (sin, cos) = (l.im * t).sin_cos();
-            let (pr, pi) = (m * cos, m * sin);
+            let pk = p(k);
             for j in 0..4 {
-                x[j] += re[k][j] * pr - im[k][j] * pi;
+                x[j] += re[k][j] * pk.re - im[k][j] * pk.im;
             }
         }
         RelativeState::new(x[0], x[1], x[2], x[3])

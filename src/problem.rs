@@ -41,7 +41,7 @@ pub const MAX_FILE_BYTES: u64 = 4 << 20;
 
 /// A closed interval `[lo, hi]`, written `[lo, hi]` in files and `LO:HI` on the command line.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "[f64; 2]", into = "[f64; 2]")]
+#[serde(try_from = "Vec<f64>", into = "[f64; 2]")]
 pub struct Range {
     /// Lower end.
     pub lo: f64,
@@ -49,9 +49,17 @@ pub struct Range {
     pub hi: f64,
 }
 
-impl TryFrom<[f64; 2]> for Range {
+impl TryFrom<Vec<f64>> for Range {
     type Error = String;
-    fn try_from(v: [f64; 2]) -> std::result::Result<Self, String> {
+    /// Read as a list of any length, so that `[1, 2, 3]` is named as such, not as
+    /// "trailing characters".
+    fn try_from(v: Vec<f64>) -> std::result::Result<Self, String> {
+        if v.len() != 2 {
+            return Err(format!(
+                "invalid length {}, expected an array of length 2",
+                v.len()
+            ));
+        }
         if !(v[0].is_finite() && v[1].is_finite()) {
             return Err(format!(
                 "range [{}, {}]: expected two finite numbers",

@@ -3,22 +3,18 @@
 
 use std::path::PathBuf;
 
-/// A fresh temporary directory, removed on drop.
-pub struct TempDir(pub PathBuf);
+/// A fresh temporary directory ([`tempfile::TempDir`]: a random name, created
+/// exclusively), removed on drop. `.0` is its path.
+pub struct TempDir(pub PathBuf, tempfile::TempDir);
 
 impl TempDir {
-    /// A new, empty directory whose name contains `name`, the process id and the time.
+    /// A new, empty directory whose name contains `name`.
     pub fn new(name: &str) -> Self {
-        let nanos = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .unwrap()
-            .as_nanos();
-        let d = std::env::temp_dir().join(format!(
-            "vmitune-test-{}-{name}-{nanos}",
-            std::process::id()
-        ));
-        std::fs::create_dir_all(&d).unwrap();
-        TempDir(d)
+        let dir = tempfile::Builder::new()
+            .prefix(&format!("vmitune-test-{name}-"))
+            .tempdir()
+            .expect("a temporary directory");
+        TempDir(dir.path().to_path_buf(), dir)
     }
 
     /// Writes `text` to the file `name` in the directory; returns its path.
@@ -31,11 +27,5 @@ impl TempDir {
     /// The path of the file `name` in the directory (not created).
     pub fn path(&self, name: &str) -> String {
         self.0.join(name).to_str().unwrap().to_string()
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
     }
 }

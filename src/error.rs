@@ -59,6 +59,19 @@ pub enum Error {
         /// What went wrong.
         message: String,
     },
+    /// An output names the same file as an input or as another output.
+    #[error(
+        "{first} and {second} name the same file ({path}): an output never overwrites an \
+         input or another output; give another path"
+    )]
+    SameFile {
+        /// The flag of the output.
+        first: String,
+        /// The flag of the input or other output it would overwrite.
+        second: String,
+        /// The path as the first flag gave it.
+        path: PathBuf,
+    },
 }
 
 /// Shorthand for results of this crate.

@@ -41,6 +41,7 @@ pub mod html;
 pub mod model;
 pub mod nonlinear;
 pub mod numerics;
+pub mod output;
 pub mod phase;
 pub mod plot;
 pub mod problem;

@@ -11,6 +11,7 @@ use vmitune::design::validate::validate_design_with_progress;
 use vmitune::design::{
     DesignOverrides, DesignProblem, Objective, RecommendReport, ValidationSettings,
 };
+use vmitune::output::{Role, StdoutError, check_distinct};
 use vmitune::plot::{MapAxis, MapInputs, MapSpec};
 use vmitune::problem::{ProblemFile, Range, ScenarioOverrides};
 use vmitune::progress::Progress;
@@ -547,6 +548,32 @@ fn exit_code(e: &Error) -> u8 {
     }
 }
 
+/// Prints `text` on standard output. A closed pipe (`vmitune … | head -1`) ends the
+/// process quietly with success, as a Unix filter does; every file was written before.
+fn out(text: &str) -> Result<(), Error> {
+    match vmitune::output::print_stdout(text) {
+        Ok(()) => Ok(()),
+        Err(StdoutError::BrokenPipe) => std::process::exit(0),
+        Err(StdoutError::Failed(e)) => Err(e),
+    }
+}
+
+/// Prints one line on standard error; a failure to do so has nobody left to tell.
+fn err_line(text: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr().lock(), "vmitune: {text}");
+}
+
+/// The command's input and output paths with their flags, checked before any work:
+/// no output may be the same file as an input or as another output.
+fn check_paths(paths: &[(&str, &Option<PathBuf>, Role)]) -> Result<(), Error> {
+    let given: Vec<(&str, &Path, Role)> = paths
+        .iter()
+        .filter_map(|(flag, p, role)| p.as_deref().map(|p| (*flag, p, *role)))
+        .collect();
+    check_distinct(&given)
+}
+
 fn json<T: serde::Serialize>(v: &T) -> Result<String, Error> {
     serde_json::to_string_pretty(v).map_err(|e| Error::Numerical {
         what: "JSON output",
@@ -601,6 +628,10 @@ fn as_progress(bar: &Option<Bar>) -> Option<&dyn Progress> {
 const SWEEP_BAR_STEPS: usize = 200;
 
 fn run_simulate(args: &SimulateArgs) -> Result<(), Error> {
+    check_paths(&[
+        ("--problem", &args.scenario.problem, Role::Input),
+        ("--trace", &args.trace, Role::Output),
+    ])?;
     let problem = args.scenario.problem()?;
     let o = args.scenario.overrides();
     let scenario = problem.scenario(&o)?;
@@ -646,12 +677,12 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Error> {
                 r.t, r.x_h, r.x_t, r.v_h, r.v_t, r.force, r.in_contact as u8
             ));
         }
-        vmitune::report::write_atomic(path, csv.as_bytes())?;
+        vmitune::output::write_atomic(path, csv.as_bytes())?;
     }
     if args.json {
-        println!("{}", json(&report)?);
+        out(&format!("{}\n", json(&report)?))?;
     } else {
-        print!("{}", report.to_text());
+        out(&report.to_text())?;
     }
     Ok(())
 }
@@ -677,16 +708,21 @@ fn run_sweep(args: &SweepArgs, quiet: bool) -> Result<(), Error> {
     };
     drop(bar);
     if args.json {
-        println!("{}", json(&report)?);
+        out(&format!("{}\n", json(&report)?))?;
     } else if args.csv {
-        print!("{}", report.to_csv());
+        out(&report.to_csv())?;
     } else {
-        print!("{}", report.to_text());
+        out(&report.to_text())?;
     }
     Ok(())
 }
 
 fn run_recommend(args: &RecommendArgs, quiet: bool) -> Result<bool, Error> {
+    check_paths(&[
+        ("--problem", &args.scenario.problem, Role::Input),
+        ("--output", &args.output, Role::Output),
+        ("--html", &args.html, Role::Output),
+    ])?;
     let file = args.scenario.problem()?;
     let o = args.design.overrides();
     let problem = DesignProblem::from_file(&file, &args.scenario.overrides(), &o)?;
@@ -702,7 +738,7 @@ fn run_recommend(args: &RecommendArgs, quiet: bool) -> Result<bool, Error> {
     let report = RecommendReport::with_progress(&problem, as_progress(&bar))?;
     let text = json(&report)?;
     if let Some(path) = &args.output {
-        vmitune::report::write_atomic(path, format!("{text}\n").as_bytes())?;
+        vmitune::output::write_atomic(path, format!("{text}\n").as_bytes())?;
     }
     if let Some(path) = &args.html {
         let page = vmitune::html::recommend_html(
@@ -711,24 +747,26 @@ fn run_recommend(args: &RecommendArgs, quiet: bool) -> Result<bool, Error> {
             file.description.as_deref(),
             as_progress(&bar),
         )?;
-        vmitune::report::write_atomic(path, page.as_bytes())?;
+        vmitune::output::write_atomic(path, page.as_bytes())?;
     }
     drop(bar);
     if args.json {
-        println!("{text}");
+        out(&format!("{text}\n"))?;
     } else {
-        print!("{}", report.to_text());
+        out(&report.to_text())?;
     }
     if !report.found() {
-        eprintln!(
-            "vmitune: {}",
-            report.warnings.last().map_or("no design", |w| w.as_str())
-        );
+        err_line(report.warnings.last().map_or("no design", |w| w.as_str()));
     }
     Ok(report.found())
 }
 
 fn run_validate(args: &ValidateArgs, quiet: bool) -> Result<bool, Error> {
+    check_paths(&[
+        ("--problem", &args.scenario.problem, Role::Input),
+        ("--report", &args.report, Role::Input),
+        ("--output", &args.output, Role::Output),
+    ])?;
     let (from_report, report_hand) = match &args.report {
         Some(path) => {
             let (file, hand) = vmitune::design::validate::read_report(path)?;
@@ -764,12 +802,12 @@ fn run_validate(args: &ValidateArgs, quiet: bool) -> Result<bool, Error> {
     drop(bar);
     let text = json(&report)?;
     if let Some(path) = &args.output {
-        vmitune::report::write_atomic(path, format!("{text}\n").as_bytes())?;
+        vmitune::output::write_atomic(path, format!("{text}\n").as_bytes())?;
     }
     if args.json {
-        println!("{text}");
+        out(&format!("{text}\n"))?;
     } else {
-        print!("{}", report.to_text());
+        out(&report.to_text())?;
     }
     Ok(report.pass)
 }
@@ -796,10 +834,21 @@ const PAPER_FIG9: &str = include_str!("../problems/paper-fig9.json");
 const PAPER_FIG10: &str = include_str!("../problems/paper-fig10.json");
 
 fn write_svg(out: &PlotOut, svg: &str) -> Result<(), Error> {
-    vmitune::report::write_atomic(&out.out, svg.as_bytes())
+    vmitune::output::write_atomic(&out.out, svg.as_bytes())
 }
 
 fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
+    let (scenario, out) = match &args.kind {
+        PlotKind::Trace(a) => (&a.scenario, &a.out),
+        PlotKind::Fig5(a) => (&a.scenario, &a.out),
+        PlotKind::Fig6(a) => (&a.scenario, &a.out),
+        PlotKind::Fig9(a) | PlotKind::Fig10(a) => (&a.scenario, &a.out),
+        PlotKind::Map(a) => (&a.scenario, &a.out),
+    };
+    check_paths(&[
+        ("--problem", &scenario.problem, Role::Input),
+        ("--out", &Some(out.out.clone()), Role::Output),
+    ])?;
     match &args.kind {
         PlotKind::Trace(a) => {
             let problem = a.scenario.problem()?;
@@ -947,7 +996,7 @@ fn main() -> ExitCode {
             // One line, like every other error: clap's first line without its prefix.
             let text = e.to_string();
             let first = text.lines().next().unwrap_or("invalid arguments");
-            eprintln!("vmitune: {}", first.trim_start_matches("error: "));
+            err_line(first.trim_start_matches("error: "));
             return ExitCode::from(2);
         }
     };
@@ -962,7 +1011,7 @@ fn main() -> ExitCode {
         Ok(true) => ExitCode::SUCCESS,
         Ok(false) => ExitCode::from(1),
         Err(e) => {
-            eprintln!("vmitune: {e}");
+            err_line(&e.to_string());
             ExitCode::from(exit_code(&e))
         }
     }

@@ -604,37 +604,3 @@ impl SimulateReport {
         out
     }
 }
-
-/// Writes `contents` to `path` atomically: into a temporary file beside it, then renamed
-/// over it, so an error leaves neither a partial file nor a damaged old one.
-pub fn write_atomic(path: &std::path::Path, contents: &[u8]) -> Result<()> {
-    use std::io::Write;
-    let err = |e: std::io::Error| crate::Error::Output {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    };
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => std::path::PathBuf::from("."),
-    };
-    let name = path.file_name().ok_or_else(|| crate::Error::Output {
-        path: path.to_path_buf(),
-        message: "not a file name".into(),
-    })?;
-    let tmp = dir.join(format!(
-        ".{}.tmp-{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(contents)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(err(e));
-    }
-    Ok(())
-}

@@ -1,0 +1,218 @@
+//! Writing reports safely: files through a temporary file beside them, devices and FIFOs
+//! in place, and no output over an input or over another output.
+//!
+//! A regular file (or a path that does not exist yet) is written into a temporary file in
+//! the same directory, created with a random name and `O_EXCL` ([`tempfile`]), then
+//! renamed over the target: an error leaves neither a partial file nor a damaged old one,
+//! and nobody can plant a symbolic link at a guessable temporary name. An existing target
+//! that is not a regular file (`/dev/null`, `/dev/full`, a FIFO, a link to
+//! `/proc/self/fd/1`) is opened and written in place, never renamed over.
+
+use crate::error::{Error, Result};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Writes `contents` to `path`: atomically for a regular or new file, in place for a
+/// device or a FIFO. A symbolic link to a regular file keeps the link and replaces the
+/// file it points to; a dangling one is replaced by the file.
+///
+/// Every failure (a missing directory, no space left, a directory at `path`) is an
+/// [`Error::Output`] naming the path.
+///
+/// ```
+/// let dir = tempfile::tempdir().unwrap();
+/// let path = dir.path().join("report.json");
+/// vmitune::output::write_atomic(&path, b"{}\n")?;
+/// assert_eq!(std::fs::read(&path).unwrap(), b"{}\n");
+/// # Ok::<(), vmitune::Error>(())
+/// ```
+pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
+    let err = |e: std::io::Error| Error::Output {
+        path: path.to_path_buf(),
+        message: describe(&e),
+    };
+    let existing = match std::fs::metadata(path) {
+        Ok(m) => Some(m),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+        Err(e) => return Err(err(e)),
+    };
+    let target: PathBuf = match &existing {
+        Some(m) if m.is_dir() => {
+            return Err(Error::Output {
+                path: path.to_path_buf(),
+                message: "is a directory".into(),
+            });
+        }
+        Some(m) if !m.is_file() => return write_in_place(path, contents).map_err(err),
+        // A link to a regular file: the file it names is replaced, the link stays.
+        Some(_) if is_symlink(path) => std::fs::canonicalize(path).map_err(err)?,
+        _ => path.to_path_buf(),
+    };
+    let dir = match target.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let name = target.file_name().ok_or_else(|| Error::Output {
+        path: path.to_path_buf(),
+        message: "not a file name".into(),
+    })?;
+    let prefix = format!(".{}.", name.to_string_lossy());
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(&prefix).suffix(".tmp");
+    #[cfg(unix)]
+    {
+        // As `File::create` would: readable by whoever the umask lets read it (tempfile's
+        // own default is 0600).
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    let mut tmp = builder.tempfile_in(&dir).map_err(err)?;
+    tmp.write_all(contents).map_err(err)?;
+    if let Some(m) = &existing {
+        tmp.as_file()
+            .set_permissions(m.permissions())
+            .map_err(err)?;
+    }
+    tmp.as_file().sync_all().map_err(err)?;
+    // On failure the temporary file is removed when `PersistError` drops it.
+    tmp.persist(&target).map_err(|e| err(e.error))?;
+    Ok(())
+}
+
+/// An I/O error's message without the temporary file's name that [`tempfile`] appends
+/// (`… at path "dir/.name.XXXXXX.tmp"`): the user named the output, not that file.
+fn describe(e: &std::io::Error) -> String {
+    let text = e.to_string();
+    match text.find(" at path ") {
+        Some(i) => text[..i].to_string(),
+        None => text,
+    }
+}
+
+/// Whether `path` itself is a symbolic link.
+fn is_symlink(path: &Path) -> bool {
+    std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink())
+}
+
+/// Writes into an existing non-regular file (device, FIFO) without creating or renaming.
+fn write_in_place(path: &Path, contents: &[u8]) -> std::io::Result<()> {
+    let mut f = std::fs::OpenOptions::new().write(true).open(path)?;
+    f.write_all(contents)?;
+    f.flush()
+}
+
+/// Whether a path given to a command is read or written.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Role {
+    /// A file the command reads (a problem file, a report read back).
+    Input,
+    /// A file the command writes.
+    Output,
+}
+
+/// One path of a command with the flag that named it, e.g. `("--output", path, Output)`.
+pub type NamedPath<'a> = (&'a str, &'a Path, Role);
+
+/// Refuses any output that is the same file as an input or as another output, by file
+/// identity (device and inode on Unix), not by spelling: `in.json`, `./in.json` and a
+/// link to it are one file. Outputs that do not exist yet are compared by their
+/// directory's canonical path and their name. Existing devices and FIFOs (`/dev/null`
+/// twice) are not files that an output could clobber and are let through.
+///
+/// ```
+/// use std::path::Path;
+/// use vmitune::output::{Role, check_distinct};
+/// let a = Path::new("problems/paper-fig5.json");
+/// let b = Path::new("./problems/../problems/paper-fig5.json");
+/// let err = check_distinct(&[("--problem", a, Role::Input), ("--output", b, Role::Output)]);
+/// assert!(err.unwrap_err().to_string().contains("--output and --problem"));
+/// ```
+pub fn check_distinct(paths: &[NamedPath<'_>]) -> Result<()> {
+    let ids: Vec<Option<Identity>> = paths.iter().map(|(_, p, _)| identity(p)).collect();
+    for (j, (flag_j, path_j, role_j)) in paths.iter().enumerate() {
+        if *role_j != Role::Output {
+            continue;
+        }
+        for (i, (flag_i, _, _)) in paths.iter().enumerate().take(j) {
+            if let (Some(a), Some(b)) = (&ids[i], &ids[j])
+                && a == b
+            {
+                return Err(Error::SameFile {
+                    first: flag_j.to_string(),
+                    second: flag_i.to_string(),
+                    path: path_j.to_path_buf(),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// What makes two paths one file; `None` for what is never clobbered (devices, FIFOs)
+/// or cannot be resolved (its directory is missing: writing it fails anyway).
+#[derive(Debug, PartialEq, Eq)]
+enum Identity {
+    /// An existing regular file (or directory).
+    #[cfg(unix)]
+    Inode(u64, u64),
+    /// An existing file where inodes are not available.
+    #[cfg(not(unix))]
+    Canonical(PathBuf),
+    /// A file to be created: its directory's canonical path and its name.
+    New(PathBuf),
+}
+
+fn identity(path: &Path) -> Option<Identity> {
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_file() || m.is_dir() => {
+            #[cfg(unix)]
+            {
+                use std::os::unix::fs::MetadataExt;
+                Some(Identity::Inode(m.dev(), m.ino()))
+            }
+            #[cfg(not(unix))]
+            {
+                std::fs::canonicalize(path).ok().map(Identity::Canonical)
+            }
+        }
+        Ok(_) => None,
+        Err(_) => {
+            let name = path.file_name()?;
+            let dir = match path.parent() {
+                Some(d) if !d.as_os_str().is_empty() => d,
+                _ => Path::new("."),
+            };
+            std::fs::canonicalize(dir)
+                .ok()
+                .map(|d| Identity::New(d.join(name)))
+        }
+    }
+}
+
+/// How writing to standard output ended.
+#[derive(Debug)]
+pub enum StdoutError {
+    /// The reader went away (`vmitune … | head -1`): not an error, the command ends
+    /// quietly with success, as a Unix filter does.
+    BrokenPipe,
+    /// Any other failure (no space left on `/dev/full`): reported, exit 2.
+    Failed(Error),
+}
+
+/// Writes `text` to standard output and flushes it, telling a closed pipe apart from a
+/// failed write.
+pub fn print_stdout(text: &str) -> std::result::Result<(), StdoutError> {
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())
+        .and_then(|()| out.flush())
+        .map_err(|e| {
+            if e.kind() == std::io::ErrorKind::BrokenPipe {
+                StdoutError::BrokenPipe
+            } else {
+                StdoutError::Failed(Error::Output {
+                    path: PathBuf::from("standard output"),
+                    message: e.to_string(),
+                })
+            }
+        })
+}

@@ -424,14 +424,20 @@ struct PlotTraceArgs {
     until: Option<f64>,
 }
 
-fn parse_values(s: &str) -> Result<Vec<f64>, String> {
+/// The magnifications of `plot fig5 --values`: one clap value holding the whole list.
+/// (A bare `Vec<f64>` would make clap expect many values of type f64 and panic on access.)
+#[derive(Clone, Debug)]
+struct Values(Vec<f64>);
+
+fn parse_values(s: &str) -> Result<Values, String> {
     s.split(',')
         .map(|v| {
             v.trim().parse::<f64>().map_err(|_| {
                 format!("values = {s}: expected numbers separated by commas, e.g. 0.5,1,3")
             })
         })
-        .collect()
+        .collect::<Result<_, _>>()
+        .map(Values)
 }
 
 #[derive(Args, Debug)]
@@ -442,7 +448,7 @@ struct PlotFig5Args {
     out: PlotOut,
     /// Magnifications A, comma-separated (1 to 8) [default: 0.5,1,3,5,10].
     #[arg(long, value_name = "A,A,...", value_parser = parse_values, allow_hyphen_values = true)]
-    values: Option<Vec<f64>>,
+    values: Option<Values>,
     /// End of the plotted window, s [default: a quarter past the last contact].
     #[arg(long, value_name = "S", allow_hyphen_values = true)]
     until: Option<f64>,
@@ -824,6 +830,7 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
             let values = a
                 .values
                 .clone()
+                .map(|v| v.0)
                 .unwrap_or_else(|| vmitune::plot::DEFAULT_FIG5_VALUES.to_vec());
             let fig = vmitune::plot::fig5(
                 &problem.scenario(&o)?,

@@ -155,27 +155,35 @@ impl Axis {
         let d0 = self.lo.log10().floor() as i32;
         let d1 = self.hi.log10().ceil() as i32;
         let inside = |v: &f64| *v >= self.lo * (1.0 - 1e-9) && *v <= self.hi * (1.0 + 1e-9);
-        let decades: Vec<i32> = (d0..=d1).collect();
-        let mults: &[f64] = if light {
-            &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0]
-        } else if (self.hi / self.lo).log10() <= 3.5 {
-            &[1.0, 2.0, 5.0]
-        } else {
-            &[1.0]
-        };
-        let mut every = 1;
-        loop {
-            let ticks: Vec<f64> = decades
-                .iter()
-                .filter(|d| (**d - d0) % every == 0 || mults.len() > 1)
-                .flat_map(|d| mults.iter().map(move |m| m * 10f64.powi(*d)))
+        let max = max.max(2);
+        let ticks_of = |mults: &[f64], every: i32| -> Vec<f64> {
+            (d0..=d1)
+                .filter(|d| (*d - d0) % every == 0)
+                .flat_map(|d| mults.iter().map(move |m| m * 10f64.powi(d)))
                 .filter(inside)
-                .collect();
-            if ticks.len() <= max.max(2) || every > 64 {
+                .collect()
+        };
+        // From the richest set of multipliers to the poorest; the first that fits wins.
+        // (A loop, not a recursion: with 1-2-5 still too dense the next set is [1].)
+        let mut sets: Vec<&[f64]> = Vec::new();
+        if light {
+            sets.push(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0]);
+        }
+        if (self.hi / self.lo).log10() <= 3.5 {
+            sets.push(&[1.0, 2.0, 5.0]);
+        }
+        for mults in sets {
+            let ticks = ticks_of(mults, 1);
+            if ticks.len() <= max {
                 return ticks;
             }
-            if mults.len() > 1 {
-                return self.log_ticks(max, false);
+        }
+        // Whole decades only, thinned to every 2nd, 4th, … decade until they fit.
+        let mut every = 1;
+        loop {
+            let ticks = ticks_of(&[1.0], every);
+            if ticks.len() <= max || every > 64 {
+                return ticks;
             }
             every *= 2;
         }
@@ -529,6 +537,43 @@ pub fn num(v: f64) -> String {
         match s.split_once('e') {
             Some((m, e)) => format!("{}e{e}", m.trim_end_matches('0').trim_end_matches('.')),
             None => s,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Axis;
+
+    /// Issue 15, item 5: `--y-range 1:1000` recursed forever (1-2-5 ticks too dense for
+    /// the hint, and the fallback asked for the same 1-2-5 set again).
+    #[test]
+    fn log_ticks_end_for_every_range_and_hint() {
+        for (lo, hi) in [
+            (1.0, 1000.0),
+            (1.0, 500.0),
+            (2.0, 2000.0),
+            (0.1, 100.0),
+            (10.0, 10000.0),
+            (1.0, 1.5),
+            (1e-6, 1e9),
+            (3.0, 3.0),
+        ] {
+            let axis = Axis::log(lo, hi);
+            for max in 0..40 {
+                for light in [false, true] {
+                    let ticks = axis.log_ticks(max, light);
+                    assert!(
+                        ticks.len() <= max.max(2) || ticks.len() <= 2,
+                        "{lo}:{hi} {max} {light}: {ticks:?}"
+                    );
+                    assert!(
+                        ticks
+                            .iter()
+                            .all(|t| *t >= axis.lo * 0.999 && *t <= axis.hi * 1.001)
+                    );
+                }
+            }
         }
     }
 }

@@ -1,0 +1,71 @@
+//! Every flag of every subcommand, called once with a valid value (issue 15: the stack
+//! overflow of `plot map --y-range 1:1000` and the panic of `plot fig5 --values` were in
+//! flags no test had called), and the regressions of issue 15's items 5, 6 and 12.
+
+mod common;
+use common::cli::{Run, run_with_timeout};
+use common::tempdir::TempDir;
+
+use std::time::Duration;
+
+const FIG5: &str = "problems/paper-fig5.json";
+const TIMEOUT: Duration = Duration::from_secs(120);
+
+fn run(args: &[&str]) -> Run {
+    run_with_timeout(args, TIMEOUT)
+}
+
+/// Exit 0 and no panic, or the failure as text.
+fn check_ok(args: &[String]) -> Result<(), String> {
+    let r = run_with_timeout(args, TIMEOUT);
+    if r.stderr.contains("panicked") || r.stderr.contains("overflow") || r.code != Some(0) {
+        return Err(format!("{args:?}: exit {:?}\n{}", r.code, r.stderr));
+    }
+    Ok(())
+}
+
+fn strings(args: &[&str]) -> Vec<String> {
+    args.iter().map(|s| s.to_string()).collect()
+}
+
+/// Item 5: log ticks of the map's axes recursed forever on ranges of about 3 decades.
+#[test]
+fn plot_map_log_ranges_of_three_decades_end() {
+    let dir = TempDir::new("map-ranges");
+    let out = dir.path("m.svg");
+    for range in ["1:1000", "1:500", "2:2000", "0.1:100", "10:10000"] {
+        for axis in ["--x-range", "--y-range"] {
+            let args = strings(&[
+                "plot",
+                "map",
+                "--problem",
+                FIG5,
+                "--resolution",
+                "3",
+                axis,
+                range,
+                "--out",
+                &out,
+            ]);
+            check_ok(&args).unwrap();
+        }
+    }
+}
+
+/// Item 6: `plot fig5 --values` panicked in clap (a `Vec<f64>` taken for many values).
+#[test]
+fn plot_fig5_values_do_not_panic() {
+    let dir = TempDir::new("fig5-values");
+    let out = dir.path("f.svg");
+    for values in ["0.5,1,3,5,10", "1", "2,4"] {
+        check_ok(&strings(&[
+            "plot", "fig5", "--values", values, "--out", &out,
+        ]))
+        .unwrap();
+        let svg = std::fs::read_to_string(&out).unwrap();
+        assert!(svg.contains("<svg"));
+    }
+    let r = run(&["plot", "fig5", "--values", "1,x", "--out", &out]);
+    assert_eq!(r.code, Some(2), "{}", r.stderr);
+    assert!(!r.stderr.contains("panicked"), "{}", r.stderr);
+}

@@ -941,6 +941,26 @@ fn run_map(a: &PlotMapArgs, quiet: bool) -> Result<(), Error> {
     write_svg(&a.out, &map.figure.svg)
 }
 
+/// clap's message for a usage error, `error: ` replaced by `vmitune: `. A bad value
+/// (`invalid value 'abc' for '--hand-mass <KG>': …`) is one line, like every other bad
+/// input; a usage error whose first line is not the whole story (the missing arguments,
+/// "a similar argument exists", the usage line) is printed whole.
+fn usage_error_text(rendered: &str) -> String {
+    let body = rendered.trim_start_matches("error: ");
+    let substantive: Vec<&str> = body
+        .lines()
+        .filter(|l| !l.trim().is_empty() && !l.starts_with("For more information"))
+        .collect();
+    if substantive.len() <= 1 {
+        let line = substantive.first().copied().unwrap_or("invalid arguments");
+        format!("vmitune: {line}\n")
+    } else {
+        let mut text = format!("vmitune: {}", body.trim_end());
+        text.push('\n');
+        text
+    }
+}
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
@@ -951,10 +971,7 @@ fn main() -> ExitCode {
             {
                 e.exit();
             }
-            // One line, like every other error: clap's first line without its prefix.
-            let text = e.to_string();
-            let first = text.lines().next().unwrap_or("invalid arguments");
-            eprintln!("vmitune: {}", first.trim_start_matches("error: "));
+            eprint!("{}", usage_error_text(&e.render().to_string()));
             return ExitCode::from(2);
         }
     };

@@ -69,3 +69,42 @@ fn plot_fig5_values_do_not_panic() {
     assert_eq!(r.code, Some(2), "{}", r.stderr);
     assert!(!r.stderr.contains("panicked"), "{}", r.stderr);
 }
+
+/// Item 12: a usage error shows clap's whole message (the missing arguments, the
+/// suggestion), exit 2; a bad value stays one line.
+#[test]
+fn usage_errors_are_shown_whole() {
+    for (args, wanted) in [
+        (
+            vec!["plot", "trace"],
+            vec!["not provided", "--out <FILE.svg>"],
+        ),
+        (
+            vec!["sweep", "--param", "mi"],
+            vec!["not provided", "--from <X>", "--to <Y>", "--steps <N>"],
+        ),
+        (
+            vec!["plot", "map"],
+            vec!["not provided", "--out <FILE.svg>"],
+        ),
+        (
+            vec!["simulate", "--hand-mas", "3"],
+            vec!["--hand-mas", "similar argument exists: '--hand-mass'"],
+        ),
+        (vec!["simulat"], vec!["simulat", "simulate"]),
+    ] {
+        let r = run(&args);
+        assert_eq!(r.code, Some(2), "{args:?}: {}", r.stderr);
+        assert!(r.stdout.is_empty(), "{args:?}: {}", r.stdout);
+        assert!(r.stderr.starts_with("vmitune: "), "{args:?}: {}", r.stderr);
+        for w in wanted {
+            assert!(r.stderr.contains(w), "{args:?}: {w:?} not in\n{}", r.stderr);
+        }
+    }
+    let r = run(&["simulate", "--problem", FIG5, "--mi", "abc"]);
+    assert_eq!(r.code, Some(2));
+    assert_eq!(
+        r.stderr,
+        "vmitune: invalid value 'abc' for '--hand-mass <KG>': invalid float literal\n"
+    );
+}

@@ -59,7 +59,11 @@ struct RecommendArgs {
     #[command(flatten)]
     scenario: ScenarioArgs,
     #[command(flatten)]
-    design: DesignArgs,
+    uncertainty: UncertaintyArgs,
+    #[command(flatten)]
+    search: SearchArgs,
+    #[command(flatten)]
+    refused_hand: RefusedHandArgs,
     /// Print one JSON object (schema vmitune.recommend/1).
     #[arg(long)]
     json: bool,
@@ -76,7 +80,11 @@ struct ValidateArgs {
     #[command(flatten)]
     scenario: ScenarioArgs,
     #[command(flatten)]
-    design_args: DesignArgs,
+    uncertainty: UncertaintyArgs,
+    #[command(flatten)]
+    refused_hand: RefusedHandArgs,
+    #[command(flatten)]
+    refused_search: RefusedSearchArgs,
     /// The design to validate: m_i, d_i, k_i in kg, N·s/m, N/m.
     #[arg(
         long,
@@ -99,9 +107,10 @@ struct ValidateArgs {
     output: Option<PathBuf>,
 }
 
-/// Uncertainty, bounds, constraints and search settings of a design problem.
+/// The uncertainty set, the case constraints and the Monte Carlo settings of a design
+/// problem: what `recommend` and `validate` both check.
 #[derive(Args, Debug)]
-struct DesignArgs {
+struct UncertaintyArgs {
     /// Uncertainty range of the target mass m_t, kg (LO:HI; with target.geometry: of the body's mass).
     #[arg(long = "target-mass-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
     target_mass_range: Option<Range>,
@@ -114,6 +123,27 @@ struct DesignArgs {
     /// Uncertainty range of the contact damping d_c, N·s/m (LO:HI).
     #[arg(long = "contact-damping-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
     contact_damping_range: Option<Range>,
+    /// Largest stroke max|x_h − x_hd| over the whole run, m.
+    #[arg(long = "max-stroke", value_name = "M", allow_hyphen_values = true)]
+    max_stroke: Option<f64>,
+    /// Largest peak contact force, N.
+    #[arg(long = "max-peak-force", value_name = "N", allow_hyphen_values = true)]
+    max_peak_force: Option<f64>,
+    /// Margin γ in [0, 1): require m_v ≤ (1 − γ)·m_t/e [default: 0.2].
+    #[arg(long, value_name = "GAMMA", allow_hyphen_values = true)]
+    margin: Option<f64>,
+    /// Monte Carlo samples over the uncertainty set (0 to 100000) [default: 1000; 200 with a non-linear contact law, each sample a Runge–Kutta run].
+    #[arg(long, value_name = "N")]
+    samples: Option<usize>,
+    /// Seed of the Monte Carlo draws [default: 1].
+    #[arg(long, value_name = "SEED")]
+    seed: Option<u64>,
+}
+
+/// Where and how `recommend` searches: bounds on the hand, constraints on the hand
+/// alone, the objective, the grid. `validate` checks a given design and has none of them.
+#[derive(Args, Debug, Default)]
+struct SearchArgs {
     /// Design bounds on the hand mass m_i, kg (LO:HI) [default: m_t/100 : 10·m_t].
     #[arg(long = "hand-mass-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
     hand_mass_range: Option<Range>,
@@ -123,12 +153,6 @@ struct DesignArgs {
     /// Design bounds on the hand stiffness k_i, N/m (LO:HI) [default: m_t/1000 : 100·m_t, numerically in s⁻²·kg].
     #[arg(long = "hand-stiffness-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
     hand_stiffness_range: Option<Range>,
-    /// Largest stroke max|x_h − x_hd| over the whole run, m.
-    #[arg(long = "max-stroke", value_name = "M", allow_hyphen_values = true)]
-    max_stroke: Option<f64>,
-    /// Largest peak contact force, N.
-    #[arg(long = "max-peak-force", value_name = "N", allow_hyphen_values = true)]
-    max_peak_force: Option<f64>,
     /// Largest natural frequency sqrt(k_i/m_i) (controller bandwidth), rad/s.
     #[arg(
         long = "max-natural-frequency",
@@ -139,43 +163,123 @@ struct DesignArgs {
     /// Allowed damping ratio d_i/(2·sqrt(k_i·m_i)) (LO:HI, dimensionless).
     #[arg(long = "damping-ratio-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
     damping_ratio_range: Option<Range>,
-    /// Margin γ in [0, 1): require m_v ≤ (1 − γ)·m_t/e [default: 0.2].
-    #[arg(long, value_name = "GAMMA", allow_hyphen_values = true)]
-    margin: Option<f64>,
     /// Objective: match (closest to the margin boundary from below), min-force or min-stroke [default: match].
     #[arg(long, value_name = "OBJ", value_parser = parse_objective)]
     objective: Option<Objective>,
     /// Grid points per axis of the log-spaced grid (2 to 100) [default: 32].
     #[arg(long, value_name = "N")]
     grid: Option<usize>,
-    /// Monte Carlo samples over the uncertainty set (0 to 100000) [default: 1000; 200 with a non-linear contact law, each sample a Runge–Kutta run].
-    #[arg(long, value_name = "N")]
-    samples: Option<usize>,
-    /// Seed of the Monte Carlo draws [default: 1].
-    #[arg(long, value_name = "SEED")]
-    seed: Option<u64>,
 }
 
-impl DesignArgs {
-    fn overrides(&self) -> DesignOverrides {
-        DesignOverrides {
-            target_mass_range: self.target_mass_range,
-            approach_speed_range: self.approach_speed_range,
-            contact_stiffness_range: self.contact_stiffness_range,
-            contact_damping_range: self.contact_damping_range,
-            hand_mass_range: self.hand_mass_range,
-            hand_damping_range: self.hand_damping_range,
-            hand_stiffness_range: self.hand_stiffness_range,
-            max_stroke: self.max_stroke,
-            max_peak_force: self.max_peak_force,
-            max_natural_frequency: self.max_natural_frequency,
-            damping_ratio_range: self.damping_ratio_range,
-            margin: self.margin,
-            objective: self.objective,
-            grid: self.grid,
-            samples: self.samples,
-            seed: self.seed,
-        }
+/// Flags of other subcommands that cannot matter here: hidden from the help, parsed as
+/// text, and refused with the reason (issue 15: no flag is accepted and ignored).
+#[derive(Args, Debug)]
+struct RefusedHandArgs {
+    #[arg(
+        long = "hand-mass",
+        visible_alias = "mi",
+        hide = true,
+        allow_hyphen_values = true
+    )]
+    hand_mass: Option<String>,
+    #[arg(
+        long = "hand-damping",
+        visible_alias = "di",
+        hide = true,
+        allow_hyphen_values = true
+    )]
+    hand_damping: Option<String>,
+    #[arg(
+        long = "hand-stiffness",
+        visible_alias = "ki",
+        hide = true,
+        allow_hyphen_values = true
+    )]
+    hand_stiffness: Option<String>,
+}
+
+impl RefusedHandArgs {
+    fn refuse(&self, why: &str) -> Result<(), Error> {
+        refuse("--hand-mass", self.hand_mass.as_ref(), why)?;
+        refuse("--hand-damping", self.hand_damping.as_ref(), why)?;
+        refuse("--hand-stiffness", self.hand_stiffness.as_ref(), why)
+    }
+}
+
+/// [`SearchArgs`] in `validate`, refused: it checks one design and does not search.
+#[derive(Args, Debug)]
+struct RefusedSearchArgs {
+    #[arg(long = "hand-mass-range", hide = true, allow_hyphen_values = true)]
+    hand_mass_range: Option<String>,
+    #[arg(long = "hand-damping-range", hide = true, allow_hyphen_values = true)]
+    hand_damping_range: Option<String>,
+    #[arg(long = "hand-stiffness-range", hide = true, allow_hyphen_values = true)]
+    hand_stiffness_range: Option<String>,
+    #[arg(
+        long = "max-natural-frequency",
+        hide = true,
+        allow_hyphen_values = true
+    )]
+    max_natural_frequency: Option<String>,
+    #[arg(long = "damping-ratio-range", hide = true, allow_hyphen_values = true)]
+    damping_ratio_range: Option<String>,
+    #[arg(long, hide = true, allow_hyphen_values = true)]
+    objective: Option<String>,
+    #[arg(long, hide = true, allow_hyphen_values = true)]
+    grid: Option<String>,
+}
+
+impl RefusedSearchArgs {
+    fn refuse(&self) -> Result<(), Error> {
+        let why = "it is a setting of recommend's search; validate checks the one given \
+                   design over the uncertainty set (margin, stroke, peak force) and does not search";
+        refuse("--hand-mass-range", self.hand_mass_range.as_ref(), why)?;
+        refuse(
+            "--hand-damping-range",
+            self.hand_damping_range.as_ref(),
+            why,
+        )?;
+        refuse(
+            "--hand-stiffness-range",
+            self.hand_stiffness_range.as_ref(),
+            why,
+        )?;
+        refuse(
+            "--max-natural-frequency",
+            self.max_natural_frequency.as_ref(),
+            why,
+        )?;
+        refuse(
+            "--damping-ratio-range",
+            self.damping_ratio_range.as_ref(),
+            why,
+        )?;
+        refuse("--objective", self.objective.as_ref(), why)?;
+        refuse("--grid", self.grid.as_ref(), why)
+    }
+}
+
+/// The design overrides of `recommend` (`search` given) or `validate` (no search).
+fn design_overrides(u: &UncertaintyArgs, search: Option<&SearchArgs>) -> DesignOverrides {
+    let none = SearchArgs::default();
+    let s = search.unwrap_or(&none);
+    DesignOverrides {
+        target_mass_range: u.target_mass_range,
+        approach_speed_range: u.approach_speed_range,
+        contact_stiffness_range: u.contact_stiffness_range,
+        contact_damping_range: u.contact_damping_range,
+        max_stroke: u.max_stroke,
+        max_peak_force: u.max_peak_force,
+        margin: u.margin,
+        samples: u.samples,
+        seed: u.seed,
+        hand_mass_range: s.hand_mass_range,
+        hand_damping_range: s.hand_damping_range,
+        hand_stiffness_range: s.hand_stiffness_range,
+        max_natural_frequency: s.max_natural_frequency,
+        damping_ratio_range: s.damping_ratio_range,
+        objective: s.objective,
+        grid: s.grid,
     }
 }
 
@@ -185,30 +289,6 @@ struct ScenarioArgs {
     /// JSON problem file (see problems/); flags override its values.
     #[arg(long, value_name = "FILE")]
     problem: Option<PathBuf>,
-    /// Hand impedance mass m_i, kg.
-    #[arg(
-        long = "hand-mass",
-        visible_alias = "mi",
-        value_name = "KG",
-        allow_hyphen_values = true
-    )]
-    hand_mass: Option<f64>,
-    /// Hand impedance damping d_i, N·s/m (0 with k_i = 0 is a free hand).
-    #[arg(
-        long = "hand-damping",
-        visible_alias = "di",
-        value_name = "N_S_PER_M",
-        allow_hyphen_values = true
-    )]
-    hand_damping: Option<f64>,
-    /// Hand impedance stiffness k_i, N/m.
-    #[arg(
-        long = "hand-stiffness",
-        visible_alias = "ki",
-        value_name = "N_PER_M",
-        allow_hyphen_values = true
-    )]
-    hand_stiffness: Option<f64>,
     /// Target mass m_t along the contact normal, kg (with target.geometry in the problem file: the body's mass, reduced to its effective mass).
     #[arg(
         long = "target-mass",
@@ -266,6 +346,36 @@ struct ScenarioArgs {
     max_contacts: Option<usize>,
 }
 
+/// The hand's impedance, for the subcommands that run a given hand (not `recommend`,
+/// which designs it, nor `validate`, which takes `--design` or `--report`).
+#[derive(Args, Debug, Clone, Default)]
+struct HandArgs {
+    /// Hand impedance mass m_i, kg.
+    #[arg(
+        long = "hand-mass",
+        visible_alias = "mi",
+        value_name = "KG",
+        allow_hyphen_values = true
+    )]
+    hand_mass: Option<f64>,
+    /// Hand impedance damping d_i, N·s/m (0 with k_i = 0 is a free hand).
+    #[arg(
+        long = "hand-damping",
+        visible_alias = "di",
+        value_name = "N_S_PER_M",
+        allow_hyphen_values = true
+    )]
+    hand_damping: Option<f64>,
+    /// Hand impedance stiffness k_i, N/m.
+    #[arg(
+        long = "hand-stiffness",
+        visible_alias = "ki",
+        value_name = "N_PER_M",
+        allow_hyphen_values = true
+    )]
+    hand_stiffness: Option<f64>,
+}
+
 /// `--contact-law`: a JSON law (`{"hertz": {...}}`), `hertz:K[:N]` or `linear:K[:D]`.
 fn parse_contact_law(s: &str) -> Result<ContactLaw, String> {
     let t = s.trim();
@@ -311,11 +421,17 @@ fn parse_param(s: &str) -> Result<SweepParam, String> {
 }
 
 impl ScenarioArgs {
+    /// The overrides without a hand (`recommend`, `validate`).
     fn overrides(&self) -> ScenarioOverrides {
+        self.with_hand(&HandArgs::default())
+    }
+
+    /// The overrides with the hand's flags.
+    fn with_hand(&self, h: &HandArgs) -> ScenarioOverrides {
         ScenarioOverrides {
-            hand_mass: self.hand_mass,
-            hand_damping: self.hand_damping,
-            hand_stiffness: self.hand_stiffness,
+            hand_mass: h.hand_mass,
+            hand_damping: h.hand_damping,
+            hand_stiffness: h.hand_stiffness,
             target_mass: self.target_mass,
             approach_speed: self.approach_speed,
             contact_stiffness: self.contact_stiffness,
@@ -341,6 +457,8 @@ impl ScenarioArgs {
 struct SimulateArgs {
     #[command(flatten)]
     scenario: ScenarioArgs,
+    #[command(flatten)]
+    hand: HandArgs,
     /// Print one JSON object (schema vmitune.simulate/1) instead of the summary (with contact_law and target_geometry when the problem gives them).
     #[arg(long)]
     json: bool,
@@ -361,6 +479,8 @@ struct SimulateArgs {
 struct SweepArgs {
     #[command(flatten)]
     scenario: ScenarioArgs,
+    #[command(flatten)]
+    hand: HandArgs,
     /// Swept parameter: mi (m_i, kg), di (d_i, N·s/m), ki (k_i, N/m) or all (the three scaled together; needs --scale).
     #[arg(long, value_name = "PARAM", value_parser = parse_param)]
     param: SweepParam,
@@ -418,6 +538,8 @@ struct PlotTraceArgs {
     #[command(flatten)]
     scenario: ScenarioArgs,
     #[command(flatten)]
+    hand: HandArgs,
+    #[command(flatten)]
     out: PlotOut,
     /// End of the plotted window, s [default: the whole run].
     #[arg(long, value_name = "S", allow_hyphen_values = true)]
@@ -445,6 +567,8 @@ struct PlotFig5Args {
     #[command(flatten)]
     scenario: ScenarioArgs,
     #[command(flatten)]
+    hand: HandArgs,
+    #[command(flatten)]
     out: PlotOut,
     /// Magnifications A, comma-separated (1 to 8) [default: 0.5,1,3,5,10].
     #[arg(long, value_name = "A,A,...", value_parser = parse_values, allow_hyphen_values = true)]
@@ -458,6 +582,8 @@ struct PlotFig5Args {
 struct PlotFig6Args {
     #[command(flatten)]
     scenario: ScenarioArgs,
+    #[command(flatten)]
+    hand: HandArgs,
     #[command(flatten)]
     out: PlotOut,
     /// First magnification A [default: 0.1].
@@ -475,6 +601,8 @@ struct PlotFig6Args {
 struct PlotVmArgs {
     #[command(flatten)]
     scenario: ScenarioArgs,
+    #[command(flatten)]
+    hand: HandArgs,
     #[command(flatten)]
     out: PlotOut,
     /// First d_i, N·s/m [default: 0].
@@ -497,6 +625,8 @@ struct PlotMapArgs {
     #[command(flatten)]
     scenario: ScenarioArgs,
     #[command(flatten)]
+    hand: HandArgs,
+    #[command(flatten)]
     out: PlotOut,
     /// Parameter along x: mi (m_i, kg), di (d_i, N·s/m) or ki (k_i, N/m) [default: mi].
     #[arg(long, value_name = "PARAM", value_parser = parse_map_axis)]
@@ -514,7 +644,12 @@ struct PlotMapArgs {
     #[arg(long, value_name = "N")]
     resolution: Option<usize>,
     /// The design to mark (m_i, d_i, k_i in kg, N·s/m, N/m); it also fixes the third parameter. Default: the scenario's hand, unmarked.
-    #[arg(long, value_name = "MI,DI,KI", allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "MI,DI,KI",
+        allow_hyphen_values = true,
+        conflicts_with_all = ["hand_mass", "hand_damping", "hand_stiffness"]
+    )]
     design: Option<String>,
     /// Margin γ of the margin contour e_R = −γe/(1−γ+e) [default: the problem's, else 0.2].
     #[arg(long, value_name = "GAMMA", allow_hyphen_values = true)]
@@ -544,6 +679,36 @@ struct PlotMapArgs {
     /// Draw design bounds on k_i, N/m (LO:HI).
     #[arg(long = "hand-stiffness-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
     hand_stiffness_range: Option<Range>,
+}
+
+/// Refuses a flag that cannot change the result of this run (issue 15: no flag is
+/// accepted and ignored), saying why.
+fn refuse<T: std::fmt::Display>(flag: &str, given: Option<T>, why: &str) -> Result<(), Error> {
+    match given {
+        Some(v) => Err(Error::invalid(flag, v, format!("no {flag} here: {why}"))),
+        None => Ok(()),
+    }
+}
+
+/// The hand flag of one impedance parameter.
+fn hand_flag(h: &HandArgs, param: MapAxis) -> (&'static str, Option<f64>) {
+    match param {
+        MapAxis::Mi => ("--hand-mass", h.hand_mass),
+        MapAxis::Di => ("--hand-damping", h.hand_damping),
+        MapAxis::Ki => ("--hand-stiffness", h.hand_stiffness),
+    }
+}
+
+/// `--restitution` moves only the matching boundary m_t/e, which these plots do not draw.
+fn refuse_restitution(s: &ScenarioArgs, command: &str) -> Result<(), Error> {
+    refuse(
+        "--restitution",
+        s.restitution,
+        &format!(
+            "it moves only the matching boundary m_t/e, which {command} does not draw \
+             (simulate, sweep, plot fig9/fig10 and plot map use it)"
+        ),
+    )
 }
 
 fn exit_code(e: &Error) -> u8 {
@@ -608,7 +773,7 @@ const SWEEP_BAR_STEPS: usize = 200;
 
 fn run_simulate(args: &SimulateArgs) -> Result<(), Error> {
     let problem = args.scenario.problem()?;
-    let o = args.scenario.overrides();
+    let o = args.scenario.with_hand(&args.hand);
     let scenario = problem.scenario(&o)?;
     let settings = problem.settings(&o)?;
     let rigid = problem.rigid_target(&o)?;
@@ -664,7 +829,7 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Error> {
 
 fn run_sweep(args: &SweepArgs, quiet: bool) -> Result<(), Error> {
     let problem = args.scenario.problem()?;
-    let o = args.scenario.overrides();
+    let o = args.scenario.with_hand(&args.hand);
     let scenario = problem.scenario(&o)?;
     let settings = problem.settings(&o)?;
     let spec = SweepSpec {
@@ -693,8 +858,13 @@ fn run_sweep(args: &SweepArgs, quiet: bool) -> Result<(), Error> {
 }
 
 fn run_recommend(args: &RecommendArgs, quiet: bool) -> Result<bool, Error> {
+    args.refused_hand.refuse(
+        "recommend designs the hand; bound its search with --hand-mass-range, \
+         --hand-damping-range, --hand-stiffness-range, or check a given hand with \
+         validate --design MI,DI,KI",
+    )?;
     let file = args.scenario.problem()?;
-    let o = args.design.overrides();
+    let o = design_overrides(&args.uncertainty, Some(&args.search));
     let problem = DesignProblem::from_file(&file, &args.scenario.overrides(), &o)?;
     if args.html.is_some() {
         // Refused before the search starts.
@@ -735,6 +905,9 @@ fn run_recommend(args: &RecommendArgs, quiet: bool) -> Result<bool, Error> {
 }
 
 fn run_validate(args: &ValidateArgs, quiet: bool) -> Result<bool, Error> {
+    args.refused_hand
+        .refuse("validate checks the hand of --design MI,DI,KI or --report REPORT.json")?;
+    args.refused_search.refuse()?;
     let (from_report, report_hand) = match &args.report {
         Some(path) => {
             let (file, hand) = vmitune::design::validate::read_report(path)?;
@@ -756,7 +929,7 @@ fn run_validate(args: &ValidateArgs, quiet: bool) -> Result<bool, Error> {
             });
         }
     };
-    let o = args.design_args.overrides();
+    let o = design_overrides(&args.uncertainty, None);
     let problem = DesignProblem::from_file(&file, &args.scenario.overrides(), &o)?;
     let settings = ValidationSettings {
         samples: problem.settings.samples,
@@ -808,8 +981,9 @@ fn write_svg(out: &PlotOut, svg: &str) -> Result<(), Error> {
 fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
     match &args.kind {
         PlotKind::Trace(a) => {
+            refuse_restitution(&a.scenario, "plot trace")?;
             let problem = a.scenario.problem()?;
-            let o = a.scenario.overrides();
+            let o = a.scenario.with_hand(&a.hand);
             let scenario = problem.scenario(&o)?;
             let settings = problem.settings(&o)?;
             let svg = match problem.nonlinear_law(&o) {
@@ -824,8 +998,9 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
             write_svg(&a.out, &svg)
         }
         PlotKind::Fig5(a) => {
+            refuse_restitution(&a.scenario, "plot fig5")?;
             let problem = figure_problem(&a.scenario, PAPER_FIG5)?;
-            let o = a.scenario.overrides();
+            let o = a.scenario.with_hand(&a.hand);
             problem.require_linear_law(&o, "plot fig5", PAPER_FIGURES_ARE_LINEAR)?;
             let values = a
                 .values
@@ -841,8 +1016,9 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
             write_svg(&a.out, &fig.svg)
         }
         PlotKind::Fig6(a) => {
+            refuse_restitution(&a.scenario, "plot fig6")?;
             let problem = figure_problem(&a.scenario, PAPER_FIG5)?;
-            let o = a.scenario.overrides();
+            let o = a.scenario.with_hand(&a.hand);
             problem.require_linear_law(&o, "plot fig6", PAPER_FIGURES_ARE_LINEAR)?;
             let fig = vmitune::plot::fig6(
                 &problem.scenario(&o)?,
@@ -858,8 +1034,13 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
                 PlotKind::Fig9(_) => (PAPER_FIG9, "Fig. 9", "plot fig9"),
                 _ => (PAPER_FIG10, "Fig. 10", "plot fig10"),
             };
+            refuse(
+                "--hand-damping",
+                a.hand.hand_damping,
+                &format!("{command} draws m_v against d_i from --from to --to (N·s/m)"),
+            )?;
             let problem = figure_problem(&a.scenario, default)?;
-            let o = a.scenario.overrides();
+            let o = a.scenario.with_hand(&a.hand);
             problem.require_linear_law(&o, command, PAPER_FIGURES_ARE_LINEAR)?;
             let fig = vmitune::plot::virtual_mass_figure(
                 &problem.scenario(&o)?,
@@ -877,7 +1058,7 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
 
 fn run_map(a: &PlotMapArgs, quiet: bool) -> Result<(), Error> {
     let file = a.scenario.problem()?;
-    let so = a.scenario.overrides();
+    let so = a.scenario.with_hand(&a.hand);
     file.require_linear_law(&so, "plot map", MAP_IS_LINEAR)?;
     let o = DesignOverrides {
         margin: a.margin,
@@ -913,6 +1094,16 @@ fn run_map(a: &PlotMapArgs, quiet: bool) -> Result<(), Error> {
     } else {
         MapAxis::Di
     });
+    for (axis, range, range_flag) in [(x, a.x_range, "--x-range"), (y, a.y_range, "--y-range")] {
+        if range.is_some() {
+            let (flag, v) = hand_flag(&a.hand, axis);
+            refuse(
+                flag,
+                v,
+                &format!("{range_flag} gives the map's range of this parameter"),
+            )?;
+        }
+    }
     let mut spec = MapSpec::around(
         center,
         x,

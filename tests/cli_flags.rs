@@ -108,3 +108,153 @@ fn usage_errors_are_shown_whole() {
         "vmitune: invalid value 'abc' for '--hand-mass <KG>': invalid float literal\n"
     );
 }
+
+/// Item 13: a flag that cannot change the result is refused (exit 2, one line naming
+/// it and why), not accepted and ignored.
+#[test]
+fn flags_that_cannot_matter_are_refused() {
+    let dir = TempDir::new("refused");
+    let out = dir.path("x.svg");
+    let target = "problems/paper-target.json";
+    let rows: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec!["recommend", "--problem", target, "--mi", "3"],
+            "--hand-mass",
+        ),
+        (
+            vec!["recommend", "--problem", target, "--hand-stiffness", "3"],
+            "--hand-stiffness",
+        ),
+        (
+            vec![
+                "validate",
+                "--problem",
+                target,
+                "--design",
+                "10,300,50",
+                "--grid",
+                "5",
+            ],
+            "--grid",
+        ),
+        (
+            vec![
+                "validate",
+                "--problem",
+                target,
+                "--design",
+                "10,300,50",
+                "--objective",
+                "min-force",
+            ],
+            "--objective",
+        ),
+        (
+            vec![
+                "validate",
+                "--problem",
+                target,
+                "--design",
+                "10,300,50",
+                "--di",
+                "3",
+            ],
+            "--hand-damping",
+        ),
+        (
+            vec![
+                "validate",
+                "--problem",
+                target,
+                "--design",
+                "10,300,50",
+                "--max-natural-frequency",
+                "3",
+            ],
+            "--max-natural-frequency",
+        ),
+        (
+            vec!["plot", "fig9", "--di", "3", "--out", &out],
+            "--hand-damping",
+        ),
+        (
+            vec!["plot", "fig10", "--hand-damping", "3", "--out", &out],
+            "--hand-damping",
+        ),
+        (
+            vec![
+                "plot",
+                "trace",
+                "--problem",
+                FIG5,
+                "--restitution",
+                "0.5",
+                "--out",
+                &out,
+            ],
+            "--restitution",
+        ),
+        (
+            vec!["plot", "fig5", "--restitution", "0.5", "--out", &out],
+            "--restitution",
+        ),
+        (
+            vec!["plot", "fig6", "--restitution", "0.5", "--out", &out],
+            "--restitution",
+        ),
+        (
+            vec![
+                "plot",
+                "map",
+                "--problem",
+                FIG5,
+                "--x-range",
+                "1:10",
+                "--mi",
+                "3",
+                "--out",
+                &out,
+            ],
+            "--hand-mass",
+        ),
+        (
+            vec![
+                "plot",
+                "map",
+                "--problem",
+                FIG5,
+                "--design",
+                "1,2,3",
+                "--ki",
+                "3",
+                "--out",
+                &out,
+            ],
+            "--hand-stiffness",
+        ),
+    ];
+    for (args, flag) in rows {
+        let r = run(&args);
+        assert_eq!(r.code, Some(2), "{args:?}: {}", r.stderr);
+        assert!(r.stdout.is_empty(), "{args:?}");
+        assert!(r.stderr.contains(flag), "{args:?}: {}", r.stderr);
+        assert!(!r.stderr.contains("panicked"), "{args:?}: {}", r.stderr);
+        assert!(
+            !std::path::Path::new(&out).exists(),
+            "{args:?} wrote the plot"
+        );
+    }
+    // The refused flags are not in those subcommands' help.
+    for (sub, flags) in [
+        (vec!["recommend", "--help"], vec!["--hand-mass ", "--mi"]),
+        (
+            vec!["validate", "--help"],
+            vec!["--grid", "--objective", "--hand-mass "],
+        ),
+    ] {
+        let r = run(&sub);
+        for f in flags {
+            assert!(!r.stdout.contains(f), "{sub:?} lists {f}");
+        }
+    }
+}

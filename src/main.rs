@@ -376,6 +376,60 @@ struct HandArgs {
     hand_stiffness: Option<f64>,
 }
 
+/// A hand given as a design or read from a recommend report, in place of the hand's
+/// flags (`simulate`, `plot trace`).
+#[derive(Args, Debug, Clone, Default)]
+struct DesignSource {
+    /// The hand to run: m_i, d_i, k_i in kg, N·s/m, N/m (as validate --design).
+    #[arg(
+        long,
+        value_name = "MI,DI,KI",
+        allow_hyphen_values = true,
+        conflicts_with_all = ["report", "hand_mass", "hand_damping", "hand_stiffness"]
+    )]
+    design: Option<String>,
+    /// A recommend report (JSON) to read back: its recommended hand, and its problem unless --problem is given.
+    #[arg(
+        long,
+        value_name = "REPORT.json",
+        conflicts_with_all = ["hand_mass", "hand_damping", "hand_stiffness"]
+    )]
+    report: Option<PathBuf>,
+}
+
+/// The problem file and the overrides of a run of one given hand: the hand's flags, or
+/// `--design`, or a recommend report's design (and its problem unless `--problem`).
+fn given_hand_run(
+    scenario: &ScenarioArgs,
+    hand: &HandArgs,
+    source: &DesignSource,
+) -> Result<(ProblemFile, ScenarioOverrides), Error> {
+    let (file, design) = match (&source.report, &source.design) {
+        (Some(path), _) => {
+            let (file, hand) = vmitune::design::validate::read_report(path)?;
+            let file = match &scenario.problem {
+                Some(_) => scenario.problem()?,
+                None => file,
+            };
+            (file, Some(hand))
+        }
+        (None, Some(d)) => (
+            scenario.problem()?,
+            Some(vmitune::design::validate::parse_design(d)?),
+        ),
+        (None, None) => (scenario.problem()?, None),
+    };
+    let hand = match design {
+        Some(h) => HandArgs {
+            hand_mass: Some(h.mass),
+            hand_damping: Some(h.damping),
+            hand_stiffness: Some(h.stiffness),
+        },
+        None => hand.clone(),
+    };
+    Ok((file, scenario.with_hand(&hand)))
+}
+
 /// `--contact-law`: a JSON law (`{"hertz": {...}}`), `hertz:K[:N]` or `linear:K[:D]`.
 fn parse_contact_law(s: &str) -> Result<ContactLaw, String> {
     let t = s.trim();
@@ -459,6 +513,8 @@ struct SimulateArgs {
     scenario: ScenarioArgs,
     #[command(flatten)]
     hand: HandArgs,
+    #[command(flatten)]
+    source: DesignSource,
     /// Print one JSON object (schema vmitune.simulate/1) instead of the summary (with contact_law and target_geometry when the problem gives them).
     #[arg(long)]
     json: bool,
@@ -539,6 +595,8 @@ struct PlotTraceArgs {
     scenario: ScenarioArgs,
     #[command(flatten)]
     hand: HandArgs,
+    #[command(flatten)]
+    source: DesignSource,
     #[command(flatten)]
     out: PlotOut,
     /// End of the plotted window, s [default: the whole run].
@@ -772,8 +830,7 @@ fn as_progress(bar: &Option<Bar>) -> Option<&dyn Progress> {
 const SWEEP_BAR_STEPS: usize = 200;
 
 fn run_simulate(args: &SimulateArgs) -> Result<(), Error> {
-    let problem = args.scenario.problem()?;
-    let o = args.scenario.with_hand(&args.hand);
+    let (problem, o) = given_hand_run(&args.scenario, &args.hand, &args.source)?;
     let scenario = problem.scenario(&o)?;
     let settings = problem.settings(&o)?;
     let rigid = problem.rigid_target(&o)?;
@@ -982,8 +1039,7 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
     match &args.kind {
         PlotKind::Trace(a) => {
             refuse_restitution(&a.scenario, "plot trace")?;
-            let problem = a.scenario.problem()?;
-            let o = a.scenario.with_hand(&a.hand);
+            let (problem, o) = given_hand_run(&a.scenario, &a.hand, &a.source)?;
             let scenario = problem.scenario(&o)?;
             let settings = problem.settings(&o)?;
             let svg = match problem.nonlinear_law(&o) {

@@ -258,3 +258,90 @@ fn flags_that_cannot_matter_are_refused() {
         }
     }
 }
+
+/// Item 14: `simulate --report R.json` and `--design MI,DI,KI` run the report's or the
+/// design's hand, the same run as the hand's flags; `plot trace` takes them too.
+#[test]
+fn simulate_and_trace_take_a_report_or_a_design() {
+    let dir = TempDir::new("sim-report");
+    let report = dir.path("r.json");
+    let target = "problems/paper-target.json";
+    let r = run(&[
+        "recommend",
+        "--problem",
+        target,
+        "--grid",
+        "6",
+        "--samples",
+        "0",
+        "--quiet",
+        "--output",
+        &report,
+    ]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    let rec = &v["recommended"];
+    let hand: Vec<String> = ["hand_mass", "hand_damping", "hand_stiffness"]
+        .iter()
+        .map(|k| format!("{:?}", rec[k].as_f64().unwrap()))
+        .collect();
+    let by_flags = run(&[
+        "simulate",
+        "--problem",
+        target,
+        "--mi",
+        &hand[0],
+        "--di",
+        &hand[1],
+        "--ki",
+        &hand[2],
+        "--json",
+    ]);
+    assert_eq!(by_flags.code, Some(0), "{}", by_flags.stderr);
+    let design = hand.join(",");
+    for args in [
+        vec!["simulate", "--report", &report, "--json"],
+        vec![
+            "simulate",
+            "--report",
+            &report,
+            "--problem",
+            target,
+            "--json",
+        ],
+        vec![
+            "simulate",
+            "--problem",
+            target,
+            "--design",
+            &design,
+            "--json",
+        ],
+    ] {
+        let r = run(&args);
+        assert_eq!(r.code, Some(0), "{args:?}: {}", r.stderr);
+        assert_eq!(r.stdout, by_flags.stdout, "{args:?}");
+    }
+    let svg = dir.path("t.svg");
+    let r = run(&["plot", "trace", "--report", &report, "--out", &svg]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+    // With the hand's flags, or both sources: a usage error.
+    for args in [
+        vec!["simulate", "--report", &report, "--mi", "3"],
+        vec![
+            "simulate",
+            "--problem",
+            target,
+            "--design",
+            &design,
+            "--report",
+            &report,
+        ],
+        vec!["simulate", "--problem", target, "--design", "1,2"],
+    ] {
+        let r = run(&args);
+        assert_eq!(r.code, Some(2), "{args:?}: {}", r.stderr);
+    }
+}

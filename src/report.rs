@@ -337,8 +337,26 @@ pub fn run_warnings(sim: &Simulation) -> Vec<String> {
         )),
         _ => {}
     }
-    if sim.first_contact().sticky {
-        w.push("sticky regime: the hand reversed while still in the first contact".into());
+    // Every contact, not only the first (the Fig. 5 case's second contact is sticky).
+    let sticky: Vec<usize> = (sim.contacts.iter().enumerate())
+        .filter(|(_, c)| c.sticky)
+        .map(|(i, _)| i + 1)
+        .collect();
+    match sticky.as_slice() {
+        [] => {}
+        [1] => w.push("sticky regime: the hand reversed while still in the first contact".into()),
+        list => {
+            let names: Vec<String> = list.iter().map(|i| i.to_string()).collect();
+            let which = match names.split_last() {
+                Some((last, [])) => format!("contact {last}"),
+                Some((last, rest)) => format!("contacts {} and {last}", rest.join(", ")),
+                None => String::new(),
+            };
+            w.push(format!(
+                "sticky regime: the hand reversed while still in {which} (of {})",
+                sim.contacts.len()
+            ));
+        }
     }
     if sim.first_contact().end.is_none() {
         w.push("the first contact did not end within the run; e_R is undefined".into());
@@ -491,21 +509,28 @@ impl SimulateReport {
 
     /// A summary a person reads in a few seconds.
     pub fn to_text(&self) -> String {
-        let n = |v: Option<f64>| v.map_or("undefined".to_string(), |x| format!("{x:.6}"));
+        let n = sig6;
+        let sg = |x: f64| fmt_sig(x, 6);
         let s = &self.scenario;
         let fc = &self.first_contact;
         let mut out = String::new();
         use std::fmt::Write;
+        // The names of the JSON output (`final.outcome`, `boundary.restitution_source`).
+        let name = |v: serde_json::Result<serde_json::Value>| {
+            v.ok()
+                .and_then(|v| v.as_str().map(str::to_string))
+                .unwrap_or_default()
+        };
         let _ = writeln!(
             out,
             "scenario   m_i = {} kg, d_i = {} N·s/m, k_i = {} N/m; m_t = {} kg, v0 = {} m/s; k_c = {} N/m, d_c = {} N·s/m ({})",
-            s.hand_mass,
-            s.hand_damping,
-            s.hand_stiffness,
-            s.target_mass,
-            s.approach_speed,
-            s.contact_stiffness,
-            s.contact_damping,
+            sg(s.hand_mass),
+            sg(s.hand_damping),
+            sg(s.hand_stiffness),
+            sg(s.target_mass),
+            sg(s.approach_speed),
+            sg(s.contact_stiffness),
+            sg(s.contact_damping),
             s.separation
         );
         if let Some(l) = &self.contact_law {
@@ -514,13 +539,13 @@ impl SimulateReport {
                 out,
                 "law        {}: F = d·δ^p·δ̇^q + k·δ^n with k = {}, n = {}, d = {}, p = {}, q = {}{}",
                 l.name,
-                crate::error::number(r.stiffness),
-                r.exponent,
-                crate::error::number(r.damping),
-                r.penetration_exponent,
-                r.rate_exponent,
+                sg(r.stiffness),
+                sg(r.exponent),
+                sg(r.damping),
+                sg(r.penetration_exponent),
+                sg(r.rate_exponent),
                 match l.equivalent_stiffness {
-                    Some(k) => format!(" (k_c above: its equivalent stiffness {k:.6e} N/m)"),
+                    Some(k) => format!(" (k_c above: its equivalent stiffness {} N/m)", sg(k)),
                     None => String::new(),
                 }
             );
@@ -528,24 +553,29 @@ impl SimulateReport {
         if let Some(g) = &self.target_geometry {
             let spin = match (g.spin_imparted, g.spin_rate, g.impulse) {
                 (Some(w), Some(rate), Some(p)) => format!(
-                    "first contact imparts P = {p:.6e} N·s, Δω = [{:.6e}, {:.6e}, {:.6e}] rad/s (|Δω| = {rate:.6e} rad/s)",
-                    w[0], w[1], w[2]
+                    "first contact imparts P = {} N·s, Δω = [{}, {}, {}] rad/s (|Δω| = {} rad/s)",
+                    sg(p),
+                    sg(w[0]),
+                    sg(w[1]),
+                    sg(w[2]),
+                    sg(rate)
                 ),
                 _ => "the first contact did not end: no imparted spin".into(),
             };
             let _ = writeln!(
                 out,
-                "target     rigid body of {} kg, effective mass {:.6} kg along the normal; {spin}",
-                g.body_mass, g.effective_mass
+                "target     rigid body of {} kg, effective mass {} kg along the normal; {spin}",
+                fmt_sig(g.body_mass, 6),
+                fmt_sig(g.effective_mass, 6)
             );
         }
         let _ = writeln!(
             out,
-            "first      e_R = {}  duration = {} s  peak force = {:.6} N  max penetration = {:.6e} m{}",
+            "first      e_R = {}  duration = {} s  peak force = {} N  max penetration = {} m{}",
             n(fc.e_r),
             n(fc.duration),
-            fc.peak_force,
-            fc.max_penetration,
+            sg(fc.peak_force),
+            sg(fc.max_penetration),
             if fc.sticky { "  (sticky)" } else { "" }
         );
         let class = self.classification.map_or("undetermined", |c| match c {
@@ -556,9 +586,9 @@ impl SimulateReport {
         let _ = writeln!(out, "class      {class}");
         let _ = writeln!(
             out,
-            "boundary   e = {:.6} ({:?}), m_t/e = {} kg",
-            self.boundary.restitution,
-            self.boundary.restitution_source,
+            "boundary   e = {} ({}), m_t/e = {} kg",
+            sg(self.boundary.restitution),
+            name(serde_json::to_value(self.boundary.restitution_source)),
             n(self.boundary.virtual_mass_limit)
         );
         let _ = writeln!(
@@ -570,39 +600,73 @@ impl SimulateReport {
         );
         let _ = writeln!(
             out,
-            "predicted  impulse = {} kg, energy = {} kg (ω = {:.6} rad/s)",
+            "predicted  impulse = {} kg, energy = {} kg (ω = {} rad/s)",
             n(self.prediction.impulse),
             n(self.prediction.energy),
-            self.prediction.omega
+            sg(self.prediction.omega)
         );
         let f = &self.final_;
-        // The names of the JSON output (`final.outcome`, `final.stop_reason`).
-        let name = |v: serde_json::Result<serde_json::Value>| {
-            v.ok()
-                .and_then(|v| v.as_str().map(str::to_string))
-                .unwrap_or_default()
-        };
         let outcome = match f.outcome {
             Outcome::Horizon => "undetermined (cut short)".to_string(),
             o => name(serde_json::to_value(o)),
         };
         let stroke = match f.stroke {
-            Some(s) => format!("{s:.6e} m"),
+            Some(s) => format!("{} m", sg(s)),
             None => "unbounded (the free hand drifts on)".to_string(),
         };
         let _ = writeln!(
             out,
-            "run        {} contacts until t = {:.6} s (stop: {}), outcome {outcome}, target velocity {:.6e} m/s, stroke {stroke}",
-            f.contacts,
-            f.time,
+            "run        {} until t = {} s (stop: {}), outcome {outcome}, target velocity {} m/s, stroke {stroke}",
+            count(f.contacts, "contact", "contacts"),
+            sg(f.time),
             name(serde_json::to_value(f.stop_reason)),
-            f.target_velocity,
+            sg(f.target_velocity),
         );
         for w in &self.warnings {
             let _ = writeln!(out, "warning    {w}");
         }
         out
     }
+}
+
+/// `x` to `sig` significant digits for text reports (JSON keeps every digit): fixed
+/// point from 1e-3 to below 1e6, scientific (`1.2345e-5`) outside, trailing zeros
+/// dropped (`10`, not `10.0000`). `fmt_sig(144.81800124180072, 6)` is `144.818`.
+pub fn fmt_sig(x: f64, sig: usize) -> String {
+    if !x.is_finite() {
+        return format!("{x}");
+    }
+    if x == 0.0 {
+        return "0".into();
+    }
+    let sig = sig.max(1);
+    // The exponent after rounding to `sig` digits (9.9999996 is 10.0000).
+    let sci = format!("{:.*e}", sig - 1, x);
+    let (mantissa, exp) = sci.split_once('e').unwrap_or((&sci, "0"));
+    let exp: i32 = exp.parse().unwrap_or(0);
+    let trim = |t: &str| -> String {
+        if t.contains('.') {
+            t.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            t.to_string()
+        }
+    };
+    if (-3..6).contains(&exp) {
+        let decimals = (sig as i32 - 1 - exp).max(0) as usize;
+        trim(&format!("{x:.decimals$}"))
+    } else {
+        format!("{}e{exp}", trim(mantissa))
+    }
+}
+
+/// `n` and the noun, singular for 1: `1 contact`, `3 contacts`.
+pub fn count(n: usize, singular: &str, plural: &str) -> String {
+    format!("{n} {}", if n == 1 { singular } else { plural })
+}
+
+/// [`fmt_sig`] to 6 digits, `undefined` for `None`.
+fn sig6(v: Option<f64>) -> String {
+    v.map_or("undefined".to_string(), |x| fmt_sig(x, 6))
 }
 
 /// Writes `contents` to `path` atomically: into a temporary file beside it, then renamed

@@ -371,15 +371,16 @@ impl RecommendReport {
         use std::fmt::Write;
         let mut out = String::new();
         let b = &self.boundary;
-        let opt = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.5}"));
+        let g = |x: f64| crate::report::fmt_sig(x, 6);
+        let opt = |v: Option<f64>| v.map_or("-".to_string(), g);
         let _ = writeln!(
             out,
-            "boundary  e = {:.5}   m_t/e = {} kg   margin γ = {}   target m_v ≤ {} kg   e_R ≤ {:.5}{}",
-            b.restitution,
+            "boundary  e = {}   m_t/e = {} kg   margin γ = {}   target m_v ≤ {} kg   e_R ≤ {}{}",
+            g(b.restitution),
             opt(b.virtual_mass_limit),
-            b.margin,
+            g(b.margin),
             opt(b.virtual_mass_target),
-            b.e_r_limit,
+            g(b.e_r_limit),
             if self.contact_law.is_some() {
                 "   (nominal v0)"
             } else {
@@ -392,9 +393,9 @@ impl RecommendReport {
                 .iter()
                 .map(|b| {
                     format!(
-                        "e({} m/s) = {:.5}, m_t/e = {} kg",
-                        b.approach_speed,
-                        b.restitution,
+                        "e({} m/s) = {}, m_t/e = {} kg",
+                        g(b.approach_speed),
+                        g(b.restitution),
                         opt(b.virtual_mass_limit)
                     )
                 })
@@ -409,14 +410,14 @@ impl RecommendReport {
         }
         let row = |label: &str, d: &DesignJson| {
             format!(
-                "{label:<12} {:>11.5} {:>11.5} {:>11.5} {:>9} {:>10} {:>11.4} {:>11} {:>7.4}\n",
-                d.hand_mass,
-                d.hand_damping,
-                d.hand_stiffness,
+                "{label:<12} {:>11} {:>11} {:>11} {:>9} {:>10} {:>11} {:>11} {:>7.4}\n",
+                g(d.hand_mass),
+                g(d.hand_damping),
+                g(d.hand_stiffness),
                 opt(d.e_r),
                 opt(d.virtual_mass.simulated),
-                d.peak_force,
-                d.stroke.map_or("unbounded".into(), |s| format!("{s:.4e}")),
+                g(d.peak_force),
+                d.stroke.map_or("unbounded".into(), g),
                 d.worst_utilization
             )
         };
@@ -468,9 +469,9 @@ impl RecommendReport {
         if let Some(r) = &self.robust {
             let _ = writeln!(
                 out,
-                "robust    {} cases ({} samples): worst e_R = {}, margin held = {}, {}",
-                r.cases,
-                r.samples,
+                "robust    {} ({}): worst e_R = {}, margin held = {}, {}",
+                crate::report::count(r.cases, "case", "cases"),
+                crate::report::count(r.samples, "sample", "samples"),
                 opt(r.worst_e_r),
                 opt(r.margin_held),
                 if r.pass { "PASS" } else { "FAIL" }

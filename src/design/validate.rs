@@ -339,39 +339,45 @@ pub fn read_report(path: &Path) -> Result<(crate::problem::ProblemFile, Impedanc
 impl ValidationReport {
     /// A short summary for people.
     pub fn to_text(&self) -> String {
-        let opt = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.6}"));
+        let g = |x: f64| crate::report::fmt_sig(x, 6);
+        let opt = |v: Option<f64>| v.map_or("-".to_string(), g);
         let mut out = format!(
             "{}  design m_i = {} kg, d_i = {} N·s/m, k_i = {} N/m, margin γ = {}\n",
             if self.pass { "PASS" } else { "FAIL" },
-            self.design.mass,
-            self.design.damping,
-            self.design.stiffness,
-            self.margin
+            g(self.design.mass),
+            g(self.design.damping),
+            g(self.design.stiffness),
+            g(self.margin)
         );
         out.push_str(&format!(
-            "cases {} ({} corners with nominal, {} samples, {} sweep points); {} fail\n",
-            self.cases, self.corners, self.samples, self.sweep_points, self.failure_count
+            "cases {} ({} with nominal, {}, {}); {} fail\n",
+            self.cases,
+            crate::report::count(self.corners, "corner", "corners"),
+            crate::report::count(self.samples, "sample", "samples"),
+            crate::report::count(self.sweep_points, "sweep point", "sweep points"),
+            self.failure_count
         ));
         let w = &self.worst_case;
         let contact = match &w.law {
             Some(l) => format!(
-                "law k = {} N/m^n, e(v) = {:.6}, m_t/e(v) = {} kg",
-                w.contact_stiffness,
-                l.restitution,
+                "law k = {} N/m^n, e(v) = {}, m_t/e(v) = {} kg",
+                g(w.contact_stiffness),
+                g(l.restitution),
                 opt(l.virtual_mass_limit)
             ),
             None => format!(
                 "k_c = {} N/m, d_c = {} N·s/m",
-                w.contact_stiffness, w.contact_damping
+                g(w.contact_stiffness),
+                g(w.contact_damping)
             ),
         };
         out.push_str(&format!(
-            "worst e_R = {}, utilization = {:.6}, margin held = {}, at m_t = {} kg, v0 = {} m/s, {contact}\n",
+            "worst e_R = {}, utilization = {}, margin held = {}, at m_t = {} kg, v0 = {} m/s, {contact}\n",
             opt(self.worst_e_r),
-            self.worst_utilization,
+            g(self.worst_utilization),
             opt(self.margin_held),
-            w.target_mass,
-            w.approach_speed,
+            g(w.target_mass),
+            g(w.approach_speed),
         ));
         if let Some(l) = &self.contact_law {
             out.push_str(&format!(

@@ -44,7 +44,25 @@ enum Command {
     Validate(ValidateArgs),
     /// Draw a picture as SVG: a run's trace, the paper's Figs. 5, 6, 9, 10, or a design map.
     Plot(PlotArgs),
+    /// Print a complete problem file (every key, plausible SI values) to start from.
+    Template(TemplateArgs),
 }
+
+#[derive(Args, Debug)]
+struct TemplateArgs {
+    /// design: every key of a design problem, for recommend and validate; scenario: the keys of one scenario, for simulate, sweep and plot.
+    #[arg(value_enum, value_name = "KIND")]
+    kind: TemplateKind,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum TemplateKind {
+    Design,
+    Scenario,
+}
+
+const TEMPLATE_DESIGN: &str = include_str!("../templates/design.json");
+const TEMPLATE_SCENARIO: &str = include_str!("../templates/scenario.json");
 
 fn parse_range(s: &str) -> Result<Range, String> {
     Range::parse("range", s).map_err(|e| e.to_string())
@@ -1228,6 +1246,16 @@ fn main() -> ExitCode {
         Command::Recommend(a) => run_recommend(a, cli.quiet),
         Command::Validate(a) => run_validate(a, cli.quiet),
         Command::Plot(a) => run_plot(a, cli.quiet).map(|()| true),
+        Command::Template(a) => {
+            print!(
+                "{}",
+                match a.kind {
+                    TemplateKind::Design => TEMPLATE_DESIGN,
+                    TemplateKind::Scenario => TEMPLATE_SCENARIO,
+                }
+            );
+            Ok(true)
+        }
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,

@@ -120,6 +120,9 @@ struct ValidateArgs {
     /// Print one JSON object (schema vmitune.validate/1).
     #[arg(long)]
     json: bool,
+    /// Also write every scenario checked as CSV to FILE (atomically): kind, inputs (kg, m/s, N/m, N·s/m), e, e_R, m_v (kg), utilization, stroke (m), peak force (N), contacts, pass, reasons; header with units.
+    #[arg(long = "cases-csv", value_name = "FILE.csv")]
+    cases_csv: Option<PathBuf>,
     /// Also write the JSON report to FILE (atomically).
     #[arg(long, value_name = "FILE")]
     output: Option<PathBuf>,
@@ -1019,6 +1022,9 @@ fn run_validate(args: &ValidateArgs, quiet: bool) -> Result<bool, Error> {
     let text = json(&report)?;
     if let Some(path) = &args.output {
         vmitune::report::write_atomic(path, format!("{text}\n").as_bytes())?;
+    }
+    if let Some(path) = &args.cases_csv {
+        vmitune::report::write_atomic(path, report.cases_csv()?.as_bytes())?;
     }
     if args.json {
         println!("{text}");

@@ -65,6 +65,17 @@ pub struct Failure {
     pub reasons: Vec<String>,
 }
 
+/// One scenario checked by `validate`, pass or fail (for `validate --cases-csv`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CheckedCase {
+    /// `nominal`, `corner`, `sample` or `sweep`.
+    pub kind: &'static str,
+    /// Its inputs and results.
+    pub case: CaseResult,
+    /// What fails (empty: it passes).
+    pub reasons: Vec<String>,
+}
+
 /// The `validate` report.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ValidationReport {
@@ -107,6 +118,10 @@ pub struct ValidationReport {
     /// the linear law, whose cases the exact engine simulates).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub contact_law: Option<super::report::DesignLawJson>,
+    /// Every scenario checked, in evaluation order (not in the JSON, whose `failures`
+    /// lists the first failing ones; [`ValidationReport::cases_csv`] writes them all).
+    #[serde(skip)]
+    pub checked: Vec<CheckedCase>,
 }
 
 /// What one case fails, against the problem's margin and constraints.
@@ -199,6 +214,7 @@ pub fn validate_design_with_progress(
     let margin = problem.settings.margin;
     let mut failures = Vec::new();
     let mut failure_count = 0;
+    let mut checked = Vec::with_capacity(cases.len());
     for (c, kind) in cases.iter().zip(&kinds) {
         let reasons = case_failures(problem, c);
         if !reasons.is_empty() {
@@ -207,10 +223,15 @@ pub fn validate_design_with_progress(
                 failures.push(Failure {
                     kind,
                     case: *c,
-                    reasons,
+                    reasons: reasons.clone(),
                 });
             }
         }
+        checked.push(CheckedCase {
+            kind,
+            case: *c,
+            reasons,
+        });
     }
     let w = &ev.worst;
     let e = match problem.law {
@@ -248,6 +269,7 @@ pub fn validate_design_with_progress(
         failures,
         summary: ev.failures,
         contact_law: super::report::DesignLawJson::of(problem)?,
+        checked,
     })
 }
 
@@ -336,7 +358,80 @@ pub fn read_report(path: &Path) -> Result<(crate::problem::ProblemFile, Impedanc
     Ok((problem, hand))
 }
 
+/// The header of [`ValidationReport::cases_csv`], units in brackets.
+pub const CASES_CSV_HEADER: [&str; 17] = [
+    "kind",
+    "target_mass [kg]",
+    "approach_speed [m/s]",
+    "contact_stiffness [N/m; N/m^n with a contact law]",
+    "contact_damping [N·s/m]",
+    "restitution e [-]",
+    "e_R [-]",
+    "e_R limit [-]",
+    "m_v simulated [kg]",
+    "m_v predicted [kg]",
+    "utilization [-]",
+    "predicted utilization [-]",
+    "stroke [m]",
+    "peak force [N]",
+    "contacts",
+    "pass",
+    "reasons",
+];
+
 impl ValidationReport {
+    /// Every scenario checked as CSV (RFC 4180 quoting by the `csv` crate), one row
+    /// each in evaluation order under [`CASES_CSV_HEADER`]: full precision, an
+    /// undefined or unbounded value (e_R of a contact that did not end, an unbounded
+    /// stroke) an empty cell, `pass` `true`/`false`, `reasons` joined by `; `.
+    pub fn cases_csv(&self) -> Result<String> {
+        let err = |e: csv::Error| crate::Error::Numerical {
+            what: "validate --cases-csv",
+            message: e.to_string(),
+        };
+        let num = |x: f64| {
+            if x.is_finite() {
+                format!("{x}")
+            } else {
+                String::new()
+            }
+        };
+        let opt = |x: Option<f64>| x.map_or(String::new(), num);
+        let mut w = csv::Writer::from_writer(Vec::new());
+        w.write_record(CASES_CSV_HEADER).map_err(err)?;
+        for c in &self.checked {
+            let k = &c.case;
+            w.write_record([
+                c.kind.to_string(),
+                num(k.target_mass),
+                num(k.approach_speed),
+                num(k.contact_stiffness),
+                num(k.contact_damping),
+                num(k.restitution),
+                opt(k.e_r),
+                num(k.e_r_limit),
+                opt(k.simulated),
+                opt(k.predicted),
+                num(k.utilization),
+                num(k.predicted_utilization),
+                num(k.stroke),
+                num(k.peak_force),
+                k.contacts.to_string(),
+                c.reasons.is_empty().to_string(),
+                c.reasons.join("; "),
+            ])
+            .map_err(err)?;
+        }
+        let bytes = w.into_inner().map_err(|e| crate::Error::Numerical {
+            what: "validate --cases-csv",
+            message: e.to_string(),
+        })?;
+        String::from_utf8(bytes).map_err(|e| crate::Error::Numerical {
+            what: "validate --cases-csv",
+            message: e.to_string(),
+        })
+    }
+
     /// A short summary for people.
     pub fn to_text(&self) -> String {
         let g = |x: f64| crate::report::fmt_sig(x, 6);

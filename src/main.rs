@@ -35,17 +35,78 @@ struct Cli {
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Simulate one contact scenario exactly: every contact, e_R, virtual masses, a trace.
+    #[command(after_help = "Examples:
+  vmitune simulate --problem problems/paper-fig5.json
+  vmitune simulate --problem problems/paper-fig5.json --mi 50 --json
+  vmitune simulate --mi 10 --di 300 --ki 50 --mt 50 --v0 0.1 --kc 50000 --dc 30
+  vmitune simulate --report report.json --trace run.csv --trace-step 0.001
+  vmitune simulate --problem problems/paper-target.json --design 21,867,1821")]
     Simulate(SimulateArgs),
     /// Sweep one impedance parameter (or all three scaled together) and tabulate e_R and m_v.
+    #[command(after_help = "Examples:
+  vmitune sweep --problem problems/paper-fig9.json --param di --from 0 --to 100 --steps 11
+  vmitune sweep --problem problems/paper-fig5.json --param all --scale --from 0.1 --to 10 --steps 100 --csv")]
     Sweep(SweepArgs),
     /// Recommend a hand impedance (m_i, d_i, k_i) that keeps contact with a margin over the target's uncertainty.
+    #[command(after_help = "Examples:
+  vmitune recommend --problem problems/upper-stage-1500kg.json
+  vmitune recommend --problem problems/cubesat-12kg.json --margin 0.3 --max-stroke 0.05 --output report.json
+  vmitune template design > mine.json && vmitune recommend --problem mine.json --html report.html")]
     Recommend(RecommendArgs),
     /// Re-verify a design over the problem's uncertainty set (corners, Monte Carlo draws, sweeps); exit 1 if it fails.
+    #[command(after_help = "Examples:
+  vmitune validate --report report.json
+  vmitune validate --problem problems/upper-stage-1500kg.json --design 617,5598,2433 --samples 5000
+  vmitune validate --report report.json --cases-csv cases.csv --json")]
     Validate(ValidateArgs),
     /// Draw a picture as SVG: a run's trace, the paper's Figs. 5, 6, 9, 10, or a design map.
+    #[command(after_help = "Examples:
+  vmitune plot trace --problem problems/paper-fig5.json --out trace.svg
+  vmitune plot fig5 --out fig5.svg
+  vmitune plot map --problem problems/upper-stage-1500kg.json --design 617,5598,2433 --out map.svg")]
     Plot(PlotArgs),
+    /// Print a shell completion script to stdout (bash, zsh or fish).
+    #[command(after_help = "Examples:
+  vmitune completions bash > ~/.local/share/bash-completion/completions/vmitune
+  vmitune completions zsh > ~/.zfunc/_vmitune      # with fpath+=(~/.zfunc) before compinit
+  vmitune completions fish > ~/.config/fish/completions/vmitune.fish")]
+    Completions(CompletionsArgs),
     /// Print a complete problem file (every key, plausible SI values) to start from.
+    #[command(after_help = "Examples:
+  vmitune template design > mine.json     # then: vmitune recommend --problem mine.json
+  vmitune template scenario > run.json    # then: vmitune simulate --problem run.json")]
     Template(TemplateArgs),
+}
+
+#[derive(Args, Debug)]
+struct CompletionsArgs {
+    /// The shell: bash, zsh or fish.
+    #[arg(value_enum, value_name = "SHELL")]
+    shell: CompletionShell,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum CompletionShell {
+    Bash,
+    Zsh,
+    Fish,
+}
+
+/// The completion script of `shell` for this command line.
+fn completions(shell: CompletionShell) -> Result<String, Error> {
+    use clap::CommandFactory;
+    use clap_complete::Shell;
+    let shell = match shell {
+        CompletionShell::Bash => Shell::Bash,
+        CompletionShell::Zsh => Shell::Zsh,
+        CompletionShell::Fish => Shell::Fish,
+    };
+    let mut out = Vec::new();
+    clap_complete::generate(shell, &mut Cli::command(), "vmitune", &mut out);
+    String::from_utf8(out).map_err(|e| Error::Numerical {
+        what: "completions",
+        message: e.to_string(),
+    })
 }
 
 #[derive(Args, Debug)]
@@ -590,16 +651,33 @@ struct PlotArgs {
 #[derive(Subcommand, Debug)]
 enum PlotKind {
     /// Hand and target position, velocity and contact force over time, every contact of one run.
+    #[command(after_help = "Examples:
+  vmitune plot trace --problem problems/paper-fig5.json --out trace.svg
+  vmitune plot trace --report report.json --until 2 --out trace.svg")]
     Trace(PlotTraceArgs),
     /// The paper's Fig. 5: target velocity over time for hands A·[m_i d_i k_i] (default: the paper's case).
+    #[command(after_help = "Examples:
+  vmitune plot fig5 --out fig5.svg
+  vmitune plot fig5 --values 0.5,1,3,5,10 --until 5 --out fig5.svg")]
     Fig5(PlotFig5Args),
     /// The paper's Fig. 6: e_R against A for m_i, d_i, k_i and all three scaled (default: the paper's case).
+    #[command(after_help = "Examples:
+  vmitune plot fig6 --out fig6.svg
+  vmitune plot fig6 --from 0.5 --to 5 --steps 50 --out fig6.svg")]
     Fig6(PlotFig6Args),
     /// The paper's Fig. 9: simulated, impulse- and energy-predicted m_v against d_i (default: k_c = 5000 N/m).
+    #[command(after_help = "Examples:
+  vmitune plot fig9 --out fig9.svg
+  vmitune plot fig9 --from 0 --to 200 --steps 41 --kc 20000 --out fig9.svg")]
     Fig9(PlotVmArgs),
     /// The paper's Fig. 10: as Fig. 9 (default: k_c = 50000 N/m).
+    #[command(after_help = "Examples:
+  vmitune plot fig10 --out fig10.svg")]
     Fig10(PlotVmArgs),
     /// e_R over a 2-D log slice of the design space with the matching, margin and constraint contours.
+    #[command(after_help = "Examples:
+  vmitune plot map --problem problems/upper-stage-1500kg.json --design 617,5598,2433 --out map.svg
+  vmitune plot map --problem problems/paper-fig5.json --x di --y ki --y-range 1:1000 --resolution 40 --out map.svg")]
     Map(Box<PlotMapArgs>),
 }
 
@@ -1252,6 +1330,10 @@ fn main() -> ExitCode {
         Command::Recommend(a) => run_recommend(a, cli.quiet),
         Command::Validate(a) => run_validate(a, cli.quiet),
         Command::Plot(a) => run_plot(a, cli.quiet).map(|()| true),
+        Command::Completions(a) => completions(a.shell).map(|text| {
+            print!("{text}");
+            true
+        }),
         Command::Template(a) => {
             print!(
                 "{}",

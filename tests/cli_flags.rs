@@ -345,3 +345,114 @@ fn simulate_and_trace_take_a_report_or_a_design() {
         assert_eq!(r.code, Some(2), "{args:?}: {}", r.stderr);
     }
 }
+
+#[test]
+fn completions_for_each_shell() {
+    for shell in ["bash", "zsh", "fish"] {
+        let r = run(&["completions", shell]);
+        assert_eq!(r.code, Some(0), "{shell}: {}", r.stderr);
+        for word in [
+            "recommend",
+            "validate",
+            "template",
+            "cases-csv",
+            "hand-mass",
+        ] {
+            assert!(r.stdout.contains(word), "{shell}: {word} missing");
+        }
+    }
+    assert_eq!(run(&["completions", "tcsh"]).code, Some(2));
+}
+
+/// The subcommands, as their help names them, with the plot kinds.
+const SUBCOMMANDS: &[&[&str]] = &[
+    &["simulate"],
+    &["sweep"],
+    &["recommend"],
+    &["validate"],
+    &["plot", "trace"],
+    &["plot", "fig5"],
+    &["plot", "fig6"],
+    &["plot", "fig9"],
+    &["plot", "fig10"],
+    &["plot", "map"],
+    &["template"],
+    &["completions"],
+];
+
+/// The example lines of a subcommand's `--help` (clap `after_help`).
+fn examples(sub: &[&str]) -> Vec<String> {
+    let mut args = sub.to_vec();
+    args.push("--help");
+    let r = run(&args);
+    assert_eq!(r.code, Some(0), "{args:?}");
+    let (_, tail) = r
+        .stdout
+        .split_once("Examples:\n")
+        .unwrap_or_else(|| panic!("{sub:?}: no examples in --help"));
+    tail.lines()
+        .map(str::trim)
+        .filter(|l| l.starts_with("vmitune "))
+        .map(|l| l.split("  #").next().unwrap().trim().to_string())
+        .collect()
+}
+
+/// Every example of every `--help` runs (exit 0), in a scratch directory that sees the
+/// shipped problems, after a `report.json` has been made for the examples that read one.
+#[test]
+fn every_help_example_runs() {
+    let dir = TempDir::new("examples");
+    let root = common::cli::root();
+    std::os::unix::fs::symlink(root.join("problems"), dir.0.join("problems")).unwrap();
+    let sh = |line: &str| {
+        let o = std::process::Command::new("sh")
+            .arg("-c")
+            .arg(line)
+            .current_dir(&dir.0)
+            .env(
+                "PATH",
+                format!(
+                    "{}:{}",
+                    std::path::Path::new(common::cli::BIN)
+                        .parent()
+                        .unwrap()
+                        .display(),
+                    std::env::var("PATH").unwrap_or_default()
+                ),
+            )
+            .env("HOME", &dir.0)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert!(
+            o.status.success() && !err.contains("panicked"),
+            "{line}: {err}"
+        );
+    };
+    sh(
+        "vmitune recommend --problem problems/upper-stage-1500kg.json --grid 8 --samples 20 --quiet --output report.json",
+    );
+    for d in [
+        ".local/share/bash-completion/completions",
+        ".zfunc",
+        ".config/fish/completions",
+    ] {
+        std::fs::create_dir_all(dir.0.join(d)).unwrap();
+    }
+    let mut n = 0;
+    for sub in SUBCOMMANDS {
+        let lines = examples(sub);
+        assert!(!lines.is_empty(), "{sub:?}: no examples");
+        for line in lines {
+            // Keep the map examples small; everything else runs as printed.
+            let line = if line.contains("plot map") && !line.contains("--resolution") {
+                format!("{line} --resolution 8")
+            } else {
+                line.replace("--resolution 40", "--resolution 8")
+            };
+            sh(&line.replace("~", "$HOME"));
+            n += 1;
+        }
+    }
+    assert!(n >= 20, "{n} examples");
+}

@@ -689,6 +689,8 @@ struct PlotOut {
 }
 
 #[derive(Args, Debug)]
+// Refused with the reason at run time; not offered in the help.
+#[command(mut_arg("restitution", |a| a.hide(true)))]
 struct PlotTraceArgs {
     #[command(flatten)]
     scenario: ScenarioArgs,
@@ -720,6 +722,8 @@ fn parse_values(s: &str) -> Result<Values, String> {
 }
 
 #[derive(Args, Debug)]
+// Refused with the reason at run time; not offered in the help.
+#[command(mut_arg("restitution", |a| a.hide(true)))]
 struct PlotFig5Args {
     #[command(flatten)]
     scenario: ScenarioArgs,
@@ -736,6 +740,8 @@ struct PlotFig5Args {
 }
 
 #[derive(Args, Debug)]
+// Refused with the reason at run time; not offered in the help.
+#[command(mut_arg("restitution", |a| a.hide(true)))]
 struct PlotFig6Args {
     #[command(flatten)]
     scenario: ScenarioArgs,
@@ -755,6 +761,8 @@ struct PlotFig6Args {
 }
 
 #[derive(Args, Debug)]
+// Refused with the reason at run time; not offered in the help.
+#[command(mut_arg("hand_damping", |a| a.hide(true)))]
 struct PlotVmArgs {
     #[command(flatten)]
     scenario: ScenarioArgs,

@@ -456,3 +456,387 @@ fn every_help_example_runs() {
     }
     assert!(n >= 20, "{n} examples");
 }
+
+/// One valid value for a flag of a subcommand: `(flag, value, extra args)`; a value
+/// `None` is a switch. `{dir}` in a value is the test's scratch directory, `{report}` a
+/// recommend report made there first.
+type Row = (&'static str, Option<&'static str>, &'static [&'static str]);
+
+const TARGET: &str = "problems/paper-target.json";
+const DESIGN: &str = "21.033147932215247,867.2341902765673,1820.8404281654748";
+
+/// The scenario flags of the subcommands that run a given hand.
+const SCENARIO_ROWS: &[Row] = &[
+    ("--hand-mass", Some("12"), &[]),
+    ("--hand-damping", Some("250"), &[]),
+    ("--hand-stiffness", Some("40"), &[]),
+    ("--target-mass", Some("55"), &[]),
+    ("--approach-speed", Some("0.12"), &[]),
+    ("--contact-stiffness", Some("40000"), &[]),
+    ("--contact-damping", Some("20"), &[]),
+    ("--contact-law", Some("linear:50000:30"), &[]),
+    ("--separation", Some("force"), &[]),
+    ("--restitution", Some("0.9"), &[]),
+    ("--equilibrium-velocity", Some("0.01"), &[]),
+    ("--horizon", Some("50"), &[]),
+    ("--max-contacts", Some("50"), &[]),
+    ("--quiet", None, &[]),
+];
+
+/// The target and contact flags of recommend and validate (no hand: they refuse it).
+const DESIGN_SCENARIO_ROWS: &[Row] = &[
+    ("--problem", Some(TARGET), &[]),
+    ("--target-mass", Some("55"), &[]),
+    ("--approach-speed", Some("0.12"), &[]),
+    ("--contact-stiffness", Some("40000"), &[]),
+    ("--contact-damping", Some("20"), &[]),
+    ("--contact-law", Some("linear:50000:30"), &[]),
+    ("--separation", Some("force"), &[]),
+    ("--restitution", Some("0.9"), &[]),
+    ("--equilibrium-velocity", Some("0.01"), &[]),
+    ("--horizon", Some("50"), &[]),
+    ("--max-contacts", Some("50"), &[]),
+    ("--quiet", None, &[]),
+    ("--target-mass-range", Some("45:55"), &[]),
+    ("--approach-speed-range", Some("0.08:0.12"), &[]),
+    ("--contact-stiffness-range", Some("40000:60000"), &[]),
+    ("--contact-damping-range", Some("20:40"), &[]),
+    ("--max-stroke", Some("1"), &[]),
+    ("--max-peak-force", Some("10000"), &[]),
+    ("--margin", Some("0.03"), &[]),
+    ("--samples", Some("5"), &[]),
+    ("--seed", Some("3"), &[]),
+    ("--json", None, &[]),
+    ("--output", Some("{dir}/out.json"), &[]),
+];
+
+/// Every subcommand: its base arguments (a valid run) and the rows beyond the shared
+/// ones; a flag already in the base gets the row's value instead.
+fn table() -> Vec<(Vec<&'static str>, Vec<Row>)> {
+    let with =
+        |shared: &[Row], own: &[Row]| -> Vec<Row> { shared.iter().chain(own).copied().collect() };
+    let figure = |problem: &'static str| -> Vec<Row> {
+        with(
+            SCENARIO_ROWS,
+            &[
+                ("--problem", Some(problem), &[]),
+                ("--out", Some("{dir}/f.svg"), &[]),
+            ],
+        )
+    };
+    let no_restitution = |rows: Vec<Row>| -> Vec<Row> {
+        rows.into_iter()
+            .filter(|r| r.0 != "--restitution")
+            .collect()
+    };
+    let no_damping = |rows: Vec<Row>| -> Vec<Row> {
+        rows.into_iter()
+            .filter(|r| r.0 != "--hand-damping")
+            .collect()
+    };
+    vec![
+        (
+            vec!["simulate", "--problem", FIG5],
+            with(
+                SCENARIO_ROWS,
+                &[
+                    (
+                        "--problem",
+                        Some(TARGET),
+                        &["--mi", "10", "--di", "300", "--ki", "50"],
+                    ),
+                    ("--json", None, &[]),
+                    ("--trace", Some("{dir}/t.csv"), &[]),
+                    ("--trace-step", Some("0.01"), &["--trace", "{dir}/t.csv"]),
+                    ("--design", Some("10,300,50"), &[]),
+                    ("--report", Some("{report}"), &[]),
+                ],
+            ),
+        ),
+        (
+            vec![
+                "sweep",
+                "--problem",
+                FIG5,
+                "--param",
+                "ki",
+                "--from",
+                "10",
+                "--to",
+                "20",
+                "--steps",
+                "2",
+            ],
+            with(
+                SCENARIO_ROWS,
+                &[
+                    ("--problem", Some(FIG5), &[]),
+                    ("--param", Some("mi"), &[]),
+                    ("--from", Some("5"), &[]),
+                    ("--to", Some("50"), &[]),
+                    ("--steps", Some("3"), &[]),
+                    ("--scale", None, &["--from", "1", "--to", "2"]),
+                    ("--json", None, &[]),
+                    ("--csv", None, &[]),
+                ],
+            ),
+        ),
+        (
+            vec![
+                "recommend",
+                "--problem",
+                TARGET,
+                "--grid",
+                "4",
+                "--samples",
+                "0",
+            ],
+            with(
+                DESIGN_SCENARIO_ROWS,
+                &[
+                    ("--hand-mass-range", Some("1:100"), &[]),
+                    ("--hand-damping-range", Some("10:5000"), &[]),
+                    ("--hand-stiffness-range", Some("1:5000"), &[]),
+                    ("--max-natural-frequency", Some("50"), &[]),
+                    ("--damping-ratio-range", Some("0.1:50"), &[]),
+                    ("--objective", Some("min-force"), &[]),
+                    ("--grid", Some("5"), &[]),
+                    ("--html", Some("{dir}/r.html"), &[]),
+                ],
+            ),
+        ),
+        (
+            vec![
+                "validate",
+                "--problem",
+                TARGET,
+                "--design",
+                DESIGN,
+                "--samples",
+                "0",
+                "--sweep-points",
+                "0",
+                "--margin",
+                "0.02",
+            ],
+            with(
+                DESIGN_SCENARIO_ROWS,
+                &[
+                    ("--design", Some(DESIGN), &[]),
+                    ("--report", Some("{report}"), &["--margin", "0.02"]),
+                    ("--sweep-points", Some("3"), &[]),
+                    ("--cases-csv", Some("{dir}/c.csv"), &[]),
+                ],
+            ),
+        ),
+        (
+            vec!["plot", "trace", "--problem", FIG5, "--out", "{dir}/t.svg"],
+            no_restitution(with(
+                &figure(FIG5),
+                &[
+                    ("--until", Some("1"), &[]),
+                    ("--design", Some("10,300,50"), &[]),
+                    ("--report", Some("{report}"), &[]),
+                ],
+            )),
+        ),
+        (
+            vec!["plot", "fig5", "--out", "{dir}/f.svg", "--values", "1"],
+            no_restitution(with(
+                &figure(FIG5),
+                &[("--values", Some("1,3"), &[]), ("--until", Some("2"), &[])],
+            )),
+        ),
+        (
+            vec!["plot", "fig6", "--out", "{dir}/f.svg", "--steps", "3"],
+            no_restitution(with(
+                &figure(FIG5),
+                &[
+                    ("--from", Some("0.5"), &[]),
+                    ("--to", Some("2"), &[]),
+                    ("--steps", Some("4"), &[]),
+                ],
+            )),
+        ),
+        (
+            vec!["plot", "fig9", "--out", "{dir}/f.svg", "--steps", "3"],
+            no_damping(with(
+                &figure("problems/paper-fig9.json"),
+                &[
+                    ("--from", Some("10"), &[]),
+                    ("--to", Some("50"), &[]),
+                    ("--steps", Some("4"), &[]),
+                ],
+            )),
+        ),
+        (
+            vec!["plot", "fig10", "--out", "{dir}/f.svg", "--steps", "3"],
+            no_damping(with(
+                &figure("problems/paper-fig10.json"),
+                &[
+                    ("--from", Some("10"), &[]),
+                    ("--to", Some("50"), &[]),
+                    ("--steps", Some("4"), &[]),
+                ],
+            )),
+        ),
+        (
+            vec![
+                "plot",
+                "map",
+                "--problem",
+                FIG5,
+                "--out",
+                "{dir}/m.svg",
+                "--resolution",
+                "3",
+            ],
+            with(
+                &figure(FIG5),
+                &[
+                    ("--x", Some("di"), &[]),
+                    ("--y", Some("ki"), &[]),
+                    ("--x-range", Some("1:100"), &[]),
+                    ("--y-range", Some("1:1000"), &[]),
+                    ("--resolution", Some("4"), &[]),
+                    ("--design", Some("10,300,50"), &[]),
+                    ("--margin", Some("0.1"), &[]),
+                    ("--max-stroke", Some("0.1"), &[]),
+                    ("--max-peak-force", Some("100"), &[]),
+                    ("--max-natural-frequency", Some("5"), &[]),
+                    ("--damping-ratio-range", Some("0.5:3"), &[]),
+                    ("--hand-mass-range", Some("1:100"), &[]),
+                    ("--hand-damping-range", Some("10:1000"), &[]),
+                    ("--hand-stiffness-range", Some("1:100"), &[]),
+                ],
+            ),
+        ),
+        (vec!["template", "design"], vec![("--quiet", None, &[])]),
+        (vec!["completions", "bash"], vec![("--quiet", None, &[])]),
+    ]
+}
+
+/// The long flags a subcommand's `--help` lists (without --help and --version).
+fn help_flags(sub: &[&str]) -> std::collections::BTreeSet<String> {
+    let mut args = sub.to_vec();
+    args.push("--help");
+    let r = run(&args);
+    assert_eq!(r.code, Some(0), "{args:?}");
+    r.stdout
+        .lines()
+        .map(str::trim_start)
+        .filter(|l| l.starts_with('-'))
+        .filter_map(|l| {
+            l.split([',', ' '])
+                .find(|w| w.starts_with("--"))
+                .map(str::to_string)
+        })
+        .filter(|f| f != "--help" && f != "--version")
+        .collect()
+}
+
+/// The table covers every flag clap offers (a new flag without a row fails here), and
+/// every row runs: exit 0, no panic. Items 5 and 6 were flags no test had called.
+#[test]
+fn every_flag_of_every_subcommand_runs() {
+    let dir = TempDir::new("every-flag");
+    let d = dir.0.to_str().unwrap().to_string();
+    let report = dir.path("report.json");
+    let r = run(&[
+        "recommend",
+        "--problem",
+        TARGET,
+        "--grid",
+        "6",
+        "--samples",
+        "0",
+        "--quiet",
+        "--output",
+        &report,
+    ]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let fill = |s: &str| s.replace("{dir}", &d).replace("{report}", &report);
+    let mut failures = Vec::new();
+    let mut runs = 0;
+    for (base, rows) in table() {
+        let sub: Vec<&str> = base
+            .iter()
+            .take_while(|a| !a.starts_with('-'))
+            .copied()
+            .take(if base[0] == "plot" { 2 } else { 1 })
+            .collect();
+        let in_table: std::collections::BTreeSet<String> =
+            rows.iter().map(|r| r.0.to_string()).collect();
+        assert_eq!(
+            in_table,
+            help_flags(&sub),
+            "{sub:?}: the table's flags (left) and --help's (right) differ"
+        );
+        for (flag, value, extra) in rows {
+            let mut args: Vec<String> = base.iter().map(|a| fill(a)).collect();
+            let extra: Vec<String> = extra.iter().map(|a| fill(a)).collect();
+            // A flag of the base (or of the extras) takes the row's value instead.
+            for (f, v) in std::iter::once((flag, value.map(fill)))
+                .chain(extra.chunks(2).map(|c| (c[0].as_str(), c.get(1).cloned())))
+            {
+                match args.iter().position(|a| a == f) {
+                    Some(i) if v.is_some() => args[i + 1] = v.unwrap(),
+                    Some(_) => {}
+                    None => {
+                        args.push(f.to_string());
+                        args.extend(v);
+                    }
+                }
+            }
+            // The given hand and --design/--report exclude each other.
+            if ["--design", "--report"].contains(&flag) && sub[0] != "validate" {
+                args = strip_hand_and(
+                    &args,
+                    if flag == "--design" {
+                        "--report"
+                    } else {
+                        "--design"
+                    },
+                );
+            }
+            if flag == "--report" && sub[0] == "validate" {
+                args = strip_hand_and(&args, "--design");
+            }
+            runs += 1;
+            if let Err(e) = check_ok(&args) {
+                failures.push(e);
+            }
+        }
+    }
+    assert!(runs >= 200, "only {runs} rows ran");
+    assert!(
+        failures.is_empty(),
+        "{} of {runs} rows fail:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+}
+
+/// `args` without the hand's flags and without `other` (and their values).
+fn strip_hand_and(args: &[String], other: &str) -> Vec<String> {
+    let drop = [
+        "--mi",
+        "--di",
+        "--ki",
+        "--hand-mass",
+        "--hand-damping",
+        "--hand-stiffness",
+        other,
+    ];
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < args.len() {
+        if drop.contains(&args[i].as_str()) {
+            i += 2;
+        } else {
+            out.push(args[i].clone());
+            i += 1;
+        }
+    }
+    out
+}

@@ -36,16 +36,95 @@ struct Cli {
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Simulate one contact scenario exactly: every contact, e_R, virtual masses, a trace.
+    #[command(after_help = "Examples:
+  vmitune simulate --problem problems/paper-fig5.json
+  vmitune simulate --problem problems/paper-fig5.json --mi 50 --json
+  vmitune simulate --mi 10 --di 300 --ki 50 --mt 50 --v0 0.1 --kc 50000 --dc 30
+  vmitune simulate --report report.json --trace run.csv --trace-step 0.001
+  vmitune simulate --problem problems/paper-target.json --design 21,867,1821")]
     Simulate(SimulateArgs),
     /// Sweep one impedance parameter (or all three scaled together) and tabulate e_R and m_v.
+    #[command(after_help = "Examples:
+  vmitune sweep --problem problems/paper-fig9.json --param di --from 0 --to 100 --steps 11
+  vmitune sweep --problem problems/paper-fig5.json --param all --scale --from 0.1 --to 10 --steps 100 --csv")]
     Sweep(SweepArgs),
     /// Recommend a hand impedance (m_i, d_i, k_i) that keeps contact with a margin over the target's uncertainty.
+    #[command(after_help = "Examples:
+  vmitune recommend --problem problems/upper-stage-1500kg.json
+  vmitune recommend --problem problems/cubesat-12kg.json --margin 0.3 --max-stroke 0.05 --output report.json
+  vmitune template design > mine.json && vmitune recommend --problem mine.json --html report.html")]
     Recommend(RecommendArgs),
     /// Re-verify a design over the problem's uncertainty set (corners, Monte Carlo draws, sweeps); exit 1 if it fails.
+    #[command(after_help = "Examples:
+  vmitune validate --report report.json
+  vmitune validate --problem problems/upper-stage-1500kg.json --design 617,5598,2433 --samples 5000
+  vmitune validate --report report.json --cases-csv cases.csv --json")]
     Validate(ValidateArgs),
     /// Draw a picture as SVG: a run's trace, the paper's Figs. 5, 6, 9, 10, or a design map.
+    #[command(after_help = "Examples:
+  vmitune plot trace --problem problems/paper-fig5.json --out trace.svg
+  vmitune plot fig5 --out fig5.svg
+  vmitune plot map --problem problems/upper-stage-1500kg.json --design 617,5598,2433 --out map.svg")]
     Plot(PlotArgs),
+    /// Print a shell completion script to stdout (bash, zsh or fish).
+    #[command(after_help = "Examples:
+  vmitune completions bash > ~/.local/share/bash-completion/completions/vmitune
+  vmitune completions zsh > ~/.zfunc/_vmitune      # with fpath+=(~/.zfunc) before compinit
+  vmitune completions fish > ~/.config/fish/completions/vmitune.fish")]
+    Completions(CompletionsArgs),
+    /// Print a complete problem file (every key, plausible SI values) to start from.
+    #[command(after_help = "Examples:
+  vmitune template design > mine.json     # then: vmitune recommend --problem mine.json
+  vmitune template scenario > run.json    # then: vmitune simulate --problem run.json")]
+    Template(TemplateArgs),
 }
+
+#[derive(Args, Debug)]
+struct CompletionsArgs {
+    /// The shell: bash, zsh or fish.
+    #[arg(value_enum, value_name = "SHELL")]
+    shell: CompletionShell,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum CompletionShell {
+    Bash,
+    Zsh,
+    Fish,
+}
+
+/// The completion script of `shell` for this command line.
+fn completions(shell: CompletionShell) -> Result<String, Error> {
+    use clap::CommandFactory;
+    use clap_complete::Shell;
+    let shell = match shell {
+        CompletionShell::Bash => Shell::Bash,
+        CompletionShell::Zsh => Shell::Zsh,
+        CompletionShell::Fish => Shell::Fish,
+    };
+    let mut out = Vec::new();
+    clap_complete::generate(shell, &mut Cli::command(), "vmitune", &mut out);
+    String::from_utf8(out).map_err(|e| Error::Numerical {
+        what: "completions",
+        message: e.to_string(),
+    })
+}
+
+#[derive(Args, Debug)]
+struct TemplateArgs {
+    /// design: every key of a design problem, for recommend and validate; scenario: the keys of one scenario, for simulate, sweep and plot.
+    #[arg(value_enum, value_name = "KIND")]
+    kind: TemplateKind,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum TemplateKind {
+    Design,
+    Scenario,
+}
+
+const TEMPLATE_DESIGN: &str = include_str!("../templates/design.json");
+const TEMPLATE_SCENARIO: &str = include_str!("../templates/scenario.json");
 
 fn parse_range(s: &str) -> Result<Range, String> {
     Range::parse("range", s).map_err(|e| e.to_string())
@@ -60,7 +139,11 @@ struct RecommendArgs {
     #[command(flatten)]
     scenario: ScenarioArgs,
     #[command(flatten)]
-    design: DesignArgs,
+    uncertainty: UncertaintyArgs,
+    #[command(flatten)]
+    search: SearchArgs,
+    #[command(flatten)]
+    refused_hand: RefusedHandArgs,
     /// Print one JSON object (schema vmitune.recommend/1).
     #[arg(long)]
     json: bool,
@@ -77,7 +160,11 @@ struct ValidateArgs {
     #[command(flatten)]
     scenario: ScenarioArgs,
     #[command(flatten)]
-    design_args: DesignArgs,
+    uncertainty: UncertaintyArgs,
+    #[command(flatten)]
+    refused_hand: RefusedHandArgs,
+    #[command(flatten)]
+    refused_search: RefusedSearchArgs,
     /// The design to validate: m_i, d_i, k_i in kg, N·s/m, N/m.
     #[arg(
         long,
@@ -95,14 +182,18 @@ struct ValidateArgs {
     /// Print one JSON object (schema vmitune.validate/1).
     #[arg(long)]
     json: bool,
+    /// Also write every scenario checked as CSV to FILE (atomically): kind, inputs (kg, m/s, N/m, N·s/m), e, e_R, m_v (kg), utilization, stroke (m), peak force (N), contacts, pass, reasons; header with units.
+    #[arg(long = "cases-csv", value_name = "FILE.csv")]
+    cases_csv: Option<PathBuf>,
     /// Also write the JSON report to FILE (atomically).
     #[arg(long, value_name = "FILE")]
     output: Option<PathBuf>,
 }
 
-/// Uncertainty, bounds, constraints and search settings of a design problem.
+/// The uncertainty set, the case constraints and the Monte Carlo settings of a design
+/// problem: what `recommend` and `validate` both check.
 #[derive(Args, Debug)]
-struct DesignArgs {
+struct UncertaintyArgs {
     /// Uncertainty range of the target mass m_t, kg (LO:HI; with target.geometry: of the body's mass).
     #[arg(long = "target-mass-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
     target_mass_range: Option<Range>,
@@ -115,6 +206,27 @@ struct DesignArgs {
     /// Uncertainty range of the contact damping d_c, N·s/m (LO:HI).
     #[arg(long = "contact-damping-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
     contact_damping_range: Option<Range>,
+    /// Largest stroke max|x_h − x_hd| over the whole run, m.
+    #[arg(long = "max-stroke", value_name = "M", allow_hyphen_values = true)]
+    max_stroke: Option<f64>,
+    /// Largest peak contact force, N.
+    #[arg(long = "max-peak-force", value_name = "N", allow_hyphen_values = true)]
+    max_peak_force: Option<f64>,
+    /// Margin γ in [0, 1): require m_v ≤ (1 − γ)·m_t/e [default: 0.2].
+    #[arg(long, value_name = "GAMMA", allow_hyphen_values = true)]
+    margin: Option<f64>,
+    /// Monte Carlo samples over the uncertainty set (0 to 100000) [default: 1000; 200 with a non-linear contact law, each sample a Runge–Kutta run].
+    #[arg(long, value_name = "N")]
+    samples: Option<usize>,
+    /// Seed of the Monte Carlo draws [default: 1].
+    #[arg(long, value_name = "SEED")]
+    seed: Option<u64>,
+}
+
+/// Where and how `recommend` searches: bounds on the hand, constraints on the hand
+/// alone, the objective, the grid. `validate` checks a given design and has none of them.
+#[derive(Args, Debug, Default)]
+struct SearchArgs {
     /// Design bounds on the hand mass m_i, kg (LO:HI) [default: m_t/100 : 10·m_t].
     #[arg(long = "hand-mass-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
     hand_mass_range: Option<Range>,
@@ -124,12 +236,6 @@ struct DesignArgs {
     /// Design bounds on the hand stiffness k_i, N/m (LO:HI) [default: m_t/1000 : 100·m_t, numerically in s⁻²·kg].
     #[arg(long = "hand-stiffness-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
     hand_stiffness_range: Option<Range>,
-    /// Largest stroke max|x_h − x_hd| over the whole run, m.
-    #[arg(long = "max-stroke", value_name = "M", allow_hyphen_values = true)]
-    max_stroke: Option<f64>,
-    /// Largest peak contact force, N.
-    #[arg(long = "max-peak-force", value_name = "N", allow_hyphen_values = true)]
-    max_peak_force: Option<f64>,
     /// Largest natural frequency sqrt(k_i/m_i) (controller bandwidth), rad/s.
     #[arg(
         long = "max-natural-frequency",
@@ -140,43 +246,123 @@ struct DesignArgs {
     /// Allowed damping ratio d_i/(2·sqrt(k_i·m_i)) (LO:HI, dimensionless).
     #[arg(long = "damping-ratio-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
     damping_ratio_range: Option<Range>,
-    /// Margin γ in [0, 1): require m_v ≤ (1 − γ)·m_t/e [default: 0.2].
-    #[arg(long, value_name = "GAMMA", allow_hyphen_values = true)]
-    margin: Option<f64>,
     /// Objective: match (closest to the margin boundary from below), min-force or min-stroke [default: match].
     #[arg(long, value_name = "OBJ", value_parser = parse_objective)]
     objective: Option<Objective>,
     /// Grid points per axis of the log-spaced grid (2 to 100) [default: 32].
     #[arg(long, value_name = "N")]
     grid: Option<usize>,
-    /// Monte Carlo samples over the uncertainty set (0 to 100000) [default: 1000; 200 with a non-linear contact law, each sample a Runge–Kutta run].
-    #[arg(long, value_name = "N")]
-    samples: Option<usize>,
-    /// Seed of the Monte Carlo draws [default: 1].
-    #[arg(long, value_name = "SEED")]
-    seed: Option<u64>,
 }
 
-impl DesignArgs {
-    fn overrides(&self) -> DesignOverrides {
-        DesignOverrides {
-            target_mass_range: self.target_mass_range,
-            approach_speed_range: self.approach_speed_range,
-            contact_stiffness_range: self.contact_stiffness_range,
-            contact_damping_range: self.contact_damping_range,
-            hand_mass_range: self.hand_mass_range,
-            hand_damping_range: self.hand_damping_range,
-            hand_stiffness_range: self.hand_stiffness_range,
-            max_stroke: self.max_stroke,
-            max_peak_force: self.max_peak_force,
-            max_natural_frequency: self.max_natural_frequency,
-            damping_ratio_range: self.damping_ratio_range,
-            margin: self.margin,
-            objective: self.objective,
-            grid: self.grid,
-            samples: self.samples,
-            seed: self.seed,
-        }
+/// Flags of other subcommands that cannot matter here: hidden from the help, parsed as
+/// text, and refused with the reason (issue 15: no flag is accepted and ignored).
+#[derive(Args, Debug)]
+struct RefusedHandArgs {
+    #[arg(
+        long = "hand-mass",
+        visible_alias = "mi",
+        hide = true,
+        allow_hyphen_values = true
+    )]
+    hand_mass: Option<String>,
+    #[arg(
+        long = "hand-damping",
+        visible_alias = "di",
+        hide = true,
+        allow_hyphen_values = true
+    )]
+    hand_damping: Option<String>,
+    #[arg(
+        long = "hand-stiffness",
+        visible_alias = "ki",
+        hide = true,
+        allow_hyphen_values = true
+    )]
+    hand_stiffness: Option<String>,
+}
+
+impl RefusedHandArgs {
+    fn refuse(&self, why: &str) -> Result<(), Error> {
+        refuse("--hand-mass", self.hand_mass.as_ref(), why)?;
+        refuse("--hand-damping", self.hand_damping.as_ref(), why)?;
+        refuse("--hand-stiffness", self.hand_stiffness.as_ref(), why)
+    }
+}
+
+/// [`SearchArgs`] in `validate`, refused: it checks one design and does not search.
+#[derive(Args, Debug)]
+struct RefusedSearchArgs {
+    #[arg(long = "hand-mass-range", hide = true, allow_hyphen_values = true)]
+    hand_mass_range: Option<String>,
+    #[arg(long = "hand-damping-range", hide = true, allow_hyphen_values = true)]
+    hand_damping_range: Option<String>,
+    #[arg(long = "hand-stiffness-range", hide = true, allow_hyphen_values = true)]
+    hand_stiffness_range: Option<String>,
+    #[arg(
+        long = "max-natural-frequency",
+        hide = true,
+        allow_hyphen_values = true
+    )]
+    max_natural_frequency: Option<String>,
+    #[arg(long = "damping-ratio-range", hide = true, allow_hyphen_values = true)]
+    damping_ratio_range: Option<String>,
+    #[arg(long, hide = true, allow_hyphen_values = true)]
+    objective: Option<String>,
+    #[arg(long, hide = true, allow_hyphen_values = true)]
+    grid: Option<String>,
+}
+
+impl RefusedSearchArgs {
+    fn refuse(&self) -> Result<(), Error> {
+        let why = "it is a setting of recommend's search; validate checks the one given \
+                   design over the uncertainty set (margin, stroke, peak force) and does not search";
+        refuse("--hand-mass-range", self.hand_mass_range.as_ref(), why)?;
+        refuse(
+            "--hand-damping-range",
+            self.hand_damping_range.as_ref(),
+            why,
+        )?;
+        refuse(
+            "--hand-stiffness-range",
+            self.hand_stiffness_range.as_ref(),
+            why,
+        )?;
+        refuse(
+            "--max-natural-frequency",
+            self.max_natural_frequency.as_ref(),
+            why,
+        )?;
+        refuse(
+            "--damping-ratio-range",
+            self.damping_ratio_range.as_ref(),
+            why,
+        )?;
+        refuse("--objective", self.objective.as_ref(), why)?;
+        refuse("--grid", self.grid.as_ref(), why)
+    }
+}
+
+/// The design overrides of `recommend` (`search` given) or `validate` (no search).
+fn design_overrides(u: &UncertaintyArgs, search: Option<&SearchArgs>) -> DesignOverrides {
+    let none = SearchArgs::default();
+    let s = search.unwrap_or(&none);
+    DesignOverrides {
+        target_mass_range: u.target_mass_range,
+        approach_speed_range: u.approach_speed_range,
+        contact_stiffness_range: u.contact_stiffness_range,
+        contact_damping_range: u.contact_damping_range,
+        max_stroke: u.max_stroke,
+        max_peak_force: u.max_peak_force,
+        margin: u.margin,
+        samples: u.samples,
+        seed: u.seed,
+        hand_mass_range: s.hand_mass_range,
+        hand_damping_range: s.hand_damping_range,
+        hand_stiffness_range: s.hand_stiffness_range,
+        max_natural_frequency: s.max_natural_frequency,
+        damping_ratio_range: s.damping_ratio_range,
+        objective: s.objective,
+        grid: s.grid,
     }
 }
 
@@ -186,30 +372,6 @@ struct ScenarioArgs {
     /// JSON problem file (see problems/); flags override its values.
     #[arg(long, value_name = "FILE")]
     problem: Option<PathBuf>,
-    /// Hand impedance mass m_i, kg.
-    #[arg(
-        long = "hand-mass",
-        visible_alias = "mi",
-        value_name = "KG",
-        allow_hyphen_values = true
-    )]
-    hand_mass: Option<f64>,
-    /// Hand impedance damping d_i, N·s/m (0 with k_i = 0 is a free hand).
-    #[arg(
-        long = "hand-damping",
-        visible_alias = "di",
-        value_name = "N_S_PER_M",
-        allow_hyphen_values = true
-    )]
-    hand_damping: Option<f64>,
-    /// Hand impedance stiffness k_i, N/m.
-    #[arg(
-        long = "hand-stiffness",
-        visible_alias = "ki",
-        value_name = "N_PER_M",
-        allow_hyphen_values = true
-    )]
-    hand_stiffness: Option<f64>,
     /// Target mass m_t along the contact normal, kg (with target.geometry in the problem file: the body's mass, reduced to its effective mass).
     #[arg(
         long = "target-mass",
@@ -267,6 +429,90 @@ struct ScenarioArgs {
     max_contacts: Option<usize>,
 }
 
+/// The hand's impedance, for the subcommands that run a given hand (not `recommend`,
+/// which designs it, nor `validate`, which takes `--design` or `--report`).
+#[derive(Args, Debug, Clone, Default)]
+struct HandArgs {
+    /// Hand impedance mass m_i, kg.
+    #[arg(
+        long = "hand-mass",
+        visible_alias = "mi",
+        value_name = "KG",
+        allow_hyphen_values = true
+    )]
+    hand_mass: Option<f64>,
+    /// Hand impedance damping d_i, N·s/m (0 with k_i = 0 is a free hand).
+    #[arg(
+        long = "hand-damping",
+        visible_alias = "di",
+        value_name = "N_S_PER_M",
+        allow_hyphen_values = true
+    )]
+    hand_damping: Option<f64>,
+    /// Hand impedance stiffness k_i, N/m.
+    #[arg(
+        long = "hand-stiffness",
+        visible_alias = "ki",
+        value_name = "N_PER_M",
+        allow_hyphen_values = true
+    )]
+    hand_stiffness: Option<f64>,
+}
+
+/// A hand given as a design or read from a recommend report, in place of the hand's
+/// flags (`simulate`, `plot trace`).
+#[derive(Args, Debug, Clone, Default)]
+struct DesignSource {
+    /// The hand to run: m_i, d_i, k_i in kg, N·s/m, N/m (as validate --design).
+    #[arg(
+        long,
+        value_name = "MI,DI,KI",
+        allow_hyphen_values = true,
+        conflicts_with_all = ["report", "hand_mass", "hand_damping", "hand_stiffness"]
+    )]
+    design: Option<String>,
+    /// A recommend report (JSON) to read back: its recommended hand, and its problem unless --problem is given.
+    #[arg(
+        long,
+        value_name = "REPORT.json",
+        conflicts_with_all = ["hand_mass", "hand_damping", "hand_stiffness"]
+    )]
+    report: Option<PathBuf>,
+}
+
+/// The problem file and the overrides of a run of one given hand: the hand's flags, or
+/// `--design`, or a recommend report's design (and its problem unless `--problem`).
+fn given_hand_run(
+    scenario: &ScenarioArgs,
+    hand: &HandArgs,
+    source: &DesignSource,
+) -> Result<(ProblemFile, ScenarioOverrides), Error> {
+    let (file, design) = match (&source.report, &source.design) {
+        (Some(path), _) => {
+            let (file, hand) = vmitune::design::validate::read_report(path)?;
+            let file = match &scenario.problem {
+                Some(_) => scenario.problem()?,
+                None => file,
+            };
+            (file, Some(hand))
+        }
+        (None, Some(d)) => (
+            scenario.problem()?,
+            Some(vmitune::design::validate::parse_design(d)?),
+        ),
+        (None, None) => (scenario.problem()?, None),
+    };
+    let hand = match design {
+        Some(h) => HandArgs {
+            hand_mass: Some(h.mass),
+            hand_damping: Some(h.damping),
+            hand_stiffness: Some(h.stiffness),
+        },
+        None => hand.clone(),
+    };
+    Ok((file, scenario.with_hand(&hand)))
+}
+
 /// `--contact-law`: a JSON law (`{"hertz": {...}}`), `hertz:K[:N]` or `linear:K[:D]`.
 fn parse_contact_law(s: &str) -> Result<ContactLaw, String> {
     let t = s.trim();
@@ -312,11 +558,17 @@ fn parse_param(s: &str) -> Result<SweepParam, String> {
 }
 
 impl ScenarioArgs {
+    /// The overrides without a hand (`recommend`, `validate`).
     fn overrides(&self) -> ScenarioOverrides {
+        self.with_hand(&HandArgs::default())
+    }
+
+    /// The overrides with the hand's flags.
+    fn with_hand(&self, h: &HandArgs) -> ScenarioOverrides {
         ScenarioOverrides {
-            hand_mass: self.hand_mass,
-            hand_damping: self.hand_damping,
-            hand_stiffness: self.hand_stiffness,
+            hand_mass: h.hand_mass,
+            hand_damping: h.hand_damping,
+            hand_stiffness: h.hand_stiffness,
             target_mass: self.target_mass,
             approach_speed: self.approach_speed,
             contact_stiffness: self.contact_stiffness,
@@ -342,6 +594,10 @@ impl ScenarioArgs {
 struct SimulateArgs {
     #[command(flatten)]
     scenario: ScenarioArgs,
+    #[command(flatten)]
+    hand: HandArgs,
+    #[command(flatten)]
+    source: DesignSource,
     /// Print one JSON object (schema vmitune.simulate/1) instead of the summary (with contact_law and target_geometry when the problem gives them).
     #[arg(long)]
     json: bool,
@@ -362,6 +618,8 @@ struct SimulateArgs {
 struct SweepArgs {
     #[command(flatten)]
     scenario: ScenarioArgs,
+    #[command(flatten)]
+    hand: HandArgs,
     /// Swept parameter: mi (m_i, kg), di (d_i, N·s/m), ki (k_i, N/m) or all (the three scaled together; needs --scale).
     #[arg(long, value_name = "PARAM", value_parser = parse_param)]
     param: SweepParam,
@@ -394,16 +652,33 @@ struct PlotArgs {
 #[derive(Subcommand, Debug)]
 enum PlotKind {
     /// Hand and target position, velocity and contact force over time, every contact of one run.
+    #[command(after_help = "Examples:
+  vmitune plot trace --problem problems/paper-fig5.json --out trace.svg
+  vmitune plot trace --report report.json --until 2 --out trace.svg")]
     Trace(PlotTraceArgs),
     /// The paper's Fig. 5: target velocity over time for hands A·[m_i d_i k_i] (default: the paper's case).
+    #[command(after_help = "Examples:
+  vmitune plot fig5 --out fig5.svg
+  vmitune plot fig5 --values 0.5,1,3,5,10 --until 5 --out fig5.svg")]
     Fig5(PlotFig5Args),
     /// The paper's Fig. 6: e_R against A for m_i, d_i, k_i and all three scaled (default: the paper's case).
+    #[command(after_help = "Examples:
+  vmitune plot fig6 --out fig6.svg
+  vmitune plot fig6 --from 0.5 --to 5 --steps 50 --out fig6.svg")]
     Fig6(PlotFig6Args),
     /// The paper's Fig. 9: simulated, impulse- and energy-predicted m_v against d_i (default: k_c = 5000 N/m).
+    #[command(after_help = "Examples:
+  vmitune plot fig9 --out fig9.svg
+  vmitune plot fig9 --from 0 --to 200 --steps 41 --kc 20000 --out fig9.svg")]
     Fig9(PlotVmArgs),
     /// The paper's Fig. 10: as Fig. 9 (default: k_c = 50000 N/m).
+    #[command(after_help = "Examples:
+  vmitune plot fig10 --out fig10.svg")]
     Fig10(PlotVmArgs),
     /// e_R over a 2-D log slice of the design space with the matching, margin and constraint contours.
+    #[command(after_help = "Examples:
+  vmitune plot map --problem problems/upper-stage-1500kg.json --design 617,5598,2433 --out map.svg
+  vmitune plot map --problem problems/paper-fig5.json --x di --y ki --y-range 1:1000 --resolution 40 --out map.svg")]
     Map(Box<PlotMapArgs>),
 }
 
@@ -415,9 +690,15 @@ struct PlotOut {
 }
 
 #[derive(Args, Debug)]
+// Refused with the reason at run time; not offered in the help.
+#[command(mut_arg("restitution", |a| a.hide(true)))]
 struct PlotTraceArgs {
     #[command(flatten)]
     scenario: ScenarioArgs,
+    #[command(flatten)]
+    hand: HandArgs,
+    #[command(flatten)]
+    source: DesignSource,
     #[command(flatten)]
     out: PlotOut,
     /// End of the plotted window, s [default: the whole run].
@@ -425,34 +706,48 @@ struct PlotTraceArgs {
     until: Option<f64>,
 }
 
-fn parse_values(s: &str) -> Result<Vec<f64>, String> {
+/// The magnifications of `plot fig5 --values`: one clap value holding the whole list.
+/// (A bare `Vec<f64>` would make clap expect many values of type f64 and panic on access.)
+#[derive(Clone, Debug)]
+struct Values(Vec<f64>);
+
+fn parse_values(s: &str) -> Result<Values, String> {
     s.split(',')
         .map(|v| {
             v.trim().parse::<f64>().map_err(|_| {
                 format!("values = {s}: expected numbers separated by commas, e.g. 0.5,1,3")
             })
         })
-        .collect()
+        .collect::<Result<_, _>>()
+        .map(Values)
 }
 
 #[derive(Args, Debug)]
+// Refused with the reason at run time; not offered in the help.
+#[command(mut_arg("restitution", |a| a.hide(true)))]
 struct PlotFig5Args {
     #[command(flatten)]
     scenario: ScenarioArgs,
     #[command(flatten)]
+    hand: HandArgs,
+    #[command(flatten)]
     out: PlotOut,
     /// Magnifications A, comma-separated (1 to 8) [default: 0.5,1,3,5,10].
     #[arg(long, value_name = "A,A,...", value_parser = parse_values, allow_hyphen_values = true)]
-    values: Option<Vec<f64>>,
+    values: Option<Values>,
     /// End of the plotted window, s [default: a quarter past the last contact].
     #[arg(long, value_name = "S", allow_hyphen_values = true)]
     until: Option<f64>,
 }
 
 #[derive(Args, Debug)]
+// Refused with the reason at run time; not offered in the help.
+#[command(mut_arg("restitution", |a| a.hide(true)))]
 struct PlotFig6Args {
     #[command(flatten)]
     scenario: ScenarioArgs,
+    #[command(flatten)]
+    hand: HandArgs,
     #[command(flatten)]
     out: PlotOut,
     /// First magnification A [default: 0.1].
@@ -467,9 +762,13 @@ struct PlotFig6Args {
 }
 
 #[derive(Args, Debug)]
+// Refused with the reason at run time; not offered in the help.
+#[command(mut_arg("hand_damping", |a| a.hide(true)))]
 struct PlotVmArgs {
     #[command(flatten)]
     scenario: ScenarioArgs,
+    #[command(flatten)]
+    hand: HandArgs,
     #[command(flatten)]
     out: PlotOut,
     /// First d_i, N·s/m [default: 0].
@@ -492,6 +791,8 @@ struct PlotMapArgs {
     #[command(flatten)]
     scenario: ScenarioArgs,
     #[command(flatten)]
+    hand: HandArgs,
+    #[command(flatten)]
     out: PlotOut,
     /// Parameter along x: mi (m_i, kg), di (d_i, N·s/m) or ki (k_i, N/m) [default: mi].
     #[arg(long, value_name = "PARAM", value_parser = parse_map_axis)]
@@ -509,7 +810,12 @@ struct PlotMapArgs {
     #[arg(long, value_name = "N")]
     resolution: Option<usize>,
     /// The design to mark (m_i, d_i, k_i in kg, N·s/m, N/m); it also fixes the third parameter. Default: the scenario's hand, unmarked.
-    #[arg(long, value_name = "MI,DI,KI", allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "MI,DI,KI",
+        allow_hyphen_values = true,
+        conflicts_with_all = ["hand_mass", "hand_damping", "hand_stiffness"]
+    )]
     design: Option<String>,
     /// Margin γ of the margin contour e_R = −γe/(1−γ+e) [default: the problem's, else 0.2].
     #[arg(long, value_name = "GAMMA", allow_hyphen_values = true)]
@@ -541,6 +847,36 @@ struct PlotMapArgs {
     hand_stiffness_range: Option<Range>,
 }
 
+/// Refuses a flag that cannot change the result of this run (issue 15: no flag is
+/// accepted and ignored), saying why.
+fn refuse<T: std::fmt::Display>(flag: &str, given: Option<T>, why: &str) -> Result<(), Error> {
+    match given {
+        Some(v) => Err(Error::invalid(flag, v, format!("no {flag} here: {why}"))),
+        None => Ok(()),
+    }
+}
+
+/// The hand flag of one impedance parameter.
+fn hand_flag(h: &HandArgs, param: MapAxis) -> (&'static str, Option<f64>) {
+    match param {
+        MapAxis::Mi => ("--hand-mass", h.hand_mass),
+        MapAxis::Di => ("--hand-damping", h.hand_damping),
+        MapAxis::Ki => ("--hand-stiffness", h.hand_stiffness),
+    }
+}
+
+/// `--restitution` moves only the matching boundary m_t/e, which these plots do not draw.
+fn refuse_restitution(s: &ScenarioArgs, command: &str) -> Result<(), Error> {
+    refuse(
+        "--restitution",
+        s.restitution,
+        &format!(
+            "it moves only the matching boundary m_t/e, which {command} does not draw \
+             (simulate, sweep, plot fig9/fig10 and plot map use it)"
+        ),
+    )
+}
+
 fn exit_code(e: &Error) -> u8 {
     match e {
         Error::Numerical { .. } => 1,
@@ -558,10 +894,15 @@ fn out(text: &str) -> Result<(), Error> {
     }
 }
 
-/// Prints one line on standard error; a failure to do so has nobody left to tell.
-fn err_line(text: &str) {
+/// Prints `text` on standard error; a failure to do so has nobody left to tell.
+fn stderr_text(text: &str) {
     use std::io::Write;
-    let _ = writeln!(std::io::stderr().lock(), "vmitune: {text}");
+    let _ = std::io::stderr().lock().write_all(text.as_bytes());
+}
+
+/// Prints one line on standard error, after `vmitune: `.
+fn err_line(text: &str) {
+    stderr_text(&format!("vmitune: {text}\n"));
 }
 
 /// The command's input and output paths with their flags, checked before any work:
@@ -630,10 +971,10 @@ const SWEEP_BAR_STEPS: usize = 200;
 fn run_simulate(args: &SimulateArgs) -> Result<(), Error> {
     check_paths(&[
         ("--problem", &args.scenario.problem, Role::Input),
+        ("--report", &args.source.report, Role::Input),
         ("--trace", &args.trace, Role::Output),
     ])?;
-    let problem = args.scenario.problem()?;
-    let o = args.scenario.overrides();
+    let (problem, o) = given_hand_run(&args.scenario, &args.hand, &args.source)?;
     let scenario = problem.scenario(&o)?;
     let settings = problem.settings(&o)?;
     let rigid = problem.rigid_target(&o)?;
@@ -689,7 +1030,7 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Error> {
 
 fn run_sweep(args: &SweepArgs, quiet: bool) -> Result<(), Error> {
     let problem = args.scenario.problem()?;
-    let o = args.scenario.overrides();
+    let o = args.scenario.with_hand(&args.hand);
     let scenario = problem.scenario(&o)?;
     let settings = problem.settings(&o)?;
     let spec = SweepSpec {
@@ -718,13 +1059,18 @@ fn run_sweep(args: &SweepArgs, quiet: bool) -> Result<(), Error> {
 }
 
 fn run_recommend(args: &RecommendArgs, quiet: bool) -> Result<bool, Error> {
+    args.refused_hand.refuse(
+        "recommend designs the hand; bound its search with --hand-mass-range, \
+         --hand-damping-range, --hand-stiffness-range, or check a given hand with \
+         validate --design MI,DI,KI",
+    )?;
     check_paths(&[
         ("--problem", &args.scenario.problem, Role::Input),
         ("--output", &args.output, Role::Output),
         ("--html", &args.html, Role::Output),
     ])?;
     let file = args.scenario.problem()?;
-    let o = args.design.overrides();
+    let o = design_overrides(&args.uncertainty, Some(&args.search));
     let problem = DesignProblem::from_file(&file, &args.scenario.overrides(), &o)?;
     if args.html.is_some() {
         // Refused before the search starts.
@@ -762,10 +1108,14 @@ fn run_recommend(args: &RecommendArgs, quiet: bool) -> Result<bool, Error> {
 }
 
 fn run_validate(args: &ValidateArgs, quiet: bool) -> Result<bool, Error> {
+    args.refused_hand
+        .refuse("validate checks the hand of --design MI,DI,KI or --report REPORT.json")?;
+    args.refused_search.refuse()?;
     check_paths(&[
         ("--problem", &args.scenario.problem, Role::Input),
         ("--report", &args.report, Role::Input),
         ("--output", &args.output, Role::Output),
+        ("--cases-csv", &args.cases_csv, Role::Output),
     ])?;
     let (from_report, report_hand) = match &args.report {
         Some(path) => {
@@ -788,7 +1138,7 @@ fn run_validate(args: &ValidateArgs, quiet: bool) -> Result<bool, Error> {
             });
         }
     };
-    let o = args.design_args.overrides();
+    let o = design_overrides(&args.uncertainty, None);
     let problem = DesignProblem::from_file(&file, &args.scenario.overrides(), &o)?;
     let settings = ValidationSettings {
         samples: problem.settings.samples,
@@ -803,6 +1153,9 @@ fn run_validate(args: &ValidateArgs, quiet: bool) -> Result<bool, Error> {
     let text = json(&report)?;
     if let Some(path) = &args.output {
         vmitune::output::write_atomic(path, format!("{text}\n").as_bytes())?;
+    }
+    if let Some(path) = &args.cases_csv {
+        vmitune::output::write_atomic(path, report.cases_csv()?.as_bytes())?;
     }
     if args.json {
         out(&format!("{text}\n"))?;
@@ -838,21 +1191,22 @@ fn write_svg(out: &PlotOut, svg: &str) -> Result<(), Error> {
 }
 
 fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
-    let (scenario, out) = match &args.kind {
-        PlotKind::Trace(a) => (&a.scenario, &a.out),
-        PlotKind::Fig5(a) => (&a.scenario, &a.out),
-        PlotKind::Fig6(a) => (&a.scenario, &a.out),
-        PlotKind::Fig9(a) | PlotKind::Fig10(a) => (&a.scenario, &a.out),
-        PlotKind::Map(a) => (&a.scenario, &a.out),
+    let (scenario, report, svg) = match &args.kind {
+        PlotKind::Trace(a) => (&a.scenario, &a.source.report, &a.out),
+        PlotKind::Fig5(a) => (&a.scenario, &None, &a.out),
+        PlotKind::Fig6(a) => (&a.scenario, &None, &a.out),
+        PlotKind::Fig9(a) | PlotKind::Fig10(a) => (&a.scenario, &None, &a.out),
+        PlotKind::Map(a) => (&a.scenario, &None, &a.out),
     };
     check_paths(&[
         ("--problem", &scenario.problem, Role::Input),
-        ("--out", &Some(out.out.clone()), Role::Output),
+        ("--report", report, Role::Input),
+        ("--out", &Some(svg.out.clone()), Role::Output),
     ])?;
     match &args.kind {
         PlotKind::Trace(a) => {
-            let problem = a.scenario.problem()?;
-            let o = a.scenario.overrides();
+            refuse_restitution(&a.scenario, "plot trace")?;
+            let (problem, o) = given_hand_run(&a.scenario, &a.hand, &a.source)?;
             let scenario = problem.scenario(&o)?;
             let settings = problem.settings(&o)?;
             let svg = match problem.nonlinear_law(&o) {
@@ -867,12 +1221,14 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
             write_svg(&a.out, &svg)
         }
         PlotKind::Fig5(a) => {
+            refuse_restitution(&a.scenario, "plot fig5")?;
             let problem = figure_problem(&a.scenario, PAPER_FIG5)?;
-            let o = a.scenario.overrides();
+            let o = a.scenario.with_hand(&a.hand);
             problem.require_linear_law(&o, "plot fig5", PAPER_FIGURES_ARE_LINEAR)?;
             let values = a
                 .values
                 .clone()
+                .map(|v| v.0)
                 .unwrap_or_else(|| vmitune::plot::DEFAULT_FIG5_VALUES.to_vec());
             let fig = vmitune::plot::fig5(
                 &problem.scenario(&o)?,
@@ -883,8 +1239,9 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
             write_svg(&a.out, &fig.svg)
         }
         PlotKind::Fig6(a) => {
+            refuse_restitution(&a.scenario, "plot fig6")?;
             let problem = figure_problem(&a.scenario, PAPER_FIG5)?;
-            let o = a.scenario.overrides();
+            let o = a.scenario.with_hand(&a.hand);
             problem.require_linear_law(&o, "plot fig6", PAPER_FIGURES_ARE_LINEAR)?;
             let fig = vmitune::plot::fig6(
                 &problem.scenario(&o)?,
@@ -900,8 +1257,13 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
                 PlotKind::Fig9(_) => (PAPER_FIG9, "Fig. 9", "plot fig9"),
                 _ => (PAPER_FIG10, "Fig. 10", "plot fig10"),
             };
+            refuse(
+                "--hand-damping",
+                a.hand.hand_damping,
+                &format!("{command} draws m_v against d_i from --from to --to (N·s/m)"),
+            )?;
             let problem = figure_problem(&a.scenario, default)?;
-            let o = a.scenario.overrides();
+            let o = a.scenario.with_hand(&a.hand);
             problem.require_linear_law(&o, command, PAPER_FIGURES_ARE_LINEAR)?;
             let fig = vmitune::plot::virtual_mass_figure(
                 &problem.scenario(&o)?,
@@ -919,7 +1281,7 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
 
 fn run_map(a: &PlotMapArgs, quiet: bool) -> Result<(), Error> {
     let file = a.scenario.problem()?;
-    let so = a.scenario.overrides();
+    let so = a.scenario.with_hand(&a.hand);
     file.require_linear_law(&so, "plot map", MAP_IS_LINEAR)?;
     let o = DesignOverrides {
         margin: a.margin,
@@ -955,6 +1317,16 @@ fn run_map(a: &PlotMapArgs, quiet: bool) -> Result<(), Error> {
     } else {
         MapAxis::Di
     });
+    for (axis, range, range_flag) in [(x, a.x_range, "--x-range"), (y, a.y_range, "--y-range")] {
+        if range.is_some() {
+            let (flag, v) = hand_flag(&a.hand, axis);
+            refuse(
+                flag,
+                v,
+                &format!("{range_flag} gives the map's range of this parameter"),
+            )?;
+        }
+    }
     let mut spec = MapSpec::around(
         center,
         x,
@@ -983,20 +1355,48 @@ fn run_map(a: &PlotMapArgs, quiet: bool) -> Result<(), Error> {
     write_svg(&a.out, &map.figure.svg)
 }
 
+/// clap's message for a usage error, `error: ` replaced by `vmitune: `. A bad value
+/// (`invalid value 'abc' for '--hand-mass <KG>': …`) is one line, like every other bad
+/// input; a usage error whose first line is not the whole story (the missing arguments,
+/// "a similar argument exists", the usage line) is printed whole.
+fn usage_error_text(rendered: &str) -> String {
+    let body = rendered.trim_start_matches("error: ");
+    let substantive: Vec<&str> = body
+        .lines()
+        .filter(|l| !l.trim().is_empty() && !l.starts_with("For more information"))
+        .collect();
+    if substantive.len() <= 1 {
+        let line = substantive.first().copied().unwrap_or("invalid arguments");
+        format!("vmitune: {line}\n")
+    } else {
+        let mut text = format!("vmitune: {}", body.trim_end());
+        text.push('\n');
+        text
+    }
+}
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
             use clap::error::ErrorKind;
-            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion)
-                || e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
-            {
-                e.exit();
+            let code = ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2));
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+                // Help and version on stdout, through the same writer as every report
+                // (`vmitune --help | head -1` ends quietly).
+                return match out(&e.render().to_string()) {
+                    Ok(()) => code,
+                    Err(err) => {
+                        err_line(&err.to_string());
+                        ExitCode::from(2)
+                    }
+                };
             }
-            // One line, like every other error: clap's first line without its prefix.
-            let text = e.to_string();
-            let first = text.lines().next().unwrap_or("invalid arguments");
-            err_line(first.trim_start_matches("error: "));
+            if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+                stderr_text(&e.render().to_string());
+                return code;
+            }
+            stderr_text(&usage_error_text(&e.render().to_string()));
             return ExitCode::from(2);
         }
     };
@@ -1006,6 +1406,12 @@ fn main() -> ExitCode {
         Command::Recommend(a) => run_recommend(a, cli.quiet),
         Command::Validate(a) => run_validate(a, cli.quiet),
         Command::Plot(a) => run_plot(a, cli.quiet).map(|()| true),
+        Command::Completions(a) => completions(a.shell).and_then(|text| out(&text).map(|()| true)),
+        Command::Template(a) => out(match a.kind {
+            TemplateKind::Design => TEMPLATE_DESIGN,
+            TemplateKind::Scenario => TEMPLATE_SCENARIO,
+        })
+        .map(|()| true),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,

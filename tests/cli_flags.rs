@@ -1,0 +1,842 @@
+//! Every flag of every subcommand, called once with a valid value (issue 15: the stack
+//! overflow of `plot map --y-range 1:1000` and the panic of `plot fig5 --values` were in
+//! flags no test had called), and the regressions of issue 15's items 5, 6 and 12.
+
+mod common;
+use common::cli::{Run, run_with_timeout};
+use common::tempdir::TempDir;
+
+use std::time::Duration;
+
+const FIG5: &str = "problems/paper-fig5.json";
+const TIMEOUT: Duration = Duration::from_secs(120);
+
+fn run(args: &[&str]) -> Run {
+    run_with_timeout(args, TIMEOUT)
+}
+
+/// Exit 0 and no panic, or the failure as text.
+fn check_ok(args: &[String]) -> Result<(), String> {
+    let r = run_with_timeout(args, TIMEOUT);
+    if r.stderr.contains("panicked") || r.stderr.contains("overflow") || r.code != Some(0) {
+        return Err(format!("{args:?}: exit {:?}\n{}", r.code, r.stderr));
+    }
+    Ok(())
+}
+
+fn strings(args: &[&str]) -> Vec<String> {
+    args.iter().map(|s| s.to_string()).collect()
+}
+
+/// Item 5: log ticks of the map's axes recursed forever on ranges of about 3 decades.
+#[test]
+fn plot_map_log_ranges_of_three_decades_end() {
+    let dir = TempDir::new("map-ranges");
+    let out = dir.path("m.svg");
+    for range in ["1:1000", "1:500", "2:2000", "0.1:100", "10:10000"] {
+        for axis in ["--x-range", "--y-range"] {
+            let args = strings(&[
+                "plot",
+                "map",
+                "--problem",
+                FIG5,
+                "--resolution",
+                "3",
+                axis,
+                range,
+                "--out",
+                &out,
+            ]);
+            check_ok(&args).unwrap();
+        }
+    }
+}
+
+/// Item 6: `plot fig5 --values` panicked in clap (a `Vec<f64>` taken for many values).
+#[test]
+fn plot_fig5_values_do_not_panic() {
+    let dir = TempDir::new("fig5-values");
+    let out = dir.path("f.svg");
+    for values in ["0.5,1,3,5,10", "1", "2,4"] {
+        check_ok(&strings(&[
+            "plot", "fig5", "--values", values, "--out", &out,
+        ]))
+        .unwrap();
+        let svg = std::fs::read_to_string(&out).unwrap();
+        assert!(svg.contains("<svg"));
+    }
+    let r = run(&["plot", "fig5", "--values", "1,x", "--out", &out]);
+    assert_eq!(r.code, Some(2), "{}", r.stderr);
+    assert!(!r.stderr.contains("panicked"), "{}", r.stderr);
+}
+
+/// Item 12: a usage error shows clap's whole message (the missing arguments, the
+/// suggestion), exit 2; a bad value stays one line.
+#[test]
+fn usage_errors_are_shown_whole() {
+    for (args, wanted) in [
+        (
+            vec!["plot", "trace"],
+            vec!["not provided", "--out <FILE.svg>"],
+        ),
+        (
+            vec!["sweep", "--param", "mi"],
+            vec!["not provided", "--from <X>", "--to <Y>", "--steps <N>"],
+        ),
+        (
+            vec!["plot", "map"],
+            vec!["not provided", "--out <FILE.svg>"],
+        ),
+        (
+            vec!["simulate", "--hand-mas", "3"],
+            vec!["--hand-mas", "similar argument exists: '--hand-mass'"],
+        ),
+        (vec!["simulat"], vec!["simulat", "simulate"]),
+    ] {
+        let r = run(&args);
+        assert_eq!(r.code, Some(2), "{args:?}: {}", r.stderr);
+        assert!(r.stdout.is_empty(), "{args:?}: {}", r.stdout);
+        assert!(r.stderr.starts_with("vmitune: "), "{args:?}: {}", r.stderr);
+        for w in wanted {
+            assert!(r.stderr.contains(w), "{args:?}: {w:?} not in\n{}", r.stderr);
+        }
+    }
+    let r = run(&["simulate", "--problem", FIG5, "--mi", "abc"]);
+    assert_eq!(r.code, Some(2));
+    assert_eq!(
+        r.stderr,
+        "vmitune: invalid value 'abc' for '--hand-mass <KG>': invalid float literal\n"
+    );
+}
+
+/// Item 13: a flag that cannot change the result is refused (exit 2, one line naming
+/// it and why), not accepted and ignored.
+#[test]
+fn flags_that_cannot_matter_are_refused() {
+    let dir = TempDir::new("refused");
+    let out = dir.path("x.svg");
+    let target = "problems/paper-target.json";
+    let rows: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec!["recommend", "--problem", target, "--mi", "3"],
+            "--hand-mass",
+        ),
+        (
+            vec!["recommend", "--problem", target, "--hand-stiffness", "3"],
+            "--hand-stiffness",
+        ),
+        (
+            vec![
+                "validate",
+                "--problem",
+                target,
+                "--design",
+                "10,300,50",
+                "--grid",
+                "5",
+            ],
+            "--grid",
+        ),
+        (
+            vec![
+                "validate",
+                "--problem",
+                target,
+                "--design",
+                "10,300,50",
+                "--objective",
+                "min-force",
+            ],
+            "--objective",
+        ),
+        (
+            vec![
+                "validate",
+                "--problem",
+                target,
+                "--design",
+                "10,300,50",
+                "--di",
+                "3",
+            ],
+            "--hand-damping",
+        ),
+        (
+            vec![
+                "validate",
+                "--problem",
+                target,
+                "--design",
+                "10,300,50",
+                "--max-natural-frequency",
+                "3",
+            ],
+            "--max-natural-frequency",
+        ),
+        (
+            vec!["plot", "fig9", "--di", "3", "--out", &out],
+            "--hand-damping",
+        ),
+        (
+            vec!["plot", "fig10", "--hand-damping", "3", "--out", &out],
+            "--hand-damping",
+        ),
+        (
+            vec![
+                "plot",
+                "trace",
+                "--problem",
+                FIG5,
+                "--restitution",
+                "0.5",
+                "--out",
+                &out,
+            ],
+            "--restitution",
+        ),
+        (
+            vec!["plot", "fig5", "--restitution", "0.5", "--out", &out],
+            "--restitution",
+        ),
+        (
+            vec!["plot", "fig6", "--restitution", "0.5", "--out", &out],
+            "--restitution",
+        ),
+        (
+            vec![
+                "plot",
+                "map",
+                "--problem",
+                FIG5,
+                "--x-range",
+                "1:10",
+                "--mi",
+                "3",
+                "--out",
+                &out,
+            ],
+            "--hand-mass",
+        ),
+        (
+            vec![
+                "plot",
+                "map",
+                "--problem",
+                FIG5,
+                "--design",
+                "1,2,3",
+                "--ki",
+                "3",
+                "--out",
+                &out,
+            ],
+            "--hand-stiffness",
+        ),
+    ];
+    for (args, flag) in rows {
+        let r = run(&args);
+        assert_eq!(r.code, Some(2), "{args:?}: {}", r.stderr);
+        assert!(r.stdout.is_empty(), "{args:?}");
+        assert!(r.stderr.contains(flag), "{args:?}: {}", r.stderr);
+        assert!(!r.stderr.contains("panicked"), "{args:?}: {}", r.stderr);
+        assert!(
+            !std::path::Path::new(&out).exists(),
+            "{args:?} wrote the plot"
+        );
+    }
+    // The refused flags are not in those subcommands' help.
+    for (sub, flags) in [
+        (vec!["recommend", "--help"], vec!["--hand-mass ", "--mi"]),
+        (
+            vec!["validate", "--help"],
+            vec!["--grid", "--objective", "--hand-mass "],
+        ),
+    ] {
+        let r = run(&sub);
+        for f in flags {
+            assert!(!r.stdout.contains(f), "{sub:?} lists {f}");
+        }
+    }
+}
+
+/// Item 14: `simulate --report R.json` and `--design MI,DI,KI` run the report's or the
+/// design's hand, the same run as the hand's flags; `plot trace` takes them too.
+#[test]
+fn simulate_and_trace_take_a_report_or_a_design() {
+    let dir = TempDir::new("sim-report");
+    let report = dir.path("r.json");
+    let target = "problems/paper-target.json";
+    let r = run(&[
+        "recommend",
+        "--problem",
+        target,
+        "--grid",
+        "6",
+        "--samples",
+        "0",
+        "--quiet",
+        "--output",
+        &report,
+    ]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    let rec = &v["recommended"];
+    let hand: Vec<String> = ["hand_mass", "hand_damping", "hand_stiffness"]
+        .iter()
+        .map(|k| format!("{:?}", rec[k].as_f64().unwrap()))
+        .collect();
+    let by_flags = run(&[
+        "simulate",
+        "--problem",
+        target,
+        "--mi",
+        &hand[0],
+        "--di",
+        &hand[1],
+        "--ki",
+        &hand[2],
+        "--json",
+    ]);
+    assert_eq!(by_flags.code, Some(0), "{}", by_flags.stderr);
+    let design = hand.join(",");
+    for args in [
+        vec!["simulate", "--report", &report, "--json"],
+        vec![
+            "simulate",
+            "--report",
+            &report,
+            "--problem",
+            target,
+            "--json",
+        ],
+        vec![
+            "simulate",
+            "--problem",
+            target,
+            "--design",
+            &design,
+            "--json",
+        ],
+    ] {
+        let r = run(&args);
+        assert_eq!(r.code, Some(0), "{args:?}: {}", r.stderr);
+        assert_eq!(r.stdout, by_flags.stdout, "{args:?}");
+    }
+    let svg = dir.path("t.svg");
+    let r = run(&["plot", "trace", "--report", &report, "--out", &svg]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+    // With the hand's flags, or both sources: a usage error.
+    for args in [
+        vec!["simulate", "--report", &report, "--mi", "3"],
+        vec![
+            "simulate",
+            "--problem",
+            target,
+            "--design",
+            &design,
+            "--report",
+            &report,
+        ],
+        vec!["simulate", "--problem", target, "--design", "1,2"],
+    ] {
+        let r = run(&args);
+        assert_eq!(r.code, Some(2), "{args:?}: {}", r.stderr);
+    }
+}
+
+#[test]
+fn completions_for_each_shell() {
+    for shell in ["bash", "zsh", "fish"] {
+        let r = run(&["completions", shell]);
+        assert_eq!(r.code, Some(0), "{shell}: {}", r.stderr);
+        for word in [
+            "recommend",
+            "validate",
+            "template",
+            "cases-csv",
+            "hand-mass",
+        ] {
+            assert!(r.stdout.contains(word), "{shell}: {word} missing");
+        }
+    }
+    assert_eq!(run(&["completions", "tcsh"]).code, Some(2));
+}
+
+/// The subcommands, as their help names them, with the plot kinds.
+const SUBCOMMANDS: &[&[&str]] = &[
+    &["simulate"],
+    &["sweep"],
+    &["recommend"],
+    &["validate"],
+    &["plot", "trace"],
+    &["plot", "fig5"],
+    &["plot", "fig6"],
+    &["plot", "fig9"],
+    &["plot", "fig10"],
+    &["plot", "map"],
+    &["template"],
+    &["completions"],
+];
+
+/// The example lines of a subcommand's `--help` (clap `after_help`).
+fn examples(sub: &[&str]) -> Vec<String> {
+    let mut args = sub.to_vec();
+    args.push("--help");
+    let r = run(&args);
+    assert_eq!(r.code, Some(0), "{args:?}");
+    let (_, tail) = r
+        .stdout
+        .split_once("Examples:\n")
+        .unwrap_or_else(|| panic!("{sub:?}: no examples in --help"));
+    tail.lines()
+        .map(str::trim)
+        .filter(|l| l.starts_with("vmitune "))
+        .map(|l| l.split("  #").next().unwrap().trim().to_string())
+        .collect()
+}
+
+/// Every example of every `--help` runs (exit 0), in a scratch directory that sees the
+/// shipped problems, after a `report.json` has been made for the examples that read one.
+#[test]
+fn every_help_example_runs() {
+    let dir = TempDir::new("examples");
+    let root = common::cli::root();
+    std::os::unix::fs::symlink(root.join("problems"), dir.0.join("problems")).unwrap();
+    let sh = |line: &str| {
+        let o = std::process::Command::new("sh")
+            .arg("-c")
+            .arg(line)
+            .current_dir(&dir.0)
+            .env(
+                "PATH",
+                format!(
+                    "{}:{}",
+                    std::path::Path::new(common::cli::BIN)
+                        .parent()
+                        .unwrap()
+                        .display(),
+                    std::env::var("PATH").unwrap_or_default()
+                ),
+            )
+            .env("HOME", &dir.0)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert!(
+            o.status.success() && !err.contains("panicked"),
+            "{line}: {err}"
+        );
+    };
+    sh(
+        "vmitune recommend --problem problems/upper-stage-1500kg.json --grid 8 --samples 20 --quiet --output report.json",
+    );
+    for d in [
+        ".local/share/bash-completion/completions",
+        ".zfunc",
+        ".config/fish/completions",
+    ] {
+        std::fs::create_dir_all(dir.0.join(d)).unwrap();
+    }
+    let mut n = 0;
+    for sub in SUBCOMMANDS {
+        let lines = examples(sub);
+        assert!(!lines.is_empty(), "{sub:?}: no examples");
+        for line in lines {
+            // Keep the map examples small; everything else runs as printed.
+            let line = if line.contains("plot map") && !line.contains("--resolution") {
+                format!("{line} --resolution 8")
+            } else {
+                line.replace("--resolution 40", "--resolution 8")
+            };
+            sh(&line.replace("~", "$HOME"));
+            n += 1;
+        }
+    }
+    assert!(n >= 20, "{n} examples");
+}
+
+/// One valid value for a flag of a subcommand: `(flag, value, extra args)`; a value
+/// `None` is a switch. `{dir}` in a value is the test's scratch directory, `{report}` a
+/// recommend report made there first.
+type Row = (&'static str, Option<&'static str>, &'static [&'static str]);
+
+const TARGET: &str = "problems/paper-target.json";
+const DESIGN: &str = "21.033147932215247,867.2341902765673,1820.8404281654748";
+
+/// The scenario flags of the subcommands that run a given hand.
+const SCENARIO_ROWS: &[Row] = &[
+    ("--hand-mass", Some("12"), &[]),
+    ("--hand-damping", Some("250"), &[]),
+    ("--hand-stiffness", Some("40"), &[]),
+    ("--target-mass", Some("55"), &[]),
+    ("--approach-speed", Some("0.12"), &[]),
+    ("--contact-stiffness", Some("40000"), &[]),
+    ("--contact-damping", Some("20"), &[]),
+    ("--contact-law", Some("linear:50000:30"), &[]),
+    ("--separation", Some("force"), &[]),
+    ("--restitution", Some("0.9"), &[]),
+    ("--equilibrium-velocity", Some("0.01"), &[]),
+    ("--horizon", Some("50"), &[]),
+    ("--max-contacts", Some("50"), &[]),
+    ("--quiet", None, &[]),
+];
+
+/// The target and contact flags of recommend and validate (no hand: they refuse it).
+const DESIGN_SCENARIO_ROWS: &[Row] = &[
+    ("--problem", Some(TARGET), &[]),
+    ("--target-mass", Some("55"), &[]),
+    ("--approach-speed", Some("0.12"), &[]),
+    ("--contact-stiffness", Some("40000"), &[]),
+    ("--contact-damping", Some("20"), &[]),
+    ("--contact-law", Some("linear:50000:30"), &[]),
+    ("--separation", Some("force"), &[]),
+    ("--restitution", Some("0.9"), &[]),
+    ("--equilibrium-velocity", Some("0.01"), &[]),
+    ("--horizon", Some("50"), &[]),
+    ("--max-contacts", Some("50"), &[]),
+    ("--quiet", None, &[]),
+    ("--target-mass-range", Some("45:55"), &[]),
+    ("--approach-speed-range", Some("0.08:0.12"), &[]),
+    ("--contact-stiffness-range", Some("40000:60000"), &[]),
+    ("--contact-damping-range", Some("20:40"), &[]),
+    ("--max-stroke", Some("1"), &[]),
+    ("--max-peak-force", Some("10000"), &[]),
+    ("--margin", Some("0.03"), &[]),
+    ("--samples", Some("5"), &[]),
+    ("--seed", Some("3"), &[]),
+    ("--json", None, &[]),
+    ("--output", Some("{dir}/out.json"), &[]),
+];
+
+/// Every subcommand: its base arguments (a valid run) and the rows beyond the shared
+/// ones; a flag already in the base gets the row's value instead.
+fn table() -> Vec<(Vec<&'static str>, Vec<Row>)> {
+    let with =
+        |shared: &[Row], own: &[Row]| -> Vec<Row> { shared.iter().chain(own).copied().collect() };
+    let figure = |problem: &'static str| -> Vec<Row> {
+        with(
+            SCENARIO_ROWS,
+            &[
+                ("--problem", Some(problem), &[]),
+                ("--out", Some("{dir}/f.svg"), &[]),
+            ],
+        )
+    };
+    let no_restitution = |rows: Vec<Row>| -> Vec<Row> {
+        rows.into_iter()
+            .filter(|r| r.0 != "--restitution")
+            .collect()
+    };
+    let no_damping = |rows: Vec<Row>| -> Vec<Row> {
+        rows.into_iter()
+            .filter(|r| r.0 != "--hand-damping")
+            .collect()
+    };
+    vec![
+        (
+            vec!["simulate", "--problem", FIG5],
+            with(
+                SCENARIO_ROWS,
+                &[
+                    (
+                        "--problem",
+                        Some(TARGET),
+                        &["--mi", "10", "--di", "300", "--ki", "50"],
+                    ),
+                    ("--json", None, &[]),
+                    ("--trace", Some("{dir}/t.csv"), &[]),
+                    ("--trace-step", Some("0.01"), &["--trace", "{dir}/t.csv"]),
+                    ("--design", Some("10,300,50"), &[]),
+                    ("--report", Some("{report}"), &[]),
+                ],
+            ),
+        ),
+        (
+            vec![
+                "sweep",
+                "--problem",
+                FIG5,
+                "--param",
+                "ki",
+                "--from",
+                "10",
+                "--to",
+                "20",
+                "--steps",
+                "2",
+            ],
+            with(
+                SCENARIO_ROWS,
+                &[
+                    ("--problem", Some(FIG5), &[]),
+                    ("--param", Some("mi"), &[]),
+                    ("--from", Some("5"), &[]),
+                    ("--to", Some("50"), &[]),
+                    ("--steps", Some("3"), &[]),
+                    ("--scale", None, &["--from", "1", "--to", "2"]),
+                    ("--json", None, &[]),
+                    ("--csv", None, &[]),
+                ],
+            ),
+        ),
+        (
+            vec![
+                "recommend",
+                "--problem",
+                TARGET,
+                "--grid",
+                "4",
+                "--samples",
+                "0",
+            ],
+            with(
+                DESIGN_SCENARIO_ROWS,
+                &[
+                    ("--hand-mass-range", Some("1:100"), &[]),
+                    ("--hand-damping-range", Some("10:5000"), &[]),
+                    ("--hand-stiffness-range", Some("1:5000"), &[]),
+                    ("--max-natural-frequency", Some("50"), &[]),
+                    ("--damping-ratio-range", Some("0.1:50"), &[]),
+                    ("--objective", Some("min-force"), &[]),
+                    ("--grid", Some("5"), &[]),
+                    ("--html", Some("{dir}/r.html"), &[]),
+                ],
+            ),
+        ),
+        (
+            vec![
+                "validate",
+                "--problem",
+                TARGET,
+                "--design",
+                DESIGN,
+                "--samples",
+                "0",
+                "--sweep-points",
+                "0",
+                "--margin",
+                "0.02",
+            ],
+            with(
+                DESIGN_SCENARIO_ROWS,
+                &[
+                    ("--design", Some(DESIGN), &[]),
+                    ("--report", Some("{report}"), &["--margin", "0.02"]),
+                    ("--sweep-points", Some("3"), &[]),
+                    ("--cases-csv", Some("{dir}/c.csv"), &[]),
+                ],
+            ),
+        ),
+        (
+            vec!["plot", "trace", "--problem", FIG5, "--out", "{dir}/t.svg"],
+            no_restitution(with(
+                &figure(FIG5),
+                &[
+                    ("--until", Some("1"), &[]),
+                    ("--design", Some("10,300,50"), &[]),
+                    ("--report", Some("{report}"), &[]),
+                ],
+            )),
+        ),
+        (
+            vec!["plot", "fig5", "--out", "{dir}/f.svg", "--values", "1"],
+            no_restitution(with(
+                &figure(FIG5),
+                &[("--values", Some("1,3"), &[]), ("--until", Some("2"), &[])],
+            )),
+        ),
+        (
+            vec!["plot", "fig6", "--out", "{dir}/f.svg", "--steps", "3"],
+            no_restitution(with(
+                &figure(FIG5),
+                &[
+                    ("--from", Some("0.5"), &[]),
+                    ("--to", Some("2"), &[]),
+                    ("--steps", Some("4"), &[]),
+                ],
+            )),
+        ),
+        (
+            vec!["plot", "fig9", "--out", "{dir}/f.svg", "--steps", "3"],
+            no_damping(with(
+                &figure("problems/paper-fig9.json"),
+                &[
+                    ("--from", Some("10"), &[]),
+                    ("--to", Some("50"), &[]),
+                    ("--steps", Some("4"), &[]),
+                ],
+            )),
+        ),
+        (
+            vec!["plot", "fig10", "--out", "{dir}/f.svg", "--steps", "3"],
+            no_damping(with(
+                &figure("problems/paper-fig10.json"),
+                &[
+                    ("--from", Some("10"), &[]),
+                    ("--to", Some("50"), &[]),
+                    ("--steps", Some("4"), &[]),
+                ],
+            )),
+        ),
+        (
+            vec![
+                "plot",
+                "map",
+                "--problem",
+                FIG5,
+                "--out",
+                "{dir}/m.svg",
+                "--resolution",
+                "3",
+            ],
+            with(
+                &figure(FIG5),
+                &[
+                    ("--x", Some("di"), &[]),
+                    ("--y", Some("ki"), &[]),
+                    ("--x-range", Some("1:100"), &[]),
+                    ("--y-range", Some("1:1000"), &[]),
+                    ("--resolution", Some("4"), &[]),
+                    ("--design", Some("10,300,50"), &[]),
+                    ("--margin", Some("0.1"), &[]),
+                    ("--max-stroke", Some("0.1"), &[]),
+                    ("--max-peak-force", Some("100"), &[]),
+                    ("--max-natural-frequency", Some("5"), &[]),
+                    ("--damping-ratio-range", Some("0.5:3"), &[]),
+                    ("--hand-mass-range", Some("1:100"), &[]),
+                    ("--hand-damping-range", Some("10:1000"), &[]),
+                    ("--hand-stiffness-range", Some("1:100"), &[]),
+                ],
+            ),
+        ),
+        (vec!["template", "design"], vec![("--quiet", None, &[])]),
+        (vec!["completions", "bash"], vec![("--quiet", None, &[])]),
+    ]
+}
+
+/// The long flags a subcommand's `--help` lists (without --help and --version).
+fn help_flags(sub: &[&str]) -> std::collections::BTreeSet<String> {
+    let mut args = sub.to_vec();
+    args.push("--help");
+    let r = run(&args);
+    assert_eq!(r.code, Some(0), "{args:?}");
+    r.stdout
+        .lines()
+        .map(str::trim_start)
+        .filter(|l| l.starts_with('-'))
+        .filter_map(|l| {
+            l.split([',', ' '])
+                .find(|w| w.starts_with("--"))
+                .map(str::to_string)
+        })
+        .filter(|f| f != "--help" && f != "--version")
+        .collect()
+}
+
+/// The table covers every flag clap offers (a new flag without a row fails here), and
+/// every row runs: exit 0, no panic. Items 5 and 6 were flags no test had called.
+#[test]
+fn every_flag_of_every_subcommand_runs() {
+    let dir = TempDir::new("every-flag");
+    let d = dir.0.to_str().unwrap().to_string();
+    let report = dir.path("report.json");
+    let r = run(&[
+        "recommend",
+        "--problem",
+        TARGET,
+        "--grid",
+        "6",
+        "--samples",
+        "0",
+        "--quiet",
+        "--output",
+        &report,
+    ]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let fill = |s: &str| s.replace("{dir}", &d).replace("{report}", &report);
+    let mut failures = Vec::new();
+    let mut runs = 0;
+    for (base, rows) in table() {
+        let sub: Vec<&str> = base
+            .iter()
+            .take_while(|a| !a.starts_with('-'))
+            .copied()
+            .take(if base[0] == "plot" { 2 } else { 1 })
+            .collect();
+        let in_table: std::collections::BTreeSet<String> =
+            rows.iter().map(|r| r.0.to_string()).collect();
+        assert_eq!(
+            in_table,
+            help_flags(&sub),
+            "{sub:?}: the table's flags (left) and --help's (right) differ"
+        );
+        for (flag, value, extra) in rows {
+            let mut args: Vec<String> = base.iter().map(|a| fill(a)).collect();
+            let extra: Vec<String> = extra.iter().map(|a| fill(a)).collect();
+            // A flag of the base (or of the extras) takes the row's value instead.
+            for (f, v) in std::iter::once((flag, value.map(fill)))
+                .chain(extra.chunks(2).map(|c| (c[0].as_str(), c.get(1).cloned())))
+            {
+                match args.iter().position(|a| a == f) {
+                    Some(i) if v.is_some() => args[i + 1] = v.unwrap(),
+                    Some(_) => {}
+                    None => {
+                        args.push(f.to_string());
+                        args.extend(v);
+                    }
+                }
+            }
+            // The given hand and --design/--report exclude each other.
+            if ["--design", "--report"].contains(&flag) && sub[0] != "validate" {
+                args = strip_hand_and(
+                    &args,
+                    if flag == "--design" {
+                        "--report"
+                    } else {
+                        "--design"
+                    },
+                );
+            }
+            if flag == "--report" && sub[0] == "validate" {
+                args = strip_hand_and(&args, "--design");
+            }
+            runs += 1;
+            if let Err(e) = check_ok(&args) {
+                failures.push(e);
+            }
+        }
+    }
+    assert!(runs >= 200, "only {runs} rows ran");
+    assert!(
+        failures.is_empty(),
+        "{} of {runs} rows fail:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+}
+
+/// `args` without the hand's flags and without `other` (and their values).
+fn strip_hand_and(args: &[String], other: &str) -> Vec<String> {
+    let drop = [
+        "--mi",
+        "--di",
+        "--ki",
+        "--hand-mass",
+        "--hand-damping",
+        "--hand-stiffness",
+        other,
+    ];
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < args.len() {
+        if drop.contains(&args[i].as_str()) {
+            i += 2;
+        } else {
+            out.push(args[i].clone());
+            i += 1;
+        }
+    }
+    out
+}

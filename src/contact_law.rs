@@ -60,7 +60,7 @@
 //!              "penetration_exponent": 1.5, "rate_exponent": 1}}
 //! ```
 
-use crate::error::{Error, Result, check_range};
+use crate::error::{Result, check_range};
 use crate::model::{Contact, MAX_SPEED, MIN_APPROACH_SPEED, SeparationRule};
 use serde::{Deserialize, Serialize};
 
@@ -459,19 +459,14 @@ impl ContactLaw {
                     PENETRATION_EXPONENT_RANGE.1,
                     "(dimensionless)",
                 )?;
-                if !(rate_exponent.is_finite()
-                    && rate_exponent > RATE_EXPONENT_RANGE.0
-                    && rate_exponent <= RATE_EXPONENT_RANGE.1)
-                {
-                    return Err(Error::invalid(
-                        field("rate_exponent"),
-                        rate_exponent,
-                        format!(
-                            "a finite number in ({}, {}] (dimensionless)",
-                            RATE_EXPONENT_RANGE.0, RATE_EXPONENT_RANGE.1
-                        ),
-                    ));
-                }
+                check_range(
+                    &field("rate_exponent"),
+                    rate_exponent,
+                    RATE_EXPONENT_RANGE.0,
+                    true,
+                    RATE_EXPONENT_RANGE.1,
+                    "(dimensionless)",
+                )?;
                 Ok(())
             }
         }

@@ -90,6 +90,25 @@ pub fn number(v: f64) -> String {
     }
 }
 
+/// A limit of an accepted range as a person reads it in a message: the shorter of the
+/// plain and the scientific form (`0`, `1`, `0.5`, `100`, `1e3`, `1e-6`, `1e12`, `1.5e7`),
+/// the plain one on a tie. Every message that states a range formats its ends with this.
+pub fn limit(v: f64) -> String {
+    let plain = format!("{v}");
+    let sci = format!("{v:e}");
+    if v.is_finite() && sci.len() < plain.len() {
+        sci
+    } else {
+        plain
+    }
+}
+
+/// A range `[lo, hi]` (or `(lo, hi]` when `lo_open`) with its ends formatted by [`limit`].
+pub fn interval(lo: f64, lo_open: bool, hi: f64) -> String {
+    let bracket = if lo_open { "(" } else { "[" };
+    format!("{bracket}{}, {}]", limit(lo), limit(hi))
+}
+
 /// Checks that `value` is finite and lies in `[lo, hi]` (or `(lo, hi]` when `lo_open`),
 /// naming `field` otherwise. Used by every model type's `validate`.
 ///
@@ -116,10 +135,43 @@ pub(crate) fn check_range(
 #[cold]
 #[inline(never)]
 fn out_of_range(field: &str, value: f64, lo: f64, lo_open: bool, hi: f64, unit: &str) -> Error {
-    let bracket = if lo_open { "(" } else { "[" };
     Error::invalid(
         field,
         number(value),
-        format!("a finite number in {bracket}{lo:e}, {hi:e}] {unit}"),
+        format!("a finite number in {} {unit}", interval(lo, lo_open, hi)),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn limits_read_as_a_person_writes_them() {
+        let cases = [
+            (0.0, "0"),
+            (1.0, "1"),
+            (0.5, "0.5"),
+            (100.0, "100"),
+            (1e3, "1e3"),
+            (1e-6, "1e-6"),
+            (1e-9, "1e-9"),
+            (1e7, "1e7"),
+            (1e12, "1e12"),
+            (-1e3, "-1e3"),
+            (1.5e7, "1.5e7"),
+            (0.03, "0.03"),
+        ];
+        for (v, s) in cases {
+            assert_eq!(limit(v), s, "{v}");
+        }
+        assert_eq!(interval(0.0, true, 1.0), "(0, 1]");
+        assert_eq!(interval(1e-6, false, 1e8), "[1e-6, 1e8]");
+        assert_eq!(interval(0.0, false, 1e12), "[0, 1e12]");
+        let e = check_range("restitution", 0.0, 0.0, true, 1.0, "(dimensionless)").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "restitution = 0: expected a finite number in (0, 1] (dimensionless)"
+        );
+    }
 }

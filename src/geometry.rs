@@ -25,7 +25,7 @@
 //!  "contact_point": [0.5, 0.2, 0.0], "normal": [-1, 0, 0]}
 //! ```
 
-use crate::error::{Error, Result, check_range};
+use crate::error::{Error, Result, check_range, limit};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -96,7 +96,8 @@ impl TargetGeometry {
         let bad = |expected: &str| Error::invalid(format!("{FIELD}.inertia"), &shown, expected);
         if j.iter().any(|x| !x.is_finite() || x.abs() > MAX_INERTIA) {
             return Err(bad(&format!(
-                "a 3×3 array of finite numbers of magnitude at most {MAX_INERTIA:e} kg·m²"
+                "a 3×3 array of finite numbers of magnitude at most {} kg·m²",
+                limit(MAX_INERTIA)
             )));
         }
         let scale = j.amax();

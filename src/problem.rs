@@ -26,7 +26,7 @@
 //!   ([`RigidTarget::effective_mass`]), which becomes the scenario's `m_t`.
 
 use crate::contact_law::ContactLaw;
-use crate::error::{Error, Result, check_range, number};
+use crate::error::{Error, Result, check_range, interval, number};
 use crate::geometry::{RigidTarget, TargetGeometry};
 use crate::model::{
     Contact, Impedance, MAX_COEFFICIENT, MAX_MASS, MIN_CONTACT_STIFFNESS, MIN_MASS, Scenario,
@@ -403,8 +403,9 @@ pub fn equivalent_contact_stiffness(
             "contact.law",
             law.name(),
             format!(
-                "a law whose equivalent linear stiffness lies in [{MIN_CONTACT_STIFFNESS:e}, \
-                 {MAX_COEFFICIENT:e}] N/m (it is {} N/m at m = {} kg, v0 = {} m/s)",
+                "a law whose equivalent linear stiffness lies in {} N/m (it is {} N/m at \
+                 m = {} kg, v0 = {} m/s)",
+                interval(MIN_CONTACT_STIFFNESS, false, MAX_COEFFICIENT),
                 number(k),
                 number(reduced_mass),
                 number(speed)

@@ -1034,3 +1034,44 @@ fn trailing_characters_after_the_problem_are_refused() {
         );
     }
 }
+
+// ---- Issue 15, "Hardening": each defect below is a row so that it cannot come back. ----
+
+/// [`check_bad`], then the line must be exactly `expected`.
+#[track_caller]
+fn assert_line(args: &[&str], expected: &str) {
+    let r = run(args);
+    assert_eq!(r.code, Some(2), "{args:?}: exit code\n{}", r.stderr);
+    assert!(r.stdout.is_empty(), "{args:?}: stdout:\n{}", r.stdout);
+    assert_eq!(r.stderr, format!("{expected}\n"), "{args:?}");
+}
+
+/// Issue 15 item 19: the limits of a range read as a person writes them (`(0, 1]`,
+/// `[0, 1e12]`), not as `{:e}` prints them (`(0e0, 1e0]`, `[0e0, 1e12]`).
+#[test]
+fn limits_in_messages_are_printed_readably() {
+    for (args, line) in [
+        (
+            vec!["simulate", "--problem", FIG5, "--restitution", "0"],
+            "vmitune: restitution = 0: expected a finite number in (0, 1] (dimensionless)",
+        ),
+        (
+            vec!["simulate", "--problem", FIG5, "--hand-damping", "-300"],
+            "vmitune: hand_damping = -300: expected a finite number in [0, 1e12] N·s/m",
+        ),
+        (
+            vec!["simulate", "--problem", FIG5, "--horizon", "1e8"],
+            "vmitune: horizon = 1e8: expected a finite number in (0, 1e7] s",
+        ),
+        (
+            vec!["simulate", "--problem", FIG5, "--hand-mass", "0"],
+            "vmitune: hand_mass = 0: expected a finite number in [1e-6, 1e8] kg",
+        ),
+        (
+            vec!["simulate", "--problem", FIG5, "--approach-speed", "0"],
+            "vmitune: approach_speed = 0: expected a finite number in [1e-9, 1e3] m/s",
+        ),
+    ] {
+        assert_line(&args, line);
+    }
+}

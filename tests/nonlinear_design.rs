@@ -464,7 +464,7 @@ fn intrinsically_linear_pictures_refuse_the_law_and_bad_ranges_are_named() {
     assert_eq!(code, 2);
     assert_eq!(
         err,
-        "vmitune: contact.law.hunt_crossley.stiffness = 2e7: expected a value inside its range [30000000, 40000000]\n"
+        "vmitune: contact.law.hunt_crossley.stiffness = 2e7: expected a value inside its range [3e7, 4e7]\n"
     );
     // The library reads the stiffness range as the law's k.
     let file = ProblemFile::load(Path::new(&root().join(PROBLEM))).unwrap();

@@ -265,7 +265,10 @@ fn nominal(field: &str, value: Option<f64>, range: Option<Range>) -> Result<Opti
         (Some(v), Some(r)) if !r.contains(v) => Err(Error::invalid(
             field,
             crate::error::number(v),
-            format!("a value inside its range [{}, {}]", r.lo, r.hi),
+            format!(
+                "a value inside its range {}",
+                crate::error::interval(r.lo, false, r.hi)
+            ),
         )),
         (Some(v), _) => Ok(Some(v)),
         (None, Some(r)) => Ok(Some(0.5 * (r.lo + r.hi))),

@@ -1075,3 +1075,71 @@ fn limits_in_messages_are_printed_readably() {
         assert_line(&args, line);
     }
 }
+
+/// Runs `args` (a command that must succeed, exit 0) and parses its `--json` output.
+#[track_caller]
+fn run_json(args: &[&str]) -> Value {
+    let r = run(args);
+    assert_eq!(r.code, Some(0), "{args:?}: exit code\n{}", r.stderr);
+    serde_json::from_str(&r.stdout).unwrap_or_else(|e| panic!("{args:?}: {e}\n{}", r.stdout))
+}
+
+/// Issue 15 item 10: the default design box (`m_i ∈ [m_t/100, 10·m_t]` …) is clipped to
+/// the hand values accepted (`m_i ∈ [1e-6, 1e8]` kg), so a valid target near either end
+/// of its own range is designed for instead of being refused over a bound the user never
+/// gave (`hand_mass_range.hi = 1.1e8`, `hand_mass = 9e-7`).
+#[test]
+fn default_design_bounds_fit_every_valid_target_mass() {
+    let num = |v: &Value| v.as_f64().unwrap();
+    // A heavy target: the default m_i range [1.1e5, 1.1e8] ends at 1e8.
+    let heavy = run_json(&[
+        "recommend",
+        "--problem",
+        TARGET,
+        "--mt",
+        "1.1e7",
+        "--json",
+        "--quiet",
+    ]);
+    assert_eq!(heavy["status"], "recommended");
+    assert_eq!(heavy["inputs"]["hand"]["mass_range"], json!([1.1e5, 1e8]));
+    let mi = num(&heavy["recommended"]["hand_mass"]);
+    assert!((1.1e5..=1e8).contains(&mi), "{mi}");
+    // A light one, through a contact scaled with it (m_t, k_c, d_c all × 1.8e-6, which
+    // leaves the dynamics the paper target's): the default m_i range starts at 1e-6, not
+    // at m_t/100 = 9e-7, and the design meets the same margin.
+    let light = run_json(&[
+        "recommend",
+        "--problem",
+        TARGET,
+        "--mt",
+        "9e-5",
+        "--kc",
+        "0.09",
+        "--dc",
+        "5.4e-5",
+        "--json",
+        "--quiet",
+    ]);
+    assert_eq!(light["status"], "recommended");
+    let range = &light["inputs"]["hand"]["mass_range"];
+    assert_eq!(num(&range[0]), 1e-6, "{range}");
+    let e_r = num(&light["recommended"]["e_r"]);
+    let limit = num(&light["boundary"]["e_r_limit"]);
+    assert!(
+        e_r <= limit && e_r > limit - 0.01,
+        "e_R = {e_r}, limit {limit}"
+    );
+    // A range the user gives is held to the same limits, naming it.
+    assert_line(
+        &[
+            "recommend",
+            "--problem",
+            TARGET,
+            "--hand-mass-range",
+            "1e-7:1",
+            "--quiet",
+        ],
+        "vmitune: hand_mass_range.lo = 1e-7: expected a finite number in [1e-6, 1e8] kg",
+    );
+}

@@ -4,7 +4,7 @@
 use crate::contact_law::ContactLaw;
 use crate::error::{Error, Result, check_range};
 use crate::geometry::TargetGeometry;
-use crate::model::{Impedance, MAX_COEFFICIENT, MAX_MASS, Scenario};
+use crate::model::{Impedance, MAX_COEFFICIENT, MAX_MASS, MIN_MASS, Scenario};
 use crate::problem::{ProblemFile, Range, ScenarioOverrides};
 use crate::simulation::SimulationSettings;
 use serde::Serialize;
@@ -108,16 +108,20 @@ pub struct HandBounds {
 impl HandBounds {
     /// Defaults scaled to the target mass `m_t` (kg), wide enough for targets from 1 kg to
     /// 10 t: `m_i ∈ [m_t/100, 10·m_t]` kg, `d_i ∈ [m_t/100, 100·m_t]` N·s/m,
-    /// `k_i ∈ [m_t/1000, 100·m_t]` N/m (natural frequencies from 0.01 to 100 rad/s).
+    /// `k_i ∈ [m_t/1000, 100·m_t]` N/m (natural frequencies from 0.01 to 100 rad/s),
+    /// each clipped to the values a hand may take ([`Impedance::validate`]: `m_i` in
+    /// `[MIN_MASS, MAX_MASS]`, `d_i`, `k_i` at most `MAX_COEFFICIENT`), so that every valid
+    /// target mass gives a valid box: it is never empty, since `m_t/100 < 10·m_t`
+    /// and `m_t ∈ [MIN_MASS, MAX_MASS]` keep `lo < hi` after clipping.
     pub fn scaled_to(target_mass: f64) -> Self {
-        let r = |lo: f64, hi: f64| Range {
-            lo: lo * target_mass,
-            hi: hi * target_mass,
+        let r = |lo: f64, hi: f64, min: f64, max: f64| Range {
+            lo: (lo * target_mass).clamp(min, max),
+            hi: (hi * target_mass).clamp(min, max),
         };
         HandBounds {
-            mass: r(0.01, 10.0),
-            damping: r(0.01, 100.0),
-            stiffness: r(0.001, 100.0),
+            mass: r(0.01, 10.0, MIN_MASS, MAX_MASS),
+            damping: r(0.01, 100.0, f64::MIN_POSITIVE, MAX_COEFFICIENT),
+            stiffness: r(0.001, 100.0, f64::MIN_POSITIVE, MAX_COEFFICIENT),
         }
     }
 
@@ -279,6 +283,13 @@ fn nominal(field: &str, value: Option<f64>, range: Option<Range>) -> Result<Opti
 fn positive_range(field: &str, r: Range, max: f64, unit: &str) -> Result<Range> {
     check_range(&format!("{field}.lo"), r.lo, 0.0, true, max, unit)?;
     check_range(&format!("{field}.hi"), r.hi, 0.0, true, max, unit)?;
+    Ok(r)
+}
+
+/// A range whose ends must both lie in `[min, max]`.
+fn range_within(field: &str, r: Range, min: f64, max: f64, unit: &str) -> Result<Range> {
+    check_range(&format!("{field}.lo"), r.lo, min, false, max, unit)?;
+    check_range(&format!("{field}.hi"), r.hi, min, false, max, unit)?;
     Ok(r)
 }
 
@@ -447,9 +458,11 @@ impl DesignProblem {
         let defaults = HandBounds::scaled_to(nominal.target.mass);
         let h = &file.hand;
         let bounds = HandBounds {
-            mass: positive_range(
+            // Every candidate must be a valid hand: m_i in [MIN_MASS, MAX_MASS].
+            mass: range_within(
                 "hand_mass_range",
                 o.hand_mass_range.or(h.mass_range).unwrap_or(defaults.mass),
+                MIN_MASS,
                 MAX_MASS,
                 "kg",
             )?,

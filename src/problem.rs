@@ -350,6 +350,24 @@ pub struct ScenarioOverrides {
     pub max_contacts: Option<usize>,
 }
 
+/// The one rule for a value that also has a range (`target.mass` and `mass_range`,
+/// `approach_speed` and `approach_speed_range`, `contact.stiffness` and `stiffness_range`,
+/// `contact.damping` and `damping_range`), followed by every command: the value given,
+/// refused (naming `field`) when it lies outside its range; else the middle of the range;
+/// `None` when neither is given.
+pub fn nominal_value(field: &str, value: Option<f64>, range: Option<Range>) -> Result<Option<f64>> {
+    match (value, range) {
+        (Some(v), Some(r)) if !r.contains(v) => Err(Error::invalid(
+            field,
+            number(v),
+            format!("a value inside its range {}", interval(r.lo, false, r.hi)),
+        )),
+        (Some(v), _) => Ok(Some(v)),
+        (None, Some(r)) => Ok(Some(0.5 * (r.lo + r.hi))),
+        (None, None) => Ok(None),
+    }
+}
+
 fn required(v: Option<f64>, field: &str, flag: &str, key: &str) -> Result<f64> {
     v.ok_or_else(|| Error::Missing {
         field: field.into(),
@@ -538,10 +556,15 @@ impl ProblemFile {
         RigidTarget::new(mass, g).map(Some)
     }
 
-    /// The target's body mass, kg: `--target-mass`, else `target.mass` (required).
+    /// The target's body mass, kg: `--target-mass`, else `target.mass`, else the middle
+    /// of `target.mass_range` ([`nominal_value`]); required.
     fn body_mass(&self, o: &ScenarioOverrides) -> Result<f64> {
         required(
-            o.target_mass.or(self.target.mass),
+            nominal_value(
+                "target_mass",
+                o.target_mass.or(self.target.mass),
+                self.target.mass_range,
+            )?,
             "target_mass",
             "--target-mass",
             "target.mass",
@@ -573,7 +596,11 @@ impl ProblemFile {
         let target = Target::new(
             mass,
             required(
-                o.approach_speed.or(self.target.approach_speed),
+                nominal_value(
+                    "approach_speed",
+                    o.approach_speed.or(self.target.approach_speed),
+                    self.target.approach_speed_range,
+                )?,
                 "approach_speed",
                 "--approach-speed",
                 "target.approach_speed",
@@ -582,15 +609,24 @@ impl ProblemFile {
         let separation = o.separation.or(self.contact.separation).unwrap_or_default();
         let (stiffness, damping) = match self.contact_model(o)? {
             ContactModel::Linear { stiffness, damping } => (
-                stiffness.ok_or_else(|| Error::Missing {
-                    field: "contact_stiffness".into(),
-                    hint: "give --contact-stiffness or \"contact.stiffness\" in the problem file \
+                nominal_value("contact_stiffness", stiffness, self.contact.stiffness_range)?
+                    .ok_or_else(|| Error::Missing {
+                        field: "contact_stiffness".into(),
+                        hint:
+                            "give --contact-stiffness or \"contact.stiffness\" in the problem file \
                            (or a contact law: --contact-law or \"contact.law\")"
-                        .into(),
-                })?,
-                damping.unwrap_or(0.0),
+                                .into(),
+                    })?,
+                nominal_value("contact_damping", damping, self.contact.damping_range)?
+                    .unwrap_or(0.0),
             ),
             ContactModel::Law(law) => {
+                // The law's k must lie in `contact.stiffness_range`, as `recommend` holds it.
+                nominal_value(
+                    &format!("contact.law.{}.stiffness", law.name()),
+                    Some(law.spring().0),
+                    self.contact.stiffness_range,
+                )?;
                 hand.validate()?;
                 target.validate()?;
                 let reduced = hand.mass * target.mass / (hand.mass + target.mass);

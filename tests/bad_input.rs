@@ -1143,3 +1143,71 @@ fn default_design_bounds_fit_every_valid_target_mass() {
         "vmitune: hand_mass_range.lo = 1e-7: expected a finite number in [1e-6, 1e8] kg",
     );
 }
+
+/// Issue 15 item 14: a value given only by its range (`target.mass_range`,
+/// `approach_speed_range`, `contact.stiffness_range`) is the middle of the range in every
+/// command, not only in `recommend` and `plot map`: `simulate`, `sweep`, `plot trace` and
+/// `validate` ran into "approach_speed is missing". A value outside its range is refused
+/// alike everywhere.
+#[test]
+fn a_value_given_by_its_range_alone_is_its_middle_everywhere() {
+    let dir = TempDir::new("range-only");
+    let file = json!({
+        "hand": {"mass": 10, "damping": 300, "stiffness": 50},
+        "target": {"mass_range": [40, 60], "approach_speed_range": [0.04, 0.08]},
+        "contact": {"stiffness_range": [40000, 60000], "damping": 30}
+    });
+    let p = dir.write("p.json", &file.to_string());
+    let mid = |lo: f64, hi: f64| json!(0.5 * (lo + hi));
+    let (mt, v0, kc) = (mid(40.0, 60.0), mid(0.04, 0.08), mid(4e4, 6e4));
+    let sim = run_json(&["simulate", "--problem", &p, "--json"]);
+    let rec = run_json(&["recommend", "--problem", &p, "--json", "--quiet"]);
+    let sweep = run_json(&[
+        "sweep",
+        "--problem",
+        &p,
+        "--param",
+        "mi",
+        "--from",
+        "5",
+        "--to",
+        "20",
+        "--steps",
+        "2",
+        "--json",
+    ]);
+    for s in [&sim["scenario"], &sweep["scenario"]] {
+        assert_eq!(s["target_mass"], mt, "{s}");
+        assert_eq!(s["approach_speed"], v0, "{s}");
+        assert_eq!(s["contact_stiffness"], kc, "{s}");
+    }
+    // The very nominal values recommend designed for.
+    assert_eq!(rec["inputs"]["target"]["mass"], mt);
+    assert_eq!(rec["inputs"]["target"]["approach_speed"], v0);
+    assert_eq!(rec["inputs"]["contact"]["stiffness"], kc);
+    let svg = dir.path("t.svg");
+    let r = run(&["plot", "trace", "--problem", &p, "--out", &svg]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+    let r = run(&[
+        "validate",
+        "--problem",
+        &p,
+        "--design",
+        DESIGN,
+        "--quiet",
+        "--json",
+    ]);
+    assert!(r.code == Some(0) || r.code == Some(1), "{}", r.stderr);
+    // Outside its range: the same refusal from simulate as from recommend.
+    let line = "vmitune: approach_speed = 0.2: expected a value inside its range [0.04, 0.08]";
+    assert_line(&["simulate", "--problem", &p, "--v0", "0.2"], line);
+    assert_line(
+        &["recommend", "--problem", &p, "--v0", "0.2", "--quiet"],
+        line,
+    );
+    assert_line(
+        &["simulate", "--problem", &p, "--kc", "1e5"],
+        "vmitune: contact_stiffness = 100000: expected a value inside its range [4e4, 6e4]",
+    );
+}

@@ -293,13 +293,22 @@ fn a_geometry_only_problem_reduces_the_target_everywhere() {
         "{} vs {m_eff}",
         s.target.mass
     );
-    // `--target-mass` is the body's mass too.
+    // `--target-mass` is the body's mass too (inside the file's mass range [190, 210]:
+    // a value outside its range is refused by every command, as by recommend).
+    let o195 = vmitune::problem::ScenarioOverrides {
+        target_mass: Some(195.0),
+        ..o.clone()
+    };
+    let s195 = file.scenario(&o195).unwrap();
+    assert!(rel(s195.target.mass, microsat_effective_mass(195.0)) < 1e-12);
     let o180 = vmitune::problem::ScenarioOverrides {
         target_mass: Some(180.0),
         ..o.clone()
     };
-    let s180 = file.scenario(&o180).unwrap();
-    assert!(rel(s180.target.mass, microsat_effective_mass(180.0)) < 1e-12);
+    assert_eq!(
+        file.scenario(&o180).unwrap_err().to_string(),
+        "target_mass = 180: expected a value inside its range [190, 210]"
+    );
     // The design problem: nominal and range ends are effective masses; its problem file
     // gives the body back, so it round-trips.
     let p = DesignProblem::from_file(&file, &Default::default(), &Default::default()).unwrap();

@@ -5,7 +5,7 @@ use crate::contact_law::ContactLaw;
 use crate::error::{Error, Result, check_range};
 use crate::geometry::TargetGeometry;
 use crate::model::{Impedance, MAX_COEFFICIENT, MAX_MASS, MIN_MASS, Scenario};
-use crate::problem::{ProblemFile, Range, ScenarioOverrides};
+use crate::problem::{ProblemFile, Range, ScenarioOverrides, nominal_value as nominal};
 use crate::simulation::SimulationSettings;
 use serde::Serialize;
 
@@ -263,23 +263,6 @@ pub struct DesignOverrides {
     pub seed: Option<u64>,
 }
 
-/// A nominal value from the value or the middle of its range, checked to lie in it.
-fn nominal(field: &str, value: Option<f64>, range: Option<Range>) -> Result<Option<f64>> {
-    match (value, range) {
-        (Some(v), Some(r)) if !r.contains(v) => Err(Error::invalid(
-            field,
-            crate::error::number(v),
-            format!(
-                "a value inside its range {}",
-                crate::error::interval(r.lo, false, r.hi)
-            ),
-        )),
-        (Some(v), _) => Ok(Some(v)),
-        (None, Some(r)) => Ok(Some(0.5 * (r.lo + r.hi))),
-        (None, None) => Ok(None),
-    }
-}
-
 fn positive_range(field: &str, r: Range, max: f64, unit: &str) -> Result<Range> {
     check_range(&format!("{field}.lo"), r.lo, 0.0, true, max, unit)?;
     check_range(&format!("{field}.hi"), r.hi, 0.0, true, max, unit)?;
@@ -349,6 +332,14 @@ impl DesignProblem {
             contact_damping: nominal("contact_damping", law_damping, contact_damping_range)?,
             ..so.clone()
         };
+        // The nominal values are resolved above, against the ranges in force (flags may
+        // replace the file's): the scenario is built from them alone.
+        let mut resolved = file.clone();
+        resolved.target.mass_range = None;
+        resolved.target.approach_speed_range = None;
+        resolved.contact.stiffness_range = None;
+        resolved.contact.damping_range = None;
+        let file = &resolved;
         // The hand is replaced by every candidate; a placeholder validates the rest.
         let placeholder = Impedance::new(1.0, 0.0, 0.0);
         let (nominal, law) = match law {

@@ -278,12 +278,74 @@ pub fn read_bounded(path: &Path) -> Result<String> {
             "larger than {MAX_FILE_BYTES} bytes; expected a small JSON file"
         )));
     }
+    // A byte order mark is not JSON: skip it (Windows editors write one).
+    if text.starts_with(BOM) {
+        text.drain(..BOM.len_utf8());
+    }
     Ok(text)
 }
 
+/// The byte order mark some editors put before UTF-8 text; it is not part of the JSON.
+const BOM: char = '\u{feff}';
+
+/// The keys of a problem file whose values are objects of named keys (`""`: the file
+/// itself; `contact.law.*`: the parameters of whichever law is named).
+const OBJECT_KEYS: &[&str] = &[
+    "",
+    "hand",
+    "target",
+    "target.geometry",
+    "contact",
+    "contact.law",
+    "contact.law.*",
+    "simulation",
+    "constraints",
+    "design",
+];
+
+/// The first key of [`OBJECT_KEYS`] that holds an array, and the array as text (at most
+/// 60 characters). Serde would take an array for a struct, its elements as the fields
+/// in order (`"hand": [10, 300, 50]`, `{"hertz": [2e8, 1.5]}`): a file that means an
+/// object must say which value is which.
+fn array_for_object(v: &serde_json::Value) -> Option<(String, String)> {
+    let shown = |a: &serde_json::Value| {
+        let t = a.to_string();
+        match t.char_indices().nth(57) {
+            Some((i, _)) => format!("{}...", &t[..i]),
+            None => t,
+        }
+    };
+    for key in OBJECT_KEYS {
+        let (path, wild) = match key.strip_suffix(".*") {
+            Some(p) => (p, true),
+            None => (*key, false),
+        };
+        let mut at = Some(v);
+        for part in path.split('.').filter(|p| !p.is_empty()) {
+            at = at.and_then(|x| x.get(part));
+        }
+        let Some(at) = at else { continue };
+        let found: Vec<(String, &serde_json::Value)> = match (wild, at) {
+            (false, a) => vec![(path.to_string(), a)],
+            (true, serde_json::Value::Object(m)) => {
+                m.iter().map(|(k, a)| (format!("{path}.{k}"), a)).collect()
+            }
+            (true, _) => Vec::new(),
+        };
+        for (name, a) in found {
+            if a.is_array() {
+                return Some((name, shown(a)));
+            }
+        }
+    }
+    None
+}
+
 impl ProblemFile {
-    /// Parses a problem from JSON text; `origin` names it in errors.
+    /// Parses a problem from JSON text; `origin` names it in errors. A leading byte order
+    /// mark is skipped.
     pub fn from_json(text: &str, origin: &Path) -> Result<Self> {
+        let text = text.strip_prefix(BOM).unwrap_or(text);
         if text.trim().is_empty() {
             return Err(Error::Parse {
                 path: origin.to_path_buf(),
@@ -294,6 +356,20 @@ impl ProblemFile {
             path: origin.to_path_buf(),
             message,
         };
+        // An array where an object belongs, named before serde reads it field by field.
+        if let Ok(v) = serde_json::from_str::<serde_json::Value>(text)
+            && let Some((key, array)) = array_for_object(&v)
+        {
+            let place = if key.is_empty() {
+                "the problem".to_string()
+            } else {
+                key
+            };
+            return Err(err(format!(
+                "{place} = {array}: expected an object of named keys ({{\"key\": value, …}}), \
+                 not an array"
+            )));
+        }
         let mut de = serde_json::Deserializer::from_str(text);
         let parsed: Self = serde_path_to_error::deserialize(&mut de).map_err(|e| {
             let mut message = json_error_message(&e);

@@ -1211,3 +1211,66 @@ fn a_value_given_by_its_range_alone_is_its_middle_everywhere() {
         "vmitune: contact_stiffness = 100000: expected a value inside its range [4e4, 6e4]",
     );
 }
+
+/// Issue 15 item 19: a UTF-8 byte order mark before the JSON (as Windows editors write
+/// it) was refused as "expected value at line 1 column 1"; it is skipped.
+#[test]
+fn a_byte_order_mark_is_skipped() {
+    let dir = TempDir::new("bom");
+    let fig5 = std::fs::read_to_string(root().join(FIG5)).unwrap();
+    let p = dir.write("bom.json", &format!("\u{feff}{fig5}"));
+    let with = run(&["simulate", "--problem", &p, "--json"]);
+    let without = run(&["simulate", "--problem", FIG5, "--json"]);
+    assert_eq!(with.code, Some(0), "{}", with.stderr);
+    assert_eq!(with.stdout, without.stdout);
+    // A report with a mark is read back too (validate --report reads its own JSON).
+    let report = run(&["recommend", "--problem", TARGET, "--json", "--quiet"]);
+    assert_eq!(report.code, Some(0), "{}", report.stderr);
+    let r = dir.write("report.json", &format!("\u{feff}{}", report.stdout));
+    let v = run(&["validate", "--report", &r, "--quiet", "--samples", "0"]);
+    assert_eq!(v.code, Some(0), "{}", v.stderr);
+    // A mark alone is an empty file.
+    let empty = dir.write("empty.json", "\u{feff}");
+    assert_line(
+        &["simulate", "--problem", &empty],
+        &format!("vmitune: {empty}: empty file; expected a JSON object"),
+    );
+}
+
+/// Issue 15 item 19: serde takes an array for a struct, its elements as the fields in
+/// order, so `"hand": [10, 300, 50]` was read as a hand (and a 6-element one silently);
+/// an array where an object belongs is refused, naming the key.
+#[test]
+fn an_array_where_an_object_belongs_is_refused() {
+    let dir = TempDir::new("array");
+    let expected = "expected an object of named keys ({\"key\": value, …}), not an array";
+    for (text, line) in [
+        (
+            r#"{"hand": [10, 300, 50], "target": {"mass": 50, "approach_speed": 0.1}}"#,
+            "hand = [10,300,50]",
+        ),
+        (
+            r#"{"hand": [10, 300, 50, null, null, null]}"#,
+            "hand = [10,300,50,null,null,null]",
+        ),
+        (
+            r#"[{"mass": 10}, {}, {}]"#,
+            r#"the problem = [{"mass":10},{},{}]"#,
+        ),
+        (
+            r#"{"contact": {"law": {"hertz": [2e8, 1.5]}}}"#,
+            "contact.law.hertz = [200000000.0,1.5]",
+        ),
+        (
+            r#"{"target": {"geometry": [[[1, 0, 0], [0, 1, 0], [0, 0, 1]], [0, 0, 0], [1, 0, 0]]}}"#,
+            "target.geometry = [[[1,0,0],[0,1,0],[0,0,1]],[0,0,0],[1,0,0]]",
+        ),
+        (r#"{"design": [0.2, "match"]}"#, r#"design = [0.2,"match"]"#),
+    ] {
+        let p = dir.write("p.json", text);
+        assert_line(
+            &["simulate", "--problem", &p],
+            &format!("vmitune: {p}: {line}: {expected}"),
+        );
+    }
+}

@@ -25,7 +25,7 @@
 //!  "contact_point": [0.5, 0.2, 0.0], "normal": [-1, 0, 0]}
 //! ```
 
-use crate::error::{Error, Result, check_range, limit};
+use crate::error::{Error, Result, check_range, limit, number};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -74,18 +74,22 @@ impl TargetGeometry {
         Vector3::from(self.contact_point)
     }
 
-    /// The unit normal `n` (validated nonzero first).
+    /// The unit normal `n` (validated nonzero first). The vector is divided by its
+    /// largest absolute component before it is normalised, so that any finite nonzero
+    /// length is accepted: `[1e308, 1e308, 0]` (whose norm overflows) and `[1e-320, 0, 0]`
+    /// (whose square underflows) are directions like any other.
     pub fn unit_normal(&self) -> Result<Vector3<f64>> {
         let v = Vector3::from(self.normal);
-        let norm = v.norm();
-        if !(norm.is_finite() && norm > 0.0) || v.iter().any(|x| !x.is_finite()) {
+        let scale = v.amax();
+        if !(scale.is_finite() && scale > 0.0) || v.iter().any(|x| !x.is_finite()) {
             return Err(Error::invalid(
                 format!("{FIELD}.normal"),
                 format!("{:?}", self.normal),
                 "three finite numbers, not all zero",
             ));
         }
-        Ok(v / norm)
+        let v = v / scale;
+        Ok(v / v.norm())
     }
 
     /// Checks `J` (finite, symmetric to [`SYMMETRY_TOLERANCE`], positive definite,
@@ -165,7 +169,32 @@ impl TargetGeometry {
         )?;
         let w = self.spin_per_impulse()?;
         let lever = self.lever()?;
-        Ok(1.0 / (1.0 / mass + lever.dot(&w)))
+        let m_eff = 1.0 / (1.0 / mass + lever.dot(&w));
+        if !(m_eff.is_finite() && m_eff >= crate::model::MIN_MASS) {
+            // Principal moments tiny for the lever of the contact point: the inertia is
+            // at fault, not the target's mass.
+            let j = self.inertia_matrix();
+            let eig = (0.5 * (j + j.transpose())).symmetric_eigenvalues();
+            let outcome = if m_eff.is_finite() {
+                format!("leave {} kg", number(m_eff))
+            } else {
+                "are too small to invert".to_string()
+            };
+            return Err(Error::invalid(
+                format!("{FIELD}.inertia"),
+                format!("{:?}", self.inertia),
+                format!(
+                    "principal moments that leave the body of {} kg an effective mass of at \
+                     least {} kg along the normal at the contact point {:?} m (its principal \
+                     moments {:?} kg·m² {outcome})",
+                    number(mass),
+                    limit(crate::model::MIN_MASS),
+                    self.contact_point,
+                    eig.as_slice(),
+                ),
+            ));
+        }
+        Ok(m_eff)
     }
 
     /// The angular velocity change `Δω = J⁻¹·(r × n)·P` (rad/s, in the frame of `J`) that a

@@ -1274,3 +1274,41 @@ fn an_array_where_an_object_belongs_is_refused() {
         );
     }
 }
+
+/// Issue 15 item 19, through the binary: a normal of extreme length is accepted (the same
+/// target as its unit direction), and a tiny inertia is refused naming
+/// `target.geometry.inertia`, not `target_mass = NaN`.
+#[test]
+fn extreme_normals_and_tiny_inertia_in_problem_files() {
+    let dir = TempDir::new("geometry");
+    let file = |inertia: Value, normal: Value| {
+        json!({
+            "hand": {"mass": 10, "damping": 300, "stiffness": 50},
+            "target": {"mass": 50, "approach_speed": 0.1, "geometry": {
+                "inertia": inertia, "contact_point": [0.5, 0.2, 0.0], "normal": normal}},
+            "contact": {"stiffness": 50000, "damping": 30}
+        })
+        .to_string()
+    };
+    let j = json!([[40, 0, 0], [0, 50, 0], [0, 0, 30]]);
+    let m_t = |normal: Value| {
+        let p = dir.write("n.json", &file(j.clone(), normal));
+        run_json(&["simulate", "--problem", &p, "--json"])["scenario"]["target_mass"].clone()
+    };
+    assert_eq!(m_t(json!([1e308, 1e308, 0])), m_t(json!([1, 1, 0])));
+    assert_eq!(m_t(json!([1e-320, 0, 0])), m_t(json!([1, 0, 0])));
+    let p = dir.write(
+        "j.json",
+        &file(
+            json!([[1e-310, 0, 0], [0, 1e-310, 0], [0, 0, 1e-310]]),
+            json!([-1, 0, 0]),
+        ),
+    );
+    assert_line(
+        &["simulate", "--problem", &p],
+        "vmitune: target.geometry.inertia = [[1e-310, 0.0, 0.0], [0.0, 1e-310, 0.0], [0.0, \
+         0.0, 1e-310]]: expected principal moments that leave the body of 50 kg an effective \
+         mass of at least 1e-6 kg along the normal at the contact point [0.5, 0.2, 0.0] m (its \
+         principal moments [1e-310, 1e-310, 1e-310] kg·m² are too small to invert)",
+    );
+}

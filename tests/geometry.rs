@@ -498,3 +498,68 @@ fn contact_through_the_centre_of_mass_changes_nothing_but_the_geometry_key() {
     let _ = std::fs::remove_file(&a);
     let _ = std::fs::remove_file(&b);
 }
+
+/// Issue 15 item 19: a normal is a direction of any finite nonzero length. Its norm was
+/// taken first, so `[1e308, 1e308, 0]` (norm overflows) and `[1e-320, 0, 0]` (square
+/// underflows) were refused as zero; the vector is now scaled by its largest component.
+#[test]
+fn normals_of_extreme_length_are_directions_like_any_other() {
+    let j = box_inertia(200.0, 1.0, 0.8, 0.6);
+    let r = [0.5, 0.2, 0.1];
+    for (huge, unit) in [
+        ([1e308, 1e308, 0.0], [1.0, 1.0, 0.0]),
+        ([-1e308, 0.0, 0.0], [-1.0, 0.0, 0.0]),
+        ([1e-320, 0.0, 0.0], [1.0, 0.0, 0.0]),
+        ([0.0, -5e-324, 5e-324], [0.0, -1.0, 1.0]),
+        ([f64::MAX, f64::MAX, f64::MAX], [1.0, 1.0, 1.0]),
+    ] {
+        let g = TargetGeometry::new(j, r, huge);
+        let n = g.unit_normal().unwrap();
+        let want = Vector3::from(unit).normalize();
+        assert!((n - want).norm() < 1e-15, "{huge:?}: {n}");
+        let m = g.effective_mass(200.0).unwrap();
+        let m_unit = TargetGeometry::new(j, r, unit)
+            .effective_mass(200.0)
+            .unwrap();
+        assert!(rel(m, m_unit) < 1e-14, "{huge:?}: {m} vs {m_unit}");
+    }
+    for bad in [[0.0; 3], [f64::INFINITY, 0.0, 0.0], [f64::NAN, 1.0, 0.0]] {
+        let err = TargetGeometry::new(j, r, bad).unit_normal().unwrap_err();
+        assert!(
+            err.to_string()
+                .contains("expected three finite numbers, not all zero"),
+            "{bad:?}: {err}"
+        );
+    }
+}
+
+/// Issue 15 item 19: principal moments too small for the contact point's lever gave an
+/// effective mass of 2.5e-199 kg or NaN, blamed on `target_mass = NaN`; the inertia is
+/// named, with its value and what is expected.
+#[test]
+fn a_tiny_inertia_is_blamed_not_the_target_mass() {
+    let tiny = |x: f64| [[x, 0.0, 0.0], [0.0, x, 0.0], [0.0, 0.0, x]];
+    for (x, outcome) in [
+        (1e-200, "kg·m² leave 2.5e-199 kg)"),
+        (1e-310, "kg·m² are too small to invert)"),
+    ] {
+        let g = TargetGeometry::new(tiny(x), [0.5, 0.2, 0.0], [-1.0, 0.0, 0.0]);
+        let err = g.effective_mass(50.0).unwrap_err().to_string();
+        assert!(
+            err.starts_with(&format!(
+                "target.geometry.inertia = {:?}: expected ",
+                tiny(x)
+            )),
+            "{err}"
+        );
+        assert!(
+            err.contains("an effective mass of at least 1e-6 kg along the normal"),
+            "{err}"
+        );
+        assert!(err.ends_with(outcome), "{err}");
+        assert!(!err.contains("NaN"), "{err}");
+    }
+    // Through the centre of mass the lever is zero and any positive inertia will do.
+    let g = TargetGeometry::new(tiny(1e-300), [0.5, 0.0, 0.0], [-1.0, 0.0, 0.0]);
+    assert_eq!(g.effective_mass(50.0).unwrap(), 50.0);
+}

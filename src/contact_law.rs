@@ -140,6 +140,19 @@ pub enum ContactLaw {
     },
 }
 
+/// `{numerator}/m^e` (`{numerator}/m` for `e = 1`, `{numerator}` for `e = 0`), with `e`
+/// written `symbol` while it is not a valid exponent (not finite or outside [0, 5]).
+fn per_metre_to_the(numerator: &str, e: f64, symbol: &str) -> String {
+    if !(e.is_finite() && (0.0..=5.0).contains(&e)) {
+        return format!("{numerator}/m^{symbol}");
+    }
+    match e {
+        0.0 => numerator.to_string(),
+        1.0 => format!("{numerator}/m"),
+        e => format!("{numerator}/m^{e}"),
+    }
+}
+
 /// A contact law resolved to the general form of Eq. (2), ready to evaluate.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct ForceLaw {
@@ -291,6 +304,40 @@ impl ContactLaw {
         }
     }
 
+    /// The unit of the stiffness `k` with the law's own exponent `n`, as messages give it:
+    /// `N/m` for `n = 1` (and the linear law), `N/m^1.5` for a Hertzian `n = 1.5`; `N/m^n`
+    /// while `n` is not a valid exponent.
+    pub fn stiffness_unit(&self) -> String {
+        let (_, n) = self.spring();
+        per_metre_to_the("N", n, "n")
+    }
+
+    /// The unit of the damping `d` of the general law, `N·s^q/m^(p+q)` with its own `p` and
+    /// `q` (`N·s/m^2.5` for `p = 1.5`, `q = 1`); `None` for the other laws, whose damping
+    /// is built from their restitution.
+    pub fn damping_unit(&self) -> Option<String> {
+        match *self {
+            ContactLaw::General {
+                penetration_exponent: p,
+                rate_exponent: q,
+                ..
+            } => {
+                let valid = |x: f64, r: (f64, f64)| x.is_finite() && x >= r.0 && x <= r.1;
+                if !(valid(p, PENETRATION_EXPONENT_RANGE) && valid(q, RATE_EXPONENT_RANGE)) {
+                    return Some("N·s^q/m^(p+q)".into());
+                }
+                let seconds = match q {
+                    0.0 => "N".to_string(),
+                    1.0 => "N·s".to_string(),
+                    q => format!("N·s^{q}"),
+                };
+                Some(per_metre_to_the(&seconds, p + q, "(p+q)"))
+            }
+            ContactLaw::Linear { .. } => Some("N·s/m".into()),
+            _ => None,
+        }
+    }
+
     /// The same law with the stiffness `k` of its spring term (N/mⁿ; `k_c` in N/m for
     /// `Linear`) replaced by `stiffness`; every other parameter unchanged (so the
     /// hysteresis laws keep their `α`, and their damping `d = α·k` follows `k`). This is
@@ -358,6 +405,13 @@ impl ContactLaw {
     pub fn validate(&self) -> Result<()> {
         let name = self.name();
         let field = |f: &str| format!("contact.law.{name}.{f}");
+        let valid_exponent =
+            |n: f64| n.is_finite() && n >= EXPONENT_RANGE.0 && n <= EXPONENT_RANGE.1;
+        let stiffness_unit = if valid_exponent(self.spring().1) {
+            self.stiffness_unit()
+        } else {
+            "N/m^n".to_string()
+        };
         let stiffness = |k: f64| {
             check_range(
                 &field("stiffness"),
@@ -365,7 +419,7 @@ impl ContactLaw {
                 MIN_LAW_STIFFNESS,
                 false,
                 MAX_LAW_COEFFICIENT,
-                "(N/m^n)",
+                &stiffness_unit,
             )
         };
         let exponent = |n: f64| {
@@ -449,7 +503,7 @@ impl ContactLaw {
                     0.0,
                     false,
                     MAX_LAW_COEFFICIENT,
-                    "(N·s^q/m^(p+q))",
+                    &self.damping_unit().unwrap_or_default(),
                 )?;
                 check_range(
                     &field("penetration_exponent"),
@@ -646,5 +700,48 @@ mod tests {
         assert!((f - 100.0 * 0.008 * (1.0 - 7.5)).abs() < 1e-12, "{f}");
         assert_eq!(hc.force(0.04, -1.0), 0.0);
         assert_eq!(hc.force(-0.04, 1.0), 0.0);
+    }
+}
+
+#[cfg(test)]
+mod unit_tests {
+    use super::*;
+
+    #[test]
+    fn units_carry_the_law_s_exponents() {
+        let hertz = |n: f64| ContactLaw::Hertz {
+            stiffness: 1.0,
+            exponent: n,
+        };
+        assert_eq!(hertz(1.5).stiffness_unit(), "N/m^1.5");
+        assert_eq!(hertz(1.0).stiffness_unit(), "N/m");
+        assert_eq!(hertz(f64::NAN).stiffness_unit(), "N/m^n");
+        let linear = ContactLaw::Linear {
+            stiffness: 1.0,
+            damping: 0.0,
+        };
+        assert_eq!(linear.stiffness_unit(), "N/m");
+        assert_eq!(linear.damping_unit().as_deref(), Some("N·s/m"));
+        let general = |p: f64, q: f64| ContactLaw::General {
+            stiffness: 1.0,
+            exponent: 1.5,
+            damping: 1.0,
+            penetration_exponent: p,
+            rate_exponent: q,
+        };
+        assert_eq!(
+            general(1.5, 1.0).damping_unit().as_deref(),
+            Some("N·s/m^2.5")
+        );
+        assert_eq!(general(0.0, 1.0).damping_unit().as_deref(), Some("N·s/m"));
+        assert_eq!(
+            general(1.0, 0.5).damping_unit().as_deref(),
+            Some("N·s^0.5/m^1.5")
+        );
+        assert_eq!(
+            general(f64::NAN, 1.0).damping_unit().as_deref(),
+            Some("N·s^q/m^(p+q)")
+        );
+        assert_eq!(hertz(1.5).damping_unit(), None);
     }
 }

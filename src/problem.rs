@@ -606,8 +606,9 @@ impl ProblemFile {
                         number(v),
                         format!(
                             "no {key} beside {law_key} = {name}: the law gives the whole \
-                             contact force (with its own stiffness, in N/m^n); give only one \
-                             of them"
+                             contact force (with its own stiffness, in {}); give only one of \
+                             them",
+                            law.stiffness_unit()
                         ),
                     ));
                 }

@@ -1312,3 +1312,73 @@ fn extreme_normals_and_tiny_inertia_in_problem_files() {
          principal moments [1e-310, 1e-310, 1e-310] kg·m² are too small to invert)",
     );
 }
+
+/// Issue 15 item 19: the unit of a law's stiffness carries the law's own exponent
+/// (`N/m^1.5` for `n = 1.5`), not the generic `N/m^n`.
+#[test]
+fn law_units_carry_the_law_s_exponent() {
+    const HERTZ: &str = "problems-nonlinear/hertz-geometry.json";
+    for (args, line) in [
+        (
+            vec!["simulate", "--problem", HERTZ, "--contact-law", "hertz:-1"],
+            "vmitune: contact.law.hertz.stiffness = -1: expected a finite number in [1e-6, \
+             1e16] N/m^1.5",
+        ),
+        (
+            vec![
+                "simulate",
+                "--problem",
+                HERTZ,
+                "--contact-law",
+                "hertz:-1:2",
+            ],
+            "vmitune: contact.law.hertz.stiffness = -1: expected a finite number in [1e-6, \
+             1e16] N/m^2",
+        ),
+        (
+            vec![
+                "recommend",
+                "--problem",
+                HERTZ,
+                "--contact-damping-range",
+                "1:2",
+                "--quiet",
+            ],
+            "vmitune: contact_damping_range = 1:2: expected no damping range beside \
+             contact.law = hunt_crossley: the law's damping is part of the law (give \
+             contact.stiffness_range for its k, N/m^1.5)",
+        ),
+        (
+            vec![
+                "recommend",
+                "--problem",
+                HERTZ,
+                "--contact-stiffness-range",
+                "0:3e7",
+                "--quiet",
+            ],
+            "vmitune: contact_stiffness_range.lo = 0: expected a finite number in [1e-6, 1e16] \
+             N/m^1.5 (the contact law's stiffness k)",
+        ),
+        (
+            vec!["simulate", "--problem", HERTZ, "--kc", "5"],
+            "vmitune: --contact-stiffness = 5: expected no --contact-stiffness beside \
+             contact.law = hunt_crossley: the law gives the whole contact force (with its own \
+             stiffness, in N/m^1.5); give only one of them",
+        ),
+        (
+            vec![
+                "simulate",
+                "--problem",
+                HERTZ,
+                "--contact-law",
+                r#"{"general": {"stiffness": 1e7, "exponent": 1.5, "damping": -1,
+                    "penetration_exponent": 1.5, "rate_exponent": 1}}"#,
+            ],
+            "vmitune: contact.law.general.damping = -1: expected a finite number in [0, 1e16] \
+             N·s/m^2.5",
+        ),
+    ] {
+        assert_line(&args, line);
+    }
+}

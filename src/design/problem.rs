@@ -309,8 +309,9 @@ impl DesignProblem {
                         format!("{}:{}", r.lo, r.hi),
                         format!(
                             "no damping range beside contact.law = {}: the law's damping is \
-                             part of the law (give contact.stiffness_range for its k, N/m^n)",
-                            law.name()
+                             part of the law (give contact.stiffness_range for its k, {})",
+                            law.name(),
+                            law.stiffness_unit()
                         ),
                     ));
                 }
@@ -405,13 +406,13 @@ impl DesignProblem {
                 MAX_COEFFICIENT,
                 "N/m",
             )?,
-            Some(_) => check_unc(
+            Some(law) => check_unc(
                 "contact_stiffness_range",
                 contact_stiffness_range,
                 crate::contact_law::MIN_LAW_STIFFNESS,
                 false,
                 crate::contact_law::MAX_LAW_COEFFICIENT,
-                "N/m^n (the contact law's stiffness k)",
+                &format!("{} (the contact law's stiffness k)", law.stiffness_unit()),
             )?,
         }
         check_unc(

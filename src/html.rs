@@ -67,8 +67,12 @@ fn opt(v: Option<f64>) -> String {
     v.map_or("–".into(), num)
 }
 
+/// What is known of an input: its uncertainty range, or that it is known exactly (the
+/// problem gives it no range).
 fn range(r: Option<Range>) -> String {
-    r.map_or("known".into(), |r| format!("{} … {}", num(r.lo), num(r.hi)))
+    r.map_or("known exactly, no range".into(), |r| {
+        format!("range {} … {}", num(r.lo), num(r.hi))
+    })
 }
 
 fn card(out: &mut String, key: &str, value: &str) {
@@ -225,12 +229,12 @@ pub fn recommend_html(
         &[
             (
                 "target mass m_t",
-                format!("{} kg (range {})", num(n.target.mass), range(u.target_mass)),
+                format!("{} kg ({})", num(n.target.mass), range(u.target_mass)),
             ),
             (
                 "approach speed v0",
                 format!(
-                    "{} m/s (range {})",
+                    "{} m/s ({})",
                     num(n.target.approach_speed),
                     range(u.approach_speed)
                 ),
@@ -238,7 +242,7 @@ pub fn recommend_html(
             (
                 "contact stiffness k_c",
                 format!(
-                    "{} N/m (range {})",
+                    "{} N/m ({})",
                     num(n.contact.stiffness),
                     range(u.contact_stiffness)
                 ),
@@ -246,7 +250,7 @@ pub fn recommend_html(
             (
                 "contact damping d_c",
                 format!(
-                    "{} N·s/m (range {})",
+                    "{} N·s/m ({})",
                     num(n.contact.damping),
                     range(u.contact_damping)
                 ),

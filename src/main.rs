@@ -540,6 +540,13 @@ struct PlotMapArgs {
     hand_stiffness_range: Option<Range>,
 }
 
+/// Prints the library's warnings on stderr, one line each (issue 15 item 18).
+fn print_warnings(warnings: Vec<String>) {
+    for w in warnings {
+        eprintln!("vmitune: warning: {w}");
+    }
+}
+
 fn exit_code(e: &Error) -> u8 {
     match e {
         Error::Numerical { .. } => 1,
@@ -648,6 +655,7 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Error> {
         }
         vmitune::report::write_atomic(path, csv.as_bytes())?;
     }
+    print_warnings(problem.unit_warnings(&o));
     if args.json {
         println!("{}", json(&report)?);
     } else {
@@ -676,6 +684,7 @@ fn run_sweep(args: &SweepArgs, quiet: bool) -> Result<(), Error> {
         None => sweep_with_progress(&scenario, &settings, &spec, as_progress(&bar))?,
     };
     drop(bar);
+    print_warnings(problem.unit_warnings(&o));
     if args.json {
         println!("{}", json(&report)?);
     } else if args.csv {
@@ -714,6 +723,7 @@ fn run_recommend(args: &RecommendArgs, quiet: bool) -> Result<bool, Error> {
         vmitune::report::write_atomic(path, page.as_bytes())?;
     }
     drop(bar);
+    print_warnings(problem.unit_warnings());
     if args.json {
         println!("{text}");
     } else {
@@ -762,6 +772,7 @@ fn run_validate(args: &ValidateArgs, quiet: bool) -> Result<bool, Error> {
     let bar = Bar::new(quiet);
     let report = validate_design_with_progress(&problem, hand, &settings, as_progress(&bar))?;
     drop(bar);
+    print_warnings(problem.unit_warnings());
     let text = json(&report)?;
     if let Some(path) = &args.output {
         vmitune::report::write_atomic(path, format!("{text}\n").as_bytes())?;
@@ -815,6 +826,7 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
                     vmitune::plot::trace(&vmitune::simulate(&scenario, &settings)?, a.until)?.svg
                 }
             };
+            print_warnings(problem.unit_warnings(&o));
             write_svg(&a.out, &svg)
         }
         PlotKind::Fig5(a) => {
@@ -831,6 +843,7 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
                 &values,
                 a.until,
             )?;
+            print_warnings(problem.unit_warnings(&o));
             write_svg(&a.out, &fig.svg)
         }
         PlotKind::Fig6(a) => {
@@ -844,6 +857,7 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
                 a.to.unwrap_or(vmitune::plot::FIG6_TO),
                 a.steps.unwrap_or(vmitune::plot::FIG6_STEPS),
             )?;
+            print_warnings(problem.unit_warnings(&o));
             write_svg(&a.out, &fig.svg)
         }
         PlotKind::Fig9(a) | PlotKind::Fig10(a) => {
@@ -862,6 +876,7 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
                 a.steps.unwrap_or(51),
                 name,
             )?;
+            print_warnings(problem.unit_warnings(&o));
             write_svg(&a.out, &fig.svg)
         }
         PlotKind::Map(a) => run_map(a, quiet),
@@ -931,6 +946,7 @@ fn run_map(a: &PlotMapArgs, quiet: bool) -> Result<(), Error> {
     let bar = Bar::new(quiet);
     let map = vmitune::plot::design_map(&inputs, &spec, as_progress(&bar))?;
     drop(bar);
+    print_warnings(problem.unit_warnings());
     write_svg(&a.out, &map.figure.svg)
 }
 

@@ -26,7 +26,7 @@
 //!   ([`RigidTarget::effective_mass`]), which becomes the scenario's `m_t`.
 
 use crate::contact_law::ContactLaw;
-use crate::error::{Error, Result, check_range, interval, number};
+use crate::error::{Error, Result, check_range, interval, limit, number};
 use crate::geometry::{RigidTarget, TargetGeometry};
 use crate::model::{
     Contact, Impedance, MAX_COEFFICIENT, MAX_MASS, MIN_CONTACT_STIFFNESS, MIN_MASS, Scenario,
@@ -444,6 +444,58 @@ pub fn nominal_value(field: &str, value: Option<f64>, range: Option<Range>) -> R
     }
 }
 
+/// Largest approach speed (m/s) not warned about: faster is unusual for a capture and
+/// more likely a value in cm/s.
+pub const PLAUSIBLE_APPROACH_SPEED: f64 = 1.0;
+/// Largest stroke limit (m) not warned about: longer is unusual for a hand and more
+/// likely a value in cm.
+pub const PLAUSIBLE_STROKE: f64 = 1.0;
+
+/// Warnings (one line each, without a prefix) for values that are valid but implausible
+/// in SI units and likely meant in others (issue 15: `--max-stroke 5` meant 5 cm): an
+/// approach speed (or the top of its range) over [`PLAUSIBLE_APPROACH_SPEED`], a stroke
+/// limit over [`PLAUSIBLE_STROKE`]. They are not refusals: the values are used as given.
+pub fn unit_warnings(
+    approach_speed: Option<f64>,
+    approach_speed_range: Option<Range>,
+    max_stroke: Option<f64>,
+) -> Vec<String> {
+    const SI: &str = "values are SI: m, m/s";
+    let mut w = Vec::new();
+    match (approach_speed_range, approach_speed) {
+        (Some(r), _) if r.hi > PLAUSIBLE_APPROACH_SPEED => w.push(format!(
+            "approach_speed_range = [{}, {}] m/s reaches over {} m/s, unusual for a capture; \
+             {SI} ({} cm/s is {} m/s)",
+            number(r.lo),
+            number(r.hi),
+            limit(PLAUSIBLE_APPROACH_SPEED),
+            number(r.hi),
+            number(r.hi / 100.0)
+        )),
+        (_, Some(v)) if v > PLAUSIBLE_APPROACH_SPEED => w.push(format!(
+            "approach_speed = {} m/s is over {} m/s, unusual for a capture; {SI} ({} cm/s is \
+             {} m/s)",
+            number(v),
+            limit(PLAUSIBLE_APPROACH_SPEED),
+            number(v),
+            number(v / 100.0)
+        )),
+        _ => {}
+    }
+    if let Some(s) = max_stroke
+        && s > PLAUSIBLE_STROKE
+    {
+        w.push(format!(
+            "max_stroke = {} m is over {} m, unusual for a hand's stroke; {SI} ({} cm is {} m)",
+            number(s),
+            limit(PLAUSIBLE_STROKE),
+            number(s),
+            number(s / 100.0)
+        ));
+    }
+    w
+}
+
 fn required(v: Option<f64>, field: &str, flag: &str, key: &str) -> Result<f64> {
     v.ok_or_else(|| Error::Missing {
         field: field.into(),
@@ -747,6 +799,19 @@ impl ProblemFile {
             )?,
         );
         self.scenario_with_hand(o, hand)
+    }
+
+    /// The [`unit_warnings`] of the scenario with the overrides applied (its approach
+    /// speed, as [`ProblemFile::scenario`] resolves it, and the file's range of it), for
+    /// `simulate`, `sweep` and `plot`; empty when the speed cannot be resolved (the
+    /// scenario's refusal says why).
+    pub fn unit_warnings(&self, o: &ScenarioOverrides) -> Vec<String> {
+        let v = nominal_value(
+            "approach_speed",
+            o.approach_speed.or(self.target.approach_speed),
+            self.target.approach_speed_range,
+        );
+        unit_warnings(v.ok().flatten(), self.target.approach_speed_range, None)
     }
 
     /// The simulation settings with the overrides applied, validated.

@@ -621,6 +621,16 @@ impl DesignProblem {
         self
     }
 
+    /// The [`crate::problem::unit_warnings`] of the problem: its nominal approach speed,
+    /// the range of it and the stroke limit, for `recommend`, `validate` and `plot map`.
+    pub fn unit_warnings(&self) -> Vec<String> {
+        crate::problem::unit_warnings(
+            Some(self.nominal.target.approach_speed),
+            self.uncertainty.approach_speed,
+            self.constraints.max_stroke,
+        )
+    }
+
     /// The nominal scenario with a candidate hand.
     pub fn with_hand(&self, hand: Impedance) -> Scenario {
         self.nominal.with_hand(hand)

@@ -522,3 +522,39 @@ proptest! {
         prop_assert_eq!(one_line(&seen.unwrap()), Ok(()));
     }
 }
+
+proptest! {
+    #![proptest_config(config())]
+
+    /// Issue 15 item 19: an array in place of any object of a valid problem (a section,
+    /// the geometry, the law or the law's parameters) is refused naming that key, never
+    /// read as the fields in order.
+    #[test]
+    fn an_array_in_place_of_an_object_is_named(
+        which in 0usize..8,
+        items in prop::collection::vec(json_number(), 0..8),
+    ) {
+        let mut p = json!({
+            "hand": {"mass": 10, "damping": 300, "stiffness": 50},
+            "target": {"mass": 50, "approach_speed": 0.1, "geometry": {
+                "inertia": [[40, 0, 0], [0, 50, 0], [0, 0, 30]],
+                "contact_point": [0.5, 0.2, 0], "normal": [-1, 0, 0]}},
+            "contact": {"law": {"hertz": {"stiffness": 2e8}}},
+            "simulation": {}, "constraints": {}, "design": {}
+        });
+        let keys = [
+            "hand", "target", "target.geometry", "contact", "contact.law",
+            "contact.law.hertz", "simulation", "design",
+        ];
+        let key = keys[which];
+        let mut at = &mut p;
+        for part in key.split('.') {
+            at = at.get_mut(part).unwrap();
+        }
+        *at = Value::Array(items);
+        let err = ProblemFile::from_json(&p.to_string(), Path::new(ORIGIN)).unwrap_err();
+        let m = err.to_string();
+        prop_assert!(m.starts_with(&format!("{ORIGIN}: {key} = [")), "{}", m);
+        prop_assert!(m.ends_with("not an array"), "{}", m);
+    }
+}

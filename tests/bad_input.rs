@@ -751,12 +751,18 @@ fn unreadable_problem_files() {
         ("number.json", "42"),
         ("nan.json", r#"{"hand": {"mass": NaN}}"#),
         ("comment.json", "// a comment\n{}"),
-        ("bom.json", "\u{feff}{}"),
+        // A byte order mark before the JSON is skipped (issue 15):
+        // `a_byte_order_mark_is_skipped`.
     ];
     for (name, text) in malformed {
         let path = dir.write(name, text);
         for cmd in ["simulate", "recommend"] {
-            assert_bad(&[cmd, "--problem", &path], &[name], &strings(&["line"]));
+            // The parser's position, or (an array for the problem) what it should be.
+            assert_bad(
+                &[cmd, "--problem", &path],
+                &[name],
+                &strings(&["line", "not an array"]),
+            );
         }
     }
     // Empty and blank files.

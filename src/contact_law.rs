@@ -304,6 +304,21 @@ impl ContactLaw {
         }
     }
 
+    /// Parses a law from JSON as in problem files' `contact.law` (`--contact-law`'s JSON
+    /// form), refusing an array where the law's parameters belong (`{"hertz": [2e8, 1.5]}`,
+    /// which serde would read as the fields in order) with a message naming the key.
+    pub fn from_json_text(text: &str) -> std::result::Result<Self, String> {
+        if let Ok(serde_json::Value::Object(m)) = serde_json::from_str::<serde_json::Value>(text)
+            && let Some((name, a)) = m.iter().find(|(_, v)| v.is_array())
+        {
+            return Err(format!(
+                "contact.law.{name} = {a}: expected an object of named keys \
+                 ({{\"key\": value, …}}), not an array"
+            ));
+        }
+        serde_json::from_str::<Self>(text).map_err(|e| e.to_string())
+    }
+
     /// The unit of the stiffness `k` with the law's own exponent `n`, as messages give it:
     /// `N/m` for `n = 1` (and the linear law), `N/m^1.5` for a Hertzian `n = 1.5`; `N/m^n`
     /// while `n` is not a valid exponent.
@@ -743,5 +758,22 @@ mod unit_tests {
             Some("N·s^q/m^(p+q)")
         );
         assert_eq!(hertz(1.5).damping_unit(), None);
+    }
+
+    #[test]
+    fn a_law_s_parameters_must_be_an_object() {
+        assert_eq!(
+            ContactLaw::from_json_text(r#"{"hertz": [2e8, 1.5]}"#).unwrap_err(),
+            "contact.law.hertz = [200000000.0,1.5]: expected an object of named keys \
+             ({\"key\": value, …}), not an array"
+        );
+        assert_eq!(
+            ContactLaw::from_json_text(r#"{"hertz": {"stiffness": 2e8}}"#).unwrap(),
+            ContactLaw::Hertz {
+                stiffness: 2e8,
+                exponent: 1.5
+            }
+        );
+        assert!(ContactLaw::from_json_text(r#"{"hertz": {"stifness": 2e8}}"#).is_err());
     }
 }

@@ -227,13 +227,13 @@ struct UncertaintyArgs {
 /// alone, the objective, the grid. `validate` checks a given design and has none of them.
 #[derive(Args, Debug, Default)]
 struct SearchArgs {
-    /// Design bounds on the hand mass m_i, kg (LO:HI) [default: m_t/100 : 10·m_t].
+    /// Design bounds on the hand mass m_i, kg (LO:HI) [default: m_t/100 : 10·m_t, clipped to 1e-6 : 1e8 kg].
     #[arg(long = "hand-mass-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
     hand_mass_range: Option<Range>,
-    /// Design bounds on the hand damping d_i, N·s/m (LO:HI) [default: m_t/100 : 100·m_t, numerically in s⁻¹·kg].
+    /// Design bounds on the hand damping d_i, N·s/m (LO:HI) [default: m_t/100 : 100·m_t, numerically in s⁻¹·kg, at most 1e12].
     #[arg(long = "hand-damping-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
     hand_damping_range: Option<Range>,
-    /// Design bounds on the hand stiffness k_i, N/m (LO:HI) [default: m_t/1000 : 100·m_t, numerically in s⁻²·kg].
+    /// Design bounds on the hand stiffness k_i, N/m (LO:HI) [default: m_t/1000 : 100·m_t, numerically in s⁻²·kg, at most 1e12].
     #[arg(long = "hand-stiffness-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
     hand_stiffness_range: Option<Range>,
     /// Largest natural frequency sqrt(k_i/m_i) (controller bandwidth), rad/s.
@@ -517,7 +517,7 @@ fn given_hand_run(
 fn parse_contact_law(s: &str) -> Result<ContactLaw, String> {
     let t = s.trim();
     if t.starts_with('{') {
-        return serde_json::from_str::<ContactLaw>(t).map_err(|e| {
+        return ContactLaw::from_json_text(t).map_err(|e| {
             format!("{e} (expected a law as in problem files' contact.law, e.g. {{\"hertz\": {{\"stiffness\": 2e8}}}})")
         });
     }
@@ -877,6 +877,13 @@ fn refuse_restitution(s: &ScenarioArgs, command: &str) -> Result<(), Error> {
     )
 }
 
+/// Prints the library's warnings on stderr, one line each (issue 15 item 18).
+fn print_warnings(warnings: Vec<String>) {
+    for w in warnings {
+        err_line(&format!("warning: {w}"));
+    }
+}
+
 fn exit_code(e: &Error) -> u8 {
     match e {
         Error::Numerical { .. } => 1,
@@ -1020,6 +1027,7 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Error> {
         }
         vmitune::output::write_atomic(path, csv.as_bytes())?;
     }
+    print_warnings(problem.unit_warnings(&o));
     if args.json {
         out(&format!("{}\n", json(&report)?))?;
     } else {
@@ -1048,6 +1056,7 @@ fn run_sweep(args: &SweepArgs, quiet: bool) -> Result<(), Error> {
         None => sweep_with_progress(&scenario, &settings, &spec, as_progress(&bar))?,
     };
     drop(bar);
+    print_warnings(problem.unit_warnings(&o));
     if args.json {
         out(&format!("{}\n", json(&report)?))?;
     } else if args.csv {
@@ -1096,6 +1105,7 @@ fn run_recommend(args: &RecommendArgs, quiet: bool) -> Result<bool, Error> {
         vmitune::output::write_atomic(path, page.as_bytes())?;
     }
     drop(bar);
+    print_warnings(problem.unit_warnings());
     if args.json {
         out(&format!("{text}\n"))?;
     } else {
@@ -1150,6 +1160,7 @@ fn run_validate(args: &ValidateArgs, quiet: bool) -> Result<bool, Error> {
     let bar = Bar::new(quiet);
     let report = validate_design_with_progress(&problem, hand, &settings, as_progress(&bar))?;
     drop(bar);
+    print_warnings(problem.unit_warnings());
     let text = json(&report)?;
     if let Some(path) = &args.output {
         vmitune::output::write_atomic(path, format!("{text}\n").as_bytes())?;
@@ -1218,6 +1229,7 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
                     vmitune::plot::trace(&vmitune::simulate(&scenario, &settings)?, a.until)?.svg
                 }
             };
+            print_warnings(problem.unit_warnings(&o));
             write_svg(&a.out, &svg)
         }
         PlotKind::Fig5(a) => {
@@ -1236,6 +1248,7 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
                 &values,
                 a.until,
             )?;
+            print_warnings(problem.unit_warnings(&o));
             write_svg(&a.out, &fig.svg)
         }
         PlotKind::Fig6(a) => {
@@ -1250,6 +1263,7 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
                 a.to.unwrap_or(vmitune::plot::FIG6_TO),
                 a.steps.unwrap_or(vmitune::plot::FIG6_STEPS),
             )?;
+            print_warnings(problem.unit_warnings(&o));
             write_svg(&a.out, &fig.svg)
         }
         PlotKind::Fig9(a) | PlotKind::Fig10(a) => {
@@ -1273,6 +1287,7 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
                 a.steps.unwrap_or(51),
                 name,
             )?;
+            print_warnings(problem.unit_warnings(&o));
             write_svg(&a.out, &fig.svg)
         }
         PlotKind::Map(a) => run_map(a, quiet),
@@ -1352,6 +1367,7 @@ fn run_map(a: &PlotMapArgs, quiet: bool) -> Result<(), Error> {
     let bar = Bar::new(quiet);
     let map = vmitune::plot::design_map(&inputs, &spec, as_progress(&bar))?;
     drop(bar);
+    print_warnings(problem.unit_warnings());
     write_svg(&a.out, &map.figure.svg)
 }
 

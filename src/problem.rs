@@ -26,7 +26,7 @@
 //!   ([`RigidTarget::effective_mass`]), which becomes the scenario's `m_t`.
 
 use crate::contact_law::ContactLaw;
-use crate::error::{Error, Result, check_range, number};
+use crate::error::{Error, Result, check_range, interval, limit, number};
 use crate::geometry::{RigidTarget, TargetGeometry};
 use crate::model::{
     Contact, Impedance, MAX_COEFFICIENT, MAX_MASS, MIN_CONTACT_STIFFNESS, MIN_MASS, Scenario,
@@ -286,12 +286,74 @@ pub fn read_bounded(path: &Path) -> Result<String> {
             "larger than {MAX_FILE_BYTES} bytes; expected a small JSON file"
         )));
     }
+    // A byte order mark is not JSON: skip it (Windows editors write one).
+    if text.starts_with(BOM) {
+        text.drain(..BOM.len_utf8());
+    }
     Ok(text)
 }
 
+/// The byte order mark some editors put before UTF-8 text; it is not part of the JSON.
+const BOM: char = '\u{feff}';
+
+/// The keys of a problem file whose values are objects of named keys (`""`: the file
+/// itself; `contact.law.*`: the parameters of whichever law is named).
+const OBJECT_KEYS: &[&str] = &[
+    "",
+    "hand",
+    "target",
+    "target.geometry",
+    "contact",
+    "contact.law",
+    "contact.law.*",
+    "simulation",
+    "constraints",
+    "design",
+];
+
+/// The first key of [`OBJECT_KEYS`] that holds an array, and the array as text (at most
+/// 60 characters). Serde would take an array for a struct, its elements as the fields
+/// in order (`"hand": [10, 300, 50]`, `{"hertz": [2e8, 1.5]}`): a file that means an
+/// object must say which value is which.
+fn array_for_object(v: &serde_json::Value) -> Option<(String, String)> {
+    let shown = |a: &serde_json::Value| {
+        let t = a.to_string();
+        match t.char_indices().nth(57) {
+            Some((i, _)) => format!("{}...", &t[..i]),
+            None => t,
+        }
+    };
+    for key in OBJECT_KEYS {
+        let (path, wild) = match key.strip_suffix(".*") {
+            Some(p) => (p, true),
+            None => (*key, false),
+        };
+        let mut at = Some(v);
+        for part in path.split('.').filter(|p| !p.is_empty()) {
+            at = at.and_then(|x| x.get(part));
+        }
+        let Some(at) = at else { continue };
+        let found: Vec<(String, &serde_json::Value)> = match (wild, at) {
+            (false, a) => vec![(path.to_string(), a)],
+            (true, serde_json::Value::Object(m)) => {
+                m.iter().map(|(k, a)| (format!("{path}.{k}"), a)).collect()
+            }
+            (true, _) => Vec::new(),
+        };
+        for (name, a) in found {
+            if a.is_array() {
+                return Some((name, shown(a)));
+            }
+        }
+    }
+    None
+}
+
 impl ProblemFile {
-    /// Parses a problem from JSON text; `origin` names it in errors.
+    /// Parses a problem from JSON text; `origin` names it in errors. A leading byte order
+    /// mark is skipped.
     pub fn from_json(text: &str, origin: &Path) -> Result<Self> {
+        let text = text.strip_prefix(BOM).unwrap_or(text);
         if text.trim().is_empty() {
             return Err(Error::Parse {
                 path: origin.to_path_buf(),
@@ -302,6 +364,20 @@ impl ProblemFile {
             path: origin.to_path_buf(),
             message,
         };
+        // An array where an object belongs, named before serde reads it field by field.
+        if let Ok(v) = serde_json::from_str::<serde_json::Value>(text)
+            && let Some((key, array)) = array_for_object(&v)
+        {
+            let place = if key.is_empty() {
+                "the problem".to_string()
+            } else {
+                key
+            };
+            return Err(err(format!(
+                "{place} = {array}: expected an object of named keys ({{\"key\": value, …}}), \
+                 not an array"
+            )));
+        }
         let mut de = serde_json::Deserializer::from_str(text);
         let parsed: Self = serde_path_to_error::deserialize(&mut de).map_err(|e| {
             let mut message = json_error_message(&e);
@@ -358,6 +434,76 @@ pub struct ScenarioOverrides {
     pub max_contacts: Option<usize>,
 }
 
+/// The one rule for a value that also has a range (`target.mass` and `mass_range`,
+/// `approach_speed` and `approach_speed_range`, `contact.stiffness` and `stiffness_range`,
+/// `contact.damping` and `damping_range`), followed by every command: the value given,
+/// refused (naming `field`) when it lies outside its range; else the middle of the range;
+/// `None` when neither is given.
+pub fn nominal_value(field: &str, value: Option<f64>, range: Option<Range>) -> Result<Option<f64>> {
+    match (value, range) {
+        (Some(v), Some(r)) if !r.contains(v) => Err(Error::invalid(
+            field,
+            number(v),
+            format!("a value inside its range {}", interval(r.lo, false, r.hi)),
+        )),
+        (Some(v), _) => Ok(Some(v)),
+        (None, Some(r)) => Ok(Some(0.5 * (r.lo + r.hi))),
+        (None, None) => Ok(None),
+    }
+}
+
+/// Largest approach speed (m/s) not warned about: faster is unusual for a capture and
+/// more likely a value in cm/s.
+pub const PLAUSIBLE_APPROACH_SPEED: f64 = 1.0;
+/// Largest stroke limit (m) not warned about: longer is unusual for a hand and more
+/// likely a value in cm.
+pub const PLAUSIBLE_STROKE: f64 = 1.0;
+
+/// Warnings (one line each, without a prefix) for values that are valid but implausible
+/// in SI units and likely meant in others (issue 15: `--max-stroke 5` meant 5 cm): an
+/// approach speed (or the top of its range) over [`PLAUSIBLE_APPROACH_SPEED`], a stroke
+/// limit over [`PLAUSIBLE_STROKE`]. They are not refusals: the values are used as given.
+pub fn unit_warnings(
+    approach_speed: Option<f64>,
+    approach_speed_range: Option<Range>,
+    max_stroke: Option<f64>,
+) -> Vec<String> {
+    const SI: &str = "values are SI: m, m/s";
+    let mut w = Vec::new();
+    match (approach_speed_range, approach_speed) {
+        (Some(r), _) if r.hi > PLAUSIBLE_APPROACH_SPEED => w.push(format!(
+            "approach_speed_range = [{}, {}] m/s reaches over {} m/s, unusual for a capture; \
+             {SI} ({} cm/s is {} m/s)",
+            number(r.lo),
+            number(r.hi),
+            limit(PLAUSIBLE_APPROACH_SPEED),
+            number(r.hi),
+            number(r.hi / 100.0)
+        )),
+        (_, Some(v)) if v > PLAUSIBLE_APPROACH_SPEED => w.push(format!(
+            "approach_speed = {} m/s is over {} m/s, unusual for a capture; {SI} ({} cm/s is \
+             {} m/s)",
+            number(v),
+            limit(PLAUSIBLE_APPROACH_SPEED),
+            number(v),
+            number(v / 100.0)
+        )),
+        _ => {}
+    }
+    if let Some(s) = max_stroke
+        && s > PLAUSIBLE_STROKE
+    {
+        w.push(format!(
+            "max_stroke = {} m is over {} m, unusual for a hand's stroke; {SI} ({} cm is {} m)",
+            number(s),
+            limit(PLAUSIBLE_STROKE),
+            number(s),
+            number(s / 100.0)
+        ));
+    }
+    w
+}
+
 fn required(v: Option<f64>, field: &str, flag: &str, key: &str) -> Result<f64> {
     v.ok_or_else(|| Error::Missing {
         field: field.into(),
@@ -411,8 +557,9 @@ pub fn equivalent_contact_stiffness(
             "contact.law",
             law.name(),
             format!(
-                "a law whose equivalent linear stiffness lies in [{MIN_CONTACT_STIFFNESS:e}, \
-                 {MAX_COEFFICIENT:e}] N/m (it is {} N/m at m = {} kg, v0 = {} m/s)",
+                "a law whose equivalent linear stiffness lies in {} N/m (it is {} N/m at \
+                 m = {} kg, v0 = {} m/s)",
+                interval(MIN_CONTACT_STIFFNESS, false, MAX_COEFFICIENT),
                 number(k),
                 number(reduced_mass),
                 number(speed)
@@ -519,8 +666,9 @@ impl ProblemFile {
                         number(v),
                         format!(
                             "no {key} beside {law_key} = {name}: the law gives the whole \
-                             contact force (with its own stiffness, in N/m^n); give only one \
-                             of them"
+                             contact force (with its own stiffness, in {}); give only one of \
+                             them",
+                            law.stiffness_unit()
                         ),
                     ));
                 }
@@ -545,10 +693,15 @@ impl ProblemFile {
         RigidTarget::new(mass, g).map(Some)
     }
 
-    /// The target's body mass, kg: `--target-mass`, else `target.mass` (required).
+    /// The target's body mass, kg: `--target-mass`, else `target.mass`, else the middle
+    /// of `target.mass_range` ([`nominal_value`]); required.
     fn body_mass(&self, o: &ScenarioOverrides) -> Result<f64> {
         required(
-            o.target_mass.or(self.target.mass),
+            nominal_value(
+                "target_mass",
+                o.target_mass.or(self.target.mass),
+                self.target.mass_range,
+            )?,
             "target_mass",
             "--target-mass",
             "target.mass",
@@ -580,7 +733,11 @@ impl ProblemFile {
         let target = Target::new(
             mass,
             required(
-                o.approach_speed.or(self.target.approach_speed),
+                nominal_value(
+                    "approach_speed",
+                    o.approach_speed.or(self.target.approach_speed),
+                    self.target.approach_speed_range,
+                )?,
                 "approach_speed",
                 "--approach-speed",
                 "target.approach_speed",
@@ -589,15 +746,24 @@ impl ProblemFile {
         let separation = o.separation.or(self.contact.separation).unwrap_or_default();
         let (stiffness, damping) = match self.contact_model(o)? {
             ContactModel::Linear { stiffness, damping } => (
-                stiffness.ok_or_else(|| Error::Missing {
-                    field: "contact_stiffness".into(),
-                    hint: "give --contact-stiffness or \"contact.stiffness\" in the problem file \
+                nominal_value("contact_stiffness", stiffness, self.contact.stiffness_range)?
+                    .ok_or_else(|| Error::Missing {
+                        field: "contact_stiffness".into(),
+                        hint:
+                            "give --contact-stiffness or \"contact.stiffness\" in the problem file \
                            (or a contact law: --contact-law or \"contact.law\")"
-                        .into(),
-                })?,
-                damping.unwrap_or(0.0),
+                                .into(),
+                    })?,
+                nominal_value("contact_damping", damping, self.contact.damping_range)?
+                    .unwrap_or(0.0),
             ),
             ContactModel::Law(law) => {
+                // The law's k must lie in `contact.stiffness_range`, as `recommend` holds it.
+                nominal_value(
+                    &format!("contact.law.{}.stiffness", law.name()),
+                    Some(law.spring().0),
+                    self.contact.stiffness_range,
+                )?;
                 hand.validate()?;
                 target.validate()?;
                 let reduced = hand.mass * target.mass / (hand.mass + target.mass);
@@ -641,6 +807,19 @@ impl ProblemFile {
             )?,
         );
         self.scenario_with_hand(o, hand)
+    }
+
+    /// The [`unit_warnings`] of the scenario with the overrides applied (its approach
+    /// speed, as [`ProblemFile::scenario`] resolves it, and the file's range of it), for
+    /// `simulate`, `sweep` and `plot`; empty when the speed cannot be resolved (the
+    /// scenario's refusal says why).
+    pub fn unit_warnings(&self, o: &ScenarioOverrides) -> Vec<String> {
+        let v = nominal_value(
+            "approach_speed",
+            o.approach_speed.or(self.target.approach_speed),
+            self.target.approach_speed_range,
+        );
+        unit_warnings(v.ok().flatten(), self.target.approach_speed_range, None)
     }
 
     /// The simulation settings with the overrides applied, validated.

@@ -751,12 +751,18 @@ fn unreadable_problem_files() {
         ("number.json", "42"),
         ("nan.json", r#"{"hand": {"mass": NaN}}"#),
         ("comment.json", "// a comment\n{}"),
-        ("bom.json", "\u{feff}{}"),
+        // A byte order mark before the JSON is skipped (issue 15):
+        // `a_byte_order_mark_is_skipped`.
     ];
     for (name, text) in malformed {
         let path = dir.write(name, text);
         for cmd in ["simulate", "recommend"] {
-            assert_bad(&[cmd, "--problem", &path], &[name], &strings(&["line"]));
+            // The parser's position, or (an array for the problem) what it should be.
+            assert_bad(
+                &[cmd, "--problem", &path],
+                &[name],
+                &strings(&["line", "not an array"]),
+            );
         }
     }
     // Empty and blank files.
@@ -1032,5 +1038,353 @@ fn trailing_characters_after_the_problem_are_refused() {
             &[name],
             &strings(&["trailing", "line"]),
         );
+    }
+}
+
+// ---- Issue 15, "Hardening": each defect below is a row so that it cannot come back. ----
+
+/// [`check_bad`], then the line must be exactly `expected`.
+#[track_caller]
+fn assert_line(args: &[&str], expected: &str) {
+    let r = run(args);
+    assert_eq!(r.code, Some(2), "{args:?}: exit code\n{}", r.stderr);
+    assert!(r.stdout.is_empty(), "{args:?}: stdout:\n{}", r.stdout);
+    assert_eq!(r.stderr, format!("{expected}\n"), "{args:?}");
+}
+
+/// Issue 15 item 19: the limits of a range read as a person writes them (`(0, 1]`,
+/// `[0, 1e12]`), not as `{:e}` prints them (`(0e0, 1e0]`, `[0e0, 1e12]`).
+#[test]
+fn limits_in_messages_are_printed_readably() {
+    for (args, line) in [
+        (
+            vec!["simulate", "--problem", FIG5, "--restitution", "0"],
+            "vmitune: restitution = 0: expected a finite number in (0, 1] (dimensionless)",
+        ),
+        (
+            vec!["simulate", "--problem", FIG5, "--hand-damping", "-300"],
+            "vmitune: hand_damping = -300: expected a finite number in [0, 1e12] N·s/m",
+        ),
+        (
+            vec!["simulate", "--problem", FIG5, "--horizon", "1e8"],
+            "vmitune: horizon = 1e8: expected a finite number in (0, 1e7] s",
+        ),
+        (
+            vec!["simulate", "--problem", FIG5, "--hand-mass", "0"],
+            "vmitune: hand_mass = 0: expected a finite number in [1e-6, 1e8] kg",
+        ),
+        (
+            vec!["simulate", "--problem", FIG5, "--approach-speed", "0"],
+            "vmitune: approach_speed = 0: expected a finite number in [1e-9, 1e3] m/s",
+        ),
+    ] {
+        assert_line(&args, line);
+    }
+}
+
+/// Runs `args` (a command that must succeed, exit 0) and parses its `--json` output.
+#[track_caller]
+fn run_json(args: &[&str]) -> Value {
+    let r = run(args);
+    assert_eq!(r.code, Some(0), "{args:?}: exit code\n{}", r.stderr);
+    serde_json::from_str(&r.stdout).unwrap_or_else(|e| panic!("{args:?}: {e}\n{}", r.stdout))
+}
+
+/// Issue 15 item 10: the default design box (`m_i ∈ [m_t/100, 10·m_t]` …) is clipped to
+/// the hand values accepted (`m_i ∈ [1e-6, 1e8]` kg), so a valid target near either end
+/// of its own range is designed for instead of being refused over a bound the user never
+/// gave (`hand_mass_range.hi = 1.1e8`, `hand_mass = 9e-7`).
+#[test]
+fn default_design_bounds_fit_every_valid_target_mass() {
+    let num = |v: &Value| v.as_f64().unwrap();
+    // A heavy target: the default m_i range [1.1e5, 1.1e8] ends at 1e8.
+    let heavy = run_json(&[
+        "recommend",
+        "--problem",
+        TARGET,
+        "--mt",
+        "1.1e7",
+        "--json",
+        "--quiet",
+    ]);
+    assert_eq!(heavy["status"], "recommended");
+    assert_eq!(heavy["inputs"]["hand"]["mass_range"], json!([1.1e5, 1e8]));
+    let mi = num(&heavy["recommended"]["hand_mass"]);
+    assert!((1.1e5..=1e8).contains(&mi), "{mi}");
+    // A light one, through a contact scaled with it (m_t, k_c, d_c all × 1.8e-6, which
+    // leaves the dynamics the paper target's): the default m_i range starts at 1e-6, not
+    // at m_t/100 = 9e-7, and the design meets the same margin.
+    let light = run_json(&[
+        "recommend",
+        "--problem",
+        TARGET,
+        "--mt",
+        "9e-5",
+        "--kc",
+        "0.09",
+        "--dc",
+        "5.4e-5",
+        "--json",
+        "--quiet",
+    ]);
+    assert_eq!(light["status"], "recommended");
+    let range = &light["inputs"]["hand"]["mass_range"];
+    assert_eq!(num(&range[0]), 1e-6, "{range}");
+    let e_r = num(&light["recommended"]["e_r"]);
+    let limit = num(&light["boundary"]["e_r_limit"]);
+    assert!(
+        e_r <= limit && e_r > limit - 0.01,
+        "e_R = {e_r}, limit {limit}"
+    );
+    // A range the user gives is held to the same limits, naming it.
+    assert_line(
+        &[
+            "recommend",
+            "--problem",
+            TARGET,
+            "--hand-mass-range",
+            "1e-7:1",
+            "--quiet",
+        ],
+        "vmitune: hand_mass_range.lo = 1e-7: expected a finite number in [1e-6, 1e8] kg",
+    );
+}
+
+/// Issue 15 item 14: a value given only by its range (`target.mass_range`,
+/// `approach_speed_range`, `contact.stiffness_range`) is the middle of the range in every
+/// command, not only in `recommend` and `plot map`: `simulate`, `sweep`, `plot trace` and
+/// `validate` ran into "approach_speed is missing". A value outside its range is refused
+/// alike everywhere.
+#[test]
+fn a_value_given_by_its_range_alone_is_its_middle_everywhere() {
+    let dir = TempDir::new("range-only");
+    let file = json!({
+        "hand": {"mass": 10, "damping": 300, "stiffness": 50},
+        "target": {"mass_range": [40, 60], "approach_speed_range": [0.04, 0.08]},
+        "contact": {"stiffness_range": [40000, 60000], "damping": 30}
+    });
+    let p = dir.write("p.json", &file.to_string());
+    let mid = |lo: f64, hi: f64| json!(0.5 * (lo + hi));
+    let (mt, v0, kc) = (mid(40.0, 60.0), mid(0.04, 0.08), mid(4e4, 6e4));
+    let sim = run_json(&["simulate", "--problem", &p, "--json"]);
+    let rec = run_json(&["recommend", "--problem", &p, "--json", "--quiet"]);
+    let sweep = run_json(&[
+        "sweep",
+        "--problem",
+        &p,
+        "--param",
+        "mi",
+        "--from",
+        "5",
+        "--to",
+        "20",
+        "--steps",
+        "2",
+        "--json",
+    ]);
+    for s in [&sim["scenario"], &sweep["scenario"]] {
+        assert_eq!(s["target_mass"], mt, "{s}");
+        assert_eq!(s["approach_speed"], v0, "{s}");
+        assert_eq!(s["contact_stiffness"], kc, "{s}");
+    }
+    // The very nominal values recommend designed for.
+    assert_eq!(rec["inputs"]["target"]["mass"], mt);
+    assert_eq!(rec["inputs"]["target"]["approach_speed"], v0);
+    assert_eq!(rec["inputs"]["contact"]["stiffness"], kc);
+    let svg = dir.path("t.svg");
+    let r = run(&["plot", "trace", "--problem", &p, "--out", &svg]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+    let r = run(&[
+        "validate",
+        "--problem",
+        &p,
+        "--design",
+        DESIGN,
+        "--quiet",
+        "--json",
+    ]);
+    assert!(r.code == Some(0) || r.code == Some(1), "{}", r.stderr);
+    // Outside its range: the same refusal from simulate as from recommend.
+    let line = "vmitune: approach_speed = 0.2: expected a value inside its range [0.04, 0.08]";
+    assert_line(&["simulate", "--problem", &p, "--v0", "0.2"], line);
+    assert_line(
+        &["recommend", "--problem", &p, "--v0", "0.2", "--quiet"],
+        line,
+    );
+    assert_line(
+        &["simulate", "--problem", &p, "--kc", "1e5"],
+        "vmitune: contact_stiffness = 100000: expected a value inside its range [4e4, 6e4]",
+    );
+}
+
+/// Issue 15 item 19: a UTF-8 byte order mark before the JSON (as Windows editors write
+/// it) was refused as "expected value at line 1 column 1"; it is skipped.
+#[test]
+fn a_byte_order_mark_is_skipped() {
+    let dir = TempDir::new("bom");
+    let fig5 = std::fs::read_to_string(root().join(FIG5)).unwrap();
+    let p = dir.write("bom.json", &format!("\u{feff}{fig5}"));
+    let with = run(&["simulate", "--problem", &p, "--json"]);
+    let without = run(&["simulate", "--problem", FIG5, "--json"]);
+    assert_eq!(with.code, Some(0), "{}", with.stderr);
+    assert_eq!(with.stdout, without.stdout);
+    // A report with a mark is read back too (validate --report reads its own JSON).
+    let report = run(&["recommend", "--problem", TARGET, "--json", "--quiet"]);
+    assert_eq!(report.code, Some(0), "{}", report.stderr);
+    let r = dir.write("report.json", &format!("\u{feff}{}", report.stdout));
+    let v = run(&["validate", "--report", &r, "--quiet", "--samples", "0"]);
+    assert_eq!(v.code, Some(0), "{}", v.stderr);
+    // A mark alone is an empty file.
+    let empty = dir.write("empty.json", "\u{feff}");
+    assert_line(
+        &["simulate", "--problem", &empty],
+        &format!("vmitune: {empty}: empty file; expected a JSON object"),
+    );
+}
+
+/// Issue 15 item 19: serde takes an array for a struct, its elements as the fields in
+/// order, so `"hand": [10, 300, 50]` was read as a hand (and a 6-element one silently);
+/// an array where an object belongs is refused, naming the key.
+#[test]
+fn an_array_where_an_object_belongs_is_refused() {
+    let dir = TempDir::new("array");
+    let expected = "expected an object of named keys ({\"key\": value, …}), not an array";
+    for (text, line) in [
+        (
+            r#"{"hand": [10, 300, 50], "target": {"mass": 50, "approach_speed": 0.1}}"#,
+            "hand = [10,300,50]",
+        ),
+        (
+            r#"{"hand": [10, 300, 50, null, null, null]}"#,
+            "hand = [10,300,50,null,null,null]",
+        ),
+        (
+            r#"[{"mass": 10}, {}, {}]"#,
+            r#"the problem = [{"mass":10},{},{}]"#,
+        ),
+        (
+            r#"{"contact": {"law": {"hertz": [2e8, 1.5]}}}"#,
+            "contact.law.hertz = [200000000.0,1.5]",
+        ),
+        (
+            r#"{"target": {"geometry": [[[1, 0, 0], [0, 1, 0], [0, 0, 1]], [0, 0, 0], [1, 0, 0]]}}"#,
+            "target.geometry = [[[1,0,0],[0,1,0],[0,0,1]],[0,0,0],[1,0,0]]",
+        ),
+        (r#"{"design": [0.2, "match"]}"#, r#"design = [0.2,"match"]"#),
+    ] {
+        let p = dir.write("p.json", text);
+        assert_line(
+            &["simulate", "--problem", &p],
+            &format!("vmitune: {p}: {line}: {expected}"),
+        );
+    }
+}
+
+/// Issue 15 item 19, through the binary: a normal of extreme length is accepted (the same
+/// target as its unit direction), and a tiny inertia is refused naming
+/// `target.geometry.inertia`, not `target_mass = NaN`.
+#[test]
+fn extreme_normals_and_tiny_inertia_in_problem_files() {
+    let dir = TempDir::new("geometry");
+    let file = |inertia: Value, normal: Value| {
+        json!({
+            "hand": {"mass": 10, "damping": 300, "stiffness": 50},
+            "target": {"mass": 50, "approach_speed": 0.1, "geometry": {
+                "inertia": inertia, "contact_point": [0.5, 0.2, 0.0], "normal": normal}},
+            "contact": {"stiffness": 50000, "damping": 30}
+        })
+        .to_string()
+    };
+    let j = json!([[40, 0, 0], [0, 50, 0], [0, 0, 30]]);
+    let m_t = |normal: Value| {
+        let p = dir.write("n.json", &file(j.clone(), normal));
+        run_json(&["simulate", "--problem", &p, "--json"])["scenario"]["target_mass"].clone()
+    };
+    assert_eq!(m_t(json!([1e308, 1e308, 0])), m_t(json!([1, 1, 0])));
+    assert_eq!(m_t(json!([1e-320, 0, 0])), m_t(json!([1, 0, 0])));
+    let p = dir.write(
+        "j.json",
+        &file(
+            json!([[1e-310, 0, 0], [0, 1e-310, 0], [0, 0, 1e-310]]),
+            json!([-1, 0, 0]),
+        ),
+    );
+    assert_line(
+        &["simulate", "--problem", &p],
+        "vmitune: target.geometry.inertia = [[1e-310, 0.0, 0.0], [0.0, 1e-310, 0.0], [0.0, \
+         0.0, 1e-310]]: expected principal moments that leave the body of 50 kg an effective \
+         mass of at least 1e-6 kg along the normal at the contact point [0.5, 0.2, 0.0] m (its \
+         principal moments [1e-310, 1e-310, 1e-310] kg·m² are too small to invert)",
+    );
+}
+
+/// Issue 15 item 19: the unit of a law's stiffness carries the law's own exponent
+/// (`N/m^1.5` for `n = 1.5`), not the generic `N/m^n`.
+#[test]
+fn law_units_carry_the_law_s_exponent() {
+    const HERTZ: &str = "problems-nonlinear/hertz-geometry.json";
+    for (args, line) in [
+        (
+            vec!["simulate", "--problem", HERTZ, "--contact-law", "hertz:-1"],
+            "vmitune: contact.law.hertz.stiffness = -1: expected a finite number in [1e-6, \
+             1e16] N/m^1.5",
+        ),
+        (
+            vec![
+                "simulate",
+                "--problem",
+                HERTZ,
+                "--contact-law",
+                "hertz:-1:2",
+            ],
+            "vmitune: contact.law.hertz.stiffness = -1: expected a finite number in [1e-6, \
+             1e16] N/m^2",
+        ),
+        (
+            vec![
+                "recommend",
+                "--problem",
+                HERTZ,
+                "--contact-damping-range",
+                "1:2",
+                "--quiet",
+            ],
+            "vmitune: contact_damping_range = 1:2: expected no damping range beside \
+             contact.law = hunt_crossley: the law's damping is part of the law (give \
+             contact.stiffness_range for its k, N/m^1.5)",
+        ),
+        (
+            vec![
+                "recommend",
+                "--problem",
+                HERTZ,
+                "--contact-stiffness-range",
+                "0:3e7",
+                "--quiet",
+            ],
+            "vmitune: contact_stiffness_range.lo = 0: expected a finite number in [1e-6, 1e16] \
+             N/m^1.5 (the contact law's stiffness k)",
+        ),
+        (
+            vec!["simulate", "--problem", HERTZ, "--kc", "5"],
+            "vmitune: --contact-stiffness = 5: expected no --contact-stiffness beside \
+             contact.law = hunt_crossley: the law gives the whole contact force (with its own \
+             stiffness, in N/m^1.5); give only one of them",
+        ),
+        (
+            vec![
+                "simulate",
+                "--problem",
+                HERTZ,
+                "--contact-law",
+                r#"{"general": {"stiffness": 1e7, "exponent": 1.5, "damping": -1,
+                    "penetration_exponent": 1.5, "rate_exponent": 1}}"#,
+            ],
+            "vmitune: contact.law.general.damping = -1: expected a finite number in [0, 1e16] \
+             N·s/m^2.5",
+        ),
+    ] {
+        assert_line(&args, line);
     }
 }

@@ -4,8 +4,8 @@
 use crate::contact_law::ContactLaw;
 use crate::error::{Error, Result, check_range};
 use crate::geometry::TargetGeometry;
-use crate::model::{Impedance, MAX_COEFFICIENT, MAX_MASS, Scenario};
-use crate::problem::{ProblemFile, Range, ScenarioOverrides};
+use crate::model::{Impedance, MAX_COEFFICIENT, MAX_MASS, MIN_MASS, Scenario};
+use crate::problem::{ProblemFile, Range, ScenarioOverrides, nominal_value as nominal};
 use crate::simulation::SimulationSettings;
 use serde::Serialize;
 
@@ -108,16 +108,20 @@ pub struct HandBounds {
 impl HandBounds {
     /// Defaults scaled to the target mass `m_t` (kg), wide enough for targets from 1 kg to
     /// 10 t: `m_i ∈ [m_t/100, 10·m_t]` kg, `d_i ∈ [m_t/100, 100·m_t]` N·s/m,
-    /// `k_i ∈ [m_t/1000, 100·m_t]` N/m (natural frequencies from 0.01 to 100 rad/s).
+    /// `k_i ∈ [m_t/1000, 100·m_t]` N/m (natural frequencies from 0.01 to 100 rad/s),
+    /// each clipped to the values a hand may take ([`Impedance::validate`]: `m_i` in
+    /// `[MIN_MASS, MAX_MASS]`, `d_i`, `k_i` at most `MAX_COEFFICIENT`), so that every valid
+    /// target mass gives a valid box: it is never empty, since `m_t/100 < 10·m_t`
+    /// and `m_t ∈ [MIN_MASS, MAX_MASS]` keep `lo < hi` after clipping.
     pub fn scaled_to(target_mass: f64) -> Self {
-        let r = |lo: f64, hi: f64| Range {
-            lo: lo * target_mass,
-            hi: hi * target_mass,
+        let r = |lo: f64, hi: f64, min: f64, max: f64| Range {
+            lo: (lo * target_mass).clamp(min, max),
+            hi: (hi * target_mass).clamp(min, max),
         };
         HandBounds {
-            mass: r(0.01, 10.0),
-            damping: r(0.01, 100.0),
-            stiffness: r(0.001, 100.0),
+            mass: r(0.01, 10.0, MIN_MASS, MAX_MASS),
+            damping: r(0.01, 100.0, f64::MIN_POSITIVE, MAX_COEFFICIENT),
+            stiffness: r(0.001, 100.0, f64::MIN_POSITIVE, MAX_COEFFICIENT),
         }
     }
 
@@ -259,23 +263,16 @@ pub struct DesignOverrides {
     pub seed: Option<u64>,
 }
 
-/// A nominal value from the value or the middle of its range, checked to lie in it.
-fn nominal(field: &str, value: Option<f64>, range: Option<Range>) -> Result<Option<f64>> {
-    match (value, range) {
-        (Some(v), Some(r)) if !r.contains(v) => Err(Error::invalid(
-            field,
-            crate::error::number(v),
-            format!("a value inside its range [{}, {}]", r.lo, r.hi),
-        )),
-        (Some(v), _) => Ok(Some(v)),
-        (None, Some(r)) => Ok(Some(0.5 * (r.lo + r.hi))),
-        (None, None) => Ok(None),
-    }
-}
-
 fn positive_range(field: &str, r: Range, max: f64, unit: &str) -> Result<Range> {
     check_range(&format!("{field}.lo"), r.lo, 0.0, true, max, unit)?;
     check_range(&format!("{field}.hi"), r.hi, 0.0, true, max, unit)?;
+    Ok(r)
+}
+
+/// A range whose ends must both lie in `[min, max]`.
+fn range_within(field: &str, r: Range, min: f64, max: f64, unit: &str) -> Result<Range> {
+    check_range(&format!("{field}.lo"), r.lo, min, false, max, unit)?;
+    check_range(&format!("{field}.hi"), r.hi, min, false, max, unit)?;
     Ok(r)
 }
 
@@ -312,8 +309,9 @@ impl DesignProblem {
                         format!("{}:{}", r.lo, r.hi),
                         format!(
                             "no damping range beside contact.law = {}: the law's damping is \
-                             part of the law (give contact.stiffness_range for its k, N/m^n)",
-                            law.name()
+                             part of the law (give contact.stiffness_range for its k, {})",
+                            law.name(),
+                            law.stiffness_unit()
                         ),
                     ));
                 }
@@ -335,6 +333,14 @@ impl DesignProblem {
             contact_damping: nominal("contact_damping", law_damping, contact_damping_range)?,
             ..so.clone()
         };
+        // The nominal values are resolved above, against the ranges in force (flags may
+        // replace the file's): the scenario is built from them alone.
+        let mut resolved = file.clone();
+        resolved.target.mass_range = None;
+        resolved.target.approach_speed_range = None;
+        resolved.contact.stiffness_range = None;
+        resolved.contact.damping_range = None;
+        let file = &resolved;
         // The hand is replaced by every candidate; a placeholder validates the rest.
         let placeholder = Impedance::new(1.0, 0.0, 0.0);
         let (nominal, law) = match law {
@@ -400,13 +406,13 @@ impl DesignProblem {
                 MAX_COEFFICIENT,
                 "N/m",
             )?,
-            Some(_) => check_unc(
+            Some(law) => check_unc(
                 "contact_stiffness_range",
                 contact_stiffness_range,
                 crate::contact_law::MIN_LAW_STIFFNESS,
                 false,
                 crate::contact_law::MAX_LAW_COEFFICIENT,
-                "N/m^n (the contact law's stiffness k)",
+                &format!("{} (the contact law's stiffness k)", law.stiffness_unit()),
             )?,
         }
         check_unc(
@@ -444,9 +450,11 @@ impl DesignProblem {
         let defaults = HandBounds::scaled_to(nominal.target.mass);
         let h = &file.hand;
         let bounds = HandBounds {
-            mass: positive_range(
+            // Every candidate must be a valid hand: m_i in [MIN_MASS, MAX_MASS].
+            mass: range_within(
                 "hand_mass_range",
                 o.hand_mass_range.or(h.mass_range).unwrap_or(defaults.mass),
+                MIN_MASS,
                 MAX_MASS,
                 "kg",
             )?,
@@ -611,6 +619,16 @@ impl DesignProblem {
             self.law = Some(ContactLaw::from_contact(&self.nominal.contact));
         }
         self
+    }
+
+    /// The [`crate::problem::unit_warnings`] of the problem: its nominal approach speed,
+    /// the range of it and the stroke limit, for `recommend`, `validate` and `plot map`.
+    pub fn unit_warnings(&self) -> Vec<String> {
+        crate::problem::unit_warnings(
+            Some(self.nominal.target.approach_speed),
+            self.uncertainty.approach_speed,
+            self.constraints.max_stroke,
+        )
     }
 
     /// The nominal scenario with a candidate hand.

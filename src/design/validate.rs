@@ -455,8 +455,11 @@ impl ValidationReport {
         let w = &self.worst_case;
         let contact = match &w.law {
             Some(l) => format!(
-                "law k = {} N/m^n, e(v) = {}, m_t/e(v) = {} kg",
+                "law k = {} {}, e(v) = {}, m_t/e(v) = {} kg",
                 g(w.contact_stiffness),
+                self.contact_law
+                    .as_ref()
+                    .map_or("N/m^n".to_string(), |c| c.law.stiffness_unit()),
                 g(l.restitution),
                 opt(l.virtual_mass_limit)
             ),

@@ -37,12 +37,14 @@ pub mod contact_law;
 pub mod design;
 pub mod error;
 pub mod geometry;
+#[cfg(feature = "plot")]
 pub mod html;
 pub mod model;
 pub mod nonlinear;
 pub mod numerics;
 pub mod output;
 pub mod phase;
+#[cfg(feature = "plot")]
 pub mod plot;
 pub mod problem;
 pub mod progress;

@@ -84,8 +84,47 @@ pub fn relative_matrix(scenario: &crate::model::Scenario, in_contact: bool) -> M
     a
 }
 
-/// Roots closer than this (relative to the spectral radius) count as repeated.
+/// Roots closer than this (relative to the spectral radius) count as repeated, unless
+/// [`resolved_apart`] shows them accurate and apart relative to their own size.
 const REPEATED: f64 = 1e-5;
+
+/// Largest relative error of a residue [`resolved_apart`] accepts: the bound on two roots'
+/// errors over their gap.
+const RESIDUE_TOLERANCE: f64 = 1e-7;
+
+/// Whether roots within [`REPEATED`] of the spectral radius of each other are still
+/// resolved apart, their residues accurate: an over-damped contact (a mode at
+/// `−d_c/m̃ ≈ −1e10` beside the hand's oscillation near 10 rad/s and the creep at
+/// `−k_c/d_c`) has three slow roots that look like a cluster beside the fast one, and
+/// `exp(A'·t)` over 1e15 fast time constants would be neither exact nor fast.
+///
+/// Each root must be one of `D = p1 − p2` to rounding, `|D(λ)| ≤ 8ε·S(|λ|)` with
+/// `S(x) = Σ_i (|p1_i| + |p2_i|)·x^{4−i}` (the rounding of `D`'s own coefficients and of
+/// Horner's sum), which is then off by at most `err = 8ε·S(|λ|)/|D'(λ)|`; and every two
+/// roots must be further apart than [`REPEATED`] of the larger and than the sum of their
+/// errors over [`RESIDUE_TOLERANCE`] (a residue loses `err/gap` to its neighbour). Roots
+/// from the Schur decomposition of a free hand's double root at 0, split by about
+/// `sqrt(ε)·ρ`, fail the second test; inaccurate ones, the first.
+fn resolved_apart(lambda: &[C64; 4], d: &[f64; 5], p1: &[f64; 5], p2: &[f64; 5]) -> bool {
+    let scale: [f64; 5] = std::array::from_fn(|i| p1[i].abs() + p2[i].abs());
+    let dd: [f64; 4] = std::array::from_fn(|i| d[i] * (4 - i) as f64);
+    let mut err = [0.0; 4];
+    for (k, l) in lambda.iter().enumerate() {
+        let bound = 8.0 * f64::EPSILON * horner_real(&scale, abs(*l));
+        let slope = abs(horner(&dd, *l));
+        if !(abs(horner(d, *l)) <= bound && slope > 0.0) {
+            return false;
+        }
+        err[k] = bound / slope;
+    }
+    (0..4).all(|i| {
+        ((i + 1)..4).all(|j| {
+            let gap = abs(lambda[i] - lambda[j]);
+            gap > REPEATED * abs(lambda[i]).max(abs(lambda[j]))
+                && RESIDUE_TOLERANCE * gap > err[i] + err[j]
+        })
+    })
+}
 
 /// The independent modes of a [`PhaseSolution::Modal`] phase: its real roots first, then
 /// the upper root of each conjugate pair, which stands for both (complex roots of a real
@@ -523,7 +562,9 @@ impl PhaseSolution {
             }
         }
         sort_roots(&mut lambda);
-        // Squared magnitudes and distances: no square roots on the common path.
+        // Squared magnitudes and distances: no square roots on the common path. Two roots
+        // are repeated when their gap is small beside the larger of the two (see
+        // [`REPEATED`]): a pair of slow modes beside a very fast one is not a cluster.
         let rho2 = lambda.iter().map(|l| l.norm_sqr()).fold(0.0, f64::max);
         let mut gap2 = f64::INFINITY;
         for i in 0..4 {
@@ -532,7 +573,8 @@ impl PhaseSolution {
             }
         }
         let finite = lambda.iter().all(|l| l.is_finite());
-        let distinct = finite && gap2 > REPEATED * REPEATED * rho2;
+        let distinct = finite
+            && (gap2 > REPEATED * REPEATED * rho2 || resolved_apart(&lambda, &d, &p1, &p2));
         // Complex roots of a real polynomial come in conjugate pairs with conjugate
         // residues: sum the upper one twice (its real part) and skip its partner.
         let mut weight = [1.0; 4];

@@ -1125,6 +1125,12 @@ fn run(
                 peak_force: watch.peak_force.max(start_force),
                 max_penetration: watch.max_penetration.max(y0[1]),
                 sticky: watch.sticky,
+                relative: crate::simulation::RelativeVelocities {
+                    hand_before: y0[2],
+                    target_before: rel0,
+                    target_after: ended.then_some(vt_end),
+                    hand_after: ended.then_some(ye[2]),
+                },
             });
             watch = Watch {
                 stroke: watch.stroke,

@@ -174,6 +174,46 @@ pub struct ContactRecord {
     /// The hand reversed (its velocity relative to `u` went from positive to negative)
     /// while still in contact: the sticky regime of PHYSICS.md section 2.
     pub sticky: bool,
+    /// The same velocities relative to the equilibrium point, as the engine solved them
+    /// (not reported: the approach-frame fields above carry them plus `u`).
+    #[serde(skip)]
+    pub relative: RelativeVelocities,
+}
+
+/// A contact's velocities relative to the equilibrium point (`ẋ − u`), m/s: what the
+/// engine solves, free of `u`. The approach-frame velocities of a [`ContactRecord`] add
+/// `u` to them, which rounds away the digits of a slow approach (`v0 = 1e-9` beside
+/// `u = 1e3` keeps 4 of them): every quantity that does not depend on `u` (`e_R`, the
+/// simulated virtual mass) is computed from these.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RelativeVelocities {
+    /// Hand velocity at the start, `ẋ_h(t0) − u`, m/s.
+    pub hand_before: f64,
+    /// Target velocity at the start, `ẋ_t(t0) − u`, m/s.
+    pub target_before: f64,
+    /// Target velocity at the end, `ẋ_t(t_e) − u`, m/s.
+    pub target_after: Option<f64>,
+    /// Hand velocity at the end, `ẋ_h(t_e) − u`, m/s.
+    pub hand_after: Option<f64>,
+}
+
+impl ContactRecord {
+    /// The simulated virtual mass of this contact (Eq. 11 inverted) for a target of mass
+    /// `target_mass` and restitution `e`, from the velocities relative to the
+    /// equilibrium point ([`RelativeVelocities`]): the same for every `u`.
+    pub fn virtual_mass(&self, target_mass: f64, e: f64) -> crate::virtual_mass::Vmi {
+        let r = &self.relative;
+        let after = r
+            .target_after
+            .ok_or(crate::virtual_mass::Undefined::ContactNotEnded)?;
+        crate::virtual_mass::simulated_virtual_mass(
+            target_mass,
+            e,
+            r.hand_before,
+            r.target_before,
+            after,
+        )
+    }
 }
 
 /// One phase of a run, enough to evaluate the exact state at any time in it.
@@ -1310,6 +1350,12 @@ fn run(scenario: &Scenario, settings: &SimulationSettings, first_only: bool) -> 
                 peak_force: watch.peak_force.max(dyn_.force_of(&start_state)),
                 max_penetration: watch.max_penetration,
                 sticky: watch.sticky,
+                relative: RelativeVelocities {
+                    hand_before: start_state[2],
+                    target_before: vt0,
+                    target_after: event.then_some(vt1),
+                    hand_after: event.then_some(xe[2]),
+                },
             };
             if first_only {
                 return Ok(Run::First(record));

@@ -6,7 +6,7 @@ use crate::model::{Impedance, Scenario};
 use crate::restitution::{Boundary, matching_boundary};
 use crate::simulation::{Outcome, Simulation, first_contact, simulate};
 use crate::virtual_mass::{
-    Vmi, first_contact_virtual_mass, predict, predict_impulse, simulated_virtual_mass,
+    Vmi, first_contact_virtual_mass, predict, predict_impulse,
 };
 use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
@@ -435,16 +435,7 @@ impl<'a> Verifier<'a> {
             let fc = first_contact(&s, settings)?;
             let e = self.boundaries[i].restitution;
             let mt = s.target.mass;
-            let m_v = fc.target_velocity_after.and_then(|after| {
-                simulated_virtual_mass(
-                    mt,
-                    e,
-                    fc.hand_velocity_before,
-                    fc.target_velocity_before,
-                    after,
-                )
-                .ok()
-            });
+            let m_v = fc.virtual_mass(mt, e).ok();
             let u = m_v.map_or(f64::INFINITY, |m| m * e / ((1.0 - margin) * mt));
             // The first contact's peak force is at most the run's.
             let force_excess = c.max_peak_force.map_or(0.0, |f| fc.peak_force / f - 1.0);

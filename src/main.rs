@@ -608,7 +608,7 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Error> {
     let rigid = problem.rigid_target(&o)?;
     let step = |first: Option<f64>, total: f64| match args.trace_step {
         Some(s) => s,
-        None => first.unwrap_or(total) / 50.0,
+        None => vmitune::simulation::auto_trace_step(first, total),
     };
     let (mut report, rows) = match problem.contact_law(&o) {
         Some(law) if !law.is_linear() => {

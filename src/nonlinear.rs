@@ -1288,6 +1288,15 @@ impl NonlinearSimulation {
         }
     }
 
+    /// The automatic step of [`NonlinearSimulation::trace`], which it always accepts
+    /// ([`crate::simulation::auto_trace_step`]).
+    pub fn auto_trace_step(&self) -> f64 {
+        crate::simulation::auto_trace_step(
+            self.first_contact().duration,
+            self.simulation.final_time,
+        )
+    }
+
     /// A trace sampled every `step` seconds with the event times added (a contact end
     /// appears twice: in contact, then apart), as [`Simulation::trace`] gives for the
     /// linear law. Re-runs the (deterministic) integration.

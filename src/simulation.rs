@@ -1418,6 +1418,21 @@ pub struct TraceRow {
 /// Largest number of trace rows [`Simulation::trace`] produces.
 pub const MAX_TRACE_ROWS: usize = 10_000_000;
 
+/// The automatic trace step of a run whose first contact lasted `first_duration` (`None`
+/// if it did not end) and which ended at `final_time`, s: a fiftieth of the first
+/// contact (of the run when the contact did not end), but no shorter than
+/// `final_time / (MAX_TRACE_ROWS/2)`. A run has at most `2·MAX_MAX_CONTACTS + 1`
+/// segments, whose ends take `2·segments < MAX_TRACE_ROWS/2` rows, so the trace stays
+/// within [`MAX_TRACE_ROWS`] and [`Simulation::trace`] accepts the step whatever the run
+/// (a first contact of 1e-17 s in a run of 1e-12 s asked for 1.8e7 rows). A run that
+/// lasted no time at all gets the longest step accepted.
+pub fn auto_trace_step(first_duration: Option<f64>, final_time: f64) -> f64 {
+    let step = (first_duration.unwrap_or(final_time) / 50.0)
+        .max(final_time / (MAX_TRACE_ROWS / 2) as f64)
+        .min(MAX_HORIZON);
+    if step > 0.0 { step } else { MAX_HORIZON }
+}
+
 impl Simulation {
     /// The first contact, which every run has.
     pub fn first_contact(&self) -> &ContactRecord {
@@ -1461,6 +1476,12 @@ impl Simulation {
     pub fn first_contact_state(&self, t: f64) -> State {
         let s = &self.segments[0];
         Dynamics::new(&self.scenario).propagate(true, &s.state, t - s.start)
+    }
+
+    /// The automatic step of [`Simulation::trace`], which it always accepts
+    /// ([`auto_trace_step`]).
+    pub fn auto_trace_step(&self) -> f64 {
+        auto_trace_step(self.first_contact().duration, self.final_time)
     }
 
     /// A trace sampled every `step` seconds, with the exact event times added (a contact

@@ -583,6 +583,117 @@ fn scales(law: &ForceLaw, m: f64, v: f64) -> Scales {
     }
 }
 
+/// Real-axis stability bound `h·|λ| ≤ 3.3` of the Dormand–Prince pair: an explicit step
+/// cannot be longer than 3.3 time constants of the fastest mode, however dead that mode.
+const STABILITY_BOUND: f64 = 3.3;
+
+/// The fewest steps the first contact of `scenario` through the over-damped `law`
+/// (resolved at the approach speed) takes this engine, and about the largest damping
+/// `d` that would keep them within [`MAX_STEPS_PER_PHASE`]; `None` for a contact that is
+/// not over-damped.
+///
+/// At the contact's scales ([`scales`]: the penetration `δ` the approach reaches, the
+/// rate `v0`) the law's damping and stiffness are, linearised, `c = ∂F/∂δ̇ =
+/// q·d·δ^p·v0^(q−1)` and `κ = ∂F/∂δ = n·k·δ^(n−1) + p·d·δ^(p−1)·v0^q`, with reduced mass
+/// `m̃`. Over-damped (`c² > 4·m̃·κ`) the contact has a fast mode at `−c/m̃`, which bounds
+/// every explicit step by [`STABILITY_BOUND`]`·m̃/c` however dead the mode is, while the
+/// contact can end no sooner than the shortest time scale on which something can bring
+/// `δ` back to 0: the creep through the contact's spring, `ln 2·c/κ`, or the hand's
+/// impedance turning the hand back, alone (`m_i/d_i`, `(π/2)·sqrt(m_i/k_i)`) or carrying
+/// the target (`(m_i+m_t)/d_i`, `(π/2)·sqrt((m_i+m_t)/k_i)`). Their quotient is a lower
+/// bound on the steps, fixed by the law and the scenario before any is taken.
+pub(crate) fn overdamped_steps(law: &ForceLaw, scenario: &Scenario) -> Option<(f64, f64)> {
+    if !law.is_damped() {
+        return None;
+    }
+    let (m, v) = (scenario.reduced_mass(), scenario.target.approach_speed);
+    let sc = scales(law, m, v);
+    let (d, p, q, k, n) = (
+        law.damping,
+        law.penetration_exponent,
+        law.rate_exponent,
+        law.stiffness,
+        law.exponent,
+    );
+    let x = sc.length;
+    let c = q * d * x.powf(p) * v.powf(q - 1.0);
+    let mut kappa = n * k * x.powf(n - 1.0);
+    if p > 0.0 {
+        kappa += p * d * x.powf(p - 1.0) * v.powf(q);
+    }
+    if !(c.is_finite() && kappa.is_finite() && kappa > 0.0) || c * c <= 4.0 * m * kappa {
+        return None;
+    }
+    let creep = std::f64::consts::LN_2 * c / kappa;
+    let h = &scenario.hand;
+    let half_pi = std::f64::consts::FRAC_PI_2;
+    let mut hand = f64::INFINITY;
+    for mass in [h.mass, h.mass + scenario.target.mass] {
+        if h.damping > 0.0 {
+            hand = hand.min(mass / h.damping);
+        }
+        if h.stiffness > 0.0 {
+            hand = hand.min(half_pi * (mass / h.stiffness).sqrt());
+        }
+    }
+    let per_second = c / (STABILITY_BOUND * m);
+    let steps = creep.min(hand) * per_second;
+    let budget = MAX_STEPS_PER_PHASE as f64 / steps;
+    // The steps grow as d (c/m̃, the hand's scale fixed) while the hand's scale is the
+    // shorter, as d² (c/m̃ times the creep) once the creep is.
+    let largest = if creep > hand && creep * budget >= hand {
+        d * budget
+    } else {
+        d * (MAX_STEPS_PER_PHASE as f64 / (creep * per_second)).sqrt()
+    };
+    Some((steps, largest))
+}
+
+/// Refuses at once, naming the law's field, a first contact so over-damped that this
+/// engine would run out of its [`MAX_STEPS_PER_PHASE`] steps on it
+/// ([`overdamped_steps`]): what it cannot do is refused before the minutes it would take
+/// to find out. `resolved` is the law resolved at the approach speed. (The free
+/// collisions of the boundary need no such test: they stop after 10⁴ time scales of the
+/// fast mode, [`free_collision`].)
+pub(crate) fn check_reach(law: &ContactLaw, resolved: &ForceLaw, scenario: &Scenario) -> Result<()> {
+    let Some((steps, largest)) = overdamped_steps(resolved, scenario) else {
+        return Ok(());
+    };
+    if steps <= MAX_STEPS_PER_PHASE as f64 {
+        return Ok(());
+    }
+    let name = law.name();
+    let why = format!(
+        "so over-damped a contact needs at least {steps:.1e} Runge–Kutta steps (its fast mode \
+         against the quickest way it can end), more than the {MAX_STEPS_PER_PHASE} a phase may take"
+    );
+    Err(match *law {
+        ContactLaw::HuntCrossley {
+            reference_speed: Some(vr),
+            ..
+        }
+        | ContactLaw::LankaraniNikravesh {
+            reference_speed: Some(vr),
+            ..
+        } => Error::invalid(
+            format!("contact.law.{name}.reference_speed"),
+            vr,
+            format!("a larger reference speed: {why}"),
+        ),
+        ContactLaw::HuntCrossley { restitution, .. }
+        | ContactLaw::LankaraniNikravesh { restitution, .. } => Error::invalid(
+            format!("contact.law.{name}.restitution"),
+            restitution,
+            format!("a larger restitution: {why}"),
+        ),
+        _ => Error::invalid(
+            format!("contact.law.{name}.damping"),
+            resolved.damping,
+            format!("at most about {largest:.2e} (N·s^q/m^(p+q)) for this scenario: {why}"),
+        ),
+    })
+}
+
 /// A free collision of two bodies through a contact law.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct FreeCollision {
@@ -897,6 +1008,7 @@ fn run(
     settings.validate()?;
     let v0 = scenario.target.approach_speed;
     let force_law = law.resolve(v0)?;
+    check_reach(law, &force_law, scenario)?;
     let plant = Plant {
         law: force_law,
         rule: scenario.contact.separation,

@@ -98,32 +98,54 @@ const RESIDUE_TOLERANCE: f64 = 1e-7;
 /// `−k_c/d_c`) has three slow roots that look like a cluster beside the fast one, and
 /// `exp(A'·t)` over 1e15 fast time constants would be neither exact nor fast.
 ///
-/// Each root must be one of `D = p1 − p2` to rounding, `|D(λ)| ≤ 8ε·S(|λ|)` with
-/// `S(x) = Σ_i (|p1_i| + |p2_i|)·x^{4−i}` (the rounding of `D`'s own coefficients and of
-/// Horner's sum), which is then off by at most `err = 8ε·S(|λ|)/|D'(λ)|`; and every two
+/// Each root must be one of `D` to rounding, `|D(λ)| ≤ 8ε·S(|λ|)` with
+/// `S(x) = Σ_i |d_i|·x^{4−i}` (the rounding of `D`'s own coefficients, sums of
+/// non-negative terms, and of Horner's sum), which is then off by at most `err = 8ε·S(|λ|)/|D'(λ)|`; and every two
 /// roots must be further apart than [`REPEATED`] of the larger and than the sum of their
 /// errors over [`RESIDUE_TOLERANCE`] (a residue loses `err/gap` to its neighbour). Roots
 /// from the Schur decomposition of a free hand's double root at 0, split by about
 /// `sqrt(ε)·ρ`, fail the second test; inaccurate ones, the first.
-fn resolved_apart(lambda: &[C64; 4], d: &[f64; 5], p1: &[f64; 5], p2: &[f64; 5]) -> bool {
-    let scale: [f64; 5] = std::array::from_fn(|i| p1[i].abs() + p2[i].abs());
+fn resolved_apart(lambda: &mut [C64; 4], d: &[f64; 5]) -> bool {
+    // Every coefficient of `D` is a sum of non-negative terms: its own size bounds them.
+    let scale = d;
     let dd: [f64; 4] = std::array::from_fn(|i| d[i] * (4 - i) as f64);
+    // The roots of a spread spectrum come from factors or iterations tuned to the
+    // spectral radius: polish each on `D` itself first (a root of −5e3 beside one of
+    // −2e18 came 4e-11 off).
+    let polished = lambda.map(|mut l| {
+        for _ in 0..4 {
+            let step = horner(d, l) / horner(&dd, l);
+            if !step.is_finite() {
+                break;
+            }
+            l -= step;
+            if abs(step) <= f64::EPSILON * abs(l) {
+                break;
+            }
+        }
+        l
+    });
     let mut err = [0.0; 4];
-    for (k, l) in lambda.iter().enumerate() {
-        let bound = 8.0 * f64::EPSILON * horner_real(&scale, abs(*l));
+    for (k, l) in polished.iter().enumerate() {
+        let bound = 8.0 * f64::EPSILON * horner_real(scale, abs(*l));
         let slope = abs(horner(&dd, *l));
         if !(abs(horner(d, *l)) <= bound && slope > 0.0) {
             return false;
         }
         err[k] = bound / slope;
     }
-    (0..4).all(|i| {
+    let apart = (0..4).all(|i| {
         ((i + 1)..4).all(|j| {
-            let gap = abs(lambda[i] - lambda[j]);
-            gap > REPEATED * abs(lambda[i]).max(abs(lambda[j]))
+            let gap = abs(polished[i] - polished[j]);
+            gap > REPEATED * abs(polished[i]).max(abs(polished[j]))
                 && RESIDUE_TOLERANCE * gap > err[i] + err[j]
         })
-    })
+    });
+    if apart {
+        *lambda = polished;
+        sort_roots(lambda);
+    }
+    apart
 }
 
 /// The independent modes of a [`PhaseSolution::Modal`] phase: its real roots first, then
@@ -514,11 +536,20 @@ impl PhaseSolution {
         }
         let mt = s.target.mass;
         let (kc, dc) = (s.contact.stiffness, s.contact.damping);
-        let ph = [mi, di + dc, ki + kc];
         let pt = [mt, dc, kc];
         let q = [dc, kc];
-        let (p1, p2) = (mul(&ph, &pt), mul(&q, &q));
-        let d: [f64; 5] = std::array::from_fn(|i| p1[i] - p2[i]);
+        // `D = P_h·P_t − Q²` with the cancelling terms (`d_c²`, `2·d_c·k_c`, `k_c²`)
+        // removed by hand: every coefficient a sum of non-negative products, accurate to
+        // a few roundings. Subtracted in floating point they left nothing of the hand's
+        // terms where `d_c² ≫ m·k_i` (a contact damper of 1e12 N·s/m on milligram bodies
+        // gave the pair's oscillation a growing root).
+        let d: [f64; 5] = [
+            mi * mt,
+            mi * dc + (di + dc) * mt,
+            mi * kc + di * dc + (ki + kc) * mt,
+            di * kc + ki * dc,
+            ki * kc,
+        ];
         let dd: [f64; 4] = std::array::from_fn(|i| d[i] * (4 - i) as f64);
         let (a, delta, b, rate) = (x0[0], x0[1], x0[2], x0[3]);
         let rh = [mi * a, mi * b + di * a - dc * delta];
@@ -573,8 +604,8 @@ impl PhaseSolution {
             }
         }
         let finite = lambda.iter().all(|l| l.is_finite());
-        let distinct = finite
-            && (gap2 > REPEATED * REPEATED * rho2 || resolved_apart(&lambda, &d, &p1, &p2));
+        let distinct =
+            finite && (gap2 > REPEATED * REPEATED * rho2 || resolved_apart(&mut lambda, &d));
         // Complex roots of a real polynomial come in conjugate pairs with conjugate
         // residues: sum the upper one twice (its real part) and skip its partner.
         let mut weight = [1.0; 4];

@@ -706,3 +706,292 @@ fn nearly_free_hand_chattering_is_quick() {
     let v = simulate(&c, &["--max-contacts=1"]);
     assert_eq!(at(&v, "final.stop_reason"), "max_contacts");
 }
+
+// Issue 15, item 7: heavily over-damped contacts and the corners of the valid ranges.
+
+/// The hand carrying the target after an over-damped contact has locked them: the pair
+/// `M = m_i + m_t` leaves at `v = m_t·v0/M` on the hand's impedance, whose first
+/// extreme is the stroke, `(v/ω)·exp(−ζ·φ/sqrt(1 − ζ²))` with `ω = sqrt(k_i/M)`,
+/// `ζ = d_i/(2·sqrt(k_i·M))`, `φ = atan(sqrt(1 − ζ²)/ζ)`. The contact passes the force
+/// through its damper, so `δ ≈ ∫F/d_c`: the penetration is largest when the target
+/// stops decelerating, half a damped period on, `m_t·(v0 + v·exp(−ζπ/sqrt(1 − ζ²)))/d_c`.
+fn locked_pair(c: &Case) -> (f64, f64) {
+    let m = c.mi + c.mt;
+    let v = c.mt * c.v0 / m;
+    let omega = (c.ki / m).sqrt();
+    let zeta = c.di / (2.0 * (c.ki * m).sqrt());
+    let root = (1.0 - zeta * zeta).sqrt();
+    let phi = (root / zeta).atan();
+    let stroke = v / omega * (-zeta * phi / root).exp();
+    let penetration = c.mt * (c.v0 + v * (-zeta * PI / root).exp()) / c.dc;
+    (stroke, penetration)
+}
+
+/// `simulate --mt 50 --v0 0.1 --kc 5e4 --dc 1e10 --mi 0.5 --di 0.5 --ki 5000` once took
+/// 26 s and exited 1 (5e6 sampling steps), `--dc 1e8` 5 s: the fast mode at `−d_c/m̃`
+/// made the three slow roots look like a cluster, solved by `exp(A'·t)`, whose
+/// oscillation capped the steps for the whole 1e7 s horizon. The first contact never
+/// ends (the hand reverses while the damper holds the target: sticky) and the run comes
+/// to rest; the stroke and the largest penetration are those of the locked pair.
+#[test]
+fn heavily_over_damped_contact_is_quick_and_exact() {
+    for (dc, tol) in [(1e10, 1e-6), (1e8, 2e-4)] {
+        let c = Case::new(0.5, 0.5, 5000.0, 50.0, 0.1, 5e4, dc);
+        let args = c.args(&[]);
+        let r = run(&args);
+        assert_eq!(r.code, Some(0), "{args:?}: {}", r.stderr);
+        assert!(r.elapsed < Duration::from_secs(2), "{:?}", r.elapsed);
+        let v = check_report(&args, &r.stdout);
+        assert_eq!(at(&v, "final.stop_reason"), "at_rest");
+        assert_eq!(v["first_contact"]["sticky"], true);
+        let (stroke, penetration) = locked_pair(&c);
+        let s = num(&v, "final.stroke");
+        assert!((s / stroke - 1.0).abs() < tol, "stroke {s} vs {stroke}");
+        let p = num(&v, "first_contact.max_penetration");
+        assert!(
+            (p / penetration - 1.0).abs() < tol,
+            "penetration {p} vs {penetration}"
+        );
+        // The target ends at rest with the hand.
+        assert!(num(&v, "final.target_velocity").abs() < 1e-12 * c.v0);
+    }
+}
+
+/// An over-damped contact that ends, against the independent integrator: the damper
+/// (`d_c/m̃ = 2e6`) locks target and hand, whose over-damped impedance (`ζ ≈ 3.5`)
+/// carries the pair back; under the force rule the contact ends as the pair's return
+/// slows. The slow roots (about −7 and the creep at −1e-4) are within 1e-5 of the
+/// spectral radius of each other: once solved by `exp(A'·t)`, now by its modes.
+#[test]
+fn over_damped_contact_that_ends_matches_the_reference() {
+    let c = Case::new(1.0, 1e3, 1e4, 1.0, 0.1, 1e2, 1e6).force();
+    let v = simulate(&c, &[]);
+    compare_with_reference(&c, &v);
+}
+
+/// `recommend` over a contact-damping range up to 1e8 (`--grid 8 --samples 20`) once
+/// ran past 60 s; now a few seconds (its answer: no design meets the margin, exit 1).
+#[test]
+fn recommend_over_a_wide_contact_damping_range_is_quick() {
+    let args = [
+        "recommend",
+        "--mt",
+        "50",
+        "--v0",
+        "0.1",
+        "--kc",
+        "5e4",
+        "--dc",
+        "1",
+        "--contact-damping-range",
+        "0:1e8",
+        "--grid",
+        "8",
+        "--samples",
+        "20",
+        "--quiet",
+    ];
+    let r = run_with_timeout(&args, Duration::from_secs(30));
+    assert!(!r.stderr.contains("panicked"), "{}", r.stderr);
+    assert!(matches!(r.code, Some(0 | 1)), "{:?}: {}", r.code, r.stderr);
+    assert!(r.stdout.contains("boundary"), "{}", r.stdout);
+}
+
+/// Every corner of the README's valid ranges (`m_i, m_t ∈ {1e-6, 1e8}`,
+/// `k_c ∈ {1e-6, 1e12}`, `d_i, k_i, d_c ∈ {0, 1e12}`, `v0 ∈ {1e-9, 1e3}`) is answered
+/// with a sane report or refused in one line, under the watchdog; an answered first
+/// contact keeps `|e_R| ≤ 1` (the system is passive: the target cannot leave faster than
+/// it came) and stays in `[−1, 1]`. `benches/corners.rs` times them.
+#[test]
+fn corners_of_the_valid_ranges() {
+    let mut refused = Vec::new();
+    let mut slowest = (Duration::ZERO, String::new());
+    for mi in [1e-6, 1e8] {
+        for mt in [1e-6, 1e8] {
+            for kc in [1e-6, 1e12] {
+                for di in [0.0, 1e12] {
+                    for ki in [0.0, 1e12] {
+                        for dc in [0.0, 1e12] {
+                            for v0 in [1e-9, 1e3] {
+                                let c = Case::new(mi, di, ki, mt, v0, kc, dc);
+                                let start = std::time::Instant::now();
+                                let v = simulate_or_refuse(&c, &[]);
+                                let dt = start.elapsed();
+                                if dt > slowest.0 {
+                                    slowest = (dt, format!("{c:?}"));
+                                }
+                                let Some(v) = v else {
+                                    refused.push(c);
+                                    continue;
+                                };
+                                if let Some(e_r) = v["first_contact"]["e_r"].as_f64() {
+                                    assert!(e_r.abs() <= 1.0 + 1e-9, "{c:?}: e_R = {e_r}");
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    println!("slowest corner: {:?} {}", slowest.0, slowest.1);
+    println!("refused: {refused:?}");
+    // Only an undamped hand spring behind a locking contact damper is refused: the pair
+    // oscillates (at up to 1e9 rad/s) for longer than the run's sampling budget.
+    for c in &refused {
+        assert!(c.ki == 1e12 && c.di == 0.0 && c.dc == 1e12, "{c:?}");
+    }
+}
+
+// Issue 15, items 8, 9, 11.
+
+/// The `general` law with `p = 0, q = 1, d = 1e16` once ran 27 s and exited 1: it is
+/// refused at once, naming the law's field, with the damping the engine can follow.
+#[test]
+fn general_law_too_over_damped_for_the_runge_kutta_engine_is_refused_at_once() {
+    let law = r#"{"general": {"stiffness": 5e4, "exponent": 1, "damping": 1e16, "penetration_exponent": 0, "rate_exponent": 1}}"#;
+    let args = [
+        "simulate",
+        "--problem",
+        "problems/paper-fig5.json",
+        "--contact-law",
+        law,
+    ];
+    let r = run_with_timeout(&args, Duration::from_secs(10));
+    assert!(r.elapsed < Duration::from_secs(3), "{:?}", r.elapsed);
+    assert_eq!(r.code, Some(2), "{}", r.stderr);
+    assert_eq!(r.stderr.trim_end().lines().count(), 1, "{}", r.stderr);
+    assert!(
+        r.stderr.starts_with(
+            "vmitune: contact.law.general.damping = 10000000000000000: expected at most about"
+        ),
+        "{}",
+        r.stderr
+    );
+    // A damping the engine can follow within its budget still runs.
+    let law = law.replace("1e16", "1e6");
+    let args = [
+        "simulate",
+        "--problem",
+        "problems/paper-fig5.json",
+        "--contact-law",
+        &law,
+        "--json",
+    ];
+    let r = run_with_timeout(&args, TIMEOUT);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+}
+
+/// The dynamics are invariant under the shift by `u`: e_R and the simulated m_v are the
+/// same to the bit for `u = 0` and `u = ±1e3` with `v0 = 1e-9` (once they kept 4 digits),
+/// for the linear and a non-linear law, and `recommend` picks the same design.
+#[test]
+fn results_do_not_depend_on_u_to_the_bit() {
+    for (problem, v0) in [
+        ("problems/paper-fig5.json", "1e-9"),
+        ("problems-nonlinear/hertz-geometry.json", "1e-6"),
+    ] {
+        let json = |u: &str| {
+            let args = [
+                "simulate",
+                "--problem",
+                problem,
+                "--v0",
+                v0,
+                "--u",
+                u,
+                "--json",
+            ];
+            let r = run(&args.map(String::from));
+            assert_eq!(r.code, Some(0), "{args:?}: {}", r.stderr);
+            serde_json::from_str::<Value>(&r.stdout).unwrap()
+        };
+        let base = json("0");
+        for u in ["1e3", "-1e3"] {
+            let v = json(u);
+            for key in [
+                "first_contact.e_r",
+                "first_contact.duration",
+                "first_contact.peak_force",
+                "first_contact.max_penetration",
+                "virtual_mass.simulated",
+                "virtual_mass.impulse",
+                "virtual_mass.energy",
+            ] {
+                assert_eq!(at(&v, key), at(&base, key), "{problem} u = {u}: {key}");
+            }
+        }
+    }
+    let rec = |u: &str| {
+        let args = [
+            "recommend",
+            "--problem",
+            "problems/paper-target.json",
+            "--v0",
+            "1e-9",
+            "--u",
+            u,
+            "--grid",
+            "12",
+            "--samples",
+            "50",
+            "--json",
+            "--quiet",
+        ];
+        let r = run(&args.map(String::from));
+        assert_eq!(r.code, Some(0), "{}", r.stderr);
+        let mut v: Value = serde_json::from_str(&r.stdout).unwrap();
+        // The one field that carries u.
+        let path = find_key(&mut v, "equilibrium_velocity").expect("u is reported");
+        *path = Value::Null;
+        v
+    };
+    assert_eq!(rec("0"), rec("1e3"));
+}
+
+/// The first value under `key` anywhere in `v`.
+fn find_key<'a>(v: &'a mut Value, key: &str) -> Option<&'a mut Value> {
+    match v {
+        Value::Object(m) => {
+            if m.contains_key(key) {
+                return m.get_mut(key);
+            }
+            m.values_mut().find_map(|x| find_key(x, key))
+        }
+        Value::Array(a) => a.iter_mut().find_map(|x| find_key(x, key)),
+        _ => None,
+    }
+}
+
+/// `--trace` without `--trace-step` once refused the automatic step (a 1e-17 s first
+/// contact in a longer run: 1.8e7 rows); the automatic choice always satisfies the
+/// trace's limit.
+#[test]
+fn automatic_trace_step_is_always_accepted() {
+    let dir = std::env::temp_dir().join(format!("vmitune-trace-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("t.csv");
+    let c = Case::new(1e-6, 1e12, 0.0, 1e8, 1e3, 1e12, 1e12);
+    let mut args = c.args(&[]);
+    args.pop(); // no --json
+    args.push(format!("--trace={}", path.display()));
+    let r = run(&args);
+    assert_eq!(r.code, Some(0), "{args:?}: {}", r.stderr);
+    let rows = std::fs::read_to_string(&path).unwrap().lines().count();
+    assert!(rows > 2 && rows <= 10_000_001, "{rows} rows");
+    let _ = std::fs::remove_dir_all(&dir);
+    // The library's choice, for runs that refused it.
+    for (first, total) in [
+        (Some(1e-17), 3.6e-12),
+        (None, 1e7),
+        (Some(0.0), 0.0),
+        (None, 0.0),
+    ] {
+        let step = vmitune::simulation::auto_trace_step(first, total);
+        assert!(step > 0.0 && step <= 1e7, "{step}");
+        assert!(
+            total / step <= 5e6 * (1.0 + 1e-12),
+            "{first:?} {total}: {step}"
+        );
+    }
+}

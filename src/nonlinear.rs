@@ -655,7 +655,11 @@ pub(crate) fn overdamped_steps(law: &ForceLaw, scenario: &Scenario) -> Option<(f
 /// to find out. `resolved` is the law resolved at the approach speed. (The free
 /// collisions of the boundary need no such test: they stop after 10⁴ time scales of the
 /// fast mode, [`free_collision`].)
-pub(crate) fn check_reach(law: &ContactLaw, resolved: &ForceLaw, scenario: &Scenario) -> Result<()> {
+pub(crate) fn check_reach(
+    law: &ContactLaw,
+    resolved: &ForceLaw,
+    scenario: &Scenario,
+) -> Result<()> {
     let Some((steps, largest)) = overdamped_steps(resolved, scenario) else {
         return Ok(());
     };

@@ -82,7 +82,8 @@ pub fn simulated_virtual_mass(target_mass: f64, e: f64, vh: f64, vt: f64, vt_aft
 /// The velocities are those relative to the equilibrium point, so the result does not
 /// depend on `u` ([`crate::simulation::ContactRecord::virtual_mass`]).
 pub fn first_contact_virtual_mass(sim: &Simulation, e: f64) -> Vmi {
-    sim.first_contact().virtual_mass(sim.scenario.target.mass, e)
+    sim.first_contact()
+        .virtual_mass(sim.scenario.target.mass, e)
 }
 
 /// The impulse- (Eq. 14) and energy-based (Eq. 17) averages over one contact.

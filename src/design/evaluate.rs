@@ -5,9 +5,7 @@ use super::problem::{Constraints, DesignProblem, Objective};
 use crate::model::{Impedance, Scenario};
 use crate::restitution::{Boundary, matching_boundary};
 use crate::simulation::{Outcome, Simulation, first_contact, simulate};
-use crate::virtual_mass::{
-    Vmi, first_contact_virtual_mass, predict, predict_impulse,
-};
+use crate::virtual_mass::{Vmi, first_contact_virtual_mass, predict, predict_impulse};
 use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 use serde::Serialize;

@@ -42,13 +42,14 @@ fn corners() -> Vec<Corner> {
 }
 
 /// Corners known to be far over the 50 ms target (`m_i, d_i, k_i, m_t, k_c, d_c`, any
-/// `v0`): a stiff hand spring (`k_i = 1e12`) without hand damping behind a contact whose
+/// `v0`; refused after 2 to 5 s by the run's sampling budget): a stiff hand spring (`k_i = 1e12`) without hand damping behind a contact whose
 /// huge damper (`d_c = 1e12`) locks hand and target together, so that the pair
 /// oscillates at up to 1e9 rad/s, dissipating only through the damper's tiny relative
 /// motion, for minutes. The sampling follows the oscillation's stationary points (the
 /// stroke, the peak force) until it has decayed: more than the run's 5e6 sampling steps.
-const OVER_BUDGET: [[f64; 6]; 2] = [
+const OVER_BUDGET: [[f64; 6]; 3] = [
     [1e-6, 0.0, 1e12, 1e-6, 1e-6, 1e12],
+    [1e-6, 0.0, 1e12, 1e-6, 1e12, 1e12],
     [1e8, 0.0, 1e12, 1e-6, 1e-6, 1e12],
 ];
 
@@ -93,7 +94,7 @@ fn survey() -> Vec<(Corner, Duration)> {
         println!("corner {c:?}: {:.3} ms, {what}", dt.as_secs_f64() * 1e3);
         times.push((c, dt));
     }
-    times.sort_by(|a, b| b.1.cmp(&a.1));
+    times.sort_by_key(|t| std::cmp::Reverse(t.1));
     if let Some((c, dt)) = times.first() {
         println!(
             "slowest corner {c:?}: {:.3} ms (target 50 ms); {} corners over 50 ms",

@@ -267,8 +267,9 @@ impl TargetGeometryJson {
         let body_mass = target.mass;
         let effective_mass = target.effective_mass()?;
         let mut undefined = UndefinedMap::new();
-        let imparted = match first.target_velocity_after {
-            Some(after) => Some(target.imparted(first.target_velocity_before, after)?),
+        // The impulse from the velocities relative to u: the same for every u.
+        let imparted = match first.relative.target_after {
+            Some(after) => Some(target.imparted(first.relative.target_before, after)?),
             None => {
                 let reason = Undefined::ContactNotEnded.reason();
                 for key in ["impulse", "velocity_change", "spin_imparted", "spin_rate"] {

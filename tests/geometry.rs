@@ -563,3 +563,27 @@ fn a_tiny_inertia_is_blamed_not_the_target_mass() {
     let g = TargetGeometry::new(tiny(1e-300), [0.5, 0.0, 0.0], [-1.0, 0.0, 0.0]);
     assert_eq!(g.effective_mass(50.0).unwrap(), 50.0);
 }
+
+/// The impulse and spin imparted are relative quantities: the same for every `u`, even
+/// for an approach of 3 cm/s beside `u = 1e3` m/s (issue 15 item 9).
+#[test]
+fn imparted_motion_does_not_depend_on_u() {
+    let geometry_at = |u: &str| {
+        let v = common::cli::json_of(&[
+            "simulate",
+            "--problem",
+            "problems-nonlinear/hertz-geometry.json",
+            "--v0",
+            "0.03",
+            "--u",
+            u,
+            "--json",
+        ]);
+        v["target_geometry"].clone()
+    };
+    let still = geometry_at("0");
+    assert!(still["impulse"].as_f64().unwrap() > 0.0);
+    for u in ["1e3", "-1e3"] {
+        assert_eq!(geometry_at(u), still, "u = {u}");
+    }
+}

@@ -883,13 +883,15 @@ fn general_law_too_over_damped_for_the_runge_kutta_engine_is_refused_at_once() {
 }
 
 /// The dynamics are invariant under the shift by `u`: e_R and the simulated m_v are the
-/// same to the bit for `u = 0` and `u = ±1e3` with `v0 = 1e-9` (once they kept 4 digits),
+/// same to the bit for `u = 0` and `u = ±1e3` with `v0 = 1e-9` (once they kept 4 digits)
+/// and `v0 = 0.03`,
 /// for the linear and a non-linear law, and `recommend` picks the same design.
 #[test]
 fn results_do_not_depend_on_u_to_the_bit() {
     for (problem, v0) in [
         ("problems/paper-fig5.json", "1e-9"),
-        ("problems-nonlinear/hertz-geometry.json", "1e-6"),
+        // Its approach-speed range is [0.03, 0.07]: a speed outside it is refused.
+        ("problems-nonlinear/hertz-geometry.json", "0.03"),
     ] {
         let json = |u: &str| {
             let args = [

@@ -3,7 +3,7 @@
 //! A free-flying robot's hand, under impedance control `(m_i, d_i, k_i)` with respect to
 //! the inertial frame, touches a free-flying target of mass `m_t` approaching at `v0`
 //! through a spring–dashpot contact `(k_c, d_c)`. In 1-D along the contact normal
-//! (PHYSICS.md section 1; the paper's Eqs. 3, 4, 6 and the corrected Eq. 7):
+//! (docs/physics.md section 1; the paper's Eqs. 3, 4, 6 and the corrected Eq. 7):
 //!
 //! ```text
 //! m_i·ẍ_h + d_i·(ẋ_h − u) + k_i·(x_h − x_hd) = F,    m_t·ẍ_t = −F,

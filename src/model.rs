@@ -1,4 +1,4 @@
-//! The model of PHYSICS.md section 1: hand impedance, target, contact and scenario.
+//! The model of docs/physics.md section 1: hand impedance, target, contact and scenario.
 //!
 //! All quantities are SI: kg, N·s/m, N/m, m/s, s. The frame is the *approach frame*:
 //! +x is the direction in which the target moves toward the hand.
@@ -116,7 +116,7 @@ impl Target {
     }
 }
 
-/// When a contact ends (PHYSICS.md section 2).
+/// When a contact ends (docs/physics.md section 2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum SeparationRule {
@@ -159,7 +159,7 @@ pub struct Contact {
     /// End-of-contact rule.
     pub separation: SeparationRule,
     /// A measured restitution coefficient `e` that replaces the computed one for the
-    /// matching boundary (PHYSICS.md section 4); the simulation still uses `k_c, d_c`.
+    /// matching boundary (docs/physics.md section 4); the simulation still uses `k_c, d_c`.
     pub restitution: Option<f64>,
 }
 

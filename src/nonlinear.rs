@@ -845,7 +845,7 @@ pub fn equivalent_stiffness(law: &ContactLaw, reduced_mass: f64, speed: f64) -> 
     Ok(reduced_mass * (std::f64::consts::PI / t).powi(2))
 }
 
-/// The matching boundary of PHYSICS.md section 4 for a nonlinear law at approach speed
+/// The matching boundary of docs/physics.md section 4 for a nonlinear law at approach speed
 /// `v0`: `e` solves `e = e_law(m̃ = m_t/(1 + e), v0)` (Brent on `[0, 1]`, each evaluation a
 /// simulated free collision), `m_v* = m_t/e`. For the `Linear` law this is the closed form
 /// of [`crate::restitution::matching_boundary`]. A measured `e` is not handled here: use

@@ -46,7 +46,7 @@ use nalgebra::{Complex, Matrix4};
 type C64 = Complex<f64>;
 
 /// A state in relative coordinates, `Y = (x_h, δ, ẋ_h, δ̇)` with `δ = x_t − x_h` the
-/// penetration (PHYSICS.md section 1), in the equilibrium point's frame.
+/// penetration (docs/physics.md section 1), in the equilibrium point's frame.
 pub type RelativeState = nalgebra::Vector4<f64>;
 
 /// `(x_h, x_t, ẋ_h, ẋ_t)` to relative coordinates (exact up to one rounding of `δ`).

@@ -1,5 +1,5 @@
 //! Restitution of the contact surface and the impedance-matching boundary
-//! (PHYSICS.md sections 3, 4 and 6).
+//! (docs/physics.md sections 3, 4 and 6).
 
 use crate::model::{Contact, SeparationRule};
 use crate::numerics::brent_root;
@@ -58,7 +58,7 @@ pub enum RestitutionSource {
     Measured,
 }
 
-/// The impedance-matching boundary of PHYSICS.md section 4.
+/// The impedance-matching boundary of docs/physics.md section 4.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Boundary {
     /// Restitution coefficient of the contact surface `e` at the boundary.
@@ -102,7 +102,7 @@ pub fn matching_boundary(contact: &Contact, target_mass: f64) -> Boundary {
 }
 
 impl Boundary {
-    /// The largest virtual mass allowed with margin `γ` (PHYSICS.md section 6):
+    /// The largest virtual mass allowed with margin `γ` (docs/physics.md section 6):
     /// `(1 − γ)·m_t/e`, kg; `None` when unbounded (`e = 0`).
     pub fn virtual_mass_target(&self, margin: f64) -> Option<f64> {
         self.virtual_mass_limit.map(|m| (1.0 - margin) * m)

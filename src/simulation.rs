@@ -1,4 +1,4 @@
-//! Exact simulation of the linear contact model (PHYSICS.md sections 1 and 2).
+//! Exact simulation of the linear contact model (docs/physics.md sections 1 and 2).
 //!
 //! Each phase (in contact, apart) is linear and time-invariant, `Ẋ = A·X`, so its state
 //! is known exactly at any time ([`crate::phase`]: the residues of its Laplace-domain
@@ -106,7 +106,7 @@ pub enum StopReason {
     MaxContacts,
 }
 
-/// The outcome of a whole run (PHYSICS.md section 2).
+/// The outcome of a whole run (docs/physics.md section 2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Outcome {
@@ -172,7 +172,7 @@ pub struct ContactRecord {
     /// Largest penetration `δ` during the contact, m.
     pub max_penetration: f64,
     /// The hand reversed (its velocity relative to `u` went from positive to negative)
-    /// while still in contact: the sticky regime of PHYSICS.md section 2.
+    /// while still in contact: the sticky regime of docs/physics.md section 2.
     pub sticky: bool,
     /// The same velocities relative to the equilibrium point, as the engine solved them
     /// (not reported: the approach-frame fields above carry them plus `u`).
@@ -259,7 +259,7 @@ pub struct Simulation {
 pub struct Dynamics {
     /// The scenario.
     pub scenario: Scenario,
-    /// `A` in contact (PHYSICS.md section 1, the corrected Eq. 7).
+    /// `A` in contact (docs/physics.md section 1, the corrected Eq. 7).
     pub contact: Matrix4<f64>,
     /// `A` apart: the hand relaxes under its impedance, the target flies free.
     pub free: Matrix4<f64>,

@@ -1,4 +1,4 @@
-//! Virtual mass of the impedance system, VMI (PHYSICS.md section 5; paper section IV).
+//! Virtual mass of the impedance system, VMI (docs/physics.md section 5; paper section IV).
 //!
 //! Three definitions of the hand's equivalent mass `m_v`:
 //! - **simulated**, Eq. (11) inverted with the boundary's restitution `e`:

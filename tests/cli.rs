@@ -72,7 +72,7 @@ fn simulate_json_has_every_key() {
     assert!(at(&v, "final.contacts").is_u64());
     let outcome = at(&v, "final.outcome").as_str().unwrap();
     assert!(["bounced", "stopped", "pushing", "horizon"].contains(&outcome));
-    // The paper's convention value (PHYSICS.md section 3) and its classification.
+    // The paper's convention value (docs/physics.md section 3) and its classification.
     let e_r = num(&v, "first_contact.e_r");
     assert_eq!((e_r * 1e4).round(), -5677.0, "{e_r}");
     assert!((num(&v, "first_contact.duration") - 0.0534).abs() < 5e-4);

@@ -344,7 +344,7 @@ fn reference_gate(case: &Case, x: &[f64; 4]) -> (f64, f64) {
 }
 
 /// Conventional restitution of the linear contact for reduced mass `m` under the
-/// penetration rule (PHYSICS.md section 4).
+/// penetration rule (docs/physics.md section 4).
 fn e_penetration(kc: f64, dc: f64, m: f64) -> f64 {
     let zeta = dc / (2.0 * (kc * m).sqrt());
     if zeta < 1.0 {

@@ -394,7 +394,7 @@ fn a_fixed_hysteresis_factor_makes_restitution_depend_on_speed() {
 #[test]
 fn hertz_runs_with_a_hand_and_the_boundary_is_consistent() {
     // A free (pure-mass) hand through an undamped Hertz contact is an elastic two-body
-    // collision: e_R = (e·m_i − m_t)/(m_i + m_t) with e = 1 (PHYSICS.md section 4).
+    // collision: e_R = (e·m_i − m_t)/(m_i + m_t) with e = 1 (docs/physics.md section 4).
     let s = scenario(
         (10.0, 0.0, 0.0),
         50.0,
@@ -533,7 +533,7 @@ fn clamping_the_linear_form_is_the_force_rule() {
 #[test]
 fn a_free_hand_has_its_own_mass_as_every_virtual_mass_through_a_hertz_contact() {
     // A pure-mass hand: ẋ_h = ∫F dt/m_i and 2∫ẋ_h·F dt = m_i·ẋ_h², so both averages of
-    // Eqs. (14) and (17) equal m_i whatever the force's shape (PHYSICS.md section 4).
+    // Eqs. (14) and (17) equal m_i whatever the force's shape (docs/physics.md section 4).
     // (The engine evaluates them through these identities, so this checks the plumbing
     // and that ẋ_h stays positive at every node from t = 0 on; the identities themselves
     // are checked against the exact engine's direct quadrature in

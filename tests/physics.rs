@@ -1,7 +1,7 @@
-//! Physics checks of PHYSICS.md (sections 3–7) from the project's own simulation.
+//! Physics checks of docs/physics.md (sections 3–7) from the project's own simulation.
 //!
 //! Expected values come only from independent sources: the paper (Fig. 5 convention value,
-//! the qualitative shape of Figs. 5, 6, 9 and 10), closed forms written here (PHYSICS.md
+//! the qualitative shape of Figs. 5, 6, 9 and 10), closed forms written here (docs/physics.md
 //! section 4, the two-body collision, Eq. 24 as an eigenvalue problem), and the adaptive
 //! Dormand–Prince reference integrator of `tests/common/reference.rs`.
 
@@ -107,7 +107,7 @@ fn problem(name: &str) -> Scenario {
     p.scenario(&Default::default()).expect("complete scenario")
 }
 
-/// PHYSICS.md section 4, written out independently of the library: the conventional
+/// docs/physics.md section 4, written out independently of the library: the conventional
 /// restitution of a free two-body collision of reduced mass `m` through `(k_c, d_c)`.
 fn closed_form_e(rule: SeparationRule, m: f64, kc: f64, dc: f64) -> f64 {
     let beta = dc / (2.0 * m);

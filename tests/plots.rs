@@ -169,7 +169,7 @@ fn fig5_has_one_velocity_series_per_magnification() {
         let first = s.segments[0][0];
         assert!(first.0 == 0.0 && (first.1 - 0.1).abs() < 1e-12);
     }
-    // PHYSICS.md section 7: high A bounces (target ends moving back), low A keeps pushing.
+    // docs/physics.md section 7: high A bounces (target ends moving back), low A keeps pushing.
     let last = |k: usize| series[k].segments[0].last().unwrap().1;
     assert!(last(4) < -0.01, "A = 10 bounces");
     assert!(last(0).abs() < 0.01 && last(2).abs() < 0.01);
@@ -258,7 +258,7 @@ fn fig6_zero_crossing_read_from_the_svg_matches_the_simulation() {
     let exact = 0.5 * (lo + hi);
     assert!(
         (exact - 5.0).abs() < 0.6,
-        "PHYSICS.md: around A = 5, got {exact}"
+        "docs/physics.md: around A = 5, got {exact}"
     );
     let step = (to - from) / (steps - 1) as f64;
     eprintln!("Fig. 6 m_i crossing: SVG {from_svg}, plotted data {from_data}, simulation {exact}");

@@ -1,4 +1,4 @@
-//! The impedance design search of `recommend` (PHYSICS.md section 6).
+//! The impedance design search of `recommend` (docs/physics.md section 6).
 //!
 //! A candidate `(m_i, d_i, k_i)` keeps contact with margin `γ` when, for every scenario
 //! of the uncertainty set, the simulated and the predicted virtual mass satisfy

@@ -3,7 +3,7 @@
 //!
 //! **The boundary of each scenario.** Through a non-linear law the restitution of the
 //! contact surface depends on the impact speed, `e = e(v)` (and, for some laws, on the
-//! masses), so the matching boundary `m_t/e(v)` (PHYSICS.md section 4) belongs to each
+//! masses), so the matching boundary `m_t/e(v)` (docs/physics.md section 4) belongs to each
 //! scenario, not to the problem: every scenario of the uncertainty set — the nominal one,
 //! the corners of `m_t`, `v0` and the law's stiffness `k`, the Monte Carlo draws and the
 //! one-parameter sweeps — gets its own, the fixed point `e = e_law(m_t/(1 + e), v0)` of
@@ -220,7 +220,7 @@ pub fn evaluate_law_seq(
 /// stiffness lasting as long as the law's collision (`T` its duration) and `contact` the
 /// Kelvin–Voigt contact (`penetration` rule) that lasts as long *and* rebounds with the
 /// same `e_c`: `ζ = −ln e_c/sqrt(π² + ln² e_c)`, `ω0 = (π/T)/sqrt(1 − ζ²)`,
-/// `k_c = m̃·ω0²`, `d_c = 2ζ·m̃·ω0` (inverting PHYSICS.md section 4's closed form).
+/// `k_c = m̃·ω0²`, `d_c = 2ζ·m̃·ω0` (inverting docs/physics.md section 4's closed form).
 /// `None` when the collision does not end or does not rebound, or the stand-in is outside
 /// the linear model's ranges. Used for screening only.
 pub fn linearized_contact(

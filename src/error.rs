@@ -148,11 +148,19 @@ pub(crate) fn check_range(
 #[cold]
 #[inline(never)]
 fn out_of_range(field: &str, value: f64, lo: f64, lo_open: bool, hi: f64, unit: &str) -> Error {
-    Error::invalid(
-        field,
-        number(value),
-        format!("a finite number in {} {unit}", interval(lo, lo_open, hi)),
-    )
+    // An unbounded range (`-f64::MAX..=f64::MAX`) only asks for a finite number: its ends,
+    // 17 digits each, say nothing a person needs. No unit leaves no trailing space.
+    let expected = if lo == -f64::MAX && hi == f64::MAX {
+        "a finite number".to_string()
+    } else {
+        format!("a finite number in {}", interval(lo, lo_open, hi))
+    };
+    let expected = if unit.is_empty() {
+        expected
+    } else {
+        format!("{expected} {unit}")
+    };
+    Error::invalid(field, number(value), expected)
 }
 
 #[cfg(test)]
@@ -186,5 +194,9 @@ mod tests {
             e.to_string(),
             "restitution = 0: expected a finite number in (0, 1] (dimensionless)"
         );
+        let e = check_range("from", f64::NAN, -f64::MAX, false, f64::MAX, "").unwrap_err();
+        assert_eq!(e.to_string(), "from = NaN: expected a finite number");
+        let e = check_range("x", 2.0, 0.0, false, 1.0, "").unwrap_err();
+        assert_eq!(e.to_string(), "x = 2: expected a finite number in [0, 1]");
     }
 }

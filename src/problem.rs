@@ -228,7 +228,7 @@ pub struct ProblemFile {
 /// with control characters of the input escaped so that it stays one line.
 pub fn json_error_message(e: &serde_path_to_error::Error<serde_json::Error>) -> String {
     let path = e.path().to_string();
-    let inner = e.inner().to_string();
+    let inner = plain_type_names(&e.inner().to_string());
     let message = if path.is_empty() || path == "." {
         inner
     } else {
@@ -244,6 +244,57 @@ pub fn json_error_message(e: &serde_path_to_error::Error<serde_json::Error>) -> 
             }
         })
         .collect()
+}
+
+/// serde's words for what it expected, with Rust's type names (`struct ProblemFile`,
+/// `struct HandSection with 6 elements`, `f64`, `usize`) replaced by what a person writes
+/// in a JSON file. An array read into an object ("invalid length 3, expected struct …")
+/// is named as an array.
+fn plain_type_names(message: &str) -> String {
+    const OBJECT: &str = "an object of named keys";
+    let mut out = String::with_capacity(message.len());
+    let mut rest = message;
+    while let Some(i) = rest.find("expected struct ") {
+        let mut head = &rest[..i];
+        // "invalid length 3, " before it: an array was given.
+        if let Some(j) = head.rfind("invalid length ")
+            && head[j..].ends_with(", ")
+            && head[j + "invalid length ".len()..head.len() - 2]
+                .chars()
+                .all(|c| c.is_ascii_digit())
+        {
+            out.push_str(&head[..j]);
+            out.push_str("invalid type: sequence (an array), ");
+            head = "";
+        }
+        out.push_str(head);
+        out.push_str("expected ");
+        out.push_str(OBJECT);
+        let after = &rest[i + "expected struct ".len()..];
+        let name_end = after
+            .find(|c: char| !(c.is_alphanumeric() || c == '_'))
+            .unwrap_or(after.len());
+        let mut after = &after[name_end..];
+        // " with 6 elements" / " with 1 element".
+        if let Some(w) = after.strip_prefix(" with ") {
+            let digits = w.find(|c: char| !c.is_ascii_digit()).unwrap_or(w.len());
+            let w = &w[digits..];
+            if digits > 0 {
+                if let Some(w) = w.strip_prefix(" elements") {
+                    after = w;
+                } else if let Some(w) = w.strip_prefix(" element") {
+                    after = w;
+                }
+            }
+        }
+        rest = after;
+    }
+    out.push_str(rest);
+    out.replace("invalid type: unit variant", "invalid type: a bare name")
+        .replace("expected f64", "expected a number")
+        .replace("expected usize", "expected a whole number")
+        .replace("expected u64", "expected a whole number")
+        .replace("expected u32", "expected a whole number")
 }
 
 /// The number literal a "number out of range" error of serde_json points at (`1e999`):
@@ -377,6 +428,15 @@ impl ProblemFile {
                 "{place} = {array}: expected an object of named keys ({{\"key\": value, …}}), \
                  not an array"
             )));
+        }
+        // An array too deep for the JSON reader is still an array: serde would read the
+        // problem from it element by element and name its first element instead.
+        if text.trim_start().starts_with('[') {
+            return Err(err(
+                "the problem is an array; expected an object of named keys \
+                 ({\"key\": value, …})"
+                    .into(),
+            ));
         }
         let mut de = serde_json::Deserializer::from_str(text);
         let parsed: Self = serde_path_to_error::deserialize(&mut de).map_err(|e| {

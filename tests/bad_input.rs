@@ -1077,6 +1077,40 @@ fn limits_in_messages_are_printed_readably() {
             vec!["simulate", "--problem", FIG5, "--approach-speed", "0"],
             "vmitune: approach_speed = 0: expected a finite number in [1e-9, 1e3] m/s",
         ),
+        // An unbounded value (sweep's --from/--to) asks for a finite number, not for one
+        // in [-1.7976931348623157e308, 1.7976931348623157e308] with a trailing space.
+        (
+            vec![
+                "sweep",
+                "--problem",
+                FIG5,
+                "--param",
+                "mi",
+                "--from",
+                "nan",
+                "--to",
+                "2",
+                "--steps",
+                "3",
+            ],
+            "vmitune: from = NaN: expected a finite number",
+        ),
+        (
+            vec![
+                "sweep",
+                "--problem",
+                FIG5,
+                "--param",
+                "mi",
+                "--from",
+                "1",
+                "--to",
+                "1e999",
+                "--steps",
+                "3",
+            ],
+            "vmitune: to = inf: expected a finite number",
+        ),
     ] {
         assert_line(&args, line);
     }
@@ -1277,6 +1311,59 @@ fn an_array_where_an_object_belongs_is_refused() {
         assert_line(
             &["simulate", "--problem", &p],
             &format!("vmitune: {p}: {line}: {expected}"),
+        );
+    }
+}
+
+/// Messages about a problem file's types speak JSON, not Rust: no `struct ProblemFile`,
+/// `struct HandSection with 6 elements`, `f64` or `usize`; an array too deep for the JSON
+/// reader (100000 `[`) is named as an array, not by its first element.
+#[test]
+fn type_errors_in_problem_files_name_no_rust_types() {
+    let dir = TempDir::new("rust-types");
+    let object = "expected an object of named keys";
+    for (text, line) in [
+        (
+            "null".to_string(),
+            format!("invalid type: null, {object} at line 1 column 4"),
+        ),
+        (
+            "5".to_string(),
+            format!("invalid type: integer `5`, {object} at line 1 column 1"),
+        ),
+        (
+            r#"{"hand": null}"#.to_string(),
+            format!("hand: invalid type: null, {object} at line 1 column 13"),
+        ),
+        // Cut short: no whole array to name, serde reads the hand from its elements.
+        (
+            r#"{"hand": [1, 2, 3], "#.to_string(),
+            format!("hand: invalid type: sequence (an array), {object} at line 1 column 18"),
+        ),
+        (
+            r#"{"contact": {"law": "hertz"}}"#.to_string(),
+            format!("contact.law.hertz: invalid type: a bare name, {object} at line 1 column 28"),
+        ),
+        (
+            r#"{"hand": {"mass": "10"}}"#.to_string(),
+            r#"hand.mass: invalid type: string "10", expected a number at line 1 column 22"#
+                .to_string(),
+        ),
+        (
+            r#"{"simulation": {"max_contacts": 1.5}}"#.to_string(),
+            "simulation.max_contacts: invalid type: floating point `1.5`, expected a whole \
+             number at line 1 column 35"
+                .to_string(),
+        ),
+        (
+            "[".repeat(100_000),
+            format!("the problem is an array; {object} ({{\"key\": value, …}})"),
+        ),
+    ] {
+        let p = dir.write("p.json", &text);
+        assert_line(
+            &["simulate", "--problem", &p],
+            &format!("vmitune: {p}: {line}"),
         );
     }
 }

@@ -31,6 +31,23 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
         path: path.to_path_buf(),
         message: describe(&e),
     };
+    // `/dev/stdout`, `/dev/fd/2`, `/proc/self/fd/1`: the process's own stream, whatever it
+    // leads to. Written through the stream itself: replacing the regular file behind it
+    // (`--trace /dev/stdout > run.txt`) would lose what else is printed, and clobber a
+    // log that stderr appends to (`--trace /dev/stderr 2>> log`).
+    if let Some(stream) = std_stream(path) {
+        let written = match stream {
+            StdStream::Out => {
+                let mut out = std::io::stdout().lock();
+                out.write_all(contents).and_then(|()| out.flush())
+            }
+            StdStream::Err => {
+                let mut out = std::io::stderr().lock();
+                out.write_all(contents).and_then(|()| out.flush())
+            }
+        };
+        return written.map_err(err);
+    }
     let existing = match std::fs::metadata(path) {
         Ok(m) => Some(m),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
@@ -77,6 +94,46 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
     // On failure the temporary file is removed when `PersistError` drops it.
     tmp.persist(&target).map_err(|e| err(e.error))?;
     Ok(())
+}
+
+/// Standard output or standard error.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum StdStream {
+    Out,
+    Err,
+}
+
+/// Which of the process's own streams `path` names, following its chain of symbolic
+/// links (`/dev/stdout` → `/proc/self/fd/1` → …) until one link is a stream's name.
+fn std_stream(path: &Path) -> Option<StdStream> {
+    let pid = std::process::id();
+    let mut p = path.to_path_buf();
+    for _ in 0..40 {
+        let name = p.to_str().unwrap_or("");
+        for (stream, fd) in [(StdStream::Out, 1), (StdStream::Err, 2)] {
+            let names = [
+                format!("/dev/fd/{fd}"),
+                format!("/proc/self/fd/{fd}"),
+                format!("/proc/{pid}/fd/{fd}"),
+                format!("/proc/thread-self/fd/{fd}"),
+            ];
+            let std_name = if fd == 1 {
+                "/dev/stdout"
+            } else {
+                "/dev/stderr"
+            };
+            if name == std_name || names.iter().any(|n| n == name) {
+                return Some(stream);
+            }
+        }
+        let next = std::fs::read_link(&p).ok()?;
+        p = if next.is_absolute() {
+            next
+        } else {
+            p.parent().unwrap_or(Path::new("/")).join(next)
+        };
+    }
+    None
 }
 
 /// An I/O error's message without the temporary file's name that [`tempfile`] appends

@@ -340,3 +340,43 @@ fn a_full_stdout_is_an_error_of_one_line() {
         "vmitune: cannot write standard output: No space left on device (os error 28)\n"
     );
 }
+
+/// `--trace /dev/stdout > run.txt` wrote the trace into a new file renamed over run.txt,
+/// so the summary printed to standard output went to the unlinked old file and was lost;
+/// `--trace /dev/stderr 2>> log` replaced the log. The process's own streams are written
+/// through the streams: both texts arrive, the log keeps its first line.
+#[test]
+fn an_output_to_the_process_own_stream_goes_through_the_stream() {
+    let dir = TempDir::new("own-stream");
+    let out = dir.path("run.txt");
+    let status = Command::new(BIN)
+        .current_dir(root())
+        .args(["simulate", "--problem", FIG5, "--trace", "/dev/stdout"])
+        .stdout(std::fs::File::create(&out).unwrap())
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.contains("scenario"), "summary lost:\n{text}");
+    assert!(
+        text.contains("t,x_h,x_t,v_h,v_t,force,in_contact"),
+        "trace lost"
+    );
+
+    let log = dir.write("log", "first line\n");
+    let status = Command::new(BIN)
+        .current_dir(root())
+        .args(["simulate", "--problem", FIG5, "--trace", "/dev/stderr"])
+        .stdout(Stdio::null())
+        .stderr(std::fs::OpenOptions::new().append(true).open(&log).unwrap())
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert!(
+        text.starts_with("first line\nt,x_h,"),
+        "log clobbered:\n{text}"
+    );
+    // Only the log and the run remain: no temporary file was left beside them.
+    assert_eq!(listing(&dir.0), ["log", "run.txt"]);
+}

@@ -847,6 +847,30 @@ struct PlotMapArgs {
     hand_stiffness_range: Option<Range>,
 }
 
+/// `--seed` seeds the Monte Carlo draws; with none drawn (`--samples 0`, or no
+/// uncertainty range to draw from) it cannot change the result and is refused.
+fn refuse_unused_seed(u: &UncertaintyArgs, problem: &DesignProblem) -> Result<(), Error> {
+    let q = &problem.uncertainty;
+    let ranges = [
+        q.target_mass,
+        q.approach_speed,
+        q.contact_stiffness,
+        q.contact_damping,
+    ]
+    .into_iter()
+    .flatten()
+    .any(|r| r.hi > r.lo);
+    let why = if problem.settings.samples == 0 {
+        "with 0 Monte Carlo samples nothing is drawn"
+    } else if !ranges {
+        "the problem has no uncertainty range (target mass, approach speed, contact \
+         stiffness or damping), so no Monte Carlo sample is drawn"
+    } else {
+        return Ok(());
+    };
+    refuse("--seed", u.seed, why)
+}
+
 /// Refuses a flag that cannot change the result of this run (issue 15: no flag is
 /// accepted and ignored), saying why.
 fn refuse<T: std::fmt::Display>(flag: &str, given: Option<T>, why: &str) -> Result<(), Error> {
@@ -1081,6 +1105,7 @@ fn run_recommend(args: &RecommendArgs, quiet: bool) -> Result<bool, Error> {
     let file = args.scenario.problem()?;
     let o = design_overrides(&args.uncertainty, Some(&args.search));
     let problem = DesignProblem::from_file(&file, &args.scenario.overrides(), &o)?;
+    refuse_unused_seed(&args.uncertainty, &problem)?;
     if args.html.is_some() {
         // Refused before the search starts.
         file.require_linear_law(
@@ -1150,6 +1175,7 @@ fn run_validate(args: &ValidateArgs, quiet: bool) -> Result<bool, Error> {
     };
     let o = design_overrides(&args.uncertainty, None);
     let problem = DesignProblem::from_file(&file, &args.scenario.overrides(), &o)?;
+    refuse_unused_seed(&args.uncertainty, &problem)?;
     let settings = ValidationSettings {
         samples: problem.settings.samples,
         seed: problem.settings.seed,

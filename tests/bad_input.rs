@@ -1368,6 +1368,78 @@ fn type_errors_in_problem_files_name_no_rust_types() {
     }
 }
 
+/// `--seed` with nothing drawn (`--samples 0`, or no uncertainty range) was accepted and
+/// ignored; it is refused, saying why.
+#[test]
+fn a_seed_with_nothing_drawn_is_refused() {
+    let zero = "vmitune: --seed = 3: expected no --seed here: with 0 Monte Carlo samples \
+                nothing is drawn";
+    let fixed = "vmitune: --seed = 3: expected no --seed here: the problem has no uncertainty \
+                 range (target mass, approach speed, contact stiffness or damping), so no \
+                 Monte Carlo sample is drawn";
+    for (args, line) in [
+        (
+            vec![
+                "recommend",
+                "--problem",
+                TARGET,
+                "--samples",
+                "0",
+                "--seed",
+                "3",
+            ],
+            zero,
+        ),
+        (vec!["recommend", "--problem", TARGET, "--seed", "3"], fixed),
+        (
+            vec![
+                "validate",
+                "--problem",
+                TARGET,
+                "--design",
+                DESIGN,
+                "--samples",
+                "0",
+                "--target-mass-range",
+                "45:55",
+                "--seed",
+                "3",
+            ],
+            zero,
+        ),
+        (
+            vec![
+                "validate",
+                "--problem",
+                TARGET,
+                "--design",
+                DESIGN,
+                "--seed",
+                "3",
+            ],
+            fixed,
+        ),
+    ] {
+        assert_line(&args, line);
+    }
+    // With draws from a range the seed is taken.
+    let r = run(&[
+        "validate",
+        "--problem",
+        TARGET,
+        "--design",
+        DESIGN,
+        "--samples",
+        "3",
+        "--target-mass-range",
+        "45:55",
+        "--seed",
+        "3",
+        "--quiet",
+    ]);
+    assert!(matches!(r.code, Some(0 | 1)), "{}", r.stderr);
+}
+
 /// Issue 15 item 19, through the binary: a normal of extreme length is accepted (the same
 /// target as its unit direction), and a tiny inertia is refused naming
 /// `target.geometry.inertia`, not `target_mass = NaN`.

@@ -505,7 +505,12 @@ const DESIGN_SCENARIO_ROWS: &[Row] = &[
     ("--max-peak-force", Some("10000"), &[]),
     ("--margin", Some("0.03"), &[]),
     ("--samples", Some("5"), &[]),
-    ("--seed", Some("3"), &[]),
+    // A seed matters only when samples are drawn from a range (else it is refused).
+    (
+        "--seed",
+        Some("3"),
+        &["--target-mass-range", "45:55", "--samples", "2"],
+    ),
     ("--json", None, &[]),
     ("--output", Some("{dir}/out.json"), &[]),
 ];

@@ -756,7 +756,7 @@ struct PlotFig6Args {
     /// Last magnification A [default: 10].
     #[arg(long, value_name = "A", allow_hyphen_values = true)]
     to: Option<f64>,
-    /// Number of evenly spaced values of A (1 to 100000) [default: 100].
+    /// Number of evenly spaced values of A (1 to 2000) [default: 100].
     #[arg(long, value_name = "N")]
     steps: Option<usize>,
 }
@@ -777,7 +777,7 @@ struct PlotVmArgs {
     /// Last d_i, N·s/m [default: 100].
     #[arg(long, value_name = "N_S_PER_M", allow_hyphen_values = true)]
     to: Option<f64>,
-    /// Number of evenly spaced values of d_i (1 to 100000) [default: 51].
+    /// Number of evenly spaced values of d_i (1 to 2000) [default: 51].
     #[arg(long, value_name = "N")]
     steps: Option<usize>,
 }

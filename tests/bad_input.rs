@@ -1440,6 +1440,27 @@ fn a_seed_with_nothing_drawn_is_refused() {
     assert!(matches!(r.code, Some(0 | 1)), "{}", r.stderr);
 }
 
+/// `plot fig6 --steps 100000` ran 400000 simulations for a 1000-pixel picture (minutes);
+/// the figures take at most 2000 points per curve and say so at once.
+#[test]
+fn figure_steps_beyond_what_a_figure_shows_are_refused() {
+    let expected = "expected a whole number from 1 to 2000 (a figure shows no more points \
+                    per curve; sweep --csv tabulates up to 100000)";
+    for kind in ["fig6", "fig9", "fig10"] {
+        let start = std::time::Instant::now();
+        assert_line(
+            &["plot", kind, "--out", "/dev/null", "--steps", "100000"],
+            &format!("vmitune: steps = 100000: {expected}"),
+        );
+        assert!(
+            start.elapsed() < Duration::from_secs(5),
+            "{kind}: not at once"
+        );
+    }
+    let r = run(&["plot", "fig9", "--out", "/dev/null", "--steps", "2000"]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+}
+
 /// Issue 15 item 19, through the binary: a normal of extreme length is accepted (the same
 /// target as its unit direction), and a tiny inertia is refused naming
 /// `target.geometry.inertia`, not `target_mass = NaN`.

@@ -325,6 +325,26 @@ pub fn fig5(
     render_stack(1000, 620, &title, vec![(p, LegendAt::UpperRight)])
 }
 
+/// Most points of one curve of Figs. 6, 9 and 10 (`--steps`): two per pixel of the
+/// 1000-pixel-wide picture. More draw nothing new and cost a run each (Fig. 6 runs four
+/// curves: 100000 steps took minutes).
+pub const MAX_FIGURE_STEPS: usize = 2000;
+
+/// Refuses more steps than a figure can show.
+fn check_figure_steps(steps: usize) -> Result<()> {
+    if steps == 0 || steps > MAX_FIGURE_STEPS {
+        return Err(Error::invalid(
+            "steps",
+            steps,
+            format!(
+                "a whole number from 1 to {MAX_FIGURE_STEPS} (a figure shows no more points \
+                 per curve; sweep --csv tabulates up to 100000)"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// The paper's Fig. 6: first-contact `e_R` against the magnification `A` (from `from` to
 /// `to` in `steps` even steps) of `m_i`, `d_i`, `k_i` alone and of all three, by
 /// [`crate::sweep::sweep`]. Series in that order; undefined `e_R` breaks a line.
@@ -341,6 +361,7 @@ pub fn fig6(
         (SweepParam::Ki, "k_i scaled"),
         (SweepParam::All, "all three scaled"),
     ];
+    check_figure_steps(steps)?;
     let mut series = Vec::new();
     for (i, (param, label)) in params.iter().enumerate() {
         let spec = SweepSpec {
@@ -397,6 +418,7 @@ pub fn virtual_mass_figure(
     steps: usize,
     name: &str,
 ) -> Result<Figure> {
+    check_figure_steps(steps)?;
     let spec = SweepSpec {
         param: SweepParam::Di,
         from,

@@ -246,6 +246,16 @@ pub fn json_error_message(e: &serde_path_to_error::Error<serde_json::Error>) -> 
         .collect()
 }
 
+/// A string of the input shown in a one-line message: at most 64 characters, control
+/// characters escaped.
+fn shown_string(s: &str) -> String {
+    let mut out: String = s.chars().take(64).flat_map(char::escape_default).collect();
+    if s.chars().count() > 64 {
+        out.push('…');
+    }
+    out
+}
+
 /// serde's words for what it expected, with Rust's type names (`struct ProblemFile`,
 /// `struct HandSection with 6 elements`, `f64`, `usize`) replaced by what a person writes
 /// in a JSON file. An array read into an object ("invalid length 3, expected struct …")
@@ -427,6 +437,22 @@ impl ProblemFile {
             return Err(err(format!(
                 "{place} = {array}: expected an object of named keys ({{\"key\": value, …}}), \
                  not an array"
+            )));
+        }
+        // A report of this tool (`"schema": "vmitune.recommend/1"`) given as a problem.
+        if let Ok(v) = serde_json::from_str::<serde_json::Value>(text)
+            && let Some(schema) = v.get("schema").and_then(|s| s.as_str())
+            && schema.starts_with("vmitune.")
+        {
+            let hint = if schema.starts_with("vmitune.recommend/") {
+                "; give a recommend report as --report REPORT.json (simulate, validate, plot \
+                 trace)"
+            } else {
+                ""
+            };
+            return Err(err(format!(
+                "schema = {}: expected a problem file, not a report of vmitune{hint}",
+                shown_string(schema)
             )));
         }
         // An array too deep for the JSON reader is still an array: serde would read the

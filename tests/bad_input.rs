@@ -1461,6 +1461,40 @@ fn figure_steps_beyond_what_a_figure_shows_are_refused() {
     assert_eq!(r.code, Some(0), "{}", r.stderr);
 }
 
+/// A report given as `--problem` was refused for its unknown field `schema`; it is named
+/// as a report, with the flag that reads a recommend report.
+#[test]
+fn a_report_given_as_the_problem_is_named_as_a_report() {
+    let dir = TempDir::new("report-as-problem");
+    let r = run(&[
+        "recommend",
+        "--problem",
+        TARGET,
+        "--json",
+        "--quiet",
+        "--samples",
+        "0",
+    ]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let report = dir.write("report.json", &r.stdout);
+    assert_line(
+        &["simulate", "--problem", &report],
+        &format!(
+            "vmitune: {report}: schema = vmitune.recommend/1: expected a problem file, not a \
+             report of vmitune; give a recommend report as --report REPORT.json (simulate, \
+             validate, plot trace)"
+        ),
+    );
+    let sweep = dir.write("sweep.json", r#"{"schema": "vmitune.sweep/1", "rows": []}"#);
+    assert_line(
+        &["recommend", "--problem", &sweep],
+        &format!(
+            "vmitune: {sweep}: schema = vmitune.sweep/1: expected a problem file, not a \
+             report of vmitune"
+        ),
+    );
+}
+
 /// Issue 15 item 19, through the binary: a normal of extreme length is accepted (the same
 /// target as its unit direction), and a tiny inertia is refused naming
 /// `target.geometry.inertia`, not `target_mass = NaN`.

@@ -1077,6 +1077,40 @@ fn limits_in_messages_are_printed_readably() {
             vec!["simulate", "--problem", FIG5, "--approach-speed", "0"],
             "vmitune: approach_speed = 0: expected a finite number in [1e-9, 1e3] m/s",
         ),
+        // An unbounded value (sweep's --from/--to) asks for a finite number, not for one
+        // in [-1.7976931348623157e308, 1.7976931348623157e308] with a trailing space.
+        (
+            vec![
+                "sweep",
+                "--problem",
+                FIG5,
+                "--param",
+                "mi",
+                "--from",
+                "nan",
+                "--to",
+                "2",
+                "--steps",
+                "3",
+            ],
+            "vmitune: from = NaN: expected a finite number",
+        ),
+        (
+            vec![
+                "sweep",
+                "--problem",
+                FIG5,
+                "--param",
+                "mi",
+                "--from",
+                "1",
+                "--to",
+                "1e999",
+                "--steps",
+                "3",
+            ],
+            "vmitune: to = inf: expected a finite number",
+        ),
     ] {
         assert_line(&args, line);
     }
@@ -1279,6 +1313,186 @@ fn an_array_where_an_object_belongs_is_refused() {
             &format!("vmitune: {p}: {line}: {expected}"),
         );
     }
+}
+
+/// Messages about a problem file's types speak JSON, not Rust: no `struct ProblemFile`,
+/// `struct HandSection with 6 elements`, `f64` or `usize`; an array too deep for the JSON
+/// reader (100000 `[`) is named as an array, not by its first element.
+#[test]
+fn type_errors_in_problem_files_name_no_rust_types() {
+    let dir = TempDir::new("rust-types");
+    let object = "expected an object of named keys";
+    for (text, line) in [
+        (
+            "null".to_string(),
+            format!("invalid type: null, {object} at line 1 column 4"),
+        ),
+        (
+            "5".to_string(),
+            format!("invalid type: integer `5`, {object} at line 1 column 1"),
+        ),
+        (
+            r#"{"hand": null}"#.to_string(),
+            format!("hand: invalid type: null, {object} at line 1 column 13"),
+        ),
+        // Cut short: no whole array to name, serde reads the hand from its elements.
+        (
+            r#"{"hand": [1, 2, 3], "#.to_string(),
+            format!("hand: invalid type: sequence (an array), {object} at line 1 column 18"),
+        ),
+        (
+            r#"{"contact": {"law": "hertz"}}"#.to_string(),
+            format!("contact.law.hertz: invalid type: a bare name, {object} at line 1 column 28"),
+        ),
+        (
+            r#"{"hand": {"mass": "10"}}"#.to_string(),
+            r#"hand.mass: invalid type: string "10", expected a number at line 1 column 22"#
+                .to_string(),
+        ),
+        (
+            r#"{"simulation": {"max_contacts": 1.5}}"#.to_string(),
+            "simulation.max_contacts: invalid type: floating point `1.5`, expected a whole \
+             number at line 1 column 35"
+                .to_string(),
+        ),
+        (
+            "[".repeat(100_000),
+            format!("the problem is an array; {object} ({{\"key\": value, …}})"),
+        ),
+    ] {
+        let p = dir.write("p.json", &text);
+        assert_line(
+            &["simulate", "--problem", &p],
+            &format!("vmitune: {p}: {line}"),
+        );
+    }
+}
+
+/// `--seed` with nothing drawn (`--samples 0`, or no uncertainty range) was accepted and
+/// ignored; it is refused, saying why.
+#[test]
+fn a_seed_with_nothing_drawn_is_refused() {
+    let zero = "vmitune: --seed = 3: expected no --seed here: with 0 Monte Carlo samples \
+                nothing is drawn";
+    let fixed = "vmitune: --seed = 3: expected no --seed here: the problem has no uncertainty \
+                 range (target mass, approach speed, contact stiffness or damping), so no \
+                 Monte Carlo sample is drawn";
+    for (args, line) in [
+        (
+            vec![
+                "recommend",
+                "--problem",
+                TARGET,
+                "--samples",
+                "0",
+                "--seed",
+                "3",
+            ],
+            zero,
+        ),
+        (vec!["recommend", "--problem", TARGET, "--seed", "3"], fixed),
+        (
+            vec![
+                "validate",
+                "--problem",
+                TARGET,
+                "--design",
+                DESIGN,
+                "--samples",
+                "0",
+                "--target-mass-range",
+                "45:55",
+                "--seed",
+                "3",
+            ],
+            zero,
+        ),
+        (
+            vec![
+                "validate",
+                "--problem",
+                TARGET,
+                "--design",
+                DESIGN,
+                "--seed",
+                "3",
+            ],
+            fixed,
+        ),
+    ] {
+        assert_line(&args, line);
+    }
+    // With draws from a range the seed is taken.
+    let r = run(&[
+        "validate",
+        "--problem",
+        TARGET,
+        "--design",
+        DESIGN,
+        "--samples",
+        "3",
+        "--target-mass-range",
+        "45:55",
+        "--seed",
+        "3",
+        "--quiet",
+    ]);
+    assert!(matches!(r.code, Some(0 | 1)), "{}", r.stderr);
+}
+
+/// `plot fig6 --steps 100000` ran 400000 simulations for a 1000-pixel picture (minutes);
+/// the figures take at most 2000 points per curve and say so at once.
+#[test]
+fn figure_steps_beyond_what_a_figure_shows_are_refused() {
+    let expected = "expected a whole number from 1 to 2000 (a figure shows no more points \
+                    per curve; sweep --csv tabulates up to 100000)";
+    for kind in ["fig6", "fig9", "fig10"] {
+        let start = std::time::Instant::now();
+        assert_line(
+            &["plot", kind, "--out", "/dev/null", "--steps", "100000"],
+            &format!("vmitune: steps = 100000: {expected}"),
+        );
+        assert!(
+            start.elapsed() < Duration::from_secs(5),
+            "{kind}: not at once"
+        );
+    }
+    let r = run(&["plot", "fig9", "--out", "/dev/null", "--steps", "2000"]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+}
+
+/// A report given as `--problem` was refused for its unknown field `schema`; it is named
+/// as a report, with the flag that reads a recommend report.
+#[test]
+fn a_report_given_as_the_problem_is_named_as_a_report() {
+    let dir = TempDir::new("report-as-problem");
+    let r = run(&[
+        "recommend",
+        "--problem",
+        TARGET,
+        "--json",
+        "--quiet",
+        "--samples",
+        "0",
+    ]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let report = dir.write("report.json", &r.stdout);
+    assert_line(
+        &["simulate", "--problem", &report],
+        &format!(
+            "vmitune: {report}: schema = vmitune.recommend/1: expected a problem file, not a \
+             report of vmitune; give a recommend report as --report REPORT.json (simulate, \
+             validate, plot trace)"
+        ),
+    );
+    let sweep = dir.write("sweep.json", r#"{"schema": "vmitune.sweep/1", "rows": []}"#);
+    assert_line(
+        &["recommend", "--problem", &sweep],
+        &format!(
+            "vmitune: {sweep}: schema = vmitune.sweep/1: expected a problem file, not a \
+             report of vmitune"
+        ),
+    );
 }
 
 /// Issue 15 item 19, through the binary: a normal of extreme length is accepted (the same

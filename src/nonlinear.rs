@@ -722,10 +722,12 @@ pub fn free_collision(
     reduced_mass: f64,
     speed: f64,
 ) -> Result<FreeCollision> {
+    // The reduced mass of two bodies of at least MIN_MASS each is at least MIN_MASS/2
+    // (a hand of 1e-6 kg on a target of 1e8 kg gives 0.99999999999e-6 kg).
     check_range(
         "reduced_mass",
         reduced_mass,
-        MIN_MASS,
+        MIN_MASS / 2.0,
         false,
         MAX_MASS,
         "kg",
@@ -1425,10 +1427,12 @@ impl NonlinearSimulation {
                 "trace_step",
                 step,
                 format!(
-                    "at least {:e} s: the run lasts {:e} s and a trace is limited to {MAX_TRACE_ROWS} rows",
-                    sim.final_time
-                        / (MAX_TRACE_ROWS as f64 - 2.0 * sim.segments.len() as f64).max(1.0),
-                    sim.final_time
+                    "at least {} s: the run lasts {} s and a trace is limited to {MAX_TRACE_ROWS} rows",
+                    crate::error::number(
+                        sim.final_time
+                            / (MAX_TRACE_ROWS as f64 - 2.0 * sim.segments.len() as f64).max(1.0)
+                    ),
+                    crate::error::number(sim.final_time)
                 ),
             ));
         }

@@ -1494,10 +1494,12 @@ impl Simulation {
                 "trace_step",
                 crate::error::number(step),
                 format!(
-                    "at least {:e} s: the run lasts {:e} s and a trace is limited to {MAX_TRACE_ROWS} rows",
-                    self.final_time
-                        / (MAX_TRACE_ROWS as f64 - 2.0 * self.segments.len() as f64).max(1.0),
-                    self.final_time
+                    "at least {} s: the run lasts {} s and a trace is limited to {MAX_TRACE_ROWS} rows",
+                    crate::error::number(
+                        self.final_time
+                            / (MAX_TRACE_ROWS as f64 - 2.0 * self.segments.len() as f64).max(1.0)
+                    ),
+                    crate::error::number(self.final_time)
                 ),
             ));
         }

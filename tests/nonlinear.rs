@@ -976,3 +976,47 @@ fn the_nonlinear_report_of_the_linear_law_is_the_exact_engines() {
     );
     assert!(rel(a, b) < 1e-8, "{a} vs {b}");
 }
+
+/// The reduced mass of a hand and a target each within [1e-6, 1e8] kg can be just under
+/// 1e-6 kg; it is no reason to refuse the pair, and the refusal must never name a
+/// quantity the user did not give.
+#[test]
+fn a_light_hand_on_a_heavy_target_is_not_refused_for_its_reduced_mass() {
+    let (code, _, stderr) = common::cli::vmitune(&[
+        "simulate",
+        "--problem",
+        "problems/paper-fig5.json",
+        "--contact-law",
+        "hertz:1e6",
+        "--mt",
+        "1e8",
+        "--mi",
+        "1e-6",
+        "--di",
+        "0",
+        "--ki",
+        "0",
+        "--v0",
+        "1e-3",
+    ]);
+    assert!(!stderr.contains("reduced_mass"), "{stderr}");
+    assert_eq!(code, 0, "{stderr}");
+}
+
+/// A refused trace step gives the run's length as a person reads it (13.4…, not 1.34…e1).
+#[test]
+fn a_refused_trace_step_prints_the_run_length_readably() {
+    let dir = common::tempdir::TempDir::new("tracestep");
+    let trace = dir.path("t.csv");
+    let (code, _, stderr) = common::cli::vmitune(&[
+        "simulate",
+        "--problem",
+        "problems/paper-fig5.json",
+        "--trace",
+        &trace,
+        "--trace-step",
+        "1e-300",
+    ]);
+    assert_eq!(code, 2);
+    assert!(stderr.contains("the run lasts 13.4158538338"), "{stderr}");
+}

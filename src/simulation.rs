@@ -12,7 +12,9 @@
 //! test for dips between samples, and then by safeguarded Halley steps on the exact
 //! solution (the signals' derivatives come from the phase matrix), started from the root
 //! of the cubic Hermite interpolant of the bracketing samples, to about 1e-15 relative in
-//! time.
+//! time. A long contact whose modes all decay (a locked pair swinging for minutes) is not
+//! sampled swing by swing once the envelopes of its modes show that nothing can change
+//! for a while (`Dynamics::quiet_stretch`): the scan jumps there on the closed form.
 
 use crate::error::{Result, check_range};
 use crate::model::{Scenario, SeparationRule};
@@ -1029,6 +1031,161 @@ impl Budget {
     }
 }
 
+/// Relative excess of a watched extreme (stroke, peak force, largest penetration) over
+/// its running record that a skipped stretch may hide: the record then is the extreme to
+/// this relative accuracy (the located stationary points themselves are exact to a few
+/// roundings).
+const SKIP_EXTREME_TOL: f64 = 1e-12;
+
+/// Relative margin of the gate's lower bound over a skipped stretch, in units of the sum
+/// of its modes' magnitudes: far above the rounding of the modal sum (a few `ε` of that
+/// sum), so no computed value of the gate in the stretch can be on the new side.
+const SKIP_GATE_MARGIN: f64 = 1e-12;
+
+/// Sampling steps of a contact phase before [`Dynamics::quiet_stretch`] is tried (every
+/// 64 steps from there): a phase this long follows a slowly decaying oscillation; a
+/// shorter one (every shipped problem's) is scanned as before, step by step.
+const SKIP_AFTER_STEPS: usize = 4095;
+
+impl Dynamics {
+    /// How long after phase time `t` a contact phase can be skipped without sampling: a
+    /// duration `S` (possibly infinite) over which the gate cannot cross, the watched
+    /// extremes cannot grow past their records `w` by more than [`SKIP_EXTREME_TOL`]
+    /// relative, and the sticky test cannot change; `None` when no such stretch worth a
+    /// jump is known. Only for a modal phase whose modes all decay, once `w.sticky`.
+    ///
+    /// Proof. In a modal phase every signal `q` watched here (`x_h`, `δ`, `F = k_c·δ +
+    /// d_c·δ̇`) is `q(t + s) = Re Σ_k g_k·e^{λ_k s}` with `g_k = c_k·e^{λ_k t}` (its mode
+    /// coefficients `c_k` at the phase start, [`crate::phase::Modes`]), exactly, since
+    /// `e^{λ_k (t+s)} = e^{λ_k t}·e^{λ_k s}`. Hence:
+    ///
+    /// * Extremes. With every `Re λ_k < 0`, `|q(t + s)| ≤ Σ_k |g_k|·e^{Re λ_k s} ≤
+    ///   B_q = Σ_k |g_k|` for all `s ≥ 0`. When `B_q ≤ (1 + tol)·R_q` (`R_q` the record of
+    ///   `max q` or `max |q|`), nothing later beats the record by more than `tol`. The
+    ///   sticky flag only ever turns on, and is on.
+    /// * The gate (`δ`, and `F` too under the force rule) cannot reach 0. Let `j` be the
+    ///   slowest real mode (largest `λ_j`, a real `g_j > 0`), `b_k = |g_k|` the others,
+    ///   `μ_k = Re λ_k − λ_j`. Then `q(t + s) ≥ g_j·e^{λ_j s} − Σ_{k≠j} b_k·e^{Re λ_k s}
+    ///   = e^{λ_j s}·M(s)`, `M(s) = g_j − Σ_{k≠j} b_k·e^{μ_k s}`. `M` is concave (a
+    ///   constant minus positive exponentials), so if `M(0) > 0` and `M(s1) > 0` then
+    ///   `M > 0` on all of `[0, s1]`; if no `μ_k > 0`, `M` does not decrease and `M(0) > 0`
+    ///   gives `M > 0` for all `s`. With `M` lowered by [`SKIP_GATE_MARGIN`]`·Σ_k |g_k|`
+    ///   (above the modal sum's rounding, and `|computed e^{λ t}| = e^{Re λ t}` to
+    ///   rounding whatever its phase), no computed gate value is on the new side either.
+    ///   A decaying oscillation about 0 has no such `g_j` dominant, so the bound fails
+    ///   and a crossing it could make is searched by the sampling as before: `S` ends
+    ///   where `M` may first reach 0, and the sampling resumes there.
+    ///
+    /// The state at the stretch's end is the closed form's ([`PhaseSolution::state`]),
+    /// so the jump loses nothing; the energy's fall to the rest level within it is found
+    /// as after any step (the energy does not grow in contact).
+    fn quiet_stretch(&self, sol: &PhaseSolution, gate: Signal, t: f64, w: &Watch) -> Option<f64> {
+        let PhaseSolution::Modal { modes, .. } = sol else {
+            return None;
+        };
+        let n = modes.count;
+        if !w.sticky || !modes.lambda[..n].iter().all(|l| l.re < 0.0) {
+            return None;
+        }
+        let (kc, dc) = (
+            self.scenario.contact.stiffness,
+            self.scenario.contact.damping,
+        );
+        // `g_k` of x_h, δ and F.
+        let [re, im] = &modes.coef;
+        let mut g = [[Complex::new(0.0, 0.0); 4]; 3];
+        for k in 0..n {
+            let p = crate::phase::mode_exp(modes.lambda[k], t);
+            let c = |j: usize| {
+                if k < modes.real {
+                    Complex::new(re[k][j] * p.re, 0.0)
+                } else {
+                    Complex::new(re[k][j], im[k][j]) * p
+                }
+            };
+            g[0][k] = c(0);
+            g[1][k] = c(1);
+            g[2][k] = c(1) * kc + c(3) * dc;
+        }
+        let bound = |q: &[Complex<f64>; 4]| q[..n].iter().map(|z| z.norm()).sum::<f64>();
+        let within = |b: f64, record: f64| b <= (1.0 + SKIP_EXTREME_TOL) * record;
+        if !(within(bound(&g[0]), w.stroke)
+            && within(bound(&g[1]), w.max_penetration)
+            && within(bound(&g[2]), w.peak_force))
+        {
+            return None;
+        }
+        let gates: &[usize] = match gate {
+            Signal::ForceGate => &[1, 2],
+            _ => &[1],
+        };
+        let mut stretch = f64::INFINITY;
+        for &q in gates {
+            stretch = stretch.min(self.positive_stretch(modes, &g[q])?);
+        }
+        Some(stretch)
+    }
+
+    /// The `S` of [`Dynamics::quiet_stretch`]'s gate bound for one signal with mode terms
+    /// `g` (at the stretch's start): a duration over which `M > 0`, infinite if `M`
+    /// cannot decrease; `None` if `M(0) ≤ 0`.
+    fn positive_stretch(&self, modes: &crate::phase::Modes, g: &[Complex<f64>; 4]) -> Option<f64> {
+        let n = modes.count;
+        let j =
+            (0..modes.real).max_by(|&a, &b| modes.lambda[a].re.total_cmp(&modes.lambda[b].re))?;
+        let lj = modes.lambda[j].re;
+        let total: f64 = g[..n].iter().map(|z| z.norm()).sum();
+        let anchor = g[j].re - SKIP_GATE_MARGIN * total;
+        let others: Vec<(f64, f64)> = (0..n)
+            .filter(|&k| k != j)
+            .map(|k| (g[k].norm(), modes.lambda[k].re - lj))
+            .collect();
+        let m = |s: f64| {
+            anchor
+                - others
+                    .iter()
+                    .map(|&(b, mu)| b * (mu * s).exp())
+                    .sum::<f64>()
+        };
+        if m(0.0).is_nan() || m(0.0) <= 0.0 {
+            return None;
+        }
+        let rise = others
+            .iter()
+            .filter(|o| o.0 > 0.0)
+            .map(|o| o.1)
+            .fold(0.0, f64::max);
+        if rise <= 0.0 {
+            return Some(f64::INFINITY);
+        }
+        // A point past M's root, by doubling from the fastest growing term's time scale,
+        // then bisection keeping `lo` where `M > 0` (so `M > 0` on `[0, lo]`).
+        let (mut lo, mut hi) = (0.0, 1.0 / rise);
+        while m(hi) > 0.0 {
+            lo = hi;
+            hi *= 2.0;
+            if !hi.is_finite() {
+                return Some(f64::INFINITY);
+            }
+        }
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if mid <= lo || mid >= hi {
+                break;
+            }
+            if m(mid) > 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+            if hi - lo <= 1e-6 * hi {
+                break;
+            }
+        }
+        Some(lo)
+    }
+}
+
 /// How a phase scan ended.
 enum PhaseEnd {
     /// The gate crossed at this phase time.
@@ -1106,46 +1263,58 @@ impl Dynamics {
         let n_watched = watched(in_contact).len();
         let mut steps = 0usize;
         let mut cur = self.sample(gate, in_contact, 0.0, *x0);
+        // A stretch that [`Dynamics::quiet_stretch`] found cannot change anything: the
+        // next step jumps to its end.
+        let mut jump: Option<f64> = None;
         while cur.t < window {
             let t = cur.t;
-            let tn = (t + h).min(window);
-            let xn = match cached.take() {
-                Some((tc, xc)) if tc == tn => {
-                    if let (Some(p), Some((_, q, _))) = (phasor.as_mut(), step_phasor) {
-                        *p = q;
-                    }
-                    xc
+            let jump_to = jump.take();
+            let tn = jump_to.unwrap_or(t + h).min(window);
+            let xn = if jump_to.is_some() {
+                if let Some(p) = phasor.as_mut() {
+                    *p = sol.phasors(tn).expect("a modal phase has phasors");
                 }
-                _ => match phasor.as_mut() {
-                    Some(p) if tn == t + h && steps % 64 != 63 => {
-                        let q = match step_phasor {
-                            Some((hq, q, _)) if hq == h => q,
-                            Some((hq, q, n)) if 2.0 * hq == h && n < 3 => {
-                                let q = q.map(|v| v * v);
-                                step_phasor = Some((h, q, n + 1));
-                                q
-                            }
-                            _ => {
-                                let q =
-                                    sol.phasors(h).expect("phasors exist only for modal phases");
-                                step_phasor = Some((h, q, 0));
-                                q
-                            }
-                        };
-                        for k in 0..4 {
-                            p[k] *= q[k];
+                sol.state(tn)
+            } else {
+                match cached.take() {
+                    Some((tc, xc)) if tc == tn => {
+                        if let (Some(p), Some((_, q, _))) = (phasor.as_mut(), step_phasor) {
+                            *p = q;
                         }
-                        sol.state_of_phasors(p)
+                        xc
                     }
-                    Some(p) => {
-                        *p = sol.phasors(tn).expect("a modal phase has phasors");
-                        sol.state_of_phasors(p)
-                    }
-                    None => sol.state(tn),
-                },
+                    _ => match phasor.as_mut() {
+                        Some(p) if tn == t + h && steps % 64 != 63 => {
+                            let q = match step_phasor {
+                                Some((hq, q, _)) if hq == h => q,
+                                Some((hq, q, n)) if 2.0 * hq == h && n < 3 => {
+                                    let q = q.map(|v| v * v);
+                                    step_phasor = Some((h, q, n + 1));
+                                    q
+                                }
+                                _ => {
+                                    let q = sol
+                                        .phasors(h)
+                                        .expect("phasors exist only for modal phases");
+                                    step_phasor = Some((h, q, 0));
+                                    q
+                                }
+                            };
+                            for k in 0..4 {
+                                p[k] *= q[k];
+                            }
+                            sol.state_of_phasors(p)
+                        }
+                        Some(p) => {
+                            *p = sol.phasors(tn).expect("a modal phase has phasors");
+                            sol.state_of_phasors(p)
+                        }
+                        None => sol.state(tn),
+                    },
+                }
             };
             let next = self.sample(gate, in_contact, tn, xn);
-            if cur.quiet_to(&next, rising, n_watched) {
+            if jump_to.is_some() || cur.quiet_to(&next, rising, n_watched) {
                 w.see(self, in_contact, &next.x, true);
             } else {
                 if let Some((te, xe)) =
@@ -1176,6 +1345,12 @@ impl Dynamics {
             // Once the fast oscillations have died out, the step may grow past their cap.
             if steps % 64 == 63 {
                 hmax = step_cap(sol.live_frequency(t));
+                if in_contact && steps >= SKIP_AFTER_STEPS {
+                    jump = self
+                        .quiet_stretch(&sol, gate, t, w)
+                        .filter(|&s| s > 64.0 * hmax)
+                        .map(|s| t + s);
+                }
             }
             h = (2.0 * h).min(hmax);
             steps += 1;
@@ -1656,5 +1831,52 @@ mod tests {
         .to_string();
         assert!(given.contains("the horizon of 3e1 s given"), "{given}");
         assert!(!given.contains('\n'));
+    }
+
+    /// A locked pair whose contact ends after about 2100 swings (tests/hard_scenarios.rs,
+    /// `locked_pair_whose_creep_ends_the_contact_matches_the_reference`): the scan skips
+    /// most of them — fewer than half the 12 600 steps of a step-by-step scan — and ends
+    /// where the gate reaches 0, with every skipped stretch's gate bound positive.
+    #[test]
+    fn a_locked_pair_skips_its_swings_and_still_finds_the_end() {
+        use crate::model::{Contact, Impedance, Target};
+        let s = Scenario::new(
+            Impedance::new(2.0, 0.0, 3e4),
+            Target::new(1.0, 0.1),
+            Contact::new(2.5e3, 1e5, SeparationRule::Penetration),
+        );
+        let dyn_ = Dynamics::new(&s);
+        let x0 = RelativeState::new(0.0, 0.0, 0.0, 0.1);
+        let e0 = dyn_.energy_of(&x0, true);
+        let mut w = Watch::default();
+        let mut budget = Budget {
+            left: MAX_STEPS_PER_RUN,
+            horizon: 1e7,
+            automatic: false,
+        };
+        let end = dyn_.scan_phase(true, &x0, 1e7, e0, &mut w, &mut budget);
+        let Ok(PhaseEnd::Event(te, xe)) = end else {
+            panic!("the contact must end");
+        };
+        let used = MAX_STEPS_PER_RUN - budget.left;
+        assert!(used < 6300, "{used} steps");
+        assert!((100.0..150.0).contains(&te), "end at {te} s");
+        assert!(xe[1] <= 0.0 && xe[1] > -1e-12, "δ = {:e}", xe[1]);
+        assert!(w.sticky);
+        // Where a stretch is skipped the gate stays positive: dense samples of one.
+        let sol = PhaseSolution::new(&dyn_, true, &x0);
+        let t = 10.0;
+        let mut seen = w;
+        seen.stroke = f64::INFINITY;
+        seen.max_penetration = f64::INFINITY;
+        seen.peak_force = f64::INFINITY;
+        let stretch = dyn_
+            .quiet_stretch(&sol, Signal::Penetration, t, &seen)
+            .expect("the creep dominates 10 s in");
+        assert!(stretch.is_finite() && t + stretch < te, "{stretch}");
+        for i in 0..=200_000 {
+            let tau = t + stretch * f64::from(i) / 200_000.0;
+            assert!(sol.state(tau)[1] > 0.0, "δ ≤ 0 at {tau} s");
+        }
     }
 }

@@ -4,12 +4,12 @@
 //! scenarios, all valid (`d_i = k_i = 0` is a free hand).
 //!
 //! Before the measurements one timed pass over every corner prints each time, the
-//! outcome (or the refusal) and the slowest corner; the target is 50 ms each. Then
-//! criterion measures the whole set (`corners/all`) and the five slowest corners one by
-//! one (`corners/slowest/<i>`). Corners listed in [`OVER_BUDGET`] are known to exceed
-//! the target by far (an undamped oscillation at up to 1e9 rad/s that lives for
-//! minutes: millions of sampling steps): they are timed in the survey pass only when
-//! `VMITUNE_BENCH_ALL_CORNERS` is set, and never measured by criterion.
+//! outcome and the slowest corner; the target is 50 ms each. Then criterion measures the
+//! whole set (`corners/all`) and the five slowest corners one by one
+//! (`corners/slowest/<i>`). Every corner is measured: the six once refused after 2 to 5 s
+//! (an undamped stiff hand spring behind a locking contact damper, `k_i = 1e12, d_i = 0,
+//! d_c = 1e12`, the pair oscillating at up to 7e8 rad/s for minutes) are answered since
+//! the sampling skips what a decaying oscillation's envelope cannot change.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -41,23 +41,6 @@ fn corners() -> Vec<Corner> {
     out
 }
 
-/// Corners known to be far over the 50 ms target (`m_i, d_i, k_i, m_t, k_c, d_c`, any
-/// `v0`; refused after 2 to 5 s by the run's sampling budget): a stiff hand spring (`k_i = 1e12`) without hand damping behind a contact whose
-/// huge damper (`d_c = 1e12`) locks hand and target together, so that the pair
-/// oscillates at up to 1e9 rad/s, dissipating only through the damper's tiny relative
-/// motion, for minutes. The sampling follows the oscillation's stationary points (the
-/// stroke, the peak force) until it has decayed: more than the run's 5e6 sampling steps.
-const OVER_BUDGET: [[f64; 6]; 3] = [
-    [1e-6, 0.0, 1e12, 1e-6, 1e-6, 1e12],
-    [1e-6, 0.0, 1e12, 1e-6, 1e12, 1e12],
-    [1e8, 0.0, 1e12, 1e-6, 1e-6, 1e12],
-];
-
-fn over_budget(c: &Corner) -> bool {
-    let key = [c[0], c[1], c[2], c[3], c[5], c[6]];
-    OVER_BUDGET.contains(&key)
-}
-
 fn scenario(c: &Corner) -> Scenario {
     let [mi, di, ki, mt, v0, kc, dc] = *c;
     Scenario::new(
@@ -81,13 +64,8 @@ fn run(c: &Corner) -> String {
 }
 
 fn survey() -> Vec<(Corner, Duration)> {
-    let all = std::env::var_os("VMITUNE_BENCH_ALL_CORNERS").is_some();
     let mut times = Vec::new();
     for c in corners() {
-        if over_budget(&c) && !all {
-            println!("corner {c:?}: skipped (known over budget)");
-            continue;
-        }
         let start = Instant::now();
         let what = run(&c);
         let dt = start.elapsed();

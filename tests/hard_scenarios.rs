@@ -797,9 +797,97 @@ fn recommend_over_a_wide_contact_damping_range_is_quick() {
     assert!(r.stdout.contains("boundary"), "{}", r.stdout);
 }
 
+/// The locked pair's energy decay rate, 1/s: with `d_c` far above `m_t·ω` the damper
+/// passes the force that carries the target, `F = m_t·ẍ` (`x` the pair's motion,
+/// `ω² = k_i/M`), and dissipates `F²/d_c`; over a period that is `2σ·E` with
+/// `2σ = m_t²·ω²/(M·d_c)` (first order in `m_t·ω/d_c`), plus `d_i/M` from the hand's
+/// damper.
+fn locked_pair_energy_rate(c: &Case) -> f64 {
+    let m = c.mi + c.mt;
+    c.mt * c.mt * c.ki / (m * m * c.dc) + c.di / m
+}
+
+/// Corners once refused after seconds ("more than 5000000 sampling steps"): an undamped
+/// hand spring (`k_i = 1e12, d_i = 0`) behind a locking damper (`d_c = 1e12`). The pair
+/// oscillates at `ω = sqrt(k_i/M)` (7e8 rad/s for `m_i = m_t = 1e-6`, 100 rad/s for
+/// `m_i = 1e8`) while its energy decays at `2σ` ([`locked_pair_energy_rate`]), for
+/// minutes or (`m_i = 1e8`: `2σ = 1e-28/s`) not at all. Once the sampling has seen one
+/// swing, the rest of the contact is skipped: the envelope bounds of the watched
+/// signals cannot beat their records, and the penetration's slow creep keeps it above
+/// the oscillation. Closed forms: the pair leaves at `v = m_t·v0/M`, its stroke is
+/// `v/ω`; the run comes to rest when the energy, `m_t/M` of the target's after the
+/// locking, has fallen to 1e-24 of it, at `ln(1e24·m_t/M)/(2σ)`; the heavy hand carries
+/// the target undamped to the horizon, where `ẋ_t = v·cos(ω·T)`.
+#[test]
+fn locked_pair_corners_are_answered_in_closed_form() {
+    for v0 in [1e-9, 1e3] {
+        let c = Case::new(1e-6, 0.0, 1e12, 1e-6, v0, 1e-6, 1e12);
+        let m = c.mi + c.mt;
+        let (v, omega) = (c.mt * v0 / m, (c.ki / m).sqrt());
+        let args = c.args(&[]);
+        let r = run(&args);
+        assert_eq!(r.code, Some(0), "{args:?}: {}", r.stderr);
+        assert!(r.elapsed < Duration::from_secs(2), "{:?}", r.elapsed);
+        let out = check_report(&args, &r.stdout);
+        assert_eq!(at(&out, "final.stop_reason"), "at_rest");
+        assert_eq!(out["first_contact"]["sticky"], true);
+        let rest = (1e24 * c.mt / m).ln() / locked_pair_energy_rate(&c);
+        let t = num(&out, "final.time");
+        assert!((t / rest - 1.0).abs() < 1e-6, "rest at {t} s vs {rest} s");
+        let s = num(&out, "final.stroke");
+        assert!(
+            (s * omega / v - 1.0).abs() < 1e-9,
+            "stroke {s} vs {}",
+            v / omega
+        );
+
+        let c = Case::new(1e8, 0.0, 1e12, 1e-6, v0, 1e-6, 1e12);
+        let m = c.mi + c.mt;
+        let (v, omega) = (c.mt * v0 / m, (c.ki / m).sqrt());
+        let args = c.args(&[]);
+        let r = run(&args);
+        assert_eq!(r.code, Some(0), "{args:?}: {}", r.stderr);
+        assert!(r.elapsed < Duration::from_secs(2), "{:?}", r.elapsed);
+        let out = check_report(&args, &r.stdout);
+        assert_eq!(at(&out, "final.stop_reason"), "horizon");
+        let horizon = num(&out, "final.time");
+        assert_eq!(horizon, 1e7);
+        let vt = num(&out, "final.target_velocity");
+        let want = v * (omega * horizon).cos();
+        assert!(
+            (vt - want).abs() < 1e-5 * v,
+            "target velocity {vt} vs {want}"
+        );
+        let s = num(&out, "final.stroke");
+        assert!(
+            (s * omega / v - 1.0).abs() < 1e-9,
+            "stroke {s} vs {}",
+            v / omega
+        );
+    }
+}
+
+/// A locked pair whose contact ends after about 2100 swings of the pair (12 600
+/// sampling steps before the skip): `m_i = 2 > m_t = 1`, so the penetration's creep
+/// (`≈ m̃·v0/d_c`, rate `k_c/d_c = 0.025/s`) starts `m_i/m_t` times above its
+/// oscillation (`≈ m_t·v/d_c`, decaying at `σ ≈ 0.017/s`) and falls below it after
+/// about `ln 2/(k_c/d_c − σ) ≈ 83 s`; the contact ends at the first trough that
+/// reaches 0, 132 s in. The skip jumps to where the creep's lower bound meets the
+/// oscillation's envelope; the end is located on the exact solution from there, as the
+/// independent integrator finds it.
+#[test]
+fn locked_pair_whose_creep_ends_the_contact_matches_the_reference() {
+    let c = Case::new(2.0, 0.0, 3e4, 1.0, 0.1, 2.5e3, 1e5);
+    let v = simulate(&c, &["--max-contacts=1"]);
+    assert_eq!(v["first_contact"]["sticky"], true);
+    let d = num(&v, "first_contact.duration");
+    assert!(d > 100.0 && d < 150.0, "duration {d} s");
+    compare_with_reference(&c, &v);
+}
+
 /// Every corner of the README's valid ranges (`m_i, m_t ∈ {1e-6, 1e8}`,
 /// `k_c ∈ {1e-6, 1e12}`, `d_i, k_i, d_c ∈ {0, 1e12}`, `v0 ∈ {1e-9, 1e3}`) is answered
-/// with a sane report or refused in one line, under the watchdog; an answered first
+/// with a sane report under the watchdog, none refused; an answered first
 /// contact keeps `|e_R| ≤ 1` (the system is passive: the target cannot leave faster than
 /// it came) and stays in `[−1, 1]`. `benches/corners.rs` times them.
 #[test]
@@ -835,12 +923,9 @@ fn corners_of_the_valid_ranges() {
         }
     }
     println!("slowest corner: {:?} {}", slowest.0, slowest.1);
-    println!("refused: {refused:?}");
-    // Only an undamped hand spring behind a locking contact damper is refused: the pair
-    // oscillates (at up to 1e9 rad/s) for longer than the run's sampling budget.
-    for c in &refused {
-        assert!(c.ki == 1e12 && c.di == 0.0 && c.dc == 1e12, "{c:?}");
-    }
+    // Every corner is answered: the undamped hand spring behind a locking damper, once
+    // refused (the pair oscillating for minutes at up to 7e8 rad/s), too.
+    assert!(refused.is_empty(), "refused: {refused:?}");
 }
 
 // Issue 15, items 8, 9, 11.

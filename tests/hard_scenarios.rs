@@ -972,9 +972,24 @@ fn general_law_too_over_damped_for_the_runge_kutta_engine_is_refused_at_once() {
 /// for the linear and a non-linear law, and `recommend` picks the same design.
 #[test]
 fn results_do_not_depend_on_u_to_the_bit() {
+    // The Hertz problem's approach speed has a range (3–7 cm/s) that a given value must
+    // lie in: a copy without it takes 1 µm/s.
+    let dir = common::tempdir::TempDir::new("u-bits");
+    let mut hertz: Value = serde_json::from_str(
+        &std::fs::read_to_string(
+            common::cli::root().join("problems-nonlinear/hertz-geometry.json"),
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    hertz["target"]
+        .as_object_mut()
+        .unwrap()
+        .remove("approach_speed_range");
+    let hertz = dir.write("hertz-geometry.json", &hertz.to_string());
     for (problem, v0) in [
         ("problems/paper-fig5.json", "1e-9"),
-        ("problems-nonlinear/hertz-geometry.json", "1e-6"),
+        (hertz.as_str(), "1e-6"),
     ] {
         let json = |u: &str| {
             let args = [

@@ -21,6 +21,8 @@ for f in sorted(glob.glob(f"{t}/criterion/**/new/estimates.json", recursive=True
     m = d["median"]
     print(f"{name:32s} median {m['point_estimate']/1e3:12.3f} us  95% CI [{m['confidence_interval']['lower_bound']/1e3:.3f}, {m['confidence_interval']['upper_bound']/1e3:.3f}] us")
 PY
+echo "== every corner of the valid ranges, a whole simulate each (target: each under 50 ms)"
+cargo bench --bench corners 2>&1 | grep -E "slowest|over|corners/|time:" || true
 echo "== solve_ivp (pip install numpy scipy)"
 if python3 -c "import scipy" 2>/dev/null; then python3 benches/solve_ivp.py "$B"; else echo "scipy not installed: pip install numpy scipy"; fi
 echo "== recommend: wall time on 1 and 2 threads, peak memory (/usr/bin/time -v)"

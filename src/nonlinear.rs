@@ -681,19 +681,22 @@ pub(crate) fn check_reach(
             ..
         } => Error::invalid(
             format!("contact.law.{name}.reference_speed"),
-            vr,
+            crate::error::number(vr),
             format!("a larger reference speed: {why}"),
         ),
         ContactLaw::HuntCrossley { restitution, .. }
         | ContactLaw::LankaraniNikravesh { restitution, .. } => Error::invalid(
             format!("contact.law.{name}.restitution"),
-            restitution,
+            crate::error::number(restitution),
             format!("a larger restitution: {why}"),
         ),
         _ => Error::invalid(
             format!("contact.law.{name}.damping"),
-            resolved.damping,
-            format!("at most about {largest:.2e} (N·s^q/m^(p+q)) for this scenario: {why}"),
+            crate::error::number(resolved.damping),
+            format!(
+                "at most about {largest:.2e} {} for this scenario: {why}",
+                law.damping_unit().unwrap_or_else(|| "N·s^q/m^(p+q)".into())
+            ),
         ),
     })
 }

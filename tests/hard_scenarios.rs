@@ -948,7 +948,7 @@ fn general_law_too_over_damped_for_the_runge_kutta_engine_is_refused_at_once() {
     assert_eq!(r.stderr.trim_end().lines().count(), 1, "{}", r.stderr);
     assert!(
         r.stderr.starts_with(
-            "vmitune: contact.law.general.damping = 10000000000000000: expected at most about"
+            "vmitune: contact.law.general.damping = 1e16: expected at most about 4.12e9 N·s/m for this scenario"
         ),
         "{}",
         r.stderr

@@ -238,6 +238,37 @@ pub enum PhaseSolution {
     },
 }
 
+/// `exp(A'·t)·y0` with the velocities scaled by a power of two `σ` (exact): the matrix
+/// exponential's error is normwise, about `ε·‖exp(A'·t)‖·‖y0‖`, and in SI units a stiff
+/// contact's velocity rows (up to `k/m ≈ 1e18 s⁻²`) dwarf its position rows (1), so that
+/// femtometre positions beside m/s velocities come out as 1e-13 m of noise — which made
+/// `δ` cross 0 spuriously and a stiff contact chatter. With `w = ẋ/σ`, `σ` near the
+/// largest of `sqrt|k/m|` and `|d/m|`, the scaled matrix `[[0, σI], [K/σ, C]]` is
+/// balanced, and each component's error is relative to its own scale.
+fn balanced_exp(a: &Matrix4<f64>, t: f64, y0: &RelativeState) -> RelativeState {
+    let mut rate: f64 = 0.0;
+    for i in 2..4 {
+        for j in 0..2 {
+            rate = rate.max(a[(i, j)].abs().sqrt()).max(a[(i, j + 2)].abs());
+        }
+    }
+    let sigma = if rate > 0.0 && rate.is_finite() {
+        2f64.powi(rate.log2().round() as i32)
+    } else {
+        1.0
+    };
+    let mut b = *a;
+    for i in 0..2 {
+        for j in 2..4 {
+            b[(i, j)] *= sigma;
+            b[(j, i)] /= sigma;
+        }
+    }
+    let w0 = RelativeState::new(y0[0], y0[1], y0[2] / sigma, y0[3] / sigma);
+    let w = (b * t).exp() * w0;
+    RelativeState::new(w[0], w[1], w[2] * sigma, w[3] * sigma)
+}
+
 /// `|z|` without `hypot`'s overflow care (the values here are far from overflow).
 fn abs(z: C64) -> f64 {
     (z.re * z.re + z.im * z.im).sqrt()
@@ -729,7 +760,7 @@ impl PhaseSolution {
     pub fn state(&self, t: f64) -> RelativeState {
         match self {
             PhaseSolution::Modal { modes, .. } => modes.at(t),
-            PhaseSolution::Matrix { a, x0, .. } => (a * t).exp() * x0,
+            PhaseSolution::Matrix { a, x0, .. } => balanced_exp(a, t, x0),
             PhaseSolution::Free {
                 hand: (m, d, k),
                 x0,
@@ -960,6 +991,71 @@ mod tests {
             factored * 100 >= total * 95,
             "{factored} of {total} factored"
         );
+    }
+
+    /// `exp(A·t)·y` by Taylor series over steps of at most `0.25/‖A‖∞`, each term from the
+    /// last (`y_{n+1} = A·y_n·h/(n+1)`): componentwise, no normwise mixing of scales.
+    fn taylor_reference(a: &Matrix4<f64>, t: f64, y: &RelativeState) -> RelativeState {
+        let norm = (0..4)
+            .map(|i| (0..4).map(|j| a[(i, j)].abs()).sum::<f64>())
+            .fold(0.0, f64::max);
+        let n = (t * norm / 0.25).ceil().max(1.0) as usize;
+        let h = t / n as f64;
+        let mut y = *y;
+        for _ in 0..n {
+            let (mut term, mut sum) = (y, y);
+            for k in 1..40 {
+                term = a * term * (h / k as f64);
+                sum += term;
+            }
+            y = sum;
+        }
+        y
+    }
+
+    #[test]
+    fn the_matrix_path_keeps_femtometres_beside_kilometres_per_second() {
+        // The stiff corners (k/m ≈ 1e18 s⁻²), with the repeated slow root at −1 that takes
+        // the matrix path (d_c = 1e12) and distinct ones: over the contact's transient the
+        // balanced exponential agrees with a componentwise Taylor reference to 1e-13 of
+        // each component's own size (and 1e-15 of its group's start scale). Unbalanced, positions of 1e-17 m beside 1e3 m/s came
+        // out as ±1e-13 m of noise, δ crossed 0 spuriously and the contact chattered.
+        for (mt, dc) in [(1e8, 1e12), (1e-6, 1e12), (1e8, 5e11), (1e-6, 2e12)] {
+            let s = Scenario::new(
+                crate::model::Impedance::new(1e-6, 1e12, 1e12),
+                crate::model::Target::new(mt, 1e3),
+                crate::model::Contact::new(1e12, dc, crate::model::SeparationRule::Penetration),
+            );
+            let d = Dynamics::new(&s);
+            let a = relative_matrix(&s, true);
+            for y0 in [
+                RelativeState::new(0.0, 0.0, 0.0, -1e3),
+                RelativeState::new(1e-15, 2e-15, 500.0, 300.0),
+            ] {
+                let sol = PhaseSolution::new(&d, true, &y0);
+                assert_eq!(
+                    matches!(sol, PhaseSolution::Matrix { .. }),
+                    dc == 1e12,
+                    "{mt} {dc}"
+                );
+                for t in [1e-20, 1e-19, 3e-18, 2e-17, 1e-16] {
+                    let (want, got) = (taylor_reference(&a, t, &y0), balanced_exp(&a, t, &y0));
+                    // A velocity decayed by 1e17 is known to rounding of its start.
+                    let speed = y0[2].abs() + y0[3].abs();
+                    let reach = y0[0].abs() + y0[1].abs() + speed * t;
+                    for i in 0..4 {
+                        let floor = 1e-15 * if i < 2 { reach } else { speed };
+                        assert!(
+                            (got[i] - want[i]).abs() <= 1e-13 * want[i].abs() + floor,
+                            "{mt} {dc} t={t} i={i}: {got:?} vs {want:?}"
+                        );
+                    }
+                    if dc == 1e12 {
+                        assert_eq!(sol.state(t), got);
+                    }
+                }
+            }
+        }
     }
 
     #[test]

@@ -423,8 +423,8 @@ impl SimulateReport {
                  collision at v0 = {} m/s); through a non-linear law the boundary's e depends \
                  on the approach speed",
                 law.name(),
-                crate::error::number(k),
-                crate::error::number(v0)
+                fmt_sig(k, 6),
+                fmt_sig(v0, 6)
             ));
         }
         report.contact_law = Some(ContactLawJson {

@@ -132,3 +132,19 @@ fn recommend_and_validate_text_are_short() {
     );
     assert!(out.contains("1 corner with nominal"), "{out}");
 }
+
+/// The non-linear law's warning gives the equivalent stiffness to 6 digits, in the text
+/// and in the JSON's warnings alike (the JSON's number fields keep every digit).
+#[test]
+fn the_law_warning_prints_six_digits() {
+    let (code, out, err) = common::cli::vmitune(&[
+        "simulate",
+        "--problem",
+        "problems-nonlinear/hertz-geometry.json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("equivalent linear stiffness k_c = 440947 N/m"),
+        "{out}"
+    );
+}

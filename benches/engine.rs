@@ -110,13 +110,20 @@ fn nonlinear_benches(c: &mut Criterion) {
     let law = file
         .contact_law(&o)
         .expect("the problem gives a contact law");
+    let sl = s.with_law(law);
     let settings = SimulationSettings::default();
     let mut g = c.benchmark_group("nonlinear");
     g.bench_function("first_contact", |b| {
-        b.iter(|| vmitune::nonlinear::first_contact(black_box(&s), &law, &settings).unwrap())
+        b.iter(|| {
+            vmitune::first_contact_with(vmitune::EngineKind::RungeKutta, black_box(&sl), &settings)
+                .unwrap()
+        })
     });
     g.bench_function("full_run", |b| {
-        b.iter(|| vmitune::nonlinear::simulate(black_box(&s), &law, &settings).unwrap())
+        b.iter(|| {
+            vmitune::simulate_with(vmitune::EngineKind::RungeKutta, black_box(&sl), &settings)
+                .unwrap()
+        })
     });
     g.bench_function("boundary", |b| {
         b.iter(|| {

@@ -60,9 +60,42 @@
 //!              "penetration_exponent": 1.5, "rate_exponent": 1}}
 //! ```
 
-use crate::error::{Result, check_range};
-use crate::model::{Contact, MAX_SPEED, MIN_APPROACH_SPEED, SeparationRule};
+use crate::error::{Error, Result, check_range};
+use crate::limits::{MAX_SPEED, MIN_APPROACH_SPEED};
 use serde::{Deserialize, Serialize};
+
+/// When a contact ends (docs/physics.md section 2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum SeparationRule {
+    /// The paper's definition: the contact ends when the penetration `δ` returns to 0.
+    #[default]
+    Penetration,
+    /// No adhesion: the contact ends when the Kelvin–Voigt force `k_c·δ + d_c·δ̇` would
+    /// become negative, and resumes only where that force is positive with `δ > 0`.
+    Force,
+}
+
+impl SeparationRule {
+    /// The rule's name as used on the command line and in files.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            SeparationRule::Penetration => "penetration",
+            SeparationRule::Force => "force",
+        }
+    }
+}
+
+impl std::str::FromStr for SeparationRule {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "penetration" => Ok(SeparationRule::Penetration),
+            "force" => Ok(SeparationRule::Force),
+            other => Err(Error::invalid("separation", other, "penetration or force")),
+        }
+    }
+}
 
 /// Largest coefficient (`k`, `d`) of a law accepted, in its own units (N/mⁿ, N·s^q/m^(p+q)).
 pub const MAX_LAW_COEFFICIENT: f64 = 1e16;
@@ -242,14 +275,6 @@ impl ForceLaw {
 }
 
 impl ContactLaw {
-    /// The linear law of an existing contact (its `k_c`, `d_c`).
-    pub fn from_contact(contact: &Contact) -> Self {
-        ContactLaw::Linear {
-            stiffness: contact.stiffness,
-            damping: contact.damping,
-        }
-    }
-
     /// The law's name as in files: `linear`, `hertz`, `hunt_crossley`,
     /// `lankarani_nikravesh`, `general`.
     pub fn name(&self) -> &'static str {
@@ -265,17 +290,6 @@ impl ContactLaw {
     /// Whether this is the `Linear` preset (which the exact engine simulates).
     pub fn is_linear(&self) -> bool {
         matches!(self, ContactLaw::Linear { .. })
-    }
-
-    /// The linear contact this law is, with the separation rule `rule`; `None` unless
-    /// `Linear`.
-    pub fn as_linear_contact(&self, rule: SeparationRule) -> Option<Contact> {
-        match *self {
-            ContactLaw::Linear { stiffness, damping } => {
-                Some(Contact::new(stiffness, damping, rule))
-            }
-            _ => None,
-        }
     }
 
     /// The stiffness `k` (N/mⁿ) and exponent `n` of the spring term.
@@ -465,9 +479,9 @@ impl ContactLaw {
                 check_range(
                     &field("stiffness"),
                     stiffness,
-                    crate::model::MIN_CONTACT_STIFFNESS,
+                    crate::limits::MIN_CONTACT_STIFFNESS,
                     false,
-                    crate::model::MAX_COEFFICIENT,
+                    crate::limits::MAX_COEFFICIENT,
                     "N/m",
                 )?;
                 check_range(
@@ -475,7 +489,7 @@ impl ContactLaw {
                     damping,
                     0.0,
                     false,
-                    crate::model::MAX_COEFFICIENT,
+                    crate::limits::MAX_COEFFICIENT,
                     "N·s/m",
                 )
             }

@@ -35,12 +35,14 @@
 
 pub mod contact_law;
 pub mod design;
+pub mod engine;
 pub mod error;
 pub mod geometry;
 #[cfg(feature = "plot")]
 pub mod html;
+pub mod limits;
 pub mod model;
-pub mod nonlinear;
+pub use engine::runge_kutta as nonlinear;
 pub mod numerics;
 pub mod output;
 pub mod phase;
@@ -58,6 +60,7 @@ pub use error::{Error, Result};
 pub use model::{Contact, Impedance, Scenario, SeparationRule, Target};
 pub use restitution::{Boundary, contact_restitution, matching_boundary};
 pub use simulation::{
-    Classification, Outcome, Simulation, SimulationSettings, StopReason, simulate,
+    Classification, ContactRecord, EngineKind, Outcome, Simulation, SimulationSettings, StopReason,
+    boundary_of, first_contact, first_contact_with, simulate, simulate_with,
 };
 pub use virtual_mass::{Prediction, predict};

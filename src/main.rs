@@ -1013,30 +1013,11 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Error> {
         Some(s) => s,
         None => vmitune::simulation::auto_trace_step(first, total),
     };
-    let (mut report, rows) = match problem.contact_law(&o) {
-        Some(law) if !law.is_linear() => {
-            let nl = vmitune::nonlinear::simulate(&scenario, &law, &settings)?;
-            let report = SimulateReport::from_nonlinear(&nl)?;
-            let rows = match &args.trace {
-                Some(_) => {
-                    Some(nl.trace(step(nl.first_contact().duration, nl.simulation.final_time))?)
-                }
-                None => None,
-            };
-            (report, rows)
-        }
-        law => {
-            let sim = vmitune::simulate(&scenario, &settings)?;
-            let mut report = SimulateReport::from_simulation(&sim);
-            if let Some(law) = law {
-                report = report.with_contact_law(&law)?;
-            }
-            let rows = match &args.trace {
-                Some(_) => Some(sim.trace(step(sim.first_contact().duration, sim.final_time))?),
-                None => None,
-            };
-            (report, rows)
-        }
+    let sim = vmitune::simulate(&scenario, &settings)?;
+    let mut report = SimulateReport::from_simulation(&sim)?;
+    let rows = match &args.trace {
+        Some(_) => Some(sim.trace(step(sim.first_contact().duration, sim.final_time))?),
+        None => None,
     };
     if let Some(target) = &rigid {
         report = report.with_target_geometry(target)?;
@@ -1073,12 +1054,7 @@ fn run_sweep(args: &SweepArgs, quiet: bool) -> Result<(), Error> {
         scale: args.scale,
     };
     let bar = Bar::new(quiet || args.steps < SWEEP_BAR_STEPS);
-    let report = match problem.nonlinear_law(&o) {
-        Some(law) => {
-            vmitune::sweep::sweep_nonlinear(&scenario, &law, &settings, &spec, as_progress(&bar))?
-        }
-        None => sweep_with_progress(&scenario, &settings, &spec, as_progress(&bar))?,
-    };
+    let report = sweep_with_progress(&scenario, &settings, &spec, as_progress(&bar))?;
     drop(bar);
     print_warnings(problem.unit_warnings(&o));
     if args.json {
@@ -1246,15 +1222,7 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
             let (problem, o) = given_hand_run(&a.scenario, &a.hand, &a.source)?;
             let scenario = problem.scenario(&o)?;
             let settings = problem.settings(&o)?;
-            let svg = match problem.nonlinear_law(&o) {
-                Some(law) => {
-                    let nl = vmitune::nonlinear::simulate(&scenario, &law, &settings)?;
-                    vmitune::plot::trace_nonlinear(&nl, a.until)?.svg
-                }
-                None => {
-                    vmitune::plot::trace(&vmitune::simulate(&scenario, &settings)?, a.until)?.svg
-                }
-            };
+            let svg = vmitune::plot::trace(&vmitune::simulate(&scenario, &settings)?, a.until)?.svg;
             print_warnings(problem.unit_warnings(&o));
             write_svg(&a.out, &svg)
         }

@@ -3,21 +3,18 @@
 //! All quantities are SI: kg, N·s/m, N/m, m/s, s. The frame is the *approach frame*:
 //! +x is the direction in which the target moves toward the hand.
 
-use crate::error::{Error, Result, check_range};
+use crate::contact_law::ContactLaw;
+use crate::error::{Result, check_range};
 use serde::{Deserialize, Serialize};
 
-/// Largest mass accepted, kg (anything above is treated as a typo).
-pub const MAX_MASS: f64 = 1e8;
-/// Smallest mass accepted, kg.
-pub const MIN_MASS: f64 = 1e-6;
-/// Largest stiffness or damping accepted, N/m or N·s/m.
-pub const MAX_COEFFICIENT: f64 = 1e12;
-/// Smallest contact stiffness accepted, N/m.
-pub const MIN_CONTACT_STIFFNESS: f64 = 1e-6;
-/// Largest speed accepted, m/s.
-pub const MAX_SPEED: f64 = 1e3;
-/// Smallest approach speed accepted, m/s.
-pub const MIN_APPROACH_SPEED: f64 = 1e-9;
+pub use crate::contact_law::SeparationRule;
+pub use crate::limits::{
+    MAX_COEFFICIENT, MAX_MASS, MAX_SPEED, MIN_APPROACH_SPEED, MIN_CONTACT_STIFFNESS, MIN_MASS,
+};
+
+/// State `X = [x_h, x_t, ẋ_h, ẋ_t]` in the equilibrium point's frame (docs/physics.md
+/// section 1): positions in m, velocities in m/s.
+pub type State = nalgebra::Vector4<f64>;
 
 /// The hand's impedance `(m_i, d_i, k_i)` of Eq. (4), in 1-D along the contact normal.
 ///
@@ -116,39 +113,6 @@ impl Target {
     }
 }
 
-/// When a contact ends (docs/physics.md section 2).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum SeparationRule {
-    /// The paper's definition: the contact ends when the penetration `δ` returns to 0.
-    #[default]
-    Penetration,
-    /// No adhesion: the contact ends when the Kelvin–Voigt force `k_c·δ + d_c·δ̇` would
-    /// become negative, and resumes only where that force is positive with `δ > 0`.
-    Force,
-}
-
-impl SeparationRule {
-    /// The rule's name as used on the command line and in files.
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            SeparationRule::Penetration => "penetration",
-            SeparationRule::Force => "force",
-        }
-    }
-}
-
-impl std::str::FromStr for SeparationRule {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "penetration" => Ok(SeparationRule::Penetration),
-            "force" => Ok(SeparationRule::Force),
-            other => Err(Error::invalid("separation", other, "penetration or force")),
-        }
-    }
-}
-
 /// The linear spring–dashpot contact of Eq. (3), `F = k_c·δ + d_c·δ̇`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Contact {
@@ -220,6 +184,12 @@ pub struct Scenario {
     pub contact: Contact,
     /// Equilibrium point velocity `u = ẋ_hd`, m/s.
     pub equilibrium_velocity: f64,
+    /// The contact model: `None`, or a [`ContactLaw::Linear`], for the linear contact of
+    /// [`Scenario::contact`] (the exact engine); any other law for that law, integrated
+    /// by the Runge–Kutta engine, of `contact` then only `separation` and `restitution`
+    /// counting ([`crate::simulation::EngineKind::of`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub law: Option<ContactLaw>,
 }
 
 impl Scenario {
@@ -230,7 +200,21 @@ impl Scenario {
             target,
             contact,
             equilibrium_velocity: 0.0,
+            law: None,
         }
+    }
+
+    /// The same scenario through contact law `law` ([`Scenario::law`]).
+    #[must_use]
+    pub fn with_law(mut self, law: ContactLaw) -> Self {
+        self.law = Some(law);
+        self
+    }
+
+    /// The law the contact force follows when it is not the linear contact of
+    /// [`Scenario::contact`]: `Some` for a law other than [`ContactLaw::Linear`].
+    pub fn nonlinear_law(&self) -> Option<&ContactLaw> {
+        self.law.as_ref().filter(|l| !l.is_linear())
     }
 
     /// The same scenario with another hand.
@@ -276,5 +260,26 @@ impl Scenario {
             Target::new(50.0, 0.1),
             Contact::new(50_000.0, 30.0, SeparationRule::Penetration),
         )
+    }
+}
+
+impl ContactLaw {
+    /// The linear law of an existing contact (its `k_c`, `d_c`).
+    pub fn from_contact(contact: &Contact) -> Self {
+        ContactLaw::Linear {
+            stiffness: contact.stiffness,
+            damping: contact.damping,
+        }
+    }
+
+    /// The linear contact this law is, with the separation rule `rule`; `None` unless
+    /// `Linear`.
+    pub fn as_linear_contact(&self, rule: SeparationRule) -> Option<Contact> {
+        match *self {
+            ContactLaw::Linear { stiffness, damping } => {
+                Some(Contact::new(stiffness, damping, rule))
+            }
+            _ => None,
+        }
     }
 }

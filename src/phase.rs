@@ -39,8 +39,8 @@
 //! which carries `a` only through `k_i`: with `k_i = 0` the solution for `δ` is
 //! independent of where the pair has drifted to.
 
+use crate::model::{Scenario, State};
 use crate::numerics::oscillator_propagator;
-use crate::simulation::{Dynamics, State};
 use nalgebra::{Complex, Matrix4};
 
 type C64 = Complex<f64>;
@@ -57,6 +57,40 @@ pub fn to_relative(x: &State) -> RelativeState {
 /// Relative coordinates back to `(x_h, x_t, ẋ_h, ẋ_t)`.
 pub fn from_relative(y: &RelativeState) -> State {
     State::new(y[0], y[0] + y[1], y[2], y[2] + y[3])
+}
+
+/// The phase matrix `A` of `Ẋ = A·X` (docs/physics.md section 1, the corrected Eq. 7)
+/// in the equilibrium point's frame: in contact, or apart (the hand relaxes under its
+/// impedance, the target flies free).
+pub fn phase_matrix(scenario: &Scenario, in_contact: bool) -> Matrix4<f64> {
+    let (mi, di, ki) = (
+        scenario.hand.mass,
+        scenario.hand.damping,
+        scenario.hand.stiffness,
+    );
+    let mt = scenario.target.mass;
+    let (kc, dc) = (scenario.contact.stiffness, scenario.contact.damping);
+    // Products by the inverse masses: two divisions, not twelve.
+    let (inv_mi, inv_mt) = (1.0 / mi, 1.0 / mt);
+    if in_contact {
+        #[rustfmt::skip]
+        let contact = Matrix4::new(
+            0.0, 0.0, 1.0, 0.0,
+            0.0, 0.0, 0.0, 1.0,
+            -(ki + kc) * inv_mi, kc * inv_mi, -(di + dc) * inv_mi, dc * inv_mi,
+            kc * inv_mt, -kc * inv_mt, dc * inv_mt, -dc * inv_mt,
+        );
+        contact
+    } else {
+        #[rustfmt::skip]
+        let free = Matrix4::new(
+            0.0, 0.0, 1.0, 0.0,
+            0.0, 0.0, 0.0, 1.0,
+            -ki * inv_mi, 0.0, -di * inv_mi, 0.0,
+            0.0, 0.0, 0.0, 0.0,
+        );
+        free
+    }
 }
 
 /// The phase matrix `A'` of `Ẏ = A'·Y` in relative coordinates: in contact
@@ -555,9 +589,8 @@ fn aberth_roots(d: &[f64; 5], dd: &[f64; 4], s: &crate::model::Scenario) -> Opti
 }
 
 impl PhaseSolution {
-    /// The solution of a phase of `dynamics` from state `x0` (relative coordinates).
-    pub fn new(dynamics: &Dynamics, in_contact: bool, x0: &RelativeState) -> Self {
-        let s = &dynamics.scenario;
+    /// The solution of a phase of scenario `s` from state `x0` (relative coordinates).
+    pub fn new(s: &Scenario, in_contact: bool, x0: &RelativeState) -> Self {
         let (mi, di, ki) = (s.hand.mass, s.hand.damping, s.hand.stiffness);
         if !in_contact {
             return PhaseSolution::Free {
@@ -604,7 +637,7 @@ impl PhaseSolution {
         let (mut lambda, polish) = match roots {
             Some(r) => (r, 0),
             None => {
-                let eig = schur_eigenvalues(dynamics.contact)
+                let eig = schur_eigenvalues(phase_matrix(s, true))
                     .or_else(|| schur_eigenvalues(relative_matrix(s, true)))
                     .unwrap_or_else(|| uncoupled_modes(s));
                 (eig, 2)
@@ -879,14 +912,14 @@ impl PhaseSolution {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::Scenario;
+    use crate::engine::exact::Dynamics;
 
     #[test]
     fn modal_solution_matches_the_matrix_exponential() {
         let s = Scenario::paper_fig5();
         let dynamics = Dynamics::new(&s);
         let x0 = State::new(0.001, 0.0015, 0.02, 0.05);
-        let sol = PhaseSolution::new(&dynamics, true, &to_relative(&x0));
+        let sol = PhaseSolution::new(&dynamics.scenario, true, &to_relative(&x0));
         assert!(matches!(sol, PhaseSolution::Modal { .. }));
         for t in [0.0, 1e-4, 0.01, 0.05, 0.3, 2.0] {
             let a = from_relative(&sol.state(t));
@@ -898,7 +931,7 @@ mod tests {
                 );
             }
         }
-        let free = PhaseSolution::new(&dynamics, false, &to_relative(&x0));
+        let free = PhaseSolution::new(&dynamics.scenario, false, &to_relative(&x0));
         let (a, b) = (
             from_relative(&free.state(0.7)),
             dynamics.propagate(false, &x0, 0.7),
@@ -920,8 +953,8 @@ mod tests {
             let far = RelativeState::new(1e3, 1e-12, 0.02, -3e-11);
             for in_contact in [true, false] {
                 let (a, b) = (
-                    PhaseSolution::new(&d, in_contact, &near),
-                    PhaseSolution::new(&d, in_contact, &far),
+                    PhaseSolution::new(&d.scenario, in_contact, &near),
+                    PhaseSolution::new(&d.scenario, in_contact, &far),
                 );
                 for t in [1e-3, 0.1, 10.0, 1e3] {
                     let (ya, yb) = (a.state(t), b.state(t));
@@ -1032,7 +1065,7 @@ mod tests {
                 RelativeState::new(0.0, 0.0, 0.0, -1e3),
                 RelativeState::new(1e-15, 2e-15, 500.0, 300.0),
             ] {
-                let sol = PhaseSolution::new(&d, true, &y0);
+                let sol = PhaseSolution::new(&d.scenario, true, &y0);
                 assert_eq!(
                     matches!(sol, PhaseSolution::Matrix { .. }),
                     dc == 1e12,
@@ -1063,7 +1096,7 @@ mod tests {
         // A pure-mass hand: D has a double root at 0.
         let s = Scenario::paper_fig5().with_hand(crate::model::Impedance::new(10.0, 0.0, 0.0));
         let y0 = RelativeState::new(0.0, 0.0, 0.0, 0.1);
-        let sol = PhaseSolution::new(&Dynamics::new(&s), true, &y0);
+        let sol = PhaseSolution::new(&s, true, &y0);
         assert!(matches!(sol, PhaseSolution::Matrix { .. }));
     }
 }

@@ -861,11 +861,12 @@ impl ProblemFile {
         };
         let contact = Contact::new(stiffness, damping, separation)
             .with_restitution(o.restitution.or(self.contact.restitution));
-        let scenario = Scenario::new(hand, target, contact).with_equilibrium_velocity(
+        let mut scenario = Scenario::new(hand, target, contact).with_equilibrium_velocity(
             o.equilibrium_velocity
                 .or(self.equilibrium_velocity)
                 .unwrap_or(0.0),
         );
+        scenario.law = self.contact_law(o);
         scenario.validate()?;
         Ok(scenario)
     }

@@ -7,15 +7,13 @@
 use crate::contact_law::{ContactLaw, ForceLaw};
 use crate::error::Result;
 use crate::geometry::{RigidTarget, TargetGeometry};
-use crate::model::{Contact, Scenario};
-use crate::nonlinear::NonlinearSimulation;
-use crate::restitution::{Boundary, RestitutionSource, matching_boundary};
+use crate::model::Scenario;
+use crate::restitution::{Boundary, RestitutionSource};
 use crate::simulation::{
-    Classification, ContactRecord, Outcome, Simulation, SimulationSettings, StopReason, simulate,
+    Classification, ContactRecord, Outcome, Simulation, SimulationSettings, StopReason,
+    boundary_of, linear_stand_in, simulate,
 };
-use crate::virtual_mass::{
-    Averages, Prediction, Undefined, Vmi, first_contact_virtual_mass, predict, simulated_averages,
-};
+use crate::virtual_mass::{Averages, Prediction, Undefined, Vmi, predict};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -368,54 +366,31 @@ pub fn run_warnings(sim: &Simulation) -> Vec<String> {
 impl SimulateReport {
     /// Simulates a scenario and builds its report.
     pub fn new(scenario: &Scenario, settings: &SimulationSettings) -> Result<Self> {
-        Ok(Self::from_simulation(&simulate(scenario, settings)?))
+        Self::from_simulation(&simulate(scenario, settings)?)
     }
 
-    /// The report of a finished simulation.
-    pub fn from_simulation(sim: &Simulation) -> Self {
-        let scenario = &sim.scenario;
-        let boundary = matching_boundary(&scenario.contact, scenario.target.mass);
-        let averages = simulated_averages(sim);
-        let prediction = predict(scenario);
-        Self::assemble(sim, scenario, &boundary, &averages, &prediction)
-    }
-
-    /// The report of a run through a non-linear contact law ([`crate::nonlinear`]).
+    /// The report of a finished simulation, whatever its contact model.
     ///
-    /// The boundary is [`crate::nonlinear::matching_boundary`] at the scenario's `v0` (or
-    /// the measured `e` when the contact gives one), the averages the simulated motion's
-    /// ([`NonlinearSimulation::first_contact_averages`]); the half-sine prediction (linear
-    /// by construction) uses the law's equivalent stiffness
-    /// ([`crate::problem::equivalent_contact_stiffness`] for the hand and target at `v0`),
-    /// which the echoed scenario shows as `contact_stiffness` (with `contact_damping` 0),
-    /// and a warning says so. For [`ContactLaw::Linear`] the prediction and the echo use
-    /// the law's own `k_c`, `d_c`.
-    pub fn from_nonlinear(nl: &NonlinearSimulation) -> Result<Self> {
-        let sim = &nl.simulation;
+    /// The boundary is the contact model's ([`crate::simulation::boundary_of`]: through a
+    /// non-linear law the fixed point at the scenario's `v0`, or the measured `e` when
+    /// the contact gives one), the averages the simulated motion's
+    /// ([`Simulation::first_contact_averages`]). The half-sine prediction (linear by
+    /// construction) uses, for a non-linear law, its equivalent stiffness
+    /// ([`crate::simulation::linear_stand_in`], for the hand and target at `v0`), which the
+    /// echoed scenario shows as `contact_stiffness` (with `contact_damping` 0), and a
+    /// warning says so. A law given (the linear one included) is echoed in
+    /// `contact_law`.
+    pub fn from_simulation(sim: &Simulation) -> Result<Self> {
         let given = &sim.scenario;
-        let law = nl.law;
-        let (mt, v0) = (given.target.mass, given.target.approach_speed);
-        // The linear law is its own linear contact; another law stands in by its k_eq.
-        let (k_c, d_c, k_eq) = match law {
-            ContactLaw::Linear { stiffness, damping } => (stiffness, damping, None),
-            _ => {
-                let k =
-                    crate::problem::equivalent_contact_stiffness(&law, given.reduced_mass(), v0)?;
-                (k, 0.0, Some(k))
-            }
-        };
-        let linear = Scenario {
-            contact: Contact::new(k_c, d_c, given.contact.separation)
-                .with_restitution(given.contact.restitution),
-            ..*given
-        };
-        let boundary = match given.contact.restitution {
-            Some(_) => matching_boundary(&linear.contact, mt),
-            None => crate::nonlinear::matching_boundary(&law, given.contact.separation, mt, v0)?,
-        };
-        let averages = nl.first_contact_averages();
+        let (linear, k_eq) = linear_stand_in(given)?;
+        let boundary = boundary_of(given)?;
+        let averages = sim.first_contact_averages();
         let prediction = predict(&linear);
         let mut report = Self::assemble(sim, &linear, &boundary, &averages, &prediction);
+        let Some(law) = given.law else {
+            return Ok(report);
+        };
+        let v0 = given.target.approach_speed;
         if let Some(k) = k_eq {
             report.warnings.push(format!(
                 "contact law {}: the half-sine prediction uses its equivalent linear stiffness \
@@ -430,23 +405,13 @@ impl SimulateReport {
         report.contact_law = Some(ContactLawJson {
             name: law.name(),
             law,
-            resolved: nl.force_law,
+            resolved: match sim.force_law() {
+                Some(resolved) => resolved,
+                None => law.resolve(v0)?,
+            },
             equivalent_stiffness: k_eq,
         });
         Ok(report)
-    }
-
-    /// Adds the `contact_law` echo of a linear law given as `contact.law` (the run is the
-    /// exact engine's; nothing else changes). A non-linear law's report comes from
-    /// [`SimulateReport::from_nonlinear`].
-    pub fn with_contact_law(mut self, law: &ContactLaw) -> Result<Self> {
-        self.contact_law = Some(ContactLawJson {
-            name: law.name(),
-            law: *law,
-            resolved: law.resolve(self.scenario.approach_speed)?,
-            equivalent_stiffness: None,
-        });
-        Ok(self)
     }
 
     /// Adds the `target_geometry` of a rigid target (whose effective mass is the run's
@@ -470,7 +435,7 @@ impl SimulateReport {
         averages: &Averages,
         prediction: &Prediction,
     ) -> Self {
-        let vm = first_contact_virtual_mass(sim, boundary.restitution);
+        let vm = sim.first_contact_virtual_mass(boundary.restitution);
         let mut warnings = run_warnings(sim);
         if let (Ok(s), Ok(p)) = (vm, prediction.impulse) {
             let dev = (p - s).abs() / s;

@@ -1,48 +1,27 @@
-//! Exact simulation of the linear contact model (docs/physics.md sections 1 and 2).
-//!
-//! Each phase (in contact, apart) is linear and time-invariant, `Ẋ = A·X`, so its state
-//! is known exactly at any time ([`crate::phase`]: the residues of its Laplace-domain
-//! solution, or `exp(A·t)`, solved for the penetration `δ` itself); no step size affects
-//! the solution. The engine works in the frame of the equilibrium point
-//! (`x' = x − u·t`), in which the equations are those of `u = 0` (the force depends only
-//! on relative motion), and reports positions and velocities in the approach frame.
-//!
-//! Events (contact start and end, stationary points) are located by sampling the exact
-//! solution on a grid fine enough for the phase's fastest oscillation, with a derivative
-//! test for dips between samples, and then by safeguarded Halley steps on the exact
-//! solution (the signals' derivatives come from the phase matrix), started from the root
-//! of the cubic Hermite interpolant of the bracketing samples, to about 1e-15 relative in
-//! time. A long contact whose modes all decay (a locked pair swinging for minutes) is not
-//! sampled swing by swing once the envelopes of its modes show that nothing can change
-//! for a while (`Dynamics::quiet_stretch`): the scan jumps there on the closed form.
+//! The run driver (docs/physics.md section 2): one loop over a run's phases for every
+//! engine ([`crate::engine`]), the contact records, stop reasons and stroke, and the
+//! dispatch of a [`Scenario`] to the engine of its contact model.
 
+use crate::contact_law::ForceLaw;
+use crate::engine::exact::ExactEngine;
+use crate::engine::runge_kutta::{Kept, LawEngine, TraceObserver};
+pub use crate::engine::{AUTO_HORIZON_FACTOR, MAX_HORIZON, MAX_TRACE_ROWS, Segment, TraceRow};
+use crate::engine::{Engine, Mode, PhaseEnd, Watch, Y, free_hand_sup, reach_time, to_state};
 use crate::error::{Result, check_range};
-use crate::model::{Scenario, SeparationRule};
-use crate::numerics::{brent_root, cubic_hermite_root, error_after_step_within, halley_root};
-use crate::phase::{PhaseSolution, RelativeState, from_relative};
-use nalgebra::{Complex, Matrix4, Vector4};
+use crate::model::Scenario;
+pub use crate::model::State;
 use serde::Serialize;
-
-/// State `X = [x_h, x_t, ẋ_h, ẋ_t]` in the equilibrium point's frame.
-pub type State = Vector4<f64>;
 
 /// Default bound on the number of contacts of one run.
 pub const DEFAULT_MAX_CONTACTS: usize = 1000;
 /// Largest bound on the number of contacts accepted.
 pub const MAX_MAX_CONTACTS: usize = 1_000_000;
-/// Largest horizon accepted, s.
-pub const MAX_HORIZON: f64 = 1e7;
-/// The automatic horizon is this many times the scenario's slowest time scale.
-pub const AUTO_HORIZON_FACTOR: f64 = 200.0;
 /// A final target speed (relative to the equilibrium point) at most this fraction of `v0`
 /// (0.25 % of its kinetic energy)
 /// counts as stopped.
 pub const STOP_TOLERANCE: f64 = 0.05;
 /// A first-contact `|e_R|` at most this counts as impedance matching.
 pub const MATCHED_TOLERANCE: f64 = 0.01;
-/// Largest number of sampling steps of one run (all phases) before it is refused: a few
-/// seconds of work, so no valid input runs for minutes.
-const MAX_STEPS_PER_RUN: usize = 5_000_000;
 
 /// Settings of a run, with [`Default`] values; see [`SimulationSettings::validate`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -218,19 +197,6 @@ impl ContactRecord {
     }
 }
 
-/// One phase of a run, enough to evaluate the exact state at any time in it.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Segment {
-    /// Start time, s.
-    pub start: f64,
-    /// End time, s.
-    pub end: f64,
-    /// State at the start, in the equilibrium point's frame.
-    pub state: State,
-    /// Whether the bodies are in contact in this phase.
-    pub in_contact: bool,
-}
-
 /// The result of [`simulate`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct Simulation {
@@ -254,1183 +220,15 @@ pub struct Simulation {
     /// free relaxation after a final separation, m; `None` when unbounded (a free hand
     /// that keeps drifting).
     pub stroke: Option<f64>,
-}
-
-/// The contact and free-flight dynamics of a scenario, `Ẋ = A·X` in each phase.
-#[derive(Clone, Copy, Debug)]
-pub struct Dynamics {
-    /// The scenario.
-    pub scenario: Scenario,
-    /// `A` in contact (docs/physics.md section 1, the corrected Eq. 7).
-    pub contact: Matrix4<f64>,
-    /// `A` apart: the hand relaxes under its impedance, the target flies free.
-    pub free: Matrix4<f64>,
-    /// The last two rows of the phase matrix in relative coordinates
-    /// ([`crate::phase::relative_matrix`]), apart and in contact: `ẍ_h` and `δ̈` of a
-    /// [`RelativeState`].
-    rows: [[[f64; 4]; 2]; 2],
-}
-
-impl Dynamics {
-    /// The two phase matrices of a scenario.
-    pub fn new(scenario: &Scenario) -> Self {
-        let (mi, di, ki) = (
-            scenario.hand.mass,
-            scenario.hand.damping,
-            scenario.hand.stiffness,
-        );
-        let mt = scenario.target.mass;
-        let (kc, dc) = (scenario.contact.stiffness, scenario.contact.damping);
-        // Products by the inverse masses: two divisions, not twelve.
-        let (inv_mi, inv_mt) = (1.0 / mi, 1.0 / mt);
-        #[rustfmt::skip]
-        let contact = Matrix4::new(
-            0.0, 0.0, 1.0, 0.0,
-            0.0, 0.0, 0.0, 1.0,
-            -(ki + kc) * inv_mi, kc * inv_mi, -(di + dc) * inv_mi, dc * inv_mi,
-            kc * inv_mt, -kc * inv_mt, dc * inv_mt, -dc * inv_mt,
-        );
-        #[rustfmt::skip]
-        let free = Matrix4::new(
-            0.0, 0.0, 1.0, 0.0,
-            0.0, 0.0, 0.0, 1.0,
-            -ki * inv_mi, 0.0, -di * inv_mi, 0.0,
-            0.0, 0.0, 0.0, 0.0,
-        );
-        // `ẍ_h = (k_c·δ + d_c·δ̇ − k_i·x_h − d_i·ẋ_h)/m_i` and
-        // `δ̈ = (k_i·x_h + d_i·ẋ_h)/m_i − (k_c·δ + d_c·δ̇)/m̃` (`relative_matrix`).
-        let inv_red = inv_mi + inv_mt;
-        let hand_row = [-ki * inv_mi, 0.0, -di * inv_mi, 0.0];
-        let rel_row = [ki * inv_mi, 0.0, di * inv_mi, 0.0];
-        let rows = [
-            [hand_row, rel_row],
-            [
-                [hand_row[0], kc * inv_mi, hand_row[2], dc * inv_mi],
-                [rel_row[0], -kc * inv_red, rel_row[2], -dc * inv_red],
-            ],
-        ];
-        Dynamics {
-            scenario: *scenario,
-            contact,
-            free,
-            rows,
-        }
-    }
-
-    /// The phase matrix.
-    pub fn matrix(&self, in_contact: bool) -> &Matrix4<f64> {
-        if in_contact {
-            &self.contact
-        } else {
-            &self.free
-        }
-    }
-
-    /// The exact state `exp(A·t)·x` after time `t` in a phase.
-    pub fn propagate(&self, in_contact: bool, x: &State, t: f64) -> State {
-        (self.matrix(in_contact) * t).exp() * x
-    }
-
-    /// Contact force `F = k_c·δ + d_c·δ̇` (Eq. 3) of a state in contact, N.
-    pub fn contact_force(&self, x: &State) -> f64 {
-        let c = &self.scenario.contact;
-        c.stiffness * penetration(x) + c.damping * penetration_rate(x)
-    }
-
-    /// Sum of kinetic energy and the energy stored in `k_i` and (in contact) `k_c`, J.
-    pub fn energy(&self, x: &State, in_contact: bool) -> f64 {
-        let s = &self.scenario;
-        let kinetic = 0.5 * s.hand.mass * x[2] * x[2] + 0.5 * s.target.mass * x[3] * x[3];
-        let hand = 0.5 * s.hand.stiffness * x[0] * x[0];
-        let d = penetration(x);
-        let contact = if in_contact {
-            0.5 * s.contact.stiffness * d * d
-        } else {
-            0.0
-        };
-        kinetic + hand + contact
-    }
-
-    /// The automatic horizon: [`AUTO_HORIZON_FACTOR`] times the slowest time scale.
-    pub fn auto_horizon(&self) -> f64 {
-        let s = &self.scenario;
-        let (m, d, k) = (s.hand.mass, s.hand.damping, s.hand.stiffness);
-        let mut scale = std::f64::consts::PI * (s.reduced_mass() / s.contact.stiffness).sqrt();
-        if k > 0.0 {
-            scale = scale.max(2.0 * std::f64::consts::PI * (m / k).sqrt());
-            if d > 0.0 {
-                scale = scale.max(d / k);
-            }
-        }
-        if d > 0.0 {
-            // The hand carrying the target: a damper moving both masses.
-            scale = scale.max((m + s.target.mass) / d);
-        }
-        let (kc, dc) = (s.contact.stiffness, s.contact.damping);
-        if dc > 0.0 {
-            // A heavily damped contact creeps with time constant d_c/k_c.
-            scale = scale.max(dc / kc).max(s.reduced_mass() / dc);
-        }
-        (AUTO_HORIZON_FACTOR * scale).min(MAX_HORIZON)
-    }
-}
-
-/// The sampling steps' cap, `h_max = π/(3·ω)`, a sixth of the period of the fastest
-/// oscillation `ω` (unbounded without one). It is the longest step at which an event's
-/// cubic Hermite start stays well within the reach of the expansion that polishes it, so
-/// that each event costs one exact state: the start is within about
-/// `(ω·h)⁴/384 = (π/3)⁴/384 ≈ 3e-3` of a step of the root, the reach is
-/// `sqrt(TAYLOR_REACH)/ρ ≤ 0.0074/ω ≈ 7e-3` of a step ([`TAYLOR_REACH`]). An eighth of
-/// the period left a tenfold margin, and took 6 samples for the first contact of
-/// Fig. 5 where a sixth takes 4; at a quarter the start's bound, `(π/2)⁴/384 ≈ 1.6e-2`,
-/// exceeds the reach, `≈ 4.7e-3` of a step.
-fn step_cap(omega: f64) -> f64 {
-    if omega > 0.0 {
-        std::f64::consts::PI / (3.0 * omega)
-    } else {
-        f64::INFINITY
-    }
-}
-
-/// Sampling step scales of a phase: `(h0, h_max)`, the first step and the cap, from its
-/// eigenvalues: `h0 = 0.02/ρ` (ρ the spectral radius) and `h_max` = [`step_cap`] of its
-/// fastest oscillation.
-fn step_scales(eig: &[nalgebra::Complex<f64>; 4]) -> (f64, f64) {
-    let rho = eig.iter().map(|l| l.norm_sqr()).fold(0.0, f64::max).sqrt();
-    let omega = eig.iter().map(|l| l.im.abs()).fold(0.0, f64::max);
-    let h0 = if rho > 0.0 { 0.02 / rho } else { f64::INFINITY };
-    let hmax = step_cap(omega);
-    (h0.min(hmax), hmax)
-}
-
-/// Penetration `δ = x_t − x_h`, m.
-pub fn penetration(x: &State) -> f64 {
-    x[1] - x[0]
-}
-
-/// Penetration rate `δ̇ = ẋ_t − ẋ_h`, m/s.
-pub fn penetration_rate(x: &State) -> f64 {
-    x[3] - x[2]
-}
-
-/// A scalar function of the state watched for sign changes, with its time derivative.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Signal {
-    /// `δ`.
-    Penetration,
-    /// `min(δ, k_c·δ + d_c·δ̇)`: positive exactly where the no-adhesion force acts.
-    ForceGate,
-    /// `ẋ_h` (stationary points of the stroke, hand reversal).
-    HandVelocity,
-    /// `δ̇` (stationary points of δ).
-    PenetrationRate,
-    /// `Ḟ` (stationary points of the contact force).
-    ForceRate,
-}
-
-impl Dynamics {
-    /// Contact force `F = k_c·δ + d_c·δ̇` (Eq. 3) of a relative state, N.
-    fn force_of(&self, y: &RelativeState) -> f64 {
-        self.force_of_array(&[y[0], y[1], y[2], y[3]])
-    }
-
-    /// [`Dynamics::energy`] of a relative state, J.
-    fn energy_of(&self, y: &RelativeState, in_contact: bool) -> f64 {
-        let s = &self.scenario;
-        let vt = y[2] + y[3];
-        let kinetic = 0.5 * s.hand.mass * y[2] * y[2] + 0.5 * s.target.mass * vt * vt;
-        let hand = 0.5 * s.hand.stiffness * y[0] * y[0];
-        let contact = if in_contact {
-            0.5 * s.contact.stiffness * y[1] * y[1]
-        } else {
-            0.0
-        };
-        kinetic + hand + contact
-    }
-
-    /// A signal and its first `N − 1` time derivatives at relative state `x` in a phase.
-    /// Every signal is linear in the state (the force gate on whichever side of its
-    /// minimum `x` is), so its derivatives are those of `Y`, `Y^{(k)} = A'ᵏ·Y`: products
-    /// by the two non-trivial rows of `A'`, no division.
-    fn jet<const N: usize>(&self, sig: Signal, in_contact: bool, x: &RelativeState) -> [f64; N] {
-        // `Y` and its first `N` derivatives (one more than asked for: `Ḟ` is one order up);
-        // all `N` orders whatever the signal: a loop of constant length unrolls.
-        let mut ys = [[0.0; 4]; 5];
-        self.derivatives(in_contact, x, &mut ys[..=N.min(4)]);
-        let branch = self.force_branch(sig, &ys[0]);
-        std::array::from_fn(|k| self.signal_of(sig, branch, &ys[k..]))
-    }
-
-    /// `Y, Ẏ, Ÿ, …` at relative state `x` into `ys` (as many orders as it holds): each
-    /// order from the last by the two non-trivial rows of `A'`.
-    fn derivatives(&self, in_contact: bool, x: &RelativeState, ys: &mut [[f64; 4]]) {
-        let [r0, r1] = &self.rows[usize::from(in_contact)];
-        ys[0] = [x[0], x[1], x[2], x[3]];
-        for k in 1..ys.len() {
-            let y = ys[k - 1];
-            ys[k] = [
-                y[2],
-                y[3],
-                r0[0] * y[0] + r0[1] * y[1] + r0[2] * y[2] + r0[3] * y[3],
-                r1[0] * y[0] + r1[1] * y[1] + r1[2] * y[2] + r1[3] * y[3],
-            ];
-        }
-    }
-
-    /// Whether the force gate reads the force (not `δ`) at state `y`: the side of its
-    /// minimum the state is on. False for the other signals.
-    fn force_branch(&self, sig: Signal, y: &[f64; 4]) -> bool {
-        sig == Signal::ForceGate && y[1] > self.force_of_array(y)
-    }
-
-    /// `F = k_c·δ + d_c·δ̇` of a relative state (or of one of its derivatives).
-    fn force_of_array(&self, y: &[f64; 4]) -> f64 {
-        let c = &self.scenario.contact;
-        c.stiffness * y[1] + c.damping * y[3]
-    }
-
-    /// A signal from `Y` and its derivatives (`ys[0] = Y`, `ys[1] = Ẏ`, …): linear in them,
-    /// so `ys[k..]` gives its `k`-th derivative. `ForceRate` reads `ys[1]`; the force gate
-    /// its side, `branch`.
-    fn signal_of(&self, sig: Signal, branch: bool, ys: &[[f64; 4]]) -> f64 {
-        match sig {
-            Signal::Penetration => ys[0][1],
-            Signal::HandVelocity => ys[0][2],
-            Signal::PenetrationRate => ys[0][3],
-            Signal::ForceRate => self.force_of_array(&ys[1]),
-            Signal::ForceGate if branch => self.force_of_array(&ys[0]),
-            Signal::ForceGate => ys[0][1],
-        }
-    }
-
-    /// The value of a signal alone (cheaper than [`Dynamics::jet`]).
-    fn signal_value(&self, sig: Signal, in_contact: bool, x: &RelativeState) -> f64 {
-        if sig == Signal::ForceRate {
-            // The one signal that reads `Ẏ`.
-            return self.jet::<1>(sig, in_contact, x)[0];
-        }
-        let y = [x[0], x[1], x[2], x[3]];
-        self.signal_of(sig, self.force_branch(sig, &y), &[y])
-    }
-
-    /// The signal that ends a contact (falls to ≤ 0) or starts one (rises above 0); see
-    /// [`on_new_side`].
-    fn gate(&self) -> Signal {
-        match self.scenario.contact.separation {
-            SeparationRule::Penetration => Signal::Penetration,
-            SeparationRule::Force if self.scenario.contact.damping > 0.0 => Signal::ForceGate,
-            SeparationRule::Force => Signal::Penetration,
-        }
-    }
-
-    /// The first time in the step `[a, b]` at which `sig` reaches 0, from its values of
-    /// opposite signs at the ends, to `xtol`, with the exact state there. The search
-    /// starts at the root of the cubic Hermite interpolant of the ends' values and slopes
-    /// ([`cubic_hermite_root`]; a few 1e-3 of a step off, [`step_cap`]). In a modal phase
-    /// it then costs one exact state, there: the solution's Taylor expansion about it
-    /// ([`Expansion`]), as exact within its reach, carries Halley's steps and gives the
-    /// state at the root, and is returned for the caller's own evaluations near the root.
-    /// Elsewhere, or where the iterates leave the expansion's reach, Halley's method runs
-    /// on the exact solution ([`halley_root`], the signal's second derivative coming from
-    /// the phase matrix): two or three exact evaluations. `None` if the values do not
-    /// bracket a root.
-    fn root_in_step(
-        &self,
-        sol: &PhaseSolution,
-        sig: Signal,
-        in_contact: bool,
-        (a, ga, da): (f64, f64, f64),
-        (b, gb, db): (f64, f64, f64),
-        xtol: f64,
-    ) -> Option<(f64, RelativeState, Option<Expansion>)> {
-        let start = hermite_start((a, ga, da), (b, gb, db));
-        let at_start = start.map(|t0| (t0, sol.state(t0)));
-        self.root_from_start(sol, sig, in_contact, (a, ga), (b, gb), xtol, at_start)
-    }
-
-    /// [`Dynamics::root_in_step`] from its start and the exact state there, computed by
-    /// the caller (which may compute several before searching from any: the exact
-    /// states are long chains of dependent operations, and side by side they overlap).
-    #[allow(clippy::too_many_arguments)]
-    fn root_from_start(
-        &self,
-        sol: &PhaseSolution,
-        sig: Signal,
-        in_contact: bool,
-        (a, ga): (f64, f64),
-        (b, gb): (f64, f64),
-        xtol: f64,
-        at_start: Option<(f64, RelativeState)>,
-    ) -> Option<(f64, RelativeState, Option<Expansion>)> {
-        let mut start = at_start.map(|(t0, _)| t0);
-        if let Some((t0, x0)) = at_start
-            && let Some(e) = self.expansion(sol, in_contact, t0, &x0)
-        {
-            match e.root(self, sig, (a, b), xtol) {
-                Ok((t, x)) => return Some((t, x, Some(e))),
-                // Out of the expansion's reach: the exact solution takes over from there.
-                Err(t) => start = t.or(start),
-            }
-        }
-        // The last exact state evaluated, often at the point Halley returns.
-        let mut last = None;
-        let f = |t: f64| {
-            let x = sol.state(t);
-            last = Some((t, x));
-            self.jet::<3>(sig, in_contact, &x)
-        };
-        let t = halley_root(f, a, b, ga, gb, xtol, start)?;
-        let x = match last {
-            Some((tl, x)) if tl == t => x,
-            _ => sol.state(t),
-        };
-        Some((t, x, None))
-    }
-
-    /// The Taylor expansion of a modal phase's solution about phase time `t0`, from the
-    /// exact state `x0` there; `None` for other phases.
-    fn expansion(
-        &self,
-        sol: &PhaseSolution,
-        in_contact: bool,
-        t0: f64,
-        x0: &RelativeState,
-    ) -> Option<Expansion> {
-        let PhaseSolution::Modal { lambda, .. } = sol else {
-            return None;
-        };
-        let mut ys = [[0.0; 4]; TAYLOR_ORDER + 2];
-        self.derivatives(in_contact, x0, &mut ys);
-        let fastest = lambda.iter().map(|l| l.norm_sqr()).fold(0.0, f64::max);
-        Some(Expansion {
-            t0,
-            ys,
-            reach_sqr: TAYLOR_REACH / fastest,
-        })
-    }
-
-    /// First time in `(a, b]` at which the gate `sig` leaves the side it is on at sample `sa`
-    /// (`rising`: from ≤ 0 to > 0; else from > 0 to ≤ 0), the step ending at sample `sb`.
-    /// Returns the phase time just on the new side and the state there.
-    #[inline(never)]
-    fn crossing_in_step(
-        &self,
-        sol: &PhaseSolution,
-        sig: Signal,
-        in_contact: bool,
-        rising: bool,
-        sa: &Sample,
-        sb: &Sample,
-    ) -> Option<(f64, RelativeState)> {
-        let side = |v: f64| on_new_side(v, rising);
-        let (a, ga) = (sa.t, sa.gate);
-        let (b, xb, gb) = (sb.t, &sb.x, sb.gate);
-        let (mut hi, mut xhi, mut fhi) = (b, *xb, gb);
-        if !side(gb) {
-            // No sign change at the ends: look for a dip (or bump) between them, which the
-            // derivatives announce by changing sign toward the crossing side.
-            let (da, db) = (sa.gate_rate, sb.gate_rate);
-            if !dip_announced(da, db, rising) {
-                return None;
-            }
-            // The cubic Hermite interpolant of the ends is within h⁴·max|g⁗|/384 of the
-            // signal — about 3e-3 of its scale, (π/3)⁴/384, at the step sizes used here —
-            // so when its extreme stays well on the old side, the signal's does too.
-            let h = b - a;
-            let scale = ga.abs().max(gb.abs()) + h * da.abs().max(db.abs());
-            let extreme = (1..16)
-                .map(|i| {
-                    let u = i as f64 / 16.0;
-                    let (h00, h10) = ((1.0 + 2.0 * u) * (1.0 - u).powi(2), u * (1.0 - u).powi(2));
-                    let (h01, h11) = (u * u * (3.0 - 2.0 * u), u * u * (u - 1.0));
-                    h00 * ga + h10 * h * da + h01 * gb + h11 * h * db
-                })
-                .fold(
-                    if rising {
-                        f64::NEG_INFINITY
-                    } else {
-                        f64::INFINITY
-                    },
-                    |m, v| {
-                        if rising { m.max(v) } else { m.min(v) }
-                    },
-                );
-            let margin = 0.25 * scale;
-            if (rising && extreme < -margin) || (!rising && extreme > margin) {
-                return None;
-            }
-            let value = |t: f64| self.signal_value(sig, in_contact, &sol.state(t));
-            let obj = |t: f64| if rising { -value(t) } else { value(t) };
-            let (tm, fm) = crate::numerics::brent_min(obj, a, b, 1e-15 * b.abs().max(1e-300));
-            let vm = if rising { -fm } else { fm };
-            if !side(vm) {
-                return None;
-            }
-            (hi, xhi, fhi) = (tm, sol.state(tm), vm);
-        }
-        let xtol = 4.0 * f64::EPSILON * hi.abs();
-        // The gate's rate at the bracket's end: the sample's, or at a dip's extreme.
-        let dhi = if hi == b {
-            sb.gate_rate
-        } else {
-            self.jet::<2>(sig, in_contact, &xhi)[1]
-        };
-        let (mut t, mut x, expansion) = self
-            .root_in_step(
-                sol,
-                sig,
-                in_contact,
-                (a, ga, sa.gate_rate),
-                (hi, fhi, dhi),
-                xtol,
-            )
-            .unwrap_or((hi, xhi, None));
-        let state = |t: f64| {
-            expansion
-                .and_then(|e| e.state(t))
-                .unwrap_or_else(|| sol.state(t))
-        };
-        // Step onto the new side: the root is within rounding of `t`, but the signal may
-        // still be a hair on the old side there. Doubling nudges cross in a few steps and
-        // overshoot by at most twice the distance that was needed.
-        let mut nudge = xtol.max(f64::EPSILON * t.abs());
-        for _ in 0..64 {
-            if t >= hi || side(self.signal_value(sig, in_contact, &x)) {
-                break;
-            }
-            t = (t + nudge).min(hi);
-            x = if t == hi { xhi } else { state(t) };
-            nudge *= 2.0;
-        }
-        Some((t, x))
-    }
-}
-
-/// The root of the cubic Hermite interpolant of a signal between the ends of a step,
-/// from its values and time derivatives there (the samples carry both): the start of
-/// [`Dynamics::root_in_step`].
-fn hermite_start((a, ga, da): (f64, f64, f64), (b, gb, db): (f64, f64, f64)) -> Option<f64> {
-    let h = b - a;
-    cubic_hermite_root(ga, da * h, gb, db * h).map(|u| a + u * h)
-}
-
-/// Whether a gate value `v` is on the side a phase's event crosses to: above 0 when the
-/// gate is `rising` (a contact starts), at or below 0 otherwise (it ends).
-fn on_new_side(v: f64, rising: bool) -> bool {
-    if rising { v > 0.0 } else { v <= 0.0 }
-}
-
-/// Whether a gate's rate `d` heads toward the new side ([`on_new_side`]).
-fn toward_new_side(d: f64, rising: bool) -> bool {
-    if rising { d > 0.0 } else { d < 0.0 }
-}
-
-/// Whether a gate's rates at the ends of a step, `da` and `db`, announce a dip (or bump)
-/// toward the new side between them: heading toward it at the start, not at the end.
-fn dip_announced(da: f64, db: f64, rising: bool) -> bool {
-    toward_new_side(da, rising) && !toward_new_side(db, rising)
-}
-
-/// Whether a watched rate changes sign between two samples, `ga` and `gb` both nonzero:
-/// a stationary point of what it is the rate of lies between them.
-fn sign_change(ga: f64, gb: f64) -> bool {
-    (ga < 0.0 && gb > 0.0) || (ga > 0.0 && gb < 0.0)
-}
-
-/// The rates a phase scan watches, in [`Sample::rates`]'s order: `ẋ_h` (the stroke, the
-/// hand's reversal), `δ̇` (the largest penetration) and `Ḟ` (the peak force); apart only
-/// the first.
-const WATCHED: [Signal; 3] = [
-    Signal::HandVelocity,
-    Signal::PenetrationRate,
-    Signal::ForceRate,
-];
-
-/// [`WATCHED`] in a phase.
-fn watched(in_contact: bool) -> &'static [Signal] {
-    &WATCHED[..if in_contact { 3 } else { 1 }]
-}
-
-/// Order of the Taylor expansions of [`Expansion`].
-const TAYLOR_ORDER: usize = 5;
-
-/// `1/k!` for `k = 0..=TAYLOR_ORDER`.
-const INV_FACTORIAL: [f64; TAYLOR_ORDER + 1] = [1.0, 1.0, 0.5, 1.0 / 6.0, 1.0 / 24.0, 1.0 / 120.0];
-
-/// `(|λ|·|s|)²` up to which a mode's Taylor remainder factor `(|λ|·|s|)⁶/6!·e^{|λ|·|s|}`
-/// stays below `ε` (there `|λ|·|s| < 0.0074`).
-const TAYLOR_REACH: f64 = 5.41e-5;
-
-/// The exact solution of a modal phase near a phase time `t0` where its exact state is
-/// known, as its Taylor polynomial
-///
-/// ```text
-/// Y(t0 + s) = Σ_{k ≤ 5} Y⁽ᵏ⁾(t0)·sᵏ/k! + R(s),   Y⁽ᵏ⁾ = A'ᵏ·Y,
-/// ```
-///
-/// whose coefficients cost products by the rows of `A'`, no transcendental function.
-/// Component `j` is `Re Σ_k coef_kj·e^{λ_k t}`, so (Lagrange's form) its remainder is at
-/// most `Σ_k |coef_kj·e^{λ_k t0}|·(|λ_k|·|s|)⁶/6!·e^{|λ_k|·|s|}`. The expansion answers
-/// only within `(ρ·|s|)² ≤` [`TAYLOR_REACH`] of `t0` (`ρ` the fastest `|λ_k|`), where that
-/// is below `ε·Σ_k |coef_kj·e^{λ_k t0}|`, one rounding of the closed form's own sum: there
-/// it is as exact as the closed form.
-#[derive(Clone, Copy, Debug)]
-struct Expansion {
-    /// Phase time of the expansion point, s.
-    t0: f64,
-    /// `Y⁽ᵏ⁾(t0)` for `k = 0..=TAYLOR_ORDER + 1` (one order more for `Ḟ`).
-    ys: [[f64; 4]; TAYLOR_ORDER + 2],
-    /// Largest `s²` within the expansion's reach, s².
-    reach_sqr: f64,
-}
-
-impl Expansion {
-    /// Whether offset `s` is within the expansion's reach.
-    fn within(&self, s: f64) -> bool {
-        s * s <= self.reach_sqr
-    }
-
-    /// The state at phase time `t`; `None` where the remainder may exceed one rounding.
-    fn state(&self, t: f64) -> Option<RelativeState> {
-        let s = t - self.t0;
-        self.within(s).then(|| self.state_at_offset(s))
-    }
-
-    /// The state at offset `s` from `t0` (within the reach).
-    fn state_at_offset(&self, s: f64) -> RelativeState {
-        let (mut y, mut power) = ([0.0; 4], 1.0);
-        for (yk, inv) in self.ys.iter().zip(INV_FACTORIAL) {
-            for j in 0..4 {
-                y[j] += yk[j] * (power * inv);
-            }
-            power *= s;
-        }
-        RelativeState::new(y[0], y[1], y[2], y[3])
-    }
-
-    /// The root of `sig` in `(a, b)` nearest `t0`, to `xtol`, by Halley's method on the
-    /// signal's Taylor polynomial, with the state there. Within the expansion's reach the
-    /// signal's remainder, too, is below one rounding of its modal sum (every signal is
-    /// a linear function of the state and its derivatives): the root is as exact as the
-    /// closed form's. `Err` with the last iterate (a start for the exact solution) where
-    /// the iterates leave the bracket or the expansion's reach, or do not converge.
-    fn root(
-        &self,
-        dyn_: &Dynamics,
-        sig: Signal,
-        (a, b): (f64, f64),
-        xtol: f64,
-    ) -> std::result::Result<(f64, RelativeState), Option<f64>> {
-        let branch = dyn_.force_branch(sig, &self.ys[0]);
-        // The signal's Taylor coefficients `g⁽ᵏ⁾(t0)/k!`.
-        let g: [f64; TAYLOR_ORDER + 1] =
-            std::array::from_fn(|k| dyn_.signal_of(sig, branch, &self.ys[k..]) * INV_FACTORIAL[k]);
-        let (lo, hi) = (a - self.t0, b - self.t0);
-        let mut s = 0.0_f64;
-        let mut converged = false;
-        for i in 0..8 {
-            // The polynomial and its first three derivatives at `s`: at `s = 0` its
-            // coefficients, else by Horner.
-            let (mut v, mut d1, mut d2, mut d3) = (g[0], g[1], 2.0 * g[2], 6.0 * g[3]);
-            if i > 0 {
-                (v, d1, d2, d3) = (g[TAYLOR_ORDER], 0.0, 0.0, 0.0);
-                for &c in g[..TAYLOR_ORDER].iter().rev() {
-                    d3 = d3 * s + 3.0 * d2;
-                    d2 = d2 * s + 2.0 * d1;
-                    d1 = d1 * s + v;
-                    v = v * s + c;
-                }
-            }
-            let den = 2.0 * d1 * d1 - v * d2;
-            let halley = den > 0.0;
-            let step = if halley { 2.0 * v * d1 / den } else { v / d1 };
-            if !step.is_finite() {
-                return Err(None);
-            }
-            s -= step;
-            if !(s > lo && s < hi) {
-                return Err(None);
-            }
-            let tol = xtol + 2.0 * f64::EPSILON * (self.t0 + s).abs();
-            // Converged when the step is below the tolerance, or — close in — when the
-            // error it leaves is below a quarter of it: that saves the iteration that
-            // would only confirm.
-            let close_in = (d2 * step).abs() <= 1e-2 * d1.abs();
-            if step.abs() <= tol
-                || (close_in && error_after_step_within(halley, [d1, d2, d3], step, 0.25 * tol))
-            {
-                converged = true;
-                break;
-            }
-        }
-        let t = self.t0 + s;
-        if !converged || !self.within(s) {
-            return Err(Some(t));
-        }
-        let x = self.state_at_offset(s);
-        // The force gate must read the same side at the root as at `t0`.
-        if dyn_.force_branch(sig, &[x[0], x[1], x[2], x[3]]) != branch {
-            return Err(Some(t));
-        }
-        Ok((t, x))
-    }
-}
-
-/// A sampled time of a phase scan, with the signals the scan watches there.
-#[derive(Clone, Copy, Debug)]
-struct Sample {
-    /// Phase time, s.
-    t: f64,
-    /// The state.
-    x: RelativeState,
-    /// The gate's value and time derivative.
-    gate: f64,
-    gate_rate: f64,
-    /// The [`WATCHED`] rates `ẋ_h`, `δ̇` and `Ḟ` (0 apart): their sign changes mark the
-    /// stationary points of the stroke, the penetration and the contact force.
-    rates: [f64; 3],
-}
-
-impl Dynamics {
-    /// The sample of a phase at time `t` with state `x`.
-    fn sample(&self, gate: Signal, in_contact: bool, t: f64, x: RelativeState) -> Sample {
-        let force_rate = if in_contact {
-            self.jet::<1>(Signal::ForceRate, true, &x)[0]
-        } else {
-            0.0
-        };
-        let [gate, gate_rate] = self.jet(gate, in_contact, &x);
-        Sample {
-            t,
-            x,
-            gate,
-            gate_rate,
-            rates: [x[2], x[3], force_rate],
-        }
-    }
-}
-
-/// Running extremes watched during a phase.
-#[derive(Clone, Copy, Debug, Default)]
-struct Watch {
-    peak_force: f64,
-    max_penetration: f64,
-    stroke: f64,
-    hand_pushed: bool,
-    sticky: bool,
-}
-
-impl Watch {
-    /// Takes state `x` into the extremes. `sign`: whether its hand velocity counts for
-    /// the sticky test; not at a stationary point of `x_h`, where it is zero up to
-    /// rounding.
-    #[inline]
-    fn see(&mut self, dyn_: &Dynamics, in_contact: bool, x: &RelativeState, sign: bool) {
-        self.stroke = self.stroke.max(x[0].abs());
-        if in_contact {
-            self.peak_force = self.peak_force.max(dyn_.force_of(x));
-            self.max_penetration = self.max_penetration.max(x[1]);
-            if sign && x[2] > 0.0 {
-                self.hand_pushed = true;
-            } else if sign && x[2] < 0.0 && self.hand_pushed {
-                self.sticky = true;
-            }
-        }
-    }
-}
-
-impl Sample {
-    /// Whether nothing happens in the step from this sample to `next`: the gate ends on
-    /// its side without its rates announcing a dip ([`Dynamics::crossing_in_step`]
-    /// returns `None` at once), and none of the first `watched` rates changes sign
-    /// ([`Dynamics::watch_step`] searches no stationary point). Such a step only takes
-    /// its end sample into the extremes.
-    #[inline]
-    fn quiet_to(&self, next: &Sample, rising: bool, watched: usize) -> bool {
-        // As `crossing_in_step` tests them: the end on the new side, or the rate turning
-        // toward it at the start and not at the end.
-        let crossed = on_new_side(next.gate, rising);
-        let dip = dip_announced(self.gate_rate, next.gate_rate, rising);
-        !crossed && !dip && (0..watched).all(|i| !sign_change(self.rates[i], next.rates[i]))
-    }
-}
-
-impl Dynamics {
-    /// Updates the watched extremes over one sampled step, from sample `sa` to `sb`.
-    #[inline(never)]
-    fn watch_step(
-        &self,
-        sol: &PhaseSolution,
-        in_contact: bool,
-        sa: &Sample,
-        sb: &Sample,
-        w: &mut Watch,
-    ) {
-        let see = |x: &RelativeState, w: &mut Watch, sign: bool| w.see(self, in_contact, x, sign);
-        // The value at a stationary point is second-order in the time error, so a 1e-8
-        // bracket gives it to rounding.
-        let xtol = 1e-8 * (sb.t - sa.t);
-        let sigs = watched(in_contact);
-        // The searches' starts and the exact states there first, all of them: the states
-        // then overlap in the processor (in a step with two stationary points, typically
-        // the largest penetration and the peak force, close together). `at_start[i]`:
-        // whether rate `i` is searched, and if so its start and the state there, if any.
-        let mut at_start = [None; 3];
-        for (i, &sig) in sigs.iter().enumerate() {
-            if sign_change(sa.rates[i], sb.rates[i]) {
-                let [_, da] = self.jet::<2>(sig, in_contact, &sa.x);
-                let [_, db] = self.jet::<2>(sig, in_contact, &sb.x);
-                at_start[i] = Some(hermite_start(
-                    (sa.t, sa.rates[i], da),
-                    (sb.t, sb.rates[i], db),
-                ));
-            }
-        }
-        let at_start = at_start.map(|s| s.map(|t0| t0.map(|t0| (t0, sol.state(t0)))));
-        // Stationary points inside the step first, then its end: in time order.
-        for (i, &sig) in sigs.iter().enumerate() {
-            let Some(start) = at_start[i] else {
-                continue;
-            };
-            let (a, b) = ((sa.t, sa.rates[i]), (sb.t, sb.rates[i]));
-            if let Some((_, x, _)) = self.root_from_start(sol, sig, in_contact, a, b, xtol, start) {
-                see(&x, w, sig != Signal::HandVelocity);
-            }
-        }
-        see(&sb.x, w, true);
-    }
-}
-
-/// The sampling steps left to a run, and what to tell the user when they run out.
-struct Budget {
-    left: usize,
-    /// The run's horizon, s.
-    horizon: f64,
-    /// Whether the horizon is the automatic one.
-    automatic: bool,
-}
-
-impl Budget {
-    fn refusal(&self) -> crate::Error {
-        let horizon = if self.automatic {
-            format!(
-                "the automatic horizon of {:e} s ({AUTO_HORIZON_FACTOR}× the slowest time scale)",
-                self.horizon
-            )
-        } else {
-            format!("the horizon of {:e} s given", self.horizon)
-        };
-        crate::Error::Numerical {
-            what: "simulation",
-            message: format!(
-                "the run needs more than {MAX_STEPS_PER_RUN} sampling steps within {horizon} \
-                 (oscillations too fast for so long a run, or too many contacts); give a \
-                 shorter --horizon or a lower --max-contacts"
-            ),
-        }
-    }
-}
-
-/// Relative excess of a watched extreme (stroke, peak force, largest penetration) over
-/// its running record that a skipped stretch may hide: the record then is the extreme to
-/// this relative accuracy (the located stationary points themselves are exact to a few
-/// roundings).
-const SKIP_EXTREME_TOL: f64 = 1e-12;
-
-/// Relative margin of the gate's lower bound over a skipped stretch, in units of the sum
-/// of its modes' magnitudes: far above the rounding of the modal sum (a few `ε` of that
-/// sum), so no computed value of the gate in the stretch can be on the new side.
-const SKIP_GATE_MARGIN: f64 = 1e-12;
-
-/// Sampling steps of a contact phase before [`Dynamics::quiet_stretch`] is tried (every
-/// 64 steps from there): a phase this long follows a slowly decaying oscillation; a
-/// shorter one (every shipped problem's) is scanned as before, step by step.
-const SKIP_AFTER_STEPS: usize = 4095;
-
-impl Dynamics {
-    /// How long after phase time `t` a contact phase can be skipped without sampling: a
-    /// duration `S` (possibly infinite) over which the gate cannot cross, the watched
-    /// extremes cannot grow past their records `w` by more than [`SKIP_EXTREME_TOL`]
-    /// relative, and the sticky test cannot change; `None` when no such stretch worth a
-    /// jump is known. Only for a modal phase whose modes all decay, once `w.sticky`.
-    ///
-    /// Proof. In a modal phase every signal `q` watched here (`x_h`, `δ`, `F = k_c·δ +
-    /// d_c·δ̇`) is `q(t + s) = Re Σ_k g_k·e^{λ_k s}` with `g_k = c_k·e^{λ_k t}` (its mode
-    /// coefficients `c_k` at the phase start, [`crate::phase::Modes`]), exactly, since
-    /// `e^{λ_k (t+s)} = e^{λ_k t}·e^{λ_k s}`. Hence:
-    ///
-    /// * Extremes. With every `Re λ_k < 0`, `|q(t + s)| ≤ Σ_k |g_k|·e^{Re λ_k s} ≤
-    ///   B_q = Σ_k |g_k|` for all `s ≥ 0`. When `B_q ≤ (1 + tol)·R_q` (`R_q` the record of
-    ///   `max q` or `max |q|`), nothing later beats the record by more than `tol`. The
-    ///   sticky flag only ever turns on, and is on.
-    /// * The gate (`δ`, and `F` too under the force rule) cannot reach 0. Let `j` be the
-    ///   slowest real mode (largest `λ_j`, a real `g_j > 0`), `b_k = |g_k|` the others,
-    ///   `μ_k = Re λ_k − λ_j`. Then `q(t + s) ≥ g_j·e^{λ_j s} − Σ_{k≠j} b_k·e^{Re λ_k s}
-    ///   = e^{λ_j s}·M(s)`, `M(s) = g_j − Σ_{k≠j} b_k·e^{μ_k s}`. `M` is concave (a
-    ///   constant minus positive exponentials), so if `M(0) > 0` and `M(s1) > 0` then
-    ///   `M > 0` on all of `[0, s1]`; if no `μ_k > 0`, `M` does not decrease and `M(0) > 0`
-    ///   gives `M > 0` for all `s`. With `M` lowered by [`SKIP_GATE_MARGIN`]`·Σ_k |g_k|`
-    ///   (above the modal sum's rounding, and `|computed e^{λ t}| = e^{Re λ t}` to
-    ///   rounding whatever its phase), no computed gate value is on the new side either.
-    ///   A decaying oscillation about 0 has no such `g_j` dominant, so the bound fails
-    ///   and a crossing it could make is searched by the sampling as before: `S` ends
-    ///   where `M` may first reach 0, and the sampling resumes there.
-    ///
-    /// The state at the stretch's end is the closed form's ([`PhaseSolution::state`]),
-    /// so the jump loses nothing; the energy's fall to the rest level within it is found
-    /// as after any step (the energy does not grow in contact).
-    fn quiet_stretch(&self, sol: &PhaseSolution, gate: Signal, t: f64, w: &Watch) -> Option<f64> {
-        let PhaseSolution::Modal { modes, .. } = sol else {
-            return None;
-        };
-        let n = modes.count;
-        if !w.sticky || !modes.lambda[..n].iter().all(|l| l.re < 0.0) {
-            return None;
-        }
-        let (kc, dc) = (
-            self.scenario.contact.stiffness,
-            self.scenario.contact.damping,
-        );
-        // `g_k` of x_h, δ and F.
-        let [re, im] = &modes.coef;
-        let mut g = [[Complex::new(0.0, 0.0); 4]; 3];
-        for k in 0..n {
-            let p = crate::phase::mode_exp(modes.lambda[k], t);
-            let c = |j: usize| {
-                if k < modes.real {
-                    Complex::new(re[k][j] * p.re, 0.0)
-                } else {
-                    Complex::new(re[k][j], im[k][j]) * p
-                }
-            };
-            g[0][k] = c(0);
-            g[1][k] = c(1);
-            g[2][k] = c(1) * kc + c(3) * dc;
-        }
-        let bound = |q: &[Complex<f64>; 4]| q[..n].iter().map(|z| z.norm()).sum::<f64>();
-        let within = |b: f64, record: f64| b <= (1.0 + SKIP_EXTREME_TOL) * record;
-        if !(within(bound(&g[0]), w.stroke)
-            && within(bound(&g[1]), w.max_penetration)
-            && within(bound(&g[2]), w.peak_force))
-        {
-            return None;
-        }
-        let gates: &[usize] = match gate {
-            Signal::ForceGate => &[1, 2],
-            _ => &[1],
-        };
-        let mut stretch = f64::INFINITY;
-        for &q in gates {
-            stretch = stretch.min(self.positive_stretch(modes, &g[q])?);
-        }
-        Some(stretch)
-    }
-
-    /// The `S` of [`Dynamics::quiet_stretch`]'s gate bound for one signal with mode terms
-    /// `g` (at the stretch's start): a duration over which `M > 0`, infinite if `M`
-    /// cannot decrease; `None` if `M(0) ≤ 0`.
-    fn positive_stretch(&self, modes: &crate::phase::Modes, g: &[Complex<f64>; 4]) -> Option<f64> {
-        let n = modes.count;
-        let j =
-            (0..modes.real).max_by(|&a, &b| modes.lambda[a].re.total_cmp(&modes.lambda[b].re))?;
-        let lj = modes.lambda[j].re;
-        let total: f64 = g[..n].iter().map(|z| z.norm()).sum();
-        let anchor = g[j].re - SKIP_GATE_MARGIN * total;
-        let others: Vec<(f64, f64)> = (0..n)
-            .filter(|&k| k != j)
-            .map(|k| (g[k].norm(), modes.lambda[k].re - lj))
-            .collect();
-        let m = |s: f64| {
-            anchor
-                - others
-                    .iter()
-                    .map(|&(b, mu)| b * (mu * s).exp())
-                    .sum::<f64>()
-        };
-        if m(0.0).is_nan() || m(0.0) <= 0.0 {
-            return None;
-        }
-        let rise = others
-            .iter()
-            .filter(|o| o.0 > 0.0)
-            .map(|o| o.1)
-            .fold(0.0, f64::max);
-        if rise <= 0.0 {
-            return Some(f64::INFINITY);
-        }
-        // A point past M's root, by doubling from the fastest growing term's time scale,
-        // then bisection keeping `lo` where `M > 0` (so `M > 0` on `[0, lo]`).
-        let (mut lo, mut hi) = (0.0, 1.0 / rise);
-        while m(hi) > 0.0 {
-            lo = hi;
-            hi *= 2.0;
-            if !hi.is_finite() {
-                return Some(f64::INFINITY);
-            }
-        }
-        for _ in 0..60 {
-            let mid = 0.5 * (lo + hi);
-            if mid <= lo || mid >= hi {
-                break;
-            }
-            if m(mid) > 0.0 {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-            if hi - lo <= 1e-6 * hi {
-                break;
-            }
-        }
-        Some(lo)
-    }
-}
-
-/// How a phase scan ended.
-enum PhaseEnd {
-    /// The gate crossed at this phase time.
-    Event(f64, RelativeState),
-    /// The window ended with this state (no crossing).
-    Window(RelativeState),
-    /// In contact with the energy decayed to nothing at this phase time.
-    AtRest(f64, RelativeState),
-}
-
-impl Dynamics {
-    /// Scans a phase from `x0` for at most `window` seconds for the gate crossing.
-    fn scan_phase(
-        &self,
-        in_contact: bool,
-        x0: &RelativeState,
-        window: f64,
-        e0: f64,
-        w: &mut Watch,
-        budget: &mut Budget,
-    ) -> Result<PhaseEnd> {
-        let gate = self.gate();
-        let rising = !in_contact;
-        let sol = PhaseSolution::new(self, in_contact, x0);
-        let eig = sol.eigenvalues();
-        let (h0, hmax0) = step_scales(&eig);
-        let mut hmax = hmax0;
-        // In contact the gate starts at 0 and moves onto its side at once, so the first
-        // step may be the oscillation cap (a sixth of the fastest period, as every
-        // later step) — but no longer than a tenth of the decay time of the modes that
-        // decay faster than they turn: a heavily damped contact's transient (real roots,
-        // or a nearly critical pair whose oscillation is slow) holds the largest
-        // penetration and force long before a slow oscillation's quarter period. Apart,
-        // the hand may come straight back, so the steps ramp up from the fastest scale.
-        let overdamped_decay = eig
-            .iter()
-            .filter(|l| l.re.abs() >= l.im.abs())
-            .map(|l| l.re.abs())
-            .fold(0.0, f64::max);
-        let first = if in_contact && hmax0.is_finite() {
-            h0.max(hmax0.min(0.1 / overdamped_decay))
-        } else {
-            h0
-        };
-        let mut h = first.min(window / 64.0).max(window * 1e-300);
-        // Modal phases step their phasors: e^{λ(t+h)} = e^{λt}·e^{λh}, with e^{λh} computed
-        // once per step size — or squared from the last one when the step doubles, at most
-        // three times in a row — and the phasors recomputed exactly every 64 steps (the
-        // products drift by about one rounding per step; the samples only bracket events,
-        // which are then solved on the exact solution).
-        let mut phasor = sol.phasors(0.0);
-        let mut step_phasor: Option<(f64, [Complex<f64>; 4], u32)> = None;
-        let state_after = |h: f64, step_phasor: &mut Option<(f64, [Complex<f64>; 4], u32)>| {
-            match sol.phasors(h) {
-                Some(q) => {
-                    *step_phasor = Some((h, q, 0));
-                    sol.state_of_phasors(&q)
-                }
-                None => sol.state(h),
-            }
-        };
-        // The gate is ~0 at a phase start: make sure the first step lands on the phase's
-        // own side, shrinking it for contacts much shorter than the step scale.
-        let mut first_state = state_after(h, &mut step_phasor);
-        for _ in 0..200 {
-            let g = self.signal_value(gate, in_contact, &first_state);
-            let inside = !on_new_side(g, rising);
-            if inside || h < window * 1e-15 || h < 1e-300 {
-                break;
-            }
-            h *= 0.25;
-            first_state = state_after(h, &mut step_phasor);
-        }
-        let mut cached = Some((h, first_state));
-        let n_watched = watched(in_contact).len();
-        let mut steps = 0usize;
-        let mut cur = self.sample(gate, in_contact, 0.0, *x0);
-        // A stretch that [`Dynamics::quiet_stretch`] found cannot change anything: the
-        // next step jumps to its end.
-        let mut jump: Option<f64> = None;
-        while cur.t < window {
-            let t = cur.t;
-            let jump_to = jump.take();
-            let tn = jump_to.unwrap_or(t + h).min(window);
-            let xn = if jump_to.is_some() {
-                if let Some(p) = phasor.as_mut() {
-                    *p = sol.phasors(tn).expect("a modal phase has phasors");
-                }
-                sol.state(tn)
-            } else {
-                match cached.take() {
-                    Some((tc, xc)) if tc == tn => {
-                        if let (Some(p), Some((_, q, _))) = (phasor.as_mut(), step_phasor) {
-                            *p = q;
-                        }
-                        xc
-                    }
-                    _ => match phasor.as_mut() {
-                        Some(p) if tn == t + h && steps % 64 != 63 => {
-                            let q = match step_phasor {
-                                Some((hq, q, _)) if hq == h => q,
-                                Some((hq, q, n)) if 2.0 * hq == h && n < 3 => {
-                                    let q = q.map(|v| v * v);
-                                    step_phasor = Some((h, q, n + 1));
-                                    q
-                                }
-                                _ => {
-                                    let q = sol
-                                        .phasors(h)
-                                        .expect("phasors exist only for modal phases");
-                                    step_phasor = Some((h, q, 0));
-                                    q
-                                }
-                            };
-                            for k in 0..4 {
-                                p[k] *= q[k];
-                            }
-                            sol.state_of_phasors(p)
-                        }
-                        Some(p) => {
-                            *p = sol.phasors(tn).expect("a modal phase has phasors");
-                            sol.state_of_phasors(p)
-                        }
-                        None => sol.state(tn),
-                    },
-                }
-            };
-            let next = self.sample(gate, in_contact, tn, xn);
-            if jump_to.is_some() || cur.quiet_to(&next, rising, n_watched) {
-                w.see(self, in_contact, &next.x, true);
-            } else {
-                if let Some((te, xe)) =
-                    self.crossing_in_step(&sol, gate, in_contact, rising, &cur, &next)
-                {
-                    let end = self.sample(gate, in_contact, te, xe);
-                    self.watch_step(&sol, in_contact, &cur, &end, w);
-                    return Ok(PhaseEnd::Event(te, xe));
-                }
-                self.watch_step(&sol, in_contact, &cur, &next, w);
-            }
-            let t_prev = t;
-            cur = next;
-            let (t, x) = (tn, xn);
-            let rest = 1e-24 * e0;
-            if in_contact && self.energy_of(&x, true) <= rest {
-                // The energy never grows in contact: the moment it fell to the rest level
-                // lies in the last step, which may be long once the oscillations have died.
-                let excess = |tau: f64| self.energy_of(&sol.state(tau), true) - rest;
-                let (fa, fb) = (excess(t_prev), excess(t));
-                let tr = if fa > 0.0 {
-                    brent_root(excess, t_prev, t, fa, fb, 1e-12 * t).unwrap_or(t)
-                } else {
-                    t
-                };
-                return Ok(PhaseEnd::AtRest(tr, sol.state(tr)));
-            }
-            // Once the fast oscillations have died out, the step may grow past their cap.
-            if steps % 64 == 63 {
-                hmax = step_cap(sol.live_frequency(t));
-                if in_contact && steps >= SKIP_AFTER_STEPS {
-                    jump = self
-                        .quiet_stretch(&sol, gate, t, w)
-                        .filter(|&s| s > 64.0 * hmax)
-                        .map(|s| t + s);
-                }
-            }
-            h = (2.0 * h).min(hmax);
-            steps += 1;
-            if budget.left == 0 {
-                return Err(budget.refusal());
-            }
-            budget.left -= 1;
-        }
-        Ok(PhaseEnd::Window(cur.x))
-    }
-
-    /// Longest time after state `x` (apart) within which the bodies can still meet again,
-    /// s; infinite when no bound is known (the target is not moving away).
-    ///
-    /// The hand's position is bounded for all later times: by `±sqrt(2E/k_i)` when
-    /// `k_i > 0` (its energy `E` does not grow), between `x_h` and `x_h + ẋ_h·m_i/d_i`
-    /// when `k_i = 0 < d_i`, and it moves uniformly when `k_i = d_i = 0`. A target moving
-    /// away uniformly passes below that bound in finite time.
-    fn reach_time(&self, x: &State) -> f64 {
-        reach_time(&self.scenario.hand, x)
-    }
-
-    /// Largest `|x_h|` the free hand reaches from state `x` on, m; `None` if unbounded.
-    fn free_hand_sup(&self, x: &State) -> Option<f64> {
-        free_hand_sup(&self.scenario.hand, x)
-    }
-}
-
-/// Longest time after state `x` (apart) within which the bodies can still meet again, s
-/// (see `Dynamics::reach_time`); shared with the nonlinear engine.
-pub(crate) fn reach_time(hand: &crate::model::Impedance, x: &State) -> f64 {
-    let (m, d, k) = (hand.mass, hand.damping, hand.stiffness);
-    let (xh, xt, vh, vt) = (x[0], x[1], x[2], x[3]);
-    if k > 0.0 {
-        if vt >= 0.0 {
-            return f64::INFINITY;
-        }
-        let bound = ((m * vh * vh + k * xh * xh) / k).sqrt();
-        ((xt + bound) / -vt).max(0.0) * (1.0 + 1e-9) + f64::MIN_POSITIVE
-    } else if d > 0.0 {
-        if vt >= 0.0 {
-            return f64::INFINITY;
-        }
-        let lowest = xh.min(xh + vh * m / d);
-        ((xt - lowest) / -vt).max(0.0) * (1.0 + 1e-9) + f64::MIN_POSITIVE
-    } else {
-        // Uniform motion of both: they meet again only if the target is faster.
-        if vt > vh { f64::INFINITY } else { 0.0 }
-    }
-}
-
-/// Largest `|x_h|` the free hand reaches from state `x` on, m; `None` if unbounded.
-/// Shared with the nonlinear engine.
-pub(crate) fn free_hand_sup(hand: &crate::model::Impedance, x: &State) -> Option<f64> {
-    let (m, d, k) = (hand.mass, hand.damping, hand.stiffness);
-    let (xh, vh) = (x[0], x[2]);
-    if k == 0.0 {
-        return if d > 0.0 {
-            Some(xh.abs().max((xh + vh * m / d).abs()))
-        } else if vh == 0.0 {
-            Some(xh.abs())
-        } else {
-            None
-        };
-    }
-    // With k > 0 the later extremes shrink (the energy at an extreme is k·x²/2 and
-    // does not grow), so the sup is at the start or at the first zero of ẋ_h.
-    let mut best = xh.abs();
-    if vh == 0.0 {
-        return Some(best);
-    }
-    if let Some(t) = crate::numerics::oscillator_velocity_zero(m, d, k, xh, vh) {
-        let q = crate::numerics::oscillator_propagator(m, d, k, t);
-        best = best.max((q[0][0] * xh + q[0][1] * vh).abs());
-    }
-    Some(best)
+    /// The engine's own record of the motion (traces, first-contact states, averages).
+    pub(crate) detail: Detail,
 }
 
 /// Simulates every contact of a scenario until the target moves away for good, the run
-/// comes to rest, the horizon ends or the contact bound is reached.
+/// comes to rest, the horizon ends or the contact bound is reached, through the engine of
+/// its contact model ([`Scenario::law`]): the exact engine for the linear contact, the
+/// Runge–Kutta engine for another law (whose `HuntCrossley`/`LankaraniNikravesh` forms
+/// without a reference speed take the scenario's `v0`).
 ///
 /// ```
 /// use vmitune::{simulate, Scenario, SimulationSettings};
@@ -1439,159 +237,339 @@ pub(crate) fn free_hand_sup(hand: &crate::model::Impedance, x: &State) -> Option
 /// assert!((first.e_r.unwrap() + 0.5677).abs() < 5e-5);
 /// ```
 pub fn simulate(scenario: &Scenario, settings: &SimulationSettings) -> Result<Simulation> {
-    match run(scenario, settings, false)? {
-        Run::Whole(sim) => Ok(sim),
-        Run::First(_) => unreachable!("a whole run was asked for"),
-    }
+    simulate_with(EngineKind::of(scenario), scenario, settings)
 }
 
 /// Simulates only the first contact of a scenario (the metrics of Eq. 9 and its
 /// extremes), without following the run further.
 ///
 /// ```
-/// use vmitune::{simulation::first_contact, Scenario, SimulationSettings};
+/// use vmitune::{first_contact, Scenario, SimulationSettings};
 /// let c = first_contact(&Scenario::paper_fig5(), &SimulationSettings::default()).unwrap();
 /// assert!((c.duration.unwrap() - 0.0534).abs() < 1e-3);
 /// ```
 pub fn first_contact(scenario: &Scenario, settings: &SimulationSettings) -> Result<ContactRecord> {
-    match run(scenario, settings, true)? {
-        Run::First(c) => Ok(c),
-        Run::Whole(sim) => Ok(sim.contacts[0]),
+    first_contact_with(EngineKind::of(scenario), scenario, settings)
+}
+
+/// The engines a scenario can be simulated with ([`crate::engine`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum EngineKind {
+    /// The linear contact solved in closed form ([`crate::engine::exact`]).
+    Exact,
+    /// The scenario's contact law integrated by Dormand–Prince 5(4)
+    /// ([`crate::engine::runge_kutta`]); a scenario without a law gives the law of its
+    /// linear contact.
+    RungeKutta,
+}
+
+impl EngineKind {
+    /// The engine [`simulate`] uses for `scenario`: [`EngineKind::RungeKutta`] for a
+    /// non-linear law, else [`EngineKind::Exact`].
+    pub fn of(scenario: &Scenario) -> Self {
+        if scenario.nonlinear_law().is_some() {
+            EngineKind::RungeKutta
+        } else {
+            EngineKind::Exact
+        }
     }
 }
 
-enum Run {
-    Whole(Simulation),
-    First(ContactRecord),
+/// [`simulate`] through a chosen engine (e.g. the Runge–Kutta engine on a linear contact,
+/// to check one engine against the other).
+pub fn simulate_with(
+    kind: EngineKind,
+    scenario: &Scenario,
+    settings: &SimulationSettings,
+) -> Result<Simulation> {
+    match kind {
+        EngineKind::Exact => {
+            let mut engine = exact_engine(scenario, settings)?;
+            let run = drive(&mut engine, scenario, settings, false)?;
+            Ok(run.into_simulation(scenario, settings, Detail::Exact))
+        }
+        EngineKind::RungeKutta => {
+            let (mut engine, law) = law_engine(scenario, settings)?;
+            let run = drive(&mut engine, scenario, settings, false)?;
+            let detail = Detail::RungeKutta(Box::new(LawDetail {
+                force_law: engine.force_law(),
+                first: engine.into_first_contact_steps(),
+            }));
+            Ok(run.into_simulation(&scenario.with_law(law), settings, detail))
+        }
+    }
 }
 
-fn run(scenario: &Scenario, settings: &SimulationSettings, first_only: bool) -> Result<Run> {
+/// [`first_contact`] through a chosen engine.
+pub fn first_contact_with(
+    kind: EngineKind,
+    scenario: &Scenario,
+    settings: &SimulationSettings,
+) -> Result<ContactRecord> {
+    let run = match kind {
+        EngineKind::Exact => drive(
+            &mut exact_engine(scenario, settings)?,
+            scenario,
+            settings,
+            true,
+        )?,
+        EngineKind::RungeKutta => drive(
+            &mut law_engine(scenario, settings)?.0,
+            scenario,
+            settings,
+            true,
+        )?,
+    };
+    Ok(run.contacts[0])
+}
+
+fn exact_engine(scenario: &Scenario, settings: &SimulationSettings) -> Result<ExactEngine> {
     scenario.validate()?;
     settings.validate()?;
-    let dyn_ = Dynamics::new(scenario);
+    Ok(ExactEngine::new(scenario, settings.horizon))
+}
+
+fn law_engine<'o>(
+    scenario: &Scenario,
+    settings: &SimulationSettings,
+) -> Result<(LawEngine<'o>, crate::contact_law::ContactLaw)> {
+    let law = scenario
+        .law
+        .unwrap_or_else(|| crate::contact_law::ContactLaw::from_contact(&scenario.contact));
+    LawEngine::check_scenario(scenario)?;
+    settings.validate()?;
+    Ok((LawEngine::new(scenario, &law, settings.horizon)?, law))
+}
+
+/// The impedance-matching boundary of a scenario's contact model (Eqs. 28–29 with the
+/// restitution `e` of its free collision at `v0`): the measured `e` when the contact
+/// gives one; else the closed form of the linear contact
+/// ([`crate::restitution::matching_boundary`]), or the fixed point of simulated free
+/// collisions through a non-linear law ([`crate::engine::runge_kutta::matching_boundary`]).
+pub fn boundary_of(scenario: &Scenario) -> Result<crate::restitution::Boundary> {
+    let (c, mt) = (&scenario.contact, scenario.target.mass);
+    match scenario.nonlinear_law() {
+        Some(law) if c.restitution.is_none() => crate::engine::runge_kutta::matching_boundary(
+            law,
+            c.separation,
+            mt,
+            scenario.target.approach_speed,
+        ),
+        _ => Ok(crate::restitution::matching_boundary(c, mt)),
+    }
+}
+
+/// The scenario whose linear contact stands in for a non-linear law in the half-sine
+/// prediction of the virtual mass (Eqs. 18–27, linear by construction): `k_c` the law's
+/// equivalent stiffness at the scenario's reduced mass and `v0`
+/// ([`crate::problem::equivalent_contact_stiffness`]), `d_c = 0`, and the law's
+/// equivalent stiffness; the scenario itself and `None` for the linear contact.
+pub fn linear_stand_in(scenario: &Scenario) -> Result<(Scenario, Option<f64>)> {
+    let Some(law) = scenario.nonlinear_law() else {
+        return Ok((*scenario, None));
+    };
+    let k = crate::problem::equivalent_contact_stiffness(
+        law,
+        scenario.reduced_mass(),
+        scenario.target.approach_speed,
+    )?;
+    let mut linear = *scenario;
+    linear.contact.stiffness = k;
+    linear.contact.damping = 0.0;
+    linear.law = None;
+    Ok((linear, Some(k)))
+}
+
+/// What the driver found: everything of a [`Simulation`] but the scenario and the
+/// engine's own detail.
+struct Run {
+    horizon: f64,
+    contacts: Vec<ContactRecord>,
+    segments: Vec<Segment>,
+    stop_reason: StopReason,
+    final_time: f64,
+    final_state: State,
+    stroke: Option<f64>,
+}
+
+impl Run {
+    fn into_simulation(
+        self,
+        scenario: &Scenario,
+        settings: &SimulationSettings,
+        detail: Detail,
+    ) -> Simulation {
+        Simulation {
+            scenario: *scenario,
+            horizon: self.horizon,
+            max_contacts: settings.max_contacts,
+            contacts: self.contacts,
+            segments: self.segments,
+            stop_reason: self.stop_reason,
+            final_time: self.final_time,
+            final_state: self.final_state,
+            stroke: self.stroke,
+            detail,
+        }
+    }
+}
+
+/// The run driver: the phases of a run through `engine`, from the first contact's start
+/// (`[x_h, δ, ẋ_h, δ̇] = [0, 0, 0, v0]`, in contact) until an end of docs/physics.md
+/// section 2; with `first_only`, until the first contact closes. A contact opens when a
+/// phase apart ends in an event and closes when a phase in contact ends in one leading
+/// apart (or the run stops in it); its record takes the extremes the engine watched over
+/// all its phases.
+fn drive<E: Engine>(
+    engine: &mut E,
+    scenario: &Scenario,
+    settings: &SimulationSettings,
+    first_only: bool,
+) -> Result<Run> {
     let u = scenario.equilibrium_velocity;
     let v0 = scenario.target.approach_speed;
-    let horizon = settings.horizon.unwrap_or_else(|| dyn_.auto_horizon());
-    // Relative coordinates (x_h, δ, ẋ_h, δ̇): the target arrives at v0 on a resting hand.
-    let mut x = RelativeState::new(0.0, 0.0, 0.0, v0);
-    let e0 = dyn_.energy_of(&x, true);
+    let hand = engine.hand();
+    let horizon = engine.horizon();
+    let mut y: Y = [0.0, 0.0, 0.0, v0];
     let mut t = 0.0;
-    let mut in_contact = true;
-    let mut contacts = Vec::new();
-    let mut segments = Vec::new();
-    let mut stroke = 0.0_f64;
-    let mut budget = Budget {
-        left: MAX_STEPS_PER_RUN,
-        horizon,
-        automatic: settings.horizon.is_none(),
-    };
+    let mut mode = Mode::Active;
+    let mut contacts: Vec<ContactRecord> = Vec::new();
+    let mut segments: Vec<Segment> = Vec::new();
+    let mut stroke = 0.0f64;
+    // The open contact's start time and state, its duration so far (the sum of its
+    // phases' own durations, [`Engine::DURATION_FROM_CLOCK`]), and the extremes watched.
+    let mut open: (f64, Y) = (0.0, y);
+    let mut elapsed = 0.0;
+    let mut watch = Watch::default();
     let stop_reason;
     loop {
-        let mut watch = Watch::default();
-        let start_state = x;
         let window = horizon - t;
-        let search = if in_contact {
-            window
+        let search = if mode == Mode::Free {
+            window.min(reach_time(&hand, &to_state(&y)))
         } else {
-            window.min(dyn_.reach_time(&from_relative(&x)))
+            window
         };
-        let end = dyn_.scan_phase(in_contact, &x, search, e0, &mut watch, &mut budget)?;
-        stroke = stroke.max(watch.stroke).max(x[0].abs());
-        let (tau, xe, event) = match end {
-            PhaseEnd::Event(tau, xe) => (tau, xe, true),
-            PhaseEnd::Window(xe) => (search, xe, false),
-            PhaseEnd::AtRest(tau, xe) => (tau, xe, false),
+        let end = engine.phase(mode, t, &y, search, contacts.is_empty(), &mut watch)?;
+        let (tau, ye, next) = match end {
+            PhaseEnd::Event { tau, y, next } => (tau, y, Some(next)),
+            PhaseEnd::Window { y } => (search, y, None),
+            PhaseEnd::AtRest { tau, y } => (tau, y, None),
         };
-        if !first_only {
+        stroke = stroke.max(watch.stroke).max(y[0].abs());
+        if mode == Mode::Free && !first_only {
             segments.push(Segment {
                 start: t,
                 end: t + tau,
-                state: from_relative(&start_state),
-                in_contact,
+                state: to_state(&y),
+                in_contact: false,
             });
         }
-        if in_contact {
-            // Target velocities (equilibrium frame) before and after: ẋ_t = ẋ_h + δ̇.
-            let (vt0, vt1) = (start_state[2] + start_state[3], xe[2] + xe[3]);
+        if mode.in_contact() {
+            elapsed += tau;
+        }
+        if mode.in_contact() && next.is_none_or(|m| m == Mode::Free) {
+            let (t0, y0) = open;
+            let ended = next.is_some();
+            // Target velocities relative to u before and after: ẋ_t = ẋ_h + δ̇.
+            let (vt0, vt1) = (y0[2] + y0[3], ye[2] + ye[3]);
+            let (peak_force, max_penetration) = engine.contact_extremes(&y0, &watch);
             let record = ContactRecord {
-                start: t,
-                end: event.then_some(t + tau),
-                duration: event.then_some(tau),
-                e_r: event.then(|| -vt1 / vt0),
+                start: t0,
+                end: ended.then_some(t + tau),
+                duration: ended.then_some(if E::DURATION_FROM_CLOCK {
+                    t + tau - t0
+                } else {
+                    elapsed
+                }),
+                e_r: ended.then(|| -vt1 / vt0),
                 target_velocity_before: vt0 + u,
-                target_velocity_after: event.then_some(vt1 + u),
-                hand_velocity_before: start_state[2] + u,
-                hand_velocity_after: event.then_some(xe[2] + u),
-                peak_force: watch.peak_force.max(dyn_.force_of(&start_state)),
-                max_penetration: watch.max_penetration,
+                target_velocity_after: ended.then_some(vt1 + u),
+                hand_velocity_before: y0[2] + u,
+                hand_velocity_after: ended.then_some(ye[2] + u),
+                peak_force,
+                max_penetration,
                 sticky: watch.sticky,
                 relative: RelativeVelocities {
-                    hand_before: start_state[2],
+                    hand_before: y0[2],
                     target_before: vt0,
-                    target_after: event.then_some(vt1),
-                    hand_after: event.then_some(xe[2]),
+                    target_after: ended.then_some(vt1),
+                    hand_after: ended.then_some(ye[2]),
                 },
             };
-            if first_only {
-                return Ok(Run::First(record));
-            }
             contacts.push(record);
+            if first_only {
+                stop_reason = StopReason::Horizon;
+                t += tau;
+                y = ye;
+                break;
+            }
+            segments.push(Segment {
+                start: t0,
+                end: t + tau,
+                state: to_state(&y0),
+                in_contact: true,
+            });
+            watch = Watch {
+                stroke: watch.stroke,
+                ..Watch::default()
+            };
         }
         t += tau;
-        x = xe;
-        if !event {
+        y = ye;
+        let Some(next) = next else {
             stop_reason = match end {
-                PhaseEnd::AtRest(..) => StopReason::AtRest,
-                _ if !in_contact && search < window => StopReason::Separated,
+                PhaseEnd::AtRest { .. } => StopReason::AtRest,
+                _ if mode == Mode::Free && search < window => StopReason::Separated,
                 _ => StopReason::Horizon,
             };
             break;
+        };
+        if mode == Mode::Free {
+            if contacts.len() >= settings.max_contacts {
+                stop_reason = StopReason::MaxContacts;
+                break;
+            }
+            open = (t, y);
+            elapsed = 0.0;
         }
-        if !in_contact && contacts.len() >= settings.max_contacts {
-            stop_reason = StopReason::MaxContacts;
-            break;
-        }
-        in_contact = !in_contact;
+        mode = next;
     }
-    let x = from_relative(&x);
+    let final_state = to_state(&y);
     let stroke = match stop_reason {
-        StopReason::Separated => dyn_.free_hand_sup(&x).map(|s| s.max(stroke)),
+        StopReason::Separated => free_hand_sup(&hand, &final_state).map(|s| s.max(stroke)),
         _ => Some(stroke),
     };
-    Ok(Run::Whole(Simulation {
-        scenario: *scenario,
+    Ok(Run {
         horizon,
-        max_contacts: settings.max_contacts,
         contacts,
         segments,
         stop_reason,
         final_time: t,
-        final_state: x,
+        final_state,
         stroke,
-    }))
+    })
 }
 
-/// One row of a trace, in the approach frame.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct TraceRow {
-    /// Time, s.
-    pub t: f64,
-    /// Hand surface position, m.
-    pub x_h: f64,
-    /// Target surface position, m.
-    pub x_t: f64,
-    /// Hand velocity, m/s.
-    pub v_h: f64,
-    /// Target velocity, m/s.
-    pub v_t: f64,
-    /// Contact force, N (0 apart).
-    pub force: f64,
-    /// Whether in contact.
-    pub in_contact: bool,
+/// What an engine keeps of a run beyond the [`Simulation`]'s common fields, for the
+/// methods that re-evaluate its motion.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum Detail {
+    /// The exact engine: every segment's state gives the closed form.
+    Exact,
+    /// The Runge–Kutta engine.
+    RungeKutta(Box<LawDetail>),
 }
 
-/// Largest number of trace rows [`Simulation::trace`] produces.
-pub const MAX_TRACE_ROWS: usize = 10_000_000;
+/// The Runge–Kutta engine's run detail.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct LawDetail {
+    /// The law resolved at the scenario's `v0` (Eq. 2 coefficients).
+    force_law: ForceLaw,
+    /// The first contact's integrator steps (dense output).
+    first: Vec<Kept>,
+}
 
 /// The automatic trace step of a run whose first contact lasted `first_duration` (`None`
 /// if it did not end) and which ended at `final_time`, s: a fiftieth of the first
@@ -1647,10 +625,81 @@ impl Simulation {
         self.first_contact().e_r.map(Classification::from_e_r)
     }
 
-    /// The exact state (equilibrium point's frame) at time `t` of the first contact.
-    pub fn first_contact_state(&self, t: f64) -> State {
-        let s = &self.segments[0];
-        Dynamics::new(&self.scenario).propagate(true, &s.state, t - s.start)
+    /// The state (equilibrium point's frame) at time `t` (s, from the run's start) of the
+    /// first contact: the closed form of the exact engine, the dense output of the
+    /// Runge–Kutta engine (`None` outside the first contact).
+    pub fn first_contact_state(&self, t: f64) -> Option<State> {
+        match &self.detail {
+            Detail::Exact => Some(crate::engine::exact::first_contact_state(
+                &self.scenario,
+                &self.segments[0],
+                t,
+            )),
+            Detail::RungeKutta(d) => {
+                let c = self.first_contact();
+                let end = c.end.unwrap_or(self.final_time);
+                if !(c.start..=end).contains(&t) {
+                    return None;
+                }
+                crate::engine::runge_kutta::state_in(&d.first, t)
+            }
+        }
+    }
+
+    /// The law the run went through, resolved at `v0` (Eq. 2 coefficients); `None` for
+    /// the exact engine's linear contact.
+    pub fn force_law(&self) -> Option<ForceLaw> {
+        match &self.detail {
+            Detail::Exact => None,
+            Detail::RungeKutta(d) => Some(d.force_law),
+        }
+    }
+
+    /// The engine that ran.
+    pub fn engine(&self) -> EngineKind {
+        match &self.detail {
+            Detail::Exact => EngineKind::Exact,
+            Detail::RungeKutta(_) => EngineKind::RungeKutta,
+        }
+    }
+
+    /// The first contact's simulated virtual mass (Eq. 11 inverted) with restitution `e`,
+    /// from the velocities relative to the equilibrium point
+    /// ([`ContactRecord::virtual_mass`]): the same for every `u`.
+    pub fn first_contact_virtual_mass(&self, e: f64) -> crate::virtual_mass::Vmi {
+        self.first_contact()
+            .virtual_mass(self.scenario.target.mass, e)
+    }
+
+    /// The impulse- (Eq. 14) and energy-based (Eq. 17) virtual masses over the first
+    /// contact, from its simulated motion: the exact state and force
+    /// ([`crate::engine::exact`]), or the Runge–Kutta engine's dense output
+    /// ([`crate::engine::runge_kutta`]).
+    pub fn first_contact_averages(&self) -> crate::virtual_mass::Averages {
+        use crate::virtual_mass::{Averages, Undefined};
+        let c = self.first_contact();
+        let undefined = |u| Averages {
+            impulse: Err(u),
+            energy: Err(u),
+        };
+        let Some(duration) = c.duration else {
+            return undefined(Undefined::ContactNotEnded);
+        };
+        if c.sticky {
+            return undefined(Undefined::HandReverses);
+        }
+        match &self.detail {
+            Detail::Exact => crate::engine::exact::first_contact_averages(
+                &self.scenario,
+                &self.segments[0].state,
+                duration,
+            ),
+            Detail::RungeKutta(d) => crate::engine::runge_kutta::first_contact_averages(
+                &d.first,
+                &self.scenario.hand,
+                duration,
+            ),
+        }
     }
 
     /// The automatic step of [`Simulation::trace`], which it always accepts
@@ -1660,7 +709,9 @@ impl Simulation {
     }
 
     /// A trace sampled every `step` seconds, with the exact event times added (a contact
-    /// end appears twice: in contact, then apart).
+    /// end appears twice: in contact, then apart): the closed form of the exact engine,
+    /// or the Runge–Kutta engine's dense output (re-running the deterministic
+    /// integration).
     pub fn trace(&self, step: f64) -> Result<Vec<TraceRow>> {
         check_range("trace_step", step, 0.0, true, MAX_HORIZON, "s")?;
         let rows = self.final_time / step + 2.0 * self.segments.len() as f64;
@@ -1678,207 +729,32 @@ impl Simulation {
                 ),
             ));
         }
-        let dyn_ = Dynamics::new(&self.scenario);
-        let u = self.scenario.equilibrium_velocity;
-        let row = |t: f64, x: &State, in_contact: bool| TraceRow {
-            t,
-            x_h: x[0] + u * t,
-            x_t: x[1] + u * t,
-            v_h: x[2] + u,
-            v_t: x[3] + u,
-            force: if in_contact {
-                dyn_.contact_force(x)
-            } else {
-                0.0
-            },
-            in_contact,
-        };
-        let mut out = Vec::new();
-        for seg in &self.segments {
-            let phi = (dyn_.matrix(seg.in_contact) * step).exp();
-            let mut k = (seg.start / step).ceil() as u64;
-            out.push(row(seg.start, &seg.state, seg.in_contact));
-            let mut tk = k as f64 * step;
-            if tk <= seg.start {
-                k += 1;
-                tk = k as f64 * step;
+        match &self.detail {
+            Detail::Exact => Ok(crate::engine::exact::trace(
+                &self.scenario,
+                &self.segments,
+                step,
+            )),
+            Detail::RungeKutta(d) => {
+                let settings = SimulationSettings::default()
+                    .horizon(Some(self.horizon))
+                    .max_contacts(self.max_contacts);
+                let law = self.scenario.law.unwrap_or_else(|| {
+                    crate::contact_law::ContactLaw::from_contact(&self.scenario.contact)
+                });
+                let mut out = Vec::new();
+                let mut observer = TraceObserver::new(
+                    step,
+                    self.scenario.equilibrium_velocity,
+                    d.force_law,
+                    &mut out,
+                );
+                let mut see = |p: crate::engine::runge_kutta::Piece<'_>| observer.see(p);
+                let mut engine =
+                    LawEngine::new(&self.scenario, &law, settings.horizon)?.with_observer(&mut see);
+                drive(&mut engine, &self.scenario, &settings, false)?;
+                Ok(out)
             }
-            let mut x = dyn_.propagate(seg.in_contact, &seg.state, tk - seg.start);
-            while tk < seg.end {
-                out.push(row(tk, &x, seg.in_contact));
-                k += 1;
-                tk = k as f64 * step;
-                x = phi * x;
-            }
-            let xe = dyn_.propagate(seg.in_contact, &seg.state, seg.end - seg.start);
-            out.push(row(seg.end, &xe, seg.in_contact));
-        }
-        Ok(out)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn taylor_reach_keeps_the_remainder_factor_below_one_rounding() {
-        let z: f64 = TAYLOR_REACH;
-        assert!(z * z * z / 720.0 * z.sqrt().exp() <= f64::EPSILON);
-        // Not needlessly short: 0.2 % further would break it.
-        let z = 1.002 * z;
-        assert!(z * z * z / 720.0 * z.sqrt().exp() > f64::EPSILON);
-    }
-
-    #[test]
-    fn an_expansion_is_the_closed_form_to_rounding_within_its_reach() {
-        // 500 log-uniform contacts (as in phase.rs's root tests): at offsets across the
-        // expansion's reach about times through the contact, its state is the closed
-        // form's to a few roundings of the modal sum, and its roots are the exact
-        // solution's (Halley on closed-form states).
-        use rand::{Rng, SeedableRng};
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
-        let mut log_uniform = |lo: f64, hi: f64| (rng.random_range(lo.ln()..hi.ln())).exp();
-        let (mut modal, mut roots, mut tried) = (0, 0, 0);
-        for _ in 0..500 {
-            let mut s = Scenario::paper_fig5().with_hand(crate::model::Impedance::new(
-                log_uniform(1e-1, 1e3),
-                log_uniform(1e-2, 1e4),
-                log_uniform(1e-2, 1e4),
-            ));
-            s.target.mass = log_uniform(1e0, 1e4);
-            s.contact.stiffness = log_uniform(1e2, 1e7);
-            s.contact.damping = log_uniform(1e-2, 1e4);
-            let dyn_ = Dynamics::new(&s);
-            let x0 = RelativeState::new(0.0, 0.0, 0.0, s.target.approach_speed);
-            let sol = PhaseSolution::new(&dyn_, true, &x0);
-            let PhaseSolution::Modal { modes, .. } = &sol else {
-                continue;
-            };
-            let (lambda, coef) = (&modes.lambda, &modes.coef);
-            modal += 1;
-            // Mode k's part of component j at time t, |coef_kj·e^{λ_k t}|.
-            let part = |k: usize, j: usize, t: f64| {
-                coef[0][k][j].hypot(coef[1][k][j]) * (lambda[k].re * t).exp()
-            };
-            let omega = lambda.iter().map(|l| l.norm()).fold(0.0, f64::max);
-            for t0 in [0.3, 1.0, 2.5].map(|u| u / omega) {
-                let e = dyn_.expansion(&sol, true, t0, &sol.state(t0)).unwrap();
-                let reach = e.reach_sqr.sqrt();
-                for u in [-0.999, -0.5, -0.01, 0.01, 0.5, 0.999] {
-                    let t = t0 + u * reach;
-                    let (got, want) = (e.state(t).unwrap(), sol.state(t));
-                    for j in 0..4 {
-                        let rounding: f64 =
-                            f64::EPSILON * (0..4).map(|k| part(k, j, t0)).sum::<f64>();
-                        assert!(
-                            (got[j] - want[j]).abs() <= 8.0 * rounding,
-                            "{s:?} t={t:e} component {j}: {:e} vs {:e}",
-                            got[j],
-                            want[j]
-                        );
-                    }
-                }
-                assert!(e.state(t0 + 1.01 * reach).is_none());
-            }
-            // The first zero of δ̇ (the largest penetration), bracketed on the exact
-            // solution and solved there, and from expansions about points around it.
-            let rate = |t: f64| sol.state(t)[3];
-            let Some(i) = (1..400).find(|&i| rate(i as f64 * 0.05 / omega) <= 0.0) else {
-                continue;
-            };
-            let (a, b) = ((i - 1) as f64 * 0.05 / omega, i as f64 * 0.05 / omega);
-            let jet = |t: f64| dyn_.jet::<3>(Signal::PenetrationRate, true, &sol.state(t));
-            let xtol = 4.0 * f64::EPSILON * b;
-            let want = halley_root(jet, a, b, rate(a), rate(b), xtol, None).unwrap();
-            for u in [-0.6, 0.3, 0.9] {
-                let reach = (TAYLOR_REACH / omega.powi(2)).sqrt();
-                let t0 = want + u * reach;
-                let e = dyn_.expansion(&sol, true, t0, &sol.state(t0)).unwrap();
-                let bracket = (e.t0 - reach, e.t0 + reach);
-                tried += 1;
-                if let Ok((got, _)) = e.root(&dyn_, Signal::PenetrationRate, bracket, xtol) {
-                    // Both as exact as the rounding of the modal sum lets a root be.
-                    let noise: f64 = (0..4).map(|k| part(k, 3, want)).sum();
-                    let slope = dyn_.jet::<2>(Signal::PenetrationRate, true, &sol.state(want))[1];
-                    let tol = 4.0 * xtol + 16.0 * f64::EPSILON * noise / slope.abs();
-                    assert!((got - want).abs() <= tol, "{s:?}: {got:e} vs {want:e}");
-                    roots += 1;
-                }
-            }
-        }
-        assert!(modal >= 400, "{modal} modal contacts");
-        assert!(roots * 10 >= tried * 9, "{roots} of {tried} roots found");
-    }
-
-    #[test]
-    fn a_refusal_quotes_the_horizon_and_whether_it_was_automatic() {
-        let auto = Budget {
-            left: 0,
-            horizon: 1.5e6,
-            automatic: true,
-        }
-        .refusal()
-        .to_string();
-        assert!(
-            auto.contains("automatic horizon of 1.5e6 s") && auto.contains("200× the slowest"),
-            "{auto}"
-        );
-        let given = Budget {
-            left: 0,
-            horizon: 30.0,
-            automatic: false,
-        }
-        .refusal()
-        .to_string();
-        assert!(given.contains("the horizon of 3e1 s given"), "{given}");
-        assert!(!given.contains('\n'));
-    }
-
-    /// A locked pair whose contact ends after about 2100 swings (tests/hard_scenarios.rs,
-    /// `locked_pair_whose_creep_ends_the_contact_matches_the_reference`): the scan skips
-    /// most of them — fewer than half the 12 600 steps of a step-by-step scan — and ends
-    /// where the gate reaches 0, with every skipped stretch's gate bound positive.
-    #[test]
-    fn a_locked_pair_skips_its_swings_and_still_finds_the_end() {
-        use crate::model::{Contact, Impedance, Target};
-        let s = Scenario::new(
-            Impedance::new(2.0, 0.0, 3e4),
-            Target::new(1.0, 0.1),
-            Contact::new(2.5e3, 1e5, SeparationRule::Penetration),
-        );
-        let dyn_ = Dynamics::new(&s);
-        let x0 = RelativeState::new(0.0, 0.0, 0.0, 0.1);
-        let e0 = dyn_.energy_of(&x0, true);
-        let mut w = Watch::default();
-        let mut budget = Budget {
-            left: MAX_STEPS_PER_RUN,
-            horizon: 1e7,
-            automatic: false,
-        };
-        let end = dyn_.scan_phase(true, &x0, 1e7, e0, &mut w, &mut budget);
-        let Ok(PhaseEnd::Event(te, xe)) = end else {
-            panic!("the contact must end");
-        };
-        let used = MAX_STEPS_PER_RUN - budget.left;
-        assert!(used < 6300, "{used} steps");
-        assert!((100.0..150.0).contains(&te), "end at {te} s");
-        assert!(xe[1] <= 0.0 && xe[1] > -1e-12, "δ = {:e}", xe[1]);
-        assert!(w.sticky);
-        // Where a stretch is skipped the gate stays positive: dense samples of one.
-        let sol = PhaseSolution::new(&dyn_, true, &x0);
-        let t = 10.0;
-        let mut seen = w;
-        seen.stroke = f64::INFINITY;
-        seen.max_penetration = f64::INFINITY;
-        seen.peak_force = f64::INFINITY;
-        let stretch = dyn_
-            .quiet_stretch(&sol, Signal::Penetration, t, &seen)
-            .expect("the creep dominates 10 s in");
-        assert!(stretch.is_finite() && t + stretch < te, "{stretch}");
-        for i in 0..=200_000 {
-            let tau = t + stretch * f64::from(i) / 200_000.0;
-            assert!(sol.state(tau)[1] > 0.0, "δ ≤ 0 at {tau} s");
         }
     }
 }

@@ -4,9 +4,10 @@
 use crate::error::{Error, Result, check_range};
 use crate::model::{Impedance, Scenario};
 use crate::report::{UndefinedMap, vmi_value};
-use crate::restitution::matching_boundary;
-use crate::simulation::{Classification, SimulationSettings, simulate};
-use crate::virtual_mass::{first_contact_virtual_mass, predict, simulated_averages};
+use crate::simulation::{
+    Classification, SimulationSettings, boundary_of, linear_stand_in, simulate,
+};
+use crate::virtual_mass::predict;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -200,7 +201,7 @@ pub struct SweepReport {
     pub boundary: crate::report::BoundaryJson,
     /// One row per value, in order.
     pub rows: Vec<SweepRow>,
-    /// With a non-linear contact law ([`sweep_nonlinear`]): the law, as in `simulate`
+    /// With a non-linear contact law: the law, as in `simulate`
     /// (`equivalent_stiffness` at the base hand); absent for the linear law.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub contact_law: Option<crate::report::ContactLawJson>,
@@ -217,6 +218,15 @@ pub fn sweep(
 
 /// [`sweep`], reporting each finished row to `progress` (one stage, `sweeping`); the
 /// report does not depend on `progress`.
+///
+/// Every row is a full run through the engine of `base`'s contact model
+/// ([`crate::simulation::simulate`]). The boundary is the contact model's at the base
+/// `m_t` and `v0` ([`crate::simulation::boundary_of`]); the rows' `virtual_mass.impulse`
+/// and `energy` are the averages of Eqs. 14 and 17 over the simulated first contact, and
+/// their `prediction` the half-sine one — through a non-linear law with its equivalent
+/// stiffness at the row's reduced mass ([`crate::simulation::linear_stand_in`]). A
+/// non-linear law is echoed in the report's `contact_law` (`equivalent_stiffness`: the
+/// base scenario's `k_c`, the law's at the base hand).
 pub fn sweep_with_progress(
     base: &Scenario,
     settings: &SimulationSettings,
@@ -225,7 +235,7 @@ pub fn sweep_with_progress(
 ) -> Result<SweepReport> {
     spec.validate()?;
     base.validate()?;
-    let boundary = matching_boundary(&base.contact, base.target.mass);
+    let boundary = boundary_of(base)?;
     crate::progress::stage(progress, "sweeping", spec.steps as u64);
     let rows = spec
         .values()
@@ -235,71 +245,25 @@ pub fn sweep_with_progress(
             let sim = simulate(&scenario, settings);
             crate::progress::advance(progress, 1);
             let sim = sim?;
-            let vm = first_contact_virtual_mass(&sim, boundary.restitution);
-            let avg = simulated_averages(&sim);
-            let p = predict(&scenario);
+            let vm = sim.first_contact_virtual_mass(boundary.restitution);
+            let avg = sim.first_contact_averages();
+            if scenario.nonlinear_law().is_some() {
+                scenario.validate()?;
+            }
+            let p = predict(&linear_stand_in(&scenario)?.0);
             Ok(SweepRow::new(value, scenario.hand, &sim, &vm, &avg, &p))
         })
         .collect::<Result<Vec<_>>>()?;
-    Ok(SweepReport::new(base, spec, &boundary, rows, None))
-}
-
-/// [`sweep_with_progress`] through a non-linear contact law: every row a Runge–Kutta run
-/// ([`crate::nonlinear::simulate`], all contacts). `base` is the scenario of
-/// [`crate::problem::ProblemFile::scenario`] (its `k_c` the law's equivalent stiffness at
-/// the base hand, used only by the echo). The boundary is the law's at the base `m_t` and
-/// `v0` (a fixed point of simulated free collisions, or the measured `e`); the rows'
-/// `virtual_mass.impulse`/`energy` are the averages of Eqs. 14 and 17 over the simulated
-/// non-linear first contact, and their `prediction` is the half-sine one with the law's
-/// equivalent stiffness at the row's reduced mass (linear by construction).
-pub fn sweep_nonlinear(
-    base: &Scenario,
-    law: &crate::contact_law::ContactLaw,
-    settings: &SimulationSettings,
-    spec: &SweepSpec,
-    progress: Option<&dyn crate::progress::Progress>,
-) -> Result<SweepReport> {
-    spec.validate()?;
-    base.validate()?;
-    let (mt, v0) = (base.target.mass, base.target.approach_speed);
-    let boundary = match base.contact.restitution {
-        Some(_) => matching_boundary(&base.contact, mt),
-        None => crate::nonlinear::matching_boundary(law, base.contact.separation, mt, v0)?,
+    let contact_law = match base.nonlinear_law() {
+        Some(law) => Some(crate::report::ContactLawJson {
+            name: law.name(),
+            law: *law,
+            resolved: law.resolve(base.target.approach_speed)?,
+            equivalent_stiffness: Some(base.contact.stiffness),
+        }),
+        None => None,
     };
-    crate::progress::stage(progress, "sweeping", spec.steps as u64);
-    let rows = spec
-        .values()
-        .par_iter()
-        .map(|&value| {
-            let hand = spec.hand(&base.hand, value);
-            let mut scenario = base.with_hand(hand);
-            let nl = crate::nonlinear::simulate(&scenario, law, settings);
-            crate::progress::advance(progress, 1);
-            let nl = nl?;
-            let sim = &nl.simulation;
-            let vm = first_contact_virtual_mass(sim, boundary.restitution);
-            let avg = nl.first_contact_averages();
-            scenario.validate()?;
-            scenario.contact.stiffness =
-                crate::problem::equivalent_contact_stiffness(law, scenario.reduced_mass(), v0)?;
-            scenario.contact.damping = 0.0;
-            let p = predict(&scenario);
-            Ok(SweepRow::new(value, hand, sim, &vm, &avg, &p))
-        })
-        .collect::<Result<Vec<_>>>()?;
-    let contact_law = crate::report::ContactLawJson {
-        name: law.name(),
-        law: *law,
-        resolved: law.resolve(v0)?,
-        equivalent_stiffness: Some(base.contact.stiffness),
-    };
-    Ok(SweepReport::new(
-        base,
-        spec,
-        &boundary,
-        rows,
-        Some(contact_law),
-    ))
+    Ok(SweepReport::new(base, spec, &boundary, rows, contact_law))
 }
 
 impl SweepReport {

@@ -16,7 +16,6 @@
 
 use crate::model::{Impedance, Scenario};
 use crate::numerics::{gauss_legendre, oscillator_propagator};
-use crate::simulation::Simulation;
 use serde::Serialize;
 use std::sync::OnceLock;
 
@@ -76,14 +75,6 @@ pub fn simulated_virtual_mass(target_mass: f64, e: f64, vh: f64, vt: f64, vt_aft
     } else {
         Err(Undefined::BeyondRigid)
     }
-}
-
-/// The first contact's simulated virtual mass (Eq. 11 inverted) with restitution `e`.
-/// The velocities are those relative to the equilibrium point, so the result does not
-/// depend on `u` ([`crate::simulation::ContactRecord::virtual_mass`]).
-pub fn first_contact_virtual_mass(sim: &Simulation, e: f64) -> Vmi {
-    sim.first_contact()
-        .virtual_mass(sim.scenario.target.mass, e)
 }
 
 /// The impulse- (Eq. 14) and energy-based (Eq. 17) averages over one contact.
@@ -211,32 +202,6 @@ pub fn contact_averages(duration: f64, sample: impl Fn(f64) -> (f64, f64)) -> Av
         prev = Some(est);
         panels *= 2;
     }
-}
-
-/// The averages over the simulated first contact, from the exact state and force.
-pub fn simulated_averages(sim: &Simulation) -> Averages {
-    let c = sim.first_contact();
-    let Some(duration) = c.duration else {
-        let u = Undefined::ContactNotEnded;
-        return Averages {
-            impulse: Err(u),
-            energy: Err(u),
-        };
-    };
-    if c.sticky {
-        let u = Undefined::HandReverses;
-        return Averages {
-            impulse: Err(u),
-            energy: Err(u),
-        };
-    }
-    let dynamics = crate::simulation::Dynamics::new(&sim.scenario);
-    let x0 = sim.segments[0].state;
-    let a = dynamics.contact;
-    contact_averages(duration, |t| {
-        let x = (a * t).exp() * x0;
-        (x[2], dynamics.contact_force(&x))
-    })
 }
 
 /// The paper's prediction of the virtual mass from the half-sine force approximation.

@@ -247,7 +247,12 @@ fn the_shipped_problem_uses_a_geometry_and_a_nonlinear_law() {
         vmitune::Target::new(m_eff, v0),
         vmitune::Contact::new(1.0, 0.0, SeparationRule::Penetration),
     );
-    let sim = nonlinear::simulate(&s, &law, &SimulationSettings::default()).unwrap();
+    let sim = vmitune::simulate_with(
+        vmitune::EngineKind::RungeKutta,
+        &s.with_law(law),
+        &SimulationSettings::default(),
+    )
+    .unwrap();
     let c = sim.first_contact();
     assert!(c.e_r.unwrap() < 0.0, "{c:?}");
     let imp = target

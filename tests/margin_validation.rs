@@ -15,10 +15,10 @@ use serde_json::Value;
 use std::path::PathBuf;
 use std::time::Duration;
 use vmitune::design::DesignProblem;
+use vmitune::engine::exact::Dynamics;
 use vmitune::problem::ProblemFile;
 use vmitune::report::SimulateReport;
-use vmitune::simulation::Dynamics;
-use vmitune::virtual_mass::{Undefined, first_contact_virtual_mass};
+use vmitune::virtual_mass::Undefined;
 use vmitune::{
     Contact, Impedance, Scenario, SeparationRule, SimulationSettings, StopReason, Target,
     contact_restitution, matching_boundary, simulate,
@@ -53,7 +53,7 @@ fn beyond_matching(scenario: &Scenario, settings: &SimulationSettings) -> bool {
     let sim = simulate(scenario, settings).unwrap();
     let b = matching_boundary(&scenario.contact, scenario.target.mass);
     match (
-        first_contact_virtual_mass(&sim, b.restitution),
+        sim.first_contact_virtual_mass(b.restitution),
         b.virtual_mass_limit,
     ) {
         (Ok(m), Some(limit)) => m > limit,
@@ -162,7 +162,7 @@ fn paper_target(mi: f64) -> Scenario {
 fn utilization(s: &Scenario, margin: f64) -> f64 {
     let sim = simulate(s, &SimulationSettings::default()).unwrap();
     let e = matching_boundary(&s.contact, s.target.mass).restitution;
-    let mv = first_contact_virtual_mass(&sim, e).unwrap();
+    let mv = sim.first_contact_virtual_mass(e).unwrap();
     mv * e / ((1.0 - margin) * s.target.mass)
 }
 
@@ -348,7 +348,7 @@ fn ended(s: &Scenario, sim: &vmitune::Simulation) -> Result<Option<f64>, TestCas
             prop_assert_eq!(sim.contacts.len(), 1);
             let e = matching_boundary(&s.contact, s.target.mass).restitution;
             prop_assert_eq!(
-                first_contact_virtual_mass(sim, e),
+                sim.first_contact_virtual_mass(e),
                 Err(Undefined::ContactNotEnded)
             );
             Ok(None)
@@ -384,7 +384,7 @@ proptest! {
         let sim = simulate(&s, &first_contact_only()).unwrap();
         let b = matching_boundary(&s.contact, s.target.mass);
         let Some(e_r) = ended(&s, &sim)? else { return Ok(()) };
-        let mv = first_contact_virtual_mass(&sim, b.restitution);
+        let mv = sim.first_contact_virtual_mass(b.restitution);
         let within = match (mv, b.virtual_mass_limit) {
             (Ok(m), Some(limit)) => m <= limit,
             (Ok(_), None) => true,
@@ -435,13 +435,13 @@ proptest! {
         let mut prev = e0;
         for k in 1..=n {
             let t = seg.start + (seg.end - seg.start) * k as f64 / n as f64;
-            let x = sim.first_contact_state(t);
+            let x = sim.first_contact_state(t).unwrap();
             let e = d.energy(&x, true);
             prop_assert!(e.is_finite(), "{s:?}: t = {t}: energy {e}");
             prop_assert!(e <= prev + tol, "{s:?}: t = {t}: energy {e} > {prev}");
             prev = e;
         }
-        let end = sim.first_contact_state(seg.end);
+        let end = sim.first_contact_state(seg.end).unwrap();
         let e_end = d.energy(&end, false);
         prop_assert!(e_end <= e0 * (1.0 + 1e-9), "{s:?}: {e_end} > {e0}");
         // With no damping at all the first contact conserves energy.
@@ -477,7 +477,7 @@ proptest! {
         let Some(e_r) = ended(&s, &sim)? else { return Ok(()) };
         prop_assert!((e_r - expect).abs() <= 1e-9, "{s:?}: e_R = {e_r:?}, closed form {expect:?}");
         if e > 0.0 {
-            let mv = first_contact_virtual_mass(&sim, e);
+            let mv = sim.first_contact_virtual_mass(e);
             prop_assert!(mv.is_ok(), "{s:?}: {mv:?}");
             let mv = mv.unwrap();
             prop_assert!((mv - mi).abs() <= 1e-7 * mi, "{s:?}: m_v = {mv} vs m_i = {mi}");
@@ -489,7 +489,7 @@ proptest! {
     fn simulate_report_has_no_nan(s in scenarios(), u in prop_oneof![Just(0.0), -1.0..1.0f64]) {
         let s = s.with_equilibrium_velocity(u);
         let Some(sim) = full_run(&s)? else { return Ok(()) };
-        let r = SimulateReport::from_simulation(&sim);
+        let r = SimulateReport::from_simulation(&sim).unwrap();
         let fin = |name: &str, v: f64| -> Result<(), TestCaseError> {
             prop_assert!(v.is_finite(), "{:?}: {} = {}", s, name, v);
             Ok(())
@@ -595,7 +595,7 @@ fn final_state_of_an_overdamped_free_hand_is_finite() {
         "final state {:?}",
         sim.final_state
     );
-    let r = SimulateReport::from_simulation(&sim);
+    let r = SimulateReport::from_simulation(&sim).unwrap();
     assert!(r.final_.hand_velocity.is_finite(), "{:?}", r.final_);
     // The same with a pure damper (k_i = 0).
     let s = s.with_hand(Impedance::new(0.1, 2714.784014929761, 0.0));

@@ -193,7 +193,9 @@ fn linear_law_agrees_with_the_exact_engine() {
     for s in &cases {
         let exact = simulate(s, &settings).unwrap();
         let law = ContactLaw::from_contact(&s.contact);
-        let rk = nonlinear::simulate(s, &law, &settings).unwrap();
+        let rk =
+            vmitune::simulate_with(vmitune::EngineKind::RungeKutta, &s.with_law(law), &settings)
+                .unwrap();
         let (a, b) = (exact.first_contact(), rk.first_contact());
         let (ea, eb) = (a.e_r.unwrap(), b.e_r.unwrap());
         assert!((ea - eb).abs() < 1e-9, "{s:?}: e_R {ea} vs {eb}");
@@ -212,7 +214,7 @@ fn linear_law_agrees_with_the_exact_engine() {
         );
         assert_eq!(a.sticky, b.sticky);
         // The whole run: same contacts, outcome and stop reason.
-        let (ra, rb) = (&exact, &rk.simulation);
+        let (ra, rb) = (&exact, &rk);
         assert_eq!(ra.stop_reason, rb.stop_reason, "{s:?}");
         assert_eq!(ra.outcome(), rb.outcome(), "{s:?}");
         assert_eq!(ra.contacts.len(), rb.contacts.len(), "{s:?}");
@@ -252,8 +254,13 @@ fn the_first_contact_averages_match_the_linear_ones() {
     );
     let settings = SimulationSettings::default();
     let exact = simulate(&s, &settings).unwrap();
-    let rk = nonlinear::simulate(&s, &ContactLaw::from_contact(&s.contact), &settings).unwrap();
-    let a = vmitune::virtual_mass::simulated_averages(&exact);
+    let rk = vmitune::simulate_with(
+        vmitune::EngineKind::RungeKutta,
+        &s.with_law(ContactLaw::from_contact(&s.contact)),
+        &settings,
+    )
+    .unwrap();
+    let a = exact.first_contact_averages();
     let b = rk.first_contact_averages();
     assert!(
         rel(b.impulse.unwrap(), a.impulse.unwrap()) < 1e-8,
@@ -406,11 +413,16 @@ fn hertz_runs_with_a_hand_and_the_boundary_is_consistent() {
         stiffness: 2e8,
         exponent: 1.5,
     };
-    let sim = nonlinear::simulate(&s, &law, &SimulationSettings::default()).unwrap();
+    let sim = vmitune::simulate_with(
+        vmitune::EngineKind::RungeKutta,
+        &s.with_law(law),
+        &SimulationSettings::default(),
+    )
+    .unwrap();
     let e_r = sim.first_contact().e_r.unwrap();
     assert!((e_r - (10.0 - 50.0) / 60.0).abs() < 1e-10, "{e_r}");
-    assert_eq!(sim.simulation.stop_reason, StopReason::Separated);
-    assert_eq!(sim.simulation.outcome(), Outcome::Pushing);
+    assert_eq!(sim.stop_reason, StopReason::Separated);
+    assert_eq!(sim.outcome(), Outcome::Pushing);
     // With Hunt–Crossley damping the free hand gives e_R = (e·m_i − m_t)/(m_i + m_t),
     // e the simulated restitution at m̃ = m_i·m_t/(m_i + m_t).
     let hc = ContactLaw::HuntCrossley {
@@ -420,7 +432,12 @@ fn hertz_runs_with_a_hand_and_the_boundary_is_consistent() {
         reference_speed: None,
     };
     let e = restitution_at_speed(&hc, 10.0 * 50.0 / 60.0, 0.1).unwrap();
-    let sim = nonlinear::simulate(&s, &hc, &SimulationSettings::default()).unwrap();
+    let sim = vmitune::simulate_with(
+        vmitune::EngineKind::RungeKutta,
+        &s.with_law(hc),
+        &SimulationSettings::default(),
+    )
+    .unwrap();
     let e_r = sim.first_contact().e_r.unwrap();
     assert!(
         (e_r - (e * 10.0 - 50.0) / 60.0).abs() < 1e-9,
@@ -432,7 +449,12 @@ fn hertz_runs_with_a_hand_and_the_boundary_is_consistent() {
     assert!((again - b.restitution).abs() < 1e-9, "{b:?} {again}");
     // A hand with m_i = m_t/e (pure mass) then stops the target: e_R = 0.
     let matched = s.with_hand(Impedance::new(50.0 / b.restitution, 0.0, 0.0));
-    let sim = nonlinear::simulate(&matched, &hc, &SimulationSettings::default()).unwrap();
+    let sim = vmitune::simulate_with(
+        vmitune::EngineKind::RungeKutta,
+        &matched.with_law(hc),
+        &SimulationSettings::default(),
+    )
+    .unwrap();
     assert!(
         sim.first_contact().e_r.unwrap().abs() < 1e-9,
         "{:?}",
@@ -453,7 +475,12 @@ fn bad_laws_are_refused_naming_the_field() {
         stiffness: -1.0,
         exponent: 1.5,
     };
-    let err = nonlinear::simulate(&s, &law, &SimulationSettings::default()).unwrap_err();
+    let err = vmitune::simulate_with(
+        vmitune::EngineKind::RungeKutta,
+        &s.with_law(law),
+        &SimulationSettings::default(),
+    )
+    .unwrap_err();
     assert!(
         err.to_string().contains("contact.law.hertz.stiffness"),
         "{err}"
@@ -510,7 +537,12 @@ fn clamping_the_linear_form_is_the_force_rule() {
     };
     let settings = SimulationSettings::default();
     let exact = simulate(&s, &settings).unwrap();
-    let forced = nonlinear::first_contact(&s, &general, &settings).unwrap();
+    let forced = vmitune::first_contact_with(
+        vmitune::EngineKind::RungeKutta,
+        &s.with_law(general),
+        &settings,
+    )
+    .unwrap();
     let a = exact.first_contact();
     assert!(
         (a.e_r.unwrap() - forced.e_r.unwrap()).abs() < 1e-9,
@@ -519,7 +551,12 @@ fn clamping_the_linear_form_is_the_force_rule() {
     assert!(rel(forced.duration.unwrap(), a.duration.unwrap()) < 1e-9);
     let mut pen = s;
     pen.contact.separation = SeparationRule::Penetration;
-    let clamped = nonlinear::first_contact(&pen, &general, &settings).unwrap();
+    let clamped = vmitune::first_contact_with(
+        vmitune::EngineKind::RungeKutta,
+        &pen.with_law(general),
+        &settings,
+    )
+    .unwrap();
     assert!(
         (a.e_r.unwrap() - clamped.e_r.unwrap()).abs() < 1e-9,
         "{a:?} {clamped:?}"
@@ -557,7 +594,12 @@ fn a_free_hand_has_its_own_mass_as_every_virtual_mass_through_a_hertz_contact() 
             (1.0, 0.0),
             SeparationRule::Penetration,
         );
-        let sim = nonlinear::simulate(&s, &law, &SimulationSettings::default()).unwrap();
+        let sim = vmitune::simulate_with(
+            vmitune::EngineKind::RungeKutta,
+            &s.with_law(law),
+            &SimulationSettings::default(),
+        )
+        .unwrap();
         let avg = sim.first_contact_averages();
         assert!(rel(avg.impulse.unwrap(), 25.0) < 1e-9, "{law:?}: {avg:?}");
         assert!(rel(avg.energy.unwrap(), 25.0) < 1e-9, "{law:?}: {avg:?}");
@@ -574,7 +616,12 @@ fn a_free_hand_has_its_own_mass_as_every_virtual_mass_through_a_hertz_contact() 
         stiffness: 2e7,
         exponent: 1.5,
     };
-    let sim = nonlinear::simulate(&s, &law, &SimulationSettings::default()).unwrap();
+    let sim = vmitune::simulate_with(
+        vmitune::EngineKind::RungeKutta,
+        &s.with_law(law),
+        &SimulationSettings::default(),
+    )
+    .unwrap();
     let avg = sim.first_contact_averages();
     let (i, e) = (avg.impulse.unwrap(), avg.energy.unwrap());
     assert!(i > 60.0 && e > 60.0 && i < 200.0 && e < 200.0, "{avg:?}");
@@ -606,13 +653,18 @@ fn simulate_runs_the_shipped_nonlinear_problem() {
     // The report's run is the library's nonlinear run of the problem's scenario.
     let o = Default::default();
     let scenario = file.scenario(&o).unwrap();
-    let sim = nonlinear::simulate(&scenario, &law, &file.settings(&o).unwrap()).unwrap();
+    let sim = vmitune::simulate_with(
+        vmitune::EngineKind::RungeKutta,
+        &scenario.with_law(law),
+        &file.settings(&o).unwrap(),
+    )
+    .unwrap();
     let e_r = v["first_contact"]["e_r"].as_f64().expect("a finite e_R");
     assert!(e_r.is_finite() && e_r < 0.0, "{e_r}");
     assert_eq!(e_r, sim.first_contact().e_r.unwrap());
     assert_eq!(
         v["final"]["contacts"].as_u64().unwrap() as usize,
-        sim.simulation.contacts.len()
+        sim.contacts.len()
     );
     let b = matching_boundary(
         &law,
@@ -820,7 +872,12 @@ fn the_contact_law_flag() {
         stiffness: 2e8,
         exponent: 1.5,
     };
-    let sim = nonlinear::simulate(&s, &law, &SimulationSettings::default()).unwrap();
+    let sim = vmitune::simulate_with(
+        vmitune::EngineKind::RungeKutta,
+        &s.with_law(law),
+        &SimulationSettings::default(),
+    )
+    .unwrap();
     assert_eq!(
         hertz["first_contact"]["e_r"].as_f64().unwrap(),
         sim.first_contact().e_r.unwrap()
@@ -939,7 +996,7 @@ fn problem_file_law_beside_a_linear_contact() {
 }
 
 #[test]
-fn the_nonlinear_report_of_the_linear_law_is_the_exact_engines() {
+fn the_runge_kutta_report_of_the_linear_law_is_the_exact_engines() {
     let s = scenario(
         (10.0, 300.0, 50.0),
         50.0,
@@ -949,8 +1006,9 @@ fn the_nonlinear_report_of_the_linear_law_is_the_exact_engines() {
     );
     let law = ContactLaw::from_contact(&s.contact);
     let settings = SimulationSettings::default();
-    let nl = vmitune::report::SimulateReport::from_nonlinear(
-        &nonlinear::simulate(&s, &law, &settings).unwrap(),
+    let nl = vmitune::report::SimulateReport::from_simulation(
+        &vmitune::simulate_with(vmitune::EngineKind::RungeKutta, &s.with_law(law), &settings)
+            .unwrap(),
     )
     .unwrap();
     let exact = vmitune::report::SimulateReport::new(&s, &settings).unwrap();

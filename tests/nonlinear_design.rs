@@ -86,7 +86,12 @@ fn own_check(hand: Impedance, mt: f64, v0: f64, k: f64) -> (f64, Option<f64>, Op
         // Only the rule is read by the Runge–Kutta engine.
         Contact::new(1.0, 0.0, SeparationRule::Penetration),
     );
-    let nl = nonlinear::simulate(&s, &law, &SimulationSettings::default()).unwrap();
+    let nl = vmitune::simulate_with(
+        vmitune::EngineKind::RungeKutta,
+        &s.with_law(law),
+        &SimulationSettings::default(),
+    )
+    .unwrap();
     let c = nl.first_contact();
     let (vh, vt, vt_after) = (
         c.hand_velocity_before,
@@ -101,7 +106,7 @@ fn own_check(hand: Impedance, mt: f64, v0: f64, k: f64) -> (f64, Option<f64>, Op
     (
         mv / bound,
         impulse.map(|m| m / bound),
-        nl.simulation.stroke,
+        nl.stroke,
         c.e_r.unwrap(),
     )
 }
@@ -388,11 +393,16 @@ fn sweep_and_trace_run_the_law() {
             Target::new(mt, 0.05),
             Contact::new(1.0, 0.0, SeparationRule::Penetration),
         );
-        let nl = nonlinear::simulate(&s, &law(2e7), &SimulationSettings::default()).unwrap();
+        let nl = vmitune::simulate_with(
+            vmitune::EngineKind::RungeKutta,
+            &s.with_law(law(2e7)),
+            &SimulationSettings::default(),
+        )
+        .unwrap();
         assert!((f(row, &["e_r"]) - nl.first_contact().e_r.unwrap()).abs() < 1e-12);
         assert_eq!(
             row["contacts"].as_u64().unwrap() as usize,
-            nl.simulation.contacts.len()
+            nl.contacts.len()
         );
         let avg = nl.first_contact_averages();
         assert!(rel(f(row, &["virtual_mass", "impulse"]), avg.impulse.unwrap()) < 1e-12);

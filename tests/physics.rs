@@ -9,13 +9,11 @@ mod common;
 
 use common::reference::{RefRule, RefScenario, reference_first_contact};
 use std::f64::consts::PI;
+use vmitune::engine::exact::Dynamics;
 use vmitune::phase::{PhaseSolution, RelativeState};
 use vmitune::problem::ProblemFile;
-use vmitune::simulation::{ContactRecord, Dynamics, Simulation};
-use vmitune::virtual_mass::{
-    Undefined, contact_frequency, first_contact_virtual_mass, simulated_averages,
-    simulated_virtual_mass,
-};
+use vmitune::simulation::{ContactRecord, Simulation};
+use vmitune::virtual_mass::{Undefined, contact_frequency, simulated_virtual_mass};
 use vmitune::{
     Classification, Contact, Impedance, Outcome, Scenario, SeparationRule, SimulationSettings,
     Target, contact_restitution, matching_boundary, predict, simulate,
@@ -334,8 +332,10 @@ fn figs9_10_predictions_track_simulation_and_drift_with_damping() {
         for &di in &dis {
             let s = base.with_hand(Impedance::new(10.0, di, 50.0));
             let sim = run(&s);
-            let mv = first_contact_virtual_mass(&sim, boundary.restitution).unwrap();
-            let avg = simulated_averages(&sim);
+            let mv = sim
+                .first_contact_virtual_mass(boundary.restitution)
+                .unwrap();
+            let avg = sim.first_contact_averages();
             let p = predict(&s);
             let (pi, pe) = (p.impulse.unwrap(), p.energy.unwrap());
             let _ = writeln!(
@@ -435,7 +435,7 @@ fn pure_mass_hand_is_a_free_body() {
         .unwrap();
         assert!(rel(mv, mi) < 1e-9, "{mv} vs {mi}");
         // A free hand under any force: ∫F = m_i·ẋ_h and 2∫ẋ_h·F = m_i·ẋ_h², pointwise.
-        let avg = simulated_averages(&sim);
+        let avg = sim.first_contact_averages();
         assert!(rel(avg.impulse.unwrap(), mi) < 1e-9, "{:?}", avg.impulse);
         assert!(rel(avg.energy.unwrap(), mi) < 1e-9, "{:?}", avg.energy);
         let p = predict(&s);
@@ -465,8 +465,10 @@ fn pure_mass_undamped_contact_every_virtual_mass_is_m_i() {
         let amplitude = 0.1 / (kc * (mi + mt) / (mi * mt)).sqrt();
         assert!(rel(sim.first_contact().max_penetration, amplitude) < 1e-10);
         assert!(rel(sim.first_contact().peak_force, kc * amplitude) < 1e-10);
-        let mv = first_contact_virtual_mass(&sim, boundary.restitution).unwrap();
-        let avg = simulated_averages(&sim);
+        let mv = sim
+            .first_contact_virtual_mass(boundary.restitution)
+            .unwrap();
+        let avg = sim.first_contact_averages();
         let p = predict(&s);
         for (name, v) in [
             ("simulated", mv),
@@ -504,7 +506,7 @@ fn undamped_first_contact_conserves_energy() {
         let e0 = 0.5 * mt * 0.1 * 0.1;
         let end = c.end.unwrap();
         // Directly: kinetic energy of both plus what k_i stores (δ = 0 at the end).
-        let x_end = sim.first_contact_state(end);
+        let x_end = sim.first_contact_state(end).unwrap();
         assert!((x_end[1] - x_end[0]).abs() < 1e-12 * x_end[0].abs().max(1e-3));
         let vh = c.hand_velocity_after.unwrap();
         let vt = c.target_velocity_after.unwrap();
@@ -520,7 +522,7 @@ fn undamped_first_contact_conserves_energy() {
         // Inside the contact, counting k_c too.
         let d = Dynamics::new(&s);
         for f in [0.1, 0.37, 0.5, 0.81, 0.99] {
-            let x = sim.first_contact_state(f * end);
+            let x = sim.first_contact_state(f * end).unwrap();
             assert!(rel(d.energy(&x, true), e0) < 1e-10, "at {f}·t_e");
         }
         // Over the whole run, where d_i = d_c = 0 everywhere.
@@ -563,11 +565,11 @@ fn damped_first_contact_balances_energy_and_momentum() {
         let c = sim.first_contact();
         let end = c.end.unwrap();
         let d = Dynamics::new(&s);
-        let e0 = d.energy(&sim.first_contact_state(0.0), true);
-        let e1 = d.energy(&sim.first_contact_state(end), true);
+        let e0 = d.energy(&sim.first_contact_state(0.0).unwrap(), true);
+        let e1 = d.energy(&sim.first_contact_state(end).unwrap(), true);
         let dissipated = simpson(
             |t| {
-                let x = sim.first_contact_state(t);
+                let x = sim.first_contact_state(t).unwrap();
                 let rate = x[3] - x[2];
                 s.hand.damping * x[2] * x[2] + s.contact.damping * rate * rate
             },
@@ -580,7 +582,11 @@ fn damped_first_contact_balances_energy_and_momentum() {
             s.hand,
             e0 - e1
         );
-        let impulse = simpson(|t| d.contact_force(&sim.first_contact_state(t)), end, 4000);
+        let impulse = simpson(
+            |t| d.contact_force(&sim.first_contact_state(t).unwrap()),
+            end,
+            4000,
+        );
         let dp = s.target.mass * (c.target_velocity_before - c.target_velocity_after.unwrap());
         assert!(rel(impulse, dp) < 1e-9, "{impulse} vs {dp}");
     }
@@ -601,7 +607,7 @@ fn e_r_zero_exactly_at_the_matching_boundary() {
     let sim = run(&fig5_mass_scaled(a));
     let er = sim.first_contact().e_r.unwrap();
     assert!(er.abs() < 1e-9, "e_R = {er} at the root");
-    let mv = first_contact_virtual_mass(&sim, e).unwrap();
+    let mv = sim.first_contact_virtual_mass(e).unwrap();
     eprintln!(
         "e_R = {er:e} at m_i = {:.8} kg: m_v = {mv:.9} kg, m_t/e = {limit:.9} kg",
         10.0 * a
@@ -640,7 +646,7 @@ fn push_iff_virtual_mass_below_boundary() {
         let sim = run(s);
         let b = matching_boundary(&s.contact, s.target.mass);
         let er = sim.first_contact().e_r.unwrap();
-        let below = match first_contact_virtual_mass(&sim, b.restitution) {
+        let below = match sim.first_contact_virtual_mass(b.restitution) {
             Ok(mv) => mv <= b.virtual_mass_limit.unwrap(),
             Err(Undefined::BeyondRigid) => false,
             Err(u) => panic!("{u}"),
@@ -669,7 +675,7 @@ fn margin_identity() {
         let b = matching_boundary(&s.contact, s.target.mass);
         let e = b.restitution;
         let er = sim.first_contact().e_r.unwrap();
-        let mv = first_contact_virtual_mass(&sim, e);
+        let mv = sim.first_contact_virtual_mass(e);
         for gamma in [0.0, 0.05, 0.2, 0.5, 0.9] {
             let lim = b.e_r_limit(gamma);
             assert!((lim - (-gamma * e / (1.0 - gamma + e))).abs() < 1e-15);
@@ -791,12 +797,12 @@ fn force_rule_ends_no_later_and_changes_e_r() {
         let d = Dynamics::new(&force);
         let peak = cf.peak_force;
         for k in 1..200 {
-            let x = sim.first_contact_state(tf * k as f64 / 200.0);
+            let x = sim.first_contact_state(tf * k as f64 / 200.0).unwrap();
             assert!(d.contact_force(&x) > -1e-9 * peak);
         }
         // The penetration rule does pull before δ = 0 (the force turns negative).
         let simp = simulate(&pen, &SimulationSettings::default().max_contacts(1)).unwrap();
-        let x = simp.first_contact_state(0.5 * (tf + tp));
+        let x = simp.first_contact_state(0.5 * (tf + tp)).unwrap();
         assert!(d.contact_force(&x) < 0.0);
     }
     // Without contact damping the two rules are the same.
@@ -999,7 +1005,7 @@ fn trace_includes_exact_event_times_in_order() {
         .iter()
         .filter(|r| r.in_contact && r.t <= sim.contacts[0].end.unwrap())
     {
-        let x = sim.first_contact_state(r.t);
+        let x = sim.first_contact_state(r.t).unwrap();
         assert!((r.force - d.contact_force(&x)).abs() < 1e-9);
     }
     assert!(sim.trace(0.0).is_err());
@@ -1128,7 +1134,7 @@ fn sticky_regime_is_detected_and_averages_are_undefined() {
     let regular = first(&Scenario::paper_fig5());
     assert!(!regular.sticky);
     assert!(c.duration.unwrap() > 10.0 * regular.duration.unwrap());
-    let avg = simulated_averages(&sticky);
+    let avg = sticky.first_contact_averages();
     assert_eq!(avg.impulse, Err(Undefined::HandReverses));
     assert_eq!(avg.energy, Err(Undefined::HandReverses));
 }
@@ -1224,9 +1230,8 @@ fn first_contact_extremes_are_those_of_a_dense_sampling() {
         let sim = simulate(&s, &SimulationSettings::default().max_contacts(1)).unwrap();
         let c = sim.first_contact();
         let Some(end) = c.end else { continue };
-        let d = Dynamics::new(&s);
         let y0 = RelativeState::new(0.0, 0.0, 0.0, s.target.approach_speed);
-        let sol = PhaseSolution::new(&d, true, &y0);
+        let sol = PhaseSolution::new(&s, true, &y0);
         let (kc, dc) = (s.contact.stiffness, s.contact.damping);
         let force = |t: f64| {
             let y = sol.state(t);

@@ -5,7 +5,7 @@ use super::problem::{Constraints, DesignProblem, Objective};
 use crate::model::{Impedance, Scenario};
 use crate::restitution::{Boundary, matching_boundary};
 use crate::simulation::{Outcome, Simulation, first_contact, simulate};
-use crate::virtual_mass::{Vmi, first_contact_virtual_mass, predict, predict_impulse};
+use crate::virtual_mass::{Vmi, predict, predict_impulse};
 use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -93,7 +93,7 @@ pub fn case_result(
     let e = b.restitution;
     let mt = scenario.target.mass;
     let util = |m: f64| m * e / ((1.0 - margin) * mt);
-    let simulated = first_contact_virtual_mass(sim, e).ok();
+    let simulated = sim.first_contact_virtual_mass(e).ok();
     let first = sim.first_contact();
     CaseResult {
         target_mass: mt,

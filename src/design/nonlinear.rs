@@ -151,19 +151,22 @@ pub fn evaluate_law_case(
     settings: &SimulationSettings,
 ) -> Result<CaseResult> {
     let scenario = case.scenario.with_hand(hand);
-    let nl = crate::nonlinear::simulate(&scenario, &case.law, settings)?;
-    let sim = &nl.simulation;
+    let sim = &crate::simulation::simulate_with(
+        crate::simulation::EngineKind::RungeKutta,
+        &scenario.with_law(case.law),
+        settings,
+    )?;
     let b = &case.boundary;
     let predicted = if case.law.is_linear() {
         let p = predict(&scenario);
         (p.impulse, p.energy)
     } else {
-        let a = nl.first_contact_averages();
+        let a = sim.first_contact_averages();
         (a.impulse, a.energy)
     };
     let mut result = case_result(&scenario, margin, b, sim, predicted);
     // The law's damping `d` of Eq. 2, and what this scenario was held to.
-    result.contact_damping = nl.force_law.damping;
+    result.contact_damping = sim.force_law().map_or(0.0, |l| l.damping);
     result.law = Some(LawCaseInfo {
         engine: ENGINE,
         law: case.law.name(),

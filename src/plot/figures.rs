@@ -185,20 +185,6 @@ pub fn trace(sim: &Simulation, until: Option<f64>) -> Result<Figure> {
     trace_figure(sim, w, &rows)
 }
 
-/// [`trace`] of a run through a non-linear contact law, from
-/// [`crate::nonlinear::NonlinearSimulation::trace`] (the Runge–Kutta engine's dense output,
-/// with its event times).
-pub fn trace_nonlinear(
-    nl: &crate::nonlinear::NonlinearSimulation,
-    until: Option<f64>,
-) -> Result<Figure> {
-    check_window(until)?;
-    let sim = &nl.simulation;
-    let w = window(sim, until);
-    let rows = rows_by(sim, w, |step| nl.trace(step))?;
-    trace_figure(sim, w, &rows)
-}
-
 fn trace_figure(sim: &Simulation, w: f64, rows: &[TraceRow]) -> Result<Figure> {
     let rows = rows.to_vec();
     let x = Axis::linear(0.0, w);

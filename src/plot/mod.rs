@@ -21,8 +21,7 @@ pub mod figures;
 pub mod map;
 
 pub use figures::{
-    DEFAULT_FIG5_VALUES, FIG6_FROM, FIG6_STEPS, FIG6_TO, fig5, fig6, trace, trace_nonlinear,
-    virtual_mass_figure,
+    DEFAULT_FIG5_VALUES, FIG6_FROM, FIG6_STEPS, FIG6_TO, fig5, fig6, trace, virtual_mass_figure,
 };
 pub use map::{MapAxis, MapData, MapFigure, MapInputs, MapSpec, design_map};
 

@@ -1,6 +1,7 @@
-//! Simulation of a scenario through a nonlinear contact law ([`crate::contact_law`]).
+//! The Runge–Kutta engine: a scenario through a non-linear contact law
+//! ([`crate::contact_law`]).
 //!
-//! The same scenario as the exact engine ([`crate::simulation`]): hand impedance, target,
+//! The same scenario as the exact engine ([`super::exact`]): hand impedance, target,
 //! equilibrium point velocity `u`, horizon and bound on the contacts; only the contact
 //! force differs. The engine works in the equilibrium point's frame with the state
 //! `y = [x_h, δ, ẋ_h, δ̇]` (penetration and its rate integrated directly, so that `δ`
@@ -26,30 +27,29 @@
 //! right-hand side is smooth inside every phase, so the step-size control is not
 //! defeated by kinks.
 //!
-//! **Result.** A [`NonlinearSimulation`] holds a [`Simulation`] built exactly as the exact
-//! engine builds it (every [`ContactRecord`] field, [`Segment`]s with their start states,
-//! [`StopReason`], final state, stroke), so [`Simulation::outcome`],
-//! [`Simulation::classification`], the contact list and the final-state reports work
-//! unchanged. What cannot be provided through [`Simulation`]: its methods that
-//! re-propagate a segment with the *linear* phase matrices — [`Simulation::trace`],
-//! [`Simulation::first_contact_state`] and [`crate::virtual_mass::simulated_averages`] —
-//! are wrong for a nonlinear law; use [`NonlinearSimulation::trace`],
-//! [`NonlinearSimulation::first_contact_state`] and
-//! [`NonlinearSimulation::first_contact_averages`] instead. The scenario stored is the one
-//! given: of its `contact`, only `separation` is used (stiffness and damping come from
-//! the law).
+//! **Result.** The engine implements [`Engine`]: the run driver
+//! ([`crate::simulation`]) builds the run's contact records, segments, stop reason and
+//! stroke exactly as for the exact engine, and the [`crate::Simulation`] keeps the first
+//! contact's steps, from which its first-contact state and averages are evaluated
+//! (`first_contact_averages`); a trace re-runs the (deterministic) integration through
+//! an observer (`TraceObserver`). Of the scenario's `contact`, only `separation` is used
+//! (stiffness and damping come from the law).
+//!
+//! **Free collisions.** The boundary through a law ([`matching_boundary`]) needs the
+//! restitution `e(v)` of the law's free collision at each impact speed
+//! ([`free_collision`], [`restitution_at_speed`]), integrated by the same pair.
 
+use super::exact::Dynamics;
+use super::{
+    AUTO_HORIZON_FACTOR, Engine, MAX_HORIZON, Mode, PhaseEnd, TraceRow, Watch, Y, to_state,
+};
 use crate::contact_law::{ContactLaw, ForceLaw};
 use crate::error::{Error, Result, check_range};
 use crate::model::{
-    Impedance, MAX_MASS, MAX_SPEED, MIN_APPROACH_SPEED, MIN_MASS, Scenario, SeparationRule,
+    Impedance, MAX_MASS, MAX_SPEED, MIN_APPROACH_SPEED, MIN_MASS, Scenario, SeparationRule, State,
 };
 use crate::numerics::{brent_min, brent_root, gauss_legendre};
 use crate::restitution::{Boundary, RestitutionSource};
-use crate::simulation::{
-    AUTO_HORIZON_FACTOR, ContactRecord, Dynamics, MAX_HORIZON, MAX_TRACE_ROWS, Segment, Simulation,
-    SimulationSettings, State, StopReason, TraceRow,
-};
 use crate::virtual_mass::{Averages, Undefined};
 use serde::Serialize;
 
@@ -63,7 +63,7 @@ pub const RELATIVE_TOLERANCE: f64 = 1e-12;
 pub const PENETRATION_ATOL: f64 = 1e-18;
 /// Samples of each step's dense output checked for events and extremes.
 pub const SAMPLES: usize = 8;
-/// Gauss–Legendre nodes per integrator step in [`NonlinearSimulation::first_contact_averages`].
+/// Gauss–Legendre nodes per integrator step in [`crate::Simulation::first_contact_averages`].
 pub const AVERAGE_NODES: usize = 8;
 /// Largest number of steps of one phase before the run is refused.
 pub const MAX_STEPS_PER_PHASE: usize = 5_000_000;
@@ -474,25 +474,6 @@ fn refine_max(f: impl Fn(f64) -> f64, ts: &[f64], fs: &[f64]) -> f64 {
 // ---------------------------------------------------------------------------------------
 // The scenario
 
-/// What acts between the bodies in a phase.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Mode {
-    /// Apart: no force.
-    Free,
-    /// In contact, the law's force acting.
-    Active,
-    /// In contact (`δ > 0`, `penetration` rule) with the clamped force at 0.
-    Clamped,
-}
-
-impl Mode {
-    /// Whether the bodies are in contact.
-    pub fn in_contact(&self) -> bool {
-        !matches!(self, Mode::Free)
-    }
-}
-
 /// The scenario's dynamics under a resolved law.
 #[derive(Clone, Copy, Debug)]
 struct Plant {
@@ -502,12 +483,6 @@ struct Plant {
     di: f64,
     ki: f64,
     mt: f64,
-}
-
-type Y = [f64; 4];
-
-fn to_state(y: &Y) -> State {
-    State::new(y[0], y[0] + y[1], y[2], y[2] + y[3])
 }
 
 impl Plant {
@@ -903,8 +878,8 @@ pub fn matching_boundary(
 }
 
 /// One step of the first contact's dense output, kept for its averages.
-#[derive(Clone, Copy, Debug)]
-struct Kept {
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Kept {
     dense: Dense<4>,
     /// Absolute time of the phase start (the dense output's times are phase times).
     offset: f64,
@@ -912,48 +887,8 @@ struct Kept {
     t_end: f64,
 }
 
-/// The result of [`simulate`]: a [`Simulation`] plus what its linear-only methods lack.
-#[derive(Clone, Debug)]
-pub struct NonlinearSimulation {
-    /// The run, field for field as the exact engine reports it (see the module doc for
-    /// the methods that must not be used on it).
-    pub simulation: Simulation,
-    /// The law as given.
-    pub law: ContactLaw,
-    /// The law resolved (Eq. 2 coefficients).
-    pub force_law: ForceLaw,
-    /// Steps of the first contact (phase time from its start).
-    first: Vec<Kept>,
-    settings: SimulationSettings,
-}
-
-/// Simulates every contact of a scenario through `law`, as [`crate::simulate`] does for
-/// the linear model: until the target moves away for good, the run comes to rest, the
-/// horizon ends or the contact bound is reached. The scenario's `contact.separation` is
-/// the end-of-contact rule; its stiffness and damping are not used.
-/// `HuntCrossley`/`LankaraniNikravesh` laws without a reference speed take the
-/// scenario's `v0`. The automatic horizon uses the law's own contact time scale.
-pub fn simulate(
-    scenario: &Scenario,
-    law: &ContactLaw,
-    settings: &SimulationSettings,
-) -> Result<NonlinearSimulation> {
-    run(scenario, law, settings, false, None)
-}
-
-/// Simulates only the first contact (cheaper than [`simulate`]).
-pub fn first_contact(
-    scenario: &Scenario,
-    law: &ContactLaw,
-    settings: &SimulationSettings,
-) -> Result<ContactRecord> {
-    Ok(run(scenario, law, settings, true, None)?
-        .simulation
-        .contacts[0])
-}
-
-/// What [`run`] shows an observer.
-enum Piece<'a> {
+/// What the engine shows an observer ([`LawEngine::with_observer`]).
+pub(crate) enum Piece<'a> {
     /// A phase starts at absolute time `t` with state `y`.
     Start { t: f64, y: &'a Y, mode: Mode },
     /// A step of the phase that started at absolute `t_phase`, truncated at `t_end`.
@@ -965,15 +900,6 @@ enum Piece<'a> {
     },
     /// The phase ends at absolute time `t` with state `y`.
     End { t: f64, y: &'a Y, mode: Mode },
-}
-
-#[derive(Default)]
-struct Watch {
-    peak_force: f64,
-    max_penetration: f64,
-    stroke: f64,
-    hand_pushed: bool,
-    sticky: bool,
 }
 
 fn auto_horizon(s: &Scenario, law: &ForceLaw) -> f64 {
@@ -997,82 +923,136 @@ fn auto_horizon(s: &Scenario, law: &ForceLaw) -> f64 {
     (AUTO_HORIZON_FACTOR * scale).min(MAX_HORIZON)
 }
 
-fn run(
-    scenario: &Scenario,
-    law: &ContactLaw,
-    settings: &SimulationSettings,
-    first_only: bool,
-    mut observer: Option<&mut dyn FnMut(Piece<'_>)>,
-) -> Result<NonlinearSimulation> {
-    scenario.hand.validate()?;
-    scenario.target.validate()?;
-    check_range(
-        "equilibrium_velocity",
-        scenario.equilibrium_velocity,
-        -MAX_SPEED,
-        false,
-        MAX_SPEED,
-        "m/s",
-    )?;
-    settings.validate()?;
-    let v0 = scenario.target.approach_speed;
-    let force_law = law.resolve(v0)?;
-    check_reach(law, &force_law, scenario)?;
-    let plant = Plant {
-        law: force_law,
-        rule: scenario.contact.separation,
-        mi: scenario.hand.mass,
-        di: scenario.hand.damping,
-        ki: scenario.hand.stiffness,
-        mt: scenario.target.mass,
-    };
-    let u = scenario.equilibrium_velocity;
-    let horizon = settings
-        .horizon
-        .unwrap_or_else(|| auto_horizon(scenario, &force_law));
-    let sc = scales(&force_law, scenario.reduced_mass(), v0);
-    let hand_period = {
-        let (m, d, k) = (plant.mi, plant.di, plant.ki);
-        let wd2 = k / m - (d / (2.0 * m)).powi(2);
-        if wd2 > 0.0 {
-            2.0 * std::f64::consts::PI / wd2.sqrt()
-        } else {
-            f64::INFINITY
-        }
-    };
-    let atol = [
-        RELATIVE_TOLERANCE * sc.length,
-        PENETRATION_ATOL * sc.length,
-        PENETRATION_ATOL * sc.speed,
-        PENETRATION_ATOL * sc.speed,
-    ];
-    let mut y: Y = [0.0, 0.0, 0.0, v0];
-    let e0 = plant.energy(&y, true);
-    let mut t = 0.0;
-    let mut mode = Mode::Active;
-    let mut contacts: Vec<ContactRecord> = Vec::new();
-    let mut segments: Vec<Segment> = Vec::new();
-    let mut first: Vec<Kept> = Vec::new();
-    let mut stroke = 0.0f64;
-    // The open contact: its start time and state, and its watch.
-    let mut open: Option<(f64, Y)> = Some((0.0, y));
-    let mut watch = Watch::default();
-    let stop_reason;
+/// The Runge–Kutta engine (module doc): a scenario through a contact law.
+pub struct LawEngine<'o> {
+    plant: Plant,
+    force_law: ForceLaw,
+    horizon: f64,
+    sc: Scales,
+    hand_period: f64,
+    atol: [f64; 4],
+    /// The run's energy at the start (the scale of "at rest").
+    e0: f64,
+    /// Steps of the first contact (phase time from its start).
+    first: Vec<Kept>,
+    observer: Option<&'o mut dyn FnMut(Piece<'_>)>,
+}
 
-    let pen = |y: &Y| y[1];
-    let gate = |y: &Y| plant.gate(y);
-    let raw = |y: &Y| plant.law.raw(y[1], y[3]);
+impl<'o> LawEngine<'o> {
+    /// Checks what this engine uses of a scenario: the hand, the target and `u` (the
+    /// contact's stiffness and damping are the law's).
+    pub fn check_scenario(scenario: &Scenario) -> Result<()> {
+        scenario.hand.validate()?;
+        scenario.target.validate()?;
+        check_range(
+            "equilibrium_velocity",
+            scenario.equilibrium_velocity,
+            -MAX_SPEED,
+            false,
+            MAX_SPEED,
+            "m/s",
+        )
+    }
 
-    loop {
-        let window = horizon - t;
-        let search = if mode == Mode::Free {
-            window.min(crate::simulation::reach_time(
-                &Impedance::new(plant.mi, plant.di, plant.ki),
-                &to_state(&y),
-            ))
-        } else {
-            window
+    /// The engine of a (checked) scenario through `law`, with the run's horizon (`None`:
+    /// the automatic one, from the law's own contact time scale). Refuses a law that
+    /// does not resolve at the scenario's `v0`, or a contact too over-damped to follow
+    /// (`check_reach`).
+    pub fn new(scenario: &Scenario, law: &ContactLaw, horizon: Option<f64>) -> Result<Self> {
+        let v0 = scenario.target.approach_speed;
+        let force_law = law.resolve(v0)?;
+        check_reach(law, &force_law, scenario)?;
+        let plant = Plant {
+            law: force_law,
+            rule: scenario.contact.separation,
+            mi: scenario.hand.mass,
+            di: scenario.hand.damping,
+            ki: scenario.hand.stiffness,
+            mt: scenario.target.mass,
         };
+        let horizon = horizon.unwrap_or_else(|| auto_horizon(scenario, &force_law));
+        let sc = scales(&force_law, scenario.reduced_mass(), v0);
+        let hand_period = {
+            let (m, d, k) = (plant.mi, plant.di, plant.ki);
+            let wd2 = k / m - (d / (2.0 * m)).powi(2);
+            if wd2 > 0.0 {
+                2.0 * std::f64::consts::PI / wd2.sqrt()
+            } else {
+                f64::INFINITY
+            }
+        };
+        let atol = [
+            RELATIVE_TOLERANCE * sc.length,
+            PENETRATION_ATOL * sc.length,
+            PENETRATION_ATOL * sc.speed,
+            PENETRATION_ATOL * sc.speed,
+        ];
+        let e0 = plant.energy(&[0.0, 0.0, 0.0, v0], true);
+        Ok(LawEngine {
+            plant,
+            force_law,
+            horizon,
+            sc,
+            hand_period,
+            atol,
+            e0,
+            first: Vec::new(),
+            observer: None,
+        })
+    }
+
+    /// The same engine showing every phase start, step and end to `observer`.
+    pub(crate) fn with_observer(mut self, observer: &'o mut dyn FnMut(Piece<'_>)) -> Self {
+        self.observer = Some(observer);
+        self
+    }
+
+    /// The law resolved at the scenario's `v0`.
+    pub fn force_law(&self) -> ForceLaw {
+        self.force_law
+    }
+
+    /// The first contact's integrator steps, for the run's detail.
+    pub(crate) fn into_first_contact_steps(self) -> Vec<Kept> {
+        self.first
+    }
+}
+
+impl Engine for LawEngine<'_> {
+    const DURATION_FROM_CLOCK: bool = true;
+
+    fn hand(&self) -> Impedance {
+        Impedance::new(self.plant.mi, self.plant.di, self.plant.ki)
+    }
+
+    fn horizon(&self) -> f64 {
+        self.horizon
+    }
+
+    fn phase(
+        &mut self,
+        mode: Mode,
+        t: f64,
+        y: &Y,
+        window: f64,
+        first_contact: bool,
+        watch: &mut Watch,
+    ) -> Result<PhaseEnd> {
+        let LawEngine {
+            plant,
+            sc,
+            hand_period,
+            atol,
+            e0,
+            first,
+            observer,
+            ..
+        } = self;
+        let (plant, sc, e0) = (&*plant, &*sc, *e0);
+        let y = *y;
+        let pen = |y: &Y| y[1];
+        let gate = |y: &Y| plant.gate(y);
+        let raw = |y: &Y| plant.law.raw(y[1], y[3]);
         // Signals of this phase and what each leads to.
         let signals: Vec<Watched<'_, 4>> = match mode {
             Mode::Free => vec![Watched {
@@ -1106,23 +1086,23 @@ fn run(
         // The error control alone keeps steps to a small fraction of every oscillation;
         // apart, a quarter of the hand's period caps them as well.
         let hmax = if mode == Mode::Free {
-            hand_period / 4.0
+            *hand_period / 4.0
         } else {
             f64::INFINITY
         };
         let setup = ScanSetup {
             y0: y,
-            window: search,
+            window,
             h0: (1e-3 * sc.time).min(hmax),
             hmax,
-            atol,
+            atol: *atol,
         };
         if let Some(obs) = observer.as_mut() {
             obs(Piece::Start { t, y: &y, mode });
         }
         let in_contact = mode.in_contact();
         let t_phase = t;
-        let keep_first = contacts.is_empty() && in_contact;
+        let keep_first = first_contact && in_contact;
         let mut observe = |d: &Dense<4>, t_end: f64| {
             let ts: Vec<f64> = (0..=SAMPLES)
                 .map(|i| d.t0 + (t_end - d.t0) * (i as f64 / SAMPLES as f64))
@@ -1181,7 +1161,7 @@ fn run(
         let end = scan(|y: &Y| plant.rhs(mode, y), &setup, &signals, &mut observe)?;
         let (tau, ye, which) = match end {
             ScanEnd::Event { tau, y, which } => (tau, y, Some(which)),
-            ScanEnd::Window { y } => (search, y, None),
+            ScanEnd::Window { y } => (window, y, None),
             ScanEnd::Stopped { tau, y } => (tau, y, None),
         };
         if let Some(obs) = observer.as_mut() {
@@ -1212,255 +1192,151 @@ fn run(
                 Mode::Active
             }),
         };
-        stroke = stroke.max(watch.stroke).max(y[0].abs());
-        if mode == Mode::Free {
-            segments.push(Segment {
-                start: t,
-                end: t + tau,
-                state: to_state(&y),
-                in_contact: false,
-            });
-        }
-        let closes = in_contact && next.is_none_or(|m| m == Mode::Free);
-        if closes {
-            let (t0, y0) = open.take().expect("an open contact");
-            let ended = next.is_some();
-            let rel0 = y0[2] + y0[3];
-            let vt_end = ye[2] + ye[3];
-            let start_force = plant.law.force(y0[1], y0[3]);
-            segments.push(Segment {
-                start: t0,
-                end: t + tau,
-                state: to_state(&y0),
-                in_contact: true,
-            });
-            contacts.push(ContactRecord {
-                start: t0,
-                end: ended.then_some(t + tau),
-                duration: ended.then_some(t + tau - t0),
-                e_r: ended.then(|| -vt_end / rel0),
-                target_velocity_before: rel0 + u,
-                target_velocity_after: ended.then_some(vt_end + u),
-                hand_velocity_before: y0[2] + u,
-                hand_velocity_after: ended.then_some(ye[2] + u),
-                peak_force: watch.peak_force.max(start_force),
-                max_penetration: watch.max_penetration.max(y0[1]),
-                sticky: watch.sticky,
-                relative: crate::simulation::RelativeVelocities {
-                    hand_before: y0[2],
-                    target_before: rel0,
-                    target_after: ended.then_some(vt_end),
-                    hand_after: ended.then_some(ye[2]),
-                },
-            });
-            watch = Watch {
-                stroke: watch.stroke,
-                ..Watch::default()
-            };
-        }
-        t += tau;
-        y = ye;
-        let Some(next) = next else {
-            stop_reason = match end {
-                ScanEnd::Stopped { .. } => StopReason::AtRest,
-                _ if mode == Mode::Free && search < window => StopReason::Separated,
-                _ => StopReason::Horizon,
-            };
-            break;
-        };
-        if first_only && !contacts.is_empty() {
-            stop_reason = StopReason::Horizon;
-            break;
-        }
-        if mode == Mode::Free {
-            if contacts.len() >= settings.max_contacts {
-                stop_reason = StopReason::MaxContacts;
-                break;
-            }
-            open = Some((t, y));
-        }
-        mode = next;
+        Ok(match (end, next) {
+            (_, Some(next)) => PhaseEnd::Event { tau, y: ye, next },
+            (ScanEnd::Stopped { .. }, None) => PhaseEnd::AtRest { tau, y: ye },
+            _ => PhaseEnd::Window { y: ye },
+        })
     }
-    let final_state = to_state(&y);
-    let stroke = match stop_reason {
-        StopReason::Separated => crate::simulation::free_hand_sup(
-            &Impedance::new(plant.mi, plant.di, plant.ki),
-            &final_state,
+
+    fn contact_extremes(&self, y0: &Y, watch: &Watch) -> (f64, f64) {
+        (
+            watch.peak_force.max(self.plant.law.force(y0[1], y0[3])),
+            watch.max_penetration.max(y0[1]),
         )
-        .map(|s| s.max(stroke)),
-        _ => Some(stroke),
-    };
-    Ok(NonlinearSimulation {
-        simulation: Simulation {
-            scenario: *scenario,
-            horizon,
-            max_contacts: settings.max_contacts,
-            contacts,
-            segments,
-            stop_reason,
-            final_time: t,
-            final_state,
-            stroke,
-        },
-        law: *law,
-        force_law,
-        first,
-        settings: *settings,
-    })
+    }
 }
 
-impl NonlinearSimulation {
-    /// The first contact, which every run has.
-    pub fn first_contact(&self) -> &ContactRecord {
-        self.simulation.first_contact()
-    }
+/// The state (equilibrium point's frame) at run time `t` from the first contact's steps
+/// (`t` within the contact).
+pub(crate) fn state_in(first: &[Kept], t: f64) -> Option<State> {
+    let i = first
+        .partition_point(|k| k.t_end < t)
+        .min(first.len().checked_sub(1)?);
+    let k = &first[i];
+    Some(to_state(&k.dense.eval(t - k.offset)))
+}
 
-    /// The state (equilibrium point's frame) at time `t` (s, from the run's start) of the
-    /// first contact, from its dense output; `None` outside it.
-    pub fn first_contact_state(&self, t: f64) -> Option<State> {
-        let c = self.first_contact();
-        let end = c.end.unwrap_or(self.simulation.final_time);
-        if !(c.start..=end).contains(&t) {
-            return None;
-        }
-        let i = self
-            .first
-            .partition_point(|k| k.t_end < t)
-            .min(self.first.len().checked_sub(1)?);
-        let k = &self.first[i];
-        Some(to_state(&k.dense.eval(t - k.offset)))
+/// The impulse- (Eq. 14) and energy-based (Eq. 17) virtual masses over the first contact
+/// (`duration` s, ended and not sticky), from its simulated motion (what
+/// [`crate::engine::exact`] gives in closed form for the linear law).
+///
+/// The first contact starts with the hand at rest at its equilibrium point, so the
+/// hand's equation `F = m_i·ẍ_h + d_i·ẋ_h + k_i·x_h` integrates to
+/// `∫F dt = m_i·ẋ_h + d_i·x_h + k_i·∫x_h dt` and
+/// `2∫ẋ_h·F dt = m_i·ẋ_h² + 2d_i·∫ẋ_h² dt + k_i·x_h²`: the integrands of Eqs. (14) and
+/// (17) are `m_i + (d_i·x_h + k_i·∫x_h)/ẋ_h` and `m_i + (2d_i·∫ẋ_h² + k_i·x_h²)/ẋ_h²`,
+/// which stay accurate where `ẋ_h` rises from 0 as a power `t^(n+1)` that no
+/// polynomial follows relative to its size (a nonlinear force is `∝ t^n` there). They
+/// are summed over the integrator's own steps: Gauss–Legendre with [`AVERAGE_NODES`]
+/// nodes on each step for the outer integral and on `[step start, node]` for the inner
+/// ones. A hand velocity that is not positive at a node makes both averages
+/// [`Undefined::HandReverses`].
+pub(crate) fn first_contact_averages(first: &[Kept], hand: &Impedance, duration: f64) -> Averages {
+    let undefined = |u| Averages {
+        impulse: Err(u),
+        energy: Err(u),
+    };
+    if first.is_empty() {
+        return undefined(Undefined::HandReverses);
     }
-
-    /// The impulse- (Eq. 14) and energy-based (Eq. 17) virtual masses over the first
-    /// contact, from its simulated motion (what
-    /// [`crate::virtual_mass::simulated_averages`] gives for the linear law).
-    ///
-    /// The first contact starts with the hand at rest at its equilibrium point, so the
-    /// hand's equation `F = m_i·ẍ_h + d_i·ẋ_h + k_i·x_h` integrates to
-    /// `∫F dt = m_i·ẋ_h + d_i·x_h + k_i·∫x_h dt` and
-    /// `2∫ẋ_h·F dt = m_i·ẋ_h² + 2d_i·∫ẋ_h² dt + k_i·x_h²`: the integrands of Eqs. (14) and
-    /// (17) are `m_i + (d_i·x_h + k_i·∫x_h)/ẋ_h` and `m_i + (2d_i·∫ẋ_h² + k_i·x_h²)/ẋ_h²`,
-    /// which stay accurate where `ẋ_h` rises from 0 as a power `t^(n+1)` that no
-    /// polynomial follows relative to its size (a nonlinear force is `∝ t^n` there). They
-    /// are summed over the integrator's own steps: Gauss–Legendre with [`AVERAGE_NODES`]
-    /// nodes on each step for the outer integral and on `[step start, node]` for the inner
-    /// ones. A hand velocity that is not positive at a node makes both averages
-    /// [`Undefined::HandReverses`].
-    pub fn first_contact_averages(&self) -> Averages {
-        let c = self.first_contact();
-        let undefined = |u| Averages {
-            impulse: Err(u),
-            energy: Err(u),
-        };
-        let Some(duration) = c.duration else {
-            return undefined(Undefined::ContactNotEnded);
-        };
-        if c.sticky || self.first.is_empty() {
-            return undefined(Undefined::HandReverses);
+    let (mi, di, ki) = (hand.mass, hand.damping, hand.stiffness);
+    let (x, w) = gauss_legendre(AVERAGE_NODES);
+    let hand_at = |k: &Kept, t: f64| {
+        let y = k.dense.eval(t - k.offset);
+        (y[0], y[2])
+    };
+    // ∫_a^b of (x_h, ẋ_h²) on one step.
+    let inner = |k: &Kept, a: f64, b: f64| {
+        let h = 0.5 * (b - a);
+        x.iter().zip(&w).fold((0.0, 0.0), |(p, q), (xi, wi)| {
+            let (xh, vh) = hand_at(k, a + h * (1.0 + xi));
+            (p + h * wi * xh, q + h * wi * vh * vh)
+        })
+    };
+    let (mut int_x, mut int_v2) = (0.0, 0.0);
+    let (mut out_imp, mut out_energy) = (0.0, 0.0);
+    let mut a = 0.0;
+    for k in first {
+        let b = k.t_end.min(duration);
+        if b <= a {
+            continue;
         }
-        let hand = &self.simulation.scenario.hand;
-        let (mi, di, ki) = (hand.mass, hand.damping, hand.stiffness);
-        let (x, w) = gauss_legendre(AVERAGE_NODES);
-        let hand_at = |k: &Kept, t: f64| {
-            let y = k.dense.eval(t - k.offset);
-            (y[0], y[2])
-        };
-        // ∫_a^b of (x_h, ẋ_h²) on one step.
-        let inner = |k: &Kept, a: f64, b: f64| {
-            let h = 0.5 * (b - a);
-            x.iter().zip(&w).fold((0.0, 0.0), |(p, q), (xi, wi)| {
-                let (xh, vh) = hand_at(k, a + h * (1.0 + xi));
-                (p + h * wi * xh, q + h * wi * vh * vh)
-            })
-        };
-        let (mut int_x, mut int_v2) = (0.0, 0.0);
-        let (mut out_imp, mut out_energy) = (0.0, 0.0);
-        let mut a = 0.0;
-        for k in &self.first {
-            let b = k.t_end.min(duration);
-            if b <= a {
-                continue;
+        let h = 0.5 * (b - a);
+        for (xi, wi) in x.iter().zip(&w) {
+            let t = a + h * (1.0 + xi);
+            let (xh, vh) = hand_at(k, t);
+            if !(vh > 0.0 && vh.is_finite()) {
+                return undefined(Undefined::HandReverses);
             }
-            let h = 0.5 * (b - a);
-            for (xi, wi) in x.iter().zip(&w) {
-                let t = a + h * (1.0 + xi);
-                let (xh, vh) = hand_at(k, t);
-                if !(vh > 0.0 && vh.is_finite()) {
-                    return undefined(Undefined::HandReverses);
-                }
-                let (dx, dv2) = inner(k, a, t);
-                out_imp += h * wi * (mi + (di * xh + ki * (int_x + dx)) / vh);
-                out_energy +=
-                    h * wi * (mi + (2.0 * di * (int_v2 + dv2) + ki * xh * xh) / (vh * vh));
-            }
-            let (dx, dv2) = inner(k, a, b);
-            int_x += dx;
-            int_v2 += dv2;
-            a = b;
+            let (dx, dv2) = inner(k, a, t);
+            out_imp += h * wi * (mi + (di * xh + ki * (int_x + dx)) / vh);
+            out_energy += h * wi * (mi + (2.0 * di * (int_v2 + dv2) + ki * xh * xh) / (vh * vh));
         }
-        let (m_imp, m_en) = (out_imp / duration, out_energy / duration);
-        if m_imp.is_finite() && m_en.is_finite() {
-            Averages {
-                impulse: Ok(m_imp),
-                energy: Ok(m_en),
-            }
-        } else {
-            undefined(Undefined::NotConverged)
+        let (dx, dv2) = inner(k, a, b);
+        int_x += dx;
+        int_v2 += dv2;
+        a = b;
+    }
+    let (m_imp, m_en) = (out_imp / duration, out_energy / duration);
+    if m_imp.is_finite() && m_en.is_finite() {
+        Averages {
+            impulse: Ok(m_imp),
+            energy: Ok(m_en),
+        }
+    } else {
+        undefined(Undefined::NotConverged)
+    }
+}
+
+/// Collects a trace from the pieces the engine shows ([`LawEngine::with_observer`]):
+/// every `step` seconds and at each phase's start and end, in the approach frame.
+pub(crate) struct TraceObserver<'a> {
+    step: f64,
+    u: f64,
+    law: ForceLaw,
+    next_k: u64,
+    out: &'a mut Vec<TraceRow>,
+}
+
+impl<'a> TraceObserver<'a> {
+    /// A collector into `out`, of a run with equilibrium velocity `u` through `law`.
+    pub(crate) fn new(step: f64, u: f64, law: ForceLaw, out: &'a mut Vec<TraceRow>) -> Self {
+        TraceObserver {
+            step,
+            u,
+            law,
+            next_k: 0,
+            out,
         }
     }
 
-    /// The automatic step of [`NonlinearSimulation::trace`], which it always accepts
-    /// ([`crate::simulation::auto_trace_step`]).
-    pub fn auto_trace_step(&self) -> f64 {
-        crate::simulation::auto_trace_step(
-            self.first_contact().duration,
-            self.simulation.final_time,
-        )
-    }
-
-    /// A trace sampled every `step` seconds with the event times added (a contact end
-    /// appears twice: in contact, then apart), as [`Simulation::trace`] gives for the
-    /// linear law. Re-runs the (deterministic) integration.
-    pub fn trace(&self, step: f64) -> Result<Vec<TraceRow>> {
-        check_range("trace_step", step, 0.0, true, MAX_HORIZON, "s")?;
-        let sim = &self.simulation;
-        let rows = sim.final_time / step + 2.0 * sim.segments.len() as f64;
-        if rows > MAX_TRACE_ROWS as f64 {
-            return Err(Error::invalid(
-                "trace_step",
-                step,
-                format!(
-                    "at least {} s: the run lasts {} s and a trace is limited to {MAX_TRACE_ROWS} rows",
-                    crate::error::number(
-                        sim.final_time
-                            / (MAX_TRACE_ROWS as f64 - 2.0 * sim.segments.len() as f64).max(1.0)
-                    ),
-                    crate::error::number(sim.final_time)
-                ),
-            ));
-        }
-        let u = sim.scenario.equilibrium_velocity;
-        let law = self.force_law;
-        let row = |t: f64, y: &Y, mode: Mode| TraceRow {
+    fn row(&self, t: f64, y: &Y, mode: Mode) -> TraceRow {
+        let u = self.u;
+        TraceRow {
             t,
             x_h: y[0] + u * t,
             x_t: y[0] + y[1] + u * t,
             v_h: y[2] + u,
             v_t: y[2] + y[3] + u,
             force: match mode {
-                Mode::Active => law.raw(y[1], y[3]),
+                Mode::Active => self.law.raw(y[1], y[3]),
                 _ => 0.0,
             },
             in_contact: mode.in_contact(),
-        };
-        let mut out = Vec::new();
-        let mut next_k: u64 = 0;
-        let mut obs = |p: Piece<'_>| match p {
+        }
+    }
+
+    /// Takes one piece.
+    pub(crate) fn see(&mut self, p: Piece<'_>) {
+        let step = self.step;
+        match p {
             Piece::Start { t, y, mode } => {
-                out.push(row(t, y, mode));
-                next_k = (t / step).floor() as u64 + 1;
-                while (next_k as f64) * step <= t {
-                    next_k += 1;
+                let r = self.row(t, y, mode);
+                self.out.push(r);
+                self.next_k = (t / step).floor() as u64 + 1;
+                while (self.next_k as f64) * step <= t {
+                    self.next_k += 1;
                 }
             }
             Piece::Step {
@@ -1469,26 +1345,18 @@ impl NonlinearSimulation {
                 t_end,
                 mode,
             } => loop {
-                let tk = next_k as f64 * step;
+                let tk = self.next_k as f64 * step;
                 if tk >= t_phase + t_end {
                     break;
                 }
-                out.push(row(tk, &dense.eval(tk - t_phase), mode));
-                next_k += 1;
+                let r = self.row(tk, &dense.eval(tk - t_phase), mode);
+                self.out.push(r);
+                self.next_k += 1;
             },
-            Piece::End { t, y, mode } => out.push(row(t, y, mode)),
-        };
-        let settings = self
-            .settings
-            .horizon(Some(sim.horizon))
-            .max_contacts(sim.max_contacts);
-        run(&sim.scenario, &self.law, &settings, false, Some(&mut obs))?;
-        Ok(out)
-    }
-}
-
-impl From<NonlinearSimulation> for Simulation {
-    fn from(n: NonlinearSimulation) -> Self {
-        n.simulation
+            Piece::End { t, y, mode } => {
+                let r = self.row(t, y, mode);
+                self.out.push(r);
+            }
+        }
     }
 }

@@ -1,0 +1,226 @@
+//! The engine interface (docs/physics.md section 2): what differs between contact models.
+//!
+//! A run is a sequence of phases — apart ([`Mode::Free`]), in contact with the force acting
+//! ([`Mode::Active`]), in contact with a clamped force at 0 ([`Mode::Clamped`]) — each
+//! ended by an event (contact start, contact end, clamp, unclamp), the horizon, or the
+//! motion coming to rest. One run driver ([`crate::simulation`]) owns that loop for
+//! every engine: the phase sequence, the contact records, the stop reasons and the
+//! stroke. An engine ([`Engine`]) propagates one phase and locates its events; it also
+//! builds a trace of a finished run. Engines:
+//!
+//! - [`exact`]: the linear contact of Eq. (3), each phase solved in closed form;
+//! - [`runge_kutta`]: a non-linear [`crate::contact_law::ContactLaw`], integrated by
+//!   Dormand–Prince 5(4) with dense output.
+//!
+//! Adding an engine is one new module here that implements [`Engine`], plus its arm in
+//! the driver's dispatch (`crate::simulation`'s `Model`). This module uses neither
+//! engine: they use it.
+//!
+//! Every engine works in the equilibrium point's frame with the relative state
+//! [`Y`] `= [x_h, δ, ẋ_h, δ̇]` (docs/physics.md section 1).
+
+pub mod exact;
+pub mod runge_kutta;
+
+use crate::model::{Impedance, State};
+use serde::Serialize;
+
+/// Largest horizon accepted, s.
+pub const MAX_HORIZON: f64 = 1e7;
+/// The automatic horizon is this many times the scenario's slowest time scale.
+pub const AUTO_HORIZON_FACTOR: f64 = 200.0;
+
+/// Relative state `[x_h, δ, ẋ_h, δ̇]` in the equilibrium point's frame: hand deflection
+/// (m), penetration `δ = x_t − x_h` (m), and their rates (m/s).
+pub type Y = [f64; 4];
+
+/// The approach-frame-free [`State`] `[x_h, x_t, ẋ_h, ẋ_t]` of a relative state.
+pub fn to_state(y: &Y) -> State {
+    State::new(y[0], y[0] + y[1], y[2], y[2] + y[3])
+}
+
+/// What acts between the bodies in a phase.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Mode {
+    /// Apart: no force.
+    Free,
+    /// In contact, the contact force acting.
+    Active,
+    /// In contact (`δ > 0`, `penetration` rule) with a clamped force at 0.
+    Clamped,
+}
+
+impl Mode {
+    /// Whether the bodies are in contact.
+    pub fn in_contact(&self) -> bool {
+        !matches!(self, Mode::Free)
+    }
+}
+
+/// Running extremes of the open contact, which the driver keeps across its phases (and
+/// the stroke across the run) and an engine updates as it propagates a phase.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Watch {
+    /// Largest contact force so far in the contact, N.
+    pub peak_force: f64,
+    /// Largest penetration so far in the contact, m.
+    pub max_penetration: f64,
+    /// Largest `|x_h|` so far, m.
+    pub stroke: f64,
+    /// The hand has moved forward (`ẋ_h − u > 0`) in this contact.
+    pub hand_pushed: bool,
+    /// The hand then reversed while still in contact (docs/physics.md section 2).
+    pub sticky: bool,
+}
+
+/// How an engine's phase ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PhaseEnd {
+    /// An event at phase time `tau` (s) with state `y`: the next phase is `next`.
+    Event {
+        /// Phase time of the event, s.
+        tau: f64,
+        /// State there.
+        y: Y,
+        /// The mode of the phase that follows.
+        next: Mode,
+    },
+    /// The window ended with state `y`, no event in it.
+    Window {
+        /// State at the window's end.
+        y: Y,
+    },
+    /// In contact, the motion decayed to rest at phase time `tau` with state `y`.
+    AtRest {
+        /// Phase time, s.
+        tau: f64,
+        /// State there.
+        y: Y,
+    },
+}
+
+/// What differs between engines. The driver ([`crate::simulation`]) calls
+/// [`Engine::phase`] for each phase of a run, from the first contact's start
+/// (`[0, 0, 0, v0]`, [`Mode::Active`]) on.
+pub trait Engine {
+    /// Whether a contact's duration is read on the run's clock, `t_e − t0`, rather than
+    /// summed from its phases' own durations (exact for a one-phase contact, free of the
+    /// clock's rounding). The Runge–Kutta engine's reports have always used the clock,
+    /// and keep it so that they stay byte-identical.
+    const DURATION_FROM_CLOCK: bool = false;
+
+    /// The hand's impedance (for the driver's reach and stroke bounds apart).
+    fn hand(&self) -> Impedance;
+
+    /// The run's horizon, s: the one given, or the automatic one
+    /// ([`AUTO_HORIZON_FACTOR`] times the engine's slowest time scale).
+    fn horizon(&self) -> f64;
+
+    /// Propagates a phase in `mode` from state `y` at run time `t` for at most `window`
+    /// seconds, updating `watch` with the phase's extremes, and says how it ended.
+    /// `first_contact`: whether this phase belongs to the run's first contact.
+    fn phase(
+        &mut self,
+        mode: Mode,
+        t: f64,
+        y: &Y,
+        window: f64,
+        first_contact: bool,
+        watch: &mut Watch,
+    ) -> crate::Result<PhaseEnd>;
+
+    /// A closed contact's peak force (N) and largest penetration (m), from its watch and
+    /// its start state `y0`.
+    fn contact_extremes(&self, y0: &Y, watch: &Watch) -> (f64, f64);
+}
+
+/// One phase of a run, enough to evaluate the exact state at any time in it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Segment {
+    /// Start time, s.
+    pub start: f64,
+    /// End time, s.
+    pub end: f64,
+    /// State at the start, in the equilibrium point's frame.
+    pub state: State,
+    /// Whether the bodies are in contact in this phase.
+    pub in_contact: bool,
+}
+
+/// One row of a trace, in the approach frame.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct TraceRow {
+    /// Time, s.
+    pub t: f64,
+    /// Hand surface position, m.
+    pub x_h: f64,
+    /// Target surface position, m.
+    pub x_t: f64,
+    /// Hand velocity, m/s.
+    pub v_h: f64,
+    /// Target velocity, m/s.
+    pub v_t: f64,
+    /// Contact force, N (0 apart).
+    pub force: f64,
+    /// Whether in contact.
+    pub in_contact: bool,
+}
+
+/// Largest number of trace rows [`crate::Simulation::trace`] produces.
+pub const MAX_TRACE_ROWS: usize = 10_000_000;
+
+/// Longest time after state `x` (apart) within which the bodies can still meet again, s
+/// (the driver's search window apart); infinite when no bound is known (the target is
+/// not moving away).
+///
+/// The hand's position is bounded for all later times: by `±sqrt(2E/k_i)` when
+/// `k_i > 0` (its energy `E` does not grow), between `x_h` and `x_h + ẋ_h·m_i/d_i`
+/// when `k_i = 0 < d_i`, and it moves uniformly when `k_i = d_i = 0`. A target moving
+/// away uniformly passes below that bound in finite time.
+pub fn reach_time(hand: &Impedance, x: &State) -> f64 {
+    let (m, d, k) = (hand.mass, hand.damping, hand.stiffness);
+    let (xh, xt, vh, vt) = (x[0], x[1], x[2], x[3]);
+    if k > 0.0 {
+        if vt >= 0.0 {
+            return f64::INFINITY;
+        }
+        let bound = ((m * vh * vh + k * xh * xh) / k).sqrt();
+        ((xt + bound) / -vt).max(0.0) * (1.0 + 1e-9) + f64::MIN_POSITIVE
+    } else if d > 0.0 {
+        if vt >= 0.0 {
+            return f64::INFINITY;
+        }
+        let lowest = xh.min(xh + vh * m / d);
+        ((xt - lowest) / -vt).max(0.0) * (1.0 + 1e-9) + f64::MIN_POSITIVE
+    } else {
+        // Uniform motion of both: they meet again only if the target is faster.
+        if vt > vh { f64::INFINITY } else { 0.0 }
+    }
+}
+
+/// Largest `|x_h|` the free hand reaches from state `x` on, m; `None` if unbounded.
+pub fn free_hand_sup(hand: &Impedance, x: &State) -> Option<f64> {
+    let (m, d, k) = (hand.mass, hand.damping, hand.stiffness);
+    let (xh, vh) = (x[0], x[2]);
+    if k == 0.0 {
+        return if d > 0.0 {
+            Some(xh.abs().max((xh + vh * m / d).abs()))
+        } else if vh == 0.0 {
+            Some(xh.abs())
+        } else {
+            None
+        };
+    }
+    // With k > 0 the later extremes shrink (the energy at an extreme is k·x²/2 and
+    // does not grow), so the sup is at the start or at the first zero of ẋ_h.
+    let mut best = xh.abs();
+    if vh == 0.0 {
+        return Some(best);
+    }
+    if let Some(t) = crate::numerics::oscillator_velocity_zero(m, d, k, xh, vh) {
+        let q = crate::numerics::oscillator_propagator(m, d, k, t);
+        best = best.max((q[0][0] * xh + q[0][1] * vh).abs());
+    }
+    Some(best)
+}

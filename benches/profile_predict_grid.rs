@@ -1,6 +1,8 @@
 //! One VMI prediction (Eqs. 18–27) for every point of the default problem's 32³ grid, the
-//! workload of `recommend`'s screening, for instruction counts:
-//! `valgrind --tool=callgrind target/release/examples/predict_grid`.
+//! workload of `recommend`'s screening; prints the mean wall time per prediction. Run it
+//! from the repository root with `cargo bench --bench profile_predict_grid`, or for
+//! instruction counts under callgrind with
+//! `CARGO_TARGET_X86_64_UNKNOWN_LINUX_GNU_RUNNER="valgrind --tool=callgrind" cargo bench --bench profile_predict_grid`.
 use std::path::Path;
 use std::time::Instant;
 use vmitune::Impedance;

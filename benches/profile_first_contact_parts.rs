@@ -1,7 +1,8 @@
-//! Wall time of the parts of one first contact of the paper's Fig. 5 case, a profiling
-//! aid (not the figure of record, which is `cargo bench --bench engine -- first_contact`):
-//! `cargo run --release --example parts`. Each line is the mean over 200 000 calls,
-//! repeated three times.
+//! Wall time of the parts of one first contact of the paper's Fig. 5 case (validation,
+//! `Dynamics::new`, `PhaseSolution::new`, its exact state), a profiling aid (not the
+//! figure of record, which is `cargo bench --bench engine -- first_contact`):
+//! `cargo bench --bench profile_first_contact_parts`. Each line is the mean over 200 000
+//! calls, repeated three times.
 use std::hint::black_box;
 use std::time::Instant;
 use vmitune::phase::PhaseSolution;

@@ -1,6 +1,8 @@
 //! Wall time of each stage of `recommend` (screening, verifying, refining, validating) on
-//! the rayon pool (`RAYON_NUM_THREADS`), for "Where the time goes" in BENCHMARKS.md:
-//! `RAYON_NUM_THREADS=2 target/release/examples/recommend_stages [problem.json]`.
+//! the rayon pool (`RAYON_NUM_THREADS`), for "Where the time goes" in BENCHMARKS.md. Run
+//! from the repository root:
+//! `RAYON_NUM_THREADS=2 cargo bench --bench profile_recommend_stages [-- problem.json]`
+//! (default problems/upper-stage-1500kg.json).
 use std::path::Path;
 use std::sync::Mutex;
 use std::time::Instant;
@@ -23,8 +25,10 @@ impl Progress for Stages {
 }
 
 fn main() {
+    // `cargo bench` passes `--bench`: the problem is the first argument that is no flag.
     let path = std::env::args()
-        .nth(1)
+        .skip(1)
+        .find(|a| !a.starts_with('-'))
         .unwrap_or("problems/upper-stage-1500kg.json".into());
     let file = ProblemFile::load(Path::new(&path)).unwrap();
     let problem = DesignProblem::from_file(

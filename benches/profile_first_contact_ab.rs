@@ -1,6 +1,6 @@
 //! Wall time of `PhaseSolution::new` and of one first contact of the paper's Fig. 5
 //! case, each the fastest of 10 rounds (1 000 000 and 300 000 calls): an A/B aid for
-//! changes of 1–2 %, run alternately on two builds, `cargo run --release --example pnew`
+//! changes of 1–2 %, run alternately on two builds, `cargo bench --bench profile_first_contact_ab`
 //! (not the figure of record, which is `cargo bench --bench engine -- first_contact`).
 use std::hint::black_box;
 use vmitune::phase::PhaseSolution;

@@ -1537,7 +1537,7 @@ fn extreme_normals_and_tiny_inertia_in_problem_files() {
 /// (`N/m^1.5` for `n = 1.5`), not the generic `N/m^n`.
 #[test]
 fn law_units_carry_the_law_s_exponent() {
-    const HERTZ: &str = "problems-nonlinear/hertz-geometry.json";
+    const HERTZ: &str = "problems/hertz-geometry.json";
     for (args, line) in [
         (
             vec!["simulate", "--problem", HERTZ, "--contact-law", "hertz:-1"],

@@ -223,8 +223,8 @@ fn geometry_parses_and_refuses_unknown_fields() {
 
 #[test]
 fn the_shipped_problem_uses_a_geometry_and_a_nonlinear_law() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("problems-nonlinear/hertz-geometry.json");
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/hertz-geometry.json");
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
     let geometry: TargetGeometry =
@@ -572,7 +572,7 @@ fn imparted_motion_does_not_depend_on_u() {
         let v = common::cli::json_of(&[
             "simulate",
             "--problem",
-            "problems-nonlinear/hertz-geometry.json",
+            "problems/hertz-geometry.json",
             "--v0",
             "0.03",
             "--u",

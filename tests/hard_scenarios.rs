@@ -976,10 +976,7 @@ fn results_do_not_depend_on_u_to_the_bit() {
     // lie in: a copy without it takes 1 µm/s.
     let dir = common::tempdir::TempDir::new("u-bits");
     let mut hertz: Value = serde_json::from_str(
-        &std::fs::read_to_string(
-            common::cli::root().join("problems-nonlinear/hertz-geometry.json"),
-        )
-        .unwrap(),
+        &std::fs::read_to_string(common::cli::root().join("problems/hertz-geometry.json")).unwrap(),
     )
     .unwrap();
     hertz["target"]

@@ -172,15 +172,13 @@ fn the_shipped_problems_give_no_unit_warnings() {
     use vmitune::design::DesignProblem;
     use vmitune::problem::ProblemFile;
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    for dir in ["problems", "problems-nonlinear"] {
-        for entry in std::fs::read_dir(root.join(dir)).unwrap() {
-            let path = entry.unwrap().path();
-            let file = ProblemFile::load(&path).unwrap();
-            let o = Default::default();
-            assert!(file.unit_warnings(&o).is_empty(), "{path:?}");
-            let p = DesignProblem::from_file(&file, &o, &Default::default()).unwrap();
-            assert!(p.unit_warnings().is_empty(), "{path:?}");
-        }
+    for entry in std::fs::read_dir(root.join("problems")).unwrap() {
+        let path = entry.unwrap().path();
+        let file = ProblemFile::load(&path).unwrap();
+        let o = Default::default();
+        assert!(file.unit_warnings(&o).is_empty(), "{path:?}");
+        let p = DesignProblem::from_file(&file, &o, &Default::default()).unwrap();
+        assert!(p.unit_warnings().is_empty(), "{path:?}");
     }
     assert!(vmitune::problem::unit_warnings(Some(1.0), None, Some(1.0)).is_empty());
     assert_eq!(

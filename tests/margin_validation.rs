@@ -36,6 +36,9 @@ fn parse(args: &[&str], stdout: &str) -> Value {
     serde_json::from_str(stdout).unwrap_or_else(|e| panic!("{args:?}: {e}\n{stdout}"))
 }
 
+/// The shipped problem with a non-linear contact law (`contact.law`).
+const LAW_PROBLEM: &str = "hertz-geometry.json";
+
 fn problems() -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(root().join("problems"))
         .unwrap()
@@ -66,8 +69,17 @@ fn beyond_matching(scenario: &Scenario, settings: &SimulationSettings) -> bool {
 #[test]
 fn recommend_then_validate_every_problem() {
     let dir = TempDir::new("recommend");
+    let mut skipped = false;
     for p in problems() {
         let name = p.file_name().unwrap().to_str().unwrap().to_string();
+        // The raised-m_i half below locates the boundary with the exact linear engine and
+        // the linear boundary `e`; the non-linear law problem's boundary is `e(v)` through
+        // the Runge–Kutta engine, and tests/nonlinear_design.rs runs its recommend and
+        // validate.
+        if name == LAW_PROBLEM {
+            skipped = true;
+            continue;
+        }
         let ps = p.to_str().unwrap();
         let report = dir.0.join(format!("{name}.report.json"));
         let rs = report.to_str().unwrap();
@@ -147,6 +159,10 @@ fn recommend_then_validate_every_problem() {
         );
         println!("{name}: m_i raised {raised} times to {mi:.6}: utilization {util:.6}");
     }
+    assert!(
+        skipped,
+        "problems/{LAW_PROBLEM} is shipped: update the skip"
+    );
 }
 
 /// The paper's target: `m_t = 50`, `v0 = 0.1`, `k_c = 50000`, `d_c = 30`, penetration.

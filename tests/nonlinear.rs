@@ -587,7 +587,7 @@ fn a_free_hand_has_its_own_mass_as_every_virtual_mass_through_a_hertz_contact() 
 // ---------------------------------------------------------------------------------------
 // The law in problem files and on the command line.
 
-const HERTZ_GEOMETRY: &str = "problems-nonlinear/hertz-geometry.json";
+const HERTZ_GEOMETRY: &str = "problems/hertz-geometry.json";
 const FIG5: &str = "problems/paper-fig5.json";
 
 fn temp_problem(name: &str, text: &str) -> std::path::PathBuf {

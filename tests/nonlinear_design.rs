@@ -17,7 +17,7 @@ use vmitune::nonlinear;
 use vmitune::problem::{ProblemFile, ScenarioOverrides};
 use vmitune::{Contact, Impedance, Scenario, SeparationRule, SimulationSettings, Target};
 
-const PROBLEM: &str = "problems-nonlinear/hertz-geometry.json";
+const PROBLEM: &str = "problems/hertz-geometry.json";
 /// The margin and the stroke limit of [`PROBLEM`].
 const MARGIN: f64 = 0.2;
 const MAX_STROKE: f64 = 0.1;

@@ -213,17 +213,32 @@ fn check_problem(path: &Path) {
     );
 }
 
+/// The shipped problem with a non-linear contact law (`contact.law`).
+const LAW_PROBLEM: &str = "hertz-geometry.json";
+
 #[test]
 fn every_problem_gets_a_verified_design() {
     let mut n = 0;
+    let mut skipped = false;
     for entry in std::fs::read_dir("problems").unwrap() {
         let path = entry.unwrap().path();
+        // `check_problem` re-simulates the design with the exact linear engine and the
+        // linear boundary `e`; the non-linear law problem is held to its own boundary
+        // `e(v)` by the Runge–Kutta engine, which tests/nonlinear_design.rs checks.
+        if path.file_name().is_some_and(|f| f == LAW_PROBLEM) {
+            skipped = true;
+            continue;
+        }
         if path.extension().is_some_and(|e| e == "json") {
             check_problem(&path);
             n += 1;
         }
     }
     assert!(n >= 4, "expected the shipped problems, found {n}");
+    assert!(
+        skipped,
+        "problems/{LAW_PROBLEM} is shipped: update the skip"
+    );
 }
 
 #[test]

@@ -83,7 +83,7 @@ fn simulate_text_is_short_and_names_every_sticky_contact() {
     assert_eq!(code, 0);
     assert!(out.contains("run        1 contact until"), "{out}");
     // The geometry case: m_t is the effective mass, 6 digits in text, all in JSON.
-    let g = "problems-nonlinear/hertz-geometry.json";
+    let g = "problems/hertz-geometry.json";
     let (code, out, err) = vmitune(&["simulate", "--problem", g]);
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("m_t = 144.818 kg"), "{out}");
@@ -137,11 +137,8 @@ fn recommend_and_validate_text_are_short() {
 /// and in the JSON's warnings alike (the JSON's number fields keep every digit).
 #[test]
 fn the_law_warning_prints_six_digits() {
-    let (code, out, err) = common::cli::vmitune(&[
-        "simulate",
-        "--problem",
-        "problems-nonlinear/hertz-geometry.json",
-    ]);
+    let (code, out, err) =
+        common::cli::vmitune(&["simulate", "--problem", "problems/hertz-geometry.json"]);
     assert_eq!(code, 0, "{err}");
     assert!(
         out.contains("equivalent linear stiffness k_c = 440947 N/m"),

@@ -885,7 +885,7 @@ fn locked_pair_whose_creep_ends_the_contact_matches_the_reference() {
     compare_with_reference(&c, &v);
 }
 
-/// Every corner of the README's valid ranges (`m_i, m_t ∈ {1e-6, 1e8}`,
+/// Every corner of the valid ranges of docs/errors.md (`m_i, m_t ∈ {1e-6, 1e8}`,
 /// `k_c ∈ {1e-6, 1e12}`, `d_i, k_i, d_c ∈ {0, 1e12}`, `v0 ∈ {1e-9, 1e3}`) is answered
 /// with a sane report under the watchdog, none refused; an answered first
 /// contact keeps `|e_R| ≤ 1` (the system is passive: the target cannot leave faster than

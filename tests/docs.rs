@@ -7,7 +7,8 @@
 //! within a line and a line `...` for any number of lines, for what genuinely varies (a
 //! timing, a temporary path). The commands of one block share a scratch directory (so a
 //! report written by one is read by the next) in which `problems/` is the shipped one and
-//! `HOME` points, so nothing is written outside it.
+//! `HOME` points, so nothing is written outside it; `LC_ALL=C` keeps `ls` and the like
+//! the same on every machine.
 //!
 //! `DOCS_BLESS=1 cargo test --release --test docs` rewrites the shown outputs and exit
 //! codes from real runs (then put back any wildcard a run needs and review the diff).
@@ -174,6 +175,7 @@ fn run_block(steps: &[Step]) -> Vec<Ran> {
                 .current_dir(dir.path())
                 .env("PATH", &path)
                 .env("HOME", dir.path())
+                .env("LC_ALL", "C")
                 .stdin(Stdio::null())
                 .output()
                 .unwrap();

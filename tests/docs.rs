@@ -460,7 +460,29 @@ fn the_quick_start_is_the_main_job_and_ci_s_test_command() {
     );
 }
 
-/// Relative links point at files that exist.
+/// The anchors of a Markdown file's headings, as GitHub makes them.
+fn anchors(text: &str) -> Vec<String> {
+    let (_, prose) = blocks(text);
+    prose
+        .iter()
+        .flatten()
+        .filter(|l| l.starts_with('#'))
+        .map(|l| {
+            l.trim_start_matches('#')
+                .trim()
+                .to_lowercase()
+                .chars()
+                .filter_map(|c| match c {
+                    ' ' => Some('-'),
+                    c if c.is_alphanumeric() || c == '-' || c == '_' => Some(c),
+                    _ => None,
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Relative links point at files that exist, and at headings that exist in them.
 #[test]
 fn relative_links_resolve() {
     for file in doc_files() {
@@ -468,11 +490,24 @@ fn relative_links_resolve() {
         let dir = file.parent().unwrap();
         for part in text.split("](").skip(1) {
             let target = part.split(')').next().unwrap();
-            let path = target.split('#').next().unwrap();
-            if path.is_empty() || path.contains("://") {
+            let (path, anchor) = target.split_once('#').unwrap_or((target, ""));
+            if path.contains("://") {
                 continue;
             }
-            assert!(dir.join(path).exists(), "{}: link to {target}", name(&file));
+            let to = if path.is_empty() {
+                file.clone()
+            } else {
+                dir.join(path)
+            };
+            assert!(to.exists(), "{}: link to {target}", name(&file));
+            if !anchor.is_empty() {
+                let t = std::fs::read_to_string(&to).unwrap();
+                assert!(
+                    anchors(&t).iter().any(|a| a == anchor),
+                    "{}: link to {target}: no such heading",
+                    name(&file)
+                );
+            }
         }
     }
 }

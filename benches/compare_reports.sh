@@ -67,8 +67,12 @@ for side in base new; do
 done
 
 HAND="--hand-mass 2 --hand-damping 50 --hand-stiffness 500"
-# Non-linear laws (problems-nonlinear/): smaller recommend and validate runs.
-is_nonlinear() { case "$1" in problems-nonlinear/*) return 0 ;; *) return 1 ;; esac; }
+# Non-linear laws (a file whose contact gives a law other than the linear one): smaller
+# recommend and validate runs.
+is_nonlinear() {
+  case "$1" in problems-nonlinear/*) return 0 ;; esac
+  python3 -c "import json,sys; l=json.load(open('$REPO/$1')).get('contact',{}).get('law'); sys.exit(0 if l and 'linear' not in l else 1)"
+}
 has_key() { python3 -c "import json,sys; sys.exit(0 if '$2' in json.load(open('$1')) else 1)"; }
 
 ids=()
@@ -195,10 +199,12 @@ if [ -e "$REPO/problems/paper-fig10.json" ]; then
   add sweep sweep-readme-4.paper-fig10 sweep --problem problems/paper-fig10.json --param di --from 0 --to 100 --steps 11 --csv
   add sweep sweep-json-di.paper-fig10 sweep --problem problems/paper-fig10.json --param di --from 0 --to 100 --steps 51 --json
 fi
-if [ -e "$REPO/problems-nonlinear/hertz-geometry.json" ]; then
-  add sweep sweep-text.hertz-geometry sweep --problem problems-nonlinear/hertz-geometry.json --param di --from 100 --to 1000 --steps 10
-  add sweep sweep-json.hertz-geometry sweep --problem problems-nonlinear/hertz-geometry.json --param all --scale --from 0.5 --to 2 --steps 16 --json
-fi
+for h in problems/hertz-geometry.json problems-nonlinear/hertz-geometry.json; do
+  if [ -e "$REPO/$h" ]; then
+    add sweep sweep-text.hertz-geometry sweep --problem "$h" --param di --from 100 --to 1000 --steps 10
+    add sweep sweep-json.hertz-geometry sweep --problem "$h" --param all --scale --from 0.5 --to 2 --steps 16 --json
+  fi
+done
 run_ids "${ids[@]}"
 
 # Phase 2: validate at the design the base binary recommended, and at a fixed design.

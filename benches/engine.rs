@@ -14,7 +14,7 @@
 //! - `sweep_1000/threads=N`: a 1000-row sweep of `m_i` (Fig. 6) on N rayon threads;
 //! - `recommend/threads=N`: `recommend` on problems/upper-stage-1500kg.json (grid 32³,
 //!   1000 Monte Carlo samples) on N threads;
-//! - `nonlinear/*`: the Runge–Kutta engine on problems-nonlinear/hertz-geometry.json (a
+//! - `nonlinear/*`: the Runge–Kutta engine on problems/hertz-geometry.json (a
 //!   Hunt–Crossley contact): one first contact, one whole run, and the matching boundary
 //!   `e(v0)` by simulated free collisions.
 
@@ -104,7 +104,7 @@ fn first_contact_benches(c: &mut Criterion) {
 }
 
 fn nonlinear_benches(c: &mut Criterion) {
-    let file = ProblemFile::load(Path::new("problems-nonlinear/hertz-geometry.json")).unwrap();
+    let file = ProblemFile::load(Path::new("problems/hertz-geometry.json")).unwrap();
     let o = ScenarioOverrides::default();
     let s = file.scenario(&o).unwrap();
     let law = file

@@ -4,19 +4,18 @@
 //! (not the figure of record, which is `cargo bench --bench engine -- first_contact`).
 use std::hint::black_box;
 use vmitune::phase::PhaseSolution;
-use vmitune::simulation::{Dynamics, first_contact};
+use vmitune::simulation::first_contact;
 use vmitune::{Scenario, SimulationSettings};
 
 fn main() {
     let s = Scenario::paper_fig5();
-    let d = Dynamics::new(&s);
     let settings = SimulationSettings::default();
     let y0 = nalgebra::Vector4::new(0.0, 0.0, 0.0, s.target.approach_speed);
     let (mut new, mut contact) = (f64::INFINITY, f64::INFINITY);
     for _ in 0..10 {
         let t = std::time::Instant::now();
         for _ in 0..1_000_000 {
-            black_box(PhaseSolution::new(black_box(&d), true, black_box(&y0)));
+            black_box(PhaseSolution::new(black_box(&s), true, black_box(&y0)));
         }
         new = new.min(t.elapsed().as_secs_f64() / 1e6 * 1e9);
         let t = std::time::Instant::now();

@@ -6,7 +6,8 @@
 use std::hint::black_box;
 use std::time::Instant;
 use vmitune::phase::PhaseSolution;
-use vmitune::simulation::{Dynamics, first_contact};
+use vmitune::engine::exact::Dynamics;
+use vmitune::simulation::first_contact;
 use vmitune::{Scenario, SimulationSettings};
 
 /// Mean wall time of `f` over `n` calls, ns.
@@ -22,9 +23,8 @@ fn main() {
     let s = Scenario::paper_fig5();
     let settings = SimulationSettings::default();
     let n = 200_000;
-    let d = Dynamics::new(&s);
     let y0 = nalgebra::Vector4::new(0.0, 0.0, 0.0, s.target.approach_speed);
-    let sol = PhaseSolution::new(&d, true, &y0);
+    let sol = PhaseSolution::new(&s, true, &y0);
     let p = sol.phasors(0.01).expect("the Fig. 5 contact is modal");
     for _ in 0..3 {
         let rows = [
@@ -49,7 +49,7 @@ fn main() {
             (
                 "PhaseSolution::new (roots, residues)",
                 mean_ns(n, |_| {
-                    black_box(PhaseSolution::new(black_box(&d), true, &y0));
+                    black_box(PhaseSolution::new(black_box(&s), true, &y0));
                 }),
             ),
             (

@@ -127,7 +127,7 @@ fn nonlinear_benches(c: &mut Criterion) {
     });
     g.bench_function("boundary", |b| {
         b.iter(|| {
-            vmitune::nonlinear::matching_boundary(
+            vmitune::collision::matching_boundary(
                 &law,
                 s.contact.separation,
                 black_box(s.target.mass),

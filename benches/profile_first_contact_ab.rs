@@ -3,7 +3,7 @@
 //! changes of 1–2 %, run alternately on two builds, `cargo bench --bench profile_first_contact_ab`
 //! (not the figure of record, which is `cargo bench --bench engine -- first_contact`).
 use std::hint::black_box;
-use vmitune::phase::PhaseSolution;
+use vmitune::internals::PhaseSolution;
 use vmitune::simulation::first_contact;
 use vmitune::{Scenario, SimulationSettings};
 

@@ -5,8 +5,8 @@
 //! calls, repeated three times.
 use std::hint::black_box;
 use std::time::Instant;
-use vmitune::phase::PhaseSolution;
-use vmitune::engine::exact::Dynamics;
+use vmitune::internals::Dynamics;
+use vmitune::internals::PhaseSolution;
 use vmitune::simulation::first_contact;
 use vmitune::{Scenario, SimulationSettings};
 

@@ -35,7 +35,7 @@
 //!   (`e = 0.95 → 0.952`, `0.9 → 0.909`, `0.7 → 0.768`; `0.5 → 0.663`) and
 //!   Lankarani–Nikravesh `e* − e ≈ (1.07…1.5)·(1 − e)²` (`0.95 → 0.954`, `0.9 → 0.913`,
 //!   `0.7 → 0.796`; `0.5 → 0.725`);
-//!   [`crate::nonlinear::restitution_at_speed`] gives it by simulation.
+//!   [`crate::collision::restitution_at_speed`] gives it by simulation.
 //!   `v_ref` is `reference_speed` when given, else the approach speed `v0` of the scenario
 //!   (the first impact's relative speed). `α` is a property of the material, fixed once
 //!   resolved: at another impact speed `v` the restitution differs (to first order

@@ -33,19 +33,22 @@
 //! Units are SI (kg, N·s/m, N/m, m/s, s, N) everywhere.
 #![warn(missing_docs)]
 
+pub mod collision;
 pub mod contact_law;
 pub mod design;
-pub mod engine;
+pub(crate) mod engine;
+/// The Runge–Kutta engine's free collisions under their former name, until the design
+/// search is moved to [`collision`].
+pub(crate) use engine::runge_kutta as nonlinear;
 pub mod error;
 pub mod geometry;
 #[cfg(feature = "plot")]
 pub mod html;
-pub mod limits;
+pub(crate) mod limits;
 pub mod model;
-pub use engine::runge_kutta as nonlinear;
-pub mod numerics;
+pub(crate) mod numerics;
 pub mod output;
-pub mod phase;
+pub(crate) mod phase;
 #[cfg(feature = "plot")]
 pub mod plot;
 pub mod problem;
@@ -56,11 +59,22 @@ pub mod simulation;
 pub mod sweep;
 pub mod virtual_mass;
 
+pub use contact_law::{ContactLaw, ForceLaw};
 pub use error::{Error, Result};
-pub use model::{Contact, Impedance, Scenario, SeparationRule, Target};
-pub use restitution::{Boundary, contact_restitution, matching_boundary};
+pub use model::{Contact, Impedance, Scenario, SeparationRule, State, Target};
+pub use report::SimulateReport;
+pub use restitution::{Boundary, RestitutionSource, contact_restitution, matching_boundary};
 pub use simulation::{
-    Classification, ContactRecord, EngineKind, Outcome, Simulation, SimulationSettings, StopReason,
-    boundary_of, first_contact, first_contact_with, simulate, simulate_with,
+    Classification, ContactRecord, EngineKind, Outcome, Segment, Simulation, SimulationSettings,
+    StopReason, TraceRow, boundary_of, first_contact, first_contact_with, simulate, simulate_with,
 };
-pub use virtual_mass::{Prediction, predict};
+pub use sweep::{SweepParam, SweepReport, SweepSpec, sweep, sweep_with_progress};
+pub use virtual_mass::{Averages, Prediction, Undefined, Vmi, predict};
+
+/// Not part of the API: the engine's internals, for the crate's own integration tests
+/// and profiling benches (which check the closed-form phase solution directly).
+#[doc(hidden)]
+pub mod internals {
+    pub use crate::engine::exact::Dynamics;
+    pub use crate::phase::{PhaseSolution, RelativeState};
+}

@@ -89,6 +89,8 @@ pub fn brent_root(
 /// is replaced by bisection, so it converges like bisection at worst and quadratically
 /// near a simple root. Stops when the step is below `xtol + 2ε·|x|`. Returns `None` if
 /// the values do not bracket a root.
+// The plain safeguarded Newton iteration the Halley one is built from and tested against.
+#[cfg_attr(not(test), allow(dead_code))]
 pub fn newton_root(
     mut f: impl FnMut(f64) -> (f64, f64),
     a: f64,

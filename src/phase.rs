@@ -39,7 +39,9 @@
 //! which carries `a` only through `k_i`: with `k_i = 0` the solution for `δ` is
 //! independent of where the pair has drifted to.
 
-use crate::model::{Scenario, State};
+use crate::model::Scenario;
+#[cfg(test)]
+use crate::model::State;
 use crate::numerics::oscillator_propagator;
 use nalgebra::{Complex, Matrix4};
 
@@ -50,11 +52,13 @@ type C64 = Complex<f64>;
 pub type RelativeState = nalgebra::Vector4<f64>;
 
 /// `(x_h, x_t, ẋ_h, ẋ_t)` to relative coordinates (exact up to one rounding of `δ`).
+#[cfg(test)]
 pub fn to_relative(x: &State) -> RelativeState {
     RelativeState::new(x[0], x[1] - x[0], x[2], x[3] - x[2])
 }
 
 /// Relative coordinates back to `(x_h, x_t, ẋ_h, ẋ_t)`.
+#[cfg(test)]
 pub fn from_relative(y: &RelativeState) -> State {
     State::new(y[0], y[0] + y[1], y[2], y[2] + y[3])
 }
@@ -247,12 +251,12 @@ pub enum PhaseSolution {
         lambda: [C64; 4],
         /// Residues of `x_h` and `δ` at each root.
         res: [[C64; 2]; 4],
-        /// The independent modes, [`Modes`].
+        /// The independent modes, `Modes`.
         modes: Modes,
     },
     /// In contact with (nearly) repeated roots: `exp(A'·t)·Y0`.
     Matrix {
-        /// The phase matrix in relative coordinates, [`relative_matrix`].
+        /// The phase matrix in relative coordinates, `relative_matrix`.
         a: Matrix4<f64>,
         /// The start state.
         x0: RelativeState,
@@ -813,7 +817,7 @@ impl PhaseSolution {
         }
     }
 
-    /// The phasors `e^{λ_k t}` of a [`PhaseSolution::Modal`] phase's [`Modes`] (0 past
+    /// The phasors `e^{λ_k t}` of a [`PhaseSolution::Modal`] phase's `Modes` (0 past
     /// the last; `None` for the other phases). The same function of a step `h` gives the
     /// factors that step them: the state at `t + h` is [`PhaseSolution::state_of_phasors`]
     /// of the products of the phasors of `t` and of `h`, without a transcendental

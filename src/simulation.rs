@@ -1,5 +1,5 @@
 //! The run driver (docs/physics.md section 2): one loop over a run's phases for every
-//! engine ([`crate::engine`]), the contact records, stop reasons and stroke, and the
+//! engine (`engine/`), the contact records, stop reasons and stroke, and the
 //! dispatch of a [`Scenario`] to the engine of its contact model.
 
 use crate::contact_law::ForceLaw;
@@ -252,15 +252,15 @@ pub fn first_contact(scenario: &Scenario, settings: &SimulationSettings) -> Resu
     first_contact_with(EngineKind::of(scenario), scenario, settings)
 }
 
-/// The engines a scenario can be simulated with ([`crate::engine`]).
+/// The engines a scenario can be simulated with (`engine/`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 #[non_exhaustive]
 pub enum EngineKind {
-    /// The linear contact solved in closed form ([`crate::engine::exact`]).
+    /// The linear contact solved in closed form (`engine/exact.rs`).
     Exact,
     /// The scenario's contact law integrated by Dormand–Prince 5(4)
-    /// ([`crate::engine::runge_kutta`]); a scenario without a law gives the law of its
+    /// (`engine/runge_kutta.rs`); a scenario without a law gives the law of its
     /// linear contact.
     RungeKutta,
 }
@@ -673,8 +673,8 @@ impl Simulation {
 
     /// The impulse- (Eq. 14) and energy-based (Eq. 17) virtual masses over the first
     /// contact, from its simulated motion: the exact state and force
-    /// ([`crate::engine::exact`]), or the Runge–Kutta engine's dense output
-    /// ([`crate::engine::runge_kutta`]).
+    /// (`engine/exact.rs`), or the Runge–Kutta engine's dense output
+    /// (`engine/runge_kutta.rs`).
     pub fn first_contact_averages(&self) -> crate::virtual_mass::Averages {
         use crate::virtual_mass::{Averages, Undefined};
         let c = self.first_contact();

@@ -208,6 +208,20 @@ pub struct SweepReport {
 }
 
 /// Runs a sweep: every row in parallel (rayon), returned in order.
+///
+/// The paper's Fig. 5: the three impedance parameters scaled together by `A` (Eq. 8).
+/// A heavier, stiffer hand (larger `A`) gives a larger virtual mass, and past the
+/// boundary `m_t/e` the target bounces off (`e_R > 0`).
+///
+/// ```
+/// use vmitune::{Scenario, SimulationSettings, SweepParam, SweepSpec, sweep};
+/// let spec = SweepSpec { param: SweepParam::All, from: 0.5, to: 8.0, steps: 4, scale: true };
+/// let report = sweep(&Scenario::paper_fig5(), &SimulationSettings::default(), &spec)?;
+/// let e_r: Vec<f64> = report.rows.iter().map(|r| r.e_r.unwrap()).collect();
+/// assert!(e_r.windows(2).all(|w| w[0] < w[1]), "{e_r:?}");
+/// assert!(e_r[0] < 0.0 && e_r[3] > 0.0);
+/// # Ok::<(), vmitune::Error>(())
+/// ```
 pub fn sweep(
     base: &Scenario,
     settings: &SimulationSettings,

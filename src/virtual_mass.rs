@@ -11,7 +11,7 @@
 //! **prediction**: a half-sine force `sin(ωt)`, `0 ≤ t ≤ π/ω`, with `ω` the higher
 //! undamped natural frequency of Eq. (24), drives the hand from rest (Eq. 18); the hand's
 //! response is in closed form for every damping regime
-//! ([`crate::numerics::oscillator_propagator`]). Both averages are independent of the
+//! (`numerics::oscillator_propagator`). Both averages are independent of the
 //! force's amplitude.
 
 use crate::model::{Impedance, Scenario};

@@ -6,9 +6,9 @@ mod common;
 use common::cli::{json_of, root, vmitune};
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
+use vmitune::collision;
 use vmitune::contact_law::ContactLaw;
 use vmitune::geometry::{RigidTarget, TargetGeometry};
-use vmitune::nonlinear;
 use vmitune::{Impedance, Scenario, SeparationRule, SimulationSettings};
 
 fn rel(a: f64, b: f64) -> f64 {
@@ -240,7 +240,7 @@ fn the_shipped_problem_uses_a_geometry_and_a_nonlinear_law() {
         "{m_eff}: the contact is meant to be off-centre"
     );
     // A hand that the boundary says captures the target, simulated through the law.
-    let b = nonlinear::matching_boundary(&law, SeparationRule::Penetration, m_eff, v0).unwrap();
+    let b = collision::matching_boundary(&law, SeparationRule::Penetration, m_eff, v0).unwrap();
     let limit = b.virtual_mass_limit.unwrap();
     let s = Scenario::new(
         Impedance::new(0.5 * limit, 0.0, 0.0),

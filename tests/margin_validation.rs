@@ -15,7 +15,7 @@ use serde_json::Value;
 use std::path::PathBuf;
 use std::time::Duration;
 use vmitune::design::DesignProblem;
-use vmitune::engine::exact::Dynamics;
+use vmitune::internals::Dynamics;
 use vmitune::problem::ProblemFile;
 use vmitune::report::SimulateReport;
 use vmitune::virtual_mass::Undefined;

@@ -1,4 +1,4 @@
-//! The nonlinear contact engine (`vmitune::nonlinear`) against independent references:
+//! The nonlinear contact engine (`vmitune::collision`) against independent references:
 //! - the linear law through the Runge–Kutta engine against the exact `exp(A·t)` engine;
 //! - the Hertz contact time of two free bodies against its closed form, with the
 //!   constant derived from the energy integral (Gamma functions computed here);
@@ -7,10 +7,10 @@
 mod common;
 use common::cli::{json_of, root, vmitune};
 
-use vmitune::contact_law::ContactLaw;
-use vmitune::nonlinear::{
+use vmitune::collision::{
     self, free_collision, matching_boundary, restitution_at_speed, restitution_at_speed_under,
 };
+use vmitune::contact_law::ContactLaw;
 use vmitune::{
     Contact, Impedance, Outcome, Scenario, SeparationRule, SimulationSettings, StopReason, Target,
     contact_restitution, simulate,
@@ -687,7 +687,7 @@ fn simulate_runs_the_shipped_nonlinear_problem() {
     let k_eq = v["contact_law"]["equivalent_stiffness"].as_f64().unwrap();
     assert_eq!(v["scenario"]["contact_stiffness"].as_f64().unwrap(), k_eq);
     assert_eq!(v["scenario"]["contact_damping"].as_f64().unwrap(), 0.0);
-    let expected = nonlinear::equivalent_stiffness(&law, scenario.reduced_mass(), 0.05).unwrap();
+    let expected = collision::equivalent_stiffness(&law, scenario.reduced_mass(), 0.05).unwrap();
     assert_eq!(k_eq, expected);
     assert!(
         v["warnings"]

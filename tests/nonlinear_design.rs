@@ -1,6 +1,6 @@
 //! `recommend`, `validate`, `sweep` and `plot trace` through a non-linear contact law
 //! (issue 7): the recommendation of the shipped Hunt–Crossley problem re-verified here by
-//! our own Runge–Kutta runs (`vmitune::nonlinear` directly) over our own corners and
+//! our own Runge–Kutta runs (`vmitune::collision` directly) over our own corners and
 //! draws, each scenario held to its own `e(v)`; `validate` on the report and on a hand
 //! made too heavy; the linear law through the Runge–Kutta path against the exact path;
 //! and the speed dependence of the Hunt–Crossley restitution.
@@ -11,9 +11,9 @@ use common::cli::{root, vmitune};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
+use vmitune::collision;
 use vmitune::contact_law::ContactLaw;
 use vmitune::design::{DesignOverrides, DesignProblem, RecommendReport, ValidationSettings};
-use vmitune::nonlinear;
 use vmitune::problem::{ProblemFile, ScenarioOverrides};
 use vmitune::{Contact, Impedance, Scenario, SeparationRule, SimulationSettings, Target};
 
@@ -77,7 +77,7 @@ fn report() -> &'static (Value, PathBuf) {
 /// boundary `e(v)`.
 fn own_check(hand: Impedance, mt: f64, v0: f64, k: f64) -> (f64, Option<f64>, Option<f64>, f64) {
     let law = law(k);
-    let e = nonlinear::matching_boundary(&law, SeparationRule::Penetration, mt, v0)
+    let e = collision::matching_boundary(&law, SeparationRule::Penetration, mt, v0)
         .unwrap()
         .restitution;
     let s = Scenario::new(
@@ -145,7 +145,7 @@ fn the_recommendation_holds_in_our_own_runge_kutta_runs() {
     assert_eq!(v_worst, f(worst, &["approach_speed"]));
     let k_worst = f(worst, &["law", "law_stiffness"]);
     let e_worst =
-        nonlinear::matching_boundary(&law(k_worst), SeparationRule::Penetration, mt, v_worst)
+        collision::matching_boundary(&law(k_worst), SeparationRule::Penetration, mt, v_worst)
             .unwrap()
             .restitution;
     assert!(rel(f(worst, &["law", "restitution"]), e_worst) < 1e-12);
@@ -342,7 +342,7 @@ fn hunt_crossley_restitution_falls_with_the_impact_speed() {
     let speeds = [0.005, 0.01, 0.03, 0.05, 0.07, 0.1, 0.2];
     let mut last = f64::INFINITY;
     for v in speeds {
-        let e = nonlinear::restitution_at_speed(&law(2e7), 80.0, v).unwrap();
+        let e = collision::restitution_at_speed(&law(2e7), 80.0, v).unwrap();
         assert!(e < last, "e({v}) = {e} does not fall");
         assert!(e > 0.0 && e < 1.0);
         assert!(
@@ -351,12 +351,12 @@ fn hunt_crossley_restitution_falls_with_the_impact_speed() {
             exact(v)
         );
         // Independent of the masses and the stiffness.
-        let other = nonlinear::restitution_at_speed(&law(3e7), 2000.0, v).unwrap();
+        let other = collision::restitution_at_speed(&law(3e7), 2000.0, v).unwrap();
         assert!((e - other).abs() < 1e-8, "{e} vs {other}");
         last = e;
     }
     // At v_ref the law's e = 0.8 is recovered only to first order (e* ≈ 0.83).
-    let e_ref = nonlinear::restitution_at_speed(&law(2e7), 80.0, 0.05).unwrap();
+    let e_ref = collision::restitution_at_speed(&law(2e7), 80.0, 0.05).unwrap();
     assert!(e_ref > 0.8 && e_ref < 0.86, "{e_ref}");
 }
 
@@ -380,7 +380,7 @@ fn sweep_and_trace_run_the_law() {
     let v: Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["contact_law"]["name"], "hunt_crossley");
     let mt = effective_mass();
-    let e = nonlinear::matching_boundary(&law(2e7), SeparationRule::Penetration, mt, 0.05)
+    let e = collision::matching_boundary(&law(2e7), SeparationRule::Penetration, mt, 0.05)
         .unwrap()
         .restitution;
     assert!(rel(f(&v, &["boundary", "restitution"]), e) < 1e-12);

@@ -9,8 +9,8 @@ mod common;
 
 use common::reference::{RefRule, RefScenario, reference_first_contact};
 use std::f64::consts::PI;
-use vmitune::engine::exact::Dynamics;
-use vmitune::phase::{PhaseSolution, RelativeState};
+use vmitune::internals::Dynamics;
+use vmitune::internals::{PhaseSolution, RelativeState};
 use vmitune::problem::ProblemFile;
 use vmitune::simulation::{ContactRecord, Simulation};
 use vmitune::virtual_mass::{Undefined, contact_frequency, simulated_virtual_mass};

@@ -1,5 +1,5 @@
 //! `recommend` and `validate` through a contact law of Eq. (2) ([`crate::contact_law`]),
-//! with every verification by the Runge–Kutta engine ([`crate::nonlinear`]).
+//! with every verification by the Runge–Kutta engine ([`crate::collision`]).
 //!
 //! **The boundary of each scenario.** Through a non-linear law the restitution of the
 //! contact surface depends on the impact speed, `e = e(v)` (and, for some laws, on the

@@ -122,11 +122,6 @@ impl<const N: usize> Dense<N> {
         self.t0 + self.h
     }
 
-    /// The solution at the step start.
-    pub fn y0(&self) -> [f64; N] {
-        self.rcont[0]
-    }
-
     /// The interpolated solution at `t` (4th order; exact at both ends).
     pub fn eval(&self, t: f64) -> [f64; N] {
         if t == self.t1() {
@@ -189,11 +184,6 @@ impl<const N: usize, F: Fn(&[f64; N]) -> [f64; N]> Dopri5<N, F> {
             hmax,
             evaluations: 1,
         }
-    }
-
-    /// The right-hand side at a state.
-    pub fn rhs(&self, y: &[f64; N]) -> [f64; N] {
-        (self.f)(y)
     }
 
     /// The largest step not beyond `h_limit` that passes the error test, without moving.

@@ -57,9 +57,9 @@ pub struct CaseResult {
     /// The first contact was sticky.
     pub sticky: bool,
     /// With a non-linear contact law: the law, the impact speed and the `e(v)` this
-    /// scenario was held to ([`super::nonlinear`]); absent for the linear law.
+    /// scenario was held to ([`super::law`]); absent for the linear law.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub law: Option<super::nonlinear::LawCaseInfo>,
+    pub law: Option<super::law::LawCaseInfo>,
 }
 
 /// Simulates one scenario with margin `γ`.

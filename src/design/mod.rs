@@ -5,7 +5,7 @@
 //! `m_v ≤ (1 − γ)·m_t/e`, i.e. the *utilization* `m_v·e/((1 − γ)·m_t)` is at most 1,
 //! and the stroke and peak-force limits hold. The search:
 //! 1. checks the linear constraints in `z = (ln m_i, ln d_i, ln k_i)` with Clarabel and
-//!    names a conflicting subset when they are infeasible ([`linear`]);
+//!    names a conflicting subset when they are infeasible ([`constraints`]);
 //! 2. screens a log-spaced grid by the nominal VMI prediction with the margin;
 //! 3. verifies every survivor over the nominal scenario and every corner of the
 //!    uncertainty box, with the verdict of the full simulation of each, reached by the
@@ -16,11 +16,11 @@
 //!    recommends the best that passes ([`report`]).
 //!
 //! With a non-linear contact law ([`DesignProblem::law`]) every scenario has its own
-//! boundary `m_t/e(v)` and every verification is a Runge–Kutta run ([`nonlinear`]).
+//! boundary `m_t/e(v)` and every verification is a Runge–Kutta run ([`law`]).
 
+pub mod constraints;
 pub mod evaluate;
-pub mod linear;
-pub mod nonlinear;
+pub mod law;
 pub mod problem;
 pub mod report;
 pub mod search;

@@ -205,7 +205,7 @@ pub struct DesignProblem {
     /// and `uncertainty.target_mass` are then effective masses along the normal.
     pub rigid_target: Option<RigidTargetSpec>,
     /// The contact law when the scenarios are simulated by the Runge–Kutta engine
-    /// ([`crate::nonlinear`], see [`super::nonlinear`]); `None`: the exact linear engine.
+    /// ([`crate::nonlinear`], see [`super::law`]); `None`: the exact linear engine.
     /// Its reference speed (hysteresis laws) is fixed at the nominal `v0`, so that its `α`
     /// is the material's and `e` depends on each scenario's impact speed. Every scenario
     /// (`nominal`, corners, draws) then carries the law's stiffness `k` (N/mⁿ) in

@@ -70,8 +70,8 @@ impl DesignLawJson {
             .map(|v| {
                 let mut s = *n;
                 s.target.approach_speed = v;
-                let l = super::nonlinear::case_law(problem, &s)?;
-                let b = super::nonlinear::case_boundary(&l, &s)?;
+                let l = super::law::case_law(problem, &s)?;
+                let b = super::law::case_boundary(&l, &s)?;
                 Ok(SpeedBoundaryJson {
                     approach_speed: v,
                     restitution: b.restitution,
@@ -82,7 +82,7 @@ impl DesignLawJson {
         Ok(Some(DesignLawJson {
             name: law.name(),
             law,
-            engine: super::nonlinear::ENGINE,
+            engine: super::law::ENGINE,
             restitution_source: if n.contact.restitution.is_some() {
                 "measured"
             } else {
@@ -294,10 +294,9 @@ impl RecommendReport {
         let result = search_with_progress(problem, progress)?;
         let nominal = &problem.nominal;
         let b = match problem.law {
-            Some(_) => super::nonlinear::case_boundary(
-                &super::nonlinear::case_law(problem, nominal)?,
-                nominal,
-            )?,
+            Some(_) => {
+                super::law::case_boundary(&super::law::case_law(problem, nominal)?, nominal)?
+            }
             None => matching_boundary(&nominal.contact, nominal.target.mass),
         };
         let margin = problem.settings.margin;

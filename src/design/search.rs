@@ -7,10 +7,10 @@
 //! the candidates that the ranking reads whole-run quantities of (and the finalists)
 //! are evaluated in full, by decreasing utilization until the ranking is settled.
 
+use super::constraints::{Feasibility, LinearConstraint, check_feasibility, trust_region_step};
 use super::evaluate::{
     Evaluation, Verdict, Verifier, corner_set, evaluate, evaluate_seq, monte_carlo_set,
 };
-use super::linear::{Feasibility, LinearConstraint, check_feasibility, trust_region_step};
 use super::problem::{DesignProblem, Objective};
 use crate::error::{Error, Result};
 use crate::model::Impedance;
@@ -132,7 +132,7 @@ pub struct SearchStats {
     /// With a non-linear contact law: how the Runge–Kutta verification was budgeted
     /// (absent for the linear law).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub nonlinear: Option<super::nonlinear::NonlinearSearchStats>,
+    pub nonlinear: Option<super::law::NonlinearSearchStats>,
 }
 
 /// The outcome of the search.
@@ -487,7 +487,7 @@ pub fn search_with_progress(
         .collect();
     stats.feasible = feasible.len();
     if problem.law.is_some() {
-        return super::nonlinear::search_from_grid(problem, &lin, &feasible, stats, progress);
+        return super::law::search_from_grid(problem, &lin, &feasible, stats, progress);
     }
 
     // Screen by the nominal VMI prediction with the margin.

@@ -283,7 +283,7 @@ fn validate_law_cases(
     set: &[crate::model::Scenario],
     progress: Option<&dyn crate::progress::Progress>,
 ) -> Result<Vec<CaseResult>> {
-    use super::nonlinear::{evaluate_law_cases, prepare};
+    use super::law::{evaluate_law_cases, prepare};
     crate::progress::stage(progress, "boundaries", set.len() as u64);
     let mut prepared = Vec::with_capacity(set.len());
     for chunk in set.chunks(PROGRESS_CHUNK) {

@@ -39,10 +39,10 @@
 //! 5. *validate* the finalists by the Runge–Kutta engine over the corners plus the seeded
 //!    draws (default [`super::problem::DEFAULT_NONLINEAR_SAMPLES`]).
 
+use super::constraints::LinearConstraint;
 use super::evaluate::{
     CaseResult, Evaluation, case_result, corner_set, evaluate_seq, monte_carlo_set, summarize,
 };
-use super::linear::LinearConstraint;
 use super::problem::DesignProblem;
 use super::search::{
     SearchOutcome, SearchResult, SearchStats, VALIDATED, conclude, hand_of, ranked,

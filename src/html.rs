@@ -4,7 +4,7 @@
 //! nominal capture and the design maps around the design.
 
 use crate::design::problem::DesignProblem;
-use crate::design::report::{DesignJson, RecommendReport};
+use crate::design::report::{DesignJson, RecommendReport, RecommendStatus};
 use crate::error::Result;
 use crate::model::Impedance;
 use crate::plot::{self, MapAxis, MapInputs, MapSpec, num};
@@ -156,8 +156,8 @@ pub fn recommend_html(
     }
     let mut body = String::new();
     let (badge, class) = match report.status {
-        "recommended" => ("design recommended", "ok"),
-        "no_design" => ("no design", "bad"),
+        RecommendStatus::Recommended => ("design recommended", "ok"),
+        RecommendStatus::NoDesign => ("no design", "bad"),
         _ => ("infeasible constraints", "bad"),
     };
     let _ = write!(
@@ -319,7 +319,7 @@ pub fn recommend_html(
 
     // Designs.
     match report.status {
-        "recommended" => {
+        RecommendStatus::Recommended => {
             body.push_str("<h2>Recommended design and alternatives</h2>");
             let mut rows = Vec::new();
             let labels: Vec<String> = (1..=report.alternatives.len())
@@ -333,7 +333,7 @@ pub fn recommend_html(
             }
             design_rows(&mut body, &rows);
         }
-        "no_design" => {
+        RecommendStatus::NoDesign => {
             body.push_str("<h2>No design</h2><p>No design meets the margin and every constraint over the uncertainty set.</p>");
             if let Some(d) = &report.closest {
                 design_rows(&mut body, &[("closest", d, false)]);

@@ -1,7 +1,12 @@
 //! Verifying one candidate hand over a set of scenarios with the full simulation, and the
 //! uncertainty set itself (every corner plus seeded Monte Carlo draws).
+//!
+//! How a scenario is simulated is a [`CaseEvaluator`]: [`LinearCases`] here (the exact
+//! linear engine), `LawCases` in [`super::law`] (a contact law's Runge–Kutta engine). The
+//! search ([`super::search`]) is generic over it.
 
-use super::problem::{Constraints, DesignProblem, Objective};
+use super::objective::{Objective, Quantity};
+use super::problem::{Constraints, DesignProblem};
 use crate::model::{Impedance, Scenario};
 use crate::restitution::{Boundary, matching_boundary};
 use crate::simulation::{Outcome, Simulation, first_contact, simulate};
@@ -59,7 +64,44 @@ pub struct CaseResult {
     /// With a non-linear contact law: the law, the impact speed and the `e(v)` this
     /// scenario was held to ([`super::law`]); absent for the linear law.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub law: Option<super::law::LawCaseInfo>,
+    pub law: Option<LawCaseInfo>,
+}
+
+/// The engine that simulated a scenario, as reports name it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[non_exhaustive]
+pub enum Engine {
+    /// The adaptive Runge–Kutta engine of [`crate::nonlinear`] (every contact law).
+    #[serde(rename = "runge-kutta")]
+    RungeKutta,
+}
+
+impl Engine {
+    /// The engine's name in reports.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Engine::RungeKutta => "runge-kutta",
+        }
+    }
+}
+
+named_enum!(Engine);
+
+/// What a scenario of a non-linear problem was held to, for reports.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct LawCaseInfo {
+    /// The engine that simulated it (`runge-kutta`).
+    pub engine: Engine,
+    /// The law's name.
+    pub law: &'static str,
+    /// The law's stiffness `k` in this scenario, N/mⁿ.
+    pub law_stiffness: f64,
+    /// The first impact's relative speed (the scenario's `v0`), m/s.
+    pub impact_speed: f64,
+    /// `e(v)`: the boundary restitution at this impact speed and target mass.
+    pub restitution: f64,
+    /// `m_t/e(v)`, kg (`null` when `e = 0`).
+    pub virtual_mass_limit: Option<f64>,
 }
 
 /// Simulates one scenario with margin `γ`.
@@ -164,41 +206,99 @@ impl Evaluation {
         x
     }
 
-    /// The objective as a number to minimise.
-    pub fn cost(&self, objective: Objective) -> f64 {
-        match objective {
-            Objective::Match => -self.worst_utilization,
-            Objective::MinForce => self.max_peak_force,
-            Objective::MinStroke => self.max_stroke,
+    /// The value of a worst-case quantity.
+    pub fn quantity(&self, q: Quantity) -> f64 {
+        match q {
+            Quantity::Utilization => self.worst_utilization,
+            Quantity::PredictedUtilization => self.worst_predicted_utilization,
+            Quantity::Stroke => self.max_stroke,
+            Quantity::PeakForce => self.max_peak_force,
         }
+    }
+
+    /// The objective as a number to minimise: its quantity, negated when maximised.
+    pub fn cost(&self, objective: Objective) -> f64 {
+        let spec = objective.spec();
+        spec.aim.cost(self.quantity(spec.quantity))
     }
 }
 
-/// The result of every scenario for a hand, in order, simulated in parallel.
+/// How the scenarios of a problem are simulated for a candidate hand: the search and the
+/// validation are generic over it. A scenario is first made ready ([`CaseEvaluator::prepare`],
+/// e.g. its boundary computed once for every candidate), then simulated with each hand
+/// ([`CaseEvaluator::case`]).
+pub trait CaseEvaluator: Sync {
+    /// A scenario made ready for [`CaseEvaluator::case`].
+    type Case: Send + Sync;
+
+    /// The problem whose margin, constraints and simulation settings apply.
+    fn problem(&self) -> &DesignProblem;
+
+    /// The scenarios made ready, in order.
+    fn prepare(&self, scenarios: &[Scenario]) -> crate::Result<Vec<Self::Case>>;
+
+    /// The result of one case with `hand`.
+    fn case(&self, case: &Self::Case, hand: Impedance) -> crate::Result<CaseResult>;
+
+    /// The result of every case for `hand`, in order, simulated in parallel.
+    fn cases(&self, hand: Impedance, cases: &[Self::Case]) -> crate::Result<Vec<CaseResult>> {
+        cases.par_iter().map(|c| self.case(c, hand)).collect()
+    }
+
+    /// Verifies `hand` over `cases` (the first is the nominal one), in parallel.
+    fn evaluate(&self, hand: Impedance, cases: &[Self::Case]) -> crate::Result<Evaluation> {
+        Ok(summarize(self.problem(), hand, &self.cases(hand, cases)?))
+    }
+
+    /// Sequential [`CaseEvaluator::evaluate`], for callers that are already parallel.
+    fn evaluate_seq(&self, hand: Impedance, cases: &[Self::Case]) -> crate::Result<Evaluation> {
+        let results = cases
+            .iter()
+            .map(|c| self.case(c, hand))
+            .collect::<crate::Result<Vec<_>>>()?;
+        Ok(summarize(self.problem(), hand, &results))
+    }
+}
+
+/// The exact linear engine ([`evaluate_case`]): a case is the scenario itself.
+#[derive(Clone, Copy, Debug)]
+pub struct LinearCases<'a>(pub &'a DesignProblem);
+
+impl CaseEvaluator for LinearCases<'_> {
+    type Case = Scenario;
+
+    fn problem(&self) -> &DesignProblem {
+        self.0
+    }
+
+    fn prepare(&self, scenarios: &[Scenario]) -> crate::Result<Vec<Scenario>> {
+        Ok(scenarios.to_vec())
+    }
+
+    fn case(&self, case: &Scenario, hand: Impedance) -> crate::Result<CaseResult> {
+        let p = self.0;
+        evaluate_case(&case.with_hand(hand), p.settings.margin, &p.simulation)
+    }
+}
+
+/// The result of every scenario for a hand, in order, simulated in parallel by the exact
+/// linear engine.
 pub fn evaluate_cases(
     problem: &DesignProblem,
     hand: Impedance,
     scenarios: &[Scenario],
 ) -> crate::Result<Vec<CaseResult>> {
-    let margin = problem.settings.margin;
-    scenarios
-        .par_iter()
-        .map(|s| evaluate_case(&s.with_hand(hand), margin, &problem.simulation))
-        .collect()
+    LinearCases(problem).cases(hand, scenarios)
 }
 
 /// Verifies a hand over `scenarios` (the first is the nominal one) with the full
-/// simulation of each.
+/// simulation of each by the exact linear engine.
 pub fn evaluate(
     problem: &DesignProblem,
     hand: Impedance,
     scenarios: &[Scenario],
 ) -> crate::Result<Evaluation> {
-    Ok(summarize(
-        problem,
-        hand,
-        &evaluate_cases(problem, hand, scenarios)?,
-    ))
+    LinearCases(problem).evaluate(hand, scenarios)
 }
 
 /// Sequential [`evaluate`], for callers that are already parallel.
@@ -207,12 +307,7 @@ pub fn evaluate_seq(
     hand: Impedance,
     scenarios: &[Scenario],
 ) -> crate::Result<Evaluation> {
-    let margin = problem.settings.margin;
-    let results = scenarios
-        .iter()
-        .map(|s| evaluate_case(&s.with_hand(hand), margin, &problem.simulation))
-        .collect::<crate::Result<Vec<_>>>()?;
-    Ok(summarize(problem, hand, &results))
+    LinearCases(problem).evaluate_seq(hand, scenarios)
 }
 
 /// The evaluation of a hand from its per-scenario results (the first is the nominal one).

@@ -21,8 +21,10 @@
 //!   own for a Hertzian force); for the linear law the paper's half-sine prediction, as
 //!   on the exact path (so that both paths hold the same two numbers).
 //!
-//! **The search** ([`search_from_grid`], after the same Clarabel feasibility check and
-//! log grid as the linear path, [`super::search`]):
+//! **The search** ([`search`]: after the same Clarabel feasibility check and log grid as
+//! the linear path, [`super::search::start`], [`search_from_grid`]; the refinement and
+//! validation are the linear path's, [`super::search::finish`], with the law's
+//! [`LawCases`] plugged in as the case evaluator):
 //! 1. *screen* by the nominal half-sine prediction with the law's equivalent stiffness
 //!    `k_eq` at the candidate's reduced mass ([`crate::nonlinear::equivalent_stiffness`])
 //!    against the nominal `(1 − γ)·m_t/e(v0)`;
@@ -41,12 +43,11 @@
 
 use super::constraints::LinearConstraint;
 use super::evaluate::{
-    CaseResult, Evaluation, case_result, corner_set, evaluate_seq, monte_carlo_set, summarize,
+    CaseEvaluator, CaseResult, Evaluation, case_result, corner_set, evaluate_seq,
 };
 use super::problem::DesignProblem;
 use super::search::{
-    SearchOutcome, SearchResult, SearchStats, VALIDATED, conclude, hand_of, ranked,
-    refine_finalists, validate_candidates,
+    SearchOutcome, SearchResult, SearchStats, Start, VALIDATED, finish, hand_of, ranked,
 };
 use crate::contact_law::ContactLaw;
 use crate::error::{Error, Result};
@@ -56,32 +57,17 @@ use crate::restitution::Boundary;
 use crate::simulation::SimulationSettings;
 use crate::virtual_mass::predict;
 use rayon::prelude::*;
-use serde::Serialize;
 use std::collections::HashMap;
 
+pub use super::evaluate::{Engine, LawCaseInfo};
+pub use super::search::NonlinearSearchStats;
+
 /// The engine named in reports for every verification of this path.
-pub const ENGINE: &str = "runge-kutta";
+pub const ENGINE: Engine = Engine::RungeKutta;
 /// Candidates verified by the Runge–Kutta engine per round.
 pub const VERIFY_BUDGET: usize = 64;
 /// Largest number of verification rounds.
 pub const VERIFY_ROUNDS: usize = 4;
-
-/// What a scenario of a non-linear problem was held to, for reports.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct LawCaseInfo {
-    /// The engine that simulated it (`runge-kutta`).
-    pub engine: &'static str,
-    /// The law's name.
-    pub law: &'static str,
-    /// The law's stiffness `k` in this scenario, N/mⁿ.
-    pub law_stiffness: f64,
-    /// The first impact's relative speed (the scenario's `v0`), m/s.
-    pub impact_speed: f64,
-    /// `e(v)`: the boundary restitution at this impact speed and target mass.
-    pub restitution: f64,
-    /// `m_t/e(v)`, kg (`null` when `e = 0`).
-    pub virtual_mass_limit: Option<f64>,
-}
 
 /// A scenario of the uncertainty set made ready for the Runge–Kutta engine.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -175,44 +161,35 @@ pub fn evaluate_law_case(
     Ok(result)
 }
 
+/// The Runge–Kutta engine through the problem's contact law ([`evaluate_law_case`]): a
+/// case is a [`LawCase`] ([`prepare`]).
+#[derive(Clone, Copy, Debug)]
+pub struct LawCases<'a>(pub &'a DesignProblem);
+
+impl CaseEvaluator for LawCases<'_> {
+    type Case = LawCase;
+
+    fn problem(&self) -> &DesignProblem {
+        self.0
+    }
+
+    fn prepare(&self, scenarios: &[Scenario]) -> Result<Vec<LawCase>> {
+        prepare(self.0, scenarios)
+    }
+
+    fn case(&self, case: &LawCase, hand: Impedance) -> Result<CaseResult> {
+        let p = self.0;
+        evaluate_law_case(case, hand, p.settings.margin, &p.simulation)
+    }
+}
+
 /// Every case for `hand`, in order, simulated in parallel.
 pub fn evaluate_law_cases(
     problem: &DesignProblem,
     hand: Impedance,
     cases: &[LawCase],
 ) -> Result<Vec<CaseResult>> {
-    let margin = problem.settings.margin;
-    cases
-        .par_iter()
-        .map(|c| evaluate_law_case(c, hand, margin, &problem.simulation))
-        .collect()
-}
-
-/// Verifies `hand` over `cases` (the first is the nominal one), in parallel.
-pub fn evaluate_law(
-    problem: &DesignProblem,
-    hand: Impedance,
-    cases: &[LawCase],
-) -> Result<Evaluation> {
-    Ok(summarize(
-        problem,
-        hand,
-        &evaluate_law_cases(problem, hand, cases)?,
-    ))
-}
-
-/// Sequential [`evaluate_law`], for callers that are already parallel.
-pub fn evaluate_law_seq(
-    problem: &DesignProblem,
-    hand: Impedance,
-    cases: &[LawCase],
-) -> Result<Evaluation> {
-    let margin = problem.settings.margin;
-    let results = cases
-        .iter()
-        .map(|c| evaluate_law_case(c, hand, margin, &problem.simulation))
-        .collect::<Result<Vec<_>>>()?;
-    Ok(summarize(problem, hand, &results))
+    LawCases(problem).cases(hand, cases)
 }
 
 /// The linear stand-in of `law` for a free collision of reduced mass `m̃` (kg) at impact
@@ -257,28 +234,23 @@ pub fn linearized_contact(
     Ok((contact.validate().is_ok() && k_eq.is_finite()).then_some((k_eq, contact)))
 }
 
-/// How the Runge–Kutta verification of a non-linear `recommend` was budgeted.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct NonlinearSearchStats {
-    /// The engine of every verification, refinement and validation run (`runge-kutta`).
-    pub engine: &'static str,
-    /// The law's name.
-    pub law: &'static str,
-    /// Screened-in candidates ranked by the linearized exact engine over the corners.
-    pub linearized: usize,
-    /// Candidates verified per round ([`VERIFY_BUDGET`]).
-    pub verify_budget: usize,
-    /// Verification rounds spent (at most [`VERIFY_ROUNDS`]).
-    pub verify_rounds: usize,
-    /// Scenarios whose boundary `e(v)` was computed by simulated free collisions.
-    pub boundary_cases: usize,
-}
-
 /// The linear stand-ins of one hand mass for each corner: `(k_eq, contact)`.
 type StandIns = Vec<Option<(f64, Contact)>>;
 
-/// The rest of [`super::search::search_with_progress`] for a problem with a law, from the
-/// grid points that meet the linear constraints.
+/// The whole search of `recommend` through the problem's contact law, reporting its
+/// stages to `progress` (the result does not depend on it).
+pub fn search(problem: &DesignProblem, progress: Option<&dyn Progress>) -> Result<SearchResult> {
+    match super::search::start(problem)? {
+        Start::Grid {
+            lin,
+            feasible,
+            stats,
+        } => search_from_grid(problem, &lin, &feasible, stats, progress),
+        Start::Infeasible(result) => Ok(*result),
+    }
+}
+
+/// The rest of [`search`] from the grid points that meet the linear constraints.
 pub fn search_from_grid(
     problem: &DesignProblem,
     lin: &[LinearConstraint],
@@ -287,6 +259,7 @@ pub fn search_from_grid(
     progress: Option<&dyn Progress>,
 ) -> Result<SearchResult> {
     let law = problem.law.ok_or_else(no_law)?;
+    let ev = LawCases(problem);
     let margin = problem.settings.margin;
     let objective = problem.settings.objective;
     let corner_scenarios = corner_set(problem);
@@ -412,7 +385,7 @@ pub fn search_from_grid(
         let evals = batch
             .par_iter()
             .map(|h| {
-                let e = evaluate_law_seq(problem, *h, &corners);
+                let e = ev.evaluate_seq(*h, &corners);
                 progress::advance(progress, 1);
                 e
             })
@@ -449,28 +422,10 @@ pub fn search_from_grid(
         });
     }
 
-    // 4. Refine the best few, every probe and step by the Runge–Kutta engine.
-    let candidates = refine_finalists(
-        problem,
-        lin,
-        &|h| evaluate_law_seq(problem, h, &corners),
-        &|h| evaluate_law(problem, h, &corners),
-        finalists,
-        &mut stats,
-        progress,
-    )?;
-
-    // 5. Validate over the corners plus the seeded draws, each with its own e(v).
-    let draws = monte_carlo_set(problem, problem.settings.samples, problem.settings.seed);
-    let mut set = corners;
-    set.extend(prepare(problem, &draws)?);
-    nonlinear.boundary_cases = set.len();
-    let validate = |h| evaluate_law(problem, h, &set);
-    let validated = validate_candidates(&candidates, &validate, &mut stats, progress)?;
-    stats.nonlinear = Some(nonlinear);
-    Ok(SearchResult {
-        outcome: conclude(problem, validated),
-        stats,
-        validation_cases: set.len(),
-    })
+    // 4. Refine the best few, every probe and step by the Runge–Kutta engine; 5. validate
+    // over the corners plus the seeded draws, each with its own e(v).
+    let mut result = finish(&ev, lin, corners, finalists, stats, progress)?;
+    nonlinear.boundary_cases = result.validation_cases;
+    result.stats.nonlinear = Some(nonlinear);
+    Ok(result)
 }

@@ -17,15 +17,92 @@
 //!
 //! With a non-linear contact law ([`DesignProblem::law`]) every scenario has its own
 //! boundary `m_t/e(v)` and every verification is a Runge–Kutta run ([`law`]).
+//!
+//! # Layering
+//!
+//! Each module uses only those listed below it (and modules outside `design`); none
+//! uses one that uses it back:
+//!
+//! | module | holds | uses (in `design`) |
+//! | --- | --- | --- |
+//! | [`report`] | the `recommend` report; [`report::search`] picks the search | `law`, `search`, `evaluate`, `problem` |
+//! | [`validate`] | `validate`: one design over the whole uncertainty set | `law`, `report`, `evaluate`, `problem` |
+//! | [`law`] | the search through a contact law: its [`law::LawCases`] evaluator plugged into the search's stages | `search`, `evaluate`, `constraints`, `problem` |
+//! | [`search`] | the search, generic over a [`evaluate::CaseEvaluator`]: feasibility and grid, linear screening and verification, refinement, validation | `evaluate`, `constraints`, `objective`, `problem` |
+//! | [`evaluate`] | one candidate over a scenario set: [`evaluate::CaseEvaluator`], [`evaluate::LinearCases`], the verdicts, the uncertainty set | `objective`, `problem` |
+//! | [`constraints`] | the linear constraints in log space and their Clarabel solves | — |
+//! | [`problem`] | the validated [`DesignProblem`], from a problem file | `objective` |
+//! | [`objective`] | each [`Objective`]'s name, quantity, aim and tie-break | — |
+//!
+//! `crate::problem` (parsing problem files) uses no module of `design`.
+
+/// `Display` of an enum that reports name by its `as_str` (the same string as its serde
+/// name), and its comparison with such a string.
+macro_rules! named_enum {
+    ($t:ty) => {
+        impl std::fmt::Display for $t {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(self.as_str())
+            }
+        }
+
+        impl PartialEq<&str> for $t {
+            fn eq(&self, other: &&str) -> bool {
+                self.as_str() == *other
+            }
+        }
+    };
+}
 
 pub mod constraints;
 pub mod evaluate;
 pub mod law;
+pub mod objective;
 pub mod problem;
 pub mod report;
 pub mod search;
 pub mod validate;
 
 pub use problem::{DesignOverrides, DesignProblem, Objective};
-pub use report::RecommendReport;
-pub use validate::{ValidationReport, ValidationSettings, validate_design};
+pub use report::{RecommendReport, RecommendStatus};
+pub use validate::{CaseKind, ValidationReport, ValidationSettings, validate_design};
+
+#[cfg(test)]
+mod tests {
+    use super::evaluate::Engine;
+    use super::search::SolveStage;
+    use super::*;
+
+    /// Every status enum's JSON string is its text (`Display`) string.
+    #[test]
+    fn status_enums_serialise_to_their_display_strings() {
+        fn check<T: serde::Serialize + std::fmt::Display>(all: &[T], names: &[&str]) {
+            for (v, name) in all.iter().zip(names) {
+                assert_eq!(serde_json::to_string(v).unwrap(), format!("\"{name}\""));
+                assert_eq!(v.to_string(), *name);
+            }
+        }
+        use RecommendStatus::*;
+        check(
+            &[Recommended, NoDesign, Infeasible],
+            &["recommended", "no_design", "infeasible"],
+        );
+        use CaseKind::*;
+        check(
+            &[Nominal, Corner, Sample, Sweep],
+            &["nominal", "corner", "sample", "sweep"],
+        );
+        check(
+            &[SolveStage::Feasibility, SolveStage::TrustRegion],
+            &["feasibility", "trust_region"],
+        );
+        check(&[Engine::RungeKutta], &["runge-kutta"]);
+        check(&Objective::ALL, &["match", "min-force", "min-stroke"]);
+        use report::LawRestitutionSource::*;
+        assert_eq!(serde_json::to_string(&Measured).unwrap(), "\"measured\"");
+        assert_eq!(
+            serde_json::to_string(&SimulatedPerScenario).unwrap(),
+            "\"simulated free collision per scenario\""
+        );
+    }
+}

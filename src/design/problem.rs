@@ -9,6 +9,8 @@ use crate::problem::{ProblemFile, Range, ScenarioOverrides, nominal_value as nom
 use crate::simulation::SimulationSettings;
 use serde::Serialize;
 
+pub use super::objective::Objective;
+
 /// Default margin `γ`.
 pub const DEFAULT_MARGIN: f64 = 0.2;
 /// Default grid points per axis.
@@ -25,47 +27,6 @@ pub const DEFAULT_NONLINEAR_SAMPLES: usize = 200;
 pub const MAX_SAMPLES: usize = 100_000;
 /// Default seed.
 pub const DEFAULT_SEED: u64 = 1;
-
-/// What `recommend` optimises.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Objective {
-    /// Closest to the margin boundary from below: the largest worst-case simulated `m_v`
-    /// with `m_v ≤ (1−γ)·m_t/e`; near-ties (within 0.5 % of the boundary) go to the lower
-    /// peak force.
-    Match,
-    /// The lowest worst-case peak contact force.
-    MinForce,
-    /// The lowest worst-case stroke.
-    MinStroke,
-}
-
-impl Objective {
-    /// The objective's name on the command line and in files.
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            Objective::Match => "match",
-            Objective::MinForce => "min-force",
-            Objective::MinStroke => "min-stroke",
-        }
-    }
-}
-
-impl std::str::FromStr for Objective {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "match" => Ok(Objective::Match),
-            "min-force" => Ok(Objective::MinForce),
-            "min-stroke" => Ok(Objective::MinStroke),
-            other => Err(Error::invalid(
-                "objective",
-                other,
-                "match, min-force or min-stroke",
-            )),
-        }
-    }
-}
 
 /// The target and contact with their uncertainty ranges (`None`: known exactly).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]

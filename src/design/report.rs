@@ -1,8 +1,9 @@
 //! The `recommend` report (schema `vmitune.recommend/1`).
 
+use super::evaluate::Engine;
 use super::evaluate::{CaseResult, Evaluation};
 use super::problem::DesignProblem;
-use super::search::{SearchOutcome, SearchStats, search_with_progress};
+use super::search::{SearchOutcome, SearchResult, SearchStats, linear_search};
 use crate::error::Result;
 use crate::restitution::matching_boundary;
 use crate::simulation::Outcome;
@@ -10,6 +11,59 @@ use serde::Serialize;
 
 /// Schema name of the `recommend` report.
 pub const RECOMMEND_SCHEMA: &str = "vmitune.recommend/1";
+
+/// The search of `recommend`: through the problem's contact law ([`super::law::search`])
+/// when it has one, else by the exact linear engine ([`linear_search`]); its stages are
+/// reported to `progress`, on which the result does not depend.
+pub fn search(
+    problem: &DesignProblem,
+    progress: Option<&dyn crate::progress::Progress>,
+) -> Result<SearchResult> {
+    match problem.law {
+        Some(_) => super::law::search(problem, progress),
+        None => linear_search(problem, progress),
+    }
+}
+
+/// What `recommend` concluded.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[non_exhaustive]
+pub enum RecommendStatus {
+    /// A design meets the margin and every constraint over the whole uncertainty set.
+    #[serde(rename = "recommended")]
+    Recommended,
+    /// No design does; the closest one is reported with how far it misses.
+    #[serde(rename = "no_design")]
+    NoDesign,
+    /// The linear constraints conflict; the conflicting ones are named.
+    #[serde(rename = "infeasible")]
+    Infeasible,
+}
+
+impl RecommendStatus {
+    /// The status as the JSON report writes it.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            RecommendStatus::Recommended => "recommended",
+            RecommendStatus::NoDesign => "no_design",
+            RecommendStatus::Infeasible => "infeasible",
+        }
+    }
+}
+
+named_enum!(RecommendStatus);
+
+/// Where the boundary restitution `e` of a design through a contact law comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[non_exhaustive]
+pub enum LawRestitutionSource {
+    /// Given by the problem (`contact.restitution`), the same in every scenario.
+    #[serde(rename = "measured")]
+    Measured,
+    /// The fixed point of simulated free collisions, in each scenario at its own speed.
+    #[serde(rename = "simulated free collision per scenario")]
+    SimulatedPerScenario,
+}
 
 /// The nominal boundary and the margin.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -45,9 +99,9 @@ pub struct DesignLawJson {
     /// The law (nominal stiffness, reference speed fixed at the nominal `v0`).
     pub law: crate::contact_law::ContactLaw,
     /// The engine of every verification, refinement and validation run: `runge-kutta`.
-    pub engine: &'static str,
+    pub engine: Engine,
     /// How `e` was obtained: `simulated free collision per scenario` or `measured`.
-    pub restitution_source: &'static str,
+    pub restitution_source: LawRestitutionSource,
     /// `e(v)` and `m_t/e(v)` at the ends and middle of the approach-speed range.
     pub boundary_by_speed: Vec<SpeedBoundaryJson>,
 }
@@ -84,9 +138,9 @@ impl DesignLawJson {
             law,
             engine: super::law::ENGINE,
             restitution_source: if n.contact.restitution.is_some() {
-                "measured"
+                LawRestitutionSource::Measured
             } else {
-                "simulated free collision per scenario"
+                LawRestitutionSource::SimulatedPerScenario
             },
             boundary_by_speed,
         }))
@@ -207,7 +261,7 @@ pub struct RecommendReport {
     /// [`RECOMMEND_SCHEMA`].
     pub schema: &'static str,
     /// `recommended`, `no_design` or `infeasible`.
-    pub status: &'static str,
+    pub status: RecommendStatus,
     /// The inputs, as a fully resolved problem file (`validate --report` reads it back).
     pub inputs: crate::problem::ProblemFile,
     /// The nominal boundary.
@@ -291,7 +345,7 @@ impl RecommendReport {
         problem: &DesignProblem,
         progress: Option<&dyn crate::progress::Progress>,
     ) -> Result<Self> {
-        let result = search_with_progress(problem, progress)?;
+        let result = search(problem, progress)?;
         let nominal = &problem.nominal;
         let b = match problem.law {
             Some(_) => {
@@ -302,7 +356,7 @@ impl RecommendReport {
         let margin = problem.settings.margin;
         let mut report = RecommendReport {
             schema: RECOMMEND_SCHEMA,
-            status: "recommended",
+            status: RecommendStatus::Recommended,
             inputs: problem.to_problem_file(),
             boundary: RecommendBoundary {
                 restitution: b.restitution,
@@ -332,7 +386,7 @@ impl RecommendReport {
                 report.alternatives = alternatives.iter().map(DesignJson::new).collect();
             }
             SearchOutcome::NoDesign { closest } => {
-                report.status = "no_design";
+                report.status = RecommendStatus::NoDesign;
                 if let Some(c) = closest {
                     report.warnings = design_warnings(problem, &c);
                     report.miss = Some(c.excess(&problem.constraints));
@@ -349,7 +403,7 @@ impl RecommendReport {
                 );
             }
             SearchOutcome::Infeasible { conflicting } => {
-                report.status = "infeasible";
+                report.status = RecommendStatus::Infeasible;
                 report.warnings.push(format!(
                     "the constraints conflict: {}",
                     conflicting.join(", ")
@@ -433,7 +487,7 @@ impl RecommendReport {
             "util"
         );
         match self.status {
-            "recommended" => {
+            RecommendStatus::Recommended => {
                 out.push_str(&header);
                 if let Some(d) = &self.recommended {
                     out.push_str(&row("recommended", d));
@@ -442,7 +496,7 @@ impl RecommendReport {
                     out.push_str(&row(&format!("alt {}", i + 1), a));
                 }
             }
-            "no_design" => {
+            RecommendStatus::NoDesign => {
                 out.push_str(
                     "NO DESIGN meets the margin and constraints over the uncertainty set\n",
                 );
@@ -457,7 +511,7 @@ impl RecommendReport {
                     let _ = writeln!(out, "  misses by {:.2} %", 100.0 * m);
                 }
             }
-            _ => {
+            RecommendStatus::Infeasible => {
                 let _ = writeln!(
                     out,
                     "INFEASIBLE: the constraints conflict: {}",

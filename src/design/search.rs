@@ -6,12 +6,19 @@
 //! ([`Verifier`]: first contacts, impulse predictions, energy bounds, then full runs);
 //! the candidates that the ranking reads whole-run quantities of (and the finalists)
 //! are evaluated in full, by decreasing utilization until the ranking is settled.
+//!
+//! The stages shared with the search through a contact law ([`super::law`]) — the
+//! feasibility check and grid ([`start`]), the refinement and the validation
+//! ([`finish`]) — are generic over the [`CaseEvaluator`] that simulates each scenario;
+//! this module knows nothing of contact laws.
 
 use super::constraints::{Feasibility, LinearConstraint, check_feasibility, trust_region_step};
 use super::evaluate::{
-    Evaluation, Verdict, Verifier, corner_set, evaluate, evaluate_seq, monte_carlo_set,
+    CaseEvaluator, Engine, Evaluation, LinearCases, Verdict, Verifier, corner_set, evaluate_seq,
+    monte_carlo_set,
 };
-use super::problem::{DesignProblem, Objective};
+use super::objective::{Aim, Objective, Quantity};
+use super::problem::DesignProblem;
 use crate::error::{Error, Result};
 use crate::model::Impedance;
 use crate::progress::{self, Progress};
@@ -25,15 +32,10 @@ pub(crate) const REFINED: usize = 4;
 const TR_ITERATIONS: usize = 8;
 /// Finite-difference step in log space.
 const FD_STEP: f64 = 1e-3;
-/// `match` aims the linearised worst-case utilization at this value (just inside 1).
-const MATCH_AIM: f64 = 0.997;
 /// Candidates validated over the whole uncertainty set.
 pub(crate) const VALIDATED: usize = 8;
 /// Alternatives reported.
 const ALTERNATIVES: usize = 3;
-/// Near-ties of `match`: utilizations within this of the best count as equal, and the
-/// lower peak force wins.
-const MATCH_TIE: f64 = 0.005;
 
 /// The linear constraints of the problem in `z = (ln m_i, ln d_i, ln k_i)`: the bounds,
 /// the damping-ratio range (`ln d − ½ln k − ½ln m − ln 2 ∈ [ln ζ_lo, ln ζ_hi]`) and the
@@ -93,11 +95,35 @@ pub(crate) fn satisfies(constraints: &[LinearConstraint], z: &[f64; 3]) -> bool 
     constraints.iter().all(|c| c.residual(z) <= 1e-9)
 }
 
+/// The stage of the search a Clarabel solve belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[non_exhaustive]
+pub enum SolveStage {
+    /// The feasibility check of the linear constraints.
+    #[serde(rename = "feasibility")]
+    Feasibility,
+    /// A trust-region step of the refinement.
+    #[serde(rename = "trust_region")]
+    TrustRegion,
+}
+
+impl SolveStage {
+    /// The stage as the report writes it.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            SolveStage::Feasibility => "feasibility",
+            SolveStage::TrustRegion => "trust_region",
+        }
+    }
+}
+
+named_enum!(SolveStage);
+
 /// One Clarabel solve, for the report.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct SolveRecord {
     /// `feasibility` or `trust_region`.
-    pub stage: &'static str,
+    pub stage: SolveStage,
     /// Finalist index for trust-region solves.
     pub finalist: Option<usize>,
     /// Clarabel's status.
@@ -132,7 +158,25 @@ pub struct SearchStats {
     /// With a non-linear contact law: how the Runge–Kutta verification was budgeted
     /// (absent for the linear law).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub nonlinear: Option<super::law::NonlinearSearchStats>,
+    pub nonlinear: Option<NonlinearSearchStats>,
+}
+
+/// How the Runge–Kutta verification of a `recommend` through a contact law was budgeted
+/// (filled by [`super::law`]).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct NonlinearSearchStats {
+    /// The engine of every verification, refinement and validation run (`runge-kutta`).
+    pub engine: Engine,
+    /// The law's name.
+    pub law: &'static str,
+    /// Screened-in candidates ranked by the linearized exact engine over the corners.
+    pub linearized: usize,
+    /// Candidates verified per round.
+    pub verify_budget: usize,
+    /// Verification rounds spent.
+    pub verify_rounds: usize,
+    /// Scenarios whose boundary `e(v)` was computed by simulated free collisions.
+    pub boundary_cases: usize,
 }
 
 /// The outcome of the search.
@@ -168,8 +212,10 @@ pub struct SearchResult {
     pub validation_cases: usize,
 }
 
-/// Picks the best of `evals` by the objective (`match`: the largest worst-case
-/// utilization, near-ties to the lower peak force), returning its index.
+/// Picks the best of `evals` by the objective (the lowest [`Evaluation::cost`], then, with
+/// a tie-break, the best by its quantity among those within its reach of that one;
+/// `match`: the largest worst-case utilization, near-ties to the lower peak force),
+/// returning its index.
 fn best_index<E: std::borrow::Borrow<Evaluation>>(
     evals: &[E],
     objective: Objective,
@@ -185,17 +231,20 @@ fn best_index<E: std::borrow::Borrow<Evaluation>>(
             .then(a.cmp(b))
     };
     let first = (0..evals.len()).min_by(by_cost)?;
-    if objective != Objective::Match {
+    let spec = objective.spec();
+    let Some(tie) = spec.tie_break else {
         return Some(first);
-    }
-    let top = ev(first).worst_utilization;
+    };
+    let top = ev(first).quantity(spec.quantity);
+    let near = |v: f64| match spec.aim {
+        Aim::Maximise => v >= top - tie.within,
+        Aim::Minimise => v <= top + tie.within,
+    };
     (0..evals.len())
-        .filter(|&i| ev(i).worst_utilization >= top - MATCH_TIE)
+        .filter(|&i| near(ev(i).quantity(spec.quantity)))
         .min_by(|a, b| {
-            ev(*a)
-                .max_peak_force
-                .total_cmp(&ev(*b).max_peak_force)
-                .then(a.cmp(b))
+            let cost = |i: usize| tie.aim.cost(ev(i).quantity(tie.by));
+            cost(*a).total_cmp(&cost(*b)).then(a.cmp(b))
         })
 }
 
@@ -220,12 +269,13 @@ const RANK_SLACK: f64 = 1e-12;
 /// (`(z, worst utilization)` in grid order) over `corners`, evaluating only the
 /// candidates that decide them, `batch` at a time (in parallel).
 ///
-/// For `match` the ranking reads the worst-case utilization, known for every candidate
-/// from its verdict, and, among those within [`MATCH_TIE`] of the best remaining, the
-/// peak force of the whole run: so the candidates are evaluated by decreasing
-/// utilization until the next one is more than [`MATCH_TIE`] below the best remaining
-/// evaluated one, before each pick. The other objectives rank by whole-run quantities:
-/// every candidate is evaluated.
+/// An objective that maximises the worst-case utilization (`match`) ranks by a number
+/// known for every candidate from its verdict, and, among those within its tie-break's
+/// reach of the best remaining ([`super::objective::MATCH_TIE`] for `match`), by the
+/// tie-break's whole-run quantity (the peak force): so the candidates are evaluated by
+/// decreasing utilization until the next one is further than that below the best
+/// remaining evaluated one, before each pick. The other objectives rank by whole-run
+/// quantities: every candidate is evaluated.
 fn top_ranked(
     problem: &DesignProblem,
     passing: &[([f64; 3], f64)],
@@ -234,8 +284,9 @@ fn top_ranked(
     batch: usize,
 ) -> Result<Vec<Evaluation>> {
     let objective = problem.settings.objective;
+    let spec = objective.spec();
     let full = |i: usize| evaluate_seq(problem, hand_of(passing[i].0), corners);
-    if objective != Objective::Match {
+    if !(spec.quantity == Quantity::Utilization && spec.aim == Aim::Maximise) {
         let evals = (0..passing.len())
             .into_par_iter()
             .map(full)
@@ -244,6 +295,7 @@ fn top_ranked(
         out.truncate(k);
         return Ok(out);
     }
+    let tie = spec.tie_break.map_or(0.0, |t| t.within);
     let n = passing.len();
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_by(|&a, &b| passing[b].1.total_cmp(&passing[a].1).then(a.cmp(&b)));
@@ -259,7 +311,7 @@ fn top_ranked(
                 .map(|e| e.worst_utilization)
                 .fold(f64::NEG_INFINITY, f64::max);
             match order.get(frontier) {
-                Some(&next) if passing[next].1 >= top - MATCH_TIE - RANK_SLACK => {}
+                Some(&next) if passing[next].1 >= top - tie - RANK_SLACK => {}
                 _ => break,
             }
             let batch = &order[frontier..(frontier + batch.max(1)).min(n)];
@@ -292,22 +344,20 @@ fn top_ranked(
     Ok(out)
 }
 
-/// A full verification of a hand over a fixed scenario set (the corners).
-pub(crate) type Verify<'a> = dyn Fn(Impedance) -> Result<Evaluation> + Sync + 'a;
-
-/// Refines one finalist by trust-region steps whose subproblem Clarabel solves. `probe`
-/// verifies the finite-difference probes (called in parallel, so sequential inside) and
-/// `trial` the steps (parallel inside).
-pub(crate) fn refine(
-    problem: &DesignProblem,
+/// Refines one finalist by trust-region steps whose subproblem Clarabel solves, every
+/// finite-difference probe (in parallel, so each sequential inside) and every step
+/// (parallel inside) verified by `ev` over `corners`.
+fn refine<E: CaseEvaluator>(
+    ev: &E,
     lin: &[LinearConstraint],
-    probe: &Verify<'_>,
-    trial: &Verify<'_>,
+    corners: &[E::Case],
     start: Evaluation,
     finalist: usize,
     log: &mut Vec<SolveRecord>,
 ) -> Result<(Evaluation, usize)> {
+    let problem = ev.problem();
     let objective = problem.settings.objective;
+    let spec = objective.spec();
     let c = problem.constraints;
     let mut cur = start;
     let mut radius: f64 = 0.25;
@@ -318,57 +368,47 @@ pub(crate) fn refine(
             break;
         }
         let z0 = z_of(&cur.hand);
-        // Forward differences of the logs of the worst-case quantities.
-        let mut grads = [[0.0; 3]; 4];
-        let base = [
-            ln(cur.worst_utilization),
-            ln(cur.worst_predicted_utilization),
-            ln(cur.max_stroke),
-            ln(cur.max_peak_force),
-        ];
+        // Forward differences of the logs of the worst-case quantities, one row each
+        // (in `Quantity::index` order).
+        let mut grads = [[0.0; 3]; Quantity::ALL.len()];
+        let base = Quantity::ALL.map(|q| ln(cur.quantity(q)));
         let probes = (0..3)
             .into_par_iter()
             .map(|j| {
                 let mut z = z0;
                 z[j] += FD_STEP;
-                probe(hand_of(z))
+                ev.evaluate_seq(hand_of(z), corners)
             })
             .collect::<Result<Vec<_>>>()?;
         for (j, e) in probes.iter().enumerate() {
-            let vals = [
-                ln(e.worst_utilization),
-                ln(e.worst_predicted_utilization),
-                ln(e.max_stroke),
-                ln(e.max_peak_force),
-            ];
-            for k in 0..4 {
-                grads[k][j] = (vals[k] - base[k]) / FD_STEP;
+            for q in Quantity::ALL {
+                grads[q.index()][j] = (ln(e.quantity(q)) - base[q.index()]) / FD_STEP;
             }
         }
         if grads.iter().flatten().any(|g| !g.is_finite()) {
             break;
         }
-        let aim = |k: usize, limit: f64| {
+        let aim = |q: Quantity, limit: f64| {
+            let k = q.index();
             LinearConstraint::new(format!("linearised_{k}"), grads[k], ln(limit) - base[k])
         };
-        let mut linearised = vec![aim(1, 1.0)];
-        let (cost, util_limit) = match objective {
-            Objective::Match => (grads[0].map(|g| -g), MATCH_AIM),
-            Objective::MinForce => (grads[3], 1.0),
-            Objective::MinStroke => (grads[2], 1.0),
+        let mut linearised = vec![aim(Quantity::PredictedUtilization, 1.0)];
+        let cost = match spec.aim {
+            Aim::Minimise => grads[spec.quantity.index()],
+            Aim::Maximise => grads[spec.quantity.index()].map(|g| -g),
         };
-        linearised.push(aim(0, util_limit));
+        linearised.push(aim(Quantity::Utilization, spec.utilization_aim));
         if let Some(s) = c.max_stroke {
-            linearised.push(aim(2, s));
+            linearised.push(aim(Quantity::Stroke, s));
         }
         if let Some(f) = c.max_peak_force {
-            linearised.push(aim(3, f));
+            linearised.push(aim(Quantity::PeakForce, f));
         }
         let step = match trust_region_step(z0, cost, lin, &linearised, radius) {
             Ok(s) => s,
             Err(e) => {
                 log.push(SolveRecord {
-                    stage: "trust_region",
+                    stage: SolveStage::TrustRegion,
                     finalist: Some(finalist),
                     status: format!("error: {e}"),
                     iterations: None,
@@ -378,7 +418,7 @@ pub(crate) fn refine(
             }
         };
         let mut record = SolveRecord {
-            stage: "trust_region",
+            stage: SolveStage::TrustRegion,
             finalist: Some(finalist),
             status: step.status.as_str().to_string(),
             iterations: Some(step.iterations),
@@ -399,7 +439,7 @@ pub(crate) fn refine(
             radius *= 0.25;
             continue;
         }
-        let trial = trial(hand_of(z1))?;
+        let trial = ev.evaluate(hand_of(z1), corners)?;
         let better = trial.pass() && trial.cost(objective) < cur.cost(objective);
         if better {
             record.accepted = Some(true);
@@ -414,17 +454,25 @@ pub(crate) fn refine(
     Ok((cur, accepted))
 }
 
-/// Runs the whole search of `recommend`.
-pub fn search(problem: &DesignProblem) -> Result<SearchResult> {
-    search_with_progress(problem, None)
+/// The start of every search: the linear constraints, their Clarabel feasibility check
+/// and the grid points that meet them.
+pub enum Start {
+    /// The constraints admit designs.
+    Grid {
+        /// The linear constraints ([`linear_constraints`]).
+        lin: Vec<LinearConstraint>,
+        /// The grid points (log-spaced per axis over the box) that meet them.
+        feasible: Vec<[f64; 3]>,
+        /// The statistics so far (grid counts, the feasibility solve).
+        stats: SearchStats,
+    },
+    /// The constraints conflict: the whole result.
+    Infeasible(Box<SearchResult>),
 }
 
-/// [`search`], reporting its stages (`screening`, `verifying`, `refining`, `validating`)
-/// to `progress`. The result does not depend on `progress`.
-pub fn search_with_progress(
-    problem: &DesignProblem,
-    progress: Option<&dyn Progress>,
-) -> Result<SearchResult> {
+/// Validates the settings, checks the linear constraints' feasibility with Clarabel and
+/// lays the grid.
+pub fn start(problem: &DesignProblem) -> Result<Start> {
     problem.settings.validate()?;
     let lin = linear_constraints(problem);
     let mut stats = SearchStats {
@@ -443,31 +491,22 @@ pub fn search_with_progress(
         what: "feasibility check",
         message: e.to_string(),
     })?;
-    match feas {
-        Feasibility::Infeasible {
-            conflicting,
-            status,
-        } => {
-            stats.clarabel.push(SolveRecord {
-                stage: "feasibility",
-                finalist: None,
-                status: status.as_str().into(),
-                iterations: None,
-                accepted: None,
-            });
-            return Ok(SearchResult {
-                outcome: SearchOutcome::Infeasible { conflicting },
-                stats,
-                validation_cases: 0,
-            });
-        }
-        Feasibility::Feasible { status, .. } => stats.clarabel.push(SolveRecord {
-            stage: "feasibility",
-            finalist: None,
-            status: status.as_str().into(),
-            iterations: None,
-            accepted: None,
-        }),
+    let status = match &feas {
+        Feasibility::Infeasible { status, .. } | Feasibility::Feasible { status, .. } => status,
+    };
+    stats.clarabel.push(SolveRecord {
+        stage: SolveStage::Feasibility,
+        finalist: None,
+        status: status.as_str().into(),
+        iterations: None,
+        accepted: None,
+    });
+    if let Feasibility::Infeasible { conflicting, .. } = feas {
+        return Ok(Start::Infeasible(Box::new(SearchResult {
+            outcome: SearchOutcome::Infeasible { conflicting },
+            stats,
+            validation_cases: 0,
+        })));
     }
 
     // Grid, log-spaced per axis over the box; linear constraints exactly.
@@ -486,9 +525,30 @@ pub fn search_with_progress(
         .filter(|z| satisfies(&lin, z))
         .collect();
     stats.feasible = feasible.len();
-    if problem.law.is_some() {
-        return super::law::search_from_grid(problem, &lin, &feasible, stats, progress);
-    }
+    Ok(Start::Grid {
+        lin,
+        feasible,
+        stats,
+    })
+}
+
+/// The whole search of `recommend` by the exact linear engine, reporting its stages
+/// (`screening`, `verifying`, `refining`, `validating`) to `progress`; the result does not
+/// depend on `progress`. The problem's contact law, if any, is not used here: the search
+/// through a law is [`super::law::search`], and [`super::report::search`] picks the one
+/// that applies.
+pub fn linear_search(
+    problem: &DesignProblem,
+    progress: Option<&dyn Progress>,
+) -> Result<SearchResult> {
+    let (lin, feasible, mut stats) = match start(problem)? {
+        Start::Grid {
+            lin,
+            feasible,
+            stats,
+        } => (lin, feasible, stats),
+        Start::Infeasible(result) => return Ok(*result),
+    };
 
     // Screen by the nominal VMI prediction with the margin.
     let margin = problem.settings.margin;
@@ -555,78 +615,33 @@ pub fn search_with_progress(
         });
     }
     let finalists = top_ranked(problem, &passing, &corners, VALIDATED, RANK_BATCH)?;
-
-    // Refine the best few.
-    let candidates = refine_finalists(
-        problem,
+    finish(
+        &LinearCases(problem),
         &lin,
-        &|h| evaluate_seq(problem, h, &corners),
-        &|h| evaluate(problem, h, &corners),
+        corners,
         finalists,
-        &mut stats,
-        progress,
-    )?;
-
-    // Validate over the whole uncertainty set: corners plus seeded Monte Carlo draws.
-    let mut set = corners.clone();
-    set.extend(monte_carlo_set(
-        problem,
-        problem.settings.samples,
-        problem.settings.seed,
-    ));
-    let validate = |h| evaluate(problem, h, &set);
-    let validated = validate_candidates(&candidates, &validate, &mut stats, progress)?;
-    Ok(SearchResult {
-        outcome: conclude(problem, validated),
         stats,
-        validation_cases: set.len(),
-    })
+        progress,
+    )
 }
 
-/// The last stage of both searches: every refined candidate evaluated by `validate`
-/// (over the whole uncertainty set), in order, under the "validating" progress stage.
-pub(crate) fn validate_candidates(
-    candidates: &[Evaluation],
-    validate: &Verify<'_>,
-    stats: &mut SearchStats,
-    progress: Option<&dyn Progress>,
-) -> Result<Vec<Evaluation>> {
-    progress::stage(progress, "validating", candidates.len() as u64);
-    let validated = candidates
-        .iter()
-        .map(|c| {
-            let e = validate(c.hand);
-            progress::advance(progress, 1);
-            e
-        })
-        .collect::<Result<Vec<_>>>()?;
-    stats.validated = validated.len();
-    Ok(validated)
-}
-
-/// The [`REFINED`] best `finalists` refined ([`refine`], probes by `probe`, steps by
-/// `trial`), followed by every finalist: the candidates to validate.
-pub(crate) fn refine_finalists(
-    problem: &DesignProblem,
+/// The last stages of every search: the [`REFINED`] best `finalists` refined by `ev` over
+/// `corners` ([`refine`]), then they and every finalist validated by `ev` over the whole
+/// uncertainty set (`corners` plus the seeded Monte Carlo draws, made ready by `ev`),
+/// and the outcome ([`conclude`]).
+pub fn finish<E: CaseEvaluator>(
+    ev: &E,
     lin: &[LinearConstraint],
-    probe: &Verify<'_>,
-    trial: &Verify<'_>,
+    corners: Vec<E::Case>,
     finalists: Vec<Evaluation>,
-    stats: &mut SearchStats,
+    mut stats: SearchStats,
     progress: Option<&dyn Progress>,
-) -> Result<Vec<Evaluation>> {
+) -> Result<SearchResult> {
+    let problem = ev.problem();
     let mut candidates = Vec::new();
     progress::stage(progress, "refining", finalists.len().min(REFINED) as u64);
     for (i, f) in finalists.iter().take(REFINED).enumerate() {
-        let (r, accepted) = refine(
-            problem,
-            lin,
-            probe,
-            trial,
-            f.clone(),
-            i,
-            &mut stats.clarabel,
-        )?;
+        let (r, accepted) = refine(ev, lin, &corners, f.clone(), i, &mut stats.clarabel)?;
         progress::advance(progress, 1);
         stats.refined += accepted;
         if accepted > 0 {
@@ -634,12 +649,30 @@ pub(crate) fn refine_finalists(
         }
     }
     candidates.extend(finalists);
-    Ok(candidates)
+
+    let draws = monte_carlo_set(problem, problem.settings.samples, problem.settings.seed);
+    let mut set = corners;
+    set.extend(ev.prepare(&draws)?);
+    progress::stage(progress, "validating", candidates.len() as u64);
+    let validated = candidates
+        .iter()
+        .map(|c| {
+            let e = ev.evaluate(c.hand, &set);
+            progress::advance(progress, 1);
+            e
+        })
+        .collect::<Result<Vec<_>>>()?;
+    stats.validated = validated.len();
+    Ok(SearchResult {
+        outcome: conclude(problem, validated),
+        stats,
+        validation_cases: set.len(),
+    })
 }
 
 /// The outcome from the candidates validated over the whole set: the best that passes
 /// and the next best as alternatives, or the closest when none passes.
-pub(crate) fn conclude(problem: &DesignProblem, validated: Vec<Evaluation>) -> SearchOutcome {
+fn conclude(problem: &DesignProblem, validated: Vec<Evaluation>) -> SearchOutcome {
     let objective = problem.settings.objective;
     let (good, bad): (Vec<_>, Vec<_>) = validated.into_iter().partition(|e| e.pass());
     let mut good = ranked(good, objective);

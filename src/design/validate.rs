@@ -54,11 +54,43 @@ impl ValidationSettings {
     }
 }
 
+/// Which part of the validation set a scenario belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[non_exhaustive]
+pub enum CaseKind {
+    /// The nominal scenario (the first).
+    #[serde(rename = "nominal")]
+    Nominal,
+    /// A corner of the uncertainty box.
+    #[serde(rename = "corner")]
+    Corner,
+    /// A seeded Monte Carlo draw.
+    #[serde(rename = "sample")]
+    Sample,
+    /// A point of a one-parameter sweep across an uncertain range.
+    #[serde(rename = "sweep")]
+    Sweep,
+}
+
+impl CaseKind {
+    /// The kind as the JSON report and the cases CSV write it.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            CaseKind::Nominal => "nominal",
+            CaseKind::Corner => "corner",
+            CaseKind::Sample => "sample",
+            CaseKind::Sweep => "sweep",
+        }
+    }
+}
+
+named_enum!(CaseKind);
+
 /// One failing scenario.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Failure {
     /// `corner`, `nominal`, `sample` or `sweep`.
-    pub kind: &'static str,
+    pub kind: CaseKind,
     /// Its inputs and results.
     pub case: CaseResult,
     /// What fails.
@@ -69,7 +101,7 @@ pub struct Failure {
 #[derive(Clone, Debug, PartialEq)]
 pub struct CheckedCase {
     /// `nominal`, `corner`, `sample` or `sweep`.
-    pub kind: &'static str,
+    pub kind: CaseKind,
     /// Its inputs and results.
     pub case: CaseResult,
     /// What fails (empty: it passes).
@@ -186,10 +218,10 @@ pub fn validate_design_with_progress(
     let corners = corner_set(problem);
     let samples = monte_carlo_set(problem, settings.samples, settings.seed);
     let sweeps = sweep_set(problem, settings.sweep_points);
-    let kinds: Vec<&'static str> = std::iter::once("nominal")
-        .chain(std::iter::repeat_n("corner", corners.len() - 1))
-        .chain(std::iter::repeat_n("sample", samples.len()))
-        .chain(std::iter::repeat_n("sweep", sweeps.len()))
+    let kinds: Vec<CaseKind> = std::iter::once(CaseKind::Nominal)
+        .chain(std::iter::repeat_n(CaseKind::Corner, corners.len() - 1))
+        .chain(std::iter::repeat_n(CaseKind::Sample, samples.len()))
+        .chain(std::iter::repeat_n(CaseKind::Sweep, sweeps.len()))
         .collect();
     let mut set = corners.clone();
     set.extend(samples.iter().copied());
@@ -221,14 +253,14 @@ pub fn validate_design_with_progress(
             failure_count += 1;
             if failures.len() < LISTED_FAILURES {
                 failures.push(Failure {
-                    kind,
+                    kind: *kind,
                     case: *c,
                     reasons: reasons.clone(),
                 });
             }
         }
         checked.push(CheckedCase {
-            kind,
+            kind: *kind,
             case: *c,
             reasons,
         });

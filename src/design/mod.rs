@@ -31,7 +31,7 @@
 //! | [`search`] | the search, generic over a [`evaluate::CaseEvaluator`]: feasibility and grid, linear screening and verification, refinement, validation | `evaluate`, `constraints`, `objective`, `problem` |
 //! | [`evaluate`] | one candidate over a scenario set: [`evaluate::CaseEvaluator`], [`evaluate::LinearCases`], the verdicts, the uncertainty set | `objective`, `problem` |
 //! | [`constraints`] | the linear constraints in log space and their Clarabel solves | — |
-//! | [`problem`] | the validated [`DesignProblem`], from a problem file | `objective` |
+//! | [`problem`] | the validated [`DesignProblem`], from a problem file or [`DesignProblem::builder`] | `objective` |
 //! | [`objective`] | each [`Objective`]'s name, quantity, aim and tie-break | — |
 //!
 //! `crate::problem` (parsing problem files) uses no module of `design`.
@@ -63,7 +63,7 @@ pub mod report;
 pub mod search;
 pub mod validate;
 
-pub use problem::{DesignOverrides, DesignProblem, Objective};
+pub use problem::{DesignOverrides, DesignProblem, DesignProblemBuilder, Objective};
 pub use report::{RecommendReport, RecommendStatus};
 pub use validate::{CaseKind, ValidationReport, ValidationSettings, validate_design};
 

@@ -597,3 +597,391 @@ impl DesignProblem {
         self.nominal.with_hand(hand)
     }
 }
+
+/// A [`DesignProblem`] given in code, field by field, for library callers (no file, no
+/// command-line types): [`DesignProblem::builder`], then the setters of what differs
+/// from the defaults, then [`DesignProblemBuilder::build`], which validates every field
+/// exactly as a problem file's are (the builder fills a [`ProblemFile`] and reads it as
+/// [`DesignProblem::from_file`] does) and refuses a bad one by an error naming the field,
+/// the value and what is expected.
+///
+/// ```
+/// use vmitune::design::{DesignProblem, Objective, RecommendReport};
+/// use vmitune::problem::Range;
+///
+/// // A 50 kg target at 0.05–0.15 m/s through a 5e4 N/m, 30 N·s/m contact.
+/// let problem = DesignProblem::builder(50.0, 0.1, 5e4, 30.0)
+///     .approach_speed_range(Range { lo: 0.05, hi: 0.15 })
+///     .objective(Objective::Match)
+///     .margin(0.2)
+///     .grid(6)
+///     .samples(20)
+///     .build()?;
+/// let report = RecommendReport::new(&problem)?;
+/// assert!(report.found(), "{}", report.to_text());
+/// let d = report.recommended.as_ref().unwrap();
+/// assert!(d.worst_utilization <= 1.0 + 1e-9);
+///
+/// // A bad field is named with its value and what is expected.
+/// let err = DesignProblem::builder(50.0, 0.1, 5e4, 30.0)
+///     .margin(1.5)
+///     .build()
+///     .unwrap_err();
+/// assert!(err.to_string().contains("margin"), "{err}");
+/// # Ok::<(), vmitune::Error>(())
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+#[must_use = "a builder does nothing until `build` is called"]
+pub struct DesignProblemBuilder {
+    file: ProblemFile,
+    objective: Option<Objective>,
+}
+
+impl DesignProblem {
+    /// A builder of the problem of a target of mass `target_mass` (kg; with
+    /// [`DesignProblemBuilder::target_geometry`] the body's mass) approaching at
+    /// `approach_speed` (m/s) through the linear contact `contact_stiffness` (N/m),
+    /// `contact_damping` (N·s/m); every other field takes its default (no uncertainty,
+    /// no constraint, [`HandBounds::scaled_to`] the target mass, [`DesignSettings`]'s
+    /// defaults).
+    pub fn builder(
+        target_mass: f64,
+        approach_speed: f64,
+        contact_stiffness: f64,
+        contact_damping: f64,
+    ) -> DesignProblemBuilder {
+        let mut file = ProblemFile::default();
+        file.target.mass = Some(target_mass);
+        file.target.approach_speed = Some(approach_speed);
+        file.contact.stiffness = Some(contact_stiffness);
+        file.contact.damping = Some(contact_damping);
+        DesignProblemBuilder {
+            file,
+            objective: None,
+        }
+    }
+}
+
+/// A range given to the builder: finite ends with `lo ≤ hi` (what a problem file's
+/// `[lo, hi]` is held to when it is read).
+fn ordered(field: &str, r: Option<Range>) -> Result<()> {
+    match r {
+        Some(r) if !(r.lo.is_finite() && r.hi.is_finite() && r.lo <= r.hi) => Err(Error::invalid(
+            field,
+            format!(
+                "[{}, {}]",
+                crate::error::number(r.lo),
+                crate::error::number(r.hi)
+            ),
+            "a range [lo, hi] of finite numbers with lo <= hi",
+        )),
+        _ => Ok(()),
+    }
+}
+
+impl DesignProblemBuilder {
+    /// Uncertainty range of the target mass, kg (with a geometry: of the body's mass).
+    pub fn target_mass_range(mut self, r: Range) -> Self {
+        self.file.target.mass_range = Some(r);
+        self
+    }
+
+    /// Uncertainty range of the approach speed, m/s.
+    pub fn approach_speed_range(mut self, r: Range) -> Self {
+        self.file.target.approach_speed_range = Some(r);
+        self
+    }
+
+    /// Uncertainty range of the contact stiffness, N/m (with a contact law: of the law's
+    /// stiffness `k`, N/mⁿ).
+    pub fn contact_stiffness_range(mut self, r: Range) -> Self {
+        self.file.contact.stiffness_range = Some(r);
+        self
+    }
+
+    /// Uncertainty range of the contact damping, N·s/m (refused with a non-linear law).
+    pub fn contact_damping_range(mut self, r: Range) -> Self {
+        self.file.contact.damping_range = Some(r);
+        self
+    }
+
+    /// The target as a rigid body: its inertia tensor, contact point and normal
+    /// (`target.geometry`); the target mass is then the body's.
+    pub fn target_geometry(mut self, g: TargetGeometry) -> Self {
+        self.file.target.geometry = Some(g);
+        self
+    }
+
+    /// A contact law of Eq. (2) in place of the linear contact given to
+    /// [`DesignProblem::builder`] (whose stiffness and damping are then dropped):
+    /// the design is verified by the Runge–Kutta engine ([`DesignProblem::law`]).
+    pub fn contact_law(mut self, law: ContactLaw) -> Self {
+        self.file.contact.law = Some(law);
+        self.file.contact.stiffness = None;
+        self.file.contact.damping = None;
+        self
+    }
+
+    /// The end-of-contact rule (default: penetration).
+    pub fn separation(mut self, rule: crate::model::SeparationRule) -> Self {
+        self.file.contact.separation = Some(rule);
+        self
+    }
+
+    /// A measured restitution `e` of the contact surface, replacing the computed one.
+    pub fn restitution(mut self, e: f64) -> Self {
+        self.file.contact.restitution = Some(e);
+        self
+    }
+
+    /// The equilibrium point's velocity `u`, m/s (default 0).
+    pub fn equilibrium_velocity(mut self, u: f64) -> Self {
+        self.file.equilibrium_velocity = Some(u);
+        self
+    }
+
+    /// Design bounds on the hand mass `m_i`, kg.
+    pub fn hand_mass_range(mut self, r: Range) -> Self {
+        self.file.hand.mass_range = Some(r);
+        self
+    }
+
+    /// Design bounds on the hand damping `d_i`, N·s/m.
+    pub fn hand_damping_range(mut self, r: Range) -> Self {
+        self.file.hand.damping_range = Some(r);
+        self
+    }
+
+    /// Design bounds on the hand stiffness `k_i`, N/m.
+    pub fn hand_stiffness_range(mut self, r: Range) -> Self {
+        self.file.hand.stiffness_range = Some(r);
+        self
+    }
+
+    /// Largest stroke over the whole run, m.
+    pub fn max_stroke(mut self, v: f64) -> Self {
+        self.file.constraints.max_stroke = Some(v);
+        self
+    }
+
+    /// Largest peak contact force, N.
+    pub fn max_peak_force(mut self, v: f64) -> Self {
+        self.file.constraints.max_peak_force = Some(v);
+        self
+    }
+
+    /// Largest natural frequency `sqrt(k_i/m_i)`, rad/s.
+    pub fn max_natural_frequency(mut self, v: f64) -> Self {
+        self.file.constraints.max_natural_frequency = Some(v);
+        self
+    }
+
+    /// Allowed damping ratio `d_i/(2·sqrt(k_i·m_i))`.
+    pub fn damping_ratio_range(mut self, r: Range) -> Self {
+        self.file.constraints.damping_ratio_range = Some(r);
+        self
+    }
+
+    /// Margin `γ`, `0 ≤ γ < 1` (default [`DEFAULT_MARGIN`]).
+    pub fn margin(mut self, gamma: f64) -> Self {
+        self.file.design.margin = Some(gamma);
+        self
+    }
+
+    /// The objective (default [`Objective::Match`]).
+    pub fn objective(mut self, objective: Objective) -> Self {
+        self.objective = Some(objective);
+        self
+    }
+
+    /// Grid points per axis, 2 to [`MAX_GRID`] (default [`DEFAULT_GRID`]).
+    pub fn grid(mut self, n: usize) -> Self {
+        self.file.design.grid = Some(n);
+        self
+    }
+
+    /// Monte Carlo samples, at most [`MAX_SAMPLES`] (default [`DEFAULT_SAMPLES`], with a
+    /// non-linear law [`DEFAULT_NONLINEAR_SAMPLES`]).
+    pub fn samples(mut self, n: usize) -> Self {
+        self.file.design.samples = Some(n);
+        self
+    }
+
+    /// Seed of the Monte Carlo draws (default [`DEFAULT_SEED`]).
+    pub fn seed(mut self, seed: u64) -> Self {
+        self.file.design.seed = Some(seed);
+        self
+    }
+
+    /// Time horizon of every run, s (default: 200 × the slowest time scale).
+    pub fn horizon(mut self, seconds: f64) -> Self {
+        self.file.simulation.horizon = Some(seconds);
+        self
+    }
+
+    /// Bound on the number of contacts of a run.
+    pub fn max_contacts(mut self, n: usize) -> Self {
+        self.file.simulation.max_contacts = Some(n);
+        self
+    }
+
+    /// The problem, every field validated; an error names the first bad field, its value
+    /// and what is expected.
+    pub fn build(self) -> Result<DesignProblem> {
+        let f = &self.file;
+        for (field, r) in [
+            ("target_mass_range", f.target.mass_range),
+            ("approach_speed_range", f.target.approach_speed_range),
+            ("contact_stiffness_range", f.contact.stiffness_range),
+            ("contact_damping_range", f.contact.damping_range),
+            ("hand_mass_range", f.hand.mass_range),
+            ("hand_damping_range", f.hand.damping_range),
+            ("hand_stiffness_range", f.hand.stiffness_range),
+            ("damping_ratio_range", f.constraints.damping_ratio_range),
+        ] {
+            ordered(field, r)?;
+        }
+        let o = DesignOverrides {
+            objective: self.objective,
+            ..DesignOverrides::default()
+        };
+        DesignProblem::from_file(&self.file, &ScenarioOverrides::default(), &o)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn paper_target() -> DesignProblem {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/paper-target.json");
+        let file = ProblemFile::load(&path).unwrap();
+        DesignProblem::from_file(
+            &file,
+            &ScenarioOverrides::default(),
+            &DesignOverrides::default(),
+        )
+        .unwrap()
+    }
+
+    fn base() -> DesignProblemBuilder {
+        DesignProblem::builder(50.0, 0.1, 50000.0, 30.0)
+    }
+
+    #[test]
+    fn the_builder_gives_the_problem_files_problem() {
+        let built = base()
+            .separation(crate::model::SeparationRule::Penetration)
+            .margin(0.2)
+            .objective(Objective::Match)
+            .grid(32)
+            .samples(1000)
+            .seed(1)
+            .build()
+            .unwrap();
+        assert_eq!(built, paper_target());
+        // The defaults are the file's too.
+        assert_eq!(base().build().unwrap(), paper_target());
+    }
+
+    #[test]
+    fn the_builder_sets_what_it_is_given() {
+        let r = |lo, hi| Range { lo, hi };
+        let p = base()
+            .target_mass_range(r(40.0, 60.0))
+            .approach_speed_range(r(0.05, 0.2))
+            .contact_stiffness_range(r(4e4, 6e4))
+            .contact_damping_range(r(20.0, 40.0))
+            .hand_mass_range(r(1.0, 100.0))
+            .hand_damping_range(r(1.0, 1000.0))
+            .hand_stiffness_range(r(1.0, 1000.0))
+            .max_stroke(0.5)
+            .max_peak_force(100.0)
+            .max_natural_frequency(10.0)
+            .damping_ratio_range(r(0.1, 2.0))
+            .objective(Objective::MinForce)
+            .margin(0.1)
+            .grid(8)
+            .samples(10)
+            .seed(7)
+            .build()
+            .unwrap();
+        assert_eq!(p.uncertainty.target_mass, Some(r(40.0, 60.0)));
+        assert_eq!(p.uncertainty.contact_damping, Some(r(20.0, 40.0)));
+        assert_eq!(p.bounds.mass, r(1.0, 100.0));
+        assert_eq!(p.constraints.max_peak_force, Some(100.0));
+        assert_eq!(p.constraints.damping_ratio_range, Some(r(0.1, 2.0)));
+        assert_eq!(p.settings.objective, Objective::MinForce);
+        assert_eq!(
+            (p.settings.grid, p.settings.samples, p.settings.seed),
+            (8, 10, 7)
+        );
+        assert_eq!(p.settings.margin, 0.1);
+    }
+
+    #[test]
+    fn the_builder_refuses_bad_fields_by_name() {
+        let r = |lo, hi| Range { lo, hi };
+        let cases: Vec<(DesignProblemBuilder, &str, &str)> = vec![
+            (base().margin(1.0), "margin", "[0, 1)"),
+            (base().margin(f64::NAN), "margin", "[0, 1)"),
+            (base().grid(1), "grid", "from 2 to 100"),
+            (base().samples(MAX_SAMPLES + 1), "samples", "100000"),
+            (
+                base().approach_speed_range(r(0.2, 0.1)),
+                "approach_speed_range",
+                "lo <= hi",
+            ),
+            (
+                base().hand_mass_range(r(f64::NAN, 1.0)),
+                "hand_mass_range",
+                "finite",
+            ),
+            (
+                base().target_mass_range(r(-1.0, 60.0)),
+                "target_mass_range.lo",
+                "kg",
+            ),
+            (base().max_stroke(-1.0), "max_stroke", "m"),
+            (base().max_peak_force(0.0), "max_peak_force", "N"),
+            (
+                base().damping_ratio_range(r(0.0, 1.0)),
+                "damping_ratio_range.lo",
+                "",
+            ),
+            (
+                base()
+                    .contact_law(ContactLaw::Hertz {
+                        stiffness: 1e8,
+                        exponent: 1.5,
+                    })
+                    .contact_damping_range(r(1.0, 2.0)),
+                "contact_damping_range",
+                "no damping range",
+            ),
+            (
+                DesignProblem::builder(-5.0, 0.1, 5e4, 30.0),
+                "target_mass",
+                "kg",
+            ),
+            (
+                DesignProblem::builder(50.0, 0.0, 5e4, 30.0),
+                "approach_speed",
+                "m/s",
+            ),
+            (
+                DesignProblem::builder(50.0, 0.1, -1.0, 30.0),
+                "contact_stiffness",
+                "N/m",
+            ),
+        ];
+        for (b, field, expected) in cases {
+            let e = b.clone().build().expect_err(field).to_string();
+            assert!(
+                e.contains(field) && e.contains(expected),
+                "{b:?}: {e} (expected {field}, {expected})"
+            );
+        }
+    }
+}

@@ -625,10 +625,11 @@ pub fn linear_search(
     )
 }
 
-/// The last stages of every search: the [`REFINED`] best `finalists` refined by `ev` over
-/// `corners` ([`refine`]), then they and every finalist validated by `ev` over the whole
-/// uncertainty set (`corners` plus the seeded Monte Carlo draws, made ready by `ev`),
-/// and the outcome ([`conclude`]).
+/// The last stages of every search: the best few `finalists` (`REFINED`) refined by
+/// trust-region steps verified by `ev` over `corners`, then they and every finalist
+/// validated by `ev` over the whole uncertainty set (`corners` plus the seeded Monte
+/// Carlo draws, made ready by `ev`), and the outcome: the best that passes, or the
+/// closest.
 pub fn finish<E: CaseEvaluator>(
     ev: &E,
     lin: &[LinearConstraint],

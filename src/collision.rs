@@ -29,6 +29,6 @@
 //! ```
 
 pub use crate::engine::runge_kutta::{
-    FreeCollision, equivalent_stiffness, free_collision, matching_boundary, restitution_at_speed,
-    restitution_at_speed_under,
+    FreeCollision, equivalent_contact_stiffness, equivalent_stiffness, free_collision,
+    matching_boundary, restitution_at_speed, restitution_at_speed_under,
 };

@@ -33,13 +33,28 @@
 //! Units are SI (kg, N·s/m, N/m, m/s, s, N) everywhere.
 #![warn(missing_docs)]
 
+/// `Display` of an enum that reports name by its `as_str` (the same string as its serde
+/// name), and its comparison with such a string.
+macro_rules! named_enum {
+    ($t:ty) => {
+        impl std::fmt::Display for $t {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(self.as_str())
+            }
+        }
+
+        impl PartialEq<&str> for $t {
+            fn eq(&self, other: &&str) -> bool {
+                self.as_str() == *other
+            }
+        }
+    };
+}
+
 pub mod collision;
 pub mod contact_law;
 pub mod design;
 pub(crate) mod engine;
-/// The Runge–Kutta engine's free collisions under their former name, until the design
-/// search is moved to [`collision`].
-pub(crate) use engine::runge_kutta as nonlinear;
 pub mod error;
 pub mod geometry;
 #[cfg(feature = "plot")]

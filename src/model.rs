@@ -231,11 +231,21 @@ impl Scenario {
         self
     }
 
-    /// Checks every part.
+    /// Checks every part: under a non-linear law ([`Scenario::nonlinear_law`]) the law's
+    /// parameters and the contact's restitution instead of its `k_c` and `d_c`, which the
+    /// law replaces.
     pub fn validate(&self) -> Result<()> {
         self.hand.validate()?;
         self.target.validate()?;
-        self.contact.validate()?;
+        match self.nonlinear_law() {
+            Some(law) => {
+                law.validate()?;
+                if let Some(e) = self.contact.restitution {
+                    check_range("restitution", e, 0.0, true, 1.0, "(dimensionless)")?;
+                }
+            }
+            None => self.contact.validate()?,
+        }
         check_range(
             "equilibrium_velocity",
             self.equilibrium_velocity,

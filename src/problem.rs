@@ -11,13 +11,14 @@
 //! }
 //! ```
 //!
-//! Two optional keys go beyond the paper's 1-D linear contact (issue 7):
+//! Two optional keys go beyond the paper's 1-D linear contact:
 //! - `contact.law` ([`ContactLaw`], e.g. `{"hertz": {"stiffness": 2e8}}`): the contact
 //!   force law of Eq. (2). The `linear` law is the same as `contact.stiffness`/`damping`
 //!   (giving both with different values is refused). Any other law replaces them: giving
-//!   `contact.stiffness` or `contact.damping` beside it is refused, and the scenario's
-//!   linear `k_c` is the law's equivalent stiffness ([`equivalent_contact_stiffness`]),
-//!   used only by the half-sine prediction. `simulate`, `sweep`, `recommend`,
+//!   `contact.stiffness` or `contact.damping` beside it is refused; the scenario carries
+//!   the law ([`Scenario::law`]), and its linear stand-in for the half-sine prediction is
+//!   worked out by the reports ([`crate::simulation::linear_stand_in`]), not here:
+//!   parsing does not simulate. `simulate`, `sweep`, `recommend`,
 //!   `validate` and `plot trace` run non-linear laws; the paper's figures and the design
 //!   map refuse them ([`ProblemFile::require_linear_law`]).
 //! - `target.geometry` ([`TargetGeometry`]: inertia tensor, contact point, normal): the
@@ -28,10 +29,7 @@
 use crate::contact_law::ContactLaw;
 use crate::error::{Error, Result, check_range, interval, limit, number};
 use crate::geometry::{RigidTarget, TargetGeometry};
-use crate::model::{
-    Contact, Impedance, MAX_COEFFICIENT, MAX_MASS, MIN_CONTACT_STIFFNESS, MIN_MASS, Scenario,
-    SeparationRule, Target,
-};
+use crate::model::{Contact, Impedance, MAX_MASS, MIN_MASS, Scenario, SeparationRule, Target};
 use crate::simulation::SimulationSettings;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -611,50 +609,6 @@ pub enum ContactModel {
     Law(ContactLaw),
 }
 
-/// The linear stiffness (N/m) that stands in for a non-linear law in the scenario's
-/// `contact.stiffness` (the half-sine prediction of Eqs. 18–27 and the linear fields of
-/// reports): [`crate::nonlinear::equivalent_stiffness`] of the free collision of reduced
-/// mass `reduced_mass` (kg) at `speed` (m/s), i.e. the undamped linear contact that lasts
-/// as long; when that collision does not end (overdamped), the same of the law's spring
-/// term alone (`k·δ^n`, which always ends). Refused, naming `contact.law`, when it falls
-/// outside the linear stiffness range.
-pub fn equivalent_contact_stiffness(
-    law: &ContactLaw,
-    reduced_mass: f64,
-    speed: f64,
-) -> Result<f64> {
-    let k = match crate::nonlinear::equivalent_stiffness(law, reduced_mass, speed) {
-        Ok(k) => k,
-        Err(Error::Numerical { .. }) => {
-            let (stiffness, exponent) = law.spring();
-            crate::nonlinear::equivalent_stiffness(
-                &ContactLaw::Hertz {
-                    stiffness,
-                    exponent,
-                },
-                reduced_mass,
-                speed,
-            )?
-        }
-        Err(e) => return Err(e),
-    };
-    if !(k.is_finite() && (MIN_CONTACT_STIFFNESS..=MAX_COEFFICIENT).contains(&k)) {
-        return Err(Error::invalid(
-            "contact.law",
-            law.name(),
-            format!(
-                "a law whose equivalent linear stiffness lies in {} N/m (it is {} N/m at \
-                 m = {} kg, v0 = {} m/s)",
-                interval(MIN_CONTACT_STIFFNESS, false, MAX_COEFFICIENT),
-                number(k),
-                number(reduced_mass),
-                number(speed)
-            ),
-        ));
-    }
-    Ok(k)
-}
-
 impl ProblemFile {
     /// The contact law given (`--contact-law`, else `contact.law`), without checks; `None`
     /// when the contact is given by `k_c`, `d_c` only (the linear law).
@@ -810,10 +764,10 @@ impl ProblemFile {
     /// to the caller (`hand` may be any impedance, e.g. a design candidate).
     ///
     /// With `target.geometry`, `m_t` is the effective mass of the body of mass
-    /// `target.mass` (or `--target-mass`). With a non-linear `contact.law`, the contact's
-    /// `k_c` is its [`equivalent_contact_stiffness`] for the hand and target at `v0` and
-    /// `d_c = 0` (the law itself is [`ProblemFile::contact_law`]; the nonlinear engine
-    /// uses only the contact's separation rule).
+    /// `target.mass` (or `--target-mass`). The scenario carries the contact law given
+    /// ([`ProblemFile::contact_law`]); under a non-linear law the contact's `k_c` and
+    /// `d_c` are the law's spring coefficient `k` and 0, which no engine uses (the
+    /// Runge–Kutta engine takes only the contact's separation rule and restitution).
     pub fn scenario_with_hand(&self, o: &ScenarioOverrides, hand: Impedance) -> Result<Scenario> {
         let mass = self.target_mass_along_normal(self.body_mass(o)?)?;
         let target = Target::new(
@@ -852,11 +806,7 @@ impl ProblemFile {
                 )?;
                 hand.validate()?;
                 target.validate()?;
-                let reduced = hand.mass * target.mass / (hand.mass + target.mass);
-                (
-                    equivalent_contact_stiffness(&law, reduced, target.approach_speed)?,
-                    0.0,
-                )
+                (law.spring().0, 0.0)
             }
         };
         let contact = Contact::new(stiffness, damping, separation)

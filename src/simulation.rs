@@ -252,20 +252,32 @@ pub fn first_contact(scenario: &Scenario, settings: &SimulationSettings) -> Resu
     first_contact_with(EngineKind::of(scenario), scenario, settings)
 }
 
-/// The engines a scenario can be simulated with (`engine/`).
+/// The engines a scenario can be simulated with (`engine/`), named in reports as
+/// [`EngineKind::as_str`] gives.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
 #[non_exhaustive]
 pub enum EngineKind {
     /// The linear contact solved in closed form (`engine/exact.rs`).
+    #[serde(rename = "exact")]
     Exact,
-    /// The scenario's contact law integrated by Dormand–Prince 5(4)
-    /// (`engine/runge_kutta.rs`); a scenario without a law gives the law of its
-    /// linear contact.
+    /// The scenario's contact law integrated by the adaptive Dormand–Prince 5(4) pair
+    /// (`engine/runge_kutta.rs`); a scenario without a law gives the law of its linear
+    /// contact.
+    #[serde(rename = "runge-kutta")]
     RungeKutta,
 }
 
+named_enum!(EngineKind);
+
 impl EngineKind {
+    /// The engine's name in reports: `exact`, `runge-kutta`.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            EngineKind::Exact => "exact",
+            EngineKind::RungeKutta => "runge-kutta",
+        }
+    }
+
     /// The engine [`simulate`] uses for `scenario`: [`EngineKind::RungeKutta`] for a
     /// non-linear law, else [`EngineKind::Exact`].
     pub fn of(scenario: &Scenario) -> Self {
@@ -364,13 +376,13 @@ pub fn boundary_of(scenario: &Scenario) -> Result<crate::restitution::Boundary> 
 /// The scenario whose linear contact stands in for a non-linear law in the half-sine
 /// prediction of the virtual mass (Eqs. 18–27, linear by construction): `k_c` the law's
 /// equivalent stiffness at the scenario's reduced mass and `v0`
-/// ([`crate::problem::equivalent_contact_stiffness`]), `d_c = 0`, and the law's
+/// ([`crate::collision::equivalent_contact_stiffness`]), `d_c = 0`, and the law's
 /// equivalent stiffness; the scenario itself and `None` for the linear contact.
 pub fn linear_stand_in(scenario: &Scenario) -> Result<(Scenario, Option<f64>)> {
     let Some(law) = scenario.nonlinear_law() else {
         return Ok((*scenario, None));
     };
-    let k = crate::problem::equivalent_contact_stiffness(
+    let k = crate::engine::runge_kutta::equivalent_contact_stiffness(
         law,
         scenario.reduced_mass(),
         scenario.target.approach_speed,

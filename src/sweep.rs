@@ -239,8 +239,8 @@ pub fn sweep(
 /// and `energy` are the averages of Eqs. 14 and 17 over the simulated first contact, and
 /// their `prediction` the half-sine one — through a non-linear law with its equivalent
 /// stiffness at the row's reduced mass ([`crate::simulation::linear_stand_in`]). A
-/// non-linear law is echoed in the report's `contact_law` (`equivalent_stiffness`: the
-/// base scenario's `k_c`, the law's at the base hand).
+/// non-linear law is echoed in the report's `contact_law`, and the scenario with its
+/// linear stand-in at the base hand (`equivalent_stiffness`).
 pub fn sweep_with_progress(
     base: &Scenario,
     settings: &SimulationSettings,
@@ -268,16 +268,18 @@ pub fn sweep_with_progress(
             Ok(SweepRow::new(value, scenario.hand, &sim, &vm, &avg, &p))
         })
         .collect::<Result<Vec<_>>>()?;
+    // The echo: under a non-linear law its linear stand-in at the base hand.
+    let (echo, k_eq) = linear_stand_in(base)?;
     let contact_law = match base.nonlinear_law() {
         Some(law) => Some(crate::report::ContactLawJson {
             name: law.name(),
             law: *law,
             resolved: law.resolve(base.target.approach_speed)?,
-            equivalent_stiffness: Some(base.contact.stiffness),
+            equivalent_stiffness: k_eq,
         }),
         None => None,
     };
-    Ok(SweepReport::new(base, spec, &boundary, rows, contact_law))
+    Ok(SweepReport::new(&echo, spec, &boundary, rows, contact_law))
 }
 
 impl SweepReport {

@@ -24,7 +24,10 @@ fn run(name: &str) -> String {
 
 /// The number after `key` in `text`.
 fn after(text: &str, key: &str) -> f64 {
-    let i = text.find(key).unwrap_or_else(|| panic!("{key:?} in {text}")) + key.len();
+    let i = text
+        .find(key)
+        .unwrap_or_else(|| panic!("{key:?} in {text}"))
+        + key.len();
     let s: String = text[i..]
         .chars()
         .take_while(|c| c.is_ascii_digit() || matches!(c, '-' | '.' | 'e'))
@@ -54,7 +57,10 @@ fn custom_contact_law_runs_the_runge_kutta_engine_and_e_falls_with_speed() {
     assert!(e[0] > e[1] && e[1] > e[2], "{out}");
     assert!(e.iter().all(|e| (0.0..1.0).contains(e)), "{out}");
     // The boundary is the free collision's e at v0 = 0.1 m/s.
-    assert!((after(&out, "boundary at v0: e = ") - e[1]).abs() < 1e-4, "{out}");
+    assert!(
+        (after(&out, "boundary at v0: e = ") - e[1]).abs() < 1e-4,
+        "{out}"
+    );
     // Its first contact is the Runge–Kutta engine's, not the linear contact's.
     let law = vmitune::ContactLaw::HuntCrossley {
         stiffness: 2e7,

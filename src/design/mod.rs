@@ -5,7 +5,7 @@
 //! `m_v ≤ (1 − γ)·m_t/e`, i.e. the *utilization* `m_v·e/((1 − γ)·m_t)` is at most 1,
 //! and the stroke and peak-force limits hold. The search:
 //! 1. checks the linear constraints in `z = (ln m_i, ln d_i, ln k_i)` with Clarabel and
-//!    names a conflicting subset when they are infeasible ([`linear`]);
+//!    names a conflicting subset when they are infeasible ([`constraints`]);
 //! 2. screens a log-spaced grid by the nominal VMI prediction with the margin;
 //! 3. verifies every survivor over the nominal scenario and every corner of the
 //!    uncertainty box, with the verdict of the full simulation of each, reached by the
@@ -16,16 +16,78 @@
 //!    recommends the best that passes ([`report`]).
 //!
 //! With a non-linear contact law ([`DesignProblem::law`]) every scenario has its own
-//! boundary `m_t/e(v)` and every verification is a Runge–Kutta run ([`nonlinear`]).
+//! boundary `m_t/e(v)` and every verification is a Runge–Kutta run ([`law`]).
+//!
+//! # Layering
+//!
+//! Each module uses only those listed below it (and modules outside `design`); none
+//! uses one that uses it back:
+//!
+//! | module | holds | uses (in `design`) |
+//! | --- | --- | --- |
+//! | [`report`] | the `recommend` report; [`report::search`] picks the search | `law`, `search`, `evaluate`, `problem` |
+//! | [`validate`] | `validate`: one design over the whole uncertainty set | `law`, `report`, `evaluate`, `problem` |
+//! | [`law`] | the search through a contact law: its [`law::LawCases`] evaluator plugged into the search's stages | `search`, `evaluate`, `constraints`, `problem` |
+//! | [`search`] | the search, generic over a [`evaluate::CaseEvaluator`]: feasibility and grid, linear screening and verification, refinement, validation | `evaluate`, `constraints`, `objective`, `problem` |
+//! | [`evaluate`] | one candidate over a scenario set: [`evaluate::CaseEvaluator`], [`evaluate::LinearCases`], the verdicts, the uncertainty set | `objective`, `problem` |
+//! | [`constraints`] | the linear constraints in log space and their Clarabel solves | — |
+//! | [`problem`] | the validated [`DesignProblem`], from a problem file or [`DesignProblem::builder`] | `objective` |
+//! | [`objective`] | each [`Objective`]'s name, quantity, aim and tie-break | — |
+//!
+//! `crate::problem` (parsing problem files) uses no module of `design`.
 
+pub mod constraints;
 pub mod evaluate;
-pub mod linear;
-pub mod nonlinear;
+pub mod law;
+pub mod objective;
 pub mod problem;
 pub mod report;
 pub mod search;
 pub mod validate;
 
-pub use problem::{DesignOverrides, DesignProblem, Objective};
-pub use report::RecommendReport;
-pub use validate::{ValidationReport, ValidationSettings, validate_design};
+pub use problem::{DesignOverrides, DesignProblem, DesignProblemBuilder, Objective};
+pub use report::{RecommendReport, RecommendStatus};
+pub use validate::{CaseKind, ValidationReport, ValidationSettings, validate_design};
+
+#[cfg(test)]
+mod tests {
+    use super::search::SolveStage;
+    use super::*;
+    use crate::simulation::EngineKind as Engine;
+
+    /// Every status enum's JSON string is its text (`Display`) string.
+    #[test]
+    fn status_enums_serialise_to_their_display_strings() {
+        fn check<T: serde::Serialize + std::fmt::Display>(all: &[T], names: &[&str]) {
+            for (v, name) in all.iter().zip(names) {
+                assert_eq!(serde_json::to_string(v).unwrap(), format!("\"{name}\""));
+                assert_eq!(v.to_string(), *name);
+            }
+        }
+        use RecommendStatus::*;
+        check(
+            &[Recommended, NoDesign, Infeasible],
+            &["recommended", "no_design", "infeasible"],
+        );
+        use CaseKind::*;
+        check(
+            &[Nominal, Corner, Sample, Sweep],
+            &["nominal", "corner", "sample", "sweep"],
+        );
+        check(
+            &[SolveStage::Feasibility, SolveStage::TrustRegion],
+            &["feasibility", "trust_region"],
+        );
+        check(
+            &[Engine::Exact, Engine::RungeKutta],
+            &["exact", "runge-kutta"],
+        );
+        check(&Objective::ALL, &["match", "min-force", "min-stroke"]);
+        use report::LawRestitutionSource::*;
+        assert_eq!(serde_json::to_string(&Measured).unwrap(), "\"measured\"");
+        assert_eq!(
+            serde_json::to_string(&SimulatedPerScenario).unwrap(),
+            "\"simulated free collision per scenario\""
+        );
+    }
+}

@@ -815,6 +815,56 @@ pub fn equivalent_stiffness(law: &ContactLaw, reduced_mass: f64, speed: f64) -> 
     Ok(reduced_mass * (std::f64::consts::PI / t).powi(2))
 }
 
+/// The linear stiffness (N/m) that stands in for a non-linear law in the half-sine
+/// prediction of Eqs. 18–27 and the linear fields of reports
+/// ([`crate::simulation::linear_stand_in`]): [`equivalent_stiffness`] of the free collision of reduced
+/// mass `reduced_mass` (kg) at `speed` (m/s), i.e. the undamped linear contact that lasts
+/// as long; when that collision does not end (overdamped), the same of the law's spring
+/// term alone (`k·δ^n`, which always ends). Refused, naming `contact.law`, when it falls
+/// outside the linear stiffness range.
+pub fn equivalent_contact_stiffness(
+    law: &ContactLaw,
+    reduced_mass: f64,
+    speed: f64,
+) -> Result<f64> {
+    let k = match equivalent_stiffness(law, reduced_mass, speed) {
+        Ok(k) => k,
+        Err(Error::Numerical { .. }) => {
+            let (stiffness, exponent) = law.spring();
+            equivalent_stiffness(
+                &ContactLaw::Hertz {
+                    stiffness,
+                    exponent,
+                },
+                reduced_mass,
+                speed,
+            )?
+        }
+        Err(e) => return Err(e),
+    };
+    if !(k.is_finite()
+        && (crate::limits::MIN_CONTACT_STIFFNESS..=crate::limits::MAX_COEFFICIENT).contains(&k))
+    {
+        return Err(Error::invalid(
+            "contact.law",
+            law.name(),
+            format!(
+                "a law whose equivalent linear stiffness lies in {} N/m (it is {} N/m at \
+                 m = {} kg, v0 = {} m/s)",
+                crate::error::interval(
+                    crate::limits::MIN_CONTACT_STIFFNESS,
+                    false,
+                    crate::limits::MAX_COEFFICIENT
+                ),
+                crate::error::number(k),
+                crate::error::number(reduced_mass),
+                crate::error::number(speed)
+            ),
+        ));
+    }
+    Ok(k)
+}
+
 /// The matching boundary of docs/physics.md section 4 for a nonlinear law at approach speed
 /// `v0`: `e` solves `e = e_law(m̃ = m_t/(1 + e), v0)` (Brent on `[0, 1]`, each evaluation a
 /// simulated free collision), `m_v* = m_t/e`. For the `Linear` law this is the closed form

@@ -194,7 +194,7 @@ fn trace_figure(sim: &Simulation, w: f64, rows: &[TraceRow]) -> Result<Figure> {
     let title = format!(
         "Capture trace: {}; {}\n{} contact{}, first e_R = {}; {}",
         hand_caption(&sim.scenario),
-        scenario_caption(&sim.scenario),
+        scenario_caption(&crate::simulation::linear_stand_in(&sim.scenario)?.0),
         sim.contacts.len(),
         if sim.contacts.len() == 1 { "" } else { "s" },
         first.e_r.map_or("undefined".into(), num),

@@ -76,3 +76,40 @@ fn custom_contact_law_runs_the_runge_kutta_engine_and_e_falls_with_speed() {
     let linear = vmitune::simulate(&vmitune::Scenario::paper_fig5(), &Default::default()).unwrap();
     assert!((e_r - linear.first_contact().e_r.unwrap()).abs() > 0.01);
 }
+
+#[test]
+fn recommend_design_finds_what_the_cli_finds_on_the_same_problem_and_it_passes() {
+    let out = run("recommend_design");
+    let got = [
+        after(&out, "m_i = "),
+        after(&out, "d_i = "),
+        after(&out, "k_i = "),
+    ];
+    // The same problem as a file, recommended by the binary: the builder and the file
+    // are one problem, and the library and the CLI one search.
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("problem.json");
+    std::fs::write(
+        &file,
+        r#"{"target": {"mass": 50, "approach_speed": 0.1, "approach_speed_range": [0.05, 0.15]},
+            "contact": {"stiffness": 50000, "damping": 30, "stiffness_range": [30000, 70000]},
+            "design": {"margin": 0.2, "objective": "match"}}"#,
+    )
+    .unwrap();
+    let cli = Command::new(env!("CARGO_BIN_EXE_vmitune"))
+        .args(["recommend", "--json", "--quiet", "--problem"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(cli.status.success(), "{cli:?}");
+    let v: serde_json::Value = serde_json::from_slice(&cli.stdout).unwrap();
+    let d = &v["recommended"];
+    let want = ["hand_mass", "hand_damping", "hand_stiffness"].map(|k| d[k].as_f64().unwrap());
+    for (g, w) in got.iter().zip(&want) {
+        // Printed to 3 decimals.
+        assert!((g - w).abs() <= 5e-4 + 1e-9 * w.abs(), "{got:?} vs {want:?}\n{out}");
+    }
+    assert!(out.contains("validate: PASS"), "{out}");
+    let util = after(&out, "validate: PASS over 215 scenarios, worst utilization = ");
+    assert!(util <= 1.0, "{out}");
+}

@@ -194,6 +194,26 @@ fn case_failures(problem: &DesignProblem, c: &CaseResult) -> Vec<String> {
 }
 
 /// Validates `hand` over the problem's corners, `settings.samples` draws and the sweeps.
+///
+/// ```
+/// use vmitune::design::{DesignProblem, ValidationSettings, validate_design};
+/// use vmitune::problem::Range;
+/// use vmitune::Impedance;
+///
+/// // The paper's 50 kg target at 0.05–0.15 m/s, checked with margin γ = 0.2.
+/// let problem = DesignProblem::builder(50.0, 0.1, 5e4, 30.0)
+///     .approach_speed_range(Range { lo: 0.05, hi: 0.15 })
+///     .margin(0.2)
+///     .build()?;
+/// let settings = ValidationSettings { samples: 20, seed: 1, sweep_points: 3 };
+/// // The paper's Fig. 5 hand keeps contact: its virtual mass is well below m_t/e.
+/// let light = validate_design(&problem, Impedance::new(10.0, 300.0, 50.0), &settings)?;
+/// assert!(light.pass && light.worst_utilization < 1.0);
+/// // Eight times heavier and stiffer, the target bounces off (Fig. 5 at A = 8).
+/// let heavy = validate_design(&problem, Impedance::new(80.0, 2400.0, 400.0), &settings)?;
+/// assert!(!heavy.pass && heavy.worst_e_r.unwrap() > 0.0);
+/// # Ok::<(), vmitune::Error>(())
+/// ```
 pub fn validate_design(
     problem: &DesignProblem,
     hand: Impedance,

@@ -67,34 +67,34 @@ pub fn from_relative(y: &RelativeState) -> State {
 /// in the equilibrium point's frame: in contact, or apart (the hand relaxes under its
 /// impedance, the target flies free).
 pub fn phase_matrix(scenario: &Scenario, in_contact: bool) -> Matrix4<f64> {
-    let (mi, di, ki) = (
-        scenario.hand.mass,
-        scenario.hand.damping,
-        scenario.hand.stiffness,
+    let [contact, free] = phase_matrices(
+        scenario,
+        1.0 / scenario.hand.mass,
+        1.0 / scenario.target.mass,
     );
-    let mt = scenario.target.mass;
+    if in_contact { contact } else { free }
+}
+
+/// Both phase matrices `[A in contact, A apart]` of [`phase_matrix`], from the inverse
+/// masses `1/m_i`, `1/m_t` (products by them: two divisions for the caller, not twelve).
+pub(crate) fn phase_matrices(scenario: &Scenario, inv_mi: f64, inv_mt: f64) -> [Matrix4<f64>; 2] {
+    let (di, ki) = (scenario.hand.damping, scenario.hand.stiffness);
     let (kc, dc) = (scenario.contact.stiffness, scenario.contact.damping);
-    // Products by the inverse masses: two divisions, not twelve.
-    let (inv_mi, inv_mt) = (1.0 / mi, 1.0 / mt);
-    if in_contact {
-        #[rustfmt::skip]
-        let contact = Matrix4::new(
-            0.0, 0.0, 1.0, 0.0,
-            0.0, 0.0, 0.0, 1.0,
-            -(ki + kc) * inv_mi, kc * inv_mi, -(di + dc) * inv_mi, dc * inv_mi,
-            kc * inv_mt, -kc * inv_mt, dc * inv_mt, -dc * inv_mt,
-        );
-        contact
-    } else {
-        #[rustfmt::skip]
-        let free = Matrix4::new(
-            0.0, 0.0, 1.0, 0.0,
-            0.0, 0.0, 0.0, 1.0,
-            -ki * inv_mi, 0.0, -di * inv_mi, 0.0,
-            0.0, 0.0, 0.0, 0.0,
-        );
-        free
-    }
+    #[rustfmt::skip]
+    let contact = Matrix4::new(
+        0.0, 0.0, 1.0, 0.0,
+        0.0, 0.0, 0.0, 1.0,
+        -(ki + kc) * inv_mi, kc * inv_mi, -(di + dc) * inv_mi, dc * inv_mi,
+        kc * inv_mt, -kc * inv_mt, dc * inv_mt, -dc * inv_mt,
+    );
+    #[rustfmt::skip]
+    let free = Matrix4::new(
+        0.0, 0.0, 1.0, 0.0,
+        0.0, 0.0, 0.0, 1.0,
+        -ki * inv_mi, 0.0, -di * inv_mi, 0.0,
+        0.0, 0.0, 0.0, 0.0,
+    );
+    [contact, free]
 }
 
 /// The phase matrix `A'` of `Ẏ = A'·Y` in relative coordinates: in contact

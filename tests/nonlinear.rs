@@ -1078,3 +1078,39 @@ fn a_refused_trace_step_prints_the_run_length_readably() {
     assert_eq!(code, 2);
     assert!(stderr.contains("the run lasts 13.4158538338"), "{stderr}");
 }
+
+#[test]
+fn a_scenario_with_a_law_picks_its_engine_and_the_exact_one_refuses_it() {
+    let s = scenario(
+        (10.0, 300.0, 50.0),
+        50.0,
+        0.1,
+        (50_000.0, 30.0),
+        SeparationRule::Penetration,
+    );
+    let hertz = s.with_law(ContactLaw::Hertz {
+        stiffness: 2e8,
+        exponent: 1.5,
+    });
+    let settings = SimulationSettings::default();
+    assert_eq!(vmitune::EngineKind::of(&s), vmitune::EngineKind::Exact);
+    assert_eq!(
+        vmitune::EngineKind::of(&hertz),
+        vmitune::EngineKind::RungeKutta
+    );
+    // The linear law is the linear contact: the exact engine, whatever the law says.
+    let linear = s.with_law(ContactLaw::from_contact(&s.contact));
+    assert_eq!(
+        simulate(&linear, &settings).unwrap().engine(),
+        vmitune::EngineKind::Exact
+    );
+    let sim = simulate(&hertz, &settings).unwrap();
+    assert_eq!(sim.engine(), vmitune::EngineKind::RungeKutta);
+    assert!(sim.force_law().is_some());
+    let err = vmitune::simulate_with(vmitune::EngineKind::Exact, &hertz, &settings).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "engine = exact: expected a linear contact: the exact engine cannot simulate contact \
+         law hertz (use runge-kutta)"
+    );
+}

@@ -22,7 +22,7 @@ use super::{
 use crate::error::Result;
 use crate::model::{Scenario, SeparationRule, State};
 use crate::numerics::{brent_root, cubic_hermite_root, error_after_step_within, halley_root};
-use crate::phase::{PhaseSolution, RelativeState, phase_matrix};
+use crate::phase::{PhaseSolution, RelativeState, phase_matrices};
 use nalgebra::{Complex, Matrix4};
 
 /// Largest number of sampling steps of one run (all phases) before it is refused: a few
@@ -46,17 +46,13 @@ pub struct Dynamics {
 
 impl Dynamics {
     /// The two phase matrices of a scenario.
+    #[inline(always)]
     pub fn new(scenario: &Scenario) -> Self {
-        let (mi, di, ki) = (
-            scenario.hand.mass,
-            scenario.hand.damping,
-            scenario.hand.stiffness,
-        );
-        let mt = scenario.target.mass;
+        let (di, ki) = (scenario.hand.damping, scenario.hand.stiffness);
         let (kc, dc) = (scenario.contact.stiffness, scenario.contact.damping);
-        let (inv_mi, inv_mt) = (1.0 / mi, 1.0 / mt);
-        let contact = phase_matrix(scenario, true);
-        let free = phase_matrix(scenario, false);
+        // Products by the inverse masses: two divisions, not twelve.
+        let (inv_mi, inv_mt) = (1.0 / scenario.hand.mass, 1.0 / scenario.target.mass);
+        let [contact, free] = phase_matrices(scenario, inv_mi, inv_mt);
         // `ẍ_h = (k_c·δ + d_c·δ̇ − k_i·x_h − d_i·ẋ_h)/m_i` and
         // `δ̈ = (k_i·x_h + d_i·ẋ_h)/m_i − (k_c·δ + d_c·δ̇)/m̃` (`relative_matrix`).
         let inv_red = inv_mi + inv_mt;
@@ -1125,6 +1121,7 @@ pub struct ExactEngine {
 impl ExactEngine {
     /// The engine of a (validated) scenario, with the run's horizon (`None`: the
     /// automatic one, [`Dynamics::auto_horizon`]).
+    #[inline(always)]
     pub fn new(scenario: &Scenario, horizon: Option<f64>) -> Self {
         let dynamics = Dynamics::new(scenario);
         let v0 = scenario.target.approach_speed;

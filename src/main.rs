@@ -1271,7 +1271,12 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
                 &format!("{command} draws m_v against d_i from --from to --to (N·s/m)"),
             )?;
             let problem = figure_problem(&a.scenario, default)?;
-            let o = a.scenario.with_hand(&a.hand);
+            let mut o = a.scenario.with_hand(&a.hand);
+            // The figure sweeps d_i: a file without one (a design problem) gets a
+            // placeholder, not a demand for the flag refused above.
+            if problem.hand.damping.is_none() {
+                o.hand_damping = Some(0.0);
+            }
             problem.require_linear_law(&o, command, PAPER_FIGURES_ARE_LINEAR)?;
             let fig = vmitune::plot::virtual_mass_figure(
                 &problem.scenario(&o)?,

@@ -595,6 +595,31 @@ fn cli_plot_and_html() {
         let svg = std::fs::read_to_string(&out).unwrap();
         assert_texts(&svg, &[label]);
     }
+    // A design problem has no hand: fig9 and fig10 sweep d_i, so they need only m_i and
+    // k_i (they refuse --hand-damping), and do not ask for the d_i they refuse.
+    for kind in ["fig9", "fig10"] {
+        let out = dir.join(format!("{kind}-design.svg"));
+        let o = run(&[
+            "plot",
+            kind,
+            "--problem",
+            "problems/paper-target.json",
+            "--hand-mass",
+            "10",
+            "--hand-stiffness",
+            "50",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(
+            o.status.success(),
+            "{kind}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let svg = std::fs::read_to_string(&out).unwrap();
+        assert_texts(&svg, &["simulated m_v (Eq. 11)"]);
+        assert!(svg.contains("m_i = 10 kg"), "{kind}");
+    }
     let out = dir.join("trace.svg");
     let o = run(&[
         "plot",

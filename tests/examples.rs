@@ -107,9 +107,15 @@ fn recommend_design_finds_what_the_cli_finds_on_the_same_problem_and_it_passes()
     let want = ["hand_mass", "hand_damping", "hand_stiffness"].map(|k| d[k].as_f64().unwrap());
     for (g, w) in got.iter().zip(&want) {
         // Printed to 3 decimals.
-        assert!((g - w).abs() <= 5e-4 + 1e-9 * w.abs(), "{got:?} vs {want:?}\n{out}");
+        assert!(
+            (g - w).abs() <= 5e-4 + 1e-9 * w.abs(),
+            "{got:?} vs {want:?}\n{out}"
+        );
     }
     assert!(out.contains("validate: PASS"), "{out}");
-    let util = after(&out, "validate: PASS over 215 scenarios, worst utilization = ");
+    let util = after(
+        &out,
+        "validate: PASS over 215 scenarios, worst utilization = ",
+    );
     assert!(util <= 1.0, "{out}");
 }

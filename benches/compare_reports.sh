@@ -18,8 +18,8 @@
 # then a summary and the time per part. Exit 0 if everything is the same, 1 if anything
 # differs, 2 on a usage error.
 #
-# The commands, for every problem file in problems/ and problems-nonlinear/ (either may be
-# absent; a "design problem" is a file with a `design` section, a "hand problem" one with
+# The commands, for every problem file in problems/ (and a problems-nonlinear/ of older
+# checkouts, if present; a "design problem" is a file with a `design` section, a "hand problem" one with
 # a `hand`; files without a hand get `--hand-mass 2 --hand-damping 50 --hand-stiffness 500`
 # where a hand is needed):
 #   - simulate: text, --json, --trace FILE.csv;

@@ -10,8 +10,11 @@
 //! F = k_c·δ + d_c·δ̇ in contact (δ = x_t − x_h > 0), else 0.
 //! ```
 //!
-//! Each phase is linear and time-invariant, `Ẋ = A·X`, and is solved exactly with
-//! `exp(A·t)` ([`simulation`]). The first contact gives the restitution coefficient of
+//! Each phase of the linear contact is linear and time-invariant, `Ẋ = A·X`, and is
+//! solved exactly in closed form; a non-linear contact law `F = d·δ^p·δ̇^q + k·δ^n`
+//! (Eq. 2, [`ContactLaw`], given by [`Scenario::with_law`]) is integrated by an adaptive
+//! Dormand–Prince 5(4) pair. [`simulate`] runs the engine of the scenario's contact
+//! model through one run driver ([`simulation`]). The first contact gives the restitution coefficient of
 //! impedance (Eq. 9) `e_R = −(ẋ_t(t_e) − u)/(ẋ_t(t0) − u)`; the contact surface alone
 //! gives the conventional restitution `e` ([`restitution`]); the hand reduces to a
 //! virtual mass `m_v` ([`virtual_mass`], Eqs. 11, 14, 17 and the half-sine prediction of
@@ -29,6 +32,17 @@
 //! assert!(boundary.virtual_mass_limit.unwrap() > scenario.target.mass);
 //! # Ok::<(), vmitune::Error>(())
 //! ```
+//!
+//! Where to start:
+//!
+//! - one run: [`simulate`] → [`Simulation`] (its [`ContactRecord`]s, [`Outcome`],
+//!   [`Simulation::trace`]), or the JSON-ready [`SimulateReport`];
+//! - the paper's figures: [`sweep()`] of one impedance parameter ([`SweepSpec`]);
+//! - the boundary of impedance matching: [`boundary_of`] a scenario, and through a law
+//!   its free collisions' `e(v)` ([`collision`]);
+//! - a design: [`design::DesignProblem::builder`] (or a problem file, [`problem`]), then
+//!   [`design::RecommendReport::new`] and [`design::validate_design`];
+//! - pictures and the HTML report (feature `plot`): the `plot` and `html` modules.
 //!
 //! Units are SI (kg, N·s/m, N/m, m/s, s, N) everywhere.
 #![warn(missing_docs)]

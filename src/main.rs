@@ -1013,6 +1013,8 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Error> {
         Some(s) => s,
         None => vmitune::simulation::auto_trace_step(first, total),
     };
+    // A law without a linear stand-in in range is refused before the run, not after it.
+    vmitune::simulation::linear_stand_in(&scenario)?;
     let sim = vmitune::simulate(&scenario, &settings)?;
     let mut report = SimulateReport::from_simulation(&sim)?;
     let rows = match &args.trace {
@@ -1222,6 +1224,7 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
             let (problem, o) = given_hand_run(&a.scenario, &a.hand, &a.source)?;
             let scenario = problem.scenario(&o)?;
             let settings = problem.settings(&o)?;
+            vmitune::simulation::linear_stand_in(&scenario)?;
             let svg = vmitune::plot::trace(&vmitune::simulate(&scenario, &settings)?, a.until)?.svg;
             print_warnings(problem.unit_warnings(&o));
             write_svg(&a.out, &svg)

@@ -4,7 +4,7 @@
 //! +x is the direction in which the target moves toward the hand.
 
 use crate::contact_law::ContactLaw;
-use crate::error::{Result, check_range};
+use crate::error::{Error, Result, check_range};
 use serde::{Deserialize, Serialize};
 
 pub use crate::contact_law::SeparationRule;
@@ -244,7 +244,23 @@ impl Scenario {
                     check_range("restitution", e, 0.0, true, 1.0, "(dimensionless)")?;
                 }
             }
-            None => self.contact.validate()?,
+            None => {
+                self.contact.validate()?;
+                if let Some(law) = &self.law
+                    && ContactLaw::from_contact(&self.contact) != *law
+                {
+                    return Err(Error::invalid(
+                        "contact.law",
+                        law.name(),
+                        format!(
+                            "the linear contact's own k_c = {} N/m, d_c = {} N·s/m (a linear law \
+                             is the linear contact)",
+                            crate::error::number(self.contact.stiffness),
+                            crate::error::number(self.contact.damping)
+                        ),
+                    ));
+                }
+            }
         }
         check_range(
             "equilibrium_velocity",

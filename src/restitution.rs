@@ -71,7 +71,9 @@ pub struct Boundary {
     pub virtual_mass_limit: Option<f64>,
 }
 
-/// The matching boundary `m_v* = m_t/e` for a target of mass `m_t` (kg).
+/// The matching boundary `m_v* = m_t/e` of the linear contact `contact` for a target of
+/// mass `m_t` (kg); a scenario's, whatever its contact model, is
+/// [`crate::boundary_of`].
 ///
 /// The boundary collision is between `m_v = m_t/e` and `m_t`, so `m̃ = m_t/(1 + e)`
 /// and `e` solves the fixed point `e = contact_restitution(m_t/(1 + e))`. Its right side

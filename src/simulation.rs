@@ -334,7 +334,9 @@ pub fn first_contact_with(
             true,
         )?,
     };
-    Ok(run.first.unwrap_or_else(|| run.contacts[0]))
+    Ok(run
+        .first
+        .expect("a first-only run returns when its first contact closes"))
 }
 
 // Inlined, so that the engine (half a kilobyte: two phase matrices and the scenario) is
@@ -362,8 +364,10 @@ fn law_engine<'o>(
     scenario: &Scenario,
     settings: &SimulationSettings,
 ) -> Result<(LawEngine<'o>, crate::contact_law::ContactLaw)> {
+    // A linear law is the scenario's linear contact (Scenario::validate holds them equal).
     let law = scenario
-        .law
+        .nonlinear_law()
+        .copied()
         .unwrap_or_else(|| crate::contact_law::ContactLaw::from_contact(&scenario.contact));
     LawEngine::check_scenario(scenario)?;
     settings.validate()?;
@@ -388,11 +392,13 @@ pub fn boundary_of(scenario: &Scenario) -> Result<crate::restitution::Boundary> 
     }
 }
 
-/// The scenario whose linear contact stands in for a non-linear law in the half-sine
-/// prediction of the virtual mass (Eqs. 18–27, linear by construction): `k_c` the law's
-/// equivalent stiffness at the scenario's reduced mass and `v0`
-/// ([`crate::collision::equivalent_contact_stiffness`]), `d_c = 0`, and the law's
-/// equivalent stiffness; the scenario itself and `None` for the linear contact.
+/// The linear stand-in of a scenario's contact model, for what is linear by construction
+/// (the half-sine prediction of the virtual mass, Eqs. 18–27, and the linear fields the
+/// reports echo): `(stand-in, Some(k_eq))` under a non-linear law, the stand-in's `k_c`
+/// the law's equivalent stiffness `k_eq` at the scenario's reduced mass and `v0`
+/// ([`crate::collision::equivalent_contact_stiffness`]) and `d_c = 0`;
+/// `(the scenario, None)` for the linear contact. Refused, naming `contact.law`, when
+/// `k_eq` falls outside the linear stiffness range.
 pub fn linear_stand_in(scenario: &Scenario) -> Result<(Scenario, Option<f64>)> {
     let Some(law) = scenario.nonlinear_law() else {
         return Ok((*scenario, None));
@@ -781,7 +787,7 @@ impl Simulation {
                 let settings = SimulationSettings::default()
                     .horizon(Some(self.horizon))
                     .max_contacts(self.max_contacts);
-                let law = self.scenario.law.unwrap_or_else(|| {
+                let law = self.scenario.nonlinear_law().copied().unwrap_or_else(|| {
                     crate::contact_law::ContactLaw::from_contact(&self.scenario.contact)
                 });
                 let mut out = Vec::new();

@@ -250,6 +250,9 @@ pub fn sweep_with_progress(
     spec.validate()?;
     base.validate()?;
     let boundary = boundary_of(base)?;
+    // The echo: under a non-linear law its linear stand-in at the base hand (refused
+    // here, before any row, when the law has none in range).
+    let (echo, k_eq) = linear_stand_in(base)?;
     crate::progress::stage(progress, "sweeping", spec.steps as u64);
     let rows = spec
         .values()
@@ -261,15 +264,10 @@ pub fn sweep_with_progress(
             let sim = sim?;
             let vm = sim.first_contact_virtual_mass(boundary.restitution);
             let avg = sim.first_contact_averages();
-            if scenario.nonlinear_law().is_some() {
-                scenario.validate()?;
-            }
             let p = predict(&linear_stand_in(&scenario)?.0);
             Ok(SweepRow::new(value, scenario.hand, &sim, &vm, &avg, &p))
         })
         .collect::<Result<Vec<_>>>()?;
-    // The echo: under a non-linear law its linear stand-in at the base hand.
-    let (echo, k_eq) = linear_stand_in(base)?;
     let contact_law = match base.nonlinear_law() {
         Some(law) => Some(crate::report::ContactLawJson {
             name: law.name(),

@@ -567,7 +567,9 @@ pub fn predict_impulse(scenario: &Scenario) -> Vmi {
         .impulse
 }
 
-/// The prediction of Eqs. (18)–(27) for a scenario's hand, target and contact stiffness.
+/// The prediction of Eqs. (18)–(27) for a scenario's hand, target and contact stiffness:
+/// the linear contact's `k_c` (under a non-linear law, give it the law's linear stand-in,
+/// [`crate::simulation::linear_stand_in`], as the reports do).
 ///
 /// ```
 /// use vmitune::{predict, Scenario, Impedance};

@@ -1,4 +1,5 @@
-//! The nonlinear contact engine (`vmitune::collision`) against independent references:
+//! The Runge–Kutta engine (non-linear contact laws) and its free collisions
+//! (`vmitune::collision`) against independent references:
 //! - the linear law through the Runge–Kutta engine against the exact `exp(A·t)` engine;
 //! - the Hertz contact time of two free bodies against its closed form, with the
 //!   constant derived from the energy integral (Gamma functions computed here);
@@ -1107,6 +1108,23 @@ fn a_scenario_with_a_law_picks_its_engine_and_the_exact_one_refuses_it() {
     let sim = simulate(&hertz, &settings).unwrap();
     assert_eq!(sim.engine(), vmitune::EngineKind::RungeKutta);
     assert!(sim.force_law().is_some());
+    // A linear law is the linear contact: one that says otherwise is refused.
+    let other = s.with_law(ContactLaw::Linear {
+        stiffness: 2.0 * s.contact.stiffness,
+        damping: s.contact.damping,
+    });
+    let e = simulate(&other, &settings).unwrap_err().to_string();
+    assert!(
+        e.starts_with("contact.law = linear: expected the linear contact's own k_c = 50000 N/m"),
+        "{e}"
+    );
+    // A design problem's nominal scenario under a law is the search's linear stand-in:
+    // no law of its own (the placeholder linear law of the parsing is not left on it).
+    let file = vmitune::problem::ProblemFile::load(&root().join(HERTZ_GEOMETRY)).unwrap();
+    let p =
+        vmitune::design::DesignProblem::from_file(&file, &Default::default(), &Default::default())
+            .unwrap();
+    assert!(p.law.is_some() && p.nominal.law.is_none());
     let err = vmitune::simulate_with(vmitune::EngineKind::Exact, &hertz, &settings).unwrap_err();
     assert_eq!(
         err.to_string(),

@@ -150,7 +150,10 @@ impl DesignSettings {
 /// A whole design problem, validated.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct DesignProblem {
-    /// The nominal scenario (its hand is a placeholder, replaced by each candidate).
+    /// The nominal scenario (its hand is a placeholder, replaced by each candidate). Under
+    /// a contact law ([`DesignProblem::law`]) it is the search's linear stand-in, the law's
+    /// `k` as a linear `k_c` with `d_c = 0`; simulate a candidate through the law with
+    /// `nominal.with_law(law)`.
     pub nominal: Scenario,
     /// Uncertainty ranges.
     pub uncertainty: Uncertainty,
@@ -326,6 +329,9 @@ impl DesignProblem {
                     .with_stiffness(k)
                     .with_default_reference_speed(s.target.approach_speed);
                 law.validate()?;
+                // The search screens candidates on this linear stand-in (the law's k as a
+                // linear k_c) and verifies them through the law ([`DesignProblem::law`]).
+                s.law = None;
                 (s, Some(law))
             }
         };

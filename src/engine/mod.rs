@@ -12,9 +12,10 @@
 //! - [`runge_kutta`]: a non-linear [`crate::contact_law::ContactLaw`], integrated by
 //!   Dormand–Prince 5(4) with dense output.
 //!
-//! Adding an engine is one new module here that implements [`Engine`], plus its arm in
-//! the driver's dispatch (`crate::simulation`'s `Model`). This module uses neither
-//! engine: they use it.
+//! Adding an engine is one new module here that implements [`Engine`], plus its
+//! `EngineKind` variant and its arm in the driver's dispatch (`simulate_with` and
+//! `first_contact_with` in `crate::simulation`). This module uses neither engine: they
+//! use it.
 //!
 //! Every engine works in the equilibrium point's frame with the relative state
 //! [`Y`] `= [x_h, δ, ẋ_h, δ̇]` (docs/physics.md section 1).

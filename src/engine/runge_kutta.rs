@@ -29,11 +29,14 @@
 //!
 //! **Result.** The engine implements [`Engine`]: the run driver
 //! ([`crate::simulation`]) builds the run's contact records, segments, stop reason and
-//! stroke exactly as for the exact engine, and the [`crate::Simulation`] keeps the first
+//! stroke as for the exact engine (a contact's duration read on the run clock,
+//! [`Engine::DURATION_FROM_CLOCK`]; its largest penetration including its start state),
+//! and the [`crate::Simulation`] keeps the first
 //! contact's steps, from which its first-contact state and averages are evaluated
 //! (`first_contact_averages`); a trace re-runs the (deterministic) integration through
-//! an observer (`TraceObserver`). Of the scenario's `contact`, only `separation` is used
-//! (stiffness and damping come from the law).
+//! an observer (`TraceObserver`). Of the scenario's `contact`, the engine uses only
+//! `separation` (stiffness and damping come from the law; the boundary takes a measured
+//! `restitution`, [`crate::boundary_of`]).
 //!
 //! **Free collisions.** The boundary through a law ([`matching_boundary`]) needs the
 //! restitution `e(v)` of the law's free collision at each impact speed

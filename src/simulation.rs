@@ -726,15 +726,11 @@ impl Simulation {
     pub fn first_contact_averages(&self) -> crate::virtual_mass::Averages {
         use crate::virtual_mass::{Averages, Undefined};
         let c = self.first_contact();
-        let undefined = |u| Averages {
-            impulse: Err(u),
-            energy: Err(u),
-        };
         let Some(duration) = c.duration else {
-            return undefined(Undefined::ContactNotEnded);
+            return Averages::undefined(Undefined::ContactNotEnded);
         };
         if c.sticky {
-            return undefined(Undefined::HandReverses);
+            return Averages::undefined(Undefined::HandReverses);
         }
         match &self.detail {
             Detail::Exact => crate::engine::exact::first_contact_averages(

@@ -86,6 +86,16 @@ pub struct Averages {
     pub energy: Vmi,
 }
 
+impl Averages {
+    /// Both averages undefined, for reason `u`.
+    pub fn undefined(u: Undefined) -> Self {
+        Averages {
+            impulse: Err(u),
+            energy: Err(u),
+        }
+    }
+}
+
 const NODES: usize = 12;
 const MAX_PANELS: usize = 512;
 const GRADING: usize = 3;
@@ -143,10 +153,6 @@ pub fn contact_averages(duration: f64, sample: impl Fn(f64) -> (f64, f64)) -> Av
     let r = rule();
     let mut prev: Option<(f64, f64)> = None;
     let mut panels = 1;
-    let undefined = |u| Averages {
-        impulse: Err(u),
-        energy: Err(u),
-    };
     loop {
         let h = duration / panels as f64;
         let (mut imp_acc, mut work_acc) = (0.0, 0.0);
@@ -167,7 +173,7 @@ pub fn contact_averages(duration: f64, sample: impl Fn(f64) -> (f64, f64)) -> Av
             for k in 0..NODES {
                 let (vk, fk) = sample(a + 0.5 * h * (1.0 + r.x[k]));
                 if vk <= 0.0 || !vk.is_finite() || !fk.is_finite() {
-                    return undefined(Undefined::HandReverses);
+                    return Averages::undefined(Undefined::HandReverses);
                 }
                 v[k] = vk;
                 f[k] = fk;
@@ -197,7 +203,7 @@ pub fn contact_averages(duration: f64, sample: impl Fn(f64) -> (f64, f64)) -> Av
             }
         }
         if panels >= MAX_PANELS {
-            return undefined(Undefined::NotConverged);
+            return Averages::undefined(Undefined::NotConverged);
         }
         prev = Some(est);
         panels *= 2;
@@ -436,10 +442,6 @@ impl HalfSine {
     /// velocity that is not positive at a node makes the averages
     /// [`Undefined::HandReverses`]; more than 4096 panels, [`Undefined::NotConverged`].
     fn averages(&self, duration: f64, energy: bool) -> Averages {
-        let undefined = |u| Averages {
-            impulse: Err(u),
-            energy: Err(u),
-        };
         let initial = match self
             .initial_panels(duration)
             .into_iter()
@@ -447,7 +449,7 @@ impl HalfSine {
             .collect::<Result<Vec<_>, _>>()
         {
             Ok(p) => p,
-            Err(u) => return undefined(u),
+            Err(u) => return Averages::undefined(u),
         };
         let first = initial
             .iter()

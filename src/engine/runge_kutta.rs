@@ -1276,12 +1276,8 @@ pub(crate) fn state_in(first: &[Kept], t: f64) -> Option<State> {
 /// ones. A hand velocity that is not positive at a node makes both averages
 /// [`Undefined::HandReverses`].
 pub(crate) fn first_contact_averages(first: &[Kept], hand: &Impedance, duration: f64) -> Averages {
-    let undefined = |u| Averages {
-        impulse: Err(u),
-        energy: Err(u),
-    };
     if first.is_empty() {
-        return undefined(Undefined::HandReverses);
+        return Averages::undefined(Undefined::HandReverses);
     }
     let (mi, di, ki) = (hand.mass, hand.damping, hand.stiffness);
     let (x, w) = gauss_legendre(AVERAGE_NODES);
@@ -1310,7 +1306,7 @@ pub(crate) fn first_contact_averages(first: &[Kept], hand: &Impedance, duration:
             let t = a + h * (1.0 + xi);
             let (xh, vh) = hand_at(k, t);
             if !(vh > 0.0 && vh.is_finite()) {
-                return undefined(Undefined::HandReverses);
+                return Averages::undefined(Undefined::HandReverses);
             }
             let (dx, dv2) = inner(k, a, t);
             out_imp += h * wi * (mi + (di * xh + ki * (int_x + dx)) / vh);
@@ -1328,7 +1324,7 @@ pub(crate) fn first_contact_averages(first: &[Kept], hand: &Impedance, duration:
             energy: Ok(m_en),
         }
     } else {
-        undefined(Undefined::NotConverged)
+        Averages::undefined(Undefined::NotConverged)
     }
 }
 

@@ -217,6 +217,15 @@ impl Scenario {
         self.law.as_ref().filter(|l| !l.is_linear())
     }
 
+    /// The law the contact force follows: the non-linear law, else the linear contact of
+    /// [`Scenario::contact`] as a [`ContactLaw::Linear`] (which [`Scenario::validate`]
+    /// holds equal to a linear law given).
+    pub fn contact_law(&self) -> ContactLaw {
+        self.nonlinear_law()
+            .copied()
+            .unwrap_or_else(|| ContactLaw::from_contact(&self.contact))
+    }
+
     /// The same scenario with another hand.
     #[must_use]
     pub fn with_hand(mut self, hand: Impedance) -> Self {

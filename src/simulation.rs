@@ -364,11 +364,7 @@ fn law_engine<'o>(
     scenario: &Scenario,
     settings: &SimulationSettings,
 ) -> Result<(LawEngine<'o>, crate::contact_law::ContactLaw)> {
-    // A linear law is the scenario's linear contact (Scenario::validate holds them equal).
-    let law = scenario
-        .nonlinear_law()
-        .copied()
-        .unwrap_or_else(|| crate::contact_law::ContactLaw::from_contact(&scenario.contact));
+    let law = scenario.contact_law();
     LawEngine::check_scenario(scenario)?;
     settings.validate()?;
     Ok((LawEngine::new(scenario, &law, settings.horizon)?, law))
@@ -783,9 +779,7 @@ impl Simulation {
                 let settings = SimulationSettings::default()
                     .horizon(Some(self.horizon))
                     .max_contacts(self.max_contacts);
-                let law = self.scenario.nonlinear_law().copied().unwrap_or_else(|| {
-                    crate::contact_law::ContactLaw::from_contact(&self.scenario.contact)
-                });
+                let law = self.scenario.contact_law();
                 let mut out = Vec::new();
                 let mut observer = TraceObserver::new(
                     step,

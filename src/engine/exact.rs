@@ -1218,18 +1218,13 @@ pub(crate) fn first_contact_averages(
 pub(crate) fn trace(scenario: &Scenario, segments: &[Segment], step: f64) -> Vec<TraceRow> {
     let dyn_ = Dynamics::new(scenario);
     let u = scenario.equilibrium_velocity;
-    let row = |t: f64, x: &State, in_contact: bool| TraceRow {
-        t,
-        x_h: x[0] + u * t,
-        x_t: x[1] + u * t,
-        v_h: x[2] + u,
-        v_t: x[3] + u,
-        force: if in_contact {
+    let row = |t: f64, x: &State, in_contact: bool| {
+        let force = if in_contact {
             dyn_.contact_force(x)
         } else {
             0.0
-        },
-        in_contact,
+        };
+        TraceRow::at(t, x, u, force, in_contact)
     };
     let mut out = Vec::new();
     for seg in segments {

@@ -168,6 +168,22 @@ pub struct TraceRow {
     pub in_contact: bool,
 }
 
+impl TraceRow {
+    /// The row at time `t` (s) of state `x` (equilibrium point's frame), the equilibrium
+    /// point moving at `u` (m/s), with contact force `force` (N).
+    pub(crate) fn at(t: f64, x: &State, u: f64, force: f64, in_contact: bool) -> Self {
+        TraceRow {
+            t,
+            x_h: x[0] + u * t,
+            x_t: x[1] + u * t,
+            v_h: x[2] + u,
+            v_t: x[3] + u,
+            force,
+            in_contact,
+        }
+    }
+}
+
 /// Largest number of trace rows [`crate::Simulation::trace`] produces.
 pub const MAX_TRACE_ROWS: usize = 10_000_000;
 

@@ -1351,19 +1351,11 @@ impl<'a> TraceObserver<'a> {
     }
 
     fn row(&self, t: f64, y: &Y, mode: Mode) -> TraceRow {
-        let u = self.u;
-        TraceRow {
-            t,
-            x_h: y[0] + u * t,
-            x_t: y[0] + y[1] + u * t,
-            v_h: y[2] + u,
-            v_t: y[2] + y[3] + u,
-            force: match mode {
-                Mode::Active => self.law.raw(y[1], y[3]),
-                _ => 0.0,
-            },
-            in_contact: mode.in_contact(),
-        }
+        let force = match mode {
+            Mode::Active => self.law.raw(y[1], y[3]),
+            _ => 0.0,
+        };
+        TraceRow::at(t, &to_state(y), self.u, force, mode.in_contact())
     }
 
     /// Takes one piece.

@@ -65,12 +65,14 @@ macro_rules! named_enum {
     };
 }
 
+pub mod capture;
 pub mod collision;
 pub mod contact_law;
 pub mod design;
 pub(crate) mod engine;
 pub mod error;
 pub mod geometry;
+pub mod grasp;
 #[cfg(feature = "plot")]
 pub mod html;
 pub(crate) mod limits;
@@ -88,8 +90,10 @@ pub mod simulation;
 pub mod sweep;
 pub mod virtual_mass;
 
+pub use capture::{Capture, Held};
 pub use contact_law::{ContactLaw, ForceLaw};
 pub use error::{Error, Result};
+pub use grasp::Grasp;
 pub use model::{Contact, Impedance, Scenario, SeparationRule, State, Target};
 pub use report::SimulateReport;
 pub use restitution::{Boundary, RestitutionSource, contact_restitution, matching_boundary};

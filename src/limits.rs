@@ -13,3 +13,5 @@ pub const MIN_CONTACT_STIFFNESS: f64 = 1e-6;
 pub const MAX_SPEED: f64 = 1e3;
 /// Smallest approach speed accepted, m/s.
 pub const MIN_APPROACH_SPEED: f64 = 1e-9;
+/// Largest horizon accepted, s.
+pub const MAX_HORIZON: f64 = 1e7;

@@ -139,6 +139,8 @@ struct RecommendArgs {
     #[command(flatten)]
     scenario: ScenarioArgs,
     #[command(flatten)]
+    grasp: GraspArgs,
+    #[command(flatten)]
     uncertainty: UncertaintyArgs,
     #[command(flatten)]
     search: SearchArgs,
@@ -159,6 +161,8 @@ struct RecommendArgs {
 struct ValidateArgs {
     #[command(flatten)]
     scenario: ScenarioArgs,
+    #[command(flatten)]
+    grasp: GraspArgs,
     #[command(flatten)]
     uncertainty: UncertaintyArgs,
     #[command(flatten)]
@@ -429,6 +433,48 @@ struct ScenarioArgs {
     max_contacts: Option<usize>,
 }
 
+/// The gripper (docs/physics.md section 10): with a closing time and a capture depth
+/// (here or in the problem file's `grasp` section) a run also reports the capture
+/// sequence, and a design must capture in every scenario with the time margin.
+#[derive(Args, Debug, Clone, Default)]
+struct GraspArgs {
+    /// Gripper closing time t_g, s (from the start of the closing to the fingers locked).
+    #[arg(long = "closing-time", value_name = "S", allow_hyphen_values = true)]
+    closing_time: Option<f64>,
+    /// Capture depth D, m: the largest gap between the hand's face and the target at which the closing fingers still catch it.
+    #[arg(long = "capture-depth", value_name = "M", allow_hyphen_values = true)]
+    capture_depth: Option<f64>,
+    /// Latency t_l from the first contact to the start of the closing, s [default: 0].
+    #[arg(long = "grasp-latency", value_name = "S", allow_hyphen_values = true)]
+    grasp_latency: Option<f64>,
+    /// Largest relative speed |ẋ_t − ẋ_h| at the closing at which the fingers hold, m/s [default: no limit].
+    #[arg(
+        long = "max-catch-speed",
+        value_name = "M_PER_S",
+        allow_hyphen_values = true
+    )]
+    max_catch_speed: Option<f64>,
+    /// Uncertainty range of the closing time t_g, s (LO:HI; the nominal t_g is its middle unless --closing-time is given).
+    #[arg(long = "closing-time-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
+    closing_time_range: Option<Range>,
+    /// Time margin μ of the capture requirement W ≥ (1 + μ)·(t_l + t_g) [default: 0.25].
+    #[arg(long = "time-margin", value_name = "MU", allow_hyphen_values = true)]
+    time_margin: Option<f64>,
+}
+
+impl GraspArgs {
+    fn overrides(&self) -> vmitune::problem::GraspOverrides {
+        vmitune::problem::GraspOverrides {
+            closing_time: self.closing_time,
+            capture_depth: self.capture_depth,
+            latency: self.grasp_latency,
+            max_catch_speed: self.max_catch_speed,
+            closing_time_range: self.closing_time_range,
+            time_margin: self.time_margin,
+        }
+    }
+}
+
 /// The hand's impedance, for the subcommands that run a given hand (not `recommend`,
 /// which designs it, nor `validate`, which takes `--design` or `--report`).
 #[derive(Args, Debug, Clone, Default)]
@@ -579,6 +625,7 @@ impl ScenarioArgs {
             equilibrium_velocity: self.equilibrium_velocity,
             horizon: self.horizon,
             max_contacts: self.max_contacts,
+            grasp: Default::default(),
         }
     }
 
@@ -596,6 +643,8 @@ struct SimulateArgs {
     scenario: ScenarioArgs,
     #[command(flatten)]
     hand: HandArgs,
+    #[command(flatten)]
+    grasp: GraspArgs,
     #[command(flatten)]
     source: DesignSource,
     /// Print one JSON object (schema vmitune.simulate/1) instead of the summary (with contact_law and target_geometry when the problem gives them).
@@ -698,6 +747,8 @@ struct PlotTraceArgs {
     #[command(flatten)]
     hand: HandArgs,
     #[command(flatten)]
+    grasp: GraspArgs,
+    #[command(flatten)]
     source: DesignSource,
     #[command(flatten)]
     out: PlotOut,
@@ -792,6 +843,8 @@ struct PlotMapArgs {
     scenario: ScenarioArgs,
     #[command(flatten)]
     hand: HandArgs,
+    #[command(flatten)]
+    grasp: GraspArgs,
     #[command(flatten)]
     out: PlotOut,
     /// Parameter along x: mi (m_i, kg), di (d_i, N·s/m) or ki (k_i, N/m) [default: mi].
@@ -1005,10 +1058,12 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Error> {
         ("--report", &args.source.report, Role::Input),
         ("--trace", &args.trace, Role::Output),
     ])?;
-    let (problem, o) = given_hand_run(&args.scenario, &args.hand, &args.source)?;
+    let (problem, mut o) = given_hand_run(&args.scenario, &args.hand, &args.source)?;
+    o.grasp = args.grasp.overrides();
     let scenario = problem.scenario(&o)?;
     let settings = problem.settings(&o)?;
     let rigid = problem.rigid_target(&o)?;
+    let time_margin = problem.time_margin(&o)?;
     let step = |first: Option<f64>, total: f64| match args.trace_step {
         Some(s) => s,
         None => vmitune::simulation::auto_trace_step(first, total),
@@ -1016,7 +1071,7 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Error> {
     // A law without a linear stand-in in range is refused before the run, not after it.
     vmitune::simulation::linear_stand_in(&scenario)?;
     let sim = vmitune::simulate(&scenario, &settings)?;
-    let mut report = SimulateReport::from_simulation(&sim)?;
+    let mut report = SimulateReport::from_simulation(&sim)?.with_time_margin(time_margin);
     let rows = match &args.trace {
         Some(_) => Some(sim.trace(step(sim.first_contact().duration, sim.final_time))?),
         None => None,
@@ -1044,7 +1099,8 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Error> {
 }
 
 fn run_sweep(args: &SweepArgs, quiet: bool) -> Result<(), Error> {
-    let problem = args.scenario.problem()?;
+    let mut problem = args.scenario.problem()?;
+    let unused = unused_grasp(&mut problem, "sweep");
     let o = args.scenario.with_hand(&args.hand);
     let scenario = problem.scenario(&o)?;
     let settings = problem.settings(&o)?;
@@ -1059,6 +1115,7 @@ fn run_sweep(args: &SweepArgs, quiet: bool) -> Result<(), Error> {
     let report = sweep_with_progress(&scenario, &settings, &spec, as_progress(&bar))?;
     drop(bar);
     print_warnings(problem.unit_warnings(&o));
+    print_warnings(unused);
     if args.json {
         out(&format!("{}\n", json(&report)?))?;
     } else if args.csv {
@@ -1082,7 +1139,11 @@ fn run_recommend(args: &RecommendArgs, quiet: bool) -> Result<bool, Error> {
     ])?;
     let file = args.scenario.problem()?;
     let o = design_overrides(&args.uncertainty, Some(&args.search));
-    let problem = DesignProblem::from_file(&file, &args.scenario.overrides(), &o)?;
+    let so = ScenarioOverrides {
+        grasp: args.grasp.overrides(),
+        ..args.scenario.overrides()
+    };
+    let problem = DesignProblem::from_file(&file, &so, &o)?;
     refuse_unused_seed(&args.uncertainty, &problem)?;
     if args.html.is_some() {
         // Refused before the search starts.
@@ -1152,7 +1213,11 @@ fn run_validate(args: &ValidateArgs, quiet: bool) -> Result<bool, Error> {
         }
     };
     let o = design_overrides(&args.uncertainty, None);
-    let problem = DesignProblem::from_file(&file, &args.scenario.overrides(), &o)?;
+    let so = ScenarioOverrides {
+        grasp: args.grasp.overrides(),
+        ..args.scenario.overrides()
+    };
+    let problem = DesignProblem::from_file(&file, &so, &o)?;
     refuse_unused_seed(&args.uncertainty, &problem)?;
     let settings = ValidationSettings {
         samples: problem.settings.samples,
@@ -1180,11 +1245,25 @@ fn run_validate(args: &ValidateArgs, quiet: bool) -> Result<bool, Error> {
     Ok(report.pass)
 }
 
-/// The problem file of a figure: `--problem`, else the paper's case shipped in problems/.
+/// The problem file of a figure: `--problem`, else the paper's case shipped in problems/;
+/// a `grasp` section is dropped (the figures are the paper's first contacts and runs).
 fn figure_problem(scenario: &ScenarioArgs, default: &str) -> Result<ProblemFile, Error> {
-    match &scenario.problem {
-        Some(p) => ProblemFile::load(p),
-        None => ProblemFile::from_json(default, Path::new("built-in paper case")),
+    let mut file = match &scenario.problem {
+        Some(p) => ProblemFile::load(p)?,
+        None => ProblemFile::from_json(default, Path::new("built-in paper case"))?,
+    };
+    file.grasp = None;
+    Ok(file)
+}
+
+/// Drops a problem file's `grasp` section for `command`, which does not model the
+/// capture sequence, with the warning that says so (none when there is no such section).
+fn unused_grasp(file: &mut ProblemFile, command: &str) -> Vec<String> {
+    match file.grasp.take() {
+        Some(_) => vec![format!(
+            "the problem's grasp section is not used by {command} (simulate, recommend,              validate, plot trace and plot map model the capture)"
+        )],
+        None => Vec::new(),
     }
 }
 
@@ -1221,7 +1300,8 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
     match &args.kind {
         PlotKind::Trace(a) => {
             refuse_restitution(&a.scenario, "plot trace")?;
-            let (problem, o) = given_hand_run(&a.scenario, &a.hand, &a.source)?;
+            let (problem, mut o) = given_hand_run(&a.scenario, &a.hand, &a.source)?;
+            o.grasp = a.grasp.overrides();
             let scenario = problem.scenario(&o)?;
             let settings = problem.settings(&o)?;
             vmitune::simulation::linear_stand_in(&scenario)?;
@@ -1298,7 +1378,10 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
 
 fn run_map(a: &PlotMapArgs, quiet: bool) -> Result<(), Error> {
     let file = a.scenario.problem()?;
-    let so = a.scenario.with_hand(&a.hand);
+    let so = ScenarioOverrides {
+        grasp: a.grasp.overrides(),
+        ..a.scenario.with_hand(&a.hand)
+    };
     file.require_linear_law(&so, "plot map", MAP_IS_LINEAR)?;
     let o = DesignOverrides {
         margin: a.margin,

@@ -5,6 +5,7 @@
 
 use crate::contact_law::ContactLaw;
 use crate::error::{Error, Result, check_range};
+use crate::grasp::Grasp;
 use serde::{Deserialize, Serialize};
 
 pub use crate::contact_law::SeparationRule;
@@ -190,6 +191,10 @@ pub struct Scenario {
     /// counting ([`crate::simulation::EngineKind::of`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub law: Option<ContactLaw>,
+    /// The gripper (docs/physics.md section 10): with one, a run also locates the capture
+    /// window and follows the catch and the held target ([`crate::Simulation::capture`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grasp: Option<Grasp>,
 }
 
 impl Scenario {
@@ -201,6 +206,7 @@ impl Scenario {
             contact,
             equilibrium_velocity: 0.0,
             law: None,
+            grasp: None,
         }
     }
 
@@ -224,6 +230,13 @@ impl Scenario {
         self.nonlinear_law()
             .copied()
             .unwrap_or_else(|| ContactLaw::from_contact(&self.contact))
+    }
+
+    /// The same scenario with a gripper ([`Scenario::grasp`]).
+    #[must_use]
+    pub fn with_grasp(mut self, grasp: Option<Grasp>) -> Self {
+        self.grasp = grasp;
+        self
     }
 
     /// The same scenario with another hand.
@@ -270,6 +283,9 @@ impl Scenario {
                     ));
                 }
             }
+        }
+        if let Some(g) = &self.grasp {
+            g.validate()?;
         }
         check_range(
             "equilibrium_velocity",

@@ -431,6 +431,32 @@ pub fn oscillator_velocity_zero(m: f64, d: f64, k: f64, x0: f64, v0: f64) -> Opt
     (t.is_finite() && t > 0.0).then_some(t)
 }
 
+/// The largest `|x(t)|`, `t ≥ 0`, of the damped oscillator `m·ẍ + d·ẋ + k·x = 0` started
+/// at `(x0, v0)`; `None` if unbounded (`k = d = 0` and `v0 ≠ 0`).
+pub fn oscillator_sup(m: f64, d: f64, k: f64, x0: f64, v0: f64) -> Option<f64> {
+    let (xh, vh) = (x0, v0);
+    if k == 0.0 {
+        return if d > 0.0 {
+            Some(xh.abs().max((xh + vh * m / d).abs()))
+        } else if vh == 0.0 {
+            Some(xh.abs())
+        } else {
+            None
+        };
+    }
+    // With k > 0 the later extremes shrink (the energy at an extreme is k·x²/2 and
+    // does not grow), so the sup is at the start or at the first zero of ẋ.
+    let mut best = xh.abs();
+    if vh == 0.0 {
+        return Some(best);
+    }
+    if let Some(t) = oscillator_velocity_zero(m, d, k, xh, vh) {
+        let q = oscillator_propagator(m, d, k, t);
+        best = best.max((q[0][0] * xh + q[0][1] * vh).abs());
+    }
+    Some(best)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -194,6 +194,41 @@ pub struct DesignSection {
     pub seed: Option<u64>,
 }
 
+/// The `grasp` section: the gripper of docs/physics.md section 10.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GraspSection {
+    /// Closing time `t_g`, s.
+    pub closing_time: Option<f64>,
+    /// Capture depth `D`, m.
+    pub capture_depth: Option<f64>,
+    /// Latency `t_l` from the first contact to the closing's start, s (default 0).
+    pub latency: Option<f64>,
+    /// Largest relative speed at the closing, m/s (default: no limit).
+    pub max_catch_speed: Option<f64>,
+    /// Uncertainty range of the closing time, s.
+    pub closing_time_range: Option<Range>,
+    /// Time margin `μ` of `W ≥ (1 + μ)·(t_l + t_g)` (default 0.25).
+    pub time_margin: Option<f64>,
+}
+
+/// Grasp values given on the command line; each overrides the problem file's.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct GraspOverrides {
+    /// `--closing-time`, s.
+    pub closing_time: Option<f64>,
+    /// `--capture-depth`, m.
+    pub capture_depth: Option<f64>,
+    /// `--grasp-latency`, s.
+    pub latency: Option<f64>,
+    /// `--max-catch-speed`, m/s.
+    pub max_catch_speed: Option<f64>,
+    /// `--closing-time-range`, s.
+    pub closing_time_range: Option<Range>,
+    /// `--time-margin`.
+    pub time_margin: Option<f64>,
+}
+
 /// A problem file. Every field is optional; commands say which they need.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -220,6 +255,9 @@ pub struct ProblemFile {
     /// Design settings.
     #[serde(default)]
     pub design: DesignSection,
+    /// The gripper (absent: the capture sequence is not modelled).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grasp: Option<GraspSection>,
 }
 
 /// A JSON error as one line naming the key it happened at (`hand.mass: invalid type …`),
@@ -516,6 +554,8 @@ pub struct ScenarioOverrides {
     pub horizon: Option<f64>,
     /// Bound on the number of contacts.
     pub max_contacts: Option<usize>,
+    /// The gripper's values.
+    pub grasp: GraspOverrides,
 }
 
 /// The one rule for a value that also has a range (`target.mass` and `mass_range`,
@@ -817,8 +857,98 @@ impl ProblemFile {
                 .unwrap_or(0.0),
         );
         scenario.law = self.contact_law(o);
+        scenario.grasp = self.grasp(o)?;
         scenario.validate()?;
         Ok(scenario)
+    }
+
+    /// The gripper with the overrides applied (`--closing-time` over `grasp.closing_time`,
+    /// else the middle of `grasp.closing_time_range`, …), validated; `None` when neither
+    /// the file nor the flags give one. A gripper needs its closing time and capture
+    /// depth; `latency` defaults to 0.
+    pub fn grasp(&self, o: &ScenarioOverrides) -> Result<Option<crate::grasp::Grasp>> {
+        let f = self.grasp.clone().unwrap_or_default();
+        let g = &o.grasp;
+        let range = g.closing_time_range.or(f.closing_time_range);
+        let closing = nominal_value(
+            "grasp.closing_time",
+            g.closing_time.or(f.closing_time),
+            range,
+        )?;
+        let depth = g.capture_depth.or(f.capture_depth);
+        let latency = g.latency.or(f.latency);
+        let speed = g.max_catch_speed.or(f.max_catch_speed);
+        let margin = g.time_margin.or(f.time_margin);
+        let any = self.grasp.is_some()
+            || [closing, depth, latency, speed, margin]
+                .iter()
+                .any(Option::is_some);
+        if !any {
+            return Ok(None);
+        }
+        let grasp = crate::grasp::Grasp::new(
+            required(
+                closing,
+                "grasp.closing_time",
+                "--closing-time",
+                "grasp.closing_time",
+            )?,
+            required(
+                depth,
+                "grasp.capture_depth",
+                "--capture-depth",
+                "grasp.capture_depth",
+            )?,
+        )
+        .latency(latency.unwrap_or(0.0))
+        .max_catch_speed(speed);
+        grasp.validate()?;
+        if let Some(r) = range {
+            check_range(
+                "grasp.closing_time_range",
+                r.lo,
+                0.0,
+                true,
+                crate::grasp::MAX_GRASP_TIME,
+                "s",
+            )?;
+            check_range(
+                "grasp.closing_time_range",
+                r.hi,
+                0.0,
+                true,
+                crate::grasp::MAX_GRASP_TIME,
+                "s",
+            )?;
+        }
+        self.time_margin(o)?;
+        Ok(Some(grasp))
+    }
+
+    /// The time margin `μ` of the capture requirement (`--time-margin`, else
+    /// `grasp.time_margin`, else 0.25), validated: in `[0, 100]`.
+    pub fn time_margin(&self, o: &ScenarioOverrides) -> Result<f64> {
+        let m = o
+            .grasp
+            .time_margin
+            .or(self.grasp.as_ref().and_then(|g| g.time_margin))
+            .unwrap_or(crate::grasp::DEFAULT_TIME_MARGIN);
+        check_range(
+            "grasp.time_margin",
+            m,
+            0.0,
+            false,
+            crate::grasp::MAX_TIME_MARGIN,
+            "(dimensionless)",
+        )?;
+        Ok(m)
+    }
+
+    /// The closing-time range (`--closing-time-range`, else `grasp.closing_time_range`).
+    pub fn closing_time_range(&self, o: &ScenarioOverrides) -> Option<Range> {
+        o.grasp
+            .closing_time_range
+            .or(self.grasp.as_ref().and_then(|g| g.closing_time_range))
     }
 
     /// The full scenario (hand included) with the overrides applied, validated.

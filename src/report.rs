@@ -289,6 +289,162 @@ impl TargetGeometryJson {
     }
 }
 
+/// The held phase of a capture (docs/physics.md section 10).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct HeldJson {
+    /// Velocity of the caught pair right after the catch, approach frame, m/s.
+    pub velocity: f64,
+    /// `sup |x_h − x_hd|` after the catch, m.
+    pub stroke: Option<f64>,
+    /// Time after `t_c` until `|ẋ − u|` stays at most `STOP_TOLERANCE·v0`, s.
+    pub settling_time: Option<f64>,
+    /// `sup m_t·|ẍ|` over the held phase, N.
+    pub peak_load: f64,
+    /// Reasons for `null` values.
+    pub undefined: UndefinedMap,
+}
+
+/// The capture sequence of a run (docs/physics.md section 10).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CaptureJson {
+    /// Closing time `t_g`, s.
+    pub closing_time: f64,
+    /// Capture depth `D`, m.
+    pub capture_depth: f64,
+    /// Largest relative speed at the closing, m/s (`null`: no limit).
+    pub max_catch_speed: Option<f64>,
+    /// `W`, s: the first time after the first contact at which the gap exceeds `D`
+    /// (`null` with the reason: not within the run, unbounded).
+    pub window: Option<f64>,
+    /// `t_l`, s: the closing starts.
+    pub closing_start: f64,
+    /// `t_c = t_l + t_g`, s: the fingers lock.
+    pub closing_end: f64,
+    /// Whether the fingers hold the target at `t_c`.
+    pub captured: bool,
+    /// Why it is or is not captured, one sentence.
+    pub reason: String,
+    /// Time margin `μ` of the requirement `W ≥ (1 + μ)·t_c`.
+    pub time_margin: f64,
+    /// `(1 + μ)·t_c/W` (0 for an unbounded window): at most 1 meets the requirement.
+    pub utilization: f64,
+    /// Gap `max(−δ, 0)` at `t_c` (of the motion without the fingers), m.
+    pub gap_at_closure: Option<f64>,
+    /// `|δ̇(t_c)|`, m/s.
+    pub relative_speed_at_closure: Option<f64>,
+    /// `|J| = m_t·|v_p − ẋ_t(t_c⁻)|`, N·s.
+    pub catch_impulse: Option<f64>,
+    /// The held phase (`null` when not captured).
+    pub held: Option<HeldJson>,
+    /// Largest `|x_h − x_hd|` over the whole sequence, contacts and held phase, m.
+    pub total_stroke: Option<f64>,
+    /// Reasons for `null` values.
+    pub undefined: UndefinedMap,
+}
+
+impl CaptureJson {
+    /// The report of a capture with time margin `μ`, the equilibrium point moving at `u`.
+    pub fn new(c: &crate::capture::Capture, time_margin: f64, u: f64) -> Self {
+        use crate::capture::Miss;
+        let g = &c.grasp;
+        let tc = g.closing_end();
+        let mut undefined = UndefinedMap::new();
+        if let Err(open) = c.window {
+            undefined.insert("window", open.reason());
+        }
+        let ended = "the run stopped (horizon or contact bound) before the gripper closed";
+        let not_caught = "not captured";
+        let reason = match c.miss {
+            None => format!(
+                "the gripper closes at t_c = {} s with the target {} m from the hand, within capture_depth {} m{}",
+                fmt_sig(tc, 6),
+                c.gap_at_closure.map_or("?".into(), |x| fmt_sig(x, 6)),
+                fmt_sig(g.capture_depth, 6),
+                match c.window {
+                    Ok(w) => format!(" (window W = {} s)", fmt_sig(w, 6)),
+                    Err(_) => " (the window stays open)".into(),
+                }
+            ),
+            Some(Miss::Escaped) => format!(
+                "the gap exceeds capture_depth {} m at W = {} s, before the gripper closes at t_c = {} s",
+                fmt_sig(g.capture_depth, 6),
+                fmt_sig(c.window_or_infinite(), 6),
+                fmt_sig(tc, 6)
+            ),
+            Some(Miss::TooFast) => format!(
+                "the relative speed at the closing, {} m/s, exceeds max_catch_speed {} m/s",
+                c.relative_speed_at_closure
+                    .map_or("?".into(), |v| fmt_sig(v, 6)),
+                g.max_catch_speed.map_or("?".into(), |v| fmt_sig(v, 6))
+            ),
+            Some(Miss::RunEnded) => ended.to_string(),
+        };
+        if c.miss == Some(Miss::RunEnded) {
+            for key in ["gap_at_closure", "relative_speed_at_closure"] {
+                undefined.insert(key, ended);
+            }
+        }
+        let held = c.held.map(|h| {
+            let mut u2 = UndefinedMap::new();
+            if h.stroke.is_none() {
+                u2.insert(
+                    "stroke",
+                    "a hand without stiffness or damping drifts on with the target",
+                );
+            }
+            if h.settling_time.is_none() {
+                u2.insert(
+                    "settling_time",
+                    "the pair never settles: undamped, or drifting faster than the stop tolerance",
+                );
+            }
+            HeldJson {
+                velocity: h.velocity + u,
+                stroke: h.stroke,
+                settling_time: h.settling_time,
+                peak_load: h.peak_load,
+                undefined: u2,
+            }
+        });
+        if held.is_none() {
+            undefined.insert("catch_impulse", not_caught);
+            undefined.insert("held", not_caught);
+        }
+        let total_stroke = c.total_stroke();
+        if total_stroke.is_none() {
+            undefined.insert(
+                "total_stroke",
+                if held.is_none() {
+                    not_caught
+                } else {
+                    "the held stroke is unbounded"
+                },
+            );
+        }
+        CaptureJson {
+            closing_time: g.closing_time,
+            capture_depth: g.capture_depth,
+            max_catch_speed: g.max_catch_speed,
+            window: c.window.ok(),
+            closing_start: g.latency,
+            closing_end: tc,
+            captured: c.captured(),
+            reason,
+            time_margin,
+            utilization: c.utilization(time_margin),
+            gap_at_closure: c.gap_at_closure,
+            relative_speed_at_closure: c.relative_speed_at_closure,
+            catch_impulse: c.catch_impulse,
+            held,
+            total_stroke,
+            undefined,
+        }
+    }
+}
+
+/// The reason a run has no `capture`.
+pub const NO_GRASP: &str = "no grasp given: give grasp.closing_time and grasp.capture_depth in the problem file, or --closing-time and --capture-depth";
+
 /// The `simulate` report.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct SimulateReport {
@@ -313,13 +469,18 @@ pub struct SimulateReport {
     pub prediction: PredictionJson,
     /// Every contact.
     pub contacts: Vec<ContactRecord>,
-    /// The whole run.
+    /// The whole run (without the fingers: the contacts and outcome as if they never
+    /// closed).
     #[serde(rename = "final")]
     pub final_: FinalJson,
+    /// The capture sequence (`null` without a grasp, the reason in `undefined`).
+    pub capture: Option<CaptureJson>,
     /// `bounce`, `matched` or `push` by the first contact's `e_R` (`null` if it did not end).
     pub classification: Option<Classification>,
     /// Things a careful reader should know.
     pub warnings: Vec<String>,
+    /// Reasons for `null` values.
+    pub undefined: UndefinedMap,
 }
 
 /// Warnings every report about a run carries.
@@ -468,9 +629,34 @@ impl SimulateReport {
                 horizon: sim.horizon,
                 max_contacts: sim.max_contacts,
             },
+            capture: sim.capture.as_ref().map(|c| {
+                CaptureJson::new(
+                    c,
+                    crate::grasp::DEFAULT_TIME_MARGIN,
+                    scenario.equilibrium_velocity,
+                )
+            }),
             classification: sim.classification(),
             warnings,
+            undefined: match sim.capture {
+                Some(_) => UndefinedMap::new(),
+                None => UndefinedMap::from([("capture", NO_GRASP)]),
+            },
         }
+    }
+
+    /// The same report with the capture requirement's time margin `μ` (the capture's
+    /// `time_margin` and `utilization`).
+    #[must_use]
+    pub fn with_time_margin(mut self, time_margin: f64) -> Self {
+        if let Some(c) = self.capture.as_mut() {
+            c.utilization = match c.window {
+                Some(w) => (1.0 + time_margin) * c.closing_end / w,
+                None => 0.0,
+            };
+            c.time_margin = time_margin;
+        }
+        self
     }
 
     /// A summary a person reads in a few seconds.
@@ -588,6 +774,37 @@ impl SimulateReport {
             name(serde_json::to_value(f.stop_reason)),
             sg(f.target_velocity),
         );
+        if let Some(c) = &self.capture {
+            let held = match &c.held {
+                Some(h) => format!(
+                    "; held: stroke {}, settles in {}, peak load {} N, catch impulse {} N·s; total stroke {}",
+                    h.stroke
+                        .map_or("unbounded".into(), |x| format!("{} m", sg(x))),
+                    h.settling_time
+                        .map_or("never".into(), |x| format!("{} s", sg(x))),
+                    sg(h.peak_load),
+                    n(c.catch_impulse),
+                    c.total_stroke
+                        .map_or("unbounded".into(), |x| format!("{} m", sg(x))),
+                ),
+                None => String::new(),
+            };
+            let _ = writeln!(
+                out,
+                "capture    {}: window W = {}, closing t_c = {} s, utilization {} (μ = {}): {}{held}",
+                if c.captured {
+                    "captured"
+                } else {
+                    "NOT captured"
+                },
+                c.window
+                    .map_or("unbounded".into(), |w| format!("{} s", sg(w))),
+                sg(c.closing_end),
+                sg(c.utilization),
+                sg(c.time_margin),
+                c.reason
+            );
+        }
         for w in &self.warnings {
             let _ = writeln!(out, "warning    {w}");
         }

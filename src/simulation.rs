@@ -220,6 +220,10 @@ pub struct Simulation {
     /// free relaxation after a final separation, m; `None` when unbounded (a free hand
     /// that keeps drifting).
     pub stroke: Option<f64>,
+    /// The capture sequence (docs/physics.md section 10), when the scenario has a grasp.
+    /// The run's other fields describe the motion without the fingers: the contacts,
+    /// outcome and stroke as if they never closed.
+    pub capture: Option<crate::capture::Capture>,
     /// The engine's own record of the motion (traces, first-contact states, averages).
     pub(crate) detail: Detail,
 }
@@ -423,6 +427,7 @@ struct Run {
     final_time: f64,
     final_state: State,
     stroke: Option<f64>,
+    grasp: Option<crate::capture::GraspRecord>,
 }
 
 impl Run {
@@ -437,6 +442,7 @@ impl Run {
             final_time: t,
             final_state: x,
             stroke: None,
+            grasp: None,
         }
     }
 
@@ -456,6 +462,14 @@ impl Run {
             final_time: self.final_time,
             final_state: self.final_state,
             stroke: self.stroke,
+            capture: self.grasp.map(|g| {
+                crate::capture::Capture::new(
+                    &g,
+                    &scenario.hand,
+                    scenario.target.mass,
+                    STOP_TOLERANCE * scenario.target.approach_speed,
+                )
+            }),
             detail,
         }
     }
@@ -488,21 +502,38 @@ fn drive<E: Engine>(
     let mut open: (f64, Y) = (0.0, y);
     let mut elapsed = 0.0;
     let mut watch = Watch::default();
+    // The capture sequence (docs/physics.md section 10): the capture depth while the
+    // window's end is still ahead, the closing time while it is, and what was found.
+    let mut grasp = GraspWatch::new(scenario.grasp.filter(|_| !first_only));
     let stop_reason;
     loop {
         let window = horizon - t;
-        let search = if mode == Mode::Free {
+        let mut search = if mode == Mode::Free {
             window.min(reach_time(&hand, &to_state(&y)))
         } else {
             window
         };
-        let end = engine.phase(mode, t, &y, search, contacts.is_empty(), &mut watch)?;
+        // A phase is cut at the closing, to record the state there; it then goes on.
+        let closing = grasp.closing.is_some_and(|tc| tc - t < search);
+        if closing {
+            search = grasp.closing.map_or(search, |tc| tc - t);
+        }
+        let gap = grasp.depth.filter(|_| mode == Mode::Free);
+        let end = engine.phase(mode, t, &y, search, contacts.is_empty(), gap, &mut watch)?;
         let (tau, ye, next) = match end {
             PhaseEnd::Event { tau, y, next } => (tau, y, Some(next)),
+            PhaseEnd::Gap { tau, y } => {
+                grasp.window_ends(t + tau);
+                (tau, y, Some(Mode::Free))
+            }
+            PhaseEnd::Window { y } if closing => (search, y, Some(mode)),
             PhaseEnd::Window { y } => (search, y, None),
             PhaseEnd::AtRest { tau, y } => (tau, y, None),
         };
         stroke = stroke.max(watch.stroke).max(y[0].abs());
+        if closing && matches!(end, PhaseEnd::Window { .. }) {
+            grasp.closes(&ye, stroke.max(watch.stroke).max(ye[0].abs()));
+        }
         if mode == Mode::Free && !first_only {
             segments.push(Segment {
                 start: t,
@@ -569,7 +600,7 @@ fn drive<E: Engine>(
             };
             break;
         };
-        if mode == Mode::Free {
+        if mode == Mode::Free && next.in_contact() {
             if contacts.len() >= settings.max_contacts {
                 stop_reason = StopReason::MaxContacts;
                 break;
@@ -580,6 +611,31 @@ fn drive<E: Engine>(
         mode = next;
     }
     let final_state = to_state(&y);
+    // Apart for good: the window's end and the closing may still be ahead, in the free
+    // motion after the run (no contact can come, `reach_time`).
+    if stop_reason == StopReason::Separated && grasp.pending() {
+        let (mut t, mut y, mut tail) = (t, y, Watch::default());
+        while grasp.pending() && t < horizon {
+            let mut search = horizon - t;
+            let closing = grasp.closing.is_some_and(|tc| tc - t < search);
+            if closing {
+                search = grasp.closing.map_or(search, |tc| tc - t);
+            }
+            let end = engine.phase(Mode::Free, t, &y, search, false, grasp.depth, &mut tail)?;
+            match end {
+                PhaseEnd::Gap { tau, y: ye } => {
+                    grasp.window_ends(t + tau);
+                    (t, y) = (t + tau, ye);
+                }
+                PhaseEnd::Window { y: ye } if closing => {
+                    grasp.closes(&ye, stroke.max(tail.stroke).max(ye[0].abs()));
+                    (t, y) = (t + search, ye);
+                }
+                _ => break,
+            }
+        }
+    }
+    let grasp = grasp.record(stop_reason, &final_state);
     let stroke = match stop_reason {
         StopReason::Separated => free_hand_sup(&hand, &final_state).map(|s| s.max(stroke)),
         _ => Some(stroke),
@@ -593,7 +649,70 @@ fn drive<E: Engine>(
         final_time: t,
         final_state,
         stroke,
+        grasp,
     })
+}
+
+/// The run driver's record of the capture sequence while the run goes on.
+struct GraspWatch {
+    grasp: Option<crate::grasp::Grasp>,
+    /// The capture depth `D`, m, while the window's end is still ahead.
+    depth: Option<f64>,
+    /// The closing `t_c`, s, while it is still ahead.
+    closing: Option<f64>,
+    window: Option<f64>,
+    at_closing: Option<(State, f64)>,
+}
+
+impl GraspWatch {
+    fn new(grasp: Option<crate::grasp::Grasp>) -> Self {
+        GraspWatch {
+            grasp,
+            depth: grasp.map(|g| g.capture_depth),
+            closing: grasp.map(|g| g.closing_end()),
+            window: None,
+            at_closing: None,
+        }
+    }
+
+    fn pending(&self) -> bool {
+        self.depth.is_some() || self.closing.is_some()
+    }
+
+    /// The gap reached the capture depth at run time `t`.
+    fn window_ends(&mut self, t: f64) {
+        self.window = Some(t);
+        self.depth = None;
+    }
+
+    /// The closing, with state `y` there and the stroke of the motion before it.
+    fn closes(&mut self, y: &Y, stroke: f64) {
+        self.at_closing = Some((to_state(y), stroke));
+        self.closing = None;
+    }
+
+    /// What was found, once the run (and the free motion after it) stopped for
+    /// `reason` with final state `x`.
+    fn record(mut self, reason: StopReason, x: &State) -> Option<crate::capture::GraspRecord> {
+        use crate::capture::OpenWindow;
+        let grasp = self.grasp?;
+        if self.closing.is_some() && reason == StopReason::AtRest {
+            // At rest in contact (every velocity below 1e-12 of its scale): so it stays.
+            let stroke = x[0].abs();
+            self.at_closing = Some((*x, stroke));
+        }
+        let window = self.window.ok_or(match reason {
+            StopReason::AtRest => OpenWindow::HeldInContact,
+            StopReason::Separated => OpenWindow::WithinDepth,
+            StopReason::Horizon => OpenWindow::Horizon,
+            StopReason::MaxContacts => OpenWindow::MaxContacts,
+        });
+        Some(crate::capture::GraspRecord {
+            grasp,
+            window,
+            at_closing: self.at_closing,
+        })
+    }
 }
 
 /// What an engine keeps of a run beyond the [`Simulation`]'s common fields, for the

@@ -593,7 +593,7 @@ impl<'a> Verifier<'a> {
 }
 
 /// The uncertain parameters with a non-degenerate range, as `(index, range)`:
-/// 0 `m_t`, 1 `v0`, 2 `k_c`, 3 `d_c`.
+/// 0 `m_t`, 1 `v0`, 2 `k_c`, 3 `d_c`, 4 the closing time `t_g`.
 fn uncertain(problem: &DesignProblem) -> Vec<(usize, crate::problem::Range)> {
     let u = &problem.uncertainty;
     [
@@ -601,6 +601,7 @@ fn uncertain(problem: &DesignProblem) -> Vec<(usize, crate::problem::Range)> {
         u.approach_speed,
         u.contact_stiffness,
         u.contact_damping,
+        u.closing_time.filter(|_| problem.nominal.grasp.is_some()),
     ]
     .into_iter()
     .enumerate()
@@ -613,7 +614,8 @@ fn set_param(s: &mut Scenario, i: usize, v: f64) {
         0 => s.target.mass = v,
         1 => s.target.approach_speed = v,
         2 => s.contact.stiffness = v,
-        _ => s.contact.damping = v,
+        3 => s.contact.damping = v,
+        _ => s.grasp = s.grasp.map(|g| g.with_closing_time(v)),
     }
 }
 

@@ -40,6 +40,17 @@ pub struct Uncertainty {
     pub contact_stiffness: Option<Range>,
     /// Range of `d_c`, N·s/m.
     pub contact_damping: Option<Range>,
+    /// Range of the gripper's closing time `t_g`, s (with a grasp).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub closing_time: Option<Range>,
+}
+
+/// The capture requirement of a problem with a grasp (docs/physics.md section 10): every
+/// scenario must keep `W ≥ (1 + μ)·(t_l + t_g)`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct CaptureRequirement {
+    /// Time margin `μ`.
+    pub time_margin: f64,
 }
 
 /// Design constraints; `None` is unconstrained.
@@ -177,6 +188,9 @@ pub struct DesignProblem {
     /// `uncertainty.contact_stiffness` is a range of `k`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub law: Option<ContactLaw>,
+    /// With a grasp (`nominal.grasp`): the capture requirement.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub capture: Option<CaptureRequirement>,
 }
 
 /// A target given as a rigid body (`target.geometry`), as the problem file gives it.
@@ -482,6 +496,12 @@ impl DesignProblem {
         };
         settings.validate()?;
         let simulation = file.settings(&so)?;
+        let capture = match nominal.grasp {
+            Some(_) => Some(CaptureRequirement {
+                time_margin: file.time_margin(&so)?,
+            }),
+            None => None,
+        };
         Ok(DesignProblem {
             nominal,
             uncertainty: Uncertainty {
@@ -489,7 +509,11 @@ impl DesignProblem {
                 approach_speed: approach_speed_range,
                 contact_stiffness: contact_stiffness_range,
                 contact_damping: contact_damping_range,
+                closing_time: file
+                    .closing_time_range(&so)
+                    .filter(|_| nominal.grasp.is_some()),
             },
+            capture,
             bounds,
             constraints,
             settings,
@@ -573,6 +597,14 @@ impl DesignProblem {
                 samples: Some(s.samples),
                 seed: Some(s.seed),
             },
+            grasp: n.grasp.map(|g| crate::problem::GraspSection {
+                closing_time: Some(g.closing_time),
+                capture_depth: Some(g.capture_depth),
+                latency: Some(g.latency),
+                max_catch_speed: g.max_catch_speed,
+                closing_time_range: u.closing_time,
+                time_margin: self.capture.map(|c| c.time_margin),
+            }),
         }
     }
 
@@ -822,6 +854,37 @@ impl DesignProblemBuilder {
     /// Time horizon of every run, s (default: 200 × the slowest time scale).
     pub fn horizon(mut self, seconds: f64) -> Self {
         self.file.simulation.horizon = Some(seconds);
+        self
+    }
+
+    /// The gripper (docs/physics.md section 10): every scenario must then capture with
+    /// the time margin.
+    pub fn grasp(mut self, grasp: crate::grasp::Grasp) -> Self {
+        self.file.grasp = Some(crate::problem::GraspSection {
+            closing_time: Some(grasp.closing_time),
+            capture_depth: Some(grasp.capture_depth),
+            latency: Some(grasp.latency),
+            max_catch_speed: grasp.max_catch_speed,
+            ..self.file.grasp.take().unwrap_or_default()
+        });
+        self
+    }
+
+    /// The uncertainty range of the gripper's closing time, s (with [`Self::grasp`]).
+    pub fn closing_time_range(mut self, r: Range) -> Self {
+        self.file
+            .grasp
+            .get_or_insert_with(Default::default)
+            .closing_time_range = Some(r);
+        self
+    }
+
+    /// The time margin `μ` of the capture requirement (default 0.25).
+    pub fn time_margin(mut self, margin: f64) -> Self {
+        self.file
+            .grasp
+            .get_or_insert_with(Default::default)
+            .time_margin = Some(margin);
         self
     }
 

@@ -42,6 +42,8 @@ pub struct Dynamics {
     /// ([`crate::phase::relative_matrix`]), apart and in contact: `ẍ_h` and `δ̈` of a
     /// [`RelativeState`].
     rows: [[[f64; 4]; 2]; 2],
+    /// The capture depth `D` (m) of [`Signal::Band`], while a phase apart watches it.
+    band: f64,
 }
 
 impl Dynamics {
@@ -70,6 +72,7 @@ impl Dynamics {
             contact,
             free,
             rows,
+            band: 0.0,
         }
     }
 
@@ -182,6 +185,11 @@ enum Signal {
     PenetrationRate,
     /// `Ḟ` (stationary points of the contact force).
     ForceRate,
+    /// `max(δ, −D − δ)` apart, `D` the capture depth ([`Dynamics::band`]): positive
+    /// exactly where the bodies touch or the gap `−δ` exceeds `D` (docs/physics.md
+    /// section 10), so that a phase apart ends at the first of a contact start and the
+    /// capture window's end.
+    Band,
 }
 
 impl Dynamics {
@@ -213,8 +221,8 @@ impl Dynamics {
         // all `N` orders whatever the signal: a loop of constant length unrolls.
         let mut ys = [[0.0; 4]; 5];
         self.derivatives(in_contact, x, &mut ys[..=N.min(4)]);
-        let branch = self.force_branch(sig, &ys[0]);
-        std::array::from_fn(|k| self.signal_of(sig, branch, &ys[k..]))
+        let branch = self.branch(sig, &ys[0]);
+        std::array::from_fn(|k| self.signal_of(sig, branch, &ys[k..], k))
     }
 
     /// `Y, Ẏ, Ÿ, …` at relative state `x` into `ys` (as many orders as it holds): each
@@ -233,10 +241,15 @@ impl Dynamics {
         }
     }
 
-    /// Whether the force gate reads the force (not `δ`) at state `y`: the side of its
-    /// minimum the state is on. False for the other signals.
-    fn force_branch(&self, sig: Signal, y: &[f64; 4]) -> bool {
-        sig == Signal::ForceGate && y[1] > self.force_of_array(y)
+    /// Which side of its minimum or maximum a piecewise signal reads at state `y`: the
+    /// force gate the force (not `δ`), the band the gap (not `δ`). False for the other
+    /// signals.
+    fn branch(&self, sig: Signal, y: &[f64; 4]) -> bool {
+        match sig {
+            Signal::ForceGate => y[1] > self.force_of_array(y),
+            Signal::Band => y[1] < -0.5 * self.band,
+            _ => false,
+        }
     }
 
     /// `F = k_c·δ + d_c·δ̇` of a relative state (or of one of its derivatives).
@@ -245,11 +258,14 @@ impl Dynamics {
         c.stiffness * y[1] + c.damping * y[3]
     }
 
-    /// A signal from `Y` and its derivatives (`ys[0] = Y`, `ys[1] = Ẏ`, …): linear in them,
-    /// so `ys[k..]` gives its `k`-th derivative. `ForceRate` reads `ys[1]`; the force gate
-    /// its side, `branch`.
-    fn signal_of(&self, sig: Signal, branch: bool, ys: &[[f64; 4]]) -> f64 {
+    /// A signal from `Y` and its derivatives (`ys[0] = Y`, `ys[1] = Ẏ`, …): affine in
+    /// them, so `ys[k..]` gives its `k`-th derivative (`order = k`, which drops the band's
+    /// constant from every derivative). `ForceRate` reads `ys[1]`; the force gate and the
+    /// band their side, `branch`.
+    fn signal_of(&self, sig: Signal, branch: bool, ys: &[[f64; 4]], order: usize) -> f64 {
         match sig {
+            Signal::Band if branch => -ys[0][1] - if order == 0 { self.band } else { 0.0 },
+            Signal::Band => ys[0][1],
             Signal::Penetration => ys[0][1],
             Signal::HandVelocity => ys[0][2],
             Signal::PenetrationRate => ys[0][3],
@@ -266,7 +282,7 @@ impl Dynamics {
             return self.jet::<1>(sig, in_contact, x)[0];
         }
         let y = [x[0], x[1], x[2], x[3]];
-        self.signal_of(sig, self.force_branch(sig, &y), &[y])
+        self.signal_of(sig, self.branch(sig, &y), &[y], 0)
     }
 
     /// The signal that ends a contact (falls to ≤ 0) or starts one (rises above 0); see
@@ -577,10 +593,11 @@ impl Expansion {
         (a, b): (f64, f64),
         xtol: f64,
     ) -> std::result::Result<(f64, RelativeState), Option<f64>> {
-        let branch = dyn_.force_branch(sig, &self.ys[0]);
+        let branch = dyn_.branch(sig, &self.ys[0]);
         // The signal's Taylor coefficients `g⁽ᵏ⁾(t0)/k!`.
-        let g: [f64; TAYLOR_ORDER + 1] =
-            std::array::from_fn(|k| dyn_.signal_of(sig, branch, &self.ys[k..]) * INV_FACTORIAL[k]);
+        let g: [f64; TAYLOR_ORDER + 1] = std::array::from_fn(|k| {
+            dyn_.signal_of(sig, branch, &self.ys[k..], k) * INV_FACTORIAL[k]
+        });
         let (lo, hi) = (a - self.t0, b - self.t0);
         let mut s = 0.0_f64;
         let mut converged = false;
@@ -624,8 +641,8 @@ impl Expansion {
             return Err(Some(t));
         }
         let x = self.state_at_offset(s);
-        // The force gate must read the same side at the root as at `t0`.
-        if dyn_.force_branch(sig, &[x[0], x[1], x[2], x[3]]) != branch {
+        // The force gate or the band must read the same side at the root as at `t0`.
+        if dyn_.branch(sig, &[x[0], x[1], x[2], x[3]]) != branch {
             return Err(Some(t));
         }
         Ok((t, x))
@@ -943,17 +960,24 @@ enum ScanEnd {
 }
 
 impl Dynamics {
-    /// Scans a phase from `x0` for at most `window` seconds for the gate crossing.
+    /// Scans a phase from `x0` for at most `window` seconds for the gate crossing (apart
+    /// with `banded`, the [`Signal::Band`]'s).
+    #[allow(clippy::too_many_arguments)]
     fn scan_phase(
         &self,
         in_contact: bool,
+        banded: bool,
         x0: &RelativeState,
         window: f64,
         e0: f64,
         w: &mut Watch,
         budget: &mut Budget,
     ) -> Result<ScanEnd> {
-        let gate = self.gate();
+        let gate = if banded && !in_contact {
+            Signal::Band
+        } else {
+            self.gate()
+        };
         let rising = !in_contact;
         let sol = PhaseSolution::new(&self.scenario, in_contact, x0);
         let eig = sol.eigenvalues();
@@ -1155,9 +1179,14 @@ impl Engine for ExactEngine {
         y: &Y,
         window: f64,
         _first_contact: bool,
+        gap: Option<f64>,
         watch: &mut Watch,
     ) -> Result<PhaseEnd> {
         let in_contact = mode.in_contact();
+        let banded = !in_contact && gap.is_some();
+        if let Some(depth) = gap {
+            self.dynamics.band = depth;
+        }
         let x = RelativeState::new(y[0], y[1], y[2], y[3]);
         // The scan watches the phase's own stroke (its skipped stretches are bounded
         // against the phase's records); the run's is the larger.
@@ -1165,15 +1194,25 @@ impl Engine for ExactEngine {
             stroke: 0.0,
             ..*watch
         };
-        let end =
-            self.dynamics
-                .scan_phase(in_contact, &x, window, self.e0, &mut w, &mut self.budget)?;
+        let end = self.dynamics.scan_phase(
+            in_contact,
+            banded,
+            &x,
+            window,
+            self.e0,
+            &mut w,
+            &mut self.budget,
+        )?;
         *watch = Watch {
             stroke: watch.stroke.max(w.stroke),
             ..w
         };
         let y = |x: &RelativeState| [x[0], x[1], x[2], x[3]];
         Ok(match end {
+            // The band crossed on the gap's side: the capture window's end.
+            ScanEnd::Event(tau, xe) if banded && self.dynamics.branch(Signal::Band, &y(&xe)) => {
+                PhaseEnd::Gap { tau, y: y(&xe) }
+            }
             ScanEnd::Event(tau, xe) => PhaseEnd::Event {
                 tau,
                 y: y(&xe),
@@ -1388,7 +1427,7 @@ mod tests {
             horizon: 1e7,
             automatic: false,
         };
-        let end = dyn_.scan_phase(true, &x0, 1e7, e0, &mut w, &mut budget);
+        let end = dyn_.scan_phase(true, false, &x0, 1e7, e0, &mut w, &mut budget);
         let Ok(ScanEnd::Event(te, xe)) = end else {
             panic!("the contact must end");
         };

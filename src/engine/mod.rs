@@ -26,8 +26,7 @@ pub mod runge_kutta;
 use crate::model::{Impedance, State};
 use serde::Serialize;
 
-/// Largest horizon accepted, s.
-pub const MAX_HORIZON: f64 = 1e7;
+pub use crate::limits::MAX_HORIZON;
 /// The automatic horizon is this many times the scenario's slowest time scale.
 pub const AUTO_HORIZON_FACTOR: f64 = 200.0;
 
@@ -92,6 +91,15 @@ pub enum PhaseEnd {
         /// State at the window's end.
         y: Y,
     },
+    /// Apart, the gap `−δ` reached the capture depth asked for (docs/physics.md
+    /// section 10: the capture window's end) at phase time `tau` with state `y`; the
+    /// bodies are still apart.
+    Gap {
+        /// Phase time, s.
+        tau: f64,
+        /// State there.
+        y: Y,
+    },
     /// In contact, the motion decayed to rest at phase time `tau` with state `y`.
     AtRest {
         /// Phase time, s.
@@ -120,7 +128,10 @@ pub trait Engine {
 
     /// Propagates a phase in `mode` from state `y` at run time `t` for at most `window`
     /// seconds, updating `watch` with the phase's extremes, and says how it ended.
-    /// `first_contact`: whether this phase belongs to the run's first contact.
+    /// `first_contact`: whether this phase belongs to the run's first contact. `gap`:
+    /// apart, a capture depth `D` (m) whose reaching by the gap `−δ` (falling `δ + D`)
+    /// ends the phase too, in [`PhaseEnd::Gap`].
+    #[allow(clippy::too_many_arguments)]
     fn phase(
         &mut self,
         mode: Mode,
@@ -128,6 +139,7 @@ pub trait Engine {
         y: &Y,
         window: f64,
         first_contact: bool,
+        gap: Option<f64>,
         watch: &mut Watch,
     ) -> crate::Result<PhaseEnd>;
 
@@ -216,28 +228,8 @@ pub fn reach_time(hand: &Impedance, x: &State) -> f64 {
     }
 }
 
-/// Largest `|x_h|` the free hand reaches from state `x` on, m; `None` if unbounded.
+/// Largest `|x_h|` the free hand reaches from state `x` on, m; `None` if unbounded
+/// ([`crate::numerics::oscillator_sup`]).
 pub fn free_hand_sup(hand: &Impedance, x: &State) -> Option<f64> {
-    let (m, d, k) = (hand.mass, hand.damping, hand.stiffness);
-    let (xh, vh) = (x[0], x[2]);
-    if k == 0.0 {
-        return if d > 0.0 {
-            Some(xh.abs().max((xh + vh * m / d).abs()))
-        } else if vh == 0.0 {
-            Some(xh.abs())
-        } else {
-            None
-        };
-    }
-    // With k > 0 the later extremes shrink (the energy at an extreme is k·x²/2 and
-    // does not grow), so the sup is at the start or at the first zero of ẋ_h.
-    let mut best = xh.abs();
-    if vh == 0.0 {
-        return Some(best);
-    }
-    if let Some(t) = crate::numerics::oscillator_velocity_zero(m, d, k, xh, vh) {
-        let q = crate::numerics::oscillator_propagator(m, d, k, t);
-        best = best.max((q[0][0] * xh + q[0][1] * vh).abs());
-    }
-    Some(best)
+    crate::numerics::oscillator_sup(hand.mass, hand.damping, hand.stiffness, x[0], x[2])
 }

@@ -1079,6 +1079,7 @@ impl Engine for LawEngine<'_> {
         y: &Y,
         window: f64,
         first_contact: bool,
+        gap: Option<f64>,
         watch: &mut Watch,
     ) -> Result<PhaseEnd> {
         let LawEngine {
@@ -1096,8 +1097,21 @@ impl Engine for LawEngine<'_> {
         let pen = |y: &Y| y[1];
         let gate = |y: &Y| plant.gate(y);
         let raw = |y: &Y| plant.law.raw(y[1], y[3]);
+        // Apart with a capture depth D: −(δ + D) rises through 0 where the gap reaches D.
+        let depth = gap.unwrap_or(0.0);
+        let beyond = |y: &Y| -(y[1] + depth);
         // Signals of this phase and what each leads to.
         let signals: Vec<Watched<'_, 4>> = match mode {
+            Mode::Free if gap.is_some() => vec![
+                Watched {
+                    g: &gate,
+                    rising: true,
+                },
+                Watched {
+                    g: &beyond,
+                    rising: true,
+                },
+            ],
             Mode::Free => vec![Watched {
                 g: &gate,
                 rising: true,
@@ -1215,6 +1229,9 @@ impl Engine for LawEngine<'_> {
             });
         }
         // The next mode.
+        if mode == Mode::Free && which == Some(1) {
+            return Ok(PhaseEnd::Gap { tau, y: ye });
+        }
         let next = match (mode, which) {
             (_, None) => None,
             (Mode::Free, Some(_)) => Some(if plant.clamps() && raw(&ye) <= 0.0 {

@@ -250,7 +250,7 @@ struct SearchArgs {
     /// Allowed damping ratio d_i/(2·sqrt(k_i·m_i)) (LO:HI, dimensionless).
     #[arg(long = "damping-ratio-range", value_name = "LO:HI", value_parser = parse_range, allow_hyphen_values = true)]
     damping_ratio_range: Option<Range>,
-    /// Objective: match (closest to the margin boundary from below), min-force or min-stroke [default: match].
+    /// Objective: match (closest to the margin boundary from below), min-force, min-stroke or max-window (the longest worst-case capture window; needs a grasp) [default: match].
     #[arg(long, value_name = "OBJ", value_parser = parse_objective)]
     objective: Option<Objective>,
     /// Grid points per axis of the log-spaced grid (2 to 100) [default: 32].

@@ -184,7 +184,7 @@ pub struct ConstraintsSection {
 pub struct DesignSection {
     /// Margin `γ`, `0 ≤ γ < 1`.
     pub margin: Option<f64>,
-    /// Objective: `match`, `min-force` or `min-stroke`.
+    /// Objective: `match`, `min-force`, `min-stroke` or `max-window`.
     pub objective: Option<String>,
     /// Grid points per axis.
     pub grid: Option<usize>,

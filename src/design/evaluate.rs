@@ -65,6 +65,54 @@ pub struct CaseResult {
     /// scenario was held to ([`super::law`]); absent for the linear law.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub law: Option<LawCaseInfo>,
+    /// With a grasp: the capture sequence of this scenario (docs/physics.md section 10).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub capture: Option<CaseCapture>,
+    /// When the last contact of the run ended, s (`None`: it did not): the time a target
+    /// pushed away leaves the hand.
+    #[serde(skip)]
+    pub last_contact_end: Option<f64>,
+}
+
+/// The capture sequence of one scenario (docs/physics.md section 10).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct CaseCapture {
+    /// The closing time `t_g` of this scenario, s.
+    pub closing_time: f64,
+    /// `t_c = t_l + t_g`, s.
+    pub closing_end: f64,
+    /// The capture window `W`, s (`null`: open, unbounded).
+    pub window: Option<f64>,
+    /// Whether the fingers hold the target at `t_c`.
+    pub captured: bool,
+    /// `|δ̇(t_c)|`, m/s.
+    pub relative_speed_at_closure: Option<f64>,
+    /// The largest catch speed allowed, m/s (`null`: no limit).
+    pub max_catch_speed: Option<f64>,
+    /// Largest `|x_h − x_hd|` over the whole sequence, m (`null`: not captured, or
+    /// unbounded).
+    pub total_stroke: Option<f64>,
+    /// Why the fingers do not hold it (`null` when captured).
+    pub miss: Option<crate::capture::Miss>,
+}
+
+impl CaseCapture {
+    /// The capture utilization `(1 + μ)·t_c/W` with time margin `μ` (0 for an open
+    /// window): at most 1 meets the requirement.
+    pub fn utilization(&self, time_margin: f64) -> f64 {
+        self.window
+            .map_or(0.0, |w| (1.0 + time_margin) * self.closing_end / w)
+    }
+
+    /// `|δ̇(t_c)|/max_catch_speed − 1` (≤ 0 within the limit; −∞ without one; +∞ when the
+    /// run ended before `t_c`).
+    pub fn speed_excess(&self) -> f64 {
+        match (self.relative_speed_at_closure, self.max_catch_speed) {
+            (None, _) => f64::INFINITY,
+            (Some(v), Some(limit)) => v / limit - 1.0,
+            (Some(_), None) => f64::NEG_INFINITY,
+        }
+    }
 }
 
 /// The engine that simulated a scenario, as reports name it.
@@ -120,6 +168,16 @@ pub fn case_result(
     let util = |m: f64| m * e / ((1.0 - margin) * mt);
     let simulated = sim.first_contact_virtual_mass(e).ok();
     let first = sim.first_contact();
+    // Caught, the run after t_c does not happen: its stroke is the sequence's, and only
+    // the contacts that start before t_c count.
+    let caught = sim.capture.as_ref().filter(|c| c.captured());
+    let stroke = match caught {
+        Some(c) => c.total_stroke().unwrap_or(f64::INFINITY),
+        None => sim.stroke.unwrap_or(f64::INFINITY),
+    };
+    let before = |c: &&crate::simulation::ContactRecord| {
+        caught.is_none_or(|k| c.start < k.grasp.closing_end())
+    };
     CaseResult {
         target_mass: mt,
         approach_speed: scenario.target.approach_speed,
@@ -136,14 +194,26 @@ pub fn case_result(
         peak_force: sim
             .contacts
             .iter()
+            .filter(before)
             .map(|c| c.peak_force)
             .fold(0.0, f64::max),
-        stroke: sim.stroke.unwrap_or(f64::INFINITY),
+        stroke,
         contacts: sim.contacts.len(),
         outcome: sim.outcome(),
         final_relative_velocity: sim.final_state[3] / scenario.target.approach_speed,
         sticky: first.sticky,
         law: None,
+        capture: sim.capture.as_ref().map(|c| CaseCapture {
+            closing_time: c.grasp.closing_time,
+            closing_end: c.grasp.closing_end(),
+            window: c.window.ok(),
+            captured: c.captured(),
+            relative_speed_at_closure: c.relative_speed_at_closure,
+            max_catch_speed: c.grasp.max_catch_speed,
+            total_stroke: c.total_stroke(),
+            miss: c.miss,
+        }),
+        last_contact_end: sim.contacts.last().and_then(|c| c.end),
     }
 }
 
@@ -168,6 +238,26 @@ pub struct Evaluation {
     pub cases: usize,
     /// What fails, one line each (empty: the candidate passes).
     pub failures: Vec<String>,
+    /// With a grasp: the capture requirement over the set.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub capture: Option<CaptureSummary>,
+}
+
+/// The capture requirement `W ≥ (1 + μ)·(t_l + t_g)` over a scenario set.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct CaptureSummary {
+    /// The time margin `μ`.
+    pub time_margin: f64,
+    /// Largest capture utilization `(1 + μ)·t_c/W` over the set (at most 1 passes).
+    pub worst_utilization: f64,
+    /// The shortest window over the set, s (`null`: every window open, unbounded).
+    pub shortest_window: Option<f64>,
+    /// The scenario with the shortest window (the first, when every window is open).
+    pub worst: CaseResult,
+    /// Largest `|δ̇(t_c)|/max_catch_speed − 1` over the set (`null`: no speed limit).
+    pub speed_excess: Option<f64>,
+    /// Scenarios the fingers do not hold at `t_c` (escaped, too fast, or run ended).
+    pub missed: usize,
 }
 
 impl Evaluation {
@@ -180,6 +270,12 @@ impl Evaluation {
     /// (≤ 0 when it passes).
     pub fn excess(&self, c: &Constraints) -> f64 {
         let mut x = (self.worst_utilization - 1.0).max(self.worst_predicted_utilization - 1.0);
+        if let Some(k) = &self.capture {
+            x = x.max(k.worst_utilization - 1.0);
+            if let Some(v) = k.speed_excess {
+                x = x.max(v);
+            }
+        }
         if let Some(s) = c.max_stroke {
             x = x.max(self.max_stroke / s - 1.0);
         }
@@ -196,6 +292,11 @@ impl Evaluation {
             Quantity::PredictedUtilization => self.worst_predicted_utilization,
             Quantity::Stroke => self.max_stroke,
             Quantity::PeakForce => self.max_peak_force,
+            Quantity::CaptureUtilization => self.capture.map_or(0.0, |c| c.worst_utilization),
+            Quantity::Window => self
+                .capture
+                .and_then(|c| c.shortest_window)
+                .unwrap_or(f64::INFINITY),
         }
     }
 
@@ -355,6 +456,9 @@ pub fn summarize(problem: &DesignProblem, hand: Impedance, results: &[CaseResult
             "peak force {max_peak_force:.6e} N exceeds max_peak_force {f:e} N"
         ));
     }
+    let capture = problem
+        .capture
+        .map(|req| capture_summary(req.time_margin, results, &mut failures));
     Evaluation {
         hand,
         nominal: results[0],
@@ -365,6 +469,67 @@ pub fn summarize(problem: &DesignProblem, hand: Impedance, results: &[CaseResult
         max_stroke,
         cases: results.len(),
         failures,
+        capture,
+    }
+}
+
+/// The capture requirement over `results` with time margin `μ`, its failures added to
+/// `failures` (docs/physics.md section 10): every scenario must be held at `t_c` and keep
+/// `W ≥ (1 + μ)·t_c`.
+fn capture_summary(mu: f64, results: &[CaseResult], failures: &mut Vec<String>) -> CaptureSummary {
+    let cases: Vec<(usize, CaseCapture)> = results
+        .iter()
+        .enumerate()
+        .filter_map(|(i, r)| r.capture.map(|c| (i, c)))
+        .collect();
+    let util = |c: &CaseCapture| c.utilization(mu);
+    let worst_utilization = cases.iter().map(|(_, c)| util(c)).fold(0.0, f64::max);
+    let shortest = cases
+        .iter()
+        .filter_map(|(i, c)| c.window.map(|w| (*i, w)))
+        .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+    let worst = shortest.map_or(0, |(i, _)| i);
+    let speed_excess = cases
+        .iter()
+        .filter(|(_, c)| c.max_catch_speed.is_some() || c.relative_speed_at_closure.is_none())
+        .map(|(_, c)| c.speed_excess())
+        .reduce(f64::max);
+    let missed = cases.iter().filter(|(_, c)| !c.captured).count();
+    if worst_utilization > 1.0 + UTILIZATION_TOLERANCE {
+        let (i, c) = cases
+            .iter()
+            .max_by(|a, b| util(&a.1).total_cmp(&util(&b.1)).then(b.0.cmp(&a.0)))
+            .expect("a utilization above 1 has a case");
+        let r = &results[*i];
+        failures.push(format!(
+            "capture window W = {:.6e} s < (1 + μ)·(t_l + t_g) = {:.6e} s (μ = {mu}) for m_t = {} kg, v0 = {} m/s, k_c = {} N/m, t_g = {} s: the target leaves the capture depth too soon",
+            c.window.unwrap_or(f64::INFINITY),
+            (1.0 + mu) * c.closing_end,
+            r.target_mass,
+            r.approach_speed,
+            r.contact_stiffness,
+            c.closing_time
+        ));
+    }
+    if let Some(v) = speed_excess
+        && v > UTILIZATION_TOLERANCE
+    {
+        failures.push(if v.is_finite() {
+            format!(
+                "the relative speed at the closing exceeds max_catch_speed by {:.2} %",
+                100.0 * v
+            )
+        } else {
+            "a run stopped (horizon or contact bound) before the gripper closed".into()
+        });
+    }
+    CaptureSummary {
+        time_margin: mu,
+        worst_utilization,
+        shortest_window: shortest.map(|(_, w)| w),
+        worst: results[worst],
+        speed_excess,
+        missed,
     }
 }
 
@@ -536,7 +701,8 @@ impl<'a> Verifier<'a> {
                 return Ok(Verdict::Fail);
             }
         }
-        if near_limit {
+        // The capture requirement needs every whole run (its window and its closing).
+        if near_limit || p.capture.is_some() {
             let full = evaluate_seq(p, hand, self.scenarios)?;
             return Ok(if full.pass() {
                 Verdict::Pass {

@@ -23,15 +23,22 @@ pub enum Quantity {
     Stroke,
     /// The largest peak contact force, N.
     PeakForce,
+    /// The largest capture utilization `(1 + μ)·(t_l + t_g)/W` (0 without a grasp or
+    /// with every window open).
+    CaptureUtilization,
+    /// The shortest capture window `W`, s (infinite when every window is open).
+    Window,
 }
 
 impl Quantity {
     /// Every quantity, in [`Quantity::index`] order.
-    pub const ALL: [Quantity; 4] = [
+    pub const ALL: [Quantity; 6] = [
         Quantity::Utilization,
         Quantity::PredictedUtilization,
         Quantity::Stroke,
         Quantity::PeakForce,
+        Quantity::CaptureUtilization,
+        Quantity::Window,
     ];
 
     /// The position of the quantity in [`Quantity::ALL`] (and in gradient arrays).
@@ -106,11 +113,18 @@ pub enum Objective {
     MinForce,
     /// The lowest worst-case stroke.
     MinStroke,
+    /// The longest worst-case capture window `W` (a problem with a grasp only).
+    MaxWindow,
 }
 
 impl Objective {
     /// Every objective, in the order their names are listed.
-    pub const ALL: [Objective; 3] = [Objective::Match, Objective::MinForce, Objective::MinStroke];
+    pub const ALL: [Objective; 4] = [
+        Objective::Match,
+        Objective::MinForce,
+        Objective::MinStroke,
+        Objective::MaxWindow,
+    ];
 
     /// The definition of the objective: its name, quantity, aim and tie-break.
     pub const fn spec(self) -> ObjectiveSpec {
@@ -137,6 +151,13 @@ impl Objective {
                 name: "min-stroke",
                 quantity: Quantity::Stroke,
                 aim: Aim::Minimise,
+                tie_break: None,
+                utilization_aim: 1.0,
+            },
+            Objective::MaxWindow => ObjectiveSpec {
+                name: "max-window",
+                quantity: Quantity::Window,
+                aim: Aim::Maximise,
                 tie_break: None,
                 utilization_aim: 1.0,
             },
@@ -178,7 +199,10 @@ mod tests {
             assert_eq!(json, format!("\"{}\"", o.as_str()));
         }
         let e = "fast".parse::<Objective>().unwrap_err().to_string();
-        assert!(e.contains("match, min-force or min-stroke"), "{e}");
+        assert!(
+            e.contains("match, min-force, min-stroke or max-window"),
+            "{e}"
+        );
     }
 
     #[test]

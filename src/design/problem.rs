@@ -496,6 +496,14 @@ impl DesignProblem {
         };
         settings.validate()?;
         let simulation = file.settings(&so)?;
+        if settings.objective == Objective::MaxWindow && nominal.grasp.is_none() {
+            return Err(Error::invalid(
+                "objective",
+                "max-window",
+                "a problem with a grasp (grasp.closing_time and grasp.capture_depth, or \
+                 --closing-time and --capture-depth): it maximises the capture window",
+            ));
+        }
         let capture = match nominal.grasp {
             Some(_) => Some(CaptureRequirement {
                 time_margin: file.time_margin(&so)?,

@@ -189,6 +189,14 @@ pub struct DesignJson {
     pub cases: usize,
     /// What fails (empty when it passes).
     pub failures: Vec<String>,
+    /// With a grasp: the largest capture utilization `(1 + μ)·(t_l + t_g)/W` over the
+    /// cases evaluated (at most 1 passes), beside the virtual-mass `worst_utilization`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub capture_utilization: Option<f64>,
+    /// With a grasp: the shortest capture window over the cases evaluated, s (`null`
+    /// with a grasp: every window open).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shortest_window: Option<Option<f64>>,
 }
 
 impl DesignJson {
@@ -214,6 +222,8 @@ impl DesignJson {
             worst_utilization: e.worst_utilization,
             cases: e.cases,
             failures: e.failures.clone(),
+            capture_utilization: e.capture.map(|c| c.worst_utilization),
+            shortest_window: e.capture.map(|c| c.shortest_window),
         }
     }
 }
@@ -235,6 +245,12 @@ pub struct RobustJson {
     pub margin_held: Option<f64>,
     /// Whether every case meets the margin and every constraint.
     pub pass: bool,
+    /// With a grasp: the scenario with the shortest capture window.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub worst_capture: Option<CaseResult>,
+    /// With a grasp: its largest capture utilization over the set.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub worst_capture_utilization: Option<f64>,
 }
 
 impl RobustJson {
@@ -251,6 +267,8 @@ impl RobustJson {
                 .is_finite()
                 .then_some(1.0 - e.worst_utilization * (1.0 - margin)),
             pass: e.pass(),
+            worst_capture: e.capture.map(|c| c.worst),
+            worst_capture_utilization: e.capture.map(|c| c.worst_utilization),
         }
     }
 }
@@ -319,11 +337,14 @@ fn design_warnings(problem: &DesignProblem, e: &Evaluation) -> Vec<String> {
             ));
         }
     }
-    if e.nominal.outcome == Outcome::Bounced {
+    if e.nominal.outcome == Outcome::Bounced && problem.capture.is_none() {
         w.push(format!(
-            "the first contact keeps the target (e_R = {}), but after {} contacts the hand's stiffness pushes it away at {:.1} % of v0: the grasp must close before then",
+            "the first contact keeps the target (e_R = {}), but after {} contacts, at t = {} s, the hand's stiffness pushes it away at {:.1} % of v0: the grasp must close before then (give a grasp section, or --closing-time and --capture-depth, to design for the capture)",
             e.nominal.e_r.map_or("undefined".into(), |v| format!("{v:.4}")),
             e.nominal.contacts,
+            e.nominal
+                .last_contact_end
+                .map_or("?".into(), |t| crate::report::fmt_sig(t, 6)),
             -100.0 * e.nominal.final_relative_velocity
         ));
     }
@@ -529,6 +550,22 @@ impl RecommendReport {
                 opt(r.margin_held),
                 if r.pass { "PASS" } else { "FAIL" }
             );
+            if let (Some(w), Some(u)) = (&r.worst_capture, r.worst_capture_utilization) {
+                let c = w.capture.as_ref();
+                let _ = writeln!(
+                    out,
+                    "capture   shortest window W = {} at m_t = {} kg, v0 = {} m/s, k_c = {} N/m, t_c = {} s; capture utilization {} (≤ 1 passes)",
+                    c.and_then(|c| c.window).map_or(
+                        "unbounded (every window open)".into(),
+                        |w| format!("{} s", g(w))
+                    ),
+                    g(w.target_mass),
+                    g(w.approach_speed),
+                    g(w.contact_stiffness),
+                    c.map_or("-".into(), |c| g(c.closing_end)),
+                    g(u)
+                );
+            }
         }
         let s = &self.search;
         let _ = writeln!(

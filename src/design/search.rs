@@ -380,9 +380,16 @@ fn refine<E: CaseEvaluator>(
                 ev.evaluate_seq(hand_of(z), corners)
             })
             .collect::<Result<Vec<_>>>()?;
+        // The capture quantities are 0 or infinite where every window is open: no slope.
+        let capture_rows = [Quantity::CaptureUtilization, Quantity::Window];
         for (j, e) in probes.iter().enumerate() {
             for q in Quantity::ALL {
-                grads[q.index()][j] = (ln(e.quantity(q)) - base[q.index()]) / FD_STEP;
+                let g = (ln(e.quantity(q)) - base[q.index()]) / FD_STEP;
+                grads[q.index()][j] = if capture_rows.contains(&q) && !g.is_finite() {
+                    0.0
+                } else {
+                    g
+                };
             }
         }
         if grads.iter().flatten().any(|g| !g.is_finite()) {
@@ -403,6 +410,9 @@ fn refine<E: CaseEvaluator>(
         }
         if let Some(f) = c.max_peak_force {
             linearised.push(aim(Quantity::PeakForce, f));
+        }
+        if cur.capture.is_some_and(|k| k.worst_utilization > 0.0) {
+            linearised.push(aim(Quantity::CaptureUtilization, 1.0));
         }
         let step = match trust_region_step(z0, cost, lin, &linearised, radius) {
             Ok(s) => s,

@@ -150,6 +150,10 @@ pub struct ValidationReport {
     /// the linear law, whose cases the exact engine simulates).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub contact_law: Option<super::report::DesignLawJson>,
+    /// With a grasp: the capture requirement over the set (docs/physics.md section
+    /// 10), its largest capture utilization beside the virtual-mass `worst_utilization`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub capture: Option<super::evaluate::CaptureSummary>,
     /// Every scenario checked, in evaluation order (not in the JSON, whose `failures`
     /// lists the first failing ones; [`ValidationReport::cases_csv`] writes them all).
     #[serde(skip)]
@@ -189,6 +193,26 @@ fn case_failures(problem: &DesignProblem, c: &CaseResult) -> Vec<String> {
             "peak force {:.6e} N > max_peak_force {f:e} N",
             c.peak_force
         ));
+    }
+    if let (Some(req), Some(k)) = (problem.capture, c.capture) {
+        let mu = req.time_margin;
+        if k.utilization(mu) > tol {
+            out.push(format!(
+                "capture window W = {:.6e} s < (1 + μ)·(t_l + t_g) = {:.6e} s (μ = {mu})",
+                k.window.unwrap_or(f64::INFINITY),
+                (1.0 + mu) * k.closing_end
+            ));
+        }
+        let speed = k.speed_excess();
+        if speed > UTILIZATION_TOLERANCE {
+            out.push(match k.relative_speed_at_closure {
+                Some(v) => format!(
+                    "relative speed at the closing {v:.6e} m/s > max_catch_speed {} m/s",
+                    k.max_catch_speed.unwrap_or(f64::NAN)
+                ),
+                None => "the run stopped before the gripper closed".into(),
+            });
+        }
     }
     out
 }
@@ -321,6 +345,7 @@ pub fn validate_design_with_progress(
         failures,
         summary: ev.failures,
         contact_law: super::report::DesignLawJson::of(problem)?,
+        capture: ev.capture,
         checked,
     })
 }
@@ -431,6 +456,14 @@ pub const CASES_CSV_HEADER: [&str; 17] = [
     "reasons",
 ];
 
+/// The columns [`ValidationReport::cases_csv`] appends with a grasp.
+pub const CAPTURE_CSV_HEADER: [&str; 4] = [
+    "window W [s]",
+    "closing end t_c [s]",
+    "capture utilization [-]",
+    "captured",
+];
+
 impl ValidationReport {
     /// Every scenario checked as CSV (RFC 4180 quoting by the `csv` crate), one row
     /// each in evaluation order under [`CASES_CSV_HEADER`]: full precision, an
@@ -450,10 +483,25 @@ impl ValidationReport {
         };
         let opt = |x: Option<f64>| x.map_or(String::new(), num);
         let mut w = csv::Writer::from_writer(Vec::new());
-        w.write_record(CASES_CSV_HEADER).map_err(err)?;
+        let grasp = self.capture.is_some();
+        let mut header: Vec<&str> = CASES_CSV_HEADER.to_vec();
+        if grasp {
+            header.extend(CAPTURE_CSV_HEADER);
+        }
+        w.write_record(&header).map_err(err)?;
+        let mu = self.capture.map_or(0.0, |c| c.time_margin);
         for c in &self.checked {
             let k = &c.case;
-            w.write_record([
+            let capture: Vec<String> = match (grasp, k.capture) {
+                (true, Some(cc)) => vec![
+                    opt(cc.window),
+                    num(cc.closing_end),
+                    num(cc.utilization(mu)),
+                    cc.captured.to_string(),
+                ],
+                _ => Vec::new(),
+            };
+            let row = [
                 c.kind.to_string(),
                 num(k.target_mass),
                 num(k.approach_speed),
@@ -471,8 +519,8 @@ impl ValidationReport {
                 k.contacts.to_string(),
                 c.reasons.is_empty().to_string(),
                 c.reasons.join("; "),
-            ])
-            .map_err(err)?;
+            ];
+            w.write_record(row.iter().chain(&capture)).map_err(err)?;
         }
         let bytes = w.into_inner().map_err(|e| crate::Error::Numerical {
             what: "validate --cases-csv",
@@ -533,6 +581,20 @@ impl ValidationReport {
             out.push_str(&format!(
                 "law {} through the {} engine: each case held to m_t/e(v) at its own impact speed\n",
                 l.name, l.engine
+            ));
+        }
+        if let Some(c) = &self.capture {
+            let k = c.worst.capture;
+            out.push_str(&format!(
+                "capture utilization = {} (μ = {}), shortest window W = {} at m_t = {} kg, v0 = {} m/s, t_c = {} s; {} not held at the closing\n",
+                g(c.worst_utilization),
+                g(c.time_margin),
+                c.shortest_window
+                    .map_or("unbounded (every window open)".into(), |w| format!("{} s", g(w))),
+                g(c.worst.target_mass),
+                g(c.worst.approach_speed),
+                k.map_or("-".into(), |k| g(k.closing_end)),
+                crate::report::count(c.missed, "case", "cases")
             ));
         }
         for s in &self.summary {

@@ -909,6 +909,7 @@ fn refuse_unused_seed(u: &UncertaintyArgs, problem: &DesignProblem) -> Result<()
         q.approach_speed,
         q.contact_stiffness,
         q.contact_damping,
+        q.closing_time,
     ]
     .into_iter()
     .flatten()
@@ -917,7 +918,7 @@ fn refuse_unused_seed(u: &UncertaintyArgs, problem: &DesignProblem) -> Result<()
         "with 0 Monte Carlo samples nothing is drawn"
     } else if !ranges {
         "the problem has no uncertainty range (target mass, approach speed, contact \
-         stiffness or damping), so no Monte Carlo sample is drawn"
+         stiffness or damping, closing time), so no Monte Carlo sample is drawn"
     } else {
         return Ok(());
     };
@@ -1100,7 +1101,7 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Error> {
 
 fn run_sweep(args: &SweepArgs, quiet: bool) -> Result<(), Error> {
     let mut problem = args.scenario.problem()?;
-    let unused = unused_grasp(&mut problem, "sweep");
+    let unused = unused_grasp(&mut problem, "sweep")?;
     let o = args.scenario.with_hand(&args.hand);
     let scenario = problem.scenario(&o)?;
     let settings = problem.settings(&o)?;
@@ -1252,19 +1253,23 @@ fn figure_problem(scenario: &ScenarioArgs, default: &str) -> Result<ProblemFile,
         Some(p) => ProblemFile::load(p)?,
         None => ProblemFile::from_json(default, Path::new("built-in paper case"))?,
     };
-    file.grasp = None;
+    unused_grasp(&mut file, "the paper's figures")?;
     Ok(file)
 }
 
 /// Drops a problem file's `grasp` section for `command`, which does not model the
-/// capture sequence, with the warning that says so (none when there is no such section).
-fn unused_grasp(file: &mut ProblemFile, command: &str) -> Vec<String> {
-    match file.grasp.take() {
-        Some(_) => vec![format!(
-            "the problem's grasp section is not used by {command} (simulate, recommend,              validate, plot trace and plot map model the capture)"
-        )],
-        None => Vec::new(),
+/// capture sequence, with the warning that says so (none when there is no such
+/// section); a bad section is still refused.
+fn unused_grasp(file: &mut ProblemFile, command: &str) -> Result<Vec<String>, Error> {
+    if file.grasp.is_none() {
+        return Ok(Vec::new());
     }
+    file.grasp(&ScenarioOverrides::default())?;
+    file.grasp = None;
+    Ok(vec![format!(
+        "the problem's grasp section is not used by {command} (simulate, recommend, \
+         validate, plot trace and plot map model the capture)"
+    )])
 }
 
 /// Why the paper's figures refuse a non-linear law.

@@ -870,6 +870,19 @@ impl ProblemFile {
         let f = self.grasp.clone().unwrap_or_default();
         let g = &o.grasp;
         let range = g.closing_time_range.or(f.closing_time_range);
+        // The range's ends first: its middle is the nominal closing time.
+        if let Some(r) = range {
+            for end in [r.lo, r.hi] {
+                check_range(
+                    "grasp.closing_time_range",
+                    end,
+                    0.0,
+                    true,
+                    crate::grasp::MAX_GRASP_TIME,
+                    "s",
+                )?;
+            }
+        }
         let closing = nominal_value(
             "grasp.closing_time",
             g.closing_time.or(f.closing_time),
@@ -903,24 +916,6 @@ impl ProblemFile {
         .latency(latency.unwrap_or(0.0))
         .max_catch_speed(speed);
         grasp.validate()?;
-        if let Some(r) = range {
-            check_range(
-                "grasp.closing_time_range",
-                r.lo,
-                0.0,
-                true,
-                crate::grasp::MAX_GRASP_TIME,
-                "s",
-            )?;
-            check_range(
-                "grasp.closing_time_range",
-                r.hi,
-                0.0,
-                true,
-                crate::grasp::MAX_GRASP_TIME,
-                "s",
-            )?;
-        }
         self.time_margin(o)?;
         Ok(Some(grasp))
     }

@@ -483,6 +483,34 @@ const SCENARIO_ROWS: &[Row] = &[
     ("--quiet", None, &[]),
 ];
 
+/// The gripper's flags (docs/physics.md section 10) of the subcommands that model the
+/// capture: simulate, recommend, validate, plot trace and plot map. A gripper needs both a
+/// closing time and a capture depth, so each row brings the other.
+const GRASP_ROWS: &[Row] = &[
+    ("--closing-time", Some("0.5"), &["--capture-depth", "0.02"]),
+    ("--capture-depth", Some("0.02"), &["--closing-time", "0.5"]),
+    (
+        "--grasp-latency",
+        Some("0.1"),
+        &["--closing-time", "0.5", "--capture-depth", "0.02"],
+    ),
+    (
+        "--max-catch-speed",
+        Some("1"),
+        &["--closing-time", "0.5", "--capture-depth", "0.02"],
+    ),
+    (
+        "--closing-time-range",
+        Some("0.4:0.6"),
+        &["--capture-depth", "0.02"],
+    ),
+    (
+        "--time-margin",
+        Some("0.5"),
+        &["--closing-time", "0.5", "--capture-depth", "0.02"],
+    ),
+];
+
 /// The target and contact flags of recommend and validate (no hand: they refuse it).
 const DESIGN_SCENARIO_ROWS: &[Row] = &[
     ("--problem", Some(TARGET), &[]),
@@ -543,7 +571,7 @@ fn table() -> Vec<(Vec<&'static str>, Vec<Row>)> {
         (
             vec!["simulate", "--problem", FIG5],
             with(
-                SCENARIO_ROWS,
+                &with(SCENARIO_ROWS, GRASP_ROWS),
                 &[
                     (
                         "--problem",
@@ -597,7 +625,7 @@ fn table() -> Vec<(Vec<&'static str>, Vec<Row>)> {
                 "0",
             ],
             with(
-                DESIGN_SCENARIO_ROWS,
+                &with(DESIGN_SCENARIO_ROWS, GRASP_ROWS),
                 &[
                     ("--hand-mass-range", Some("1:100"), &[]),
                     ("--hand-damping-range", Some("10:5000"), &[]),
@@ -625,7 +653,7 @@ fn table() -> Vec<(Vec<&'static str>, Vec<Row>)> {
                 "0.02",
             ],
             with(
-                DESIGN_SCENARIO_ROWS,
+                &with(DESIGN_SCENARIO_ROWS, GRASP_ROWS),
                 &[
                     ("--design", Some(DESIGN), &[]),
                     ("--report", Some("{report}"), &["--margin", "0.02"]),
@@ -637,7 +665,7 @@ fn table() -> Vec<(Vec<&'static str>, Vec<Row>)> {
         (
             vec!["plot", "trace", "--problem", FIG5, "--out", "{dir}/t.svg"],
             no_restitution(with(
-                &figure(FIG5),
+                &with(&figure(FIG5), GRASP_ROWS),
                 &[
                     ("--until", Some("1"), &[]),
                     ("--design", Some("10,300,50"), &[]),
@@ -697,7 +725,7 @@ fn table() -> Vec<(Vec<&'static str>, Vec<Row>)> {
                 "3",
             ],
             with(
-                &figure(FIG5),
+                &with(&figure(FIG5), GRASP_ROWS),
                 &[
                     ("--x", Some("di"), &[]),
                     ("--y", Some("ki"), &[]),
@@ -844,4 +872,425 @@ fn strip_hand_and(args: &[String], other: &str) -> Vec<String> {
         }
     }
     out
+}
+
+// ---- The gripper's flags (docs/physics.md section 10): each has its effect. ----
+
+const GRASP: &[&str] = &["--closing-time", "0.5", "--capture-depth", "0.02"];
+
+/// `simulate --problem FIG5 --json` with `args`, exit 0; its `capture` object.
+#[track_caller]
+fn capture(args: &[&str]) -> serde_json::Value {
+    let mut a = vec!["simulate", "--problem", FIG5, "--json"];
+    a.extend(args);
+    let r = run(&a);
+    assert_eq!(r.code, Some(0), "{a:?}: {}", r.stderr);
+    let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    v["capture"].clone()
+}
+
+fn num(v: &serde_json::Value, key: &str) -> f64 {
+    v[key]
+        .as_f64()
+        .unwrap_or_else(|| panic!("{key} is not a number: {v}"))
+}
+
+/// `args` followed by `more`.
+fn and<'a>(args: &[&'a str], more: &[&'a str]) -> Vec<&'a str> {
+    args.iter().chain(more).copied().collect()
+}
+
+/// Without a grasp `capture` is null with its reason in the top-level `undefined`; with
+/// `--closing-time` and `--capture-depth` it is the object, the values echoed.
+#[test]
+fn closing_time_and_capture_depth_make_the_capture() {
+    let r = run(&["simulate", "--problem", FIG5, "--json"]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    assert!(v["capture"].is_null(), "{}", v["capture"]);
+    let why = v["undefined"]["capture"].as_str().unwrap();
+    assert!(
+        why.contains("--closing-time") && why.contains("--capture-depth"),
+        "{why}"
+    );
+
+    let r = run(&and(&["simulate", "--problem", FIG5, "--json"], GRASP));
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    assert!(
+        v["undefined"].get("capture").is_none(),
+        "{}",
+        v["undefined"]
+    );
+    let c = &v["capture"];
+    assert_eq!(num(c, "closing_time"), 0.5);
+    assert_eq!(num(c, "capture_depth"), 0.02);
+    assert_eq!(num(c, "closing_start"), 0.0);
+    assert_eq!(num(c, "closing_end"), 0.5);
+    assert_eq!(num(c, "time_margin"), 0.25);
+    assert!(c["max_catch_speed"].is_null());
+    assert_eq!(c["captured"], true, "{c}");
+    assert!(num(c, "window") > 0.5, "{c}");
+    assert!(c["held"].is_object(), "{c}");
+
+    // A closing time past the window: the target escapes first.
+    let c = capture(&["--closing-time", "20", "--capture-depth", "0.02"]);
+    assert_eq!(c["captured"], false, "{c}");
+    assert!(num(&c, "window") < 20.0, "{c}");
+    assert!(
+        c["reason"]
+            .as_str()
+            .unwrap()
+            .contains("before the gripper closes"),
+        "{c}"
+    );
+    assert!(
+        c["held"].is_null() && c["undefined"]["held"].is_string(),
+        "{c}"
+    );
+
+    // A deeper capture depth: the gap reaches it later.
+    let shallow = num(&capture(GRASP), "window");
+    let deep = num(
+        &capture(&["--closing-time", "0.5", "--capture-depth", "0.05"]),
+        "window",
+    );
+    assert!(deep > shallow, "W({deep}) at 5 cm, W({shallow}) at 2 cm");
+
+    // The text summary's capture line.
+    let r = run(&and(&["simulate", "--problem", FIG5], GRASP));
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    assert!(
+        r.stdout
+            .lines()
+            .any(|l| l.starts_with("capture    captured:")),
+        "{}",
+        r.stdout
+    );
+    let r = run(&["simulate", "--problem", FIG5]);
+    assert!(!r.stdout.contains("capture "), "{}", r.stdout);
+}
+
+/// `--grasp-latency` delays the closing: `closing_start` moves to it and `closing_end`
+/// to `t_l + t_g`, the closing time unchanged.
+#[test]
+fn grasp_latency_moves_the_closing() {
+    let c = capture(&and(GRASP, &["--grasp-latency", "0.1"]));
+    assert_eq!(num(&c, "closing_start"), 0.1);
+    assert!((num(&c, "closing_end") - 0.6).abs() < 1e-12, "{c}");
+    assert_eq!(num(&c, "closing_time"), 0.5);
+    assert!(c["reason"].as_str().unwrap().contains("t_c = 0.6 s"), "{c}");
+}
+
+/// `--max-catch-speed` below the relative speed at the closing: not captured, with the
+/// speed reason; above it, captured.
+#[test]
+fn max_catch_speed_refuses_a_fast_catch() {
+    // Closing within the first contact (0.053 s), while the bodies still move apart fast.
+    let early = ["--closing-time", "0.02", "--capture-depth", "0.02"];
+    let free = capture(&early);
+    assert_eq!(free["captured"], true, "{free}");
+    let speed = num(&free, "relative_speed_at_closure");
+    assert!(speed > 0.001, "{free}");
+
+    let c = capture(&and(&early, &["--max-catch-speed", "0.001"]));
+    assert_eq!(c["captured"], false, "{c}");
+    assert_eq!(num(&c, "max_catch_speed"), 0.001);
+    let reason = c["reason"].as_str().unwrap();
+    assert!(
+        reason.contains("exceeds max_catch_speed 0.001 m/s"),
+        "{reason}"
+    );
+    assert!(c["held"].is_null() && c["catch_impulse"].is_null(), "{c}");
+    assert_eq!(c["undefined"]["held"], "not captured", "{c}");
+
+    let c = capture(&and(&early, &["--max-catch-speed", "1"]));
+    assert_eq!(c["captured"], true, "{c}");
+    assert_eq!(num(&c, "max_catch_speed"), 1.0);
+
+    let r = run(&and(
+        &["simulate", "--problem", FIG5],
+        &and(&early, &["--max-catch-speed", "0.001"]),
+    ));
+    assert!(
+        r.stdout
+            .lines()
+            .any(|l| l.starts_with("capture    NOT captured:")),
+        "{}",
+        r.stdout
+    );
+}
+
+/// `--time-margin` is echoed and scales the capture utilization `(1 + μ)·t_c/W`; the
+/// window does not change.
+#[test]
+fn time_margin_changes_the_utilization() {
+    let base = capture(GRASP);
+    let c = capture(&and(GRASP, &["--time-margin", "1"]));
+    assert_eq!(num(&c, "time_margin"), 1.0);
+    assert_eq!(num(&c, "window"), num(&base, "window"));
+    let (u0, u1) = (num(&base, "utilization"), num(&c, "utilization"));
+    assert!((u1 / u0 - 2.0 / 1.25).abs() < 1e-12, "{u0} -> {u1}");
+    assert!(
+        (u1 - 2.0 * 0.5 / num(&c, "window")).abs() < 1e-12,
+        "{u1}: not (1 + μ)·t_c/W"
+    );
+    let c = capture(&and(GRASP, &["--time-margin", "0"]));
+    assert!((num(&c, "utilization") - 0.5 / num(&c, "window")).abs() < 1e-12);
+}
+
+/// `--closing-time-range` without `--closing-time` gives its middle as the closing time;
+/// with `--closing-time` inside it, the flag's value.
+#[test]
+fn closing_time_range_gives_the_middle() {
+    let c = capture(&["--closing-time-range", "0.4:0.6", "--capture-depth", "0.02"]);
+    assert!((num(&c, "closing_time") - 0.5).abs() < 1e-12, "{c}");
+    let c = capture(&[
+        "--closing-time-range",
+        "0.2:1",
+        "--closing-time",
+        "0.45",
+        "--capture-depth",
+        "0.02",
+    ]);
+    assert_eq!(num(&c, "closing_time"), 0.45);
+}
+
+/// Each flag overrides the problem file's `grasp` key; what no flag gives comes from it.
+#[test]
+fn grasp_flags_override_the_problem_file() {
+    let dir = TempDir::new("grasp-file");
+    let mut f: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(common::cli::root().join(FIG5)).unwrap())
+            .unwrap();
+    f["grasp"] = serde_json::json!({
+        "closing_time": 0.3,
+        "capture_depth": 0.01,
+        "latency": 0.05,
+        "max_catch_speed": 2,
+        "time_margin": 0.5,
+    });
+    let path = dir.write("g.json", &f.to_string());
+    let file = |args: &[&str]| {
+        let mut a = vec!["simulate", "--problem", &path, "--json"];
+        a.extend(args);
+        let r = run(&a);
+        assert_eq!(r.code, Some(0), "{a:?}: {}", r.stderr);
+        serde_json::from_str::<serde_json::Value>(&r.stdout).unwrap()["capture"].clone()
+    };
+    let c = file(&[]);
+    for (k, v) in [
+        ("closing_time", 0.3),
+        ("capture_depth", 0.01),
+        ("closing_start", 0.05),
+        ("max_catch_speed", 2.0),
+        ("time_margin", 0.5),
+    ] {
+        assert_eq!(num(&c, k), v, "{k}: {c}");
+    }
+    let c = file(&[
+        "--closing-time",
+        "0.4",
+        "--capture-depth",
+        "0.03",
+        "--grasp-latency",
+        "0",
+        "--max-catch-speed",
+        "3",
+        "--time-margin",
+        "0.1",
+    ]);
+    for (k, v) in [
+        ("closing_time", 0.4),
+        ("capture_depth", 0.03),
+        ("closing_start", 0.0),
+        ("max_catch_speed", 3.0),
+        ("time_margin", 0.1),
+    ] {
+        assert_eq!(num(&c, k), v, "{k}: {c}");
+    }
+    // Only the closing time from the flags: the rest from the file.
+    let c = file(&["--closing-time", "0.4"]);
+    assert_eq!(num(&c, "closing_time"), 0.4);
+    assert_eq!(num(&c, "capture_depth"), 0.01);
+}
+
+/// recommend, validate, plot trace and plot map take the gripper's flags: a run with
+/// them succeeds, and a bad value of each is refused naming its field (the flag reaches
+/// the problem). Only these robust facts: their capture output is still being designed.
+#[test]
+fn grasp_flags_reach_recommend_validate_and_the_plots() {
+    let dir = TempDir::new("grasp-design");
+    let svg = dir.path("p.svg");
+    let commands: Vec<Vec<&str>> = vec![
+        vec![
+            "recommend",
+            "--problem",
+            TARGET,
+            "--grid",
+            "4",
+            "--samples",
+            "0",
+        ],
+        vec![
+            "validate",
+            "--problem",
+            TARGET,
+            "--design",
+            DESIGN,
+            "--samples",
+            "0",
+            "--sweep-points",
+            "0",
+            "--margin",
+            "0.02",
+        ],
+        vec!["plot", "trace", "--problem", FIG5, "--out", &svg],
+        vec![
+            "plot",
+            "map",
+            "--problem",
+            FIG5,
+            "--resolution",
+            "3",
+            "--out",
+            &svg,
+        ],
+    ];
+    for base in &commands {
+        let r = run(&and(base, GRASP));
+        assert_eq!(r.code, Some(0), "{base:?}: {}", r.stderr);
+        assert!(!r.stderr.contains("panicked"), "{base:?}: {}", r.stderr);
+        for (flag, bad, field) in [
+            ("--closing-time", "-1", "grasp.closing_time"),
+            ("--capture-depth", "0", "grasp.capture_depth"),
+            ("--grasp-latency", "-1", "grasp.latency"),
+            ("--max-catch-speed", "0", "grasp.max_catch_speed"),
+            ("--closing-time-range", "0:1", "grasp.closing_time_range"),
+            ("--time-margin", "-1", "grasp.time_margin"),
+        ] {
+            let mut a = and(base, GRASP);
+            match a.iter().position(|x| *x == flag) {
+                Some(i) => a[i + 1] = bad,
+                None => a.extend([flag, bad]),
+            }
+            let r = run(&a);
+            assert_eq!(r.code, Some(2), "{a:?}: {}", r.stderr);
+            assert!(r.stderr.contains(field), "{a:?}: {}", r.stderr);
+        }
+    }
+    // recommend's JSON report echoes the grasp among its inputs.
+    let mut a = and(&commands[0], GRASP);
+    a.push("--json");
+    let r = run(&a);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    assert!(r.stdout.contains("capture"), "{}", r.stdout);
+}
+
+/// sweep and the paper's figures have no gripper flags and drop a problem file's `grasp`
+/// section: sweep says so in one warning, and both give the same output as without it.
+#[test]
+fn sweep_and_figures_drop_a_grasp_section() {
+    let dir = TempDir::new("grasp-dropped");
+    let mut f: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(common::cli::root().join(FIG5)).unwrap())
+            .unwrap();
+    f["grasp"] = serde_json::json!({"closing_time": 0.3, "capture_depth": 0.01});
+    let path = dir.write("g.json", &f.to_string());
+    let sweep = |problem: &str| {
+        run(&[
+            "sweep",
+            "--problem",
+            problem,
+            "--param",
+            "ki",
+            "--from",
+            "10",
+            "--to",
+            "20",
+            "--steps",
+            "2",
+            "--json",
+        ])
+    };
+    let (with, without) = (sweep(&path), sweep(FIG5));
+    assert_eq!(with.code, Some(0), "{}", with.stderr);
+    assert_eq!(with.stdout, without.stdout);
+    let warnings: Vec<&str> = with
+        .stderr
+        .lines()
+        .filter(|l| l.contains("grasp"))
+        .collect();
+    assert_eq!(warnings.len(), 1, "{}", with.stderr);
+    assert!(
+        warnings[0].starts_with("vmitune: warning: ") && warnings[0].contains("not used by sweep"),
+        "{}",
+        warnings[0]
+    );
+    assert!(!without.stderr.contains("grasp"), "{}", without.stderr);
+    for (kind, extra) in [("fig5", &[][..]), ("fig6", &["--steps", "3"][..])] {
+        let (a, b) = (dir.path("a.svg"), dir.path("b.svg"));
+        for (problem, svg) in [(path.as_str(), &a), (FIG5, &b)] {
+            let r = run(&and(
+                &["plot", kind, "--problem", problem, "--out", svg],
+                extra,
+            ));
+            assert_eq!(r.code, Some(0), "{kind} {problem}: {}", r.stderr);
+            assert!(!r.stderr.contains("grasp"), "{kind}: {}", r.stderr);
+        }
+        assert_eq!(
+            std::fs::read_to_string(&a).unwrap(),
+            std::fs::read_to_string(&b).unwrap(),
+            "{kind}: the grasp section changed the figure"
+        );
+    }
+    // The flags themselves are usage errors there.
+    let r = run(&[
+        "sweep",
+        "--problem",
+        FIG5,
+        "--param",
+        "ki",
+        "--from",
+        "10",
+        "--to",
+        "20",
+        "--steps",
+        "2",
+        "--closing-time",
+        "0.5",
+    ]);
+    assert_eq!(r.code, Some(2), "{}", r.stderr);
+    assert!(r.stderr.contains("--closing-time"), "{}", r.stderr);
+}
+
+/// DEFECT (src/main.rs, `unused_grasp`, 917d4eb): sweep's warning about a dropped grasp
+/// section has a run of 14 spaces inside it ("…(simulate, recommend,              validate,
+/// plot trace…"): the string literal was broken across two source lines without a `\`.
+/// Kept failing until src/ is fixed; run with `--ignored`.
+#[test]
+#[ignore = "defect in src/main.rs unused_grasp: 14 spaces inside sweep's grasp warning"]
+fn sweep_grasp_warning_has_no_run_of_spaces() {
+    let dir = TempDir::new("grasp-warning");
+    let mut f: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(common::cli::root().join(FIG5)).unwrap())
+            .unwrap();
+    f["grasp"] = serde_json::json!({"closing_time": 0.3, "capture_depth": 0.01});
+    let path = dir.write("g.json", &f.to_string());
+    let r = run(&[
+        "sweep",
+        "--problem",
+        &path,
+        "--param",
+        "ki",
+        "--from",
+        "10",
+        "--to",
+        "20",
+        "--steps",
+        "2",
+    ]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let line = r.stderr.lines().find(|l| l.contains("grasp")).unwrap();
+    assert!(!line.contains("  "), "{line:?}");
 }

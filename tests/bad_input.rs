@@ -1602,3 +1602,393 @@ fn law_units_carry_the_law_s_exponent() {
         assert_line(&args, line);
     }
 }
+
+// ---- The gripper (docs/physics.md section 10): the `grasp` section and its flags. ----
+
+/// A valid gripper, as flags.
+const GRASP_FLAGS: &[&str] = &["--closing-time", "0.5", "--capture-depth", "0.02"];
+
+/// One bad gripper: its flags (over [`GRASP_FLAGS`]: a flag given here replaces the
+/// valid one) and the same as a `grasp` section (over a valid one), the field the line
+/// must name, the value it must show and what it must say is expected.
+struct GraspRow {
+    flags: &'static [&'static str],
+    section: Value,
+    field: &'static str,
+    value: &'static str,
+    expected: &'static str,
+}
+
+/// `GRASP_FLAGS` with `flags` replacing or added to them.
+fn grasp_flags(flags: &[&'static str]) -> Vec<&'static str> {
+    let mut a: Vec<&str> = GRASP_FLAGS.to_vec();
+    for c in flags.chunks(2) {
+        match a.iter().position(|x| *x == c[0]) {
+            Some(i) => a[i + 1] = c[1],
+            None => a.extend(c),
+        }
+    }
+    a
+}
+
+/// A problem file (`base`, with `section` as its `grasp`) written to `dir`.
+fn with_grasp(dir: &TempDir, base: &str, section: &Value) -> String {
+    let mut f: Value =
+        serde_json::from_str(&std::fs::read_to_string(root().join(base)).unwrap()).unwrap();
+    f["grasp"] = section.clone();
+    dir.write("grasp.json", &f.to_string())
+}
+
+fn grasp_rows() -> Vec<GraspRow> {
+    let ok = |extra: Value| {
+        let mut s = json!({"closing_time": 0.5, "capture_depth": 0.02});
+        for (k, v) in extra.as_object().unwrap() {
+            s[k] = v.clone();
+        }
+        s
+    };
+    let time = "expected a finite number in (0, 1e7] s";
+    let depth = "expected a finite number in (0, 1e3] m";
+    let mut rows = Vec::new();
+    for v in ["-1", "0", "-0.5", "1e8"] {
+        rows.push(GraspRow {
+            flags: Box::leak(Box::new(["--closing-time", v])),
+            section: ok(json!({"closing_time": v.parse::<f64>().unwrap()})),
+            field: "grasp.closing_time",
+            value: v,
+            expected: time,
+        });
+    }
+    for v in ["0", "-1", "-1e-3", "1e6"] {
+        rows.push(GraspRow {
+            flags: Box::leak(Box::new(["--capture-depth", v])),
+            section: ok(json!({"capture_depth": v.parse::<f64>().unwrap()})),
+            field: "grasp.capture_depth",
+            value: v,
+            expected: depth,
+        });
+    }
+    for v in ["-1", "-1e-9", "1e8"] {
+        rows.push(GraspRow {
+            flags: Box::leak(Box::new(["--grasp-latency", v])),
+            section: ok(json!({"latency": v.parse::<f64>().unwrap()})),
+            field: "grasp.latency",
+            value: v,
+            expected: "expected a finite number in [0, 1e7] s",
+        });
+    }
+    for v in ["0", "-1", "1e4"] {
+        rows.push(GraspRow {
+            flags: Box::leak(Box::new(["--max-catch-speed", v])),
+            section: ok(json!({"max_catch_speed": v.parse::<f64>().unwrap()})),
+            field: "grasp.max_catch_speed",
+            value: v,
+            expected: "expected a finite number in (0, 1e3] m/s",
+        });
+    }
+    for v in ["-1", "-1e-3", "101"] {
+        rows.push(GraspRow {
+            flags: Box::leak(Box::new(["--time-margin", v])),
+            section: ok(json!({"time_margin": v.parse::<f64>().unwrap()})),
+            field: "grasp.time_margin",
+            value: v,
+            expected: "expected a finite number in [0, 100] (dimensionless)",
+        });
+    }
+    // A closing-time range whose low end is not positive (its middle is: see the
+    // ignored test below for a middle that is not).
+    for (r, lo, hi) in [("0:1", "0", 1.0), ("-0.5:1", "-0.5", 1.0)] {
+        rows.push(GraspRow {
+            flags: Box::leak(Box::new(["--closing-time-range", r])),
+            section: json!({"capture_depth": 0.02, "closing_time_range": [lo.parse::<f64>().unwrap(), hi]}),
+            field: "grasp.closing_time_range",
+            value: lo,
+            expected: time,
+        });
+    }
+    // The same range with the closing time given: the range's end is still refused.
+    rows.push(GraspRow {
+        flags: &["--closing-time-range", "-1:1"],
+        section: ok(json!({"closing_time_range": [-1, 1]})),
+        field: "grasp.closing_time_range",
+        value: "-1",
+        expected: time,
+    });
+    // A closing time outside its range.
+    for (t, r, lo, hi) in [("2", "0.1:1", 0.1, 1.0), ("0.05", "0.1:1", 0.1, 1.0)] {
+        rows.push(GraspRow {
+            flags: Box::leak(Box::new(["--closing-time", t, "--closing-time-range", r])),
+            section: ok(
+                json!({"closing_time": t.parse::<f64>().unwrap(), "closing_time_range": [lo, hi]}),
+            ),
+            field: "grasp.closing_time",
+            value: t,
+            expected: "expected a value inside its range [0.1, 1]",
+        });
+    }
+    rows
+}
+
+/// Every grasp value out of its range is refused with one line naming the field, the
+/// value and what is expected (exit 2, nothing on stdout), as a flag of simulate and
+/// validate and as a key of the problem file's `grasp` section for simulate and recommend.
+#[test]
+fn grasp_values_are_refused_as_flags_and_as_keys() {
+    let dir = TempDir::new("grasp-values");
+    let (mut f_, mut n) = (Failures::default(), 0);
+    let mut check = |args: &[&str], row: &GraspRow| {
+        n += 1;
+        match check_bad(args, &[row.field], &forms(row.value)) {
+            Ok(line) if !line.contains(row.expected) => {
+                f_.0.push(format!("{args:?}: {line:?} lacks {:?}", row.expected))
+            }
+            Ok(_) => {}
+            Err(e) => f_.0.push(e),
+        }
+    };
+    for row in grasp_rows() {
+        let flags = grasp_flags(row.flags);
+        for base in [base_args(Cmd::Simulate), base_args(Cmd::Validate)] {
+            check(&[&base[..], &flags[..]].concat(), &row);
+        }
+        // `--flag=VALUE` too.
+        let joined: Vec<String> = row
+            .flags
+            .chunks(2)
+            .map(|c| format!("{}={}", c[0], c[1]))
+            .collect();
+        let mut a = base_args(Cmd::Simulate);
+        let given: Vec<&str> = row.flags.iter().step_by(2).copied().collect();
+        for c in GRASP_FLAGS.chunks(2) {
+            if !given.contains(&c[0]) {
+                a.extend(c);
+            }
+        }
+        a.extend(joined.iter().map(String::as_str));
+        check(&a, &row);
+        for (cmd, base) in [("simulate", FIG5), ("recommend", TARGET)] {
+            let path = with_grasp(&dir, base, &row.section);
+            check(&[cmd, "--problem", &path], &row);
+        }
+    }
+    f_.assert_none(n);
+}
+
+/// NaN, infinities and numbers beyond an `f64` are refused for every grasp flag, and
+/// `1e999` for every grasp key, naming the field.
+#[test]
+fn grasp_non_finite_values_are_refused() {
+    let (mut f_, mut n) = (Failures::default(), 0);
+    for (flag, field) in [
+        ("--closing-time", "grasp.closing_time"),
+        ("--capture-depth", "grasp.capture_depth"),
+        ("--grasp-latency", "grasp.latency"),
+        ("--max-catch-speed", "grasp.max_catch_speed"),
+        ("--time-margin", "grasp.time_margin"),
+    ] {
+        for v in ["NaN", "nan", "inf", "-inf", "1e300", "-1e300", "1e999"] {
+            let a = [&base_args(Cmd::Simulate)[..], &grasp_flags(&[flag, v])[..]].concat();
+            n += 1;
+            let mut values = forms(v);
+            values.push("inf".into());
+            f_.check(&a, &[field], &values);
+        }
+    }
+    let dir = TempDir::new("grasp-overflow");
+    for key in [
+        "closing_time",
+        "capture_depth",
+        "latency",
+        "max_catch_speed",
+        "time_margin",
+    ] {
+        for text in ["1e999", "-1e999"] {
+            let s = json!({"closing_time": 0.5, "capture_depth": 0.02, key: 7})
+                .to_string()
+                .replace(&format!("\"{key}\":7"), &format!("\"{key}\":{text}"));
+            let mut f: Value =
+                serde_json::from_str(&std::fs::read_to_string(root().join(FIG5)).unwrap()).unwrap();
+            f["grasp"] = json!("@");
+            let path = dir.write("o.json", &f.to_string().replace("\"@\"", &s));
+            n += 1;
+            f_.check(
+                &["simulate", "--problem", &path],
+                &[&format!("grasp.{key}")],
+                &strings(&[text]),
+            );
+        }
+    }
+    f_.assert_none(n);
+}
+
+/// A gripper needs both its closing time and its capture depth: given one (or only a
+/// latency, speed or margin), the line says which is missing and how to give it.
+#[test]
+fn a_grasp_without_closing_time_or_capture_depth_names_the_missing_one() {
+    let dir = TempDir::new("grasp-missing");
+    let time = "grasp.closing_time is missing: give --closing-time or \"grasp.closing_time\" in the problem file";
+    let depth = "grasp.capture_depth is missing: give --capture-depth or \"grasp.capture_depth\" in the problem file";
+    let (mut f_, mut n) = (Failures::default(), 0);
+    let mut expect = |args: &[&str], line: &str| {
+        n += 1;
+        match check_bad(args, &["is missing"], &strings(&["grasp."])) {
+            Ok(l) if l != format!("vmitune: {line}") => f_.0.push(format!("{args:?}: {l:?}")),
+            Ok(_) => {}
+            Err(e) => f_.0.push(e),
+        }
+    };
+    for (flags, line) in [
+        (vec!["--closing-time", "0.5"], depth),
+        (vec!["--capture-depth", "0.02"], time),
+        (vec!["--closing-time-range", "0.4:0.6"], depth),
+        (vec!["--grasp-latency", "0.1"], time),
+        (vec!["--max-catch-speed", "1"], time),
+        (vec!["--time-margin", "0.5"], time),
+    ] {
+        for base in [base_args(Cmd::Simulate), base_args(Cmd::Validate)] {
+            expect(&[&base[..], &flags[..]].concat(), line);
+        }
+    }
+    for (section, line) in [
+        (json!({"closing_time": 0.5}), depth),
+        (json!({"capture_depth": 0.02}), time),
+        (json!({"closing_time_range": [0.4, 0.6]}), depth),
+        (json!({"latency": 0.1, "capture_depth": 0.02}), time),
+        (json!({}), time),
+    ] {
+        for (cmd, base) in [("simulate", FIG5), ("recommend", TARGET)] {
+            let path = with_grasp(&dir, base, &section);
+            expect(&[cmd, "--problem", &path], line);
+        }
+    }
+    // The flag completes the file's section, and the file the flag.
+    let path = with_grasp(&dir, FIG5, &json!({"closing_time": 0.5}));
+    let r = run(&["simulate", "--problem", &path, "--capture-depth", "0.02"]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    f_.assert_none(n);
+}
+
+/// `grasp` refuses unknown keys (a misspelt key is not silently ignored) and anything but
+/// an object, naming the key.
+#[test]
+fn unknown_keys_and_wrong_types_in_the_grasp_section() {
+    let dir = TempDir::new("grasp-unknown");
+    let (mut f_, mut n) = (Failures::default(), 0);
+    for key in [
+        "colour",
+        "closing",
+        "closingtime",
+        "Closing_time",
+        "depth",
+        "grasp_latency",
+        "time margin",
+    ] {
+        let path = with_grasp(
+            &dir,
+            FIG5,
+            &json!({"closing_time": 0.5, "capture_depth": 0.02, key: 1}),
+        );
+        for cmd in ["simulate", "recommend"] {
+            n += 1;
+            match check_bad(
+                &[cmd, "--problem", &path],
+                &[&format!("grasp.{key}")],
+                &strings(&[key]),
+            ) {
+                Ok(l) if !l.contains("unknown field") => f_.0.push(l),
+                Ok(_) => {}
+                Err(e) => f_.0.push(e),
+            }
+        }
+    }
+    for (section, shown) in [
+        (json!([0.5, 0.02]), "array"),
+        (json!(5), "5"),
+        (json!("0.5"), "0.5"),
+        (json!(true), "true"),
+        (json!({"closing_time": "0.5", "capture_depth": 0.02}), "0.5"),
+        (
+            json!({"closing_time": 0.5, "capture_depth": [0.02]}),
+            "sequence",
+        ),
+        (
+            json!({"closing_time": 0.5, "capture_depth": 0.02, "closing_time_range": [1, 0.5]}),
+            "[1, 0.5]",
+        ),
+        (
+            json!({"closing_time": 0.5, "capture_depth": 0.02, "closing_time_range": [1]}),
+            "1",
+        ),
+        (
+            json!({"closing_time": 0.5, "capture_depth": 0.02, "closing_time_range": "0.4:0.6"}),
+            "0.4:0.6",
+        ),
+    ] {
+        let path = with_grasp(&dir, FIG5, &section);
+        n += 1;
+        f_.check(
+            &["simulate", "--problem", &path],
+            &["grasp"],
+            &strings(&[shown]),
+        );
+    }
+    f_.assert_none(n);
+}
+
+/// `--closing-time-range` that does not parse is refused by the argument parser, naming
+/// the flag and the text.
+#[test]
+fn malformed_closing_time_ranges_on_the_command_line() {
+    let (mut f_, mut n) = (Failures::default(), 0);
+    for v in [
+        "1:0.5", ":5", "5:", ":", "5", "a:b", "1:b", "nan:1", "1:inf", "1:2:3", "",
+    ] {
+        let a = [
+            &base_args(Cmd::Simulate)[..],
+            &["--capture-depth", "0.02", "--closing-time-range", v],
+        ]
+        .concat();
+        n += 1;
+        f_.check(&a, &["--closing-time-range"], &strings(&[v]));
+    }
+    f_.assert_none(n);
+}
+
+/// DEFECT (src/problem.rs, `ProblemFile::grasp`, 917d4eb): a closing-time range is given
+/// its middle as the closing time, and that middle is validated (as `grasp.closing_time`)
+/// before the range's ends are. A range whose middle is out of `(0, 1e7]` is refused
+/// naming `grasp.closing_time` and a value the user never typed, not the range and its
+/// bad end: `--closing-time-range -1:1` says `grasp.closing_time = 0`, `-1:0.5` says
+/// `grasp.closing_time = -0.25`, `0.1:1e300` says `grasp.closing_time = 5e299` (the same
+/// from a file's `grasp.closing_time_range`). Kept failing until src/ is fixed.
+#[test]
+#[ignore = "defect in src/problem.rs: a bad closing-time range is refused as grasp.closing_time = its middle"]
+fn a_bad_closing_time_range_is_named_as_the_range() {
+    let dir = TempDir::new("grasp-range-middle");
+    let (mut f_, mut n) = (Failures::default(), 0);
+    for (r, lo, hi, bad) in [
+        ("-1:1", -1.0, 1.0, "-1"),
+        ("-1:0.5", -1.0, 0.5, "-1"),
+        ("0.1:1e300", 0.1, 1e300, "1e300"),
+    ] {
+        let a = [
+            &base_args(Cmd::Simulate)[..],
+            &["--capture-depth", "0.02", "--closing-time-range", r],
+        ]
+        .concat();
+        n += 1;
+        f_.check(&a, &["grasp.closing_time_range"], &forms(bad));
+        let path = with_grasp(
+            &dir,
+            FIG5,
+            &json!({"capture_depth": 0.02, "closing_time_range": [lo, hi]}),
+        );
+        n += 1;
+        f_.check(
+            &["simulate", "--problem", &path],
+            &["grasp.closing_time_range"],
+            &forms(bad),
+        );
+    }
+    f_.assert_none(n);
+}

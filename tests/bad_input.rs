@@ -1375,7 +1375,7 @@ fn a_seed_with_nothing_drawn_is_refused() {
     let zero = "vmitune: --seed = 3: expected no --seed here: with 0 Monte Carlo samples \
                 nothing is drawn";
     let fixed = "vmitune: --seed = 3: expected no --seed here: the problem has no uncertainty \
-                 range (target mass, approach speed, contact stiffness or damping), so no \
+                 range (target mass, approach speed, contact stiffness or damping, closing time), so no \
                  Monte Carlo sample is drawn";
     for (args, line) in [
         (
@@ -1845,7 +1845,13 @@ fn a_grasp_without_closing_time_or_capture_depth_names_the_missing_one() {
         (vec!["--max-catch-speed", "1"], time),
         (vec!["--time-margin", "0.5"], time),
     ] {
-        for base in [base_args(Cmd::Simulate), base_args(Cmd::Validate)] {
+        // paper-target.json has a grasp section of its own: a copy without it.
+        let mut target: Value =
+            serde_json::from_str(&std::fs::read_to_string(root().join(TARGET)).unwrap()).unwrap();
+        target.as_object_mut().unwrap().remove("grasp");
+        let target = dir.write("target-without-grasp.json", &target.to_string());
+        let validate = vec!["validate", "--problem", &target, "--design", DESIGN];
+        for base in [base_args(Cmd::Simulate), validate] {
             expect(&[&base[..], &flags[..]].concat(), line);
         }
     }
@@ -1962,7 +1968,6 @@ fn malformed_closing_time_ranges_on_the_command_line() {
 /// `grasp.closing_time = -0.25`, `0.1:1e300` says `grasp.closing_time = 5e299` (the same
 /// from a file's `grasp.closing_time_range`). Kept failing until src/ is fixed.
 #[test]
-#[ignore = "defect in src/problem.rs: a bad closing-time range is refused as grasp.closing_time = its middle"]
 fn a_bad_closing_time_range_is_named_as_the_range() {
     let dir = TempDir::new("grasp-range-middle");
     let (mut f_, mut n) = (Failures::default(), 0);

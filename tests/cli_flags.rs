@@ -1269,7 +1269,6 @@ fn sweep_and_figures_drop_a_grasp_section() {
 /// plot trace…"): the string literal was broken across two source lines without a `\`.
 /// Kept failing until src/ is fixed; run with `--ignored`.
 #[test]
-#[ignore = "defect in src/main.rs unused_grasp: 14 spaces inside sweep's grasp warning"]
 fn sweep_grasp_warning_has_no_run_of_spaces() {
     let dir = TempDir::new("grasp-warning");
     let mut f: serde_json::Value =

@@ -1,4 +1,5 @@
 //! Helpers shared by the integration tests.
+pub mod capture_reference;
 pub mod cli;
 pub mod reference;
 pub mod tempdir;

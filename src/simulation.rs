@@ -508,32 +508,50 @@ fn drive<E: Engine>(
     let stop_reason;
     loop {
         let window = horizon - t;
-        let mut search = if mode == Mode::Free {
+        let search = if mode == Mode::Free {
             window.min(reach_time(&hand, &to_state(&y)))
         } else {
             window
         };
-        // A phase is cut at the closing, to record the state there; it then goes on.
-        let closing = grasp.closing.is_some_and(|tc| tc - t < search);
-        if closing {
-            search = grasp.closing.map_or(search, |tc| tc - t);
-        }
-        let gap = grasp.depth.filter(|_| mode == Mode::Free);
-        let end = engine.phase(mode, t, &y, search, contacts.is_empty(), gap, &mut watch)?;
+        let before = watch;
+        let end = engine.phase(mode, t, &y, search, contacts.is_empty(), None, &mut watch)?;
         let (tau, ye, next) = match end {
             PhaseEnd::Event { tau, y, next } => (tau, y, Some(next)),
-            PhaseEnd::Gap { tau, y } => {
-                grasp.window_ends(t + tau);
-                (tau, y, Some(Mode::Free))
-            }
-            PhaseEnd::Window { y } if closing => (search, y, Some(mode)),
             PhaseEnd::Window { y } => (search, y, None),
             PhaseEnd::AtRest { tau, y } => (tau, y, None),
+            PhaseEnd::Gap { .. } => unreachable!("no capture depth was asked for"),
         };
-        stroke = stroke.max(watch.stroke).max(y[0].abs());
-        if closing && matches!(end, PhaseEnd::Window { .. }) {
-            grasp.closes(&ye, stroke.max(watch.stroke).max(ye[0].abs()));
+        // The capture sequence's events in this phase come from the same phase propagated
+        // again (apart with the capture depth watched; only up to the closing), so that
+        // the run itself stays, to the bit, the run without fingers.
+        if mode == Mode::Free
+            && let Some(depth) = grasp.depth
+        {
+            let mut scratch = before;
+            if let PhaseEnd::Gap { tau: tg, .. } =
+                engine.phase(mode, t, &y, tau, false, Some(depth), &mut scratch)?
+                && tg <= tau
+            {
+                grasp.window_ends(t + tg);
+            }
         }
+        if let Some(tc) = grasp.closing.filter(|&tc| tc <= t + tau) {
+            let so_far = stroke.max(y[0].abs());
+            if tc >= t + tau {
+                grasp.closes(&ye, so_far.max(watch.stroke).max(ye[0].abs()));
+            } else {
+                let mut cut = before;
+                let at = match engine.phase(mode, t, &y, tc - t, false, None, &mut cut)? {
+                    PhaseEnd::Window { y } => y,
+                    // An event within rounding of the closing.
+                    PhaseEnd::Event { y, .. }
+                    | PhaseEnd::Gap { y, .. }
+                    | PhaseEnd::AtRest { y, .. } => y,
+                };
+                grasp.closes(&at, so_far.max(cut.stroke).max(at[0].abs()));
+            }
+        }
+        stroke = stroke.max(watch.stroke).max(y[0].abs());
         if mode == Mode::Free && !first_only {
             segments.push(Segment {
                 start: t,
@@ -909,7 +927,13 @@ impl Simulation {
                 let mut see = |p: crate::engine::runge_kutta::Piece<'_>| observer.see(p);
                 let mut engine =
                     LawEngine::new(&self.scenario, &law, settings.horizon)?.with_observer(&mut see);
-                drive(&mut engine, &self.scenario, &settings, false)?;
+                // The run without the fingers' side propagations: the same run, traced once.
+                drive(
+                    &mut engine,
+                    &self.scenario.with_grasp(None),
+                    &settings,
+                    false,
+                )?;
                 Ok(out)
             }
         }

@@ -502,7 +502,7 @@ const GRASP_ROWS: &[Row] = &[
     (
         "--closing-time-range",
         Some("0.4:0.6"),
-        &["--capture-depth", "0.02"],
+        &["--closing-time", "0.5", "--capture-depth", "0.02"],
     ),
     (
         "--time-margin",

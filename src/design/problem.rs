@@ -955,11 +955,15 @@ mod tests {
             .grid(32)
             .samples(1000)
             .seed(1)
+            .grasp(crate::grasp::Grasp::new(0.3, 0.03).latency(0.05))
             .build()
             .unwrap();
         assert_eq!(built, paper_target());
-        // The defaults are the file's too.
-        assert_eq!(base().build().unwrap(), paper_target());
+        // The defaults are the file's too (its gripper aside).
+        let mut file = paper_target();
+        file.nominal.grasp = None;
+        file.capture = None;
+        assert_eq!(base().build().unwrap(), file);
     }
 
     #[test]

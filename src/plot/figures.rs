@@ -1,8 +1,12 @@
 //! The line figures: a run's trace and the paper's Figs. 5, 6, 9 and 10.
 
-use super::{Axis, Figure, LegendAt, PALETTE, Panel, Reference, Series, num, render_stack};
+use super::{
+    Axis, Band, Figure, LegendAt, Marker, PALETTE, Panel, Reference, Series, num, render_stack,
+};
+use crate::capture::{Capture, Miss};
 use crate::error::{Error, Result};
-use crate::model::Scenario;
+use crate::model::{Scenario, State};
+use crate::numerics::oscillator_propagator;
 use crate::simulation::{Simulation, SimulationSettings, StopReason, TraceRow, simulate};
 use crate::sweep::{SweepParam, SweepSpec, sweep};
 
@@ -53,12 +57,80 @@ fn default_window<'a>(sims: impl IntoIterator<Item = &'a Simulation>) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// The plotted window of a run: `until` (default: a quarter past its last contact), at
-/// most the run's end.
+/// How far the default window of a trace with a grasp stretches to show `W`: up to this
+/// factor of the window that shows the contacts and the closing (a window much longer
+/// than the closing would squash both).
+const WINDOW_REACH: f64 = 3.0;
+
+/// The plotted window of a run: `until` (default: a quarter past its last contact and,
+/// with a grasp, 15 % past the closing `t_c` and past the capture window `W` when that is
+/// at most [`WINDOW_REACH`] times further), at most the run's end.
 fn window(sim: &Simulation, until: Option<f64>) -> f64 {
     until
-        .unwrap_or_else(|| default_window([sim]))
-        .min(sim.final_time)
+        .unwrap_or_else(|| {
+            let w = default_window([sim]);
+            match &sim.capture {
+                Some(c) => {
+                    let base = w.max(1.15 * c.grasp.closing_end());
+                    match c.window {
+                        Ok(t) if t <= WINDOW_REACH * base => base.max(1.15 * t),
+                        _ => base,
+                    }
+                }
+                None => w,
+            }
+        })
+        .min(plot_end(sim))
+}
+
+/// The latest time a trace shows: the run's end; with a grasp, after a final separation,
+/// also 15 % past `t_c` and `W`, the free motion that the run followed to find them
+/// ([`free_tail`]).
+fn plot_end(sim: &Simulation) -> f64 {
+    match &sim.capture {
+        Some(c) if sim.stop_reason == StopReason::Separated => {
+            let end = c.window.map_or(c.grasp.closing_end(), |w| {
+                w.max(c.grasp.closing_end())
+            });
+            sim.final_time.max(1.15 * end)
+        }
+        _ => sim.final_time,
+    }
+}
+
+/// The free motion after the final separation of `sim`, from its end to `until`: the
+/// target at its final velocity, the hand relaxing as its oscillator
+/// `m_i·ẍ + d_i·ẋ + k_i·x = 0` in the equilibrium point's frame (docs/physics.md
+/// section 1), [`SAMPLES_PER_WINDOW`] rows.
+fn free_tail(sim: &Simulation, until: f64) -> Vec<TraceRow> {
+    let (h, u, x, t0) = (
+        sim.scenario.hand,
+        sim.scenario.equilibrium_velocity,
+        sim.final_state,
+        sim.final_time,
+    );
+    if !(until > t0) {
+        return Vec::new();
+    }
+    let n = SAMPLES_PER_WINDOW as usize;
+    (1..=n)
+        .map(|i| {
+            let t = if i == n {
+                until
+            } else {
+                t0 + (until - t0) * i as f64 / n as f64
+            };
+            let tau = t - t0;
+            let p = oscillator_propagator(h.mass, h.damping, h.stiffness, tau);
+            let state = State::new(
+                p[0][0] * x[0] + p[0][1] * x[2],
+                x[1] + x[3] * tau,
+                p[1][0] * x[0] + p[1][1] * x[2],
+                x[3],
+            );
+            TraceRow::at(t, &state, u, 0.0, false)
+        })
+        .collect()
 }
 
 /// The trace of `sim` over `[0, until]` from [`Simulation::trace`], sampled finely enough
@@ -151,6 +223,8 @@ fn panel(title: &str, x_label: &str, y_label: &str, x: Axis, series: Vec<Series>
         pixel_y: (0, 0),
         series,
         references: Vec::new(),
+        bands: Vec::new(),
+        markers: Vec::new(),
     }
 }
 
@@ -178,11 +252,106 @@ fn hand_caption(s: &Scenario) -> String {
 /// `[0, until]` (default: a quarter past the end of the last contact, so every contact
 /// is shown; at most the whole run), one panel each, from
 /// [`Simulation::trace`]. Positions and velocities are in the approach frame.
+///
+/// With a grasp ([`Simulation::capture`], docs/physics.md section 10) the default window
+/// also reaches 15 % past the closing `t_c`, and past the capture window `W` when that
+/// is at most 3 times further, every panel shades
+/// the closing `[t_l, t_c]` ([`GRIPPER_CLOSING`]), and a fourth panel draws the gap
+/// `g = max(x_h − x_t, 0)` of the motion without the fingers against the capture depth
+/// `D`, with `W` marked where the gap first exceeds it.
 pub fn trace(sim: &Simulation, until: Option<f64>) -> Result<Figure> {
     check_window(until)?;
     let w = window(sim, until);
-    let rows = rows(sim, w)?;
+    let mut rows = rows(sim, w.min(sim.final_time))?;
+    if w > sim.final_time {
+        rows.extend(free_tail(sim, w));
+    }
     trace_figure(sim, w, &rows)
+}
+
+/// Legend label (its start) of the shaded closing interval of a trace with a grasp.
+pub const GRIPPER_CLOSING: &str = "gripper closing";
+/// Title of the gap panel of a trace with a grasp.
+pub const GAP_PANEL: &str = "Gap to the hand face (motion without the fingers)";
+/// Colour of the closing band.
+const BAND_COLOR: &str = "#FF7F0E";
+/// Colour of the gap series.
+const GAP_COLOR: &str = "#2CA02C";
+/// Colour of the capture window marker.
+const WINDOW_COLOR: &str = "#8C564B";
+
+/// The third title line of a trace with a grasp: the gripper and the outcome.
+fn capture_caption(c: &Capture) -> String {
+    let g = &c.grasp;
+    let tc = g.closing_end();
+    let window = match c.window {
+        Ok(w) => format!("W = {} s", num(w)),
+        Err(open) => format!("W open ({})", open.reason()),
+    };
+    let outcome = match c.miss {
+        None => "captured".to_string(),
+        Some(Miss::Escaped) => "missed: the target escaped before t_c".to_string(),
+        Some(Miss::TooFast) => format!(
+            "missed: |δ̇(t_c)| = {} m/s over max_catch_speed",
+            c.relative_speed_at_closure.map_or("–".into(), num)
+        ),
+        Some(Miss::RunEnded) => "the run ended before t_c".to_string(),
+    };
+    format!(
+        "gripper t_l = {} s, t_g = {} s, t_c = {} s, D = {} m; {window}: {outcome}",
+        num(g.latency),
+        num(g.closing_time),
+        num(tc),
+        num(g.capture_depth)
+    )
+}
+
+/// The closing `[t_l, t_c]` as a band.
+fn closing_band(c: &Capture) -> Band {
+    let g = &c.grasp;
+    Band {
+        label: format!(
+            "{GRIPPER_CLOSING} t_l = {} s to t_c = {} s",
+            num(g.latency),
+            num(g.closing_end())
+        ),
+        color: BAND_COLOR.into(),
+        from: g.latency,
+        to: g.closing_end(),
+    }
+}
+
+/// The gap panel: `g = max(x_h − x_t, 0)` against `D`, `W` marked when it is shown.
+fn gap_panel(c: &Capture, x: Axis, rows: &[TraceRow], w: f64) -> Panel {
+    let d = c.grasp.capture_depth;
+    let gap = series_of("gap g = max(x_h − x_t, 0)", GAP_COLOR, rows, w, |r| {
+        (r.x_h - r.x_t).max(0.0)
+    });
+    // Room above D for the legend.
+    let y = Axis::fit(gap.points().map(|p| p.1).chain([0.0, 1.5 * d]));
+    let mut p = panel(GAP_PANEL, "time t [s]", "gap g [m]", x, vec![gap]);
+    p.y = y;
+    let beyond = match c.window {
+        Ok(t) if t > x.hi => format!(" (W = {} s, after the plotted window)", num(t)),
+        Ok(_) => String::new(),
+        Err(_) => " (W open: the gap stays within D)".into(),
+    };
+    p.references.push(Reference {
+        label: format!("capture depth D = {} m{beyond}", num(d)),
+        color: "#000000".into(),
+        y: d,
+    });
+    if let Ok(t) = c.window
+        && t <= x.hi
+    {
+        p.markers.push(Marker {
+            label: format!("capture window W = {} s (g > D)", num(t)),
+            color: WINDOW_COLOR.into(),
+            x: t,
+            y: Some(d),
+        });
+    }
+    p
 }
 
 fn trace_figure(sim: &Simulation, w: f64, rows: &[TraceRow]) -> Result<Figure> {
@@ -204,11 +373,17 @@ fn trace_figure(sim: &Simulation, w: f64, rows: &[TraceRow]) -> Result<Figure> {
                 num(w),
                 num(sim.final_time)
             )
+        } else if w > sim.final_time {
+            format!(
+                "the whole {} s run, then its free motion to t = {} s",
+                num(sim.final_time),
+                num(w)
+            )
         } else {
             format!("the whole {} s run", num(sim.final_time))
         }
     );
-    let panels = vec![
+    let mut panels = vec![
         (
             panel(
                 "Position (approach frame)",
@@ -246,7 +421,17 @@ fn trace_figure(sim: &Simulation, w: f64, rows: &[TraceRow]) -> Result<Figure> {
             LegendAt::UpperRight,
         ),
     ];
-    render_stack(1000, 1000, &title, panels)
+    let Some(c) = &sim.capture else {
+        return render_stack(1000, 1000, &title, panels);
+    };
+    for (p, _) in &mut panels {
+        p.bands.push(closing_band(c));
+    }
+    let mut gap = gap_panel(c, x, &rows, w);
+    gap.bands.push(closing_band(c));
+    panels.push((gap, LegendAt::UpperLeft));
+    let title = format!("{title}\n{}", capture_caption(c));
+    render_stack(1000, 1320, &title, panels)
 }
 
 /// The paper's Fig. 5: the target velocity over time for hands `A·[m_i d_i k_i]` of the

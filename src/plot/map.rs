@@ -742,6 +742,8 @@ fn draw_map(
             pixel_y: py,
             series,
             references: Vec::new(),
+            bands: Vec::new(),
+            markers: Vec::new(),
         };
         draw_colorbar(&bar_area)?;
         // Legend strip: two columns.

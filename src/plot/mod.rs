@@ -308,6 +308,37 @@ pub struct Reference {
     pub y: f64,
 }
 
+/// A shaded time interval (drawn as a translucent band over the whole panel height):
+/// `from` to `to` along x.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Band {
+    /// The legend label.
+    pub label: String,
+    /// The fill colour, `#RRGGBB` (drawn translucent).
+    pub color: String,
+    /// Start along x.
+    pub from: f64,
+    /// End along x.
+    pub to: f64,
+}
+
+/// A vertical reference line (drawn dashed) at `x`, with a dot at `(x, y)` when `y` is
+/// given.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Marker {
+    /// The legend label.
+    pub label: String,
+    /// The colour, `#RRGGBB`.
+    pub color: String,
+    /// The value of x.
+    pub x: f64,
+    /// Where along the line the dot goes (`None`: no dot).
+    pub y: Option<f64>,
+}
+
+/// Opacity of a [`Band`]'s fill.
+pub const BAND_OPACITY: f64 = 0.22;
+
 /// One panel of a figure: its axes, their pixel mapping in the SVG, and its series.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Panel {
@@ -329,6 +360,12 @@ pub struct Panel {
     pub series: Vec<Series>,
     /// Horizontal reference lines.
     pub references: Vec<Reference>,
+    /// Shaded intervals along x, drawn under everything else.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub bands: Vec<Band>,
+    /// Vertical reference lines.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub markers: Vec<Marker>,
 }
 
 impl Panel {
@@ -427,7 +464,8 @@ pub(crate) fn pixel_mapping(chart: &Chart, x: Axis, y: Axis) -> ((i32, i32), (i3
     ((a.0, b.0), (a.1, b.1))
 }
 
-/// Draws a line panel: series (solid, 2 px), references (dashed) and the legend.
+/// Draws a line panel: bands (translucent, under the rest), references (dashed),
+/// vertical markers (dashed), series (solid, 2 px) and the legend.
 pub(crate) fn draw_line_panel(
     area: &DrawingArea<SVGBackend, plotters::coord::Shift>,
     mut panel: Panel,
@@ -445,6 +483,20 @@ pub(crate) fn draw_line_panel(
     panel.pixel_x = px;
     panel.pixel_y = py;
     let (x0, x1) = (panel.x.lo, panel.x.hi);
+    let (y0, y1) = (panel.y.lo, panel.y.hi);
+    for b in &panel.bands {
+        let c = rgb(&b.color);
+        let (from, to) = (b.from.max(x0), b.to.min(x1));
+        let shown = from <= to;
+        let rect = shown.then(|| Rectangle::new([(from, y0), (to, y1)], c.mix(BAND_OPACITY).filled()));
+        chart
+            .draw_series(rect)
+            .map_err(plot_error)?
+            .label(b.label.clone())
+            .legend(move |(x, y)| {
+                Rectangle::new([(x, y - 6), (x + 22, y + 6)], c.mix(BAND_OPACITY * 2.0).filled())
+            });
+    }
     for r in &panel.references {
         let c = rgb(&r.color);
         chart
@@ -457,6 +509,26 @@ pub(crate) fn draw_line_panel(
             .map_err(plot_error)?
             .label(r.label.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], c.stroke_width(1)));
+    }
+    for m in &panel.markers {
+        let c = rgb(&m.color);
+        chart
+            .draw_series(DashedLineSeries::new(
+                vec![(m.x, y0), (m.x, y1)],
+                6,
+                4,
+                c.stroke_width(2),
+            ))
+            .map_err(plot_error)?
+            .label(m.label.clone())
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x + 11, y - 7), (x + 11, y + 7)], c.stroke_width(2))
+            });
+        if let Some(y) = m.y {
+            chart
+                .draw_series(std::iter::once(Circle::new((m.x, y), 4, c.filled())))
+                .map_err(plot_error)?;
+        }
     }
     for s in &panel.series {
         let c = rgb(&s.color);

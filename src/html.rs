@@ -450,6 +450,7 @@ pub fn recommend_html(
             constraints: problem.constraints,
             bounds: Some(problem.bounds),
             design: Some(hand),
+            capture: plot::map::MapCapture::of(problem),
         };
         body.push_str("<h2>Design maps around the design</h2>");
         for (x, y) in [(MapAxis::Mi, MapAxis::Di), (MapAxis::Di, MapAxis::Ki)] {

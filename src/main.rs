@@ -1448,6 +1448,7 @@ fn run_map(a: &PlotMapArgs, quiet: bool) -> Result<(), Error> {
         constraints: problem.constraints,
         bounds: explicit_bounds.then_some(problem.bounds),
         design,
+        capture: vmitune::plot::map::MapCapture::of(&problem),
     };
     let bar = Bar::new(quiet);
     let map = vmitune::plot::design_map(&inputs, &spec, as_progress(&bar))?;

@@ -7,7 +7,7 @@
 //! and collected in grid order, so the map is the same whatever the thread count.
 
 use super::{Axis, FONT, Figure, Panel, Series, chart_on, num, pixel_mapping, plot_error, rgb};
-use crate::design::problem::{Constraints, HandBounds};
+use crate::design::problem::{Constraints, DesignProblem, HandBounds};
 use crate::error::{Error, Result};
 use crate::model::{Impedance, Scenario};
 use crate::progress::{self, Progress};
@@ -181,6 +181,35 @@ impl MapSpec {
     }
 }
 
+/// The capture requirement of docs/physics.md section 10 on a map: at each node the
+/// worst capture window over `scenarios`, each against its own required time
+/// `(1 + μ)·t_c`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MapCapture {
+    /// The scenarios of the requirement (e.g. the problem's nominal and corners,
+    /// [`crate::design::evaluate::corner_set`]), each with a grasp; their hands are
+    /// replaced at every node.
+    pub scenarios: Vec<Scenario>,
+    /// The time margin `μ`.
+    pub time_margin: f64,
+}
+
+impl MapCapture {
+    /// The capture requirement of a design problem with a grasp: its nominal scenario and
+    /// every corner of its uncertainty box (closing-time range included,
+    /// [`crate::design::evaluate::corner_set`]) at its time margin; `None` without a
+    /// grasp.
+    pub fn of(problem: &DesignProblem) -> Option<MapCapture> {
+        problem.nominal.grasp?;
+        Some(MapCapture {
+            scenarios: crate::design::evaluate::corner_set(problem),
+            time_margin: problem
+                .capture
+                .map_or(crate::grasp::DEFAULT_TIME_MARGIN, |c| c.time_margin),
+        })
+    }
+}
+
 /// What the map is of: the nominal scenario (its hand is replaced), the margin, the
 /// constraints to draw and a design to mark.
 #[derive(Clone, Debug, PartialEq)]
@@ -197,6 +226,8 @@ pub struct MapInputs {
     pub bounds: Option<HandBounds>,
     /// A design to mark (e.g. the recommended one).
     pub design: Option<Impedance>,
+    /// With a grasp: the capture requirement to draw (its contour and failing side).
+    pub capture: Option<MapCapture>,
 }
 
 /// One contour: polylines in data units.
@@ -228,7 +259,13 @@ pub struct MapData {
     pub stroke: Vec<Option<f64>>,
     /// The margin's `e_R` limit, `−γ·e/(1 − γ + e)`.
     pub e_r_limit: f64,
-    /// The contours drawn: matching, margin, then the constraint boundaries.
+    /// With [`MapInputs::capture`]: at each node the worst capture ratio over its
+    /// scenarios, `min W/((1 + μ)·t_c)` (infinite when every window is open; `None`: a
+    /// run failed); the requirement holds where it is at least 1. Empty without.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub capture_ratio: Vec<Option<f64>>,
+    /// The contours drawn: matching, margin, the capture window (with a grasp), then the
+    /// constraint boundaries.
     pub contours: Vec<Contour>,
 }
 
@@ -377,6 +414,50 @@ struct Layer {
     level: f64,
 }
 
+/// Colour of the capture window contour and of the failing side's shade.
+const CAPTURE_COLOR: &str = "#6A3D9A";
+/// Opacity of the shade over the nodes that fail the capture requirement.
+const CAPTURE_SHADE: f64 = 0.38;
+
+/// The legend label of the capture window contour.
+fn capture_label(c: &MapCapture) -> String {
+    format!(
+        "worst W = (1+μ)·t_c, μ = {}, {} case{}",
+        num(c.time_margin),
+        c.scenarios.len(),
+        if c.scenarios.len() == 1 { "" } else { "s" }
+    )
+}
+
+/// The legend label (its start) of the shaded side that fails the capture requirement.
+pub const CAPTURE_FAILS: &str = "capture fails: W < (1+μ)·t_c";
+
+/// The worst capture ratio `min W/((1 + μ)·t_c)` at one node (hand `hand`) over the
+/// scenarios of `c`, an open window counting as infinite; `nominal`'s run `sim` is reused
+/// for a scenario equal to it. `None` when a run fails.
+fn capture_ratio(
+    c: &MapCapture,
+    nominal: &Scenario,
+    sim: &crate::Simulation,
+    hand: Impedance,
+    settings: &SimulationSettings,
+) -> Option<f64> {
+    let mut worst = f64::INFINITY;
+    for s in &c.scenarios {
+        let owned;
+        let run = if s.with_hand(hand) == nominal.with_hand(hand) {
+            sim
+        } else {
+            owned = simulate(&s.with_hand(hand), settings).ok()?;
+            &owned
+        };
+        let capture = run.capture?;
+        let required = (1.0 + c.time_margin) * capture.grasp.closing_end();
+        worst = worst.min(capture.window_or_infinite() / required);
+    }
+    Some(worst)
+}
+
 /// Computes and draws the design map.
 pub fn design_map(
     inputs: &MapInputs,
@@ -393,6 +474,25 @@ pub fn design_map(
             "a number in [0, 1)",
         ));
     }
+    if let Some(c) = &inputs.capture {
+        if !(c.time_margin.is_finite() && c.time_margin >= 0.0) {
+            return Err(Error::invalid(
+                "time_margin",
+                c.time_margin,
+                "a finite number ≥ 0",
+            ));
+        }
+        if c.scenarios.is_empty() || c.scenarios.iter().any(|s| s.grasp.is_none()) {
+            return Err(Error::invalid(
+                "capture.scenarios",
+                c.scenarios.len(),
+                "at least one scenario, each with a grasp",
+            ));
+        }
+        for s in &c.scenarios {
+            s.validate()?;
+        }
+    }
     let n = spec.resolution;
     let xa = Axis::log(spec.x_range.0, spec.x_range.1);
     let ya = Axis::log(spec.y_range.0, spec.y_range.1);
@@ -406,10 +506,12 @@ pub fn design_map(
         h
     };
     progress::stage(progress, "mapping", (n * n) as u64);
-    let results: Vec<(Option<f64>, Option<f64>, Option<f64>)> = (0..n * n)
+    type Node = (Option<f64>, Option<f64>, Option<f64>, Option<f64>);
+    let results: Vec<Node> = (0..n * n)
         .into_par_iter()
         .map(|k| {
-            let s = inputs.scenario.with_hand(hand_at(k));
+            let hand = hand_at(k);
+            let s = inputs.scenario.with_hand(hand);
             let r = match simulate(&s, &inputs.settings) {
                 Ok(sim) => (
                     sim.first_contact().e_r,
@@ -420,8 +522,12 @@ pub fn design_map(
                             .fold(0.0, f64::max),
                     ),
                     sim.stroke,
+                    inputs
+                        .capture
+                        .as_ref()
+                        .and_then(|c| capture_ratio(c, &inputs.scenario, &sim, hand, &inputs.settings)),
                 ),
-                Err(_) => (None, None, None),
+                Err(_) => (None, None, None, None),
             };
             progress::advance(progress, 1);
             r
@@ -430,6 +536,10 @@ pub fn design_map(
     let e_r: Vec<Option<f64>> = results.iter().map(|r| r.0).collect();
     let peak_force: Vec<Option<f64>> = results.iter().map(|r| r.1).collect();
     let stroke: Vec<Option<f64>> = results.iter().map(|r| r.2).collect();
+    let capture_ratio: Vec<Option<f64>> = match inputs.capture {
+        Some(_) => results.iter().map(|r| r.3).collect(),
+        None => Vec::new(),
+    };
     let boundary = matching_boundary(&inputs.scenario.contact, inputs.scenario.target.mass);
     let e_r_limit = boundary.e_r_limit(inputs.margin);
 
@@ -452,6 +562,19 @@ pub fn design_map(
             width: 3,
             field: e_r.clone(),
             level: e_r_limit,
+        });
+    }
+    if let Some(cap) = &inputs.capture {
+        layers.push(Layer {
+            label: capture_label(cap),
+            color: CAPTURE_COLOR,
+            width: 3,
+            // Open windows (an infinite ratio) count as far inside.
+            field: capture_ratio
+                .iter()
+                .map(|v| v.map(|v| if v.is_finite() { v.max(1e-300).ln() } else { 700.0 }))
+                .collect(),
+            level: 0.0,
         });
     }
     let c = &inputs.constraints;
@@ -535,6 +658,7 @@ pub fn design_map(
         peak_force,
         stroke,
         e_r_limit,
+        capture_ratio,
         contours,
     };
     let figure = draw_map(inputs, &data, &layers, xa, ya)?;
@@ -545,7 +669,18 @@ pub fn design_map(
 struct Entry {
     label: String,
     color: RGBColor,
-    marker: bool,
+    kind: EntryKind,
+}
+
+/// How a legend entry is drawn.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum EntryKind {
+    /// A line in the entry's colour.
+    Line,
+    /// The design's marker.
+    Marker,
+    /// A shaded box (the capture's failing side).
+    Shade,
 }
 
 fn draw_map(
@@ -577,6 +712,18 @@ fn draw_map(
     {
         title.push_str(&format!(" ({} outside its bounds)", third.symbol()));
     }
+    if let Some(g) = inputs
+        .capture
+        .as_ref()
+        .and_then(|c| s.grasp.or(c.scenarios.iter().find_map(|s| s.grasp)))
+    {
+        title.push_str(&format!(
+            "; gripper t_l = {} s, t_g = {} s, D = {} m",
+            num(g.latency),
+            num(g.closing_time),
+            num(g.capture_depth)
+        ));
+    }
     let mut entries: Vec<Entry> = layers
         .iter()
         .zip(&data.contours)
@@ -587,9 +734,28 @@ fn draw_map(
                 l.label.clone()
             },
             color: rgb(l.color),
-            marker: false,
+            kind: EntryKind::Line,
         })
         .collect();
+    if inputs.capture.is_some() {
+        // Right after the capture window's contour.
+        let at = entries
+            .iter()
+            .position(|e| e.label.starts_with("worst W"))
+            .map_or(entries.len(), |i| i + 1);
+        entries.insert(
+            at,
+            Entry {
+                label: if data.capture_ratio.iter().any(|r| r.is_some_and(|r| r < 1.0)) {
+                    format!("{CAPTURE_FAILS} (shaded)")
+                } else {
+                    format!("{CAPTURE_FAILS} (nowhere in the view)")
+                },
+                color: rgb(CAPTURE_COLOR),
+                kind: EntryKind::Shade,
+            },
+        );
+    }
     let bounds_color = RGBColor(64, 64, 64);
     if let Some(b) = &inputs.bounds {
         let shown = [spec.x.bound(b), spec.y.bound(b)]
@@ -607,7 +773,7 @@ fn draw_map(
                 "design bounds (hand_*_range; outside the view)".into()
             },
             color: bounds_color,
-            marker: false,
+            kind: EntryKind::Line,
         });
     }
     if let Some(d) = &inputs.design {
@@ -622,7 +788,7 @@ fn draw_map(
                 if inside { "" } else { ", outside the view" }
             ),
             color: RGBColor(0, 0, 0),
-            marker: true,
+            kind: EntryKind::Marker,
         });
     }
     let rows = entries.len().div_ceil(2);
@@ -657,6 +823,23 @@ fn draw_map(
             )
         });
         chart.draw_series(cells).map_err(plot_error)?;
+        if inputs.capture.is_some() {
+            // The failing side of the capture requirement, shaded over its cells.
+            let shade = rgb(CAPTURE_COLOR).mix(CAPTURE_SHADE).filled();
+            let failing = (0..n * n)
+                .filter(|&k| data.capture_ratio[k].is_some_and(|r| r < 1.0))
+                .map(|k| {
+                    let (i, j) = ((k % n) as f64, (k / n) as f64);
+                    Rectangle::new(
+                        [
+                            (edge(&xa, i), edge(&ya, j)),
+                            (edge(&xa, i + 1.0), edge(&ya, j + 1.0)),
+                        ],
+                        shade,
+                    )
+                });
+            chart.draw_series(failing).map_err(plot_error)?;
+        }
         // Redraw the frame over the cells.
         chart
             .draw_series(std::iter::once(PathElement::new(
@@ -751,7 +934,14 @@ fn draw_map(
         for (k, e) in entries.iter().enumerate() {
             let x0 = 20 + (k % 2) as i32 * col_w;
             let y0 = 14 + (k / 2) as i32 * 22;
-            if e.marker {
+            if e.kind == EntryKind::Shade {
+                legend_area
+                    .draw(&Rectangle::new(
+                        [(x0, y0 - 7), (x0 + 26, y0 + 7)],
+                        e.color.mix(CAPTURE_SHADE).filled(),
+                    ))
+                    .map_err(plot_error)?;
+            } else if e.kind == EntryKind::Marker {
                 legend_area
                     .draw(&Circle::new((x0 + 12, y0), 7, WHITE.filled()))
                     .map_err(plot_error)?;

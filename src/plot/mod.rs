@@ -23,7 +23,7 @@ pub mod map;
 pub use figures::{
     DEFAULT_FIG5_VALUES, FIG6_FROM, FIG6_STEPS, FIG6_TO, fig5, fig6, trace, virtual_mass_figure,
 };
-pub use map::{MapAxis, MapData, MapFigure, MapInputs, MapSpec, design_map};
+pub use map::{MapAxis, MapCapture, MapData, MapFigure, MapInputs, MapSpec, design_map};
 
 use crate::error::{Error, Result};
 use plotters::coord::ranged1d::{KeyPointHint, NoDefaultFormatting, Ranged, ValueFormatter};

@@ -1,8 +1,10 @@
 //! The `recommend --html` report: one self-contained HTML page (inline CSS and SVG, no
 //! scripts, fonts or links to anything outside) with the inputs, the matching boundary,
 //! the recommended design and its alternatives, the robust validation, the trace of the
-//! nominal capture and the design maps around the design.
+//! nominal capture (with a grasp, the capture sequence: window, catch and held phase) and
+//! the design maps around the design.
 
+use crate::capture::{Capture, Miss};
 use crate::design::problem::DesignProblem;
 use crate::design::report::{DesignJson, RecommendReport, RecommendStatus};
 use crate::error::Result;
@@ -136,6 +138,154 @@ fn kv_table(out: &mut String, rows: &[(&str, String)]) {
     out.push_str("</table>");
 }
 
+/// The time margin `μ` of a problem's capture requirement.
+fn time_margin(problem: &DesignProblem) -> f64 {
+    problem
+        .capture
+        .map_or(crate::grasp::DEFAULT_TIME_MARGIN, |c| c.time_margin)
+}
+
+/// The "Capture" section of a problem with a grasp: the capture sequence of the design's
+/// nominal run `sim` (docs/physics.md section 10) as a table, and its trace `trace_svg`
+/// with the gripper's closing shaded.
+fn capture_section(
+    out: &mut String,
+    problem: &DesignProblem,
+    sim: &crate::Simulation,
+    c: &Capture,
+    trace_svg: &str,
+) {
+    let mu = time_margin(problem);
+    let g = &c.grasp;
+    let tc = g.closing_end();
+    let secs = |v: Option<f64>, none: &str| v.map_or(none.to_string(), |v| format!("{} s", num(v)));
+    let captured = match c.miss {
+        None => "yes".to_string(),
+        Some(Miss::Escaped) => "no: the gap exceeded D before t_c (W < t_c)".into(),
+        Some(Miss::TooFast) => "no: the relative speed at t_c exceeds max_catch_speed".into(),
+        Some(Miss::RunEnded) => "no: the run ended before t_c".into(),
+    };
+    let utilization = c.utilization(mu);
+    let held = c.held;
+    out.push_str("<h2>Capture</h2>");
+    let _ = write!(
+        out,
+        "<p>The nominal scenario with the design and the gripper (docs/physics.md section 10): \
+         the fingers close over [t_l, t_c] = [{} s, {} s] after the first contact and catch the \
+         target if it is still within D = {} m of the hand's face; the design requirement is \
+         W ≥ (1 + μ)·t_c in every scenario of the uncertainty set.</p>",
+        num(g.latency),
+        num(tc),
+        num(g.capture_depth)
+    );
+    kv_table(
+        out,
+        &[
+            (
+                "capture window W",
+                match c.window {
+                    Ok(w) => format!("{} s", num(w)),
+                    Err(open) => format!("open (unbounded): {}", open.reason()),
+                },
+            ),
+            (
+                "closing t_c = t_l + t_g",
+                format!(
+                    "{} s (t_l = {} s, t_g = {} s)",
+                    num(tc),
+                    num(g.latency),
+                    num(g.closing_time)
+                ),
+            ),
+            (
+                "required window (1 + μ)·t_c",
+                format!("{} s (μ = {})", num((1.0 + mu) * tc), num(mu)),
+            ),
+            ("captured", captured),
+            (
+                "capture utilization (1 + μ)·t_c/W",
+                format!(
+                    "{utilization:.4} ({})",
+                    if utilization <= 1.0 {
+                        "meets the time margin"
+                    } else {
+                        "misses the time margin"
+                    }
+                ),
+            ),
+            (
+                "gap at the closing",
+                c.gap_at_closure
+                    .map_or("– (the run ended first)".into(), |v| {
+                        format!("{} m", num(v))
+                    }),
+            ),
+            (
+                "relative speed at the closing |δ̇(t_c)|",
+                c.relative_speed_at_closure
+                    .map_or("– (the run ended first)".into(), |v| {
+                        format!("{} m/s", num(v))
+                    }),
+            ),
+            (
+                "catch impulse |J|",
+                c.catch_impulse
+                    .map_or("– (not caught)".into(), |v| format!("{} N·s", num(v))),
+            ),
+            (
+                "held stroke sup |x_h − x_hd| after t_c",
+                match held {
+                    None => "– (not caught)".into(),
+                    Some(h) => h.stroke.map_or("unbounded (the pair drifts)".into(), |v| {
+                        format!("{} m", num(v))
+                    }),
+                },
+            ),
+            (
+                "settling time after t_c",
+                match held {
+                    None => "– (not caught)".into(),
+                    Some(h) => secs(h.settling_time, "never (the pair does not settle)"),
+                },
+            ),
+            (
+                "peak load on the grasp sup m_t·|ẍ|",
+                held.map_or("– (not caught)".into(), |h| {
+                    format!("{} N", num(h.peak_load))
+                }),
+            ),
+            (
+                "total stroke (contacts and held phase)",
+                match c.total_stroke() {
+                    Some(v) => format!(
+                        "{} m{}",
+                        num(v),
+                        problem
+                            .constraints
+                            .max_stroke
+                            .map_or(String::new(), |m| format!(" (max_stroke {} m)", num(m)))
+                    ),
+                    None if held.is_some() => "unbounded (the pair drifts)".into(),
+                    None => "– (not caught)".into(),
+                },
+            ),
+        ],
+    );
+    out.push_str("<figure>");
+    out.push_str(trace_svg);
+    let _ = write!(
+        out,
+        "<figcaption>The nominal scenario with the design: hand and target position, velocity \
+         and contact force through every contact of the run ({} contact{}, first e_R = {}), \
+         the motion without the fingers. The shaded band is the gripper closing [t_l, t_c]; \
+         the bottom panel is the gap to the hand's face against the capture depth D, W marked \
+         where the gap first exceeds it.</figcaption></figure>",
+        sim.contacts.len(),
+        if sim.contacts.len() == 1 { "" } else { "s" },
+        opt(sim.first_contact().e_r)
+    );
+}
+
 /// The report page. `description` is the problem file's free text, if any. The trace and
 /// the maps are simulated here (the maps in parallel, reported to `progress` as
 /// `mapping`).
@@ -224,77 +374,92 @@ pub fn recommend_html(
     let b = &problem.bounds;
     let lim =
         |v: Option<f64>, unit: &str| v.map_or("none".into(), |v| format!("{} {unit}", num(v)));
-    kv_table(
-        &mut body,
-        &[
-            (
-                "target mass m_t",
-                format!("{} kg ({})", num(n.target.mass), range(u.target_mass)),
+    let mut inputs = vec![
+        (
+            "target mass m_t",
+            format!("{} kg ({})", num(n.target.mass), range(u.target_mass)),
+        ),
+        (
+            "approach speed v0",
+            format!(
+                "{} m/s ({})",
+                num(n.target.approach_speed),
+                range(u.approach_speed)
             ),
-            (
-                "approach speed v0",
-                format!(
-                    "{} m/s ({})",
-                    num(n.target.approach_speed),
-                    range(u.approach_speed)
-                ),
+        ),
+        (
+            "contact stiffness k_c",
+            format!(
+                "{} N/m ({})",
+                num(n.contact.stiffness),
+                range(u.contact_stiffness)
             ),
-            (
-                "contact stiffness k_c",
-                format!(
-                    "{} N/m ({})",
-                    num(n.contact.stiffness),
-                    range(u.contact_stiffness)
-                ),
+        ),
+        (
+            "contact damping d_c",
+            format!(
+                "{} N·s/m ({})",
+                num(n.contact.damping),
+                range(u.contact_damping)
             ),
-            (
-                "contact damping d_c",
-                format!(
-                    "{} N·s/m ({})",
-                    num(n.contact.damping),
-                    range(u.contact_damping)
-                ),
+        ),
+        (
+            "end-of-contact rule",
+            n.contact.separation.as_str().to_string(),
+        ),
+    ];
+    if let Some(g) = &n.grasp {
+        inputs.push((
+            "gripper",
+            format!(
+                "closing time t_g = {} s ({}), latency t_l = {} s, capture depth D = {} m, \
+                 max catch speed {}, time margin μ = {}",
+                num(g.closing_time),
+                range(u.closing_time),
+                num(g.latency),
+                num(g.capture_depth),
+                lim(g.max_catch_speed, "m/s"),
+                num(time_margin(problem))
             ),
-            (
-                "end-of-contact rule",
-                n.contact.separation.as_str().to_string(),
+        ));
+    }
+    inputs.extend([
+        ("max stroke", lim(c.max_stroke, "m")),
+        ("max peak force", lim(c.max_peak_force, "N")),
+        (
+            "max natural frequency",
+            lim(c.max_natural_frequency, "rad/s"),
+        ),
+        (
+            "damping ratio range",
+            c.damping_ratio_range
+                .map_or("none".into(), |r| format!("{} … {}", num(r.lo), num(r.hi))),
+        ),
+        (
+            "design bounds",
+            format!(
+                "m_i {} … {} kg, d_i {} … {} N·s/m, k_i {} … {} N/m",
+                num(b.mass.lo),
+                num(b.mass.hi),
+                num(b.damping.lo),
+                num(b.damping.hi),
+                num(b.stiffness.lo),
+                num(b.stiffness.hi)
             ),
-            ("max stroke", lim(c.max_stroke, "m")),
-            ("max peak force", lim(c.max_peak_force, "N")),
-            (
-                "max natural frequency",
-                lim(c.max_natural_frequency, "rad/s"),
+        ),
+        (
+            "search",
+            format!(
+                "margin γ = {}, objective {}, grid {}³, {} samples, seed {}",
+                num(s.margin),
+                s.objective.as_str(),
+                s.grid,
+                s.samples,
+                s.seed
             ),
-            (
-                "damping ratio range",
-                c.damping_ratio_range
-                    .map_or("none".into(), |r| format!("{} … {}", num(r.lo), num(r.hi))),
-            ),
-            (
-                "design bounds",
-                format!(
-                    "m_i {} … {} kg, d_i {} … {} N·s/m, k_i {} … {} N/m",
-                    num(b.mass.lo),
-                    num(b.mass.hi),
-                    num(b.damping.lo),
-                    num(b.damping.hi),
-                    num(b.stiffness.lo),
-                    num(b.stiffness.hi)
-                ),
-            ),
-            (
-                "search",
-                format!(
-                    "margin γ = {}, objective {}, grid {}³, {} samples, seed {}",
-                    num(s.margin),
-                    s.objective.as_str(),
-                    s.grid,
-                    s.samples,
-                    s.seed
-                ),
-            ),
-        ],
-    );
+        ),
+    ]);
+    kv_table(&mut body, &inputs);
 
     // Boundary.
     let bd = &report.boundary;
@@ -433,16 +598,20 @@ pub fn recommend_html(
         let hand = Impedance::new(d.hand_mass, d.hand_damping, d.hand_stiffness);
         let sim = simulate(&problem.with_hand(hand), &problem.simulation)?;
         let trace = plot::trace(&sim, None)?;
-        body.push_str("<h2>Nominal capture</h2><figure>");
-        body.push_str(&trace.svg);
-        let _ = write!(
-            body,
-            "<figcaption>The nominal scenario with the design: hand and target position, \
-             velocity and contact force through every contact of the run ({} contact{}, first e_R = {}).</figcaption></figure>",
-            sim.contacts.len(),
-            if sim.contacts.len() == 1 { "" } else { "s" },
-            opt(sim.first_contact().e_r)
-        );
+        if let Some(capture) = &sim.capture {
+            capture_section(&mut body, problem, &sim, capture, &trace.svg);
+        } else {
+            body.push_str("<h2>Nominal capture</h2><figure>");
+            body.push_str(&trace.svg);
+            let _ = write!(
+                body,
+                "<figcaption>The nominal scenario with the design: hand and target position, \
+                 velocity and contact force through every contact of the run ({} contact{}, first e_R = {}).</figcaption></figure>",
+                sim.contacts.len(),
+                if sim.contacts.len() == 1 { "" } else { "s" },
+                opt(sim.first_contact().e_r)
+            );
+        }
         let inputs = MapInputs {
             scenario: problem.nominal,
             settings: problem.simulation,
@@ -463,10 +632,17 @@ pub fn recommend_html(
                 "<figcaption>First-contact e_R of the nominal scenario over ({}, {}), a factor 10 \
                  either side of the design, {} fixed at the design's value. Blue: the target \
                  keeps pushing (contact kept); red: it bounces off. The design must lie on the \
-                 blue side of the margin contour.</figcaption></figure>",
+                 blue side of the margin contour.{}</figcaption></figure>",
                 x.symbol(),
                 y.symbol(),
-                if x == MapAxis::Mi { "k_i" } else { "m_i" }
+                if x == MapAxis::Mi { "k_i" } else { "m_i" },
+                if inputs.capture.is_some() {
+                    " The purple contour is where the worst capture window over the nominal \
+                     and corner scenarios equals the required (1 + μ)·t_c; the shaded side \
+                     fails the capture requirement."
+                } else {
+                    ""
+                }
             );
         }
     }

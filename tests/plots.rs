@@ -11,11 +11,11 @@ use common::tempdir::TempDir;
 use std::process::Command;
 use vmitune::design::validate::{validate_design, validate_design_with_progress};
 use vmitune::design::{DesignOverrides, DesignProblem, RecommendReport, ValidationSettings};
-use vmitune::plot::{self, Figure, MapAxis, MapInputs, MapSpec};
-use vmitune::problem::{ProblemFile, ScenarioOverrides};
+use vmitune::plot::{self, Figure, MapAxis, MapCapture, MapInputs, MapSpec};
+use vmitune::problem::{GraspOverrides, ProblemFile, ScenarioOverrides};
 use vmitune::progress::Counter;
 use vmitune::sweep::{SweepParam, SweepSpec, sweep, sweep_with_progress};
-use vmitune::{Impedance, Scenario, SimulationSettings, simulate};
+use vmitune::{Grasp, Impedance, Scenario, SimulationSettings, simulate};
 
 const BIN: &str = env!("CARGO_BIN_EXE_vmitune");
 
@@ -347,6 +347,7 @@ fn paper_map_inputs() -> MapInputs {
         constraints: c,
         bounds: Some(vmitune::design::problem::HandBounds::scaled_to(50.0)),
         design: Some(Impedance::new(20.0, 300.0, 50.0)),
+        capture: None,
     }
 }
 
@@ -509,6 +510,329 @@ fn html_report_is_self_contained_with_inline_svgs() {
     // The recommended design is in the page.
     let rec = report.recommended.as_ref().unwrap();
     assert!(page.contains(&plot::num(rec.hand_mass)));
+    // Without a grasp: no capture section, no closing band, no window contour.
+    for absent in [
+        "<h2>Capture</h2>",
+        "gripper closing",
+        "worst W",
+        "closing time t_g",
+    ] {
+        assert!(!page.contains(absent), "contains {absent}");
+    }
+}
+
+/// `<rect>`s filled with `fill` (case-insensitive) at `opacity`.
+fn filled_rects(svg: &str, fill: &str, opacity: &str) -> usize {
+    doc(svg)
+        .descendants()
+        .filter(|n| n.has_tag_name("rect"))
+        .filter(|n| {
+            n.attribute("fill")
+                .is_some_and(|f| f.eq_ignore_ascii_case(fill))
+        })
+        .filter(|n| n.attribute("opacity") == Some(opacity))
+        .count()
+}
+
+/// Issue 17: a trace with a grasp shades the closing [t_l, t_c] on every panel and draws
+/// the gap against the capture depth D with W marked where the gap first exceeds D.
+#[test]
+fn trace_with_a_grasp_shades_the_closing_and_draws_the_gap_against_the_depth() {
+    // A stiff undamped hand: the target leaves at 4 contacts, W ≈ 0.43 s before t_c.
+    let bare = Scenario::paper_fig5().with_hand(Impedance::new(10.0, 0.0, 5000.0));
+    let grasp = Grasp::new(0.5, 0.005).latency(0.1);
+    let s = Scenario {
+        grasp: Some(grasp),
+        ..bare
+    };
+    let sim = simulate(&s, &fig5_settings()).unwrap();
+    let c = sim.capture.unwrap();
+    let w = c.window.expect("a closed window");
+    assert!(w < grasp.closing_end() && w > sim.final_time, "W = {w}");
+    let fig = plot::trace(&sim, None).unwrap();
+    check_svg_root(&fig);
+    let d = doc(&fig.svg);
+    let all = texts(&d);
+    let count = |prefix: &str| all.iter().filter(|t| t.starts_with(prefix)).count();
+    // The band's legend entry on each of the four panels, and the gap panel's texts.
+    assert_eq!(
+        count("gripper closing t_l = 0.1 s to t_c = 0.6 s"),
+        4,
+        "{all:?}"
+    );
+    assert_eq!(count("capture depth D = 0.005 m"), 1, "{all:?}");
+    assert_eq!(count(&format!("capture window W = {} s", plot::num(w))), 1);
+    assert_texts(
+        &fig.svg,
+        &[
+            "gap g = max(x_h − x_t, 0)",
+            "gap g [m]",
+            plot::figures::GAP_PANEL,
+        ],
+    );
+    assert!(all.iter().any(|t| t.contains("missed: the target escaped")));
+    // Four translucent bands (and four legend swatches), one per panel.
+    assert_eq!(filled_rects(&fig.svg, "#FF7F0E", "0.22"), 4);
+    assert_eq!(fig.panels.len(), 4);
+    for p in &fig.panels {
+        assert_eq!(p.bands.len(), 1);
+        assert_eq!((p.bands[0].from, p.bands[0].to), (0.1, 0.6));
+    }
+    // The window reaches past t_c and W through the free motion after the run's end.
+    let gap = &fig.panels[3];
+    assert!(gap.x.hi >= 1.15 * 0.6 - 1e-12, "{}", gap.x.hi);
+    assert_eq!(gap.references[0].y, 0.005);
+    assert_eq!(gap.markers[0].x, w);
+    // The plotted gap first exceeds D at W (the decimated samples bracket it).
+    let first = gap.series[0]
+        .points()
+        .find(|p| p.1 > 0.005)
+        .expect("the gap exceeds D");
+    assert!(
+        first.0 >= w && first.0 < w + 0.005,
+        "{first:?} against W = {w}"
+    );
+    let before = gap.series[0].points().filter(|p| p.0 < w).map(|p| p.1);
+    assert!(before.fold(0.0, f64::max) <= 0.005 * (1.0 + 1e-6));
+
+    // Without the grasp: the three panels of before, no band, no gap, no D.
+    let plain = plot::trace(&simulate(&bare, &fig5_settings()).unwrap(), None).unwrap();
+    assert_eq!(plain.panels.len(), 3);
+    assert_eq!(filled_rects(&plain.svg, "#FF7F0E", "0.22"), 0);
+    let plain_texts = texts(&doc(&plain.svg));
+    for absent in ["gripper", "capture depth", "capture window", "gap g"] {
+        assert!(
+            !plain_texts.iter().any(|t| t.contains(absent)),
+            "{absent} in {plain_texts:?}"
+        );
+    }
+    assert!(
+        plain
+            .panels
+            .iter()
+            .all(|p| p.bands.is_empty() && p.markers.is_empty())
+    );
+
+    // The command line: --closing-time and --capture-depth reach the trace.
+    let dir = TempDir::new("plots-grasp-trace");
+    let out = dir.0.join("trace.svg");
+    let status = Command::new(BIN)
+        .args(["plot", "trace", "--problem"])
+        .arg(root().join("problems/paper-fig5.json"))
+        .args(["--closing-time", "0.5", "--capture-depth", "0.02", "--out"])
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let svg = std::fs::read_to_string(&out).unwrap();
+    assert_texts(
+        &svg,
+        &["capture depth D = 0.02 m (W = 15.38 s, after the plotted window)"],
+    );
+    assert_eq!(filled_rects(&svg, "#FF7F0E", "0.22"), 4);
+}
+
+/// The upper stage with a slow gripper (t_g = 3 s, D = 1 cm): the capture requirement
+/// fails in part of the map around the design.
+fn upper_stage_with_grasp(grasp: bool) -> DesignProblem {
+    let file = ProblemFile::load(&root().join("problems/upper-stage-1500kg.json")).unwrap();
+    let so = ScenarioOverrides {
+        grasp: GraspOverrides {
+            closing_time: grasp.then_some(3.0),
+            capture_depth: grasp.then_some(0.01),
+            ..GraspOverrides::default()
+        },
+        ..ScenarioOverrides::default()
+    };
+    DesignProblem::from_file(&file, &so, &DesignOverrides::default()).unwrap()
+}
+
+/// Issue 17: with a grasp the map draws where the worst capture window over the corner
+/// set equals (1 + μ)·t_c, shades the failing side and names both in the legend.
+#[test]
+fn design_map_with_a_grasp_draws_the_capture_window_contour() {
+    let design = Impedance::new(617.0, 5598.0, 2433.0);
+    let spec = MapSpec::around(design, MapAxis::Mi, MapAxis::Di, 10.0, 24);
+    let inputs = |p: &DesignProblem| MapInputs {
+        scenario: p.nominal,
+        settings: p.simulation,
+        margin: p.settings.margin,
+        constraints: p.constraints,
+        bounds: None,
+        design: Some(design),
+        capture: MapCapture::of(p),
+    };
+    let problem = upper_stage_with_grasp(true);
+    let with = inputs(&problem);
+    let cap = with.capture.as_ref().expect("a grasp");
+    assert_eq!(cap.scenarios.len(), 5, "nominal and four corners");
+    assert_eq!(cap.time_margin, 0.25);
+    let map = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap()
+        .install(|| plot::design_map(&with, &spec, None).unwrap());
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap()
+        .install(|| plot::design_map(&with, &spec, None).unwrap());
+    assert_eq!(map.figure.svg, one.figure.svg, "deterministic");
+    let all = texts(&doc(&map.figure.svg));
+    let label = "worst W = (1+μ)·t_c, μ = 0.25, 5 cases";
+    assert!(all.iter().any(|t| t == label), "no {label:?} in {all:?}");
+    assert!(
+        all.iter()
+            .any(|t| t == "capture fails: W < (1+μ)·t_c (shaded)"),
+        "{all:?}"
+    );
+    assert!(
+        all.iter()
+            .any(|t| t.contains("gripper t_l = 0 s, t_g = 3 s, D = 0.01 m"))
+    );
+    let contour = map
+        .data
+        .contours
+        .iter()
+        .find(|c| c.label == label)
+        .expect("the capture contour");
+    assert!(!contour.lines.is_empty(), "reached in the view");
+    assert!(!data_lines(&map.figure.svg, &contour.color).is_empty());
+    let ratio = &map.data.capture_ratio;
+    assert_eq!(ratio.len(), 24 * 24);
+    let failing = ratio.iter().filter(|r| r.is_some_and(|r| r < 1.0)).count();
+    assert!(failing > 0 && failing < 24 * 24, "{failing} failing nodes");
+    // The failing nodes are shaded, one cell each.
+    assert_eq!(
+        filled_rects(&map.figure.svg, &contour.color, "0.38"),
+        failing + 1
+    );
+    // A node's ratio is the worst over the corners of W/((1 + μ)·t_c).
+    let k = ratio
+        .iter()
+        .position(|r| r.is_some_and(|r| r < 1.0))
+        .unwrap();
+    let hand = {
+        let mut h = design;
+        h.mass = map.data.x[k % 24];
+        h.damping = map.data.y[k / 24];
+        h
+    };
+    let worst = cap
+        .scenarios
+        .iter()
+        .map(|s| {
+            let c = simulate(&s.with_hand(hand), &problem.simulation)
+                .unwrap()
+                .capture
+                .unwrap();
+            c.window_or_infinite() / (1.25 * c.grasp.closing_end())
+        })
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(ratio[k], Some(worst));
+    // Away from jumps, contour points simulate to a worst ratio near 1.
+    let mut near = 0;
+    for p in contour.lines.iter().flatten().step_by(5) {
+        let h = Impedance::new(p.0, p.1, design.stiffness);
+        let worst = cap
+            .scenarios
+            .iter()
+            .map(|s| {
+                let c = simulate(&s.with_hand(h), &problem.simulation)
+                    .unwrap()
+                    .capture
+                    .unwrap();
+                c.window_or_infinite() / (1.25 * c.grasp.closing_end())
+            })
+            .fold(f64::INFINITY, f64::min);
+        if (worst - 1.0).abs() < 0.1 {
+            near += 1;
+        }
+    }
+    assert!(near >= 3, "{near} contour points near a worst ratio of 1");
+
+    // Without a grasp: no capture contour, shade or data.
+    let problem = upper_stage_with_grasp(false);
+    let without = inputs(&problem);
+    assert!(without.capture.is_none());
+    let plain = plot::design_map(&without, &spec, None).unwrap();
+    assert!(plain.data.capture_ratio.is_empty());
+    let all = texts(&doc(&plain.figure.svg));
+    assert!(
+        !all.iter()
+            .any(|t| t.contains("worst W") || t.contains("capture fails"))
+    );
+    assert_eq!(filled_rects(&plain.figure.svg, &contour.color, "0.38"), 0);
+}
+
+/// Issue 17: the HTML report of a problem with a grasp has a Capture section: the
+/// nominal run's window, closing, catch and held phase in a table with units, and the
+/// trace with the closing band.
+#[test]
+fn html_report_with_a_grasp_has_the_capture_section() {
+    let file = ProblemFile::load(&root().join("problems/cubesat-12kg.json")).unwrap();
+    let so = ScenarioOverrides {
+        grasp: GraspOverrides {
+            closing_time: Some(0.5),
+            capture_depth: Some(0.02),
+            ..GraspOverrides::default()
+        },
+        ..ScenarioOverrides::default()
+    };
+    let o = DesignOverrides {
+        grid: Some(8),
+        samples: Some(20),
+        ..DesignOverrides::default()
+    };
+    let problem = DesignProblem::from_file(&file, &so, &o).unwrap();
+    let report = RecommendReport::new(&problem).unwrap();
+    let page = vmitune::html::recommend_html(&problem, &report, None, None).unwrap();
+    let at = page.find("<h2>Capture</h2>").expect("a Capture section");
+    let section = &page[at..page[at..].find("</figure>").unwrap() + at];
+    for needle in [
+        "capture window W",
+        "closing t_c = t_l + t_g</th><td class=\"l\">0.5 s",
+        "required window (1 + μ)·t_c</th><td class=\"l\">0.625 s (μ = 0.25)",
+        "captured",
+        "capture utilization",
+        "gap at the closing",
+        " m/s",
+        "catch impulse |J|",
+        "held stroke",
+        "settling time after t_c",
+        "peak load on the grasp",
+        "total stroke",
+        "gripper closing t_l = 0 s to t_c = 0.5 s",
+        "capture depth D = 0.02 m",
+    ] {
+        assert!(
+            section.contains(needle),
+            "no {needle:?} in the Capture section"
+        );
+    }
+    // The window in the table is the nominal run's.
+    let d = report
+        .recommended
+        .as_ref()
+        .or(report.closest.as_ref())
+        .unwrap();
+    let hand = Impedance::new(d.hand_mass, d.hand_damping, d.hand_stiffness);
+    let sim = simulate(&problem.with_hand(hand), &problem.simulation).unwrap();
+    let c = sim.capture.unwrap();
+    let window = match c.window {
+        Ok(w) => format!("{} s", plot::num(w)),
+        Err(_) => "open (unbounded)".into(),
+    };
+    assert!(
+        section.contains(&format!("capture window W</th><td class=\"l\">{window}")),
+        "W {window}"
+    );
+    // The inputs name the gripper; the maps draw the capture requirement.
+    assert!(page.contains("closing time t_g = 0.5 s"));
+    assert!(page.contains("worst W = (1+μ)·t_c"));
+    // Still three pictures, each well-formed, and no separate nominal trace.
+    assert_eq!(page.matches("<svg ").count(), 3);
+    assert!(!page.contains("<h2>Nominal capture</h2>"));
 }
 
 #[test]

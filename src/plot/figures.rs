@@ -89,9 +89,9 @@ fn window(sim: &Simulation, until: Option<f64>) -> f64 {
 fn plot_end(sim: &Simulation) -> f64 {
     match &sim.capture {
         Some(c) if sim.stop_reason == StopReason::Separated => {
-            let end = c.window.map_or(c.grasp.closing_end(), |w| {
-                w.max(c.grasp.closing_end())
-            });
+            let end = c
+                .window
+                .map_or(c.grasp.closing_end(), |w| w.max(c.grasp.closing_end()));
             sim.final_time.max(1.15 * end)
         }
         _ => sim.final_time,

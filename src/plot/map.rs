@@ -522,10 +522,9 @@ pub fn design_map(
                             .fold(0.0, f64::max),
                     ),
                     sim.stroke,
-                    inputs
-                        .capture
-                        .as_ref()
-                        .and_then(|c| capture_ratio(c, &inputs.scenario, &sim, hand, &inputs.settings)),
+                    inputs.capture.as_ref().and_then(|c| {
+                        capture_ratio(c, &inputs.scenario, &sim, hand, &inputs.settings)
+                    }),
                 ),
                 Err(_) => (None, None, None, None),
             };
@@ -572,7 +571,15 @@ pub fn design_map(
             // Open windows (an infinite ratio) count as far inside.
             field: capture_ratio
                 .iter()
-                .map(|v| v.map(|v| if v.is_finite() { v.max(1e-300).ln() } else { 700.0 }))
+                .map(|v| {
+                    v.map(|v| {
+                        if v.is_finite() {
+                            v.max(1e-300).ln()
+                        } else {
+                            700.0
+                        }
+                    })
+                })
                 .collect(),
             level: 0.0,
         });
@@ -746,7 +753,11 @@ fn draw_map(
         entries.insert(
             at,
             Entry {
-                label: if data.capture_ratio.iter().any(|r| r.is_some_and(|r| r < 1.0)) {
+                label: if data
+                    .capture_ratio
+                    .iter()
+                    .any(|r| r.is_some_and(|r| r < 1.0))
+                {
                     format!("{CAPTURE_FAILS} (shaded)")
                 } else {
                     format!("{CAPTURE_FAILS} (nowhere in the view)")

@@ -488,13 +488,17 @@ pub(crate) fn draw_line_panel(
         let c = rgb(&b.color);
         let (from, to) = (b.from.max(x0), b.to.min(x1));
         let shown = from <= to;
-        let rect = shown.then(|| Rectangle::new([(from, y0), (to, y1)], c.mix(BAND_OPACITY).filled()));
+        let rect =
+            shown.then(|| Rectangle::new([(from, y0), (to, y1)], c.mix(BAND_OPACITY).filled()));
         chart
             .draw_series(rect)
             .map_err(plot_error)?
             .label(b.label.clone())
             .legend(move |(x, y)| {
-                Rectangle::new([(x, y - 6), (x + 22, y + 6)], c.mix(BAND_OPACITY * 2.0).filled())
+                Rectangle::new(
+                    [(x, y - 6), (x + 22, y + 6)],
+                    c.mix(BAND_OPACITY * 2.0).filled(),
+                )
             });
     }
     for r in &panel.references {

@@ -109,7 +109,7 @@ fn free_tail(sim: &Simulation, until: f64) -> Vec<TraceRow> {
         sim.final_state,
         sim.final_time,
     );
-    if !(until > t0) {
+    if until.is_nan() || until <= t0 {
         return Vec::new();
     }
     let n = SAMPLES_PER_WINDOW as usize;

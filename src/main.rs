@@ -752,7 +752,7 @@ struct PlotTraceArgs {
     source: DesignSource,
     #[command(flatten)]
     out: PlotOut,
-    /// End of the plotted window, s [default: the whole run].
+    /// End of the plotted window, s [default: a quarter past the last contact; with a grasp also past the closing t_c and the capture window W].
     #[arg(long, value_name = "S", allow_hyphen_values = true)]
     until: Option<f64>,
 }

@@ -752,7 +752,7 @@ struct PlotTraceArgs {
     source: DesignSource,
     #[command(flatten)]
     out: PlotOut,
-    /// End of the plotted window, s [default: the whole run].
+    /// End of the plotted window, s [default: a quarter past the last contact; with a grasp also past the closing t_c and the capture window W].
     #[arg(long, value_name = "S", allow_hyphen_values = true)]
     until: Option<f64>,
 }
@@ -1453,6 +1453,7 @@ fn run_map(a: &PlotMapArgs, quiet: bool) -> Result<(), Error> {
         constraints: problem.constraints,
         bounds: explicit_bounds.then_some(problem.bounds),
         design,
+        capture: vmitune::plot::map::MapCapture::of(&problem),
     };
     let bar = Bar::new(quiet);
     let map = vmitune::plot::design_map(&inputs, &spec, as_progress(&bar))?;

@@ -411,14 +411,19 @@ fn recommend_and_simulate_a_geometry_only_problem() {
     assert!(rel(g["spin_rate"].as_f64().unwrap(), w.norm()) < 1e-12);
     assert!(rel(g["velocity_change"][0].as_f64().unwrap(), -p / 200.0) < 1e-12);
     // The rest of the report is the point mass m_eff's: the same scenario without the
-    // geometry, by flags, gives the same bytes but for `target_geometry`.
+    // geometry, by flags, gives the same bytes but for `target_geometry` (and the
+    // capture of the file's gripper, which the flags do not give).
     let m = format!("{:?}", target.effective_mass().unwrap());
     let point = json_of(&[
         "simulate", "--mt", &m, "--v0", "0.03", "--kc", "100000", "--dc", "100", "--mi", &mi,
         "--di", &di, "--ki", &ki, "--json",
     ]);
     let mut without = v.clone();
-    without.as_object_mut().unwrap().remove("target_geometry");
+    let mut point = point;
+    for key in ["target_geometry", "capture", "undefined"] {
+        without.as_object_mut().unwrap().remove(key);
+        point.as_object_mut().unwrap().remove(key);
+    }
     assert_eq!(without, point);
     // sweep and the plots take it too.
     let (code, _, err) = vmitune(&[

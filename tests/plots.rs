@@ -456,7 +456,9 @@ fn design_map_contours_lie_on_their_levels_and_do_not_depend_on_threads() {
 }
 
 fn cubesat(grid: usize, samples: usize) -> (ProblemFile, DesignProblem) {
-    let file = ProblemFile::load(&root().join("problems/cubesat-12kg.json")).unwrap();
+    // Without the file's gripper: the report of the first contact's design alone.
+    let mut file = ProblemFile::load(&root().join("problems/cubesat-12kg.json")).unwrap();
+    file.grasp = None;
     let o = DesignOverrides {
         grid: Some(grid),
         samples: Some(samples),
@@ -635,7 +637,9 @@ fn trace_with_a_grasp_shades_the_closing_and_draws_the_gap_against_the_depth() {
 /// The upper stage with a slow gripper (t_g = 3 s, D = 1 cm): the capture requirement
 /// fails in part of the map around the design.
 fn upper_stage_with_grasp(grasp: bool) -> DesignProblem {
-    let file = ProblemFile::load(&root().join("problems/upper-stage-1500kg.json")).unwrap();
+    // The file's own gripper replaced by the one given here (or none).
+    let mut file = ProblemFile::load(&root().join("problems/upper-stage-1500kg.json")).unwrap();
+    file.grasp = None;
     let so = ScenarioOverrides {
         grasp: GraspOverrides {
             closing_time: grasp.then_some(3.0),
@@ -770,7 +774,9 @@ fn design_map_with_a_grasp_draws_the_capture_window_contour() {
 /// trace with the closing band.
 #[test]
 fn html_report_with_a_grasp_has_the_capture_section() {
-    let file = ProblemFile::load(&root().join("problems/cubesat-12kg.json")).unwrap();
+    // The file's own gripper replaced by the one given here.
+    let mut file = ProblemFile::load(&root().join("problems/cubesat-12kg.json")).unwrap();
+    file.grasp = None;
     let so = ScenarioOverrides {
         grasp: GraspOverrides {
             closing_time: Some(0.5),

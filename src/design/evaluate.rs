@@ -631,7 +631,101 @@ fn rest_within(sim: &Simulation, c: &Constraints) -> bool {
         && c.max_peak_force.is_none_or(|l| peak * (1.0 + 1e-9) <= l)
 }
 
+/// Relative distance from a limit within which [`Verifier::capture_verdict`] leaves the
+/// verdict to the whole runs: its short runs give the same values to rounding only.
+const CAPTURE_SLACK: f64 = 1e-9;
+
 impl<'a> Verifier<'a> {
+    /// The verdict of the whole evaluation ([`evaluate_seq`]).
+    fn full_verdict(&self, hand: Impedance) -> crate::Result<Verdict> {
+        let full = evaluate_seq(self.problem, hand, self.scenarios)?;
+        Ok(if full.pass() {
+            Verdict::Pass {
+                worst_utilization: full.worst_utilization,
+            }
+        } else {
+            Verdict::Fail
+        })
+    }
+
+    /// The capture requirement and the whole-sequence limits of a problem with a grasp
+    /// (time margin `mu`), decided from runs cut at `(1 + μ)·t_c`: what happens later
+    /// cannot change them. Caught, the run after `t_c` does not happen (the stroke is the
+    /// closing's and the held phase's, the peak force that of the contacts before `t_c`),
+    /// and `W ≥ (1 + μ)·t_c` is all the requirement asks of the window. `Some(pass)`, or
+    /// `None` when a value is within [`CAPTURE_SLACK`] of its limit, a contact is still
+    /// open at the cut, or a run stopped before `t_c`: the whole runs decide then.
+    fn capture_verdict(&self, hand: Impedance, mu: f64) -> crate::Result<Option<bool>> {
+        let p = self.problem;
+        let c = &p.constraints;
+        for &i in &self.run_order {
+            let s = self.scenarios[i].with_hand(hand);
+            let Some(grasp) = s.grasp else {
+                return Ok(None);
+            };
+            let cut = (1.0 + mu) * grasp.closing_end() * (1.0 + 4.0 * CAPTURE_SLACK);
+            let horizon = p.simulation.horizon.map_or(cut, |h| h.min(cut));
+            let sim = simulate(&s, &p.simulation.horizon(Some(horizon)))?;
+            let Some(k) = sim.capture else {
+                return Ok(None);
+            };
+            let tc = grasp.closing_end();
+            let near = |v: f64, limit: f64| (v / limit - 1.0).abs() <= CAPTURE_SLACK;
+            match k.miss {
+                Some(crate::capture::Miss::RunEnded) => return Ok(None),
+                Some(_) => {
+                    // Escaped (W < t_c) or too fast: unless within rounding of the limit.
+                    let close = match (k.window, k.relative_speed_at_closure, grasp.max_catch_speed) {
+                        (Ok(w), _, _) if w < tc => near(w, tc),
+                        (_, Some(v), Some(l)) => near(v, l),
+                        _ => true,
+                    };
+                    return Ok(if close { None } else { Some(false) });
+                }
+                None => {}
+            }
+            if let Ok(w) = k.window {
+                let required = (1.0 + mu) * tc;
+                if near(w, required) {
+                    return Ok(None);
+                }
+                if w < required {
+                    return Ok(Some(false));
+                }
+            }
+            if let Some(v) = grasp.max_catch_speed {
+                let speed = k.relative_speed_at_closure.unwrap_or(f64::INFINITY);
+                if near(speed, v) {
+                    return Ok(None);
+                }
+            }
+            if let Some(limit) = c.max_stroke {
+                let stroke = k.total_stroke().unwrap_or(f64::INFINITY);
+                if near(stroke, limit) {
+                    return Ok(None);
+                }
+                if stroke > limit {
+                    return Ok(Some(false));
+                }
+            }
+            if let Some(limit) = c.max_peak_force {
+                let before: Vec<&crate::simulation::ContactRecord> =
+                    sim.contacts.iter().filter(|r| r.start < tc).collect();
+                if before.iter().any(|r| r.end.is_none()) {
+                    return Ok(None);
+                }
+                let peak = before.iter().map(|r| r.peak_force).fold(0.0, f64::max);
+                if near(peak, limit) {
+                    return Ok(None);
+                }
+                if peak > limit {
+                    return Ok(Some(false));
+                }
+            }
+        }
+        Ok(Some(true))
+    }
+
     /// A verifier of `problem`'s candidates over `scenarios`.
     pub fn new(problem: &'a DesignProblem, scenarios: &'a [Scenario]) -> Self {
         let margin = problem.settings.margin;
@@ -701,16 +795,17 @@ impl<'a> Verifier<'a> {
                 return Ok(Verdict::Fail);
             }
         }
-        // The capture requirement needs every whole run (its window and its closing).
-        if near_limit || p.capture.is_some() {
-            let full = evaluate_seq(p, hand, self.scenarios)?;
-            return Ok(if full.pass() {
-                Verdict::Pass {
-                    worst_utilization: full.worst_utilization,
-                }
-            } else {
-                Verdict::Fail
-            });
+        if let (false, Some(req)) = (near_limit, p.capture) {
+            return match self.capture_verdict(hand, req.time_margin)? {
+                Some(true) => Ok(Verdict::Pass {
+                    worst_utilization: worst,
+                }),
+                Some(false) => Ok(Verdict::Fail),
+                None => self.full_verdict(hand),
+            };
+        }
+        if near_limit {
+            return self.full_verdict(hand);
         }
         let within = |bound: fn(&Scenario) -> f64, limit: Option<f64>| {
             limit.is_none_or(|l| {

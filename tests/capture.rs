@@ -648,75 +648,21 @@ proptest! {
         }
     }
 
-    /// The grasp only cuts a phase at `t_c`: the contacts, outcome, stroke and stop of the
-    /// uncaught run are those of the run without it, to rounding. The cut adds one
-    /// rounding-size change of the state at `t_c`; a run of many contacts (a light hand
-    /// chattering under a heavy target, a hundred contacts and more) carries it on and
-    /// re-contact times amplify it, so the tolerance is 1e-12 relative for the first
-    /// contact and 1e-12 per contact so far after it (1e-10 at the hundredth contact,
-    /// where the largest seen is 2e-11; a change of the physics would be of order 1),
-    /// `e_R` and the start times in units of the contact's approach speed (below),
-    /// forces and penetrations relative to the first contact's (the late grazing
-    /// contacts of a chattering run are weak and ill-conditioned on their own scale).
-    /// The final time is not compared: after the last contact it is where the driver's
-    /// bound on the hand's reach proves no further contact, not a physical quantity.
+    /// The grasp does not touch the run (docs/physics.md section 10, "How it is located"):
+    /// its window and closing come from side propagations, so the contacts, segments,
+    /// outcome, stop, final state and stroke with fingers are those without, to the bit.
     #[test]
     fn a_grasp_does_not_change_the_uncaught_run((s, depth, tc) in cases()) {
         let plain = run(&s);
         prop_assert!(plain.capture.is_none());
         let grasped = run(&with_grasp(&s, tc, depth, None));
         prop_assert!(grasped.capture.is_some());
-        // A light damped hand pushed by a heavier target touches it hundreds of times,
-        // each contact weaker than the last, until their approach speeds reach rounding
-        // (1e-12·v0 and below): how many of those end the run is rounding. The contacts
-        // compared are the ones that carry momentum, approach speed above 1e-6·v0.
-        let v0 = s.target.approach_speed;
-        let significant = |sim: &Simulation| {
-            sim.contacts
-                .iter()
-                .take_while(|c| c.relative.target_before.abs() > 1e-6 * v0)
-                .count()
-        };
-        prop_assert_eq!(significant(&plain), significant(&grasped));
-        // The outcome and stop are decided after the last contact; when that contact is
-        // one of rounding-level speeds (the tail above: a target creeping after a hand
-        // at 1e-14 m/s is `stopped` or cut by the horizon as its last bits fall), so is
-        // the decision; else it must be the same.
-        let decided = |sim: &Simulation| sim.contacts.len() == significant(sim);
-        if decided(&plain) && decided(&grasped) {
-            prop_assert_eq!(plain.outcome(), grasped.outcome());
-            prop_assert_eq!(plain.stop_reason, grasped.stop_reason);
-        }
-        let n = plain.contacts.len() as f64;
-        let (f_scale, d_scale) = (plain.contacts[0].peak_force, plain.contacts[0].max_penetration);
-        let compared = plain.contacts.iter().zip(&grasped.contacts).take(significant(&plain));
-        for (i, (a, b)) in compared.enumerate() {
-            let rel = 1e-12 * (1.0 + i as f64);
-            let close = |x: f64, y: f64, scale: f64| (x - y).abs() <= rel * scale.max(x.abs());
-            // e_R = −v_after/v_before: its error is that of the velocities over the
-            // approach speed `v_before`, which falls to 1e-11·v0 in the late contacts of a
-            // chattering run; so e_R to 1e-12 relative where `v_before = v0` (the first
-            // contact), scaled by `v0/v_before` after it (the velocities to 1e-12·v0).
-            let scale = v0 / a.relative.target_before.abs();
-            // A contact's start is a gap closed at that speed: the same scaling.
-            prop_assert!(
-                close(a.start, b.start, plain.final_time * scale),
-                "{i}: start {} {}", a.start, b.start
-            );
-            match (a.e_r, b.e_r) {
-                (Some(x), Some(y)) => prop_assert!(close(x, y, scale), "{i}: e_R {x} {y}"),
-                (x, y) => prop_assert_eq!(x, y),
-            }
-            prop_assert!(close(a.peak_force, b.peak_force, f_scale), "{i}: F {} {}", a.peak_force, b.peak_force);
-            prop_assert!(
-                close(a.max_penetration, b.max_penetration, d_scale),
-                "{i}: δ {} {}", a.max_penetration, b.max_penetration
-            );
-        }
-        match (plain.stroke, grasped.stroke) {
-            (Some(x), Some(y)) => prop_assert!((x - y).abs() <= 1e-12 * n.max(1.0) * x, "stroke {x} {y}"),
-            (x, y) => prop_assert_eq!(x, y),
-        }
+        prop_assert_eq!(&plain.contacts, &grasped.contacts);
+        prop_assert_eq!(&plain.segments, &grasped.segments);
+        prop_assert_eq!(plain.stop_reason, grasped.stop_reason);
+        prop_assert_eq!(plain.final_time.to_bits(), grasped.final_time.to_bits());
+        prop_assert_eq!(plain.final_state, grasped.final_state);
+        prop_assert_eq!(plain.stroke, grasped.stroke);
     }
 }
 

@@ -49,8 +49,13 @@ fn every_case_is_a_row_and_the_json_is_unchanged() {
         );
         let v: serde_json::Value = serde_json::from_str(&json).unwrap();
         let (header, rows) = rows(&csv_path);
-        assert_eq!(header.len(), 17);
+        // The template has a gripper: the four capture columns follow the seventeen.
+        assert_eq!(header.len(), 21);
         for h in [
+            "window W [s]",
+            "closing end t_c [s]",
+            "capture utilization [-]",
+            "captured",
             "target_mass [kg]",
             "approach_speed [m/s]",
             "e_R [-]",

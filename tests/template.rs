@@ -39,14 +39,14 @@ fn design_template_has_every_key_and_recommend_accepts_it() {
     let v: Value = serde_json::from_str(&text).unwrap();
     let mut got = BTreeSet::new();
     keys(&v, "", &mut got);
-    // Every key a problem file can hold: the serialized default, plus the two keys
-    // serialized only when given.
+    // Every key a problem file can hold: the serialized default with a (default) grasp
+    // section, plus the two keys serialized only when given.
     let mut all = BTreeSet::new();
-    keys(
-        &serde_json::to_value(vmitune::problem::ProblemFile::default()).unwrap(),
-        "",
-        &mut all,
-    );
+    let file = vmitune::problem::ProblemFile {
+        grasp: Some(vmitune::problem::GraspSection::default()),
+        ..Default::default()
+    };
+    keys(&serde_json::to_value(file).unwrap(), "", &mut all);
     all.insert("target.geometry".into());
     all.insert("contact.law".into());
     assert_eq!(got, all);
@@ -84,6 +84,7 @@ fn scenario_template_simulate_accepts_it() {
         "equilibrium_velocity",
         "simulation.horizon",
         "simulation.max_contacts",
+        "grasp",
     ] {
         assert!(got.contains(k), "{k} missing");
     }

@@ -675,7 +675,8 @@ impl<'a> Verifier<'a> {
                 Some(crate::capture::Miss::RunEnded) => return Ok(None),
                 Some(_) => {
                     // Escaped (W < t_c) or too fast: unless within rounding of the limit.
-                    let close = match (k.window, k.relative_speed_at_closure, grasp.max_catch_speed) {
+                    let close = match (k.window, k.relative_speed_at_closure, grasp.max_catch_speed)
+                    {
                         (Ok(w), _, _) if w < tc => near(w, tc),
                         (_, Some(v), Some(l)) => near(v, l),
                         _ => true,

@@ -97,6 +97,12 @@ fn first_contact_benches(c: &mut Criterion) {
     c.bench_function("full_run/exact", |b| {
         b.iter(|| simulate(black_box(&s), &settings).unwrap())
     });
+    // The same run with a gripper (docs/physics.md section 10): the window and the
+    // closing from side propagations of the run's phases, the held phase in closed form.
+    let grasped = s.with_grasp(Some(vmitune::Grasp::new(0.5, 0.02)));
+    c.bench_function("full_run/exact_with_grasp", |b| {
+        b.iter(|| simulate(black_box(&grasped), &settings).unwrap())
+    });
     c.bench_function("prediction", |b| b.iter(|| predict(black_box(&s))));
     c.bench_function("prediction_impulse", |b| {
         b.iter(|| predict_impulse(black_box(&s)))

@@ -24,12 +24,15 @@ type State = nalgebra::Vector4<f64>;
 pub enum OpenWindow {
     /// The run came to rest with the bodies in contact.
     HeldInContact,
-    /// The target stayed within the capture depth until the horizon.
+    /// The target stays within the capture depth after the run (its free motion followed
+    /// until it can no longer leave, or to the largest horizon).
     WithinDepth,
     /// The run's horizon ended it first.
     Horizon,
     /// The run's contact bound ended it first.
     MaxContacts,
+    /// The window's end was not located within the engine's sampling budget.
+    Unlocated,
 }
 
 impl OpenWindow {
@@ -40,13 +43,17 @@ impl OpenWindow {
                 "the run came to rest in contact: the gap never exceeds capture_depth"
             }
             OpenWindow::WithinDepth => {
-                "the target stays within capture_depth of the hand until the horizon"
+                "the target stays within capture_depth of the hand after the run"
             }
             OpenWindow::Horizon => {
                 "the run reached the horizon with the target within capture_depth"
             }
             OpenWindow::MaxContacts => {
                 "the run stopped at the contact bound with the target within capture_depth"
+            }
+            OpenWindow::Unlocated => {
+                "the gap's reaching capture_depth was not located within the engine's sampling \
+                 budget (a fast hand oscillation over a long free flight)"
             }
         }
     }
@@ -119,11 +126,16 @@ impl Capture {
     pub fn new(record: &GraspRecord, hand: &Impedance, mt: f64, settle: f64) -> Self {
         let grasp = record.grasp;
         let tc = grasp.closing_end();
+        let escaped = matches!(record.window, Ok(w) if w < tc);
         let Some((x, stroke_before)) = record.at_closing else {
             return Capture {
                 grasp,
                 window: record.window,
-                miss: Some(Miss::RunEnded),
+                miss: Some(if escaped {
+                    Miss::Escaped
+                } else {
+                    Miss::RunEnded
+                }),
                 gap_at_closure: None,
                 relative_speed_at_closure: None,
                 catch_impulse: None,
@@ -134,7 +146,7 @@ impl Capture {
         let (delta, rate) = (x[1] - x[0], x[3] - x[2]);
         let speed = rate.abs();
         let miss = match record.window {
-            Ok(w) if w < tc => Some(Miss::Escaped),
+            _ if escaped => Some(Miss::Escaped),
             _ if grasp.max_catch_speed.is_some_and(|v| speed > v) => Some(Miss::TooFast),
             _ => None,
         };
@@ -177,13 +189,17 @@ impl Capture {
     }
 
     /// The design requirement's capture utilization `(1 + μ)·(t_l + t_g)/W` for time
-    /// margin `μ` (0 for an open window): at most 1 meets it.
+    /// margin `μ` (0 for an open window): at most 1 meets it ([`utilization`]).
     pub fn utilization(&self, time_margin: f64) -> f64 {
-        match self.window {
-            Ok(w) => (1.0 + time_margin) * self.grasp.closing_end() / w,
-            Err(_) => 0.0,
-        }
+        utilization(self.grasp.closing_end(), self.window.ok(), time_margin)
     }
+}
+
+/// The capture utilization `(1 + μ)·t_c/W` of a closing at `t_c` (s) with window `W` (s;
+/// `None`: open, unbounded, utilization 0) and time margin `μ`: at most 1 meets the design
+/// requirement `W ≥ (1 + μ)·t_c`.
+pub fn utilization(closing_end: f64, window: Option<f64>, time_margin: f64) -> f64 {
+    window.map_or(0.0, |w| (1.0 + time_margin) * closing_end / w)
 }
 
 /// The held phase from hand deflection `x0` (m) and pair velocity `vp` (m/s, relative

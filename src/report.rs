@@ -650,10 +650,7 @@ impl SimulateReport {
     #[must_use]
     pub fn with_time_margin(mut self, time_margin: f64) -> Self {
         if let Some(c) = self.capture.as_mut() {
-            c.utilization = match c.window {
-                Some(w) => (1.0 + time_margin) * c.closing_end / w,
-                None => 0.0,
-            };
+            c.utilization = crate::capture::utilization(c.closing_end, c.window, time_margin);
             c.time_margin = time_margin;
         }
         self
@@ -777,11 +774,14 @@ impl SimulateReport {
         if let Some(c) = &self.capture {
             let held = match &c.held {
                 Some(h) => format!(
-                    "; held: stroke {}, settles in {}, peak load {} N, catch impulse {} N·s; total stroke {}",
+                    "; held: stroke {}, settling time {}, peak load {} N, catch impulse {} N·s; total stroke {}",
                     h.stroke
                         .map_or("unbounded".into(), |x| format!("{} m", sg(x))),
                     h.settling_time
-                        .map_or("never".into(), |x| format!("{} s", sg(x))),
+                        .map_or("never (it does not settle)".into(), |x| format!(
+                            "{} s",
+                            sg(x)
+                        )),
                     sg(h.peak_load),
                     n(c.catch_impulse),
                     c.total_stroke
@@ -797,8 +797,13 @@ impl SimulateReport {
                 } else {
                     "NOT captured"
                 },
-                c.window
-                    .map_or("unbounded".into(), |w| format!("{} s", sg(w))),
+                c.window.map_or_else(
+                    || format!(
+                        "unbounded ({})",
+                        c.undefined.get("window").unwrap_or(&"open")
+                    ),
+                    |w| format!("{} s", sg(w))
+                ),
                 sg(c.closing_end),
                 sg(c.utilization),
                 sg(c.time_margin),

@@ -318,6 +318,18 @@ pub fn simulate_with(
     }
 }
 
+/// The horizon a run of `scenario` with `settings` has (s): the one given, or the
+/// automatic one of its engine ([`AUTO_HORIZON_FACTOR`] times its slowest time scale).
+pub fn run_horizon(scenario: &Scenario, settings: &SimulationSettings) -> Result<f64> {
+    if let Some(h) = settings.horizon {
+        return Ok(h);
+    }
+    Ok(match EngineKind::of(scenario) {
+        EngineKind::Exact => exact_engine(scenario, settings)?.horizon(),
+        EngineKind::RungeKutta => law_engine(scenario, settings)?.0.horizon(),
+    })
+}
+
 /// [`first_contact`] through a chosen engine.
 pub fn first_contact_with(
     kind: EngineKind,
@@ -528,11 +540,10 @@ fn drive<E: Engine>(
             && let Some(depth) = grasp.depth
         {
             let mut scratch = before;
-            if let PhaseEnd::Gap { tau: tg, .. } =
-                engine.phase(mode, t, &y, tau, false, Some(depth), &mut scratch)?
-                && tg <= tau
-            {
-                grasp.window_ends(t + tg);
+            match engine.side_phase(mode, t, &y, tau, Some(depth), &mut scratch) {
+                Ok(PhaseEnd::Gap { tau: tg, .. }) if tg <= tau => grasp.window_ends(t + tg),
+                Ok(_) => {}
+                Err(_) => grasp.unlocated(),
             }
         }
         if let Some(tc) = grasp.closing.filter(|&tc| tc <= t + tau) {
@@ -541,14 +552,16 @@ fn drive<E: Engine>(
                 grasp.closes(&ye, so_far.max(watch.stroke).max(ye[0].abs()));
             } else {
                 let mut cut = before;
-                let at = match engine.phase(mode, t, &y, tc - t, false, None, &mut cut)? {
-                    PhaseEnd::Window { y } => y,
-                    // An event within rounding of the closing.
-                    PhaseEnd::Event { y, .. }
-                    | PhaseEnd::Gap { y, .. }
-                    | PhaseEnd::AtRest { y, .. } => y,
-                };
-                grasp.closes(&at, so_far.max(cut.stroke).max(at[0].abs()));
+                match engine.side_phase(mode, t, &y, tc - t, None, &mut cut) {
+                    // At the closing, or at an event within rounding of it.
+                    Ok(
+                        PhaseEnd::Window { y: at }
+                        | PhaseEnd::Event { y: at, .. }
+                        | PhaseEnd::Gap { y: at, .. }
+                        | PhaseEnd::AtRest { y: at, .. },
+                    ) => grasp.closes(&at, so_far.max(cut.stroke).max(at[0].abs())),
+                    Err(_) => grasp.closing = None,
+                }
             }
         }
         stroke = stroke.max(watch.stroke).max(y[0].abs());
@@ -630,30 +643,45 @@ fn drive<E: Engine>(
     }
     let final_state = to_state(&y);
     // Apart for good: the window's end and the closing may still be ahead, in the free
-    // motion after the run (no contact can come, `reach_time`).
+    // motion after the run (no contact can come, `reach_time`), followed past the horizon
+    // as far as they need: to the closing, and to a time by which the gap has certainly
+    // passed the capture depth (`gap_time`), at most MAX_HORIZON.
     if stop_reason == StopReason::Separated && grasp.pending() {
+        let x = to_state(&y);
+        let gap_by = grasp
+            .depth
+            .map(|d| crate::engine::gap_time(&hand, &x, d).map_or(MAX_HORIZON, |s| t + s));
+        let end = horizon
+            .max(grasp.closing.unwrap_or(0.0))
+            .max(gap_by.unwrap_or(0.0))
+            .min(MAX_HORIZON);
         let (mut t, mut y, mut tail) = (t, y, Watch::default());
-        while grasp.pending() && t < horizon {
-            let mut search = horizon - t;
+        while grasp.pending() && t < end {
+            let mut search = end - t;
             let closing = grasp.closing.is_some_and(|tc| tc - t < search);
             if closing {
                 search = grasp.closing.map_or(search, |tc| tc - t);
             }
-            let end = engine.phase(Mode::Free, t, &y, search, false, grasp.depth, &mut tail)?;
-            match end {
-                PhaseEnd::Gap { tau, y: ye } => {
+            match engine.side_phase(Mode::Free, t, &y, search, grasp.depth, &mut tail) {
+                Ok(PhaseEnd::Gap { tau, y: ye }) => {
                     grasp.window_ends(t + tau);
                     (t, y) = (t + tau, ye);
                 }
-                PhaseEnd::Window { y: ye } if closing => {
+                Ok(PhaseEnd::Window { y: ye }) if closing => {
                     grasp.closes(&ye, stroke.max(tail.stroke).max(ye[0].abs()));
                     (t, y) = (t + search, ye);
                 }
-                _ => break,
+                Ok(_) => break,
+                Err(_) => {
+                    if grasp.depth.is_some() {
+                        grasp.unlocated();
+                    }
+                    break;
+                }
             }
         }
     }
-    let grasp = grasp.record(stop_reason, &final_state);
+    let grasp = grasp.record(stop_reason, &final_state, stroke);
     let stroke = match stop_reason {
         StopReason::Separated => free_hand_sup(&hand, &final_state).map(|s| s.max(stroke)),
         _ => Some(stroke),
@@ -679,6 +707,8 @@ struct GraspWatch {
     /// The closing `t_c`, s, while it is still ahead.
     closing: Option<f64>,
     window: Option<f64>,
+    /// A side propagation looking for the window's end ran out of its sampling budget.
+    lost: bool,
     at_closing: Option<(State, f64)>,
 }
 
@@ -689,8 +719,15 @@ impl GraspWatch {
             depth: grasp.map(|g| g.capture_depth),
             closing: grasp.map(|g| g.closing_end()),
             window: None,
+            lost: false,
             at_closing: None,
         }
+    }
+
+    /// The window's end could not be located (a side propagation's budget ran out).
+    fn unlocated(&mut self) {
+        self.lost = true;
+        self.depth = None;
     }
 
     fn pending(&self) -> bool {
@@ -710,16 +747,21 @@ impl GraspWatch {
     }
 
     /// What was found, once the run (and the free motion after it) stopped for
-    /// `reason` with final state `x`.
-    fn record(mut self, reason: StopReason, x: &State) -> Option<crate::capture::GraspRecord> {
+    /// `reason` with final state `x`, the run's stroke so far `stroke` (m).
+    fn record(
+        mut self,
+        reason: StopReason,
+        x: &State,
+        stroke: f64,
+    ) -> Option<crate::capture::GraspRecord> {
         use crate::capture::OpenWindow;
         let grasp = self.grasp?;
         if self.closing.is_some() && reason == StopReason::AtRest {
             // At rest in contact (every velocity below 1e-12 of its scale): so it stays.
-            let stroke = x[0].abs();
-            self.at_closing = Some((*x, stroke));
+            self.at_closing = Some((*x, stroke.max(x[0].abs())));
         }
         let window = self.window.ok_or(match reason {
+            _ if self.lost => OpenWindow::Unlocated,
             StopReason::AtRest => OpenWindow::HeldInContact,
             StopReason::Separated => OpenWindow::WithinDepth,
             StopReason::Horizon => OpenWindow::Horizon,

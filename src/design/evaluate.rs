@@ -83,6 +83,8 @@ pub struct CaseCapture {
     pub closing_end: f64,
     /// The capture window `W`, s (`null`: open, unbounded).
     pub window: Option<f64>,
+    /// Why the window is open (`null` when it closes).
+    pub window_open: Option<crate::capture::OpenWindow>,
     /// Whether the fingers hold the target at `t_c`.
     pub captured: bool,
     /// `|δ̇(t_c)|`, m/s.
@@ -100,8 +102,7 @@ impl CaseCapture {
     /// The capture utilization `(1 + μ)·t_c/W` with time margin `μ` (0 for an open
     /// window): at most 1 meets the requirement.
     pub fn utilization(&self, time_margin: f64) -> f64 {
-        self.window
-            .map_or(0.0, |w| (1.0 + time_margin) * self.closing_end / w)
+        crate::capture::utilization(self.closing_end, self.window, time_margin)
     }
 
     /// `|δ̇(t_c)|/max_catch_speed − 1` (≤ 0 within the limit; −∞ without one; +∞ when the
@@ -207,6 +208,7 @@ pub fn case_result(
             closing_time: c.grasp.closing_time,
             closing_end: c.grasp.closing_end(),
             window: c.window.ok(),
+            window_open: c.window.err(),
             captured: c.captured(),
             relative_speed_at_closure: c.relative_speed_at_closure,
             max_catch_speed: c.grasp.max_catch_speed,
@@ -252,7 +254,8 @@ pub struct CaptureSummary {
     pub worst_utilization: f64,
     /// The shortest window over the set, s (`null`: every window open, unbounded).
     pub shortest_window: Option<f64>,
-    /// The scenario with the shortest window (the first, when every window is open).
+    /// The scenario with the largest capture utilization, its window the shortest against
+    /// its own closing (the first, when every window is open).
     pub worst: CaseResult,
     /// Largest `|δ̇(t_c)|/max_catch_speed − 1` over the set (`null`: no speed limit).
     pub speed_excess: Option<f64>,
@@ -488,13 +491,28 @@ fn capture_summary(mu: f64, results: &[CaseResult], failures: &mut Vec<String>) 
         .iter()
         .filter_map(|(i, c)| c.window.map(|w| (*i, w)))
         .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
-    let worst = shortest.map_or(0, |(i, _)| i);
+    // The worst scenario: the largest utilization (the window shortest against its own
+    // closing), the first of equals; with every window open, the first.
+    let worst = cases
+        .iter()
+        .filter(|(_, c)| util(c) == worst_utilization && c.window.is_some())
+        .map(|(i, _)| *i)
+        .next()
+        .unwrap_or(0);
     let speed_excess = cases
         .iter()
         .filter(|(_, c)| c.max_catch_speed.is_some() || c.relative_speed_at_closure.is_none())
         .map(|(_, c)| c.speed_excess())
         .reduce(f64::max);
     let missed = cases.iter().filter(|(_, c)| !c.captured).count();
+    if cases
+        .iter()
+        .any(|(_, c)| c.window_open == Some(crate::capture::OpenWindow::Unlocated))
+    {
+        failures.push(
+            "a capture window's end was not located within the engine's sampling budget".into(),
+        );
+    }
     if worst_utilization > 1.0 + UTILIZATION_TOLERANCE {
         let (i, c) = cases
             .iter()
@@ -663,12 +681,16 @@ impl<'a> Verifier<'a> {
             let Some(grasp) = s.grasp else {
                 return Ok(None);
             };
+            // The whole run's horizon, or the cut when it comes first: the same run to it.
             let cut = (1.0 + mu) * grasp.closing_end() * (1.0 + 4.0 * CAPTURE_SLACK);
-            let horizon = p.simulation.horizon.map_or(cut, |h| h.min(cut));
+            let horizon = crate::simulation::run_horizon(&s, &p.simulation)?.min(cut);
             let sim = simulate(&s, &p.simulation.horizon(Some(horizon)))?;
             let Some(k) = sim.capture else {
                 return Ok(None);
             };
+            if k.window == Err(crate::capture::OpenWindow::Unlocated) {
+                return Ok(None);
+            }
             let tc = grasp.closing_end();
             let near = |v: f64, limit: f64| (v / limit - 1.0).abs() <= CAPTURE_SLACK;
             match k.miss {
@@ -774,7 +796,9 @@ impl<'a> Verifier<'a> {
             let m_v = fc.virtual_mass(mt, e).ok();
             let u = m_v.map_or(f64::INFINITY, |m| m * e / ((1.0 - margin) * mt));
             // The first contact's peak force is at most the run's.
-            let force_excess = c.max_peak_force.map_or(0.0, |f| fc.peak_force / f - 1.0);
+            let force_excess = c
+                .max_peak_force
+                .map_or(f64::NEG_INFINITY, |f| fc.peak_force / f - 1.0);
             if u > limit + FIRST_CONTACT_SLACK
                 || fc.e_r.is_some_and(|e_r| e_r <= -1.0)
                 || force_excess > FIRST_CONTACT_SLACK
@@ -1012,30 +1036,52 @@ mod tests {
             ("upper-stage-1500kg.json", tight(Some(0.02), None)),
             ("upper-stage-1500kg.json", tight(None, Some(600.0))),
             ("cubesat-12kg.json", tight(Some(0.01), Some(50.0))),
+            ("cubesat-12kg.json", DesignOverrides::default()),
+            ("paper-target.json", DesignOverrides::default()),
         ];
+        // Each with its shipped gripper, a slow one that the capture requirement fails
+        // for some hands (the verdict from runs cut at (1 + μ)·t_c), and none.
+        let grippers = |p: &DesignProblem| {
+            let g = p.nominal.grasp.expect("the shipped problem has a gripper");
+            [
+                (Some(g), true),
+                (Some(g.with_closing_time(8.0 * g.closing_time)), false),
+                (None, true),
+            ]
+        };
         for (file, o) in cases {
-            let p = problem(file, &o);
-            let corners = corner_set(&p);
-            let v = Verifier::new(&p, &corners);
-            let (mut pass, mut fail) = (0, 0);
-            for hand in grid(&p, 8) {
-                let full = evaluate_seq(&p, hand, &corners).unwrap();
-                let verdict = v.verdict(hand, None).unwrap();
-                let expected = if full.pass() {
-                    pass += 1;
-                    Verdict::Pass {
-                        worst_utilization: full.worst_utilization,
-                    }
-                } else {
-                    fail += 1;
-                    Verdict::Fail
-                };
-                assert_eq!(verdict, expected, "{file} {o:?}: {hand:?}");
+            let shipped = problem(file, &o);
+            // `some_pass`: some hand of the grid passes (not so with the slow gripper,
+            // which can fail them all).
+            for (grasp, some_pass) in grippers(&shipped) {
+                let mut p = shipped;
+                p.nominal.grasp = grasp;
+                if grasp.is_none() {
+                    p.capture = None;
+                }
+                p.uncertainty.closing_time = None;
+                let corners = corner_set(&p);
+                let v = Verifier::new(&p, &corners);
+                let (mut pass, mut fail) = (0, 0);
+                for hand in grid(&p, 8) {
+                    let full = evaluate_seq(&p, hand, &corners).unwrap();
+                    let verdict = v.verdict(hand, None).unwrap();
+                    let expected = if full.pass() {
+                        pass += 1;
+                        Verdict::Pass {
+                            worst_utilization: full.worst_utilization,
+                        }
+                    } else {
+                        fail += 1;
+                        Verdict::Fail
+                    };
+                    assert_eq!(verdict, expected, "{file} {o:?} {grasp:?}: {hand:?}");
+                }
+                assert!(
+                    (pass > 0 || !some_pass) && fail > 0,
+                    "{file} {o:?} {grasp:?}: {pass} pass, {fail} fail"
+                );
             }
-            assert!(
-                pass > 0 && fail > 0,
-                "{file} {o:?}: {pass} pass, {fail} fail"
-            );
         }
     }
 }

@@ -245,7 +245,8 @@ pub struct RobustJson {
     pub margin_held: Option<f64>,
     /// Whether every case meets the margin and every constraint.
     pub pass: bool,
-    /// With a grasp: the scenario with the shortest capture window.
+    /// With a grasp: the scenario whose capture window is the shortest against its own
+    /// closing (the largest capture utilization).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub worst_capture: Option<CaseResult>,
     /// With a grasp: its largest capture utilization over the set.
@@ -554,7 +555,7 @@ impl RecommendReport {
                 let c = w.capture.as_ref();
                 let _ = writeln!(
                     out,
-                    "capture   shortest window W = {} at m_t = {} kg, v0 = {} m/s, k_c = {} N/m, t_c = {} s; capture utilization {} (≤ 1 passes)",
+                    "capture   worst window W = {} at m_t = {} kg, v0 = {} m/s, k_c = {} N/m, t_c = {} s; capture utilization {} (≤ 1 passes)",
                     c.and_then(|c| c.window).map_or(
                         "unbounded (every window open)".into(),
                         |w| format!("{} s", g(w))

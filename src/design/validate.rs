@@ -586,10 +586,10 @@ impl ValidationReport {
         if let Some(c) = &self.capture {
             let k = c.worst.capture;
             out.push_str(&format!(
-                "capture utilization = {} (μ = {}), shortest window W = {} at m_t = {} kg, v0 = {} m/s, t_c = {} s; {} not held at the closing\n",
+                "capture utilization = {} (μ = {}), worst window W = {} at m_t = {} kg, v0 = {} m/s, t_c = {} s; {} not held at the closing\n",
                 g(c.worst_utilization),
                 g(c.time_margin),
-                c.shortest_window
+                k.and_then(|k| k.window)
                     .map_or("unbounded (every window open)".into(), |w| format!("{} s", g(w))),
                 g(c.worst.target_mass),
                 g(c.worst.approach_speed),

@@ -1229,6 +1229,23 @@ impl Engine for ExactEngine {
             watch.max_penetration,
         )
     }
+
+    fn side_phase(
+        &mut self,
+        mode: Mode,
+        t: f64,
+        y: &Y,
+        window: f64,
+        gap: Option<f64>,
+        watch: &mut Watch,
+    ) -> Result<PhaseEnd> {
+        // A budget of its own; the run's is left as it was.
+        let run = self.budget.left;
+        self.budget.left = MAX_STEPS_PER_RUN;
+        let end = self.phase(mode, t, y, window, false, gap, watch);
+        self.budget.left = run;
+        end
+    }
 }
 
 /// The exact state (equilibrium point's frame) at run time `t` of the phase `segment` of

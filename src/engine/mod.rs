@@ -146,6 +146,22 @@ pub trait Engine {
     /// A closed contact's peak force (N) and largest penetration (m), from its watch and
     /// its start state `y0`.
     fn contact_extremes(&self, y0: &Y, watch: &Watch) -> (f64, f64);
+
+    /// [`Engine::phase`] as a side propagation of the driver (the capture sequence's
+    /// events, docs/physics.md section 10): the same phase, outside the run's first
+    /// contact, whose work must not count against the run's own limits (a side
+    /// propagation cannot make the run fail).
+    fn side_phase(
+        &mut self,
+        mode: Mode,
+        t: f64,
+        y: &Y,
+        window: f64,
+        gap: Option<f64>,
+        watch: &mut Watch,
+    ) -> crate::Result<PhaseEnd> {
+        self.phase(mode, t, y, window, false, gap, watch)
+    }
 }
 
 /// One phase of a run, enough to evaluate the exact state at any time in it.
@@ -226,6 +242,33 @@ pub fn reach_time(hand: &Impedance, x: &State) -> f64 {
         // Uniform motion of both: they meet again only if the target is faster.
         if vt > vh { f64::INFINITY } else { 0.0 }
     }
+}
+
+/// A time after state `x` (apart, the run over) by which the gap `−δ` has certainly
+/// exceeded `depth` (m), s; `None` when it may never (the target not moving away). The
+/// hand's position is bounded as in [`reach_time`], and the target moves uniformly.
+pub fn gap_time(hand: &Impedance, x: &State, depth: f64) -> Option<f64> {
+    let (m, d, k) = (hand.mass, hand.damping, hand.stiffness);
+    let (xh, xt, vh, vt) = (x[0], x[1], x[2], x[3]);
+    let slack = |s: f64| Some(s.max(0.0) * (1.0 + 1e-9) + f64::MIN_POSITIVE);
+    if k == 0.0 && d == 0.0 {
+        // Both uniform: the gap x_h − x_t grows at ẋ_h − ẋ_t.
+        return if vh > vt {
+            slack((depth - (xh - xt)) / (vh - vt))
+        } else {
+            None
+        };
+    }
+    if vt >= 0.0 {
+        return None;
+    }
+    // The hand stays above `lowest`: the gap exceeds `depth` once x_t < lowest − depth.
+    let lowest = if k > 0.0 {
+        -((m * vh * vh + k * xh * xh) / k).sqrt()
+    } else {
+        xh.min(xh + vh * m / d)
+    };
+    slack((xt - lowest + depth) / -vt)
 }
 
 /// Largest `|x_h|` the free hand reaches from state `x` on, m; `None` if unbounded

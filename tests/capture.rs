@@ -797,6 +797,45 @@ fn open_windows_and_runs_that_end_before_the_closing() {
     assert_eq!(c.miss, Some(Miss::RunEnded));
 }
 
+/// After a final separation nothing more can happen: the window and the closing are
+/// followed in the free motion past the run's automatic horizon (review of issue 17). A
+/// free hand after an elastic first contact: `W = t_e + D/v0` with `t_e = π·sqrt(m̃/k_c)`
+/// (the relative speed after it is `v0`), here 9.04 s against a horizon of 200 × the
+/// contact's half period (about 8 s); and a stiff damped hand whose closing comes after
+/// its automatic horizon is still caught, as with a horizon given past it.
+#[test]
+fn the_window_and_the_closing_do_not_depend_on_the_automatic_horizon() {
+    let (mi, mt, v0, kc, depth) = (10.0, 50.0, 0.1, 5e4, 0.9);
+    let s = scenario((mi, 0.0, 0.0, mt, v0, kc, 0.0));
+    let sim = run(&s.with_grasp(Some(Grasp::new(8.0, depth))));
+    let reduced = mi * mt / (mi + mt);
+    let want = PI * (reduced / kc).sqrt() + depth / v0;
+    assert!(
+        sim.horizon < want,
+        "the horizon {} is not shorter",
+        sim.horizon
+    );
+    let c = sim.capture.unwrap();
+    assert_rel(c.window.unwrap(), want, 1e-9, "W past the horizon");
+    assert!(c.captured());
+    assert!(c.utilization(0.25) > 1.0);
+
+    let stiff =
+        scenario((1.0, 2000.0, 1e6, 10.0, 0.02, 1e6, 0.0)).with_grasp(Some(Grasp::new(1.3, 0.05)));
+    let auto = run(&stiff);
+    assert!(
+        auto.horizon < 1.3,
+        "the automatic horizon {} is past t_c",
+        auto.horizon
+    );
+    let given = simulate(&stiff, &SimulationSettings::default().horizon(Some(2.0))).unwrap();
+    let (a, g) = (auto.capture.unwrap(), given.capture.unwrap());
+    assert!(a.captured(), "{a:?}");
+    assert_eq!(a.window, g.window);
+    assert_eq!(a.gap_at_closure, g.gap_at_closure);
+    assert_eq!(a.held, g.held);
+}
+
 /// The capture is a relative quantity (section 1, invariance under `u`): the same for an
 /// equilibrium point moving at `u`.
 #[test]

@@ -25,7 +25,8 @@ pub enum OpenWindow {
     /// The run came to rest with the bodies in contact.
     HeldInContact,
     /// The target stays within the capture depth after the run (its free motion followed
-    /// until it can no longer leave, or to the largest horizon).
+    /// to the horizon and to `(1 + MAX_TIME_MARGIN)·t_c` at least, past which no design
+    /// requirement can ask for the window).
     WithinDepth,
     /// The run's horizon ended it first.
     Horizon,
@@ -43,7 +44,8 @@ impl OpenWindow {
                 "the run came to rest in contact: the gap never exceeds capture_depth"
             }
             OpenWindow::WithinDepth => {
-                "the target stays within capture_depth of the hand after the run"
+                "the target stays within capture_depth of the hand after the run (its free \
+                 motion followed to the horizon, and to 101 × t_c at least)"
             }
             OpenWindow::Horizon => {
                 "the run reached the horizon with the target within capture_depth"
@@ -266,12 +268,29 @@ pub fn last_exceedance(m: f64, d: f64, k: f64, q0: f64, q1: f64, tol: f64) -> Op
                 let half = std::f64::consts::PI / wd2.sqrt();
                 let decay = sigma * half;
                 let mut n = ((q(e1).abs() / tol).ln() / decay).floor().max(0.0);
-                // Rounding may put the estimate one extreme off either way.
-                while n > 0.0 && q(e1 + n * half).abs() <= tol {
-                    n -= 1.0;
+                if !n.is_finite() {
+                    // Damping too light to settle in any representable time.
+                    return None;
                 }
-                while q(e1 + (n + 1.0) * half).abs() > tol {
-                    n += 1.0;
+                if n >= 2f64.powi(50) {
+                    // The crossing lies within one half-period of e1 + n·half, which is
+                    // below 1e-15 of it: as exact as a time this long can be.
+                    return Some(e1 + (n + 0.5) * half);
+                }
+                // Rounding may put the estimate one extreme off either way.
+                for _ in 0..64 {
+                    if n > 0.0 && q(e1 + n * half).abs() <= tol {
+                        n -= 1.0;
+                    } else {
+                        break;
+                    }
+                }
+                for _ in 0..64 {
+                    if q(e1 + (n + 1.0) * half).abs() > tol {
+                        n += 1.0;
+                    } else {
+                        break;
+                    }
                 }
                 (e1 + n * half, e1 + (n + 1.0) * half)
             } else {
@@ -348,5 +367,17 @@ mod tests {
         assert_eq!(last_exceedance(60.0, 0.0, 50.0, 0.1, 0.0, 0.01), None);
         assert_eq!(last_exceedance(60.0, 0.0, 0.0, 0.1, 0.0, 0.01), None);
         assert_eq!(last_exceedance(60.0, 0.0, 0.0, 0.001, 0.0, 0.01), Some(0.0));
+        // Damping so light that the count of extremes passes 2^53 (the attack of issue
+        // 17's review): a settling time, at once, within a half period of the envelope's.
+        for d in [1e-14, 1e-16, 1e-300] {
+            let (m, k, q0, tol) = (60.0, 50.0, 0.08, 0.005);
+            let t = last_exceedance(m, d, k, q0, 0.0, tol).expect("finite");
+            let envelope = (2.0 * m / d) * (q0 / tol).ln();
+            let half = std::f64::consts::PI / (k / m).sqrt();
+            assert!(
+                (t - envelope).abs() <= 2.0 * half + 1e-12 * envelope,
+                "{d}: {t} vs {envelope}"
+            );
+        }
     }
 }

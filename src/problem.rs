@@ -872,15 +872,11 @@ impl ProblemFile {
         let range = g.closing_time_range.or(f.closing_time_range);
         // The range's ends first: its middle is the nominal closing time.
         if let Some(r) = range {
-            for end in [r.lo, r.hi] {
-                check_range(
-                    "grasp.closing_time_range",
-                    end,
-                    0.0,
-                    true,
-                    crate::grasp::MAX_GRASP_TIME,
-                    "s",
-                )?;
+            for (field, end) in [
+                ("grasp.closing_time_range.lo", r.lo),
+                ("grasp.closing_time_range.hi", r.hi),
+            ] {
+                check_range(field, end, 0.0, true, crate::grasp::MAX_GRASP_TIME, "s")?;
             }
         }
         let closing = nominal_value(

@@ -379,9 +379,14 @@ impl CaptureJson {
             ),
             Some(Miss::RunEnded) => ended.to_string(),
         };
-        if c.miss == Some(Miss::RunEnded) {
+        if c.gap_at_closure.is_none() {
+            let why = if c.miss == Some(Miss::RunEnded) {
+                ended
+            } else {
+                "the gripper closes after the motion followed (at most the largest horizon, 1e7 s)"
+            };
             for key in ["gap_at_closure", "relative_speed_at_closure"] {
-                undefined.insert(key, ended);
+                undefined.insert(key, why);
             }
         }
         let held = c.held.map(|h| {

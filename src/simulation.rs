@@ -644,21 +644,27 @@ fn drive<E: Engine>(
     let final_state = to_state(&y);
     // Apart for good: the window's end and the closing may still be ahead, in the free
     // motion after the run (no contact can come, `reach_time`), followed past the horizon
-    // as far as they need: to the closing, and to a time by which the gap has certainly
-    // passed the capture depth (`gap_time`), at most MAX_HORIZON.
+    // as far as a design can ask: to `(1 + MAX_TIME_MARGIN)·t_c` (a window open until then
+    // meets `W ≥ (1 + μ)·t_c` for every time margin accepted), at most MAX_HORIZON, and
+    // no further than a time by which the gap has certainly passed the capture depth
+    // (`gap_time`).
     if stop_reason == StopReason::Separated && grasp.pending() {
         let x = to_state(&y);
+        let needed = grasp.grasp.map_or(0.0, |g| {
+            (1.0 + crate::grasp::MAX_TIME_MARGIN) * g.closing_end()
+        });
         let gap_by = grasp
             .depth
-            .map(|d| crate::engine::gap_time(&hand, &x, d).map_or(MAX_HORIZON, |s| t + s));
+            .and_then(|d| crate::engine::gap_time(&hand, &x, d))
+            .map_or(f64::INFINITY, |s| t + s);
         let end = horizon
+            .max(needed.min(gap_by))
             .max(grasp.closing.unwrap_or(0.0))
-            .max(gap_by.unwrap_or(0.0))
             .min(MAX_HORIZON);
         let (mut t, mut y, mut tail) = (t, y, Watch::default());
         while grasp.pending() && t < end {
             let mut search = end - t;
-            let closing = grasp.closing.is_some_and(|tc| tc - t < search);
+            let closing = grasp.closing.is_some_and(|tc| tc - t <= search);
             if closing {
                 search = grasp.closing.map_or(search, |tc| tc - t);
             }

@@ -1997,3 +1997,47 @@ fn a_bad_closing_time_range_is_named_as_the_range() {
     }
     f_.assert_none(n);
 }
+
+/// The gripper rows of docs/errors.md, line for line.
+#[test]
+fn the_gripper_rows_of_errors_md() {
+    let base = ["simulate", "--problem", FIG5];
+    for (flags, line) in [
+        (
+            &["--closing-time", "0", "--capture-depth", "0.02"][..],
+            "vmitune: grasp.closing_time = 0: expected a finite number in (0, 1e7] s",
+        ),
+        (
+            &["--closing-time", "0.5"][..],
+            "vmitune: grasp.capture_depth is missing: give --capture-depth or \"grasp.capture_depth\" in the problem file",
+        ),
+        (
+            &["--closing-time", "0.5", "--capture-depth", "-1"][..],
+            "vmitune: grasp.capture_depth = -1: expected a finite number in (0, 1e3] m",
+        ),
+        (
+            &[
+                "--closing-time",
+                "0.5",
+                "--capture-depth",
+                "0.02",
+                "--time-margin",
+                "-1",
+            ][..],
+            "vmitune: grasp.time_margin = -1: expected a finite number in [0, 100] (dimensionless)",
+        ),
+        (
+            &[
+                "--closing-time",
+                "0.7",
+                "--closing-time-range",
+                "0.4:0.6",
+                "--capture-depth",
+                "0.02",
+            ][..],
+            "vmitune: grasp.closing_time = 0.7: expected a value inside its range [0.4, 0.6]",
+        ),
+    ] {
+        assert_line(&[&base[..], flags].concat(), line);
+    }
+}

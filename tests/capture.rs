@@ -834,6 +834,15 @@ fn the_window_and_the_closing_do_not_depend_on_the_automatic_horizon() {
     assert_eq!(a.window, g.window);
     assert_eq!(a.gap_at_closure, g.gap_at_closure);
     assert_eq!(a.held, g.held);
+
+    // Escaped, and the closing after the automatic horizon (the CLI attack of issue 17):
+    // the state at the closing is still that of the free motion, not a bare null.
+    let fig5 = scenario((10.0, 300.0, 50.0, 50.0, 0.1, 5e4, 30.0));
+    let late = run(&fig5.with_grasp(Some(Grasp::new(1300.0, 0.02))));
+    assert!(late.horizon < 1300.0);
+    let c = late.capture.unwrap();
+    assert_eq!(c.miss, Some(Miss::Escaped));
+    assert!(c.gap_at_closure.unwrap() > 0.02, "{c:?}");
 }
 
 /// The capture is a relative quantity (section 1, invariance under `u`): the same for an

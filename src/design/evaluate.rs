@@ -109,6 +109,8 @@ impl CaseCapture {
     /// run ended before `t_c`).
     pub fn speed_excess(&self) -> f64 {
         match (self.relative_speed_at_closure, self.max_catch_speed) {
+            // Escaped before the closing: the window's failure, not the speed's.
+            _ if self.miss == Some(crate::capture::Miss::Escaped) => f64::NEG_INFINITY,
             (None, _) => f64::INFINITY,
             (Some(v), Some(limit)) => v / limit - 1.0,
             (Some(_), None) => f64::NEG_INFINITY,

@@ -531,7 +531,9 @@ fn drive<E: Engine>(
             PhaseEnd::Event { tau, y, next } => (tau, y, Some(next)),
             PhaseEnd::Window { y } => (search, y, None),
             PhaseEnd::AtRest { tau, y } => (tau, y, None),
-            PhaseEnd::Gap { .. } => unreachable!("no capture depth was asked for"),
+            // Not asked for here (no capture depth); were it reported, the bodies are
+            // still apart and the phase goes on.
+            PhaseEnd::Gap { tau, y } => (tau, y, Some(Mode::Free)),
         };
         // The capture sequence's events in this phase come from the same phase propagated
         // again (apart with the capture depth watched; only up to the closing), so that

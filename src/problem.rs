@@ -576,6 +576,13 @@ pub fn nominal_value(field: &str, value: Option<f64>, range: Option<Range>) -> R
     }
 }
 
+/// A range whose ends `{field}.lo` and `{field}.hi` must both lie in `(0, max]` (`unit`).
+pub(crate) fn positive_range(field: &str, r: Range, max: f64, unit: &str) -> Result<Range> {
+    check_range(&format!("{field}.lo"), r.lo, 0.0, true, max, unit)?;
+    check_range(&format!("{field}.hi"), r.hi, 0.0, true, max, unit)?;
+    Ok(r)
+}
+
 /// Largest approach speed (m/s) not warned about: faster is unusual for a capture and
 /// more likely a value in cm/s.
 pub const PLAUSIBLE_APPROACH_SPEED: f64 = 1.0;
@@ -872,12 +879,12 @@ impl ProblemFile {
         let range = g.closing_time_range.or(f.closing_time_range);
         // The range's ends first: its middle is the nominal closing time.
         if let Some(r) = range {
-            for (field, end) in [
-                ("grasp.closing_time_range.lo", r.lo),
-                ("grasp.closing_time_range.hi", r.hi),
-            ] {
-                check_range(field, end, 0.0, true, crate::grasp::MAX_GRASP_TIME, "s")?;
-            }
+            positive_range(
+                "grasp.closing_time_range",
+                r,
+                crate::grasp::MAX_GRASP_TIME,
+                "s",
+            )?;
         }
         let closing = nominal_value(
             "grasp.closing_time",

@@ -178,9 +178,6 @@ pub fn case_result(
         Some(c) => c.total_stroke().unwrap_or(f64::INFINITY),
         None => sim.stroke.unwrap_or(f64::INFINITY),
     };
-    let before = |c: &&crate::simulation::ContactRecord| {
-        caught.is_none_or(|k| c.start < k.grasp.closing_end())
-    };
     CaseResult {
         target_mass: mt,
         approach_speed: scenario.target.approach_speed,
@@ -194,12 +191,7 @@ pub fn case_result(
         predicted_energy: energy.ok(),
         utilization: simulated.map_or(f64::INFINITY, util),
         predicted_utilization: impulse.map_or(f64::INFINITY, util),
-        peak_force: sim
-            .contacts
-            .iter()
-            .filter(before)
-            .map(|c| c.peak_force)
-            .fold(0.0, f64::max),
+        peak_force: peak_force_before(&sim.contacts, caught.map(|k| k.grasp.closing_end())),
         stroke,
         contacts: sim.contacts.len(),
         outcome: sim.outcome(),
@@ -219,6 +211,17 @@ pub fn case_result(
         }),
         last_contact_end: sim.contacts.last().and_then(|c| c.end),
     }
+}
+
+/// The largest peak force of the contacts that start before `until` (s; every contact
+/// with `None`), N: a caught run's contacts are those before the closing (docs/physics.md
+/// section 10).
+fn peak_force_before(contacts: &[crate::simulation::ContactRecord], until: Option<f64>) -> f64 {
+    contacts
+        .iter()
+        .filter(|c| until.is_none_or(|t| c.start < t))
+        .map(|c| c.peak_force)
+        .fold(0.0, f64::max)
 }
 
 /// A candidate verified over a set of scenarios.
@@ -642,11 +645,7 @@ fn rest_within(sim: &Simulation, c: &Constraints) -> bool {
         * (k.stiffness + k.damping.powi(2) * (1.0 / s.target.mass + 1.0 / s.hand.mass)))
         .sqrt();
     let stroke = sim.stroke.unwrap_or(f64::INFINITY).max(stroke_rest);
-    let peak = sim
-        .contacts
-        .iter()
-        .map(|c| c.peak_force)
-        .fold(force_rest, f64::max);
+    let peak = peak_force_before(&sim.contacts, None).max(force_rest);
     c.max_stroke.is_none_or(|l| stroke * (1.0 + 1e-9) <= l)
         && c.max_peak_force.is_none_or(|l| peak * (1.0 + 1e-9) <= l)
 }
@@ -734,12 +733,10 @@ impl<'a> Verifier<'a> {
                 }
             }
             if let Some(limit) = c.max_peak_force {
-                let before: Vec<&crate::simulation::ContactRecord> =
-                    sim.contacts.iter().filter(|r| r.start < tc).collect();
-                if before.iter().any(|r| r.end.is_none()) {
+                if sim.contacts.iter().any(|r| r.start < tc && r.end.is_none()) {
                     return Ok(None);
                 }
-                let peak = before.iter().map(|r| r.peak_force).fold(0.0, f64::max);
+                let peak = peak_force_before(&sim.contacts, Some(tc));
                 if near(peak, limit) {
                     return Ok(None);
                 }
@@ -851,11 +848,7 @@ impl<'a> Verifier<'a> {
         let prefix = settings.max_contacts(PREFIX_CONTACTS.min(settings.max_contacts));
         let exceeds = |sim: &Simulation| {
             let stroke = sim.stroke.unwrap_or(f64::INFINITY);
-            let peak = sim
-                .contacts
-                .iter()
-                .map(|c| c.peak_force)
-                .fold(0.0, f64::max);
+            let peak = peak_force_before(&sim.contacts, None);
             c.max_stroke.is_some_and(|l| stroke > l) || c.max_peak_force.is_some_and(|l| peak > l)
         };
         for &i in &self.run_order {

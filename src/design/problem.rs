@@ -5,7 +5,9 @@ use crate::contact_law::ContactLaw;
 use crate::error::{Error, Result, check_range};
 use crate::geometry::TargetGeometry;
 use crate::model::{Impedance, MAX_COEFFICIENT, MAX_MASS, MIN_MASS, Scenario};
-use crate::problem::{ProblemFile, Range, ScenarioOverrides, nominal_value as nominal};
+use crate::problem::{
+    ProblemFile, Range, ScenarioOverrides, nominal_value as nominal, positive_range,
+};
 use crate::simulation::SimulationSettings;
 use serde::Serialize;
 
@@ -239,12 +241,6 @@ pub struct DesignOverrides {
     pub samples: Option<usize>,
     /// `--seed`.
     pub seed: Option<u64>,
-}
-
-fn positive_range(field: &str, r: Range, max: f64, unit: &str) -> Result<Range> {
-    check_range(&format!("{field}.lo"), r.lo, 0.0, true, max, unit)?;
-    check_range(&format!("{field}.hi"), r.hi, 0.0, true, max, unit)?;
-    Ok(r)
 }
 
 /// A range whose ends must both lie in `[min, max]`.

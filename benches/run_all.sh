@@ -23,8 +23,8 @@ for f in sorted(glob.glob(f"{t}/criterion/**/new/estimates.json", recursive=True
 PY
 echo "== every corner of the valid ranges, a whole simulate each (target: each under 50 ms)"
 cargo bench --bench corners 2>&1 | grep -E "slowest|over|corners/|time:" || true
-echo "== solve_ivp (pip install numpy scipy)"
-if python3 -c "import scipy" 2>/dev/null; then python3 benches/solve_ivp.py "$B"; else echo "scipy not installed: pip install numpy scipy"; fi
+echo "== solve_ivp at matched e_R: linear Fig. 5 by RK45; Hunt-Crossley hertz-geometry by RK45, DOP853, Radau (pip install numpy scipy)"
+if python3 -c "import numpy, scipy" 2>/dev/null; then python3 benches/solve_ivp.py "$B"; else echo "scipy not installed: pip install numpy scipy"; fi
 echo "== recommend: wall time on 1 and 2 threads, peak memory (/usr/bin/time -v)"
 for run in 1 2 3 4 5; do
   for n in 1 2; do

@@ -241,14 +241,18 @@ impl ForceLaw {
             return self.stiffness * delta + self.damping * rate;
         }
         let x = delta.max(0.0);
-        let spring = self.stiffness * pow(x, self.exponent);
+        let xn = pow(x, self.exponent);
+        let spring = self.stiffness * xn;
         if self.damping == 0.0 {
             spring
         } else {
-            spring
-                + self.damping
-                    * pow(x, self.penetration_exponent)
-                    * signed_pow(rate, self.rate_exponent)
+            // Hunt–Crossley and Lankarani–Nikravesh have p = n: one power for both.
+            let xp = if self.penetration_exponent == self.exponent {
+                xn
+            } else {
+                pow(x, self.penetration_exponent)
+            };
+            spring + self.damping * xp * signed_pow(rate, self.rate_exponent)
         }
     }
 

@@ -968,12 +968,7 @@ impl Simulation {
                     .max_contacts(self.max_contacts);
                 let law = self.scenario.contact_law();
                 let mut out = Vec::new();
-                let mut observer = TraceObserver::new(
-                    step,
-                    self.scenario.equilibrium_velocity,
-                    d.force_law,
-                    &mut out,
-                );
+                let mut observer = TraceObserver::new(step, &self.scenario, d.force_law, &mut out);
                 let mut see = |p: crate::engine::runge_kutta::Piece<'_>| observer.see(p);
                 let mut engine =
                     LawEngine::new(&self.scenario, &law, settings.horizon)?.with_observer(&mut see);

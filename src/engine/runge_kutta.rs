@@ -7,15 +7,24 @@
 //! `y = [x_h, δ, ẋ_h, δ̇]` (penetration and its rate integrated directly, so that `δ`
 //! near 0 carries no cancellation), and reports [`State`]s `[x_h, x_t, ẋ_h, ẋ_t]`.
 //!
-//! **Integrator.** Every phase (in contact, force clamped, apart) is integrated by the
-//! embedded Runge–Kutta pair of Dormand & Prince (J. Comput. Appl. Math. 6:19, 1980),
-//! order 5(4), local extrapolation, FSAL, with the 4th-order continuous extension of
-//! Hairer, Nørsett & Wanner (Solving ODEs I, 2nd ed., §II.6, the `dopri5` code's
-//! `contd5`) as dense output ([`Dopri5`]), to a relative tolerance
-//! [`RELATIVE_TOLERANCE`] (absolute tolerances from the contact's length and speed
-//! scales). The pair is written here (about a hundred lines) rather than taken from a
-//! crate: the crates that provide it either lack dense output and event location, or
-//! carry their own linear-algebra versions, and event location needs the interpolant.
+//! **Integrator.** Every phase in contact (force acting or clamped) is integrated by the
+//! embedded Runge–Kutta pair of Dormand & Prince of order 8(5,3) (Hairer, Nørsett &
+//! Wanner, Solving ODEs I, 2nd ed., §II.10; their `dop853` code), local extrapolation,
+//! FSAL, with its 7th-order continuous extension as dense output ([`Dop853`]), to a
+//! relative tolerance [`RELATIVE_TOLERANCE`] (absolute tolerances from the contact's
+//! length and speed scales). The pair is written here rather than taken from a crate:
+//! the crates that provide it either lack dense output and event location, or carry
+//! their own linear-algebra versions, and event location needs the interpolant. At the
+//! same tolerance it takes a fifth of the 5(4) pair's steps on the shipped Hertz contact
+//! (76 against 422).
+//!
+//! **Apart** the motion does not depend on the contact law (the hand relaxes under its
+//! impedance, the target flies uniformly), so the exact engine ([`super::exact`]) solves
+//! those phases in closed form and locates the next contact start, or the gap's reaching
+//! the capture depth, on the exact solution — except under the `force` rule with a
+//! damped non-linear law, whose gate apart (`min(δ, F)`, a contact ended by the force
+//! leaving `δ > 0`) is the law's own: there the phase apart is integrated like the
+//! others.
 //!
 //! **Events.** Each accepted step's dense output is sampled at [`SAMPLES`] points; a
 //! watched signal that leaves its side between two samples is located by Brent's method
@@ -25,7 +34,9 @@
 //! under the `force` rule), and for clamped laws under the `penetration` rule the raw
 //! force falling through 0 (clamp, `F = 0` while `δ > 0`) and rising again (unclamp). The
 //! right-hand side is smooth inside every phase, so the step-size control is not
-//! defeated by kinks.
+//! defeated by kinks. The same samples give the phase's extremes (stroke, peak force,
+//! largest penetration), refined by Brent's method on the interpolant only in the step
+//! where one turns.
 //!
 //! **Result.** The engine implements [`Engine`]: the run driver
 //! ([`crate::simulation`]) builds the run's contact records, segments, stop reason and
@@ -42,14 +53,15 @@
 //! restitution `e(v)` of the law's free collision at each impact speed
 //! ([`free_collision`], [`restitution_at_speed`]), integrated by the same pair.
 
-use super::exact::Dynamics;
+use super::exact::{Dynamics, ExactEngine};
 use super::{
     AUTO_HORIZON_FACTOR, Engine, MAX_HORIZON, Mode, PhaseEnd, TraceRow, Watch, Y, to_state,
 };
 use crate::contact_law::{ContactLaw, ForceLaw};
 use crate::error::{Error, Result, check_range};
 use crate::model::{
-    Impedance, MAX_MASS, MAX_SPEED, MIN_APPROACH_SPEED, MIN_MASS, Scenario, SeparationRule, State,
+    Contact, Impedance, MAX_MASS, MAX_SPEED, MIN_APPROACH_SPEED, MIN_MASS, Scenario,
+    SeparationRule, State,
 };
 use crate::numerics::{brent_min, brent_root, gauss_legendre};
 use crate::restitution::{Boundary, RestitutionSource};
@@ -72,51 +84,235 @@ pub const AVERAGE_NODES: usize = 8;
 pub const MAX_STEPS_PER_PHASE: usize = 5_000_000;
 
 // ---------------------------------------------------------------------------------------
-// Dormand–Prince 5(4)
+// Dormand–Prince 8(5,3). The coefficients are quoted to the 30 digits of the published
+// tables (the compiler rounds them to the nearest double).
 
-const A21: f64 = 1.0 / 5.0;
-const A31: f64 = 3.0 / 40.0;
-const A32: f64 = 9.0 / 40.0;
-const A41: f64 = 44.0 / 45.0;
-const A42: f64 = -56.0 / 15.0;
-const A43: f64 = 32.0 / 9.0;
-const A51: f64 = 19372.0 / 6561.0;
-const A52: f64 = -25360.0 / 2187.0;
-const A53: f64 = 64448.0 / 6561.0;
-const A54: f64 = -212.0 / 729.0;
-const A61: f64 = 9017.0 / 3168.0;
-const A62: f64 = -355.0 / 33.0;
-const A63: f64 = 46732.0 / 5247.0;
-const A64: f64 = 49.0 / 176.0;
-const A65: f64 = -5103.0 / 18656.0;
-const A71: f64 = 35.0 / 384.0;
-const A73: f64 = 500.0 / 1113.0;
-const A74: f64 = 125.0 / 192.0;
-const A75: f64 = -2187.0 / 6784.0;
-const A76: f64 = 11.0 / 84.0;
-const E1: f64 = 71.0 / 57600.0;
-const E3: f64 = -71.0 / 16695.0;
-const E4: f64 = 71.0 / 1920.0;
-const E5: f64 = -17253.0 / 339200.0;
-const E6: f64 = 22.0 / 525.0;
-const E7: f64 = -1.0 / 40.0;
-const D1: f64 = -12715105075.0 / 11282082432.0;
-const D3: f64 = 87487479700.0 / 32700410799.0;
-const D4: f64 = -10690763975.0 / 1880347072.0;
-const D5: f64 = 701980252875.0 / 199316789632.0;
-const D6: f64 = -1453857185.0 / 822651844.0;
-const D7: f64 = 69997945.0 / 29380423.0;
+/// Stages of a step (12) plus the FSAL stage at its end.
+const STAGES: usize = 13;
+/// Stages with the three more of the dense output.
+const STAGES_DENSE: usize = 16;
 
-/// One accepted step's dense output: the continuous extension on `[t0, t0 + h]`.
+/// The coefficients `a_sj` (row `s`, `j < s`) of the pair (Hairer, Nørsett & Wanner,
+/// Solving ODEs I, 2nd ed., §II.10; their `dop853` code); row 12 is the 8th-order
+/// weights `b_j`, rows 13–15 the continuous extension's stages. (The system is
+/// autonomous: the nodes `c_s` are not needed.)
+#[allow(clippy::excessive_precision)]
+const A: [[f64; STAGES_DENSE - 1]; STAGES_DENSE] = {
+    let mut a = [[0.0; STAGES_DENSE - 1]; STAGES_DENSE];
+    a[1][0] = 5.26001519587677318785587544488e-2;
+    a[2][0] = 1.97250569845378994544595329183e-2;
+    a[2][1] = 5.91751709536136983633785987549e-2;
+    a[3][0] = 2.95875854768068491816892993775e-2;
+    a[3][2] = 8.87627564304205475450678981324e-2;
+    a[4][0] = 2.41365134159266685502369798665e-1;
+    a[4][2] = -8.84549479328286085344864962717e-1;
+    a[4][3] = 9.24834003261792003115737966543e-1;
+    a[5][0] = 3.7037037037037037037037037037e-2;
+    a[5][3] = 1.70828608729473871279604482173e-1;
+    a[5][4] = 1.25467687566822425016691814123e-1;
+    a[6][0] = 3.7109375e-2;
+    a[6][3] = 1.70252211019544039314978060272e-1;
+    a[6][4] = 6.02165389804559606850219397283e-2;
+    a[6][5] = -1.7578125e-2;
+    a[7][0] = 3.70920001185047927108779319836e-2;
+    a[7][3] = 1.70383925712239993810214054705e-1;
+    a[7][4] = 1.07262030446373284651809199168e-1;
+    a[7][5] = -1.53194377486244017527936158236e-2;
+    a[7][6] = 8.27378916381402288758473766002e-3;
+    a[8][0] = 6.24110958716075717114429577812e-1;
+    a[8][3] = -3.36089262944694129406857109825;
+    a[8][4] = -8.68219346841726006818189891453e-1;
+    a[8][5] = 2.75920996994467083049415600797e1;
+    a[8][6] = 2.01540675504778934086186788979e1;
+    a[8][7] = -4.34898841810699588477366255144e1;
+    a[9][0] = 4.77662536438264365890433908527e-1;
+    a[9][3] = -2.48811461997166764192642586468;
+    a[9][4] = -5.90290826836842996371446475743e-1;
+    a[9][5] = 2.12300514481811942347288949897e1;
+    a[9][6] = 1.52792336328824235832596922938e1;
+    a[9][7] = -3.32882109689848629194453265587e1;
+    a[9][8] = -2.03312017085086261358222928593e-2;
+    a[10][0] = -9.3714243008598732571704021658e-1;
+    a[10][3] = 5.18637242884406370830023853209;
+    a[10][4] = 1.09143734899672957818500254654;
+    a[10][5] = -8.14978701074692612513997267357;
+    a[10][6] = -1.85200656599969598641566180701e1;
+    a[10][7] = 2.27394870993505042818970056734e1;
+    a[10][8] = 2.49360555267965238987089396762;
+    a[10][9] = -3.0467644718982195003823669022;
+    a[11][0] = 2.27331014751653820792359768449;
+    a[11][3] = -1.05344954667372501984066689879e1;
+    a[11][4] = -2.00087205822486249909675718444;
+    a[11][5] = -1.79589318631187989172765950534e1;
+    a[11][6] = 2.79488845294199600508499808837e1;
+    a[11][7] = -2.85899827713502369474065508674;
+    a[11][8] = -8.87285693353062954433549289258;
+    a[11][9] = 1.23605671757943030647266201528e1;
+    a[11][10] = 6.43392746015763530355970484046e-1;
+    a[12][0] = 5.42937341165687622380535766363e-2;
+    a[12][5] = 4.45031289275240888144113950566;
+    a[12][6] = 1.89151789931450038304281599044;
+    a[12][7] = -5.8012039600105847814672114227;
+    a[12][8] = 3.1116436695781989440891606237e-1;
+    a[12][9] = -1.52160949662516078556178806805e-1;
+    a[12][10] = 2.01365400804030348374776537501e-1;
+    a[12][11] = 4.47106157277725905176885569043e-2;
+    a[13][0] = 5.61675022830479523392909219681e-2;
+    a[13][6] = 2.53500210216624811088794765333e-1;
+    a[13][7] = -2.46239037470802489917441475441e-1;
+    a[13][8] = -1.24191423263816360469010140626e-1;
+    a[13][9] = 1.5329179827876569731206322685e-1;
+    a[13][10] = 8.20105229563468988491666602057e-3;
+    a[13][11] = 7.56789766054569976138603589584e-3;
+    a[13][12] = -8.298e-3;
+    a[14][0] = 3.18346481635021405060768473261e-2;
+    a[14][5] = 2.83009096723667755288322961402e-2;
+    a[14][6] = 5.35419883074385676223797384372e-2;
+    a[14][7] = -5.49237485713909884646569340306e-2;
+    a[14][10] = -1.08347328697249322858509316994e-4;
+    a[14][11] = 3.82571090835658412954920192323e-4;
+    a[14][12] = -3.40465008687404560802977114492e-4;
+    a[14][13] = 1.41312443674632500278074618366e-1;
+    a[15][0] = -4.28896301583791923408573538692e-1;
+    a[15][5] = -4.69762141536116384314449447206;
+    a[15][6] = 7.68342119606259904184240953878;
+    a[15][7] = 4.06898981839711007970213554331;
+    a[15][8] = 3.56727187455281109270669543021e-1;
+    a[15][12] = -1.39902416515901462129418009734e-3;
+    a[15][13] = 2.9475147891527723389556272149;
+    a[15][14] = -9.15095847217987001081870187138;
+    a
+};
+
+/// The 5th-order error estimator `E5` (on stages 0–12).
+#[allow(clippy::excessive_precision)]
+const E5: [f64; STAGES] = [
+    0.1312004499419488073250102996e-1,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    -0.1225156446376204440720569753e1,
+    -0.4957589496572501915214079952,
+    0.1664377182454986536961530415e1,
+    -0.3503288487499736816886487290,
+    0.3341791187130174790297318841,
+    0.8192320648511571246570742613e-1,
+    -0.2235530786388629525884427845e-1,
+    0.0,
+];
+
+/// The 3rd-order error estimator `E3 = b − b̂₃` (on stages 0–12).
+#[allow(clippy::excessive_precision)]
+const E3: [f64; STAGES] = {
+    let mut e = [0.0; STAGES];
+    let mut j = 0;
+    while j < 12 {
+        e[j] = A[12][j];
+        j += 1;
+    }
+    e[0] -= 0.244094488188976377952755905512;
+    e[8] -= 0.733846688281611857341361741547;
+    e[11] -= 0.220588235294117647058823529412e-1;
+    e
+};
+
+/// The continuous extension's last four coefficient rows (on stages 0–15).
+#[allow(clippy::excessive_precision)]
+const D: [[f64; STAGES_DENSE]; 4] = [
+    [
+        -0.84289382761090128651353491142e1,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.56671495351937776962531783590,
+        -0.30689499459498916912797304727e1,
+        0.23846676565120698287728149680e1,
+        0.21170345824450282767155149946e1,
+        -0.87139158377797299206789907490,
+        0.22404374302607882758541771650e1,
+        0.63157877876946881815570249290,
+        -0.88990336451333310820698117400e-1,
+        0.18148505520854727256656404962e2,
+        -0.91946323924783554000451984436e1,
+        -0.44360363875948939664310572000e1,
+    ],
+    [
+        0.10427508642579134603413151009e2,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.24228349177525818288430175319e3,
+        0.16520045171727028198505394887e3,
+        -0.37454675472269020279518312152e3,
+        -0.22113666853125306036270938578e2,
+        0.77334326684722638389603898808e1,
+        -0.30674084731089398182061213626e2,
+        -0.93321305264302278729567221706e1,
+        0.15697238121770843886131091075e2,
+        -0.31139403219565177677282850411e2,
+        -0.93529243588444783865713862664e1,
+        0.35816841486394083752465898540e2,
+    ],
+    [
+        0.19985053242002433820987653617e2,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        -0.38703730874935176555105901742e3,
+        -0.18917813819516756882830838328e3,
+        0.52780815920542364900561016686e3,
+        -0.11573902539959630126141871134e2,
+        0.68812326946963000169666922661e1,
+        -0.10006050966910838403183860980e1,
+        0.77771377980534432092869265740,
+        -0.27782057523535084065932004339e1,
+        -0.60196695231264120758267380846e2,
+        0.84320405506677161018159903784e2,
+        0.11992291136182789328035130030e2,
+    ],
+    [
+        -0.25693933462703749003312586129e2,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        -0.15418974869023643374053993627e3,
+        -0.23152937917604549567536039109e3,
+        0.35763911791061412378285349910e3,
+        0.93405324183624310003907691704e2,
+        -0.37458323136451633156875139351e2,
+        0.10409964950896230045147246184e3,
+        0.29840293426660503123344363579e2,
+        -0.43533456590011143754432175058e2,
+        0.96324553959188282948394950600e2,
+        -0.39177261675615439165231486172e2,
+        -0.14972683625798562581422125276e3,
+    ],
+];
+
+/// Step-size control: safety factor and the bounds of one change.
+const SAFETY: f64 = 0.9;
+const MIN_FACTOR: f64 = 0.2;
+const MAX_FACTOR: f64 = 10.0;
+
+/// One accepted step's dense output: the 7th-order continuous extension on `[t0, t0 + h]`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Dense<const N: usize> {
     /// Step start.
     pub t0: f64,
     /// Step size.
     pub h: f64,
-    /// The 5th-order solution at `t0 + h`.
+    /// The solution at `t0`.
+    y0: [f64; N],
+    /// The 8th-order solution at `t0 + h`.
     pub y1: [f64; N],
-    rcont: [[f64; N]; 5],
+    /// The extension's coefficients: `y(t0 + s·h) = y0 + s·(F0 + s'·(F1 + s·(F2 + …)))`
+    /// with `s' = 1 − s`, alternating.
+    f: [[f64; N]; 7],
 }
 
 impl<const N: usize> Dense<N> {
@@ -125,16 +321,23 @@ impl<const N: usize> Dense<N> {
         self.t0 + self.h
     }
 
-    /// The interpolated solution at `t` (4th order; exact at both ends).
+    /// The interpolated solution at `t` (7th order; exact at both ends).
     pub fn eval(&self, t: f64) -> [f64; N] {
         if t == self.t1() {
             return self.y1;
         }
         let s = (t - self.t0) / self.h;
         let s1 = 1.0 - s;
-        let r = &self.rcont;
+        let f = &self.f;
         std::array::from_fn(|i| {
-            r[0][i] + s * (r[1][i] + s1 * (r[2][i] + s * (r[3][i] + s1 * r[4][i])))
+            let mut y = f[6][i] * s;
+            y = (y + f[5][i]) * s1;
+            y = (y + f[4][i]) * s;
+            y = (y + f[3][i]) * s1;
+            y = (y + f[2][i]) * s;
+            y = (y + f[1][i]) * s1;
+            y = (y + f[0][i]) * s;
+            self.y0[i] + y
         })
     }
 }
@@ -144,48 +347,66 @@ impl<const N: usize> Dense<N> {
 pub struct Proposal<const N: usize> {
     /// Its dense output.
     pub dense: Dense<N>,
-    k7: [f64; N],
+    /// `f` at the step's end (the next step's first stage).
+    f1: [f64; N],
     next_h: f64,
 }
 
-/// The Dormand–Prince 5(4) integrator of an autonomous system `ẏ = f(y)`, with step-size
-/// control `h ← h·clamp(0.9·err^(−1/5), 0.2, 5)` on the RMS error norm
-/// `sqrt(mean((err_i/(atol_i + rtol·max|y_i|))²))`.
-pub struct Dopri5<const N: usize, F: Fn(&[f64; N]) -> [f64; N]> {
+/// The Dormand–Prince 8(5,3) integrator of an autonomous system `ẏ = f(y)` (Hairer,
+/// Nørsett & Wanner, Solving ODEs I, 2nd ed., §II.10, as in their `dop853` code): 12
+/// stages, the 8th-order solution propagated, the error estimated by the 5th-order
+/// estimator corrected by the 3rd-order one, `err = h·‖E5‖²/sqrt(‖E5‖² + 0.01·‖E3‖²)`
+/// in the RMS norm with weights `atol_i + rtol·max(|y_i|, |y1_i|)`, the step changed by
+/// `clamp(0.9·err^(−1/8), 0.2, 10)` (never grown after a rejection); three more stages
+/// give the 7th-order dense output.
+pub struct Dop853<const N: usize, F: Fn(&[f64; N]) -> [f64; N]> {
     f: F,
     /// Current time.
     pub t: f64,
     /// Current state.
     pub y: [f64; N],
-    k1: [f64; N],
+    f0: [f64; N],
     /// Next step size tried.
     pub h: f64,
     rtol: f64,
     atol: [f64; N],
     /// Largest step.
     pub hmax: f64,
-    /// Right-hand side evaluations so far.
-    pub evaluations: usize,
 }
 
-fn axpy<const N: usize>(y: &[f64; N], terms: &[(f64, &[f64; N])]) -> [f64; N] {
-    std::array::from_fn(|i| y[i] + terms.iter().map(|(c, k)| c * k[i]).sum::<f64>())
+/// `y + h·Σ_j a_j·k_j` over the stages `a` gives (zero coefficients skipped).
+#[inline(always)]
+fn combine<const N: usize>(y: &[f64; N], h: f64, a: &[f64], k: &[[f64; N]]) -> [f64; N] {
+    let mut acc = [0.0; N];
+    for (&aj, kj) in a.iter().zip(k) {
+        if aj != 0.0 {
+            for i in 0..N {
+                acc[i] += aj * kj[i];
+            }
+        }
+    }
+    std::array::from_fn(|i| y[i] + h * acc[i])
 }
 
-impl<const N: usize, F: Fn(&[f64; N]) -> [f64; N]> Dopri5<N, F> {
+/// `Σ_j c_j·k_j` (zero coefficients skipped).
+#[inline(always)]
+fn weigh<const N: usize>(c: &[f64], k: &[[f64; N]]) -> [f64; N] {
+    combine(&[0.0; N], 1.0, c, k)
+}
+
+impl<const N: usize, F: Fn(&[f64; N]) -> [f64; N]> Dop853<N, F> {
     /// An integrator at time `t` with state `y`, first step `h`, tolerances and step cap.
     pub fn new(f: F, t: f64, y: [f64; N], h: f64, rtol: f64, atol: [f64; N], hmax: f64) -> Self {
-        let k1 = f(&y);
-        Dopri5 {
+        let f0 = f(&y);
+        Dop853 {
             f,
             t,
             y,
-            k1,
+            f0,
             h: h.min(hmax),
             rtol,
             atol,
             hmax,
-            evaluations: 1,
         }
     }
 
@@ -193,59 +414,36 @@ impl<const N: usize, F: Fn(&[f64; N]) -> [f64; N]> Dopri5<N, F> {
     pub fn propose(&mut self, h_limit: f64) -> Result<Proposal<N>> {
         let f = &self.f;
         let y = &self.y;
-        let k1 = &self.k1;
         let mut rejected = false;
+        let mut k = [[0.0; N]; STAGES_DENSE];
+        k[0] = self.f0;
         for _ in 0..200 {
             let limited = self.h >= h_limit;
             let h = self.h.min(h_limit);
-            let k2 = f(&axpy(y, &[(h * A21, k1)]));
-            let k3 = f(&axpy(y, &[(h * A31, k1), (h * A32, &k2)]));
-            let k4 = f(&axpy(y, &[(h * A41, k1), (h * A42, &k2), (h * A43, &k3)]));
-            let k5 = f(&axpy(
-                y,
-                &[
-                    (h * A51, k1),
-                    (h * A52, &k2),
-                    (h * A53, &k3),
-                    (h * A54, &k4),
-                ],
-            ));
-            let k6 = f(&axpy(
-                y,
-                &[
-                    (h * A61, k1),
-                    (h * A62, &k2),
-                    (h * A63, &k3),
-                    (h * A64, &k4),
-                    (h * A65, &k5),
-                ],
-            ));
-            let y1 = axpy(
-                y,
-                &[
-                    (h * A71, k1),
-                    (h * A73, &k3),
-                    (h * A74, &k4),
-                    (h * A75, &k5),
-                    (h * A76, &k6),
-                ],
-            );
-            let k7 = f(&y1);
-            self.evaluations += 6;
-            let mut sum = 0.0;
-            for i in 0..N {
-                let err = h
-                    * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-                let sc = self.atol[i] + self.rtol * y[i].abs().max(y1[i].abs());
-                sum += (err / sc) * (err / sc);
+            for s in 1..12 {
+                k[s] = f(&combine(y, h, &A[s][..s], &k[..s]));
             }
-            let err = (sum / N as f64).sqrt();
+            let y1 = combine(y, h, &A[12][..12], &k[..12]);
+            k[12] = f(&y1);
+            let (a5, a3) = (weigh(&E5, &k[..STAGES]), weigh(&E3, &k[..STAGES]));
+            let (mut e5, mut e3) = (0.0, 0.0);
+            for i in 0..N {
+                let sc = self.atol[i] + self.rtol * y[i].abs().max(y1[i].abs());
+                e5 += (a5[i] / sc) * (a5[i] / sc);
+                e3 += (a3[i] / sc) * (a3[i] / sc);
+            }
+            let denom = e5 + 0.01 * e3;
+            let err = if denom > 0.0 {
+                h * e5 / (denom * N as f64).sqrt()
+            } else {
+                0.0
+            };
             let finite = err.is_finite() && y1.iter().all(|v| v.is_finite());
             if finite && err <= 1.0 {
                 let fac = if err == 0.0 {
-                    5.0
+                    MAX_FACTOR
                 } else {
-                    (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
+                    (SAFETY * err.powf(-0.125)).clamp(MIN_FACTOR, MAX_FACTOR)
                 };
                 let fac = if rejected { fac.min(1.0) } else { fac };
                 let mut next_h = (h * fac).min(self.hmax);
@@ -253,38 +451,34 @@ impl<const N: usize, F: Fn(&[f64; N]) -> [f64; N]> Dopri5<N, F> {
                     // A step cut short by the limit says nothing against the size tried.
                     next_h = next_h.max(self.h.min(self.hmax));
                 }
-                let ydiff: [f64; N] = std::array::from_fn(|i| y1[i] - y[i]);
-                let bspl: [f64; N] = std::array::from_fn(|i| h * k1[i] - ydiff[i]);
-                let rcont = [
-                    *y,
-                    ydiff,
-                    bspl,
-                    std::array::from_fn(|i| ydiff[i] - h * k7[i] - bspl[i]),
-                    std::array::from_fn(|i| {
-                        h * (D1 * k1[i]
-                            + D3 * k3[i]
-                            + D4 * k4[i]
-                            + D5 * k5[i]
-                            + D6 * k6[i]
-                            + D7 * k7[i])
-                    }),
-                ];
+                for s in STAGES..STAGES_DENSE {
+                    k[s] = f(&combine(y, h, &A[s][..s], &k[..s]));
+                }
+                let dy: [f64; N] = std::array::from_fn(|i| y1[i] - y[i]);
+                let mut c = [[0.0; N]; 7];
+                c[0] = dy;
+                c[1] = std::array::from_fn(|i| h * k[0][i] - dy[i]);
+                c[2] = std::array::from_fn(|i| 2.0 * dy[i] - h * (k[12][i] + k[0][i]));
+                for (r, d) in D.iter().enumerate() {
+                    c[3 + r] = combine(&[0.0; N], h, d, &k);
+                }
                 return Ok(Proposal {
                     dense: Dense {
                         t0: self.t,
                         h,
+                        y0: *y,
                         y1,
-                        rcont,
+                        f: c,
                     },
-                    k7,
+                    f1: k[12],
                     next_h,
                 });
             }
             rejected = true;
             let fac = if finite {
-                (0.9 * err.powf(-0.2)).clamp(0.2, 1.0)
+                (SAFETY * err.powf(-0.125)).clamp(MIN_FACTOR, 1.0)
             } else {
-                0.2
+                MIN_FACTOR
             };
             self.h = h * fac;
             if self.h <= 1e-15 * self.t.abs().max(1e-300) || self.h < 1e-300 {
@@ -304,7 +498,7 @@ impl<const N: usize, F: Fn(&[f64; N]) -> [f64; N]> Dopri5<N, F> {
     pub fn accept(&mut self, p: &Proposal<N>) {
         self.t = p.dense.t1();
         self.y = p.dense.y1;
-        self.k1 = p.k7;
+        self.f0 = p.f1;
         self.h = p.next_h;
     }
 }
@@ -342,16 +536,46 @@ struct ScanSetup<const N: usize> {
     atol: [f64; N],
 }
 
+/// The dense output of one step (truncated at `t_end`) sampled at [`SAMPLES`]` + 1`
+/// evenly spaced times from its start to `t_end`: what an observer reads.
+pub(crate) struct Samples<const N: usize> {
+    /// The times.
+    pub ts: [f64; SAMPLES + 1],
+    /// The states there.
+    pub ys: [[f64; N]; SAMPLES + 1],
+}
+
+impl<const N: usize> Samples<N> {
+    fn of(d: &Dense<N>, t_end: f64) -> Self {
+        let ts: [f64; SAMPLES + 1] = std::array::from_fn(|i| {
+            if i == SAMPLES {
+                t_end
+            } else {
+                d.t0 + (t_end - d.t0) * (i as f64 / SAMPLES as f64)
+            }
+        });
+        let ys = std::array::from_fn(|i| if i == 0 { d.y0 } else { d.eval(ts[i]) });
+        Samples { ts, ys }
+    }
+}
+
+/// Most signals a phase watches.
+const MAX_SIGNALS: usize = 3;
+
 /// Integrates from `y0` (phase time 0) for at most `window`, returning at the first
-/// signal that leaves its side. `observe(dense, t_end)` sees every step (truncated at an
-/// event) and may stop the phase by returning `true`.
+/// signal that leaves its side. `observe(dense, t_end, samples)` sees every step
+/// (truncated at an event) with its samples, and may stop the phase by returning `true`.
 fn scan<const N: usize>(
     rhs: impl Fn(&[f64; N]) -> [f64; N],
     setup: &ScanSetup<N>,
     signals: &[Watched<'_, N>],
-    observe: &mut dyn FnMut(&Dense<N>, f64) -> bool,
+    observe: &mut dyn FnMut(&Dense<N>, f64, &Samples<N>) -> bool,
 ) -> Result<ScanEnd<N>> {
-    let mut st = Dopri5::new(
+    assert!(
+        signals.len() <= MAX_SIGNALS,
+        "at most {MAX_SIGNALS} signals"
+    );
+    let mut st = Dop853::new(
         rhs,
         0.0,
         setup.y0,
@@ -360,29 +584,26 @@ fn scan<const N: usize>(
         setup.atol,
         setup.hmax,
     );
-    let mut vals: Vec<f64> = signals.iter().map(|s| (s.g)(&setup.y0)).collect();
-    let mut armed: Vec<bool> = signals
-        .iter()
-        .zip(&vals)
-        .map(|(s, &v)| s.inside(v))
-        .collect();
+    let n = signals.len();
+    let mut start = [0.0; MAX_SIGNALS];
+    let mut armed = [false; MAX_SIGNALS];
+    for (k, s) in signals.iter().enumerate() {
+        start[k] = (s.g)(&setup.y0);
+        armed[k] = s.inside(start[k]);
+    }
     let mut steps = 0usize;
     while st.t < setup.window {
         let p = st.propose(setup.window - st.t)?;
         let d = &p.dense;
-        let mut t_prev = d.t0;
+        let samples = Samples::of(d, d.t1());
+        let mut vals = start;
         let mut event: Option<(f64, usize)> = None;
         for i in 1..=SAMPLES {
-            let t_i = if i == SAMPLES {
-                d.t1()
-            } else {
-                d.t0 + d.h * (i as f64 / SAMPLES as f64)
-            };
-            let y_i = d.eval(t_i);
-            let now: Vec<f64> = signals.iter().map(|s| (s.g)(&y_i)).collect();
+            let mut now = [0.0; MAX_SIGNALS];
             for (k, s) in signals.iter().enumerate() {
+                now[k] = (s.g)(&samples.ys[i]);
                 if armed[k] && !s.inside(now[k]) {
-                    let tau = locate(d, s, t_prev, t_i, vals[k], now[k]);
+                    let tau = locate(d, s, samples.ts[i - 1], samples.ts[i], vals[k], now[k]);
                     if event.is_none_or(|(te, _)| tau < te) {
                         event = Some((tau, k));
                     }
@@ -391,22 +612,22 @@ fn scan<const N: usize>(
             if event.is_some() {
                 break;
             }
-            for (k, s) in signals.iter().enumerate() {
-                armed[k] |= s.inside(now[k]);
+            for k in 0..n {
+                armed[k] |= signals[k].inside(now[k]);
             }
             vals = now;
-            t_prev = t_i;
         }
         if let Some((tau, which)) = event {
-            observe(d, tau);
+            observe(d, tau, &Samples::of(d, tau));
             return Ok(ScanEnd::Event {
                 tau,
                 y: d.eval(tau),
                 which,
             });
         }
+        start = vals;
         st.accept(&p);
-        if observe(d, d.t1()) {
+        if observe(d, d.t1(), &samples) {
             return Ok(ScanEnd::Stopped { tau: st.t, y: st.y });
         }
         steps += 1;
@@ -447,16 +668,30 @@ fn locate<const N: usize>(
     t.min(b)
 }
 
-/// The maximum of `f` over the sampled interval from samples at `ts` (values `fs`),
-/// refined by Brent's minimiser on the sample intervals beside the largest sample (a
-/// maximum at an end sample may lie just inside, between it and its neighbour).
+/// The maximum of `f` over a step from its values `fs` at the sample times `ts`: the
+/// largest sample, refined by Brent's minimiser on the sample intervals beside it where
+/// the maximum may lie between samples — the largest sample inside the step, or at an
+/// end of it where `f` rises into the step (the start) or falls toward its end (the end),
+/// read from `f` a thousandth of a sample interval inside. At an end where `f` rises
+/// out of the step the maximum is that end's value (the next step holds what follows).
 fn refine_max(f: impl Fn(f64) -> f64, ts: &[f64], fs: &[f64]) -> f64 {
     let (i, &m) = fs
         .iter()
         .enumerate()
         .max_by(|a, b| a.1.total_cmp(b.1))
         .expect("samples");
-    let (lo, hi) = (ts[i.saturating_sub(1)], ts[(i + 1).min(ts.len() - 1)]);
+    let last = ts.len() - 1;
+    let interior = if i == 0 {
+        f(ts[0] + 1e-3 * (ts[1] - ts[0])) > m
+    } else if i == last {
+        f(ts[last] - 1e-3 * (ts[last] - ts[last - 1])) > m
+    } else {
+        true
+    };
+    if !interior {
+        return m;
+    }
+    let (lo, hi) = (ts[i.saturating_sub(1)], ts[(i + 1).min(last)]);
     if hi <= lo {
         return m;
     }
@@ -749,22 +984,22 @@ pub fn free_collision(
     };
     let mut peak_force = 0.0f64;
     let mut max_pen = 0.0f64;
-    let mut observe = |d: &Dense<2>, t_end: f64| {
-        let ts: Vec<f64> = (0..=SAMPLES)
-            .map(|i| d.t0 + (t_end - d.t0) * (i as f64 / SAMPLES as f64))
-            .collect();
-        let ys: Vec<[f64; 2]> = ts.iter().map(|&t| d.eval(t)).collect();
-        let fs: Vec<f64> = ys.iter().map(|y| law.raw(y[0], y[1]).max(0.0)).collect();
-        let ps: Vec<f64> = ys.iter().map(|y| y[0]).collect();
+    let mut observe = |d: &Dense<2>, _t_end: f64, smp: &Samples<2>| {
+        let fs: [f64; SAMPLES + 1] =
+            std::array::from_fn(|i| law.raw(smp.ys[i][0], smp.ys[i][1]).max(0.0));
+        let ps: [f64; SAMPLES + 1] = std::array::from_fn(|i| smp.ys[i][0]);
         if fs.iter().any(|&f| f >= peak_force) {
             peak_force = peak_force.max(refine_max(
-                |t| law.raw(d.eval(t)[0], d.eval(t)[1]),
-                &ts,
+                |t| {
+                    let y = d.eval(t);
+                    law.raw(y[0], y[1])
+                },
+                &smp.ts,
                 &fs,
             ));
         }
         if ps.iter().any(|&p| p >= max_pen) {
-            max_pen = max_pen.max(refine_max(|t| d.eval(t)[0], &ts, &ps));
+            max_pen = max_pen.max(refine_max(|t| d.eval(t)[0], &smp.ts, &ps));
         }
         false
     };
@@ -941,8 +1176,40 @@ pub(crate) enum Piece<'a> {
         t_end: f64,
         mode: Mode,
     },
+    /// A phase apart, solved in closed form ([`free_state`]): from state `y` at absolute
+    /// time `t_phase` to absolute `t_end`.
+    Free { t_phase: f64, y: &'a Y, t_end: f64 },
     /// The phase ends at absolute time `t` with state `y`.
     End { t: f64, y: &'a Y, mode: Mode },
+}
+
+/// The scenario apart for the exact engine ([`super::exact`]), which solves the free
+/// motion in closed form, or `None` where its gate apart would not be the law's. The free
+/// motion does not depend on the contact, only the gate that ends it does: `δ` rising
+/// through 0 for every law but a damped one under the `force` rule (`min(δ, F)`, where a
+/// contact ended by the force leaves `δ > 0` behind). With `δ` as the gate, any contact
+/// stands in (a unit spring under the `penetration` rule); for the adhesive linear law,
+/// its own contact, whose gate is the same `min(δ, k·δ + d·δ̇)` in both engines.
+fn apart(scenario: &Scenario, plant: &Plant) -> Option<Scenario> {
+    let law = &plant.law;
+    let contact = if law.is_linear() && law.adhesive {
+        Contact::new(law.stiffness, law.damping, plant.rule)
+    } else if !plant.force_gated() {
+        Contact::new(1.0, 0.0, SeparationRule::Penetration)
+    } else {
+        return None;
+    };
+    Some(Scenario {
+        contact,
+        ..*scenario
+    })
+}
+
+/// The state `tau` seconds after `y` apart, in closed form (the hand's free response,
+/// the target's uniform motion).
+fn free_state(scenario: &Scenario, y: &Y, tau: f64) -> Y {
+    let x = Dynamics::new(scenario).propagate(false, &super::to_state(y), tau);
+    [x[0], x[1] - x[0], x[2], x[3] - x[2]]
 }
 
 fn auto_horizon(s: &Scenario, law: &ForceLaw) -> f64 {
@@ -978,6 +1245,9 @@ pub struct LawEngine<'o> {
     e0: f64,
     /// Steps of the first contact (phase time from its start).
     first: Vec<Kept>,
+    /// The phases apart in closed form, where the exact engine's gate is the law's
+    /// ([`apart`]).
+    free: Option<ExactEngine>,
     observer: Option<&'o mut dyn FnMut(Piece<'_>)>,
 }
 
@@ -1040,6 +1310,7 @@ impl<'o> LawEngine<'o> {
             atol,
             e0,
             first: Vec::new(),
+            free: apart(scenario, &plant).map(|s| ExactEngine::new(&s, Some(horizon))),
             observer: None,
         })
     }
@@ -1053,6 +1324,63 @@ impl<'o> LawEngine<'o> {
     /// The law resolved at the scenario's `v0`.
     pub fn force_law(&self) -> ForceLaw {
         self.force_law
+    }
+
+    /// A phase apart, by the exact engine ([`apart`]); `side`: a side propagation
+    /// ([`Engine::side_phase`]). The contact it ends in starts clamped when the raw force
+    /// is not positive there (a clamped law under the `penetration` rule).
+    fn free_phase(
+        &mut self,
+        t: f64,
+        y: &Y,
+        window: f64,
+        gap: Option<f64>,
+        watch: &mut Watch,
+        side: bool,
+    ) -> Result<PhaseEnd> {
+        if let Some(obs) = self.observer.as_mut() {
+            obs(Piece::Start {
+                t,
+                y,
+                mode: Mode::Free,
+            });
+        }
+        let free = self.free.as_mut().expect("a closed form apart");
+        let end = if side {
+            free.side_phase(Mode::Free, t, y, window, gap, watch)?
+        } else {
+            free.phase(Mode::Free, t, y, window, false, gap, watch)?
+        };
+        let (tau, ye) = match end {
+            PhaseEnd::Event { tau, y, .. }
+            | PhaseEnd::Gap { tau, y }
+            | PhaseEnd::AtRest { tau, y } => (tau, y),
+            PhaseEnd::Window { y } => (window, y),
+        };
+        if let Some(obs) = self.observer.as_mut() {
+            obs(Piece::Free {
+                t_phase: t,
+                y,
+                t_end: t + tau,
+            });
+            obs(Piece::End {
+                t: t + tau,
+                y: &ye,
+                mode: Mode::Free,
+            });
+        }
+        Ok(match end {
+            PhaseEnd::Event { tau, y, .. } => PhaseEnd::Event {
+                tau,
+                y,
+                next: if self.plant.clamps() && self.plant.law.raw(y[1], y[3]) <= 0.0 {
+                    Mode::Clamped
+                } else {
+                    Mode::Active
+                },
+            },
+            other => other,
+        })
     }
 
     /// The first contact's integrator steps, for the run's detail.
@@ -1082,6 +1410,9 @@ impl Engine for LawEngine<'_> {
         gap: Option<f64>,
         watch: &mut Watch,
     ) -> Result<PhaseEnd> {
+        if mode == Mode::Free && self.free.is_some() {
+            return self.free_phase(t, y, window, gap, watch, false);
+        }
         let LawEngine {
             plant,
             sc,
@@ -1160,32 +1491,29 @@ impl Engine for LawEngine<'_> {
         let in_contact = mode.in_contact();
         let t_phase = t;
         let keep_first = first_contact && in_contact;
-        let mut observe = |d: &Dense<4>, t_end: f64| {
-            let ts: Vec<f64> = (0..=SAMPLES)
-                .map(|i| d.t0 + (t_end - d.t0) * (i as f64 / SAMPLES as f64))
-                .collect();
-            let ys: Vec<Y> = ts.iter().map(|&t| d.eval(t)).collect();
-            let strokes: Vec<f64> = ys.iter().map(|y| y[0].abs()).collect();
+        let mut observe = |d: &Dense<4>, t_end: f64, smp: &Samples<4>| {
+            let (ts, ys) = (&smp.ts, &smp.ys);
+            let strokes: [f64; SAMPLES + 1] = std::array::from_fn(|i| ys[i][0].abs());
             if strokes.iter().any(|&s| s >= watch.stroke) {
                 watch.stroke = watch
                     .stroke
-                    .max(refine_max(|t| d.eval(t)[0].abs(), &ts, &strokes));
+                    .max(refine_max(|t| d.eval(t)[0].abs(), ts, &strokes));
             }
             if in_contact {
-                let fs: Vec<f64> = ys.iter().map(|y| plant.force(mode, y)).collect();
+                let fs: [f64; SAMPLES + 1] = std::array::from_fn(|i| plant.force(mode, &ys[i]));
                 if fs.iter().any(|&f| f >= watch.peak_force) {
                     watch.peak_force = watch.peak_force.max(refine_max(
                         |t| plant.force(mode, &d.eval(t)),
-                        &ts,
+                        ts,
                         &fs,
                     ));
                 }
-                let ps: Vec<f64> = ys.iter().map(|y| y[1]).collect();
+                let ps: [f64; SAMPLES + 1] = std::array::from_fn(|i| ys[i][1]);
                 if ps.iter().any(|&p| p >= watch.max_penetration) {
                     watch.max_penetration =
                         watch
                             .max_penetration
-                            .max(refine_max(|t| d.eval(t)[1], &ts, &ps));
+                            .max(refine_max(|t| d.eval(t)[1], ts, &ps));
                 }
                 for y in &ys[1..] {
                     if y[2] > 0.0 {
@@ -1257,6 +1585,21 @@ impl Engine for LawEngine<'_> {
             (ScanEnd::Stopped { .. }, None) => PhaseEnd::AtRest { tau, y: ye },
             _ => PhaseEnd::Window { y: ye },
         })
+    }
+
+    fn side_phase(
+        &mut self,
+        mode: Mode,
+        t: f64,
+        y: &Y,
+        window: f64,
+        gap: Option<f64>,
+        watch: &mut Watch,
+    ) -> Result<PhaseEnd> {
+        if mode == Mode::Free && self.free.is_some() {
+            return self.free_phase(t, y, window, gap, watch, true);
+        }
+        self.phase(mode, t, y, window, false, gap, watch)
     }
 
     fn contact_extremes(&self, y0: &Y, watch: &Watch) -> (f64, f64) {
@@ -1350,6 +1693,7 @@ pub(crate) fn first_contact_averages(first: &[Kept], hand: &Impedance, duration:
 pub(crate) struct TraceObserver<'a> {
     step: f64,
     u: f64,
+    scenario: Scenario,
     law: ForceLaw,
     next_k: u64,
     out: &'a mut Vec<TraceRow>,
@@ -1357,10 +1701,16 @@ pub(crate) struct TraceObserver<'a> {
 
 impl<'a> TraceObserver<'a> {
     /// A collector into `out`, of a run with equilibrium velocity `u` through `law`.
-    pub(crate) fn new(step: f64, u: f64, law: ForceLaw, out: &'a mut Vec<TraceRow>) -> Self {
+    pub(crate) fn new(
+        step: f64,
+        scenario: &Scenario,
+        law: ForceLaw,
+        out: &'a mut Vec<TraceRow>,
+    ) -> Self {
         TraceObserver {
             step,
-            u,
+            u: scenario.equilibrium_velocity,
+            scenario: *scenario,
             law,
             next_k: 0,
             out,
@@ -1398,6 +1748,15 @@ impl<'a> TraceObserver<'a> {
                     break;
                 }
                 let r = self.row(tk, &dense.eval(tk - t_phase), mode);
+                self.out.push(r);
+                self.next_k += 1;
+            },
+            Piece::Free { t_phase, y, t_end } => loop {
+                let tk = self.next_k as f64 * step;
+                if tk >= t_end {
+                    break;
+                }
+                let r = self.row(tk, &free_state(&self.scenario, y, tk - t_phase), Mode::Free);
                 self.out.push(r);
                 self.next_k += 1;
             },

@@ -1,6 +1,6 @@
 //! The Runge–Kutta engine on `problems/hertz-geometry.json` (Hunt–Crossley contact), mean
 //! wall time of N calls each (default 2000; `-- N` for another): one first contact, one
-//! whole run, one boundary `e(v0)`. A quick A/B aid and a target for `perf record`
+//! whole run, the first contact's VMI averages of a run, one boundary `e(v0)`. A quick A/B aid and a target for `perf record`
 //! (criterion's `nonlinear/*` benches in `benches/engine.rs` give the reported figures).
 use std::path::Path;
 use std::time::Instant;
@@ -43,6 +43,11 @@ fn main() {
         std::hint::black_box(
             vmitune::simulate_with(EngineKind::RungeKutta, &sl, &settings).unwrap(),
         );
+    });
+    let sim = vmitune::simulate_with(EngineKind::RungeKutta, &sl, &settings).unwrap();
+    println!("first-contact averages: {:?}", sim.first_contact_averages());
+    time("averages", &|| {
+        std::hint::black_box(sim.first_contact_averages());
     });
     time("boundary", &|| {
         std::hint::black_box(

@@ -342,6 +342,58 @@ impl<const N: usize> Dense<N> {
     }
 }
 
+impl<const N: usize> Dense<N> {
+    /// Component `i` of the extension as a polynomial in `s = (t − t0)/h`, its monomial
+    /// coefficients from `s⁰` up (degree 8): the nested form of [`Dense::eval`] expanded.
+    pub fn polynomial(&self, i: usize) -> [f64; 9] {
+        let mut p = [0.0; 9];
+        let times_s = |p: &mut [f64; 9]| {
+            for j in (1..9).rev() {
+                p[j] = p[j - 1];
+            }
+            p[0] = 0.0;
+        };
+        let times_one_minus_s = |p: &mut [f64; 9]| {
+            for j in (1..9).rev() {
+                p[j] -= p[j - 1];
+            }
+        };
+        p[0] = self.f[6][i];
+        for r in (0..6).rev() {
+            if r % 2 == 1 {
+                times_s(&mut p);
+            } else {
+                times_one_minus_s(&mut p);
+            }
+            p[0] += self.f[r][i];
+        }
+        times_s(&mut p);
+        p[0] += self.y0[i];
+        p
+    }
+}
+
+/// The value at `s` of the antiderivative, vanishing at 0, of the polynomial with
+/// monomial coefficients `c`.
+fn antiderivative_at(c: &[f64], s: f64) -> f64 {
+    c.iter()
+        .enumerate()
+        .rev()
+        .fold(0.0, |acc, (j, cj)| acc * s + cj / (j + 1) as f64)
+        * s
+}
+
+/// The monomial coefficients of the square of a degree-8 polynomial.
+fn square(c: &[f64; 9]) -> [f64; 17] {
+    let mut q = [0.0; 17];
+    for (i, ci) in c.iter().enumerate() {
+        for (j, cj) in c.iter().enumerate() {
+            q[i + j] += ci * cj;
+        }
+    }
+    q
+}
+
 /// A proposed (accepted by the error test, not yet committed) step.
 #[derive(Clone, Copy, Debug)]
 pub struct Proposal<const N: usize> {
@@ -1632,8 +1684,8 @@ pub(crate) fn state_in(first: &[Kept], t: f64) -> Option<State> {
 /// which stay accurate where `ẋ_h` rises from 0 as a power `t^(n+1)` that no
 /// polynomial follows relative to its size (a nonlinear force is `∝ t^n` there). They
 /// are summed over the integrator's own steps: Gauss–Legendre with [`AVERAGE_NODES`]
-/// nodes on each step for the outer integral and on `[step start, node]` for the inner
-/// ones. A hand velocity that is not positive at a node makes both averages
+/// nodes on each step for the outer integral; the inner ones in closed form, from the
+/// step's dense output as a polynomial ([`Dense::polynomial`]). A hand velocity that is not positive at a node makes both averages
 /// [`Undefined::HandReverses`].
 pub(crate) fn first_contact_averages(first: &[Kept], hand: &Impedance, duration: f64) -> Averages {
     if first.is_empty() {
@@ -1641,18 +1693,6 @@ pub(crate) fn first_contact_averages(first: &[Kept], hand: &Impedance, duration:
     }
     let (mi, di, ki) = (hand.mass, hand.damping, hand.stiffness);
     let (x, w) = gauss_legendre(AVERAGE_NODES);
-    let hand_at = |k: &Kept, t: f64| {
-        let y = k.dense.eval(t - k.offset);
-        (y[0], y[2])
-    };
-    // ∫_a^b of (x_h, ẋ_h²) on one step.
-    let inner = |k: &Kept, a: f64, b: f64| {
-        let h = 0.5 * (b - a);
-        x.iter().zip(&w).fold((0.0, 0.0), |(p, q), (xi, wi)| {
-            let (xh, vh) = hand_at(k, a + h * (1.0 + xi));
-            (p + h * wi * xh, q + h * wi * vh * vh)
-        })
-    };
     let (mut int_x, mut int_v2) = (0.0, 0.0);
     let (mut out_imp, mut out_energy) = (0.0, 0.0);
     let mut a = 0.0;
@@ -1661,18 +1701,34 @@ pub(crate) fn first_contact_averages(first: &[Kept], hand: &Impedance, duration:
         if b <= a {
             continue;
         }
+        // The step's x_h and ẋ_h² as polynomials in its own s: the inner integrals
+        // ∫_a^t in closed form.
+        let d = &k.dense;
+        let (px, pv) = (d.polynomial(0), d.polynomial(2));
+        let pv2 = square(&pv);
+        let s_of = |t: f64| (t - k.offset - d.t0) / d.h;
+        let sa = s_of(a);
+        let (xa, v2a) = (antiderivative_at(&px, sa), antiderivative_at(&pv2, sa));
+        let inner = |t: f64| {
+            let st = s_of(t);
+            (
+                d.h * (antiderivative_at(&px, st) - xa),
+                d.h * (antiderivative_at(&pv2, st) - v2a),
+            )
+        };
         let h = 0.5 * (b - a);
         for (xi, wi) in x.iter().zip(&w) {
             let t = a + h * (1.0 + xi);
-            let (xh, vh) = hand_at(k, t);
+            let y = d.eval(t - k.offset);
+            let (xh, vh) = (y[0], y[2]);
             if !(vh > 0.0 && vh.is_finite()) {
                 return Averages::undefined(Undefined::HandReverses);
             }
-            let (dx, dv2) = inner(k, a, t);
+            let (dx, dv2) = inner(t);
             out_imp += h * wi * (mi + (di * xh + ki * (int_x + dx)) / vh);
             out_energy += h * wi * (mi + (2.0 * di * (int_v2 + dv2) + ki * xh * xh) / (vh * vh));
         }
-        let (dx, dv2) = inner(k, a, b);
+        let (dx, dv2) = inner(b);
         int_x += dx;
         int_v2 += dv2;
         a = b;
@@ -1764,6 +1820,66 @@ impl<'a> TraceObserver<'a> {
                 let r = self.row(t, y, mode);
                 self.out.push(r);
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One step of `ẏ = [y1, −y0]` (a unit oscillator) from `[0, 1]`.
+    fn oscillator_step(h: f64) -> Dense<2> {
+        let mut st = Dop853::new(
+            |y: &[f64; 2]| [y[1], -y[0]],
+            0.0,
+            [0.0, 1.0],
+            h,
+            1e-12,
+            [1e-15; 2],
+            h,
+        );
+        st.propose(h).unwrap().dense
+    }
+
+    #[test]
+    fn a_step_of_the_pair_is_the_exact_solution_to_its_order() {
+        // sin and cos after 0.1 s: the local error of an 8th-order step is O(h⁹) ≈ 1e-9·C.
+        let d = oscillator_step(0.1);
+        assert_eq!(d.h, 0.1, "the error test passes the step");
+        assert!((d.y1[0] - 0.1f64.sin()).abs() < 1e-14, "{:?}", d.y1);
+        assert!((d.y1[1] - 0.1f64.cos()).abs() < 1e-14, "{:?}", d.y1);
+        // The dense output is 7th order inside the step.
+        for s in [0.1, 0.37, 0.5, 0.81] {
+            let t = 0.1 * s;
+            let y = d.eval(t);
+            assert!((y[0] - t.sin()).abs() < 1e-13, "{t}: {y:?}");
+            assert!((y[1] - t.cos()).abs() < 1e-13, "{t}: {y:?}");
+        }
+    }
+
+    #[test]
+    fn the_dense_output_as_a_polynomial_is_the_dense_output() {
+        let d = oscillator_step(0.7);
+        assert!(d.h > 0.1, "{}", d.h);
+        for i in 0..2 {
+            let c = d.polynomial(i);
+            for s in [0.0, 0.2, 0.5, 0.9, 1.0] {
+                let p = c.iter().rev().fold(0.0, |acc, cj| acc * s + cj);
+                let e = d.eval(d.t0 + s * d.h)[i];
+                assert!((p - e).abs() < 1e-15, "component {i} at {s}: {p} vs {e}");
+            }
+            // Its antiderivative against the closed form ∫sin = 1 − cos, ∫cos = sin.
+            let exact = if i == 0 { 1.0 - d.h.cos() } else { d.h.sin() };
+            let got = d.h * antiderivative_at(&c, 1.0);
+            assert!(
+                (got - exact).abs() < 1e-11,
+                "component {i}: {got} vs {exact}"
+            );
+            let sq = square(&c);
+            let p2 = |s: f64| sq.iter().rev().fold(0.0, |acc, cj| acc * s + cj);
+            let e = d.eval(d.t0 + 0.3 * d.h)[i];
+            assert!((p2(0.3) - e * e).abs() < 1e-15);
         }
     }
 }

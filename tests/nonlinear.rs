@@ -1132,3 +1132,45 @@ fn a_scenario_with_a_law_picks_its_engine_and_the_exact_one_refuses_it() {
          law hertz (use runge-kutta)"
     );
 }
+
+/// With the damping term at the spring's power (`p = n`) the free collision scales out the
+/// reduced mass (docs/physics.md section 4), so `e` is the same at every `m̃` — what lets
+/// the matching boundary skip its fixed-point search — while a law with `p ≠ n` does
+/// depend on it (and keeps the search).
+#[test]
+fn restitution_through_a_law_with_p_equal_to_n_does_not_depend_on_the_mass() {
+    let hc = ContactLaw::HuntCrossley {
+        stiffness: 2e7,
+        exponent: 1.5,
+        restitution: 0.8,
+        reference_speed: Some(0.05),
+    };
+    let es: Vec<f64> = [1e-3, 0.7, 66.0, 5e4]
+        .iter()
+        .map(|&m| restitution_at_speed(&hc, m, 0.05).unwrap())
+        .collect();
+    for e in &es {
+        assert!((e - es[0]).abs() < 1e-11, "{es:?}");
+    }
+    let general = ContactLaw::General {
+        stiffness: 2e7,
+        exponent: 1.5,
+        damping: 1e5,
+        penetration_exponent: 0.5,
+        rate_exponent: 1.0,
+    };
+    let (a, b) = (
+        restitution_at_speed(&general, 0.7, 0.05).unwrap(),
+        restitution_at_speed(&general, 66.0, 0.05).unwrap(),
+    );
+    assert!((a - b).abs() > 1e-3, "{a} vs {b}");
+    // Both boundaries are fixed points e = e_law(m_t/(1 + e)).
+    for law in [hc, general] {
+        let b = matching_boundary(&law, SeparationRule::Penetration, 145.0, 0.05).unwrap();
+        let again = restitution_at_speed(&law, 145.0 / (1.0 + b.restitution), 0.05).unwrap();
+        assert!(
+            (again - b.restitution).abs() < 1e-11,
+            "{law:?}: {b:?} {again}"
+        );
+    }
+}

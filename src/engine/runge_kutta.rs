@@ -1157,7 +1157,8 @@ pub fn equivalent_contact_stiffness(
 
 /// The matching boundary of docs/physics.md section 4 for a nonlinear law at approach speed
 /// `v0`: `e` solves `e = e_law(m̃ = m_t/(1 + e), v0)` (Brent on `[0, 1]`, each evaluation a
-/// simulated free collision), `m_v* = m_t/e`. For the `Linear` law this is the closed form
+/// simulated free collision; for a law with `p = n` or undamped, whose `e` does not depend
+/// on `m̃`, the collision at `m̃ = m_t/(1 + e(m_t/2))`), `m_v* = m_t/e`. For the `Linear` law this is the closed form
 /// of [`crate::restitution::matching_boundary`]. A measured `e` is not handled here: use
 /// it directly. The returned [`Boundary`]'s `source` is the rule's (the enum has no
 /// "simulated" variant yet); its `restitution` depends on `v0` for a nonlinear law.
@@ -1178,23 +1179,32 @@ pub fn matching_boundary(
             .map(|c| c.restitution)
     };
     let e1 = rule_e(1.0)?;
-    let e0 = rule_e(0.0)?;
-    let e = if e0 == 0.0 {
-        0.0
+    let e = if resolved.penetration_exponent == resolved.exponent || !resolved.is_damped() {
+        // With p = n (or no damping) the collision scales: `m̃·δ̈ = −δ^n·(k + d·δ̇^q)`
+        // with δ = δ*·x, t = (δ*/v)·τ and δ*^(n+1) = m̃·v²/k is
+        // x'' = −x^n·(1 + (d/k)·v^q·x'^q), x(0) = 0, x'(0) = 1, free of m̃: e does not
+        // depend on the masses, and the collision at m_t/(1 + e1) is the fixed point's
+        // own (to the integration's accuracy) without a search.
+        rule_e(e1)?
     } else {
-        let mut failure = None;
-        let g = |e: f64| match rule_e(e) {
-            Ok(r) => e - r,
-            Err(err) => {
-                failure.get_or_insert(err);
-                f64::NAN
+        let e0 = rule_e(0.0)?;
+        if e0 == 0.0 {
+            0.0
+        } else {
+            let mut failure = None;
+            let g = |e: f64| match rule_e(e) {
+                Ok(r) => e - r,
+                Err(err) => {
+                    failure.get_or_insert(err);
+                    f64::NAN
+                }
+            };
+            let root = brent_root(g, 0.0, 1.0, -e0, 1.0 - e1, 1e-14);
+            if let Some(err) = failure {
+                return Err(err);
             }
-        };
-        let root = brent_root(g, 0.0, 1.0, -e0, 1.0 - e1, 1e-14);
-        if let Some(err) = failure {
-            return Err(err);
+            root.unwrap_or(e1)
         }
-        root.unwrap_or(e1)
     };
     Ok(Boundary {
         restitution: e,

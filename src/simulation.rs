@@ -321,10 +321,19 @@ pub fn simulate_with(
 /// The horizon a run of `scenario` with `settings` has (s): the one given, or the
 /// automatic one of its engine ([`AUTO_HORIZON_FACTOR`] times its slowest time scale).
 pub fn run_horizon(scenario: &Scenario, settings: &SimulationSettings) -> Result<f64> {
+    run_horizon_with(EngineKind::of(scenario), scenario, settings)
+}
+
+/// [`run_horizon`] through a chosen engine (as [`simulate_with`] runs it).
+pub fn run_horizon_with(
+    kind: EngineKind,
+    scenario: &Scenario,
+    settings: &SimulationSettings,
+) -> Result<f64> {
     if let Some(h) = settings.horizon {
         return Ok(h);
     }
-    Ok(match EngineKind::of(scenario) {
+    Ok(match kind {
         EngineKind::Exact => exact_engine(scenario, settings)?.horizon(),
         EngineKind::RungeKutta => law_engine(scenario, settings)?.0.horizon(),
     })
@@ -353,6 +362,42 @@ pub fn first_contact_with(
     Ok(run
         .first
         .expect("a first-only run returns when its first contact closes"))
+}
+
+/// The first contact alone through the Runge–Kutta engine ([`first_contact_with`]) with
+/// its impulse- and energy-based averages of Eq. (14) over the simulated contact: the same,
+/// to the bit, as the first contact of [`simulate_with`]'s run and its
+/// [`Simulation::first_contact_averages`], without following the run further.
+pub fn law_first_contact(
+    scenario: &Scenario,
+    settings: &SimulationSettings,
+) -> Result<(ContactRecord, crate::virtual_mass::Averages)> {
+    let mut engine = law_engine(scenario, settings)?.0;
+    let run = drive(&mut engine, scenario, settings, true)?;
+    let first = run
+        .first
+        .expect("a first-only run returns when its first contact closes");
+    let steps = engine.into_first_contact_steps();
+    let averages = averages_over(&first, |duration| {
+        crate::engine::runge_kutta::first_contact_averages(&steps, &scenario.hand, duration)
+    });
+    Ok((first, averages))
+}
+
+/// The averages of Eq. (14) over a first contact `c` by `averages(duration)`: undefined
+/// when it did not end or was sticky.
+fn averages_over(
+    c: &ContactRecord,
+    averages: impl FnOnce(f64) -> crate::virtual_mass::Averages,
+) -> crate::virtual_mass::Averages {
+    use crate::virtual_mass::{Averages, Undefined};
+    let Some(duration) = c.duration else {
+        return Averages::undefined(Undefined::ContactNotEnded);
+    };
+    if c.sticky {
+        return Averages::undefined(Undefined::HandReverses);
+    }
+    averages(duration)
 }
 
 // Inlined, so that the engine (half a kilobyte: two phase matrices and the scenario) is
@@ -907,25 +952,22 @@ impl Simulation {
     /// (`engine/exact.rs`), or the Runge–Kutta engine's dense output
     /// (`engine/runge_kutta.rs`).
     pub fn first_contact_averages(&self) -> crate::virtual_mass::Averages {
-        use crate::virtual_mass::{Averages, Undefined};
         let c = self.first_contact();
-        let Some(duration) = c.duration else {
-            return Averages::undefined(Undefined::ContactNotEnded);
-        };
-        if c.sticky {
-            return Averages::undefined(Undefined::HandReverses);
-        }
         match &self.detail {
-            Detail::Exact => crate::engine::exact::first_contact_averages(
-                &self.scenario,
-                &self.segments[0].state,
-                duration,
-            ),
-            Detail::RungeKutta(d) => crate::engine::runge_kutta::first_contact_averages(
-                &d.first,
-                &self.scenario.hand,
-                duration,
-            ),
+            Detail::Exact => averages_over(c, |duration| {
+                crate::engine::exact::first_contact_averages(
+                    &self.scenario,
+                    &self.segments[0].state,
+                    duration,
+                )
+            }),
+            Detail::RungeKutta(d) => averages_over(c, |duration| {
+                crate::engine::runge_kutta::first_contact_averages(
+                    &d.first,
+                    &self.scenario.hand,
+                    duration,
+                )
+            }),
         }
     }
 

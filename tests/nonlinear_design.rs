@@ -54,16 +54,28 @@ fn law(k: f64) -> ContactLaw {
     }
 }
 
-/// The recommend report of [`PROBLEM`] (run once for every test of this file) and the
-/// file it was written to.
+/// The recommend report of [`PROBLEM`] on a coarser grid and fewer samples than its own
+/// (`--grid 8 --samples 40`: every screened candidate is verified by the Runge–Kutta
+/// engine, so the default 32³ grid and 1000 samples take minutes with today's engine),
+/// run once for every test of this file, and the file it was written to.
 fn report() -> &'static (Value, PathBuf) {
     static REPORT: OnceLock<(Value, PathBuf)> = OnceLock::new();
     REPORT.get_or_init(|| {
         let out =
             std::env::temp_dir().join(format!("vmitune-nl-report-{}.json", std::process::id()));
         let o = out.to_str().unwrap();
-        let (code, stdout, err) =
-            vmitune(&["recommend", "--problem", PROBLEM, "--json", "--output", o]);
+        let (code, stdout, err) = vmitune(&[
+            "recommend",
+            "--problem",
+            PROBLEM,
+            "--grid",
+            "8",
+            "--samples",
+            "40",
+            "--json",
+            "--output",
+            o,
+        ]);
         assert_eq!(code, 0, "{err}");
         let v: Value = serde_json::from_str(&stdout).unwrap();
         let written: Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
@@ -127,8 +139,18 @@ fn the_recommendation_holds_in_our_own_runge_kutta_runs() {
     assert_eq!(r["contact_law"]["name"], "hunt_crossley");
     assert_eq!(r["contact_law"]["engine"], "runge-kutta");
     assert_eq!(r["search"]["nonlinear"]["engine"], "runge-kutta");
-    assert_eq!(r["robust"]["samples"], 200);
-    assert_eq!(r["robust"]["cases"], 205); // nominal, 4 corners of (v0, k), 200 draws
+    assert_eq!(r["robust"]["samples"], 40);
+    assert_eq!(r["robust"]["cases"], 45); // nominal, 4 corners of (v0, k), 40 draws
+    // Every screened candidate was verified by it, over the nominal scenario and the
+    // corners; some of them fail, and no round or budget is reported any more.
+    let s = &r["search"];
+    assert_eq!(s["verified"], s["screened"]);
+    assert_eq!(s["corner_cases"], 5);
+    assert!(s["passing"].as_u64().unwrap() < s["verified"].as_u64().unwrap());
+    let nl = s["nonlinear"].as_object().unwrap();
+    let keys: Vec<&str> = nl.keys().map(|k| k.as_str()).collect();
+    assert_eq!(keys, ["boundary_cases", "engine", "law"]);
+    assert_eq!(s["nonlinear"]["boundary_cases"], 45);
     assert_eq!(r["robust"]["pass"], true);
     // e(v) across the range falls with the speed, so the boundary m_t/e(v) rises.
     let by_speed = r["contact_law"]["boundary_by_speed"].as_array().unwrap();
@@ -215,8 +237,8 @@ fn validate_passes_on_the_report_and_fails_a_hand_beyond_the_boundary() {
     assert_eq!(v["failure_count"], 0);
     assert_eq!(v["contact_law"]["engine"], "runge-kutta");
     assert_eq!(v["worst_case"]["law"]["engine"], "runge-kutta");
-    // nominal + 4 corners + 200 draws + 11 sweep points on each of v0 and k.
-    assert_eq!(v["cases"], 5 + 200 + 22);
+    // nominal + 4 corners + the report's 40 draws + 11 sweep points on each of v0 and k.
+    assert_eq!(v["cases"], 5 + 40 + 22);
     assert!(f(&v, &["worst_utilization"]) <= 1.0 + 1e-9);
 
     // Raise m_i until, by our own run, the nominal simulated m_v exceeds m_t/e(v0).

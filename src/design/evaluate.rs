@@ -9,7 +9,7 @@ use super::objective::{Objective, Quantity};
 use super::problem::{Constraints, DesignProblem};
 use crate::model::{Impedance, Scenario};
 use crate::restitution::{Boundary, matching_boundary};
-use crate::simulation::{Outcome, Simulation, first_contact, simulate};
+use crate::simulation::{ContactRecord, Outcome, Simulation, first_contact, simulate};
 use crate::virtual_mass::{Vmi, predict, predict_impulse};
 use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
@@ -350,6 +350,41 @@ pub trait CaseEvaluator: Sync {
             .collect::<crate::Result<Vec<_>>>()?;
         Ok(summarize(self.problem(), hand, &results))
     }
+
+    // What [`Verifier`] needs to decide a candidate with less than every whole run: each
+    // the same engine code as [`CaseEvaluator::case`], so the same numbers.
+
+    /// The scenario of a case (its hand is replaced by each candidate's).
+    fn scenario<'c>(&self, case: &'c Self::Case) -> &'c Scenario;
+
+    /// The matching boundary a case is held to.
+    fn boundary(&self, case: &Self::Case) -> Boundary;
+
+    /// The first contact alone of a case with `hand` (that of its whole run, to the bit),
+    /// with the impulse-based predicted `m_v` when [`CaseEvaluator::case`] takes it from
+    /// the simulated contact (`None`: the half-sine prediction of the scenario,
+    /// [`predict_impulse`]).
+    fn first_contact(
+        &self,
+        case: &Self::Case,
+        hand: Impedance,
+    ) -> crate::Result<(ContactRecord, Option<Vmi>)>;
+
+    /// The run of a case with `hand` under `settings` (the problem's, its horizon or
+    /// contact bound cut shorter: the whole run's motion up to the cut).
+    fn run(
+        &self,
+        case: &Self::Case,
+        hand: Impedance,
+        settings: &crate::SimulationSettings,
+    ) -> crate::Result<Simulation>;
+
+    /// The horizon of the whole run of a case with `hand`, s.
+    fn run_horizon(&self, case: &Self::Case, hand: Impedance) -> crate::Result<f64>;
+
+    /// Whether the linear contact's energy bounds ([`stroke_bound`], [`peak_force_bound`])
+    /// apply to the cases: otherwise the stroke and peak-force limits are settled by runs.
+    fn energy_bounds(&self) -> bool;
 }
 
 /// The exact linear engine ([`evaluate_case`]): a case is the scenario itself.
@@ -370,6 +405,42 @@ impl CaseEvaluator for LinearCases<'_> {
     fn case(&self, case: &Scenario, hand: Impedance) -> crate::Result<CaseResult> {
         let p = self.0;
         evaluate_case(&case.with_hand(hand), p.settings.margin, &p.simulation)
+    }
+
+    fn scenario<'c>(&self, case: &'c Scenario) -> &'c Scenario {
+        case
+    }
+
+    fn boundary(&self, case: &Scenario) -> Boundary {
+        matching_boundary(&case.contact, case.target.mass)
+    }
+
+    fn first_contact(
+        &self,
+        case: &Scenario,
+        hand: Impedance,
+    ) -> crate::Result<(ContactRecord, Option<Vmi>)> {
+        Ok((
+            first_contact(&case.with_hand(hand), &self.0.simulation)?,
+            None,
+        ))
+    }
+
+    fn run(
+        &self,
+        case: &Scenario,
+        hand: Impedance,
+        settings: &crate::SimulationSettings,
+    ) -> crate::Result<Simulation> {
+        simulate(&case.with_hand(hand), settings)
+    }
+
+    fn run_horizon(&self, case: &Scenario, hand: Impedance) -> crate::Result<f64> {
+        crate::simulation::run_horizon(&case.with_hand(hand), &self.0.simulation)
+    }
+
+    fn energy_bounds(&self) -> bool {
+        true
     }
 }
 
@@ -563,7 +634,8 @@ fn capture_summary(mu: f64, results: &[CaseResult], failures: &mut Vec<String>) 
 const FIRST_CONTACT_SLACK: f64 = 1e-12;
 
 /// A candidate's pass or fail over a scenario set, decided with as little simulation as
-/// the numbers allow but always as [`evaluate`] would decide it ([`Evaluation::pass`]).
+/// the numbers allow but always as [`CaseEvaluator::evaluate`] would decide it
+/// ([`Evaluation::pass`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Verdict {
     /// Some scenario fails the margin or a constraint.
@@ -575,18 +647,22 @@ pub enum Verdict {
     },
 }
 
-/// Decides [`Verdict`]s over one scenario set (the first being the nominal one).
+/// Decides [`Verdict`]s over one set of cases of a [`CaseEvaluator`] (the first being the
+/// nominal one), with the evaluator's engine (the exact linear one, or a contact law's
+/// Runge–Kutta engine).
 ///
 /// The margin test needs only the first contact (`e_R` and the simulated `m_v` of
 /// Eq. 11 inverted) and the impulse-based prediction (Eq. 14), so those come first, each
-/// scenario's first contact ([`first_contact`]) before any prediction, and the first
-/// failure ends the candidate. The stroke and peak-force limits concern the whole run;
-/// they are settled by the energy bounds of [`stroke_bound`] and [`peak_force_bound`] when
-/// those are within the limits, else by full runs ([`simulate`]), again stopping at the
-/// first failure. Scenario order changes the work, never the verdict.
-pub struct Verifier<'a> {
-    problem: &'a DesignProblem,
-    scenarios: &'a [Scenario],
+/// case's first contact alone ([`CaseEvaluator::first_contact`]) before any prediction,
+/// and the first failure ends the candidate. The capture requirement is settled by runs
+/// cut at `(1 + μ)·t_c`. The stroke and peak-force limits concern the whole run; they are
+/// settled by the energy bounds of [`stroke_bound`] and [`peak_force_bound`] when those
+/// apply ([`CaseEvaluator::energy_bounds`]) and are within the limits, else by runs
+/// ([`CaseEvaluator::run`]), again stopping at the first failure. Case order changes the
+/// work, never the verdict.
+pub struct Verifier<'a, E: CaseEvaluator> {
+    ev: &'a E,
+    cases: &'a [E::Case],
     boundaries: Vec<Boundary>,
     /// Smallest virtual-mass target `(1 − γ)·m_t/e` first: the likeliest to fail.
     first_order: Vec<usize>,
@@ -654,10 +730,10 @@ fn rest_within(sim: &Simulation, c: &Constraints) -> bool {
 /// verdict to the whole runs: its short runs give the same values to rounding only.
 const CAPTURE_SLACK: f64 = 1e-9;
 
-impl<'a> Verifier<'a> {
-    /// The verdict of the whole evaluation ([`evaluate_seq`]).
+impl<'a, E: CaseEvaluator> Verifier<'a, E> {
+    /// The verdict of the whole evaluation ([`CaseEvaluator::evaluate_seq`]).
     fn full_verdict(&self, hand: Impedance) -> crate::Result<Verdict> {
-        let full = evaluate_seq(self.problem, hand, self.scenarios)?;
+        let full = self.ev.evaluate_seq(hand, self.cases)?;
         Ok(if full.pass() {
             Verdict::Pass {
                 worst_utilization: full.worst_utilization,
@@ -675,17 +751,19 @@ impl<'a> Verifier<'a> {
     /// `None` when a value is within [`CAPTURE_SLACK`] of its limit, a contact is still
     /// open at the cut, or a run stopped before `t_c`: the whole runs decide then.
     fn capture_verdict(&self, hand: Impedance, mu: f64) -> crate::Result<Option<bool>> {
-        let p = self.problem;
+        let p = self.ev.problem();
         let c = &p.constraints;
         for &i in &self.run_order {
-            let s = self.scenarios[i].with_hand(hand);
-            let Some(grasp) = s.grasp else {
+            let case = &self.cases[i];
+            let Some(grasp) = self.ev.scenario(case).grasp else {
                 return Ok(None);
             };
             // The whole run's horizon, or the cut when it comes first: the same run to it.
             let cut = (1.0 + mu) * grasp.closing_end() * (1.0 + 4.0 * CAPTURE_SLACK);
-            let horizon = crate::simulation::run_horizon(&s, &p.simulation)?.min(cut);
-            let sim = simulate(&s, &p.simulation.horizon(Some(horizon)))?;
+            let horizon = self.ev.run_horizon(case, hand)?.min(cut);
+            let sim = self
+                .ev
+                .run(case, hand, &p.simulation.horizon(Some(horizon)))?;
             let Some(k) = sim.capture else {
                 return Ok(None);
             };
@@ -748,27 +826,25 @@ impl<'a> Verifier<'a> {
         Ok(Some(true))
     }
 
-    /// A verifier of `problem`'s candidates over `scenarios`.
-    pub fn new(problem: &'a DesignProblem, scenarios: &'a [Scenario]) -> Self {
-        let margin = problem.settings.margin;
-        let boundaries: Vec<Boundary> = scenarios
-            .iter()
-            .map(|s| matching_boundary(&s.contact, s.target.mass))
-            .collect();
+    /// A verifier of the candidates of `ev`'s problem over `cases`.
+    pub fn new(ev: &'a E, cases: &'a [E::Case]) -> Self {
+        let margin = ev.problem().settings.margin;
+        let boundaries: Vec<Boundary> = cases.iter().map(|c| ev.boundary(c)).collect();
+        let scenarios: Vec<&Scenario> = cases.iter().map(|c| ev.scenario(c)).collect();
         let target = |i: usize| {
             boundaries[i]
                 .virtual_mass_target(margin)
                 .unwrap_or(f64::INFINITY)
         };
-        let mut first_order: Vec<usize> = (0..scenarios.len()).collect();
+        let mut first_order: Vec<usize> = (0..cases.len()).collect();
         first_order.sort_by(|&a, &b| target(a).total_cmp(&target(b)).then(a.cmp(&b)));
         let energy =
             |i: usize| scenarios[i].target.mass * scenarios[i].target.approach_speed.powi(2);
-        let mut run_order: Vec<usize> = (0..scenarios.len()).collect();
+        let mut run_order: Vec<usize> = (0..cases.len()).collect();
         run_order.sort_by(|&a, &b| energy(b).total_cmp(&energy(a)).then(a.cmp(&b)));
         Verifier {
-            problem,
-            scenarios,
+            ev,
+            cases,
             boundaries,
             first_order,
             run_order,
@@ -776,22 +852,24 @@ impl<'a> Verifier<'a> {
     }
 
     /// The verdict on `hand`; `nominal_impulse` is the impulse-based prediction of the
-    /// first scenario when the caller already has it (the screening's).
+    /// first case when the caller already has it (the screening's).
     pub fn verdict(
         &self,
         hand: Impedance,
         nominal_impulse: Option<crate::virtual_mass::Vmi>,
     ) -> crate::Result<Verdict> {
-        let p = self.problem;
+        let p = self.ev.problem();
         let (margin, settings, c) = (p.settings.margin, &p.simulation, &p.constraints);
         let limit = 1.0 + UTILIZATION_TOLERANCE;
         let mut worst = f64::NEG_INFINITY;
         let mut near_limit = false;
+        // The predictions that come with the simulated first contacts.
+        let mut predicted: Vec<Option<Vmi>> = vec![None; self.cases.len()];
         for &i in &self.first_order {
-            let s = self.scenarios[i].with_hand(hand);
-            let fc = first_contact(&s, settings)?;
+            let (fc, m) = self.ev.first_contact(&self.cases[i], hand)?;
+            predicted[i] = m;
             let e = self.boundaries[i].restitution;
-            let mt = s.target.mass;
+            let mt = self.ev.scenario(&self.cases[i]).target.mass;
             let m_v = fc.virtual_mass(mt, e).ok();
             let u = m_v.map_or(f64::INFINITY, |m| m * e / ((1.0 - margin) * mt));
             // The first contact's peak force is at most the run's.
@@ -808,9 +886,10 @@ impl<'a> Verifier<'a> {
             worst = worst.max(u);
         }
         for &i in &self.first_order {
-            let s = self.scenarios[i].with_hand(hand);
-            let m = match nominal_impulse {
-                Some(m) if i == 0 => m,
+            let s = self.ev.scenario(&self.cases[i]).with_hand(hand);
+            let m = match (predicted[i], nominal_impulse) {
+                (Some(m), _) => m,
+                (None, Some(m)) if i == 0 => m,
                 _ => predict_impulse(&s),
             };
             let e = self.boundaries[i].restitution;
@@ -831,11 +910,14 @@ impl<'a> Verifier<'a> {
         if near_limit {
             return self.full_verdict(hand);
         }
+        let bounds = self.ev.energy_bounds();
         let within = |bound: fn(&Scenario) -> f64, limit: Option<f64>| {
             limit.is_none_or(|l| {
-                self.scenarios
-                    .iter()
-                    .all(|s| bound(&s.with_hand(hand)) * (1.0 + 1e-9) <= l)
+                bounds
+                    && self
+                        .cases
+                        .iter()
+                        .all(|k| bound(&self.ev.scenario(k).with_hand(hand)) * (1.0 + 1e-9) <= l)
             })
         };
         if within(stroke_bound, c.max_stroke) && within(peak_force_bound, c.max_peak_force) {
@@ -844,7 +926,7 @@ impl<'a> Verifier<'a> {
             });
         }
         // Each run's first contacts, then, when those neither fail nor bound the rest
-        // within the limits, the whole run.
+        // within the limits, the whole run (at once without the energy bounds).
         let prefix = settings.max_contacts(PREFIX_CONTACTS.min(settings.max_contacts));
         let exceeds = |sim: &Simulation| {
             let stroke = sim.stroke.unwrap_or(f64::INFINITY);
@@ -852,18 +934,20 @@ impl<'a> Verifier<'a> {
             c.max_stroke.is_some_and(|l| stroke > l) || c.max_peak_force.is_some_and(|l| peak > l)
         };
         for &i in &self.run_order {
-            let s = self.scenarios[i].with_hand(hand);
-            let sim = simulate(&s, &prefix)?;
-            if exceeds(&sim) {
-                return Ok(Verdict::Fail);
+            let case = &self.cases[i];
+            if bounds {
+                let sim = self.ev.run(case, hand, &prefix)?;
+                if exceeds(&sim) {
+                    return Ok(Verdict::Fail);
+                }
+                if sim.stop_reason != crate::simulation::StopReason::MaxContacts
+                    || prefix.max_contacts == settings.max_contacts
+                    || rest_within(&sim, c)
+                {
+                    continue;
+                }
             }
-            if sim.stop_reason != crate::simulation::StopReason::MaxContacts
-                || prefix.max_contacts == settings.max_contacts
-                || rest_within(&sim, c)
-            {
-                continue;
-            }
-            if exceeds(&simulate(&s, settings)?) {
+            if exceeds(&self.ev.run(case, hand, settings)?) {
                 return Ok(Verdict::Fail);
             }
         }
@@ -957,7 +1041,7 @@ pub fn monte_carlo_set(problem: &DesignProblem, n: usize, seed: u64) -> Vec<Scen
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::design::DesignOverrides;
     use crate::problem::{ProblemFile, ScenarioOverrides};
@@ -1056,7 +1140,8 @@ mod tests {
                 }
                 p.uncertainty.closing_time = None;
                 let corners = corner_set(&p);
-                let v = Verifier::new(&p, &corners);
+                let linear = LinearCases(&p);
+                let v = Verifier::new(&linear, &corners);
                 let (mut pass, mut fail) = (0, 0);
                 for hand in grid(&p, 8) {
                     let full = evaluate_seq(&p, hand, &corners).unwrap();

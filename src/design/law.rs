@@ -22,40 +22,37 @@
 //!   on the exact path (so that both paths hold the same two numbers).
 //!
 //! **The search** ([`search`]: after the same Clarabel feasibility check and log grid as
-//! the linear path, [`super::search::start`], [`search_from_grid`]; the refinement and
-//! validation are the linear path's, [`super::search::finish`], with the law's
-//! [`LawCases`] plugged in as the case evaluator):
+//! the linear path, [`super::search::start`], [`search_from_grid`]; the verification,
+//! ranking, refinement and validation are the linear path's, [`super::search::verify`],
+//! with the law's [`LawCases`] plugged in as the case evaluator):
 //! 1. *screen* by the nominal half-sine prediction with the law's equivalent stiffness
-//!    `k_eq` at the candidate's reduced mass ([`crate::collision::equivalent_stiffness`])
-//!    against the nominal `(1 − γ)·m_t/e(v0)`;
-//! 2. *rank* every survivor by the exact linear engine over the corners, each corner's law
-//!    replaced by the linear contact whose free collision at the candidate's reduced mass
-//!    lasts as long and rebounds as much ([`linearized_contact`]), held to the corner's
-//!    `e(v)`: a filter at microseconds a run, never reported;
-//! 3. *verify* the ranked survivors best first (for `match`: nearest the margin boundary
-//!    from below) by the Runge–Kutta engine over the nominal scenario and every corner, in
-//!    rounds of [`VERIFY_BUDGET`], until [`super::search`]'s number of finalists pass or
-//!    [`VERIFY_ROUNDS`] rounds are spent;
+//!    `k_eq` at the candidate's reduced mass (that of its linear stand-in,
+//!    [`linearized_contact`]) against the nominal `(1 − γ)·m_t/e(v0)`;
+//! 2. *verify* every screened candidate by the Runge–Kutta engine over the nominal
+//!    scenario and every corner, with the verdict of their whole runs reached by as
+//!    little of them as settles it ([`super::evaluate::Verifier`]): every first contact
+//!    alone (the one whose `(1 − γ)·m_t/e(v)` is smallest first), the candidate failing
+//!    at the first that breaks the margin; then, with a grasp, the runs cut at
+//!    `(1 + μ)·t_c`; whole runs only where those do not settle it (no energy bound of the
+//!    linear contact applies through a law);
+//! 3. *rank* the passing candidates by the objective, from their full evaluations where
+//!    the ranking reads whole-run quantities;
 //! 4. *refine* the best few by the linear path's trust-region steps, every probe and step
 //!    verified by the Runge–Kutta engine;
 //! 5. *validate* the finalists by the Runge–Kutta engine over the corners plus the seeded
 //!    draws (default [`super::problem::DEFAULT_NONLINEAR_SAMPLES`]).
 
 use super::constraints::LinearConstraint;
-use super::evaluate::{
-    CaseEvaluator, CaseResult, Evaluation, case_result, corner_set, evaluate_seq,
-};
+use super::evaluate::{CaseEvaluator, CaseResult, case_result, corner_set};
 use super::problem::DesignProblem;
-use super::search::{
-    SearchOutcome, SearchResult, SearchStats, Start, VALIDATED, finish, hand_of, ranked,
-};
+use super::search::{SearchResult, SearchStats, Start, hand_of, verify};
 use crate::contact_law::ContactLaw;
 use crate::error::{Error, Result};
 use crate::model::{Contact, Impedance, Scenario, SeparationRule};
 use crate::progress::{self, Progress};
 use crate::restitution::Boundary;
-use crate::simulation::SimulationSettings;
-use crate::virtual_mass::predict;
+use crate::simulation::{ContactRecord, Simulation, SimulationSettings};
+use crate::virtual_mass::{Vmi, predict};
 use rayon::prelude::*;
 use std::collections::HashMap;
 
@@ -64,10 +61,6 @@ pub use super::search::NonlinearSearchStats;
 
 /// The engine named in reports for every verification of this path.
 pub const ENGINE: Engine = Engine::RungeKutta;
-/// Candidates verified by the Runge–Kutta engine per round.
-pub const VERIFY_BUDGET: usize = 64;
-/// Largest number of verification rounds.
-pub const VERIFY_ROUNDS: usize = 4;
 
 /// A scenario of the uncertainty set made ready for the Runge–Kutta engine.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -137,11 +130,7 @@ pub fn evaluate_law_case(
     settings: &SimulationSettings,
 ) -> Result<CaseResult> {
     let scenario = case.scenario.with_hand(hand);
-    let sim = &crate::simulation::simulate_with(
-        crate::simulation::EngineKind::RungeKutta,
-        &scenario.with_law(case.law),
-        settings,
-    )?;
+    let sim = &crate::simulation::simulate_with(ENGINE, &law_scenario(case, hand), settings)?;
     let b = &case.boundary;
     let predicted = if case.law.is_linear() {
         let p = predict(&scenario);
@@ -184,6 +173,49 @@ impl CaseEvaluator for LawCases<'_> {
         let p = self.0;
         evaluate_law_case(case, hand, p.settings.margin, &p.simulation)
     }
+
+    fn scenario<'c>(&self, case: &'c LawCase) -> &'c Scenario {
+        &case.scenario
+    }
+
+    fn boundary(&self, case: &LawCase) -> Boundary {
+        case.boundary
+    }
+
+    fn first_contact(
+        &self,
+        case: &LawCase,
+        hand: Impedance,
+    ) -> Result<(ContactRecord, Option<Vmi>)> {
+        let s = law_scenario(case, hand);
+        let (first, averages) = crate::simulation::law_first_contact(&s, &self.0.simulation)?;
+        // As [`evaluate_law_case`]: the linear law's prediction is the half-sine one.
+        Ok((first, (!case.law.is_linear()).then_some(averages.impulse)))
+    }
+
+    fn run(
+        &self,
+        case: &LawCase,
+        hand: Impedance,
+        settings: &SimulationSettings,
+    ) -> Result<Simulation> {
+        crate::simulation::simulate_with(ENGINE, &law_scenario(case, hand), settings)
+    }
+
+    fn run_horizon(&self, case: &LawCase, hand: Impedance) -> Result<f64> {
+        crate::simulation::run_horizon_with(ENGINE, &law_scenario(case, hand), &self.0.simulation)
+    }
+
+    /// The energy bounds are the linear contact's: through a law the limits are settled by
+    /// runs.
+    fn energy_bounds(&self) -> bool {
+        false
+    }
+}
+
+/// The scenario of `case` with `hand`, through its law: what the Runge–Kutta engine runs.
+fn law_scenario(case: &LawCase, hand: Impedance) -> Scenario {
+    case.scenario.with_hand(hand).with_law(case.law)
 }
 
 /// Every case for `hand`, in order, simulated in parallel.
@@ -237,11 +269,9 @@ pub fn linearized_contact(
     Ok((contact.validate().is_ok() && k_eq.is_finite()).then_some((k_eq, contact)))
 }
 
-/// The linear stand-ins of one hand mass for each corner: `(k_eq, contact)`.
-type StandIns = Vec<Option<(f64, Contact)>>;
-
 /// The whole search of `recommend` through the problem's contact law, reporting its
-/// stages to `progress` (the result does not depend on it).
+/// stages (`screening`, `verifying`, `refining`, `validating`) to `progress` (the result
+/// does not depend on it).
 pub fn search(problem: &DesignProblem, progress: Option<&dyn Progress>) -> Result<SearchResult> {
     match super::search::start(problem)? {
         Start::Grid {
@@ -262,56 +292,43 @@ pub fn search_from_grid(
     progress: Option<&dyn Progress>,
 ) -> Result<SearchResult> {
     let law = problem.law.ok_or_else(no_law)?;
-    let ev = LawCases(problem);
     let margin = problem.settings.margin;
-    let objective = problem.settings.objective;
-    let corner_scenarios = corner_set(problem);
-    let corners = prepare(problem, &corner_scenarios)?;
-    stats.corner_cases = corners.len();
+    let corners = prepare(problem, &corner_set(problem))?;
+    let nominal = &corners[0];
 
-    // Linear stand-ins per distinct hand mass of the grid and corner (exact for the
-    // linear law), computed once.
+    // The law's equivalent stiffness at the nominal scenario, per distinct hand mass of the
+    // grid (exact for the linear law), computed once.
     let mut masses: Vec<f64> = feasible.iter().map(|z| z[0]).collect();
     masses.sort_by(f64::total_cmp);
     masses.dedup();
-    let stand_ins: HashMap<u64, StandIns> = masses
+    let stiffness: HashMap<u64, Option<f64>> = masses
         .par_iter()
         .map(|&lnm| {
-            let mi = lnm.exp();
-            let per_corner = corners
-                .iter()
-                .map(|c| {
-                    let s = &c.scenario;
-                    if c.law.is_linear() {
-                        return Some((s.contact.stiffness, s.contact));
-                    }
-                    let m = mi * s.target.mass / (mi + s.target.mass);
-                    let (k_eq, fitted) =
-                        linearized_contact(&c.law, m, s.target.approach_speed).ok()??;
-                    let e = c.boundary.restitution;
-                    let fitted = if e > 0.0 && e <= 1.0 {
-                        fitted.with_restitution(Some(e))
-                    } else {
-                        fitted
-                    };
-                    Some((k_eq, fitted))
-                })
-                .collect();
-            (lnm.to_bits(), per_corner)
+            let s = &nominal.scenario;
+            let k_eq = if nominal.law.is_linear() {
+                Some(s.contact.stiffness)
+            } else {
+                let (mi, mt) = (lnm.exp(), s.target.mass);
+                linearized_contact(&nominal.law, mi * mt / (mi + mt), s.target.approach_speed)
+                    .ok()
+                    .flatten()
+                    .map(|(k_eq, _)| k_eq)
+            };
+            (lnm.to_bits(), k_eq)
         })
         .collect();
 
     // 1. Screen by the nominal half-sine prediction at k_eq.
-    let target = corners[0]
+    let target = nominal
         .boundary
         .virtual_mass_target(margin)
         .unwrap_or(f64::INFINITY);
     progress::stage(progress, "screening", feasible.len() as u64);
-    let screened: Vec<[f64; 3]> = feasible
+    let screened: Vec<([f64; 3], Option<Vmi>)> = feasible
         .par_iter()
         .filter(|z| {
-            let ok = match stand_ins[&z[0].to_bits()][0] {
-                Some((k_eq, _)) => {
+            let ok = match stiffness[&z[0].to_bits()] {
+                Some(k_eq) => {
                     let mut s = problem.with_hand(hand_of(**z));
                     if !law.is_linear() {
                         s.contact = Contact::new(k_eq, 0.0, s.contact.separation);
@@ -324,111 +341,84 @@ pub fn search_from_grid(
             progress::advance(progress, 1);
             ok
         })
-        .copied()
+        .map(|z| (*z, None))
         .collect();
     stats.screened = screened.len();
 
-    // 2. Rank by the linearized exact engine over the corners (a filter only).
-    let proxy_problem = DesignProblem {
-        law: None,
-        ..*problem
-    };
-    progress::stage(progress, "ranking", screened.len() as u64);
-    let proxies: Vec<(Impedance, Option<Evaluation>)> = screened
-        .par_iter()
-        .map(|z| {
-            let hand = hand_of(*z);
-            let set: Option<Vec<Scenario>> = stand_ins[&z[0].to_bits()]
-                .iter()
-                .zip(&corners)
-                .map(|(si, c)| {
-                    si.map(|(_, contact)| Scenario {
-                        contact,
-                        ..c.scenario
-                    })
-                })
-                .collect();
-            let proxy = set.and_then(|set| evaluate_seq(&proxy_problem, hand, &set).ok());
-            progress::advance(progress, 1);
-            (hand, proxy)
-        })
-        .collect();
-    let linearized = proxies.iter().filter(|(_, p)| p.is_some()).count();
-    let mut pass = Vec::new();
-    let mut fail = Vec::new();
-    let mut unranked = Vec::new();
-    for (hand, proxy) in proxies {
-        match proxy {
-            Some(p) if p.pass() => pass.push(p),
-            Some(p) => fail.push(p),
-            None => unranked.push(hand),
-        }
-    }
-    fail.sort_by(|a, b| {
-        a.excess(&problem.constraints)
-            .total_cmp(&b.excess(&problem.constraints))
-    });
-    let queue: Vec<Impedance> = ranked(pass, objective)
-        .into_iter()
-        .chain(fail)
-        .map(|e| e.hand)
-        .chain(unranked)
-        .collect();
-
-    // 3. Verify by the Runge–Kutta engine, best ranked first, in rounds.
-    let rounds_needed = queue.len().div_ceil(VERIFY_BUDGET).min(VERIFY_ROUNDS);
-    progress::stage(
-        progress,
-        "verifying",
-        queue.len().min(VERIFY_BUDGET * VERIFY_ROUNDS) as u64,
-    );
-    let mut verified: Vec<Evaluation> = Vec::new();
-    let mut rounds = 0;
-    for batch in queue.chunks(VERIFY_BUDGET).take(rounds_needed) {
-        let evals = batch
-            .par_iter()
-            .map(|h| {
-                let e = ev.evaluate_seq(*h, &corners);
-                progress::advance(progress, 1);
-                e
-            })
-            .collect::<Result<Vec<_>>>()?;
-        verified.extend(evals);
-        rounds += 1;
-        if verified.iter().filter(|e| e.pass()).count() >= VALIDATED {
-            break;
-        }
-    }
-    stats.verified = verified.len();
-    let (passing, failing): (Vec<_>, Vec<_>) = verified.into_iter().partition(|e| e.pass());
-    stats.passing = passing.len();
-    let mut nonlinear = NonlinearSearchStats {
+    // 2. Verify every one over the nominal scenario and every corner by the Runge–Kutta
+    // engine (first contacts, then runs cut at the closing, whole runs only where those
+    // do not settle it); 3. rank, refine and validate, every run by the Runge–Kutta
+    // engine, each scenario with its own e(v).
+    let mut result = verify(&LawCases(problem), lin, &screened, corners, stats, progress)?;
+    result.stats.nonlinear = Some(NonlinearSearchStats {
         engine: ENGINE,
         law: law.name(),
-        linearized,
-        verify_budget: VERIFY_BUDGET,
-        verify_rounds: rounds,
-        boundary_cases: corners.len(),
-    };
-    let mut finalists = ranked(passing, objective);
-    finalists.truncate(VALIDATED);
-    if finalists.is_empty() {
-        let closest = failing.into_iter().min_by(|a, b| {
-            a.excess(&problem.constraints)
-                .total_cmp(&b.excess(&problem.constraints))
-        });
-        stats.nonlinear = Some(nonlinear);
-        return Ok(SearchResult {
-            outcome: SearchOutcome::NoDesign { closest },
-            stats,
-            validation_cases: corners.len(),
-        });
+        boundary_cases: result.validation_cases,
+    });
+    Ok(result)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::design::DesignOverrides;
+    use crate::design::evaluate::tests::problem;
+    use crate::design::evaluate::{Verdict, Verifier};
+
+    /// Every hand of a `n³` log grid over the problem's box.
+    fn grid(p: &DesignProblem, n: usize) -> Vec<Impedance> {
+        let b = p.bounds.log_box();
+        let at = |j: usize, i: usize| b[j].0 + (b[j].1 - b[j].0) * i as f64 / (n - 1) as f64;
+        (0..n * n * n)
+            .map(|i| hand_of([at(0, i / (n * n)), at(1, (i / n) % n), at(2, i % n)]))
+            .collect()
     }
 
-    // 4. Refine the best few, every probe and step by the Runge–Kutta engine; 5. validate
-    // over the corners plus the seeded draws, each with its own e(v).
-    let mut result = finish(&ev, lin, corners, finalists, stats, progress)?;
-    nonlinear.boundary_cases = result.validation_cases;
-    result.stats.nonlinear = Some(nonlinear);
-    Ok(result)
+    #[test]
+    fn law_verdicts_are_the_full_evaluations_pass() {
+        // The shipped gripper (runs cut at the closing settle the capture and the stroke),
+        // a slow one that fails some hands, and none (whole runs settle the stroke).
+        let shipped = problem("hertz-geometry.json", &DesignOverrides::default());
+        let g = shipped
+            .nominal
+            .grasp
+            .expect("the shipped problem has a gripper");
+        for (grasp, n) in [
+            (Some(g), 4),
+            (Some(g.with_closing_time(5.0 * g.closing_time)), 3),
+            (None, 3),
+        ] {
+            let mut p = shipped;
+            p.nominal.grasp = grasp;
+            if grasp.is_none() {
+                p.capture = None;
+            }
+            let ev = LawCases(&p);
+            let corners = prepare(&p, &corner_set(&p)).unwrap();
+            let v = Verifier::new(&ev, &corners);
+            let outcomes: Vec<(Verdict, Verdict)> = grid(&p, n)
+                .into_par_iter()
+                .map(|hand| {
+                    let full = ev.evaluate_seq(hand, &corners).unwrap();
+                    let expected = if full.pass() {
+                        Verdict::Pass {
+                            worst_utilization: full.worst_utilization,
+                        }
+                    } else {
+                        Verdict::Fail
+                    };
+                    (v.verdict(hand, None).unwrap(), expected)
+                })
+                .collect();
+            for (i, (got, expected)) in outcomes.iter().enumerate() {
+                assert_eq!(got, expected, "{grasp:?}: hand {i}");
+            }
+            let pass = outcomes.iter().filter(|(_, e)| *e != Verdict::Fail).count();
+            assert!(
+                pass > 0 && pass < outcomes.len(),
+                "{grasp:?}: {pass} of {} pass",
+                outcomes.len()
+            );
+        }
+    }
 }

@@ -577,8 +577,8 @@ impl RecommendReport {
         if let Some(n) = &s.nonlinear {
             let _ = writeln!(
                 out,
-                "verified  by the {} engine: {} linearized-ranked, {} round(s) of up to {} verified, {} scenario boundaries e(v) simulated",
-                n.engine, n.linearized, n.verify_rounds, n.verify_budget, n.boundary_cases
+                "verified  by the {} engine: every screened candidate over {} scenarios (the nominal one and the corners), {} scenario boundaries e(v) simulated",
+                n.engine, s.corner_cases, n.boundary_cases
             );
         }
         for w in &self.warnings {

@@ -14,8 +14,7 @@
 
 use super::constraints::{Feasibility, LinearConstraint, check_feasibility, trust_region_step};
 use super::evaluate::{
-    CaseEvaluator, Engine, Evaluation, LinearCases, Verdict, Verifier, corner_set, evaluate_seq,
-    monte_carlo_set,
+    CaseEvaluator, Engine, Evaluation, LinearCases, Verdict, Verifier, corner_set, monte_carlo_set,
 };
 use super::objective::{Aim, Objective, Quantity};
 use super::problem::DesignProblem;
@@ -155,26 +154,20 @@ pub struct SearchStats {
     pub validated: usize,
     /// Every Clarabel solve.
     pub clarabel: Vec<SolveRecord>,
-    /// With a non-linear contact law: how the Runge–Kutta verification was budgeted
-    /// (absent for the linear law).
+    /// With a non-linear contact law: the engine and law of every verification (absent
+    /// for the linear law).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub nonlinear: Option<NonlinearSearchStats>,
 }
 
-/// How the Runge–Kutta verification of a `recommend` through a contact law was budgeted
-/// (filled by [`super::law`]).
+/// What the Runge–Kutta verification of a `recommend` through a contact law ran on
+/// (filled by [`super::law`]): every screened candidate is verified by it.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct NonlinearSearchStats {
     /// The engine of every verification, refinement and validation run (`runge-kutta`).
     pub engine: Engine,
     /// The law's name.
     pub law: &'static str,
-    /// Screened-in candidates ranked by the linearized exact engine over the corners.
-    pub linearized: usize,
-    /// Candidates verified per round.
-    pub verify_budget: usize,
-    /// Verification rounds spent.
-    pub verify_rounds: usize,
     /// Scenarios whose boundary `e(v)` was computed by simulated free collisions.
     pub boundary_cases: usize,
 }
@@ -276,16 +269,16 @@ const RANK_SLACK: f64 = 1e-12;
 /// decreasing utilization until the next one is further than that below the best
 /// remaining evaluated one, before each pick. The other objectives rank by whole-run
 /// quantities: every candidate is evaluated.
-fn top_ranked(
-    problem: &DesignProblem,
+fn top_ranked<E: CaseEvaluator>(
+    ev: &E,
     passing: &[([f64; 3], f64)],
-    corners: &[crate::model::Scenario],
+    corners: &[E::Case],
     k: usize,
     batch: usize,
 ) -> Result<Vec<Evaluation>> {
-    let objective = problem.settings.objective;
+    let objective = ev.problem().settings.objective;
     let spec = objective.spec();
-    let full = |i: usize| evaluate_seq(problem, hand_of(passing[i].0), corners);
+    let full = |i: usize| ev.evaluate_seq(hand_of(passing[i].0), corners);
     if !(spec.quantity == Quantity::Utilization && spec.aim == Aim::Maximise) {
         let evals = (0..passing.len())
             .into_par_iter()
@@ -570,27 +563,48 @@ pub fn linear_search(
         .virtual_mass_target(margin)
         .unwrap_or(f64::INFINITY);
     progress::stage(progress, "screening", feasible.len() as u64);
-    let screened: Vec<([f64; 3], Vmi)> = feasible
+    let screened: Vec<([f64; 3], Option<Vmi>)> = feasible
         .par_iter()
         .filter_map(|z| {
             let m = predict_impulse(&problem.with_hand(hand_of(*z)));
             progress::advance(progress, 1);
-            m.is_ok_and(|m| m <= target).then_some((*z, m))
+            m.is_ok_and(|m| m <= target).then_some((*z, Some(m)))
         })
         .collect();
     stats.screened = screened.len();
 
-    // Verify every survivor over the corner set: a verdict for each, as the full
-    // simulation of every corner would give it (`Verifier`), then the full evaluations
-    // that the ranking needs.
     let corners = corner_set(problem);
+    verify(
+        &LinearCases(problem),
+        &lin,
+        &screened,
+        corners,
+        stats,
+        progress,
+    )
+}
+
+/// The stages of every search after the screening: every `screened` candidate (`(z, its
+/// nominal impulse-based prediction if known)`) verified over `corners` (the nominal case
+/// first) by `ev`, a verdict for each as the full simulation of every corner would give it
+/// ([`Verifier`]); then the full evaluations that the ranking needs and [`finish`]; or,
+/// when none passes, the closest by every candidate's full evaluation.
+pub(crate) fn verify<E: CaseEvaluator>(
+    ev: &E,
+    lin: &[LinearConstraint],
+    screened: &[([f64; 3], Option<Vmi>)],
+    corners: Vec<E::Case>,
+    mut stats: SearchStats,
+    progress: Option<&dyn Progress>,
+) -> Result<SearchResult> {
+    let problem = ev.problem();
     stats.corner_cases = corners.len();
     progress::stage(progress, "verifying", screened.len() as u64);
-    let verifier = Verifier::new(problem, &corners);
+    let verifier = Verifier::new(ev, &corners);
     let verdicts = screened
         .par_iter()
         .map(|(z, m)| {
-            let v = verifier.verdict(hand_of(*z), Some(*m));
+            let v = verifier.verdict(hand_of(*z), *m);
             progress::advance(progress, 1);
             v
         })
@@ -609,7 +623,7 @@ pub fn linear_search(
         // The closest design needs every candidate's full evaluation.
         let closest_nominal = screened
             .par_iter()
-            .map(|(z, _)| evaluate_seq(problem, hand_of(*z), &corners))
+            .map(|(z, _)| ev.evaluate_seq(hand_of(*z), &corners))
             .collect::<Result<Vec<_>>>()?
             .into_iter()
             .min_by(|a, b| {
@@ -624,15 +638,8 @@ pub fn linear_search(
             validation_cases: corners.len(),
         });
     }
-    let finalists = top_ranked(problem, &passing, &corners, VALIDATED, RANK_BATCH)?;
-    finish(
-        &LinearCases(problem),
-        &lin,
-        corners,
-        finalists,
-        stats,
-        progress,
-    )
+    let finalists = top_ranked(ev, &passing, &corners, VALIDATED, RANK_BATCH)?;
+    finish(ev, lin, corners, finalists, stats, progress)
 }
 
 /// The last stages of every search: the best few `finalists` (`REFINED`) refined by
@@ -737,7 +744,12 @@ mod tests {
             let at = |j: usize, i: usize| b[j].0 + (b[j].1 - b[j].0) * i as f64 / (n - 1) as f64;
             let (passing, all): (Vec<([f64; 3], f64)>, Vec<Evaluation>) = (0..n * n * n)
                 .map(|i| [at(0, i / (n * n)), at(1, (i / n) % n), at(2, i % n)])
-                .map(|z| (z, evaluate_seq(&p, hand_of(z), &corners).unwrap()))
+                .map(|z| {
+                    (
+                        z,
+                        LinearCases(&p).evaluate_seq(hand_of(z), &corners).unwrap(),
+                    )
+                })
                 .filter(|(_, e)| e.pass())
                 .map(|(z, e)| ((z, e.worst_utilization), e))
                 .unzip();
@@ -745,7 +757,8 @@ mod tests {
             let mut expected = ranked(all, Objective::Match);
             expected.truncate(VALIDATED);
             for batch in [1, 3, RANK_BATCH] {
-                let got = top_ranked(&p, &passing, &corners, VALIDATED, batch).unwrap();
+                let got =
+                    top_ranked(&LinearCases(&p), &passing, &corners, VALIDATED, batch).unwrap();
                 assert_eq!(got, expected, "{file} {margin:?}, batch {batch}");
             }
         }

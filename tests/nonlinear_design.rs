@@ -503,9 +503,10 @@ fn intrinsically_linear_pictures_refuse_the_law_and_bad_ranges_are_named() {
     let p = DesignProblem::from_file(&file, &Default::default(), &Default::default()).unwrap();
     let r = p.uncertainty.contact_stiffness.unwrap();
     assert_eq!((r.lo, r.hi), (1.5e7, 3e7));
+    // The default samples are the linear path's.
     assert_eq!(
         p.settings.samples,
-        vmitune::design::problem::DEFAULT_NONLINEAR_SAMPLES
+        vmitune::design::problem::DEFAULT_SAMPLES
     );
     assert_eq!(p.law.unwrap().reference_speed(), Some(0.05));
 }

@@ -40,7 +40,7 @@
 //! 4. *refine* the best few by the linear path's trust-region steps, every probe and step
 //!    verified by the Runge–Kutta engine;
 //! 5. *validate* the finalists by the Runge–Kutta engine over the corners plus the seeded
-//!    draws (default [`super::problem::DEFAULT_NONLINEAR_SAMPLES`]).
+//!    draws (default [`super::problem::DEFAULT_SAMPLES`], as on the linear path).
 
 use super::constraints::LinearConstraint;
 use super::evaluate::{CaseEvaluator, CaseResult, case_result, corner_set};

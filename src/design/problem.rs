@@ -21,10 +21,6 @@ pub const DEFAULT_GRID: usize = 32;
 pub const MAX_GRID: usize = 100;
 /// Default number of Monte Carlo samples.
 pub const DEFAULT_SAMPLES: usize = 1000;
-/// Default number of Monte Carlo samples with a non-linear contact law: each sample of
-/// every validated design is a Runge–Kutta run (milliseconds, not microseconds), and its
-/// boundary `m_t/e(v)` a simulated free collision.
-pub const DEFAULT_NONLINEAR_SAMPLES: usize = 200;
 /// Largest number of Monte Carlo samples accepted.
 pub const MAX_SAMPLES: usize = 100_000;
 /// Default seed.
@@ -255,8 +251,7 @@ impl DesignProblem {
     ///
     /// A non-linear `contact.law` (or `--contact-law`) makes a problem for the Runge–Kutta
     /// engine ([`DesignProblem::law`]): `contact.stiffness_range` is then a range of the
-    /// law's `k` (N/mⁿ) holding its nominal `k`, a `contact.damping_range` is refused, and
-    /// the default number of samples is [`DEFAULT_NONLINEAR_SAMPLES`]. With
+    /// law's `k` (N/mⁿ) holding its nominal `k` and a `contact.damping_range` is refused. With
     /// `target.geometry`, the target's mass and mass range are the body's, and the
     /// problem's `m_t` (nominal and range ends) their effective masses along the normal,
     /// with the inertia tensor as given.
@@ -483,11 +478,7 @@ impl DesignProblem {
             margin: o.margin.or(fd.margin).unwrap_or(DEFAULT_MARGIN),
             objective,
             grid: o.grid.or(fd.grid).unwrap_or(DEFAULT_GRID),
-            samples: o.samples.or(fd.samples).unwrap_or(if law.is_some() {
-                DEFAULT_NONLINEAR_SAMPLES
-            } else {
-                DEFAULT_SAMPLES
-            }),
+            samples: o.samples.or(fd.samples).unwrap_or(DEFAULT_SAMPLES),
             seed: o.seed.or(fd.seed).unwrap_or(DEFAULT_SEED),
         };
         settings.validate()?;
@@ -842,8 +833,8 @@ impl DesignProblemBuilder {
         self
     }
 
-    /// Monte Carlo samples, at most [`MAX_SAMPLES`] (default [`DEFAULT_SAMPLES`], with a
-    /// non-linear law [`DEFAULT_NONLINEAR_SAMPLES`]).
+    /// Monte Carlo samples, at most [`MAX_SAMPLES`] (default [`DEFAULT_SAMPLES`], whatever
+    /// the contact law).
     pub fn samples(mut self, n: usize) -> Self {
         self.file.design.samples = Some(n);
         self

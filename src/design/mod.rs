@@ -16,7 +16,8 @@
 //!    recommends the best that passes ([`report`]).
 //!
 //! With a non-linear contact law ([`DesignProblem::law`]) every scenario has its own
-//! boundary `m_t/e(v)` and every verification is a Runge–Kutta run ([`law`]).
+//! boundary `m_t/e(v)` and every verification, of every screened candidate as here, is by
+//! Runge–Kutta runs ([`law`]).
 //!
 //! # Layering
 //!
@@ -28,7 +29,7 @@
 //! | [`report`] | the `recommend` report; [`report::search`] picks the search | `law`, `search`, `evaluate`, `problem` |
 //! | [`validate`] | `validate`: one design over the whole uncertainty set | `law`, `report`, `evaluate`, `problem` |
 //! | [`law`] | the search through a contact law: its [`law::LawCases`] evaluator plugged into the search's stages | `search`, `evaluate`, `constraints`, `problem` |
-//! | [`search`] | the search, generic over a [`evaluate::CaseEvaluator`]: feasibility and grid, linear screening and verification, refinement, validation | `evaluate`, `constraints`, `objective`, `problem` |
+//! | [`search`] | the search, generic over a [`evaluate::CaseEvaluator`]: feasibility and grid, linear screening, verification and ranking, refinement, validation | `evaluate`, `constraints`, `objective`, `problem` |
 //! | [`evaluate`] | one candidate over a scenario set: [`evaluate::CaseEvaluator`], [`evaluate::LinearCases`], the verdicts, the uncertainty set | `objective`, `problem` |
 //! | [`constraints`] | the linear constraints in log space and their Clarabel solves | — |
 //! | [`problem`] | the validated [`DesignProblem`], from a problem file or [`DesignProblem::builder`] | `objective` |

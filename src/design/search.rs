@@ -8,9 +8,10 @@
 //! are evaluated in full, by decreasing utilization until the ranking is settled.
 //!
 //! The stages shared with the search through a contact law ([`super::law`]) — the
-//! feasibility check and grid ([`start`]), the refinement and the validation
-//! ([`finish`]) — are generic over the [`CaseEvaluator`] that simulates each scenario;
-//! this module knows nothing of contact laws.
+//! feasibility check and grid ([`start`]), the verification of every screened candidate
+//! and the ranking ([`verify`]), the refinement and the validation ([`finish`]) — are
+//! generic over the [`CaseEvaluator`] that simulates each scenario; this module knows
+//! nothing of contact laws.
 
 use super::constraints::{Feasibility, LinearConstraint, check_feasibility, trust_region_step};
 use super::evaluate::{
@@ -589,7 +590,7 @@ pub fn linear_search(
 /// first) by `ev`, a verdict for each as the full simulation of every corner would give it
 /// ([`Verifier`]); then the full evaluations that the ranking needs and [`finish`]; or,
 /// when none passes, the closest by every candidate's full evaluation.
-pub(crate) fn verify<E: CaseEvaluator>(
+pub fn verify<E: CaseEvaluator>(
     ev: &E,
     lin: &[LinearConstraint],
     screened: &[([f64; 3], Option<Vmi>)],

@@ -41,6 +41,28 @@ for n in 0 1000 4000; do
   s=$( { /usr/bin/time -f %e "$B" recommend --problem problems/upper-stage-1500kg.json --grid 16 --samples $n > /dev/null; } 2>&1 )
   echo "grid=16, samples=$n: ${s} s"
 done
+echo "== the Runge-Kutta engine on hertz-geometry: instructions per call (callgrind, repeatable)"
+if command -v valgrind > /dev/null; then
+  cargo bench --bench profile_nonlinear --no-run 2>/dev/null
+  P=$(ls -t "$T"/release/deps/profile_nonlinear-* | grep -v '\.d$' | head -1)
+  for w in first_contact full_run averages boundary; do
+    c() { valgrind --tool=callgrind --callgrind-out-file=/tmp/vmitune-cg-nl.out "$P" "$1" "$w" 2>&1 | awk '/Collected/ {print $NF}'; }
+    a=$(c 50); b=$(c 100)
+    echo "$w: $(( (b - a) / 50 )) instructions per call"
+  done
+fi
+echo "== sweep rows in a whole process: 20000 rows of the Fig. 5 case (5 runs each)"
+for n in 1 2; do
+  for run in 1 2 3 4 5; do
+    s=$( { /usr/bin/time -f %e env RAYON_NUM_THREADS=$n "$B" sweep --problem problems/paper-fig5.json --param all --scale --from 0.5 --to 5 --steps 20000 --json > /dev/null; } 2>&1 )
+    echo "threads=$n run $run: ${s} s"
+  done
+done
+echo "== non-linear recommend (hertz-geometry, defaults), 2 threads (3 runs)"
+for run in 1 2 3; do
+  s=$( { /usr/bin/time -f %e "$B" recommend --problem problems/hertz-geometry.json --quiet > /dev/null; } 2>&1 )
+  echo "run $run: ${s} s"
+done
 echo "== recommend instruction count (callgrind: repeatable whatever the load; about 3 min)"
 if command -v valgrind > /dev/null; then
   valgrind --tool=callgrind --callgrind-out-file=/tmp/vmitune-callgrind.out "$B" recommend --problem problems/upper-stage-1500kg.json --quiet > /dev/null 2> /tmp/vmitune-callgrind.txt

@@ -77,7 +77,7 @@ pub const RELATIVE_TOLERANCE: f64 = 1e-12;
 /// is accurate relative to itself.
 pub const PENETRATION_ATOL: f64 = 1e-18;
 /// Samples of each step's dense output checked for events and extremes.
-pub const SAMPLES: usize = 8;
+pub const SAMPLES: usize = 4;
 /// Gauss–Legendre nodes per integrator step in [`crate::Simulation::first_contact_averages`].
 pub const AVERAGE_NODES: usize = 8;
 /// Largest number of steps of one phase before the run is refused.
@@ -294,6 +294,12 @@ const D: [[f64; STAGES_DENSE]; 4] = [
     ],
 ];
 
+/// `x^(1/8)` by three square roots (a tenth of `powf`'s cost, once per step).
+#[inline(always)]
+fn eighth_root(x: f64) -> f64 {
+    x.sqrt().sqrt().sqrt()
+}
+
 /// Step-size control: safety factor and the bounds of one change.
 const SAFETY: f64 = 0.9;
 const MIN_FACTOR: f64 = 0.2;
@@ -495,7 +501,7 @@ impl<const N: usize, F: Fn(&[f64; N]) -> [f64; N]> Dop853<N, F> {
                 let fac = if err == 0.0 {
                     MAX_FACTOR
                 } else {
-                    (SAFETY * err.powf(-0.125)).clamp(MIN_FACTOR, MAX_FACTOR)
+                    (SAFETY / eighth_root(err)).clamp(MIN_FACTOR, MAX_FACTOR)
                 };
                 let fac = if rejected { fac.min(1.0) } else { fac };
                 let mut next_h = (h * fac).min(self.hmax);
@@ -528,7 +534,7 @@ impl<const N: usize, F: Fn(&[f64; N]) -> [f64; N]> Dop853<N, F> {
             }
             rejected = true;
             let fac = if finite {
-                (SAFETY * err.powf(-0.125)).clamp(MIN_FACTOR, 1.0)
+                (SAFETY / eighth_root(err)).clamp(MIN_FACTOR, 1.0)
             } else {
                 MIN_FACTOR
             };

@@ -1261,11 +1261,14 @@ pub(crate) fn first_contact_averages(
     x0: &State,
     duration: f64,
 ) -> crate::virtual_mass::Averages {
-    let dynamics = Dynamics::new(scenario);
-    let a = dynamics.contact;
+    // The first contact's closed form (docs/physics.md section 1) at each node, not
+    // exp(A·t): the same exact solution, by its modes.
+    let c = &scenario.contact;
+    let start = RelativeState::new(x0[0], x0[1] - x0[0], x0[2], x0[3] - x0[2]);
+    let sol = PhaseSolution::new(scenario, true, &start);
     crate::virtual_mass::contact_averages(duration, |t| {
-        let x = (a * t).exp() * x0;
-        (x[2], dynamics.contact_force(&x))
+        let y = sol.state(t);
+        (y[2], c.stiffness * y[1] + c.damping * y[3])
     })
 }
 

@@ -1118,7 +1118,9 @@ fn run_sweep(args: &SweepArgs, quiet: bool) -> Result<(), Error> {
     print_warnings(problem.unit_warnings(&o));
     print_warnings(unused);
     if args.json {
-        out(&format!("{}\n", json(&report)?))?;
+        let mut text = report.to_json()?;
+        text.push('\n');
+        out(&text)?;
     } else if args.csv {
         out(&report.to_csv())?;
     } else {

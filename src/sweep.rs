@@ -299,27 +299,87 @@ impl SweepReport {
         }
     }
 
+    /// The report as pretty JSON (two-space indents, no final newline): the bytes of
+    /// `serde_json::to_string_pretty(self)`, written without its per-value dispatch and
+    /// with the rows formatted in parallel (rayon), a few hundred nanoseconds a row
+    /// where serde's pretty printer took about two microseconds. The numbers are
+    /// serde_json's own (its formatter's `write_f64` and `write_u64`); the head fields and
+    /// a row's non-empty `undefined` map go through serde_json itself.
+    pub fn to_json(&self) -> Result<String> {
+        let mut out = String::from("{\n");
+        json_field(&mut out, "schema", &self.schema)?;
+        json_field(&mut out, "scenario", &self.scenario)?;
+        json_field(&mut out, "sweep", &self.sweep)?;
+        json_field(&mut out, "boundary", &self.boundary)?;
+        out.push_str("  \"rows\": ");
+        if self.rows.is_empty() {
+            out.push_str("[]");
+        } else {
+            let chunks = self
+                .rows
+                .par_chunks(ROWS_PER_CHUNK)
+                .map(|rows| {
+                    let mut s = String::with_capacity(rows.len() * ROW_BYTES);
+                    for r in rows {
+                        s.push_str(",\n");
+                        r.write_json(&mut s)?;
+                    }
+                    Ok(s)
+                })
+                .collect::<Result<Vec<String>>>()?;
+            out.reserve(chunks.iter().map(String::len).sum::<usize>() + 64);
+            out.push('[');
+            for (i, c) in chunks.iter().enumerate() {
+                // Every row opens with ",\n"; the first one with "\n" alone.
+                out.push_str(if i == 0 { &c[1..] } else { c });
+            }
+            out.push_str("\n  ]");
+        }
+        if let Some(law) = &self.contact_law {
+            out.push_str(",\n");
+            json_value(&mut out, "contact_law", law)?;
+        }
+        out.push_str("\n}");
+        Ok(out)
+    }
+
     /// CSV with a header; undefined values are empty cells.
     pub fn to_csv(&self) -> String {
-        let c = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x:e}"));
-        let mut out = String::from(
+        use std::fmt::Write;
+        // Writing to a String cannot fail: the results of `write!` are ignored.
+        let c = |out: &mut String, v: Option<f64>| {
+            if let Some(x) = v {
+                let _ = write!(out, "{x:e}");
+            }
+        };
+        let mut out = String::with_capacity(64 * (self.rows.len() + 2) * 4);
+        out.push_str(
             "value,hand_mass,hand_damping,hand_stiffness,e_r,contacts,vm_simulated,vm_impulse,vm_energy,pred_impulse,pred_energy\n",
         );
         for r in &self.rows {
-            out.push_str(&format!(
-                "{:e},{:e},{:e},{:e},{},{},{},{},{},{},{}\n",
-                r.value,
-                r.hand_mass,
-                r.hand_damping,
-                r.hand_stiffness,
-                c(r.e_r),
-                r.contacts,
-                c(r.virtual_mass.simulated),
-                c(r.virtual_mass.impulse),
-                c(r.virtual_mass.energy),
-                c(r.prediction.impulse),
-                c(r.prediction.energy)
-            ));
+            let _ = write!(
+                out,
+                "{:e},{:e},{:e},{:e},",
+                r.value, r.hand_mass, r.hand_damping, r.hand_stiffness
+            );
+            c(&mut out, r.e_r);
+            let _ = write!(out, ",{},", r.contacts);
+            for (i, v) in [
+                r.virtual_mass.simulated,
+                r.virtual_mass.impulse,
+                r.virtual_mass.energy,
+                r.prediction.impulse,
+                r.prediction.energy,
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                if i > 0 {
+                    out.push(',');
+                }
+                c(&mut out, v);
+            }
+            out.push('\n');
         }
         out
     }
@@ -365,5 +425,242 @@ impl SweepReport {
                 .map_or("unbounded".into(), |m| format!("{m:.6}"))
         ));
         out
+    }
+}
+
+/// A nested object of a row: its key and its numbers' keys and values.
+type JsonGroup<'a> = (&'a str, &'a [(&'a str, Option<f64>)]);
+
+/// Rows a parallel work item of [`SweepReport::to_json`] formats.
+const ROWS_PER_CHUNK: usize = 512;
+/// About the length of one row's JSON, bytes (a capacity hint).
+const ROW_BYTES: usize = 600;
+
+fn json_error(e: serde_json::Error) -> Error {
+    Error::Numerical {
+        what: "JSON output",
+        message: e.to_string(),
+    }
+}
+
+/// `"key": value` at the first level of a pretty-printed object, with a comma and a
+/// newline after it.
+fn json_field<T: Serialize>(out: &mut String, key: &str, v: &T) -> Result<()> {
+    json_value(out, key, v)?;
+    out.push_str(",\n");
+    Ok(())
+}
+
+/// `"key": value` at the first level of a pretty-printed object: serde_json's pretty
+/// form of `v` alone, its lines indented one level further (a JSON string never holds a
+/// raw newline, so every newline is a line break of the layout).
+fn json_value<T: Serialize>(out: &mut String, key: &str, v: &T) -> Result<()> {
+    out.push_str("  \"");
+    out.push_str(key);
+    out.push_str("\": ");
+    indented(
+        out,
+        &serde_json::to_string_pretty(v).map_err(json_error)?,
+        "\n  ",
+    );
+    Ok(())
+}
+
+/// `text` into `out` with every newline followed by `indent`'s spaces (`indent` is
+/// `"\n"` and the spaces).
+fn indented(out: &mut String, text: &str, indent: &str) {
+    let mut lines = text.split('\n');
+    if let Some(first) = lines.next() {
+        out.push_str(first);
+    }
+    for line in lines {
+        out.push_str(indent);
+        out.push_str(line);
+    }
+}
+
+/// A JSON number as serde_json writes it (`null` when not finite).
+fn json_f64(out: &mut String, v: f64) {
+    use serde_json::ser::Formatter;
+    if !v.is_finite() {
+        out.push_str("null");
+        return;
+    }
+    let mut buf = [0u8; 40];
+    let mut w = &mut buf[..];
+    // Cannot fail: the shortest representation of an f64 takes at most 24 bytes.
+    let ok = serde_json::ser::CompactFormatter
+        .write_f64(&mut w, v)
+        .is_ok();
+    let n = 40 - w.len();
+    match std::str::from_utf8(&buf[..n]) {
+        Ok(s) if ok => out.push_str(s),
+        _ => out.push_str(&serde_json::Value::from(v).to_string()),
+    }
+}
+
+/// An optional JSON number: `null` for `None`.
+fn json_opt(out: &mut String, v: Option<f64>) {
+    match v {
+        Some(x) => json_f64(out, x),
+        None => out.push_str("null"),
+    }
+}
+
+impl SweepRow {
+    /// The row as [`SweepReport::to_json`] writes it (the bytes serde_json's pretty
+    /// printer writes for it inside the report's `rows`), after a newline.
+    fn write_json(&self, out: &mut String) -> Result<()> {
+        const IN: &str = "\n      ";
+        out.push_str("    {");
+        let num = |out: &mut String, key: &str, v: f64| {
+            out.push_str(IN);
+            out.push('"');
+            out.push_str(key);
+            out.push_str("\": ");
+            json_f64(out, v);
+            out.push(',');
+        };
+        num(out, "value", self.value);
+        num(out, "hand_mass", self.hand_mass);
+        num(out, "hand_damping", self.hand_damping);
+        num(out, "hand_stiffness", self.hand_stiffness);
+        out.push_str(IN);
+        out.push_str("\"e_r\": ");
+        json_opt(out, self.e_r);
+        out.push(',');
+        out.push_str(IN);
+        out.push_str("\"classification\": ");
+        out.push_str(match self.classification {
+            Some(Classification::Bounce) => "\"bounce\"",
+            Some(Classification::Matched) => "\"matched\"",
+            Some(Classification::Push) => "\"push\"",
+            None => "null",
+        });
+        out.push(',');
+        out.push_str(IN);
+        out.push_str("\"duration\": ");
+        json_opt(out, self.duration);
+        out.push(',');
+        out.push_str(IN);
+        out.push_str("\"contacts\": ");
+        {
+            use std::fmt::Write;
+            // Writing to a String cannot fail.
+            let _ = write!(out, "{}", self.contacts);
+        }
+        out.push(',');
+        let vm = &self.virtual_mass;
+        let p = &self.prediction;
+        let groups: [JsonGroup<'_>; 2] = [
+            (
+                "virtual_mass",
+                &[
+                    ("simulated", vm.simulated),
+                    ("impulse", vm.impulse),
+                    ("energy", vm.energy),
+                ],
+            ),
+            (
+                "prediction",
+                &[("impulse", p.impulse), ("energy", p.energy)],
+            ),
+        ];
+        for (name, fields) in groups {
+            out.push_str(IN);
+            out.push('"');
+            out.push_str(name);
+            out.push_str("\": {");
+            for (i, (key, v)) in fields.iter().enumerate() {
+                out.push_str(if i == 0 {
+                    "\n        \""
+                } else {
+                    ",\n        \""
+                });
+                out.push_str(key);
+                out.push_str("\": ");
+                json_opt(out, *v);
+            }
+            out.push_str(IN);
+            out.push_str("},");
+        }
+        out.push_str(IN);
+        out.push_str("\"undefined\": ");
+        if self.undefined.is_empty() {
+            out.push_str("{}");
+        } else {
+            let map = serde_json::to_string_pretty(&self.undefined).map_err(json_error)?;
+            indented(out, &map, IN);
+        }
+        out.push_str("\n    }");
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact_law::ContactLaw;
+    use crate::virtual_mass::Undefined;
+
+    /// `to_json` writes serde_json's pretty bytes: a linear sweep, one through a
+    /// non-linear law (`contact_law` echoed), and rows with every kind of `null` and
+    /// reasons in `undefined`.
+    #[test]
+    fn the_json_writer_writes_serde_jsons_bytes() {
+        let settings = SimulationSettings::default();
+        let spec = SweepSpec {
+            param: SweepParam::All,
+            from: 0.5,
+            to: 8.0,
+            steps: 1100,
+            scale: true,
+        };
+        let mut linear = sweep(&Scenario::paper_fig5(), &settings, &spec).unwrap();
+        let serde = |r: &SweepReport| serde_json::to_string_pretty(r).unwrap();
+        assert_eq!(linear.to_json().unwrap(), serde(&linear));
+        // Rows with nulls, undefined reasons, and numbers of every size.
+        for (i, row) in linear.rows.iter_mut().enumerate().step_by(7) {
+            row.e_r = None;
+            row.duration = None;
+            row.classification = None;
+            let reasons = [Undefined::HandReverses, Undefined::NotConverged];
+            row.virtual_mass.impulse = None;
+            row.undefined
+                .insert("virtual_mass.impulse", reasons[i % 2].reason());
+            if i % 3 == 0 {
+                row.prediction.energy = None;
+                row.undefined
+                    .insert("prediction.energy", Undefined::BeyondRigid.reason());
+            }
+            row.value = [1e-300, -2.5e21, 0.1, f64::NAN][i % 4];
+            row.contacts = i * 1000;
+        }
+        assert_eq!(linear.to_json().unwrap(), serde(&linear));
+        let one = SweepSpec { steps: 1, ..spec };
+        let single = sweep(&Scenario::paper_fig5(), &settings, &one).unwrap();
+        assert_eq!(single.to_json().unwrap(), serde(&single));
+        let mut empty = single.clone();
+        empty.rows.clear();
+        assert_eq!(empty.to_json().unwrap(), serde(&empty));
+        let law = ContactLaw::HuntCrossley {
+            stiffness: 2e7,
+            exponent: 1.5,
+            restitution: 0.8,
+            reference_speed: None,
+        };
+        let mut s = Scenario::paper_fig5();
+        s.target.mass = 145.0;
+        s.target.approach_speed = 0.05;
+        let nl_spec = SweepSpec {
+            param: SweepParam::Mi,
+            from: 100.0,
+            to: 160.0,
+            steps: 3,
+            scale: false,
+        };
+        let nl = sweep(&s.with_law(law), &settings, &nl_spec).unwrap();
+        assert!(nl.contact_law.is_some());
+        assert_eq!(nl.to_json().unwrap(), serde(&nl));
     }
 }

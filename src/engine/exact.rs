@@ -1266,11 +1266,50 @@ pub(crate) fn first_contact_averages(
     let c = &scenario.contact;
     let start = RelativeState::new(x0[0], x0[1] - x0[0], x0[2], x0[3] - x0[2]);
     let sol = PhaseSolution::new(scenario, true, &start);
+    // Near the start the hand, from rest, moves like t² while its modes are each of the
+    // size of v0: their sum keeps only an absolute accuracy, ε·v0, where the averages'
+    // integrands (ratios of vanishing quantities) need each node's own relative one (an
+    // undamped hand's averages did not converge). There, up to `t_s = 1/ρ` (`ρ` the
+    // fastest |λ|), the state is the Taylor polynomial about t = 0 from the start state,
+    // `Y(t) = Σ A'ⁿ·Y0·tⁿ/n!` (`ORIGIN_TERMS` terms, in `u = t/t_s`: nothing
+    // overflows), whose terms carry no cancellation: its remainder is below
+    // `(ρt)^N/N!·e^{ρt} ≤ e/N! < 1e-23` of the modes' size.
+    let rho2 = sol
+        .eigenvalues()
+        .iter()
+        .map(|l| l.norm_sqr())
+        .fold(0.0, f64::max);
+    let ts = 1.0 / rho2.sqrt();
+    let mut z = [[0.0; 4]; ORIGIN_TERMS];
+    if ts.is_finite() && ts > 0.0 {
+        let [r0, r1] = &Dynamics::new(scenario).rows[1];
+        z[0] = [start[0], start[1], start[2], start[3]];
+        for n in 1..ORIGIN_TERMS {
+            let (y, q) = (z[n - 1], ts / n as f64);
+            z[n] = [
+                q * y[2],
+                q * y[3],
+                q * (r0[0] * y[0] + r0[1] * y[1] + r0[2] * y[2] + r0[3] * y[3]),
+                q * (r1[0] * y[0] + r1[1] * y[1] + r1[2] * y[2] + r1[3] * y[3]),
+            ];
+        }
+    }
+    let vel: [f64; ORIGIN_TERMS] = std::array::from_fn(|n| z[n][2]);
+    let force: [f64; ORIGIN_TERMS] =
+        std::array::from_fn(|n| c.stiffness * z[n][1] + c.damping * z[n][3]);
+    let horner = |p: &[f64; ORIGIN_TERMS], u: f64| p.iter().rev().fold(0.0, |a, &k| a * u + k);
     crate::virtual_mass::contact_averages(duration, |t| {
+        if t <= ts {
+            let u = t / ts;
+            return (horner(&vel, u), horner(&force, u));
+        }
         let y = sol.state(t);
         (y[2], c.stiffness * y[1] + c.damping * y[3])
     })
 }
+
+/// Terms of [`first_contact_averages`]'s Taylor polynomial about the contact's start.
+const ORIGIN_TERMS: usize = 24;
 
 /// A trace of the run `segments` of `scenario`, sampled every `step` seconds (checked by
 /// the caller) with the segments' ends added.
@@ -1311,6 +1350,55 @@ pub(crate) fn trace(scenario: &Scenario, segments: &[Segment], step: f64) -> Vec
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn first_contact_averages_match_the_matrix_exponential_at_every_node() {
+        // The averages with the start's Taylor polynomial and the modal closed form
+        // against the same quadrature on exp(A·t)·x0 at every node (the form before the
+        // modal one): the same Ok/Err and the same numbers to the quadrature's 1e-11, for
+        // the paper's hand, undamped (Fig. 9, d_c = 0: its averages did not converge on
+        // the modal form alone), springless, free, heavily damped, stiff and a 1.5 t case.
+        use crate::model::Impedance;
+        let hands = [
+            (10.0, 300.0, 50.0),
+            (10.0, 0.0, 50.0),
+            (10.0, 300.0, 0.0),
+            (10.0, 0.0, 0.0),
+            (15.0, 82799.3, 150000.0),
+            (2.0, 5.0, 4e6),
+            (774.0, 2902.0, 21224.0),
+        ];
+        let mut converged = 0;
+        for (mi, di, ki) in hands {
+            for (mt, kc, dc) in [(50.0, 5e4, 30.0), (50.0, 5e3, 0.0), (1500.0, 2e5, 300.0)] {
+                let mut s = Scenario::paper_fig5().with_hand(Impedance::new(mi, di, ki));
+                s.target.mass = mt;
+                s.contact.stiffness = kc;
+                s.contact.damping = dc;
+                let c = crate::simulation::first_contact(&s, &Default::default()).unwrap();
+                let (Some(d), false) = (c.duration, c.sticky) else {
+                    continue;
+                };
+                let x0 = State::new(0.0, 0.0, 0.0, s.target.approach_speed);
+                let new = first_contact_averages(&s, &x0, d);
+                let dynamics = Dynamics::new(&s);
+                let a = dynamics.contact;
+                let old = crate::virtual_mass::contact_averages(d, |t| {
+                    let x = (a * t).exp() * x0;
+                    (x[2], dynamics.contact_force(&x))
+                });
+                let close = |a: crate::virtual_mass::Vmi, b: crate::virtual_mass::Vmi| match (a, b)
+                {
+                    (Ok(x), Ok(y)) => (x - y).abs() <= 1e-11 * y.abs(),
+                    (x, y) => x == y,
+                };
+                assert!(close(new.impulse, old.impulse), "{s:?}: {new:?} vs {old:?}");
+                assert!(close(new.energy, old.energy), "{s:?}: {new:?} vs {old:?}");
+                converged += usize::from(new.energy.is_ok());
+            }
+        }
+        assert!(converged >= 12, "{converged}");
+    }
 
     #[test]
     fn taylor_reach_keeps_the_remainder_factor_below_one_rounding() {

@@ -264,8 +264,8 @@ pub enum EngineKind {
     /// The linear contact solved in closed form (`engine/exact.rs`).
     #[serde(rename = "exact")]
     Exact,
-    /// The scenario's contact law integrated by the adaptive Dormand–Prince 5(4) pair
-    /// (`engine/runge_kutta.rs`); a scenario without a law gives the law of its linear
+    /// The scenario's contact law integrated in contact by the adaptive Dormand–Prince
+    /// 8(5,3) pair, the flights apart in closed form (`engine/runge_kutta.rs`); a scenario without a law gives the law of its linear
     /// contact.
     #[serde(rename = "runge-kutta")]
     RungeKutta,

@@ -1148,12 +1148,26 @@ impl ExactEngine {
     #[inline(always)]
     pub fn new(scenario: &Scenario, horizon: Option<f64>) -> Self {
         let dynamics = Dynamics::new(scenario);
+        let automatic = horizon.is_none();
+        let horizon = horizon.unwrap_or_else(|| dynamics.auto_horizon());
+        Self::of(dynamics, scenario, horizon, automatic)
+    }
+
+    /// The engine of a (validated) scenario with a run's horizon of `horizon` s, which a
+    /// refusal calls automatic or given as `automatic` says (the Runge–Kutta engine's
+    /// phases apart, under its own horizon).
+    pub(crate) fn with_horizon(scenario: &Scenario, horizon: f64, automatic: bool) -> Self {
+        Self::of(Dynamics::new(scenario), scenario, horizon, automatic)
+    }
+
+    #[inline(always)]
+    fn of(dynamics: Dynamics, scenario: &Scenario, horizon: f64, automatic: bool) -> Self {
         let v0 = scenario.target.approach_speed;
         let e0 = dynamics.energy_of(&RelativeState::new(0.0, 0.0, 0.0, v0), true);
         let budget = Budget {
             left: MAX_STEPS_PER_RUN,
-            horizon: horizon.unwrap_or_else(|| dynamics.auto_horizon()),
-            automatic: horizon.is_none(),
+            horizon,
+            automatic,
         };
         ExactEngine {
             dynamics,

@@ -9,8 +9,8 @@
 //! builds a trace of a finished run. Engines:
 //!
 //! - [`exact`]: the linear contact of Eq. (3), each phase solved in closed form;
-//! - [`runge_kutta`]: a non-linear [`crate::contact_law::ContactLaw`], integrated by
-//!   Dormand–Prince 5(4) with dense output.
+//! - [`runge_kutta`]: a non-linear [`crate::contact_law::ContactLaw`], integrated in
+//!   contact by Dormand–Prince 8(5,3) with dense output, apart in closed form.
 //!
 //! Adding an engine is one new module here that implements [`Engine`], plus its
 //! `EngineKind` variant and its arm in the driver's dispatch (`simulate_with` and

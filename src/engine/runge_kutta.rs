@@ -26,7 +26,9 @@
 //! leaving `δ > 0`) is the law's own: there the phase apart is integrated like the
 //! others.
 //!
-//! **Events.** Each accepted step's dense output is sampled at [`SAMPLES`] points; a
+//! **Events.** Each accepted step's dense output is sampled at [`SAMPLES`] points after
+//! its start (some 300 over the shipped Hertz contact; a signal that left its side and
+//! came back between two samples, a graze shorter than a quarter step, would be missed); a
 //! watched signal that leaves its side between two samples is located by Brent's method
 //! on the interpolant to a few ulps of time, then nudged just onto the new side; the
 //! earliest signal wins and the phase restarts there. Signals: contact start (`δ` rising
@@ -350,7 +352,8 @@ impl<const N: usize> Dense<N> {
 
 impl<const N: usize> Dense<N> {
     /// Component `i` of the extension as a polynomial in `s = (t − t0)/h`, its monomial
-    /// coefficients from `s⁰` up (degree 8): the nested form of [`Dense::eval`] expanded.
+    /// coefficients from `s⁰` up (degree 7; one coefficient to spare): the nested form of
+    /// [`Dense::eval`] expanded.
     pub fn polynomial(&self, i: usize) -> [f64; 9] {
         let mut p = [0.0; 9];
         let times_s = |p: &mut [f64; 9]| {
@@ -389,7 +392,7 @@ fn antiderivative_at(c: &[f64], s: f64) -> f64 {
         * s
 }
 
-/// The monomial coefficients of the square of a degree-8 polynomial.
+/// The monomial coefficients of the square of a polynomial of degree at most 8.
 fn square(c: &[f64; 9]) -> [f64; 17] {
     let mut q = [0.0; 17];
     for (i, ci) in c.iter().enumerate() {
@@ -1164,7 +1167,7 @@ pub fn equivalent_contact_stiffness(
 /// The matching boundary of docs/physics.md section 4 for a nonlinear law at approach speed
 /// `v0`: `e` solves `e = e_law(m̃ = m_t/(1 + e), v0)` (Brent on `[0, 1]`, each evaluation a
 /// simulated free collision; for a law with `p = n` or undamped, whose `e` does not depend
-/// on `m̃`, the collision at `m̃ = m_t/(1 + e(m_t/2))`), `m_v* = m_t/e`. For the `Linear` law this is the closed form
+/// on `m̃`, the one collision at `m̃ = m_t/2`), `m_v* = m_t/e`. For the `Linear` law this is the closed form
 /// of [`crate::restitution::matching_boundary`]. A measured `e` is not handled here: use
 /// it directly. The returned [`Boundary`]'s `source` is the rule's (the enum has no
 /// "simulated" variant yet); its `restitution` depends on `v0` for a nonlinear law.
@@ -1189,9 +1192,9 @@ pub fn matching_boundary(
         // With p = n (or no damping) the collision scales: `m̃·δ̈ = −δ^n·(k + d·δ̇^q)`
         // with δ = δ*·x, t = (δ*/v)·τ and δ*^(n+1) = m̃·v²/k is
         // x'' = −x^n·(1 + (d/k)·v^q·x'^q), x(0) = 0, x'(0) = 1, free of m̃: e does not
-        // depend on the masses, and the collision at m_t/(1 + e1) is the fixed point's
-        // own (to the integration's accuracy) without a search.
-        rule_e(e1)?
+        // depend on the masses: the collision at m_t/2 is the fixed point's own (to the
+        // integration's accuracy), without a search.
+        e1
     } else {
         let e0 = rule_e(0.0)?;
         if e0 == 0.0 {
@@ -1351,6 +1354,7 @@ impl<'o> LawEngine<'o> {
             ki: scenario.hand.stiffness,
             mt: scenario.target.mass,
         };
+        let automatic = horizon.is_none();
         let horizon = horizon.unwrap_or_else(|| auto_horizon(scenario, &force_law));
         let sc = scales(&force_law, scenario.reduced_mass(), v0);
         let hand_period = {
@@ -1378,7 +1382,8 @@ impl<'o> LawEngine<'o> {
             atol,
             e0,
             first: Vec::new(),
-            free: apart(scenario, &plant).map(|s| ExactEngine::new(&s, Some(horizon))),
+            free: apart(scenario, &plant)
+                .map(|s| ExactEngine::with_horizon(&s, horizon, automatic)),
             observer: None,
         })
     }

@@ -13,8 +13,9 @@
 //! Each phase of the linear contact is linear and time-invariant, `Ẋ = A·X`, and is
 //! solved exactly in closed form; a non-linear contact law `F = d·δ^p·δ̇^q + k·δ^n`
 //! (Eq. 2, [`ContactLaw`], given by [`Scenario::with_law`]) is integrated in contact by an
-//! adaptive Dormand–Prince 8(5,3) pair (apart, where no law acts, in closed form). [`simulate`] runs the engine of the scenario's contact
-//! model through one run driver ([`simulation`]). The first contact gives the restitution coefficient of
+//! adaptive Dormand–Prince 8(5,3) pair (apart, where no law acts, in closed form).
+//! [`simulate`] runs the engine of the scenario's contact model through one run driver
+//! ([`simulation`]). The first contact gives the restitution coefficient of
 //! impedance (Eq. 9) `e_R = −(ẋ_t(t_e) − u)/(ẋ_t(t0) − u)`; the contact surface alone
 //! gives the conventional restitution `e` ([`restitution`]); the hand reduces to a
 //! virtual mass `m_v` ([`virtual_mass`], Eqs. 11, 14, 17 and the half-sine prediction of

@@ -265,8 +265,8 @@ pub enum EngineKind {
     #[serde(rename = "exact")]
     Exact,
     /// The scenario's contact law integrated in contact by the adaptive Dormand–Prince
-    /// 8(5,3) pair, the flights apart in closed form (`engine/runge_kutta.rs`); a scenario without a law gives the law of its linear
-    /// contact.
+    /// 8(5,3) pair, the flights apart in closed form (`engine/runge_kutta.rs`); a scenario
+    /// without a law gives the law of its linear contact.
     #[serde(rename = "runge-kutta")]
     RungeKutta,
 }

@@ -802,6 +802,13 @@ impl Plant {
         e
     }
 
+    /// Whether the energy in contact is at most `level`: `energy(y, true) <= level`, the
+    /// law's potential (a power, ≥ 0) added only when the rest is not already above it —
+    /// the same answer, since adding a non-negative number never lowers a float sum.
+    fn at_rest(&self, y: &Y, level: f64) -> bool {
+        self.energy(y, false) <= level && self.energy(y, true) <= level
+    }
+
     /// Whether the `force` rule gates the contact on `min(δ, F)` (a damped law).
     fn force_gated(&self) -> bool {
         self.rule == SeparationRule::Force && self.law.is_damped()
@@ -1611,7 +1618,7 @@ impl Engine for LawEngine<'_> {
                     mode,
                 });
             }
-            if in_contact && t_end == d.t1() && plant.energy(&d.y1, true) <= 1e-24 * e0 {
+            if in_contact && t_end == d.t1() && plant.at_rest(&d.y1, 1e-24 * e0) {
                 return true;
             }
             false

@@ -806,7 +806,8 @@ impl Plant {
     /// law's potential (a power, ≥ 0) added only when the rest is not already above it —
     /// the same answer, since adding a non-negative number never lowers a float sum.
     fn at_rest(&self, y: &Y, level: f64) -> bool {
-        self.energy(y, false) <= level && self.energy(y, true) <= level
+        let apart = self.energy(y, false);
+        apart <= level && apart + self.law.potential(y[1]) <= level
     }
 
     /// Whether the `force` rule gates the contact on `min(δ, F)` (a damped law).
@@ -1283,10 +1284,10 @@ fn apart(scenario: &Scenario, plant: &Plant) -> Option<Scenario> {
     })
 }
 
-/// The state `tau` seconds after `y` apart, in closed form (the hand's free response,
-/// the target's uniform motion).
-fn free_state(scenario: &Scenario, y: &Y, tau: f64) -> Y {
-    let x = Dynamics::new(scenario).propagate(false, &super::to_state(y), tau);
+/// The state `tau` seconds after `y` apart, in closed form from the scenario's
+/// `dynamics` (the hand's free response, the target's uniform motion).
+fn free_state(dynamics: &Dynamics, y: &Y, tau: f64) -> Y {
+    let x = dynamics.propagate(false, &super::to_state(y), tau);
     [x[0], x[1] - x[0], x[2], x[3] - x[2]]
 }
 
@@ -1777,7 +1778,8 @@ pub(crate) fn first_contact_averages(first: &[Kept], hand: &Impedance, duration:
 pub(crate) struct TraceObserver<'a> {
     step: f64,
     u: f64,
-    scenario: Scenario,
+    /// The scenario's phase matrices, for the rows apart ([`free_state`]), built once.
+    dynamics: Dynamics,
     law: ForceLaw,
     next_k: u64,
     out: &'a mut Vec<TraceRow>,
@@ -1794,7 +1796,7 @@ impl<'a> TraceObserver<'a> {
         TraceObserver {
             step,
             u: scenario.equilibrium_velocity,
-            scenario: *scenario,
+            dynamics: Dynamics::new(scenario),
             law,
             next_k: 0,
             out,
@@ -1840,7 +1842,7 @@ impl<'a> TraceObserver<'a> {
                 if tk >= t_end {
                     break;
                 }
-                let r = self.row(tk, &free_state(&self.scenario, y, tk - t_phase), Mode::Free);
+                let r = self.row(tk, &free_state(&self.dynamics, y, tk - t_phase), Mode::Free);
                 self.out.push(r);
                 self.next_k += 1;
             },

@@ -69,6 +69,7 @@ macro_rules! named_enum {
 pub mod capture;
 pub mod collision;
 pub mod contact_law;
+pub mod controller;
 pub mod design;
 pub(crate) mod engine;
 pub mod error;
@@ -93,14 +94,16 @@ pub mod virtual_mass;
 
 pub use capture::{Capture, Held};
 pub use contact_law::{ContactLaw, ForceLaw};
+pub use controller::{Controller, Servo};
 pub use error::{Error, Result};
 pub use grasp::Grasp;
 pub use model::{Contact, Impedance, Scenario, SeparationRule, State, Target};
 pub use report::SimulateReport;
 pub use restitution::{Boundary, RestitutionSource, contact_restitution, matching_boundary};
 pub use simulation::{
-    Classification, ContactRecord, EngineKind, Outcome, Segment, Simulation, SimulationSettings,
-    StopReason, TraceRow, boundary_of, first_contact, first_contact_with, simulate, simulate_with,
+    Classification, ContactRecord, EngineKind, Outcome, Realization, Segment, Simulation,
+    SimulationSettings, StopReason, TraceRow, boundary_of, first_contact, first_contact_with,
+    realize, simulate, simulate_with,
 };
 pub use sweep::{SweepParam, SweepReport, SweepSpec, sweep, sweep_with_progress};
 pub use virtual_mass::{Averages, Prediction, Undefined, Vmi, predict};

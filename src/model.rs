@@ -195,6 +195,11 @@ pub struct Scenario {
     /// window and follows the catch and the held target ([`crate::Simulation::capture`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub grasp: Option<Grasp>,
+    /// The flight computer realizing the impedance (docs/physics.md section 11): with
+    /// one, [`crate::simulation::realize`] runs the realized hand; every other run is the
+    /// ideal impedance's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub controller: Option<crate::controller::Controller>,
 }
 
 impl Scenario {
@@ -207,6 +212,7 @@ impl Scenario {
             equilibrium_velocity: 0.0,
             law: None,
             grasp: None,
+            controller: None,
         }
     }
 
@@ -236,6 +242,13 @@ impl Scenario {
     #[must_use]
     pub fn with_grasp(mut self, grasp: Option<Grasp>) -> Self {
         self.grasp = grasp;
+        self
+    }
+
+    /// The same scenario with a controller ([`Scenario::controller`]).
+    #[must_use]
+    pub fn with_controller(mut self, controller: Option<crate::controller::Controller>) -> Self {
+        self.controller = controller;
         self
     }
 
@@ -286,6 +299,9 @@ impl Scenario {
         }
         if let Some(g) = &self.grasp {
             g.validate()?;
+        }
+        if let Some(c) = &self.controller {
+            c.validate()?;
         }
         check_range(
             "equilibrium_velocity",

@@ -496,6 +496,11 @@ pub fn run_warnings(sim: &Simulation) -> Vec<String> {
             "the run reached the horizon ({:.6e} s) before the target left for good; the outcome is undetermined",
             sim.horizon
         )),
+        StopReason::Unstable => w.push(
+            "the sampled loop is unstable (spectral radius of its one-period map above 1): the \
+             realized run is followed to the end of its first contact only"
+                .into(),
+        ),
         StopReason::MaxContacts => w.push(format!(
             "the run stopped at the contact bound ({} contacts) with a further contact ahead",
             sim.max_contacts

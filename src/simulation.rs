@@ -6,7 +6,7 @@ use crate::contact_law::ForceLaw;
 use crate::engine::exact::ExactEngine;
 use crate::engine::runge_kutta::{Kept, LawEngine, TraceObserver};
 pub use crate::engine::{AUTO_HORIZON_FACTOR, MAX_HORIZON, MAX_TRACE_ROWS, Segment, TraceRow};
-use crate::engine::{Engine, Mode, PhaseEnd, Watch, Y, free_hand_sup, reach_time, to_state};
+use crate::engine::{Engine, Mode, PhaseEnd, Watch, Y, to_state};
 use crate::error::{Result, check_range};
 use crate::model::Scenario;
 pub use crate::model::State;
@@ -85,6 +85,9 @@ pub enum StopReason {
     Horizon,
     /// A further contact was found but the bound on the number of contacts was reached.
     MaxContacts,
+    /// A realized run ([`realize`]) whose sampled loop is unstable: followed only to the
+    /// end of its first contact (docs/physics.md section 11).
+    Unstable,
 }
 
 /// The outcome of a whole run (docs/physics.md section 2).
@@ -269,6 +272,10 @@ pub enum EngineKind {
     /// without a law gives the law of its linear contact.
     #[serde(rename = "runge-kutta")]
     RungeKutta,
+    /// The realized hand of a sampled controller against the linear contact, exact
+    /// between samples (`engine/sampled.rs`, [`realize`]); not chosen by [`simulate`].
+    #[serde(rename = "sampled")]
+    Sampled,
 }
 
 named_enum!(EngineKind);
@@ -279,6 +286,7 @@ impl EngineKind {
         match self {
             EngineKind::Exact => "exact",
             EngineKind::RungeKutta => "runge-kutta",
+            EngineKind::Sampled => "sampled",
         }
     }
 
@@ -315,7 +323,101 @@ pub fn simulate_with(
             }));
             Ok(run.into_simulation(&scenario.with_law(law), settings, detail))
         }
+        EngineKind::Sampled => Ok(realize(scenario, settings)?.0),
     }
+}
+
+/// How the sampled loop realizes the impedance (docs/physics.md section 11), beside the
+/// realized run of [`realize`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Realization {
+    /// The control period `T`, s.
+    pub period: f64,
+    /// Spectral radius of the one-period map in contact.
+    pub spectral_radius_contact: f64,
+    /// Spectral radius of the one-period map apart (the hand, its command and the delay
+    /// line).
+    pub spectral_radius_apart: f64,
+    /// The larger of the two.
+    pub spectral_radius: f64,
+    /// `spectral_radius ≤ 1 + 1e-9` ([`crate::engine::sampled::STABLE_RADIUS`]).
+    pub stable: bool,
+    /// The samples `t_k` in `[0, t_e)` of the realized first contact (`None` if it did
+    /// not end).
+    pub samples_in_first_contact: Option<u64>,
+}
+
+/// The realized run of a scenario with a controller ([`Scenario::controller`],
+/// docs/physics.md section 11): the sampled impedance controller with its delay, servo
+/// and the arm's mass, simulated exactly between samples by the same run driver as
+/// [`simulate`] (each sample an event of it), and the loop's [`Realization`]. The linear
+/// contact only; no grasp. The run's [`Simulation::trace`] and
+/// [`Simulation::first_contact_averages`] are not available (refused, or undefined).
+///
+/// ```
+/// use vmitune::{realize, Controller, Scenario, SimulationSettings};
+/// let fig5 = Scenario::paper_fig5();
+/// let s = fig5.with_controller(Some(Controller::new(1e4)));
+/// let (run, loop_) = realize(&s, &SimulationSettings::default()).unwrap();
+/// // At 10 kHz the realized e_R is within a few 1e-3 of the ideal −0.5677.
+/// assert!((run.contacts[0].e_r.unwrap() + 0.5677).abs() < 5e-3);
+/// assert!(loop_.stable);
+/// ```
+pub fn realize(
+    scenario: &Scenario,
+    settings: &SimulationSettings,
+) -> Result<(Simulation, Realization)> {
+    let mut engine = sampled_engine(scenario, settings)?;
+    let (contact, apart) = engine.realization()?;
+    let period = engine.period();
+    let radius = contact.max(apart);
+    let stable = radius <= crate::engine::sampled::STABLE_RADIUS;
+    // An unstable loop is followed to the end of its first contact only: after it the
+    // hand's motion grows without bound.
+    let sim = if stable {
+        let run = drive(&mut engine, scenario, settings, false)?;
+        run.into_simulation(scenario, settings, Detail::Sampled)
+    } else {
+        let mut run = drive(&mut engine, scenario, settings, true)?;
+        run.contacts = run.first.take().into_iter().collect();
+        run.stop_reason = StopReason::Unstable;
+        run.stroke = None;
+        run.into_simulation(scenario, settings, Detail::Sampled)
+    };
+    let phase = scenario.controller.map_or(0.0, |c| c.phase);
+    let samples = sim.first_contact().end.map(|te| {
+        let x = te / period - phase;
+        if x > 0.0 { x.ceil() as u64 } else { 0 }
+    });
+    Ok((
+        sim,
+        Realization {
+            period,
+            spectral_radius_contact: contact,
+            spectral_radius_apart: apart,
+            spectral_radius: radius,
+            stable,
+            samples_in_first_contact: samples,
+        },
+    ))
+}
+
+/// The realized hand's engine of a scenario with a controller, validated (no grasp).
+fn sampled_engine(
+    scenario: &Scenario,
+    settings: &SimulationSettings,
+) -> Result<crate::engine::sampled::SampledEngine> {
+    scenario.validate()?;
+    settings.validate()?;
+    if scenario.grasp.is_some() {
+        return Err(crate::Error::invalid(
+            "grasp",
+            "given",
+            "no grasp with a controller: the capture sequence of a realized hand is not \
+             modelled yet (docs/physics.md section 11)",
+        ));
+    }
+    crate::engine::sampled::SampledEngine::new(scenario, settings.horizon)
 }
 
 /// The horizon a run of `scenario` with `settings` has (s): the one given, or the
@@ -336,6 +438,7 @@ pub fn run_horizon_with(
     Ok(match kind {
         EngineKind::Exact => exact_engine(scenario, settings)?.horizon(),
         EngineKind::RungeKutta => law_engine(scenario, settings)?.0.horizon(),
+        EngineKind::Sampled => sampled_engine(scenario, settings)?.horizon(),
     })
 }
 
@@ -354,6 +457,12 @@ pub fn first_contact_with(
         )?,
         EngineKind::RungeKutta => drive(
             &mut law_engine(scenario, settings)?.0,
+            scenario,
+            settings,
+            true,
+        )?,
+        EngineKind::Sampled => drive(
+            &mut sampled_engine(scenario, settings)?,
             scenario,
             settings,
             true,
@@ -565,15 +674,28 @@ fn drive<E: Engine>(
     let stop_reason;
     loop {
         let window = horizon - t;
-        let search = if mode == Mode::Free {
-            window.min(reach_time(&hand, &to_state(&y)))
+        let mut search = if mode == Mode::Free {
+            window.min(engine.reach_time(&y))
         } else {
             window
         };
+        // A sampled controller's sample (docs/physics.md section 11) ends the phase too;
+        // the phase after it goes on in the same mode.
+        let mut sample_at = None;
+        if let Some(ts) = engine.next_sample() {
+            if ts <= t {
+                y = engine.sample(&y, mode.in_contact());
+                continue;
+            }
+            if ts - t < search {
+                (search, sample_at) = (ts - t, Some(ts));
+            }
+        }
         let before = watch;
         let end = engine.phase(mode, t, &y, search, contacts.is_empty(), None, &mut watch)?;
         let (tau, ye, next) = match end {
             PhaseEnd::Event { tau, y, next } => (tau, y, Some(next)),
+            PhaseEnd::Window { y } if sample_at.is_some() => (search, y, Some(mode)),
             PhaseEnd::Window { y } => (search, y, None),
             PhaseEnd::AtRest { tau, y } => (tau, y, None),
             // Not asked for here (no capture depth); were it reported, the bodies are
@@ -670,6 +792,11 @@ fn drive<E: Engine>(
         }
         t += tau;
         y = ye;
+        if let (Some(ts), PhaseEnd::Window { .. }) = (sample_at, end) {
+            // On the sample's own clock, not the sum of the phases' durations.
+            t = ts;
+            y = engine.sample(&y, mode.in_contact());
+        }
         let Some(next) = next else {
             stop_reason = match end {
                 PhaseEnd::AtRest { .. } => StopReason::AtRest,
@@ -736,7 +863,7 @@ fn drive<E: Engine>(
     }
     let grasp = grasp.record(stop_reason, &final_state, stroke);
     let stroke = match stop_reason {
-        StopReason::Separated => free_hand_sup(&hand, &final_state).map(|s| s.max(stroke)),
+        StopReason::Separated => engine.free_sup(&y).map(|s| s.max(stroke)),
         _ => Some(stroke),
     };
     Ok(Run {
@@ -817,7 +944,7 @@ impl GraspWatch {
             _ if self.lost => OpenWindow::Unlocated,
             StopReason::AtRest => OpenWindow::HeldInContact,
             StopReason::Separated => OpenWindow::WithinDepth,
-            StopReason::Horizon => OpenWindow::Horizon,
+            StopReason::Horizon | StopReason::Unstable => OpenWindow::Horizon,
             StopReason::MaxContacts => OpenWindow::MaxContacts,
         });
         Some(crate::capture::GraspRecord {
@@ -836,6 +963,8 @@ pub(crate) enum Detail {
     Exact,
     /// The Runge–Kutta engine.
     RungeKutta(Box<LawDetail>),
+    /// The realized hand's engine ([`realize`]): no closed form per segment.
+    Sampled,
 }
 
 /// The Runge–Kutta engine's run detail.
@@ -881,7 +1010,9 @@ impl Simulation {
     /// The outcome of the run.
     pub fn outcome(&self) -> Outcome {
         match self.stop_reason {
-            StopReason::Horizon | StopReason::MaxContacts => Outcome::Horizon,
+            StopReason::Horizon | StopReason::MaxContacts | StopReason::Unstable => {
+                Outcome::Horizon
+            }
             StopReason::Separated | StopReason::AtRest => {
                 let w = self.final_state[3];
                 let tol = STOP_TOLERANCE * self.scenario.target.approach_speed;
@@ -919,6 +1050,7 @@ impl Simulation {
                 }
                 crate::engine::runge_kutta::state_in(&d.first, t)
             }
+            Detail::Sampled => None,
         }
     }
 
@@ -926,7 +1058,7 @@ impl Simulation {
     /// the exact engine's linear contact.
     pub fn force_law(&self) -> Option<ForceLaw> {
         match &self.detail {
-            Detail::Exact => None,
+            Detail::Exact | Detail::Sampled => None,
             Detail::RungeKutta(d) => Some(d.force_law),
         }
     }
@@ -936,6 +1068,7 @@ impl Simulation {
         match &self.detail {
             Detail::Exact => EngineKind::Exact,
             Detail::RungeKutta(_) => EngineKind::RungeKutta,
+            Detail::Sampled => EngineKind::Sampled,
         }
     }
 
@@ -968,6 +1101,9 @@ impl Simulation {
                     duration,
                 )
             }),
+            Detail::Sampled => {
+                crate::virtual_mass::Averages::undefined(crate::virtual_mass::Undefined::NotKept)
+            }
         }
     }
 
@@ -1023,6 +1159,12 @@ impl Simulation {
                 )?;
                 Ok(out)
             }
+            Detail::Sampled => Err(crate::Error::invalid(
+                "trace",
+                "of a realized run",
+                "the ideal run's trace: the realized hand's is not drawn yet (docs/physics.md \
+                 section 11)",
+            )),
         }
     }
 }

@@ -33,6 +33,9 @@ pub enum Undefined {
     BeyondRigid,
     /// The averages did not converge (the hand velocity nearly vanishes in the contact).
     NotConverged,
+    /// The realized hand's run (docs/physics.md section 11) keeps no closed form of its
+    /// motion to average over.
+    NotKept,
 }
 
 impl Undefined {
@@ -48,6 +51,9 @@ impl Undefined {
             }
             Undefined::NotConverged => {
                 "the average did not converge: the hand velocity nearly vanishes inside the contact"
+            }
+            Undefined::NotKept => {
+                "the realized hand's run keeps no closed form of its motion to average over"
             }
         }
     }

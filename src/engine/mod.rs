@@ -22,6 +22,7 @@
 
 pub mod exact;
 pub mod runge_kutta;
+pub mod sampled;
 
 use crate::model::{Impedance, State};
 use serde::Serialize;
@@ -161,6 +162,32 @@ pub trait Engine {
         watch: &mut Watch,
     ) -> crate::Result<PhaseEnd> {
         self.phase(mode, t, y, window, false, gap, watch)
+    }
+
+    /// The run time of the next sample of a sampled controller (docs/physics.md section
+    /// 11), s: an event of the driver, which ends the phase there and calls
+    /// [`Engine::sample`]; `None` for the ideal impedance hand, which has no samples.
+    fn next_sample(&self) -> Option<f64> {
+        None
+    }
+
+    /// The controller's sample at [`Engine::next_sample`] with state `y` (in contact or
+    /// not): reads, updates the command, and returns the state after it (the ideal
+    /// servo's hand velocity jumps with the command).
+    fn sample(&mut self, y: &Y, _in_contact: bool) -> Y {
+        *y
+    }
+
+    /// Longest time after state `y` (apart) within which the bodies can still meet again,
+    /// s ([`reach_time`] of the impedance hand).
+    fn reach_time(&self, y: &Y) -> f64 {
+        reach_time(&self.hand(), &to_state(y))
+    }
+
+    /// Largest `|x_h|` the hand reaches from state `y` (apart for good) on, m; `None` if
+    /// unbounded ([`free_hand_sup`] of the impedance hand).
+    fn free_sup(&self, y: &Y) -> Option<f64> {
+        free_hand_sup(&self.hand(), &to_state(y))
     }
 }
 

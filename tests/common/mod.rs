@@ -2,4 +2,5 @@
 pub mod capture_reference;
 pub mod cli;
 pub mod reference;
+pub mod sampled_reference;
 pub mod tempdir;

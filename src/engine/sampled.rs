@@ -1,0 +1,668 @@
+//! The realized hand (docs/physics.md section 11): a sampled forward-Euler impedance
+//! controller with a delay line, commanding the velocity of an arm of mass `m_a` through
+//! a servo of bandwidth `ω_s` (or an ideal servo), against the linear contact of Eq. (3).
+//!
+//! Between samples the phase is linear with a constant input: with the scaled state
+//! `ẑ = [x_h, δ, s·ẋ_h, s·δ̇, s·w]` (`w = v_c − u`, `s` a power of two near the contact's
+//! time scale, so that positions and velocities keep their precision), `dẑ/dt = B̂·ẑ`
+//! and `ẑ(τ) = exp(B̂·τ)·ẑ(0)` exactly (nalgebra's scaling-and-squaring Padé
+//! exponential). The driver ([`crate::simulation`]) ends each phase at the next sample
+//! ([`Engine::next_sample`]) and calls [`Engine::sample`]; inside a phase the events and
+//! extremes are looked for at grid points and found by root finding on the exact
+//! solution.
+
+use super::{Engine, Mode, PhaseEnd, Watch, Y};
+use crate::controller::Controller;
+use crate::error::{Error, Result};
+use crate::model::{Impedance, Scenario, SeparationRule};
+use nalgebra::{DMatrix, SMatrix, SVector};
+use std::collections::VecDeque;
+
+type M5 = SMatrix<f64, 5, 5>;
+type V5 = SVector<f64, 5>;
+
+/// The level of "at rest" of a realized run, relative to `v0` (docs/physics.md
+/// section 11).
+pub const REST_LEVEL: f64 = 1e-12;
+/// Largest spectral radius counted as stable: an exact 1 (a hand without stiffness)
+/// comes out of the eigenvalue computation within a few roundings of it.
+pub const STABLE_RADIUS: f64 = 1.0 + 1e-9;
+/// Largest state (m; scaled velocities, m) a realized run takes as not diverged.
+const DIVERGED: f64 = 1e12;
+/// Largest number of grid steps of one realized run before it is refused.
+const MAX_STEPS_PER_RUN: usize = 5_000_000;
+/// Grid points per half period of the fastest oscillation.
+const POINTS_PER_HALF_PERIOD: f64 = 8.0;
+/// Relative excess over the running record below which a stationary point between two
+/// grid points is not refined: the cubic Hermite estimate of the extreme is within
+/// `(π/8)⁴/384 ≈ 6e-5` of the oscillation's amplitude at the grid's spacing.
+const REFINE_MARGIN: f64 = 1e-3;
+
+/// The realized hand's engine of one scenario (with a controller, a linear contact).
+pub struct SampledEngine {
+    hand: Impedance,
+    controller: Controller,
+    target_mass: f64,
+    stiffness: f64,
+    damping: f64,
+    separation: SeparationRule,
+    v0: f64,
+    period: f64,
+    horizon: f64,
+    /// The velocity scale `s`, s.
+    s: f64,
+    /// `B̂` apart and in contact.
+    b: [M5; 2],
+    /// Longest spacing of grid points, s.
+    spacing: f64,
+    /// Grid steps of a whole period, apart and in contact: `(step, exp(B̂·step), count)`,
+    /// after the geometric steps from the sample ([`SampledEngine::start`]).
+    full: [(f64, M5, usize); 2],
+    /// The geometric steps after a sample, apart and in contact: `(end, exp(B̂·step))`.
+    start: [Vec<(f64, M5)>; 2],
+    /// `w = v_c − u`, m/s.
+    w: f64,
+    /// The delay line: the last `n_d` increments `T·q`, oldest first, m/s.
+    line: VecDeque<f64>,
+    /// Index of the next sample.
+    k: u64,
+    /// Whether the phase about to start begins at a sample.
+    at_sample: bool,
+    steps_left: usize,
+}
+
+impl SampledEngine {
+    /// The engine of a validated scenario with a controller, and the run's horizon
+    /// (`None`: automatic, docs/physics.md section 11).
+    pub fn new(scenario: &Scenario, horizon: Option<f64>) -> Result<Self> {
+        let controller = scenario.controller.ok_or_else(|| Error::Missing {
+            field: "controller".into(),
+            hint: "the realized hand needs a controller section or --control-rate".into(),
+        })?;
+        if let Some(law) = scenario.nonlinear_law() {
+            return Err(Error::invalid(
+                "contact.law",
+                law.name(),
+                "the linear contact with a controller: a realized hand through a non-linear \
+                 law is not modelled yet (docs/physics.md section 11)",
+            ));
+        }
+        let c = &scenario.contact;
+        let (mt, kc, dc) = (scenario.target.mass, c.stiffness, c.damping);
+        let period = controller.period();
+        let contact_time = (mt / kc).sqrt();
+        let s = 2f64.powi(contact_time.log2().round() as i32);
+        let b = [0.0, 1.0].map(|c| Self::matrix(&controller, mt, kc * c, dc * c, s));
+        // The fastest oscillation of either phase sets the grid's spacing.
+        let mut omega = (kc / mt).sqrt();
+        for m in &b {
+            if let Some(schur) = nalgebra::Schur::try_new(*m, f64::EPSILON, 10_000) {
+                for l in schur.complex_eigenvalues().iter() {
+                    omega = omega.max(l.im.abs());
+                }
+            }
+        }
+        let spacing = (std::f64::consts::PI / (POINTS_PER_HALF_PERIOD * omega)).min(period);
+        let servo_time = controller.servo.map_or(0.0, |sv| 1.0 / sv.bandwidth);
+        let full = [0, 1].map(|i| {
+            let n = (period / spacing).ceil().max(1.0);
+            let step = period / n;
+            (step, (b[i] * step).exp(), n as usize)
+        });
+        let start = [0, 1].map(|i| geometric_start(&b[i], full[i].0, servo_time));
+        let ideal = crate::engine::exact::Dynamics::new(scenario).auto_horizon();
+        let own = crate::engine::AUTO_HORIZON_FACTOR * (controller.delay as f64 + 1.0) * period;
+        let horizon = horizon.unwrap_or(ideal.max(own).min(crate::engine::MAX_HORIZON));
+        Ok(SampledEngine {
+            hand: scenario.hand,
+            controller,
+            target_mass: mt,
+            stiffness: kc,
+            damping: dc,
+            separation: c.separation,
+            v0: scenario.target.approach_speed,
+            period,
+            horizon,
+            s,
+            b,
+            spacing,
+            full,
+            start,
+            w: 0.0,
+            line: std::iter::repeat_n(0.0, controller.delay as usize).collect(),
+            k: 0,
+            at_sample: false,
+            steps_left: MAX_STEPS_PER_RUN,
+        })
+    }
+
+    /// `B̂` with contact stiffness `kc` and damping `dc` (0 apart), velocities scaled by `s`.
+    fn matrix(c: &Controller, mt: f64, kc: f64, dc: f64, s: f64) -> M5 {
+        // Unscaled rows of ẍ_h and δ̈ over [x_h, δ, ẋ_h, δ̇, w].
+        let (acc_h, acc_d) = match c.servo {
+            Some(sv) => {
+                let (ws, ma) = (sv.bandwidth, sv.arm_mass);
+                (
+                    [0.0, kc / ma, -ws, dc / ma, ws],
+                    [
+                        0.0,
+                        -kc * (1.0 / mt + 1.0 / ma),
+                        ws,
+                        -dc * (1.0 / mt + 1.0 / ma),
+                        -ws,
+                    ],
+                )
+            }
+            None => ([0.0; 5], [0.0, -kc / mt, 0.0, -dc / mt, 0.0]),
+        };
+        let scale = [1.0, 1.0, s, s, s];
+        let mut b = M5::zeros();
+        b[(0, 2)] = 1.0 / s;
+        b[(1, 3)] = 1.0 / s;
+        for j in 0..5 {
+            b[(2, j)] = s * acc_h[j] / scale[j];
+            b[(3, j)] = s * acc_d[j] / scale[j];
+        }
+        b
+    }
+
+    fn scaled(&self, y: &Y) -> V5 {
+        V5::new(y[0], y[1], self.s * y[2], self.s * y[3], self.s * self.w)
+    }
+
+    fn unscaled(&self, z: &V5) -> Y {
+        [z[0], z[1], z[2] / self.s, z[3] / self.s]
+    }
+
+    /// The contact force of an unscaled state in contact, N.
+    fn force(&self, y: &Y) -> f64 {
+        self.stiffness * y[1] + self.damping * y[3]
+    }
+
+    /// The controller's reading `q` (docs/physics.md section 11), m/s².
+    fn reading(&self, y: &Y, in_contact: bool) -> f64 {
+        let f = if in_contact { self.force(y) } else { 0.0 };
+        (f - self.hand.damping * y[2] - self.hand.stiffness * y[0]) / self.hand.mass
+    }
+
+    /// Whether the loop has settled in state `y` (docs/physics.md section 11): the
+    /// servo has caught up with the command and the controller's readings, the current
+    /// one and those in the delay line, no longer move it; the hand then moves uniformly
+    /// at `v_c`.
+    fn settled(&self, y: &Y, in_contact: bool) -> bool {
+        let level = REST_LEVEL * self.v0;
+        (y[2] - self.w).abs() <= level
+            && (self.period * self.reading(y, in_contact)).abs() <= level
+            && self.line.iter().all(|r| r.abs() <= level)
+    }
+
+    /// Whether the contact is at rest in state `y`: settled, the hand and the target at
+    /// rest and the force not moving the target.
+    fn at_rest_in_contact(&self, y: &Y) -> bool {
+        let level = REST_LEVEL * self.v0;
+        self.settled(y, true)
+            && y[2].abs() <= level
+            && y[3].abs() <= level
+            && (self.period * self.force(y) / self.target_mass).abs() <= level
+    }
+
+    /// The gate of a scaled state: positive exactly where the contact force acts
+    /// (docs/physics.md section 2's rule).
+    fn gate(&self, z: &V5) -> f64 {
+        let d = z[1];
+        match self.separation {
+            SeparationRule::Force if self.damping > 0.0 => {
+                d.min(self.stiffness * d + self.damping * z[3] / self.s)
+            }
+            _ => d,
+        }
+    }
+
+    /// The rates watched in a phase: `[ẋ_h, δ̇, Ḟ]` of a scaled state, unscaled.
+    fn rates(&self, i: usize, z: &V5) -> [f64; 3] {
+        let dz = self.b[i] * z;
+        let dd = z[3] / self.s;
+        [
+            z[2] / self.s,
+            dd,
+            self.stiffness * dd + self.damping * dz[3] / self.s,
+        ]
+    }
+
+    /// The exact state `σ` after scaled state `z` in phase `i`.
+    fn flow(&self, i: usize, z: &V5, sigma: f64) -> V5 {
+        (self.b[i] * sigma).exp() * z
+    }
+
+    /// The first zero of `g` in `(0, span]` after scaled state `za` (phase `i`), from
+    /// `g(za) = ga` and `g(end) = gb` of opposite signs (or `gb = 0`): Illinois' regula
+    /// falsi on the exact solution, to rounding of the run time.
+    fn root(
+        &self,
+        i: usize,
+        za: &V5,
+        span: f64,
+        (ga, gb): (f64, f64),
+        g: impl Fn(&Self, &V5) -> f64,
+        t: f64,
+    ) -> (f64, V5) {
+        let (mut a, mut b, mut fa, mut fb) = (0.0, span, ga, gb);
+        let mut zb = self.flow(i, za, span);
+        let mut side = 0i8;
+        let tol = 4.0 * f64::EPSILON * (t + span).abs().max(span);
+        for _ in 0..100 {
+            if fb == 0.0 || b - a <= tol {
+                break;
+            }
+            let m = if fa != fb {
+                (a - fa * (b - a) / (fb - fa)).clamp(a, b)
+            } else {
+                0.5 * (a + b)
+            };
+            let m = if m <= a || m >= b { 0.5 * (a + b) } else { m };
+            let zm = self.flow(i, za, m);
+            let fm = g(self, &zm);
+            if (fm > 0.0) == (fb > 0.0) {
+                (b, fb, zb) = (m, fm, zm);
+                if side == 1 {
+                    fa *= 0.5;
+                }
+                side = 1;
+            } else {
+                (a, fa) = (m, fm);
+                if side == -1 {
+                    fb *= 0.5;
+                }
+                side = -1;
+            }
+        }
+        (b, zb)
+    }
+
+    /// Takes the extremes between grid points `(a, za)` and `(b, zb)` of phase `i` into
+    /// `watch`: the stroke at a stationary point of `x_h`, in contact the peak force and
+    /// the largest penetration at theirs, located where the cubic Hermite estimate could
+    /// set a record.
+    fn extremes(&self, i: usize, (a, za): (f64, &V5), (b, zb): (f64, &V5), watch: &mut Watch) {
+        let (ra, rb) = (self.rates(i, za), self.rates(i, zb));
+        let h = b - a;
+        let contact = i == 1;
+        let force = |z: &V5| self.stiffness * z[1] + self.damping * z[3] / self.s;
+        // (value, its rate) at both ends of each watched quantity, and the record.
+        let x = [(za[0], ra[0], zb[0], rb[0]), (za[1], ra[1], zb[1], rb[1])];
+        let stroke_turns = ra[0] != 0.0 && rb[0] != 0.0 && (ra[0] > 0.0) != (rb[0] > 0.0);
+        if stroke_turns {
+            let (xa, va, xb, vb) = x[0];
+            if hermite_extreme(xa, va, xb, vb, h).abs() >= watch.stroke * (1.0 - REFINE_MARGIN) {
+                let (_, z) = self.root(i, za, h, (ra[0], rb[0]), |e, z| z[2] / e.s, a);
+                watch.stroke = watch.stroke.max(z[0].abs());
+            }
+        }
+        if contact {
+            if ra[1] > 0.0 && rb[1] <= 0.0 {
+                let (da, dda, db, ddb) = x[1];
+                if hermite_extreme(da, dda, db, ddb, h)
+                    >= watch.max_penetration * (1.0 - REFINE_MARGIN)
+                {
+                    let (_, z) = self.root(i, za, h, (ra[1], rb[1]), |e, z| z[3] / e.s, a);
+                    watch.max_penetration = watch.max_penetration.max(z[1]);
+                }
+            }
+            if ra[2] > 0.0 && rb[2] <= 0.0 {
+                let (fa, fb) = (force(za), force(zb));
+                if hermite_extreme(fa, ra[2], fb, rb[2], h)
+                    >= watch.peak_force * (1.0 - REFINE_MARGIN)
+                {
+                    let (_, z) = self.root(i, za, h, (ra[2], rb[2]), |e, z| e.rates(1, z)[2], a);
+                    watch.peak_force = watch.peak_force.max(force(&z));
+                }
+            }
+        }
+    }
+
+    /// Takes grid point `z` into `watch`.
+    fn see(&self, i: usize, z: &V5, watch: &mut Watch) {
+        watch.stroke = watch.stroke.max(z[0].abs());
+        if i == 1 {
+            let f = self.stiffness * z[1] + self.damping * z[3] / self.s;
+            watch.peak_force = watch.peak_force.max(f);
+            watch.max_penetration = watch.max_penetration.max(z[1]);
+            let v = z[2];
+            if v > 0.0 {
+                watch.hand_pushed = true;
+            } else if v < 0.0 && watch.hand_pushed {
+                watch.sticky = true;
+            }
+        }
+    }
+
+    /// The one-period maps of the sampled loop and their spectral radii
+    /// (docs/physics.md section 11).
+    pub fn realization(&self) -> Result<(f64, f64)> {
+        let n = self.controller.delay as usize;
+        let t = self.period;
+        let mut radius = [0.0; 2];
+        for (i, r) in radius.iter_mut().enumerate() {
+            let phi = (self.b[i] * t).exp();
+            // The reading's row over ẑ (scaled: s·T·q, the command's increment scaled).
+            let (kc, dc) = if i == 1 {
+                (self.stiffness, self.damping)
+            } else {
+                (0.0, 0.0)
+            };
+            let h = &self.hand;
+            let q = [
+                -h.stiffness / h.mass,
+                kc / h.mass,
+                -h.damping / h.mass / self.s,
+                dc / h.mass / self.s,
+                0.0,
+            ];
+            let c: Vec<f64> = q.iter().map(|v| self.s * t * v).collect();
+            // Where the applied increment goes: the command, and with the ideal servo the
+            // hand's velocity (up) and the penetration rate (down).
+            let mut e = [0.0, 0.0, 0.0, 0.0, 1.0];
+            if self.controller.servo.is_none() {
+                e[2] = 1.0;
+                e[3] = -1.0;
+            }
+            let dim = 5 + n;
+            let mut m = DMatrix::<f64>::zeros(dim, dim);
+            // c·Φ, the reading at the next sample.
+            let cphi: Vec<f64> = (0..5)
+                .map(|j| (0..5).map(|l| c[l] * phi[(l, j)]).sum())
+                .collect();
+            for r in 0..5 {
+                for j in 0..5 {
+                    m[(r, j)] = phi[(r, j)];
+                }
+            }
+            if n == 0 {
+                for r in 0..5 {
+                    for j in 0..5 {
+                        m[(r, j)] += e[r] * cphi[j];
+                    }
+                }
+            } else {
+                for r in 0..5 {
+                    m[(r, 5 + n - 1)] += e[r];
+                }
+                for j in 0..5 {
+                    m[(5, j)] = cphi[j];
+                }
+                for l in 1..n {
+                    m[(5 + l, 5 + l - 1)] = 1.0;
+                }
+            }
+            // With the ideal servo `ẋ_h = v_c` holds at all times: the map is taken on
+            // that subspace (the velocity's column added into the command's, its row and
+            // column dropped), which leaves out the neutral mode `ẋ_h − v_c` the 5-state
+            // form carries. Apart, the target's free flight (δ, δ̇) is left out too.
+            if self.controller.servo.is_none() {
+                for r in 0..dim {
+                    m[(r, 4)] += m[(r, 2)];
+                }
+            }
+            let ideal = self.controller.servo.is_none();
+            let keep: Vec<usize> = (0..dim)
+                .filter(|&j| !(ideal && j == 2) && (i == 1 || (j != 1 && j != 3)))
+                .collect();
+            let sub = m.select_rows(&keep).select_columns(&keep);
+            let schur = nalgebra::Schur::try_new(sub, f64::EPSILON, 100_000).ok_or_else(|| {
+                Error::Numerical {
+                    what: "realization",
+                    message: "the one-period map's eigenvalues did not converge".into(),
+                }
+            })?;
+            *r = schur
+                .complex_eigenvalues()
+                .iter()
+                .map(|l| l.norm())
+                .fold(0.0, f64::max);
+        }
+        Ok((radius[1], radius[0]))
+    }
+
+    /// The period `T`, s.
+    pub fn period(&self) -> f64 {
+        self.period
+    }
+}
+
+/// The geometric steps after a sample in a phase of matrix `b` whose first grid step is
+/// `step`: points at `step·2^-j` down to about a quarter of the servo's time, so that
+/// its transient's turning points are seen; `(end, exp(b·(end − previous end)))`.
+fn geometric_start(b: &M5, step: f64, servo_time: f64) -> Vec<(f64, M5)> {
+    if servo_time <= 0.0 || step <= 0.25 * servo_time {
+        return Vec::new();
+    }
+    let levels = ((4.0 * step / servo_time).log2().ceil() as i32).clamp(1, 60);
+    let mut ends: Vec<f64> = (1..=levels).rev().map(|j| step * 2f64.powi(-j)).collect();
+    ends.push(step);
+    let mut out = Vec::with_capacity(ends.len());
+    let mut prev = 0.0;
+    for e in ends {
+        out.push((e, (b * (e - prev)).exp()));
+        prev = e;
+    }
+    out
+}
+
+/// The extreme value of the cubic Hermite interpolant of `(f_a, f'_a)`, `(f_b, f'_b)`
+/// over a step of `h` at its stationary point inside (the larger end value if none).
+fn hermite_extreme(fa: f64, da: f64, fb: f64, db: f64, h: f64) -> f64 {
+    // p(s) = fa + da·h·s + c2·s² + c3·s³ on s ∈ [0, 1].
+    let (ma, mb) = (da * h, db * h);
+    let c2 = 3.0 * (fb - fa) - 2.0 * ma - mb;
+    let c3 = 2.0 * (fa - fb) + ma + mb;
+    let p = |s: f64| fa + s * (ma + s * (c2 + s * c3));
+    // p'(s) = ma + 2·c2·s + 3·c3·s².
+    let (qa, qb, qc) = (3.0 * c3, 2.0 * c2, ma);
+    let mut best = if fa.abs() > fb.abs() { fa } else { fb };
+    let mut take = |s: f64| {
+        if (0.0..=1.0).contains(&s) {
+            let v = p(s);
+            if v.abs() > best.abs() {
+                best = v;
+            }
+        }
+    };
+    if qa.abs() < 1e-300 {
+        if qb != 0.0 {
+            take(-qc / qb);
+        }
+    } else {
+        let disc = qb * qb - 4.0 * qa * qc;
+        if disc >= 0.0 {
+            let r = disc.sqrt();
+            take((-qb + r) / (2.0 * qa));
+            take((-qb - r) / (2.0 * qa));
+        }
+    }
+    best
+}
+
+impl Engine for SampledEngine {
+    const DURATION_FROM_CLOCK: bool = true;
+
+    fn hand(&self) -> Impedance {
+        self.hand
+    }
+
+    fn horizon(&self) -> f64 {
+        self.horizon
+    }
+
+    fn phase(
+        &mut self,
+        mode: Mode,
+        t: f64,
+        y: &Y,
+        window: f64,
+        _first_contact: bool,
+        gap: Option<f64>,
+        watch: &mut Watch,
+    ) -> Result<PhaseEnd> {
+        if gap.is_some() {
+            return Err(Error::invalid(
+                "grasp",
+                "given",
+                "no grasp with a controller: the capture sequence of a realized hand is not \
+                 modelled yet (docs/physics.md section 11)",
+            ));
+        }
+        let i = usize::from(mode.in_contact());
+        let starts_at_sample = std::mem::take(&mut self.at_sample);
+        if i == 1 && self.at_rest_in_contact(y) {
+            return Ok(PhaseEnd::AtRest { tau: 0.0, y: *y });
+        }
+        // The grid: after a sample the geometric steps, then whole steps; a phase of
+        // another length (after an event) its own whole steps.
+        let whole_period = (window - self.period).abs() <= 4.0 * f64::EPSILON * (t + window);
+        let own;
+        let (steps, step, phi, count): (&[(f64, M5)], f64, &M5, usize) =
+            if whole_period && starts_at_sample {
+                let (step, ref phi, count) = self.full[i];
+                let start = &self.start[i][..];
+                (start, step, phi, count)
+            } else {
+                let n = (window / self.spacing).ceil().max(1.0);
+                let step = window / n;
+                own = (self.b[i] * step).exp();
+                (&[][..], step, &own, n as usize)
+            };
+        let mut za = self.scaled(y);
+        let mut a = 0.0;
+        let mut ga = self.gate(&za);
+        let rising = i == 0;
+        let total = steps.len() + if steps.is_empty() { count } else { count - 1 };
+        if total > self.steps_left {
+            return Err(Error::Numerical {
+                what: "simulation",
+                message: format!(
+                    "the realized run needs more than {MAX_STEPS_PER_RUN} grid steps within \
+                     its horizon of {} s (a control rate too high for so long a run); give a \
+                     shorter --horizon",
+                    crate::error::number(self.horizon)
+                ),
+            });
+        }
+        self.steps_left -= total;
+        for j in 0..total {
+            let (b, zb) = if j < steps.len() {
+                (steps[j].0, steps[j].1 * za)
+            } else if j + 1 == total {
+                (window, phi * za)
+            } else {
+                let b = if steps.is_empty() {
+                    (j + 1) as f64 * step
+                } else {
+                    (j - steps.len() + 2) as f64 * step
+                };
+                (b, phi * za)
+            };
+            if !zb.iter().all(|v| v.is_finite() && v.abs() <= DIVERGED) {
+                return Err(Error::Numerical {
+                    what: "realized run",
+                    message: format!(
+                        "the sampled loop diverged at t = {} s (a state beyond {DIVERGED:e} \
+                         in m or m/s); its one-period map is unstable",
+                        crate::error::number(t + b)
+                    ),
+                });
+            }
+            let h = b - a;
+            let gb = self.gate(&zb);
+            // A contact's start or end at the gate's crossing; apart also a graze between
+            // the grid points, where δ turns above 0.
+            let mut crossing = if rising { gb > 0.0 } else { gb <= 0.0 };
+            let (mut span, mut g_end) = (h, gb);
+            if rising && !crossing {
+                let (ra, rb) = (za[3], zb[3]);
+                if ra > 0.0 && rb <= 0.0 {
+                    let (sm, zm) = self.root(i, &za, h, (ra, rb), |_, z| z[3], t + a);
+                    let gm = self.gate(&zm);
+                    if gm > 0.0 {
+                        (crossing, span, g_end) = (true, sm, gm);
+                    }
+                }
+            }
+            if crossing {
+                let (tau, ze) = self.root(i, &za, span, (ga, g_end), |e, z| e.gate(z), t + a);
+                self.extremes(i, (a, &za), (a + tau, &ze), watch);
+                self.see(i, &ze, watch);
+                let next = if rising { Mode::Active } else { Mode::Free };
+                return Ok(PhaseEnd::Event {
+                    tau: a + tau,
+                    y: self.unscaled(&ze),
+                    next,
+                });
+            }
+            self.extremes(i, (a, &za), (b, &zb), watch);
+            self.see(i, &zb, watch);
+            (a, za, ga) = (b, zb, gb);
+        }
+        Ok(PhaseEnd::Window {
+            y: self.unscaled(&za),
+        })
+    }
+
+    fn contact_extremes(&self, y0: &Y, watch: &Watch) -> (f64, f64) {
+        (watch.peak_force.max(self.force(y0)), watch.max_penetration)
+    }
+
+    fn next_sample(&self) -> Option<f64> {
+        Some((self.k as f64 + self.controller.phase) * self.period)
+    }
+
+    fn sample(&mut self, y: &Y, in_contact: bool) -> Y {
+        let r = self.period * self.reading(y, in_contact);
+        let applied = match self.line.pop_front() {
+            Some(old) => {
+                self.line.push_back(r);
+                old
+            }
+            None => r,
+        };
+        self.w += applied;
+        self.k += 1;
+        self.at_sample = true;
+        let mut y = *y;
+        if self.controller.servo.is_none() {
+            // The ideal servo: the hand's velocity is the command; the target's is
+            // continuous.
+            y[2] += applied;
+            y[3] -= applied;
+        }
+        y
+    }
+
+    fn reach_time(&self, y: &Y) -> f64 {
+        // Settled, the hand moves uniformly at the command: a target no faster never
+        // comes back.
+        if self.settled(y, false) && y[3] <= 0.0 {
+            0.0
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    fn free_sup(&self, y: &Y) -> Option<f64> {
+        // Called once the run has separated, the loop settled: a hand at rest stays
+        // where it is, one still commanded to move drifts for ever.
+        (self.w.abs() <= REST_LEVEL * self.v0).then_some(y[0].abs())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_hermite_extreme_of_a_parabola_is_its_vertex() {
+        // f(s) = 1 − (2s − 1)² on [0, 1]: f(0) = f(1) = 0, f' = ±4, peak 1 at s = 1/2.
+        assert!((hermite_extreme(0.0, 4.0, 0.0, -4.0, 1.0) - 1.0).abs() < 1e-15);
+        // Monotone: the larger end.
+        assert_eq!(hermite_extreme(0.0, 1.0, 1.0, 1.0, 1.0), 1.0);
+    }
+}

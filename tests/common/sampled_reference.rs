@@ -1,0 +1,119 @@
+//! An independent integrator of the realized hand of docs/physics.md section 11, sharing
+//! no code with the library: fixed-step classical Runge–Kutta (RK4) between the samples,
+//! the same sampled forward-Euler updates and delay line, contact end by bisection on a
+//! single RK4 step from the last grid point. The penetration rule only.
+
+// Each test file compiles `common` on its own; only tests/realized.rs uses this one.
+#![allow(dead_code)]
+
+/// One realized first contact, in the equilibrium point's frame (`u = 0`).
+pub struct Setup {
+    pub m_i: f64,
+    pub d_i: f64,
+    pub k_i: f64,
+    pub m_t: f64,
+    pub k_c: f64,
+    pub d_c: f64,
+    pub v0: f64,
+    pub rate: f64,
+    pub delay: usize,
+    /// `(ω_s, m_a)`; `None`: the ideal servo.
+    pub servo: Option<(f64, f64)>,
+    pub phase: f64,
+    /// Largest RK4 step, s.
+    pub h_max: f64,
+}
+
+/// `[x_h, x_t, ẋ_h, ẋ_t]`.
+type S = [f64; 4];
+
+impl Setup {
+    fn deriv(&self, s: &S, w: f64) -> S {
+        let delta = s[1] - s[0];
+        let rate = s[3] - s[2];
+        let f = self.k_c * delta + self.d_c * rate;
+        let acc_h = match self.servo {
+            Some((ws, ma)) => ws * (w - s[2]) + f / ma,
+            None => 0.0,
+        };
+        [s[2], s[3], acc_h, -f / self.m_t]
+    }
+
+    fn rk4(&self, s: &S, w: f64, h: f64) -> S {
+        let add = |a: &S, k: &S, c: f64| {
+            [
+                a[0] + c * k[0],
+                a[1] + c * k[1],
+                a[2] + c * k[2],
+                a[3] + c * k[3],
+            ]
+        };
+        let k1 = self.deriv(s, w);
+        let k2 = self.deriv(&add(s, &k1, h / 2.0), w);
+        let k3 = self.deriv(&add(s, &k2, h / 2.0), w);
+        let k4 = self.deriv(&add(s, &k3, h), w);
+        let mut o = *s;
+        for i in 0..4 {
+            o[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+        o
+    }
+
+    /// The first contact's end `(t_e, ẋ_t(t_e), ẋ_h(t_e))`, or `None` if it lasts past
+    /// `t_max`.
+    pub fn first_contact(&self, t_max: f64) -> Option<(f64, f64, f64)> {
+        let period = 1.0 / self.rate;
+        let mut s: S = [0.0, 0.0, 0.0, self.v0];
+        let mut w = 0.0;
+        let mut line: std::collections::VecDeque<f64> =
+            std::iter::repeat_n(0.0, self.delay).collect();
+        let mut t = 0.0;
+        let mut k = 0u64;
+        loop {
+            let next = (k as f64 + self.phase) * period;
+            if next <= t {
+                // The sample: read, update the command through the delay line.
+                let delta = s[1] - s[0];
+                let f = self.k_c * delta + self.d_c * (s[3] - s[2]);
+                let q = (f - self.d_i * s[2] - self.k_i * s[0]) / self.m_i;
+                line.push_back(period * q);
+                let applied = line.pop_front().unwrap();
+                w += applied;
+                if self.servo.is_none() {
+                    s[2] = w;
+                }
+                k += 1;
+                continue;
+            }
+            let span = next - t;
+            let n = (span / self.h_max).ceil().max(1.0);
+            let h = span / n;
+            for j in 0..n as usize {
+                let s1 = self.rk4(&s, w, h);
+                if s1[1] - s1[0] <= 0.0 && t + (j as f64) * h > 0.0 {
+                    // Bisection on one RK4 step of length σ from the grid point.
+                    let (mut lo, mut hi) = (0.0, h);
+                    for _ in 0..200 {
+                        let mid = 0.5 * (lo + hi);
+                        if mid <= lo || mid >= hi {
+                            break;
+                        }
+                        let sm = self.rk4(&s, w, mid);
+                        if sm[1] - sm[0] > 0.0 {
+                            lo = mid
+                        } else {
+                            hi = mid
+                        }
+                    }
+                    let se = self.rk4(&s, w, hi);
+                    return Some((t + j as f64 * h + hi, se[3], se[2]));
+                }
+                s = s1;
+            }
+            t = next;
+            if t > t_max {
+                return None;
+            }
+        }
+    }
+}

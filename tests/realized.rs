@@ -1,0 +1,229 @@
+//! The realized impedance of docs/physics.md section 11: its limits, a closed form derived
+//! by hand, the loop's one-period map, and an independent integrator
+//! (`tests/common/sampled_reference.rs`).
+
+mod common;
+
+use common::sampled_reference::Setup;
+use vmitune::{
+    Contact, Controller, Impedance, Scenario, SeparationRule, SimulationSettings, Target, realize,
+    simulate,
+};
+
+fn realized_e_r(s: &Scenario, c: Controller) -> f64 {
+    let (run, _) = realize(&s.with_controller(Some(c)), &SimulationSettings::default()).unwrap();
+    run.contacts[0].e_r.unwrap()
+}
+
+#[test]
+fn the_realized_e_r_converges_to_the_ideal_one_as_one_over_the_rate() {
+    let s = Scenario::paper_fig5();
+    let ideal = simulate(&s, &SimulationSettings::default())
+        .unwrap()
+        .contacts[0]
+        .e_r
+        .unwrap();
+    let err: Vec<f64> = [1e3, 2e3, 4e3]
+        .iter()
+        .map(|&r| (realized_e_r(&s, Controller::new(r)) - ideal).abs())
+        .collect();
+    // First order in T: halving the period halves the error.
+    for w in err.windows(2) {
+        let ratio = w[0] / w[1];
+        assert!((1.9..2.1).contains(&ratio), "{err:?}");
+    }
+    assert!(err[0] < 1e-2 && err[2] < 2e-3, "{err:?}");
+}
+
+#[test]
+fn with_a_stiff_servo_the_arm_mass_stops_mattering() {
+    let s = Scenario::paper_fig5();
+    let c = Controller::new(1e3);
+    let ideal_servo = realized_e_r(&s, c);
+    let gap = |ws: f64, ma: f64| (realized_e_r(&s, c.servo(ws, ma)) - ideal_servo).abs();
+    // The servo's lag falls as 1/ω_s, whatever the arm's mass.
+    for ma in [1.0, 100.0] {
+        let (slow, fast) = (gap(1e5, ma), gap(1e7, ma));
+        assert!(fast < 1e-5, "m_a = {ma}: {fast}");
+        assert!(
+            (50.0..200.0).contains(&(slow / fast)),
+            "m_a = {ma}: {slow} {fast}"
+        );
+    }
+    // A slow servo with a heavy arm is a different hand.
+    assert!(gap(30.0, 100.0) > 1e-2);
+}
+
+/// The closed form of docs/physics.md section 11: a free impedance hand, no delay, the
+/// ideal servo, an undamped contact. Between samples the hand moves uniformly at the
+/// held command, so `δ` is harmonic at `ω_t = sqrt(k_c/m_t)`; at a sample the command
+/// grows by `T·k_c·δ/m_i` and `δ̇` drops by as much. Returns `(t_e, ẋ_t(t_e))`.
+fn free_hand_closed_form(
+    m_i: f64,
+    m_t: f64,
+    k_c: f64,
+    v0: f64,
+    rate: f64,
+    phase: f64,
+) -> (f64, f64) {
+    let period = 1.0 / rate;
+    let omega = (k_c / m_t).sqrt();
+    let (mut d, mut dd, mut w, mut t) = (0.0f64, v0, 0.0f64, 0.0f64);
+    let mut k = 0u64;
+    loop {
+        let next = (k as f64 + phase) * period;
+        if next > t {
+            // δ(τ) = A·cos(ωτ − θ): the downward zero at ωτ − θ = π/2.
+            let a = (d * d + (dd / omega).powi(2)).sqrt();
+            let theta = (dd / omega).atan2(d);
+            let mut tau = (theta + std::f64::consts::FRAC_PI_2) / omega;
+            if tau <= 0.0 {
+                tau += std::f64::consts::PI / omega;
+            }
+            if t + tau <= next {
+                return (t + tau, w - a * omega);
+            }
+            let span = next - t;
+            let (c, s) = ((omega * span).cos(), (omega * span).sin());
+            (d, dd) = (d * c + dd / omega * s, -d * omega * s + dd * c);
+            t = next;
+        }
+        let jump = period * k_c * d / m_i;
+        w += jump;
+        dd -= jump;
+        k += 1;
+    }
+}
+
+#[test]
+fn a_free_hand_on_an_undamped_contact_follows_the_recurrence_derived_by_hand() {
+    let (m_i, m_t, k_c, v0) = (10.0, 50.0, 5e4, 0.1);
+    let s = Scenario::new(
+        Impedance::new(m_i, 0.0, 0.0),
+        Target::new(m_t, v0),
+        Contact::new(k_c, 0.0, SeparationRule::Penetration),
+    );
+    for (rate, phase) in [(100.0, 0.0), (100.0, 0.6), (333.0, 0.25), (2e3, 0.0)] {
+        let (te, vt) = free_hand_closed_form(m_i, m_t, k_c, v0, rate, phase);
+        let c = Controller::new(rate).phase(phase);
+        let (run, _) =
+            realize(&s.with_controller(Some(c)), &SimulationSettings::default()).unwrap();
+        let first = &run.contacts[0];
+        assert!(
+            (first.end.unwrap() - te).abs() < 1e-12,
+            "{rate} {phase}: {:?} {te}",
+            first.end
+        );
+        assert!(
+            (first.e_r.unwrap() + vt / v0).abs() < 1e-10,
+            "{rate} {phase}: {:?} {}",
+            first.e_r,
+            -vt / v0
+        );
+    }
+    // The limit: a free elastic collision with a mass m_i, e_R = (m_i − m_t)/(m_i + m_t).
+    let (_, vt) = free_hand_closed_form(m_i, m_t, k_c, v0, 1e5, 0.0);
+    assert!((-vt / v0 - (m_i - m_t) / (m_i + m_t)).abs() < 1e-3);
+}
+
+#[test]
+fn the_one_period_map_apart_is_the_semi_implicit_euler_of_the_hand() {
+    // Ideal servo, no delay: apart the map of [x_h, v_c] is
+    // [[1, T], [−T·k/m, 1 − T·d/m − T²·k/m]] (x_h integrates the held command, then the
+    // reading at the next sample updates it).
+    let s = Scenario::paper_fig5();
+    let (m, d, k): (f64, f64, f64) = (10.0, 300.0, 50.0);
+    for rate in [5.0, 14.0, 16.0, 100.0, 1e3] {
+        let t = 1.0 / rate;
+        let (tr, det) = (2.0 - t * d / m - t * t * k / m, 1.0 - t * d / m);
+        let disc = tr * tr - 4.0 * det;
+        // Real eigenvalues (tr ± sqrt(disc))/2, else a complex pair of modulus sqrt(det).
+        let radius = if disc >= 0.0 {
+            (tr.abs() + disc.sqrt()) / 2.0
+        } else {
+            det.sqrt()
+        };
+        let (_, l) = realize(
+            &s.with_controller(Some(Controller::new(rate))),
+            &SimulationSettings::default(),
+        )
+        .unwrap();
+        assert!(
+            (l.spectral_radius_apart - radius).abs() < 1e-9,
+            "{rate}: {} {radius}",
+            l.spectral_radius_apart
+        );
+        // Forward Euler on the hand's fast pole d/m = 30 1/s: unstable apart at 5 and
+        // 14 Hz (T·d/m > 2); in contact the stiff contact needs more (16 Hz is unstable
+        // there), 1 kHz is stable in both.
+        assert_eq!(radius > 1.0, rate < 15.0, "{rate}: {radius}");
+        assert_eq!(l.stable, l.spectral_radius <= 1.0 + 1e-9);
+        assert_eq!(
+            l.stable,
+            rate >= 100.0,
+            "{rate}: {}",
+            l.spectral_radius_contact
+        );
+    }
+}
+
+#[test]
+fn the_engine_agrees_with_an_independent_rk4_integrator() {
+    let (m_i, d_i, k_i, m_t, k_c, d_c, v0) = (10.0, 300.0, 50.0, 50.0, 5e4, 30.0, 0.1);
+    let s = Scenario::new(
+        Impedance::new(m_i, d_i, k_i),
+        Target::new(m_t, v0),
+        Contact::new(k_c, d_c, SeparationRule::Penetration),
+    );
+    let mut cases = 0;
+    for rate in [50.0, 200.0, 1000.0] {
+        for delay in [0u32, 1, 3] {
+            for servo in [None, Some((50.0, 2.0)), Some((500.0, 20.0))] {
+                for phase in [0.0, 0.37] {
+                    let reference = Setup {
+                        m_i,
+                        d_i,
+                        k_i,
+                        m_t,
+                        k_c,
+                        d_c,
+                        v0,
+                        rate,
+                        delay: delay as usize,
+                        servo,
+                        phase,
+                        h_max: 2e-6,
+                    }
+                    .first_contact(10.0);
+                    let mut c = Controller::new(rate).delay(delay).phase(phase);
+                    if let Some((ws, ma)) = servo {
+                        c = c.servo(ws, ma);
+                    }
+                    let (run, _) =
+                        realize(&s.with_controller(Some(c)), &SimulationSettings::default())
+                            .unwrap();
+                    let first = &run.contacts[0];
+                    let (te, vt, vh) = reference.expect("the reference's contact ends");
+                    let what = format!("rate {rate} delay {delay} servo {servo:?} phase {phase}");
+                    assert!(
+                        (first.end.unwrap() - te).abs() < 1e-9,
+                        "{what}: {:?} {te}",
+                        first.end
+                    );
+                    assert!(
+                        (first.e_r.unwrap() + vt / v0).abs() < 1e-9,
+                        "{what}: {:?} {}",
+                        first.e_r,
+                        -vt / v0
+                    );
+                    assert!(
+                        (first.hand_velocity_after.unwrap() - vh).abs() < 1e-9 * v0,
+                        "{what}"
+                    );
+                    cases += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(cases, 54);
+}

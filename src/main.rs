@@ -462,6 +462,48 @@ struct GraspArgs {
     time_margin: Option<f64>,
 }
 
+/// The flight computer realizing the impedance (docs/physics.md section 11): with a
+/// control rate (here or in the problem file's `controller` section) simulate also runs
+/// the realized hand.
+#[derive(Args, Debug, Clone, Default)]
+struct ControllerArgs {
+    /// Control rate f_c of the sampled impedance controller, Hz (the period T = 1/f_c).
+    #[arg(long = "control-rate", value_name = "HZ", allow_hyphen_values = true)]
+    control_rate: Option<f64>,
+    /// Delay of the force and state readings, whole control periods [default: 0].
+    #[arg(long = "control-delay", value_name = "PERIODS")]
+    control_delay: Option<u32>,
+    /// Velocity servo bandwidth ω_s, rad/s (with --arm-mass; neither: an ideal servo, ẋ_h = v_c).
+    #[arg(
+        long = "servo-bandwidth",
+        value_name = "RAD_PER_S",
+        allow_hyphen_values = true
+    )]
+    servo_bandwidth: Option<f64>,
+    /// The arm's apparent mass at the hand along the normal m_a, kg (with --servo-bandwidth).
+    #[arg(long = "arm-mass", value_name = "KG", allow_hyphen_values = true)]
+    arm_mass: Option<f64>,
+    /// Phase of the sampling clock, periods in [0, 1): samples at (k + phase)·T after the first contact's start [default: 0].
+    #[arg(
+        long = "control-phase",
+        value_name = "PERIODS",
+        allow_hyphen_values = true
+    )]
+    control_phase: Option<f64>,
+}
+
+impl ControllerArgs {
+    fn overrides(&self) -> vmitune::problem::ControllerOverrides {
+        vmitune::problem::ControllerOverrides {
+            rate: self.control_rate,
+            delay: self.control_delay,
+            servo_bandwidth: self.servo_bandwidth,
+            arm_mass: self.arm_mass,
+            phase: self.control_phase,
+        }
+    }
+}
+
 impl GraspArgs {
     fn overrides(&self) -> vmitune::problem::GraspOverrides {
         vmitune::problem::GraspOverrides {
@@ -626,6 +668,7 @@ impl ScenarioArgs {
             horizon: self.horizon,
             max_contacts: self.max_contacts,
             grasp: Default::default(),
+            controller: Default::default(),
         }
     }
 
@@ -646,8 +689,10 @@ struct SimulateArgs {
     #[command(flatten)]
     grasp: GraspArgs,
     #[command(flatten)]
+    controller: ControllerArgs,
+    #[command(flatten)]
     source: DesignSource,
-    /// Print one JSON object (schema vmitune.simulate/1) instead of the summary (with contact_law and target_geometry when the problem gives them).
+    /// Print one JSON object (schema vmitune.simulate/1) instead of the summary (with contact_law and target_geometry when the problem gives them, realized and realization with a controller).
     #[arg(long)]
     json: bool,
     /// Write a CSV trace (t, x_h, x_t, v_h, v_t, force, in_contact; s, m, m/s, N) with the exact event times included.
@@ -1061,10 +1106,27 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Error> {
     ])?;
     let (problem, mut o) = given_hand_run(&args.scenario, &args.hand, &args.source)?;
     o.grasp = args.grasp.overrides();
+    o.controller = args.controller.overrides();
     let scenario = problem.scenario(&o)?;
     let settings = problem.settings(&o)?;
     let rigid = problem.rigid_target(&o)?;
     let time_margin = problem.time_margin(&o)?;
+    if scenario.controller.is_some() && args.trace.is_some() {
+        return Err(Error::invalid(
+            "--trace",
+            args.trace
+                .as_ref()
+                .map_or(String::new(), |p| p.display().to_string()),
+            "no --trace with a controller: the realized run's trace is not drawn yet, and the \
+             ideal run's would read as the realized one (docs/physics.md section 11)",
+        ));
+    }
+    // The realized hand first: a refusal (a grasp, a non-linear law) before the ideal run.
+    let realized = match scenario.controller {
+        Some(_) => Some(vmitune::realize(&scenario, &settings)?),
+        None => None,
+    };
+    let scenario = scenario.with_controller(None);
     let step = |first: Option<f64>, total: f64| match args.trace_step {
         Some(s) => s,
         None => vmitune::simulation::auto_trace_step(first, total),
@@ -1073,6 +1135,9 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Error> {
     vmitune::simulation::linear_stand_in(&scenario)?;
     let sim = vmitune::simulate(&scenario, &settings)?;
     let mut report = SimulateReport::from_simulation(&sim)?.with_time_margin(time_margin);
+    if let Some((run, loop_)) = &realized {
+        report = report.with_realization(run, loop_);
+    }
     let rows = match &args.trace {
         Some(_) => Some(sim.trace(step(sim.first_contact().duration, sim.final_time))?),
         None => None,
@@ -1101,7 +1166,8 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Error> {
 
 fn run_sweep(args: &SweepArgs, quiet: bool) -> Result<(), Error> {
     let mut problem = args.scenario.problem()?;
-    let unused = unused_grasp(&mut problem, "sweep")?;
+    let mut unused = unused_grasp(&mut problem, "sweep")?;
+    unused.extend(unused_controller(&mut problem, "sweep")?);
     let o = args.scenario.with_hand(&args.hand);
     let scenario = problem.scenario(&o)?;
     let settings = problem.settings(&o)?;
@@ -1256,7 +1322,23 @@ fn figure_problem(scenario: &ScenarioArgs, default: &str) -> Result<ProblemFile,
         None => ProblemFile::from_json(default, Path::new("built-in paper case"))?,
     };
     unused_grasp(&mut file, "the paper's figures")?;
+    print_warnings(unused_controller(&mut file, "the paper's figures")?);
     Ok(file)
+}
+
+/// Drops a problem file's `controller` section for `command`, which runs the ideal
+/// impedance hand, with the warning that says so (none when there is no such section); a
+/// bad section is still refused.
+fn unused_controller(file: &mut ProblemFile, command: &str) -> Result<Vec<String>, Error> {
+    if file.controller.is_none() {
+        return Ok(Vec::new());
+    }
+    file.controller(&ScenarioOverrides::default())?;
+    file.controller = None;
+    Ok(vec![format!(
+        "the problem's controller section is not used by {command}, which runs the ideal \
+         impedance hand (simulate runs the realized one)"
+    )])
 }
 
 /// Drops a problem file's `grasp` section for `command`, which does not model the
@@ -1307,13 +1389,15 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
     match &args.kind {
         PlotKind::Trace(a) => {
             refuse_restitution(&a.scenario, "plot trace")?;
-            let (problem, mut o) = given_hand_run(&a.scenario, &a.hand, &a.source)?;
+            let (mut problem, mut o) = given_hand_run(&a.scenario, &a.hand, &a.source)?;
+            let unused = unused_controller(&mut problem, "plot trace")?;
             o.grasp = a.grasp.overrides();
             let scenario = problem.scenario(&o)?;
             let settings = problem.settings(&o)?;
             vmitune::simulation::linear_stand_in(&scenario)?;
             let svg = vmitune::plot::trace(&vmitune::simulate(&scenario, &settings)?, a.until)?.svg;
             print_warnings(problem.unit_warnings(&o));
+            print_warnings(unused);
             write_svg(&a.out, &svg)
         }
         PlotKind::Fig5(a) => {
@@ -1384,7 +1468,8 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
 }
 
 fn run_map(a: &PlotMapArgs, quiet: bool) -> Result<(), Error> {
-    let file = a.scenario.problem()?;
+    let mut file = a.scenario.problem()?;
+    print_warnings(unused_controller(&mut file, "plot map")?);
     let so = ScenarioOverrides {
         grasp: a.grasp.overrides(),
         ..a.scenario.with_hand(&a.hand)

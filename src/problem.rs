@@ -229,6 +229,42 @@ pub struct GraspOverrides {
     pub time_margin: Option<f64>,
 }
 
+/// The `controller` section: the flight computer realizing the impedance
+/// (docs/physics.md section 11).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerSection {
+    /// Control rate `f_c`, Hz.
+    pub rate: Option<f64>,
+    /// Delay `n_d` of the readings, whole periods (default 0).
+    pub delay: Option<u32>,
+    /// Velocity servo bandwidth `ω_s`, rad/s (with `arm_mass`; neither: an ideal servo).
+    pub servo_bandwidth: Option<f64>,
+    /// The arm's apparent mass at the hand along the normal `m_a`, kg (with
+    /// `servo_bandwidth`).
+    pub arm_mass: Option<f64>,
+    /// Phase `φ` of the sampling clock, periods in `[0, 1)` (default 0, or the middle of
+    /// `phase_range`).
+    pub phase: Option<f64>,
+    /// Uncertainty range of the phase, periods within `[0, 1)`.
+    pub phase_range: Option<Range>,
+}
+
+/// Controller values given on the command line; each overrides the problem file's.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ControllerOverrides {
+    /// `--control-rate`, Hz.
+    pub rate: Option<f64>,
+    /// `--control-delay`, periods.
+    pub delay: Option<u32>,
+    /// `--servo-bandwidth`, rad/s.
+    pub servo_bandwidth: Option<f64>,
+    /// `--arm-mass`, kg.
+    pub arm_mass: Option<f64>,
+    /// `--control-phase`, periods.
+    pub phase: Option<f64>,
+}
+
 /// A problem file. Every field is optional; commands say which they need.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -258,6 +294,9 @@ pub struct ProblemFile {
     /// The gripper (absent: the capture sequence is not modelled).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub grasp: Option<GraspSection>,
+    /// The flight computer realizing the impedance (absent: the ideal impedance hand).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub controller: Option<ControllerSection>,
 }
 
 /// A JSON error as one line naming the key it happened at (`hand.mass: invalid type …`),
@@ -556,6 +595,8 @@ pub struct ScenarioOverrides {
     pub max_contacts: Option<usize>,
     /// The gripper's values.
     pub grasp: GraspOverrides,
+    /// The controller's values.
+    pub controller: ControllerOverrides,
 }
 
 /// The one rule for a value that also has a range (`target.mass` and `mass_range`,
@@ -865,8 +906,69 @@ impl ProblemFile {
         );
         scenario.law = self.contact_law(o);
         scenario.grasp = self.grasp(o)?;
+        scenario.controller = self.controller(o)?;
         scenario.validate()?;
         Ok(scenario)
+    }
+
+    /// The controller with the overrides applied (`--control-rate` over
+    /// `controller.rate`, …), validated; `None` when neither the file nor the flags give
+    /// one. A controller needs its rate; the servo needs both its bandwidth and the arm's
+    /// mass (neither: the ideal servo); the phase defaults to the middle of
+    /// `controller.phase_range`, else 0.
+    pub fn controller(&self, o: &ScenarioOverrides) -> Result<Option<crate::Controller>> {
+        let f = self.controller.clone().unwrap_or_default();
+        let c = &o.controller;
+        let rate = c.rate.or(f.rate);
+        let delay = c.delay.or(f.delay);
+        let bandwidth = c.servo_bandwidth.or(f.servo_bandwidth);
+        let arm_mass = c.arm_mass.or(f.arm_mass);
+        let range = f.phase_range;
+        if let Some(r) = range {
+            crate::controller::check_phase("controller.phase_range.lo", r.lo)?;
+            crate::controller::check_phase("controller.phase_range.hi", r.hi)?;
+        }
+        let phase = nominal_value("controller.phase", c.phase.or(f.phase), range)?;
+        let any = self.controller.is_some()
+            || rate.is_some()
+            || delay.is_some()
+            || bandwidth.is_some()
+            || arm_mass.is_some()
+            || phase.is_some();
+        if !any {
+            return Ok(None);
+        }
+        let mut controller = crate::Controller::new(required(
+            rate,
+            "controller.rate",
+            "--control-rate",
+            "controller.rate",
+        )?)
+        .delay(delay.unwrap_or(0))
+        .phase(phase.unwrap_or(0.0));
+        match (bandwidth, arm_mass) {
+            (Some(b), Some(m)) => controller = controller.servo(b, m),
+            (None, None) => {}
+            (Some(_), None) => {
+                return Err(Error::Missing {
+                    field: "controller.arm_mass".into(),
+                    hint: "a servo bandwidth needs the arm's mass it drives: give --arm-mass or \
+                           \"controller.arm_mass\" in the problem file (neither: an ideal servo)"
+                        .into(),
+                });
+            }
+            (None, Some(_)) => {
+                return Err(Error::Missing {
+                    field: "controller.servo_bandwidth".into(),
+                    hint: "the arm's mass acts through a servo of finite bandwidth: give \
+                           --servo-bandwidth or \"controller.servo_bandwidth\" in the problem \
+                           file (neither: an ideal servo, where the arm's mass does not act)"
+                        .into(),
+                });
+            }
+        }
+        controller.validate()?;
+        Ok(Some(controller))
     }
 
     /// The gripper with the overrides applied (`--closing-time` over `grasp.closing_time`,

@@ -486,6 +486,84 @@ pub struct SimulateReport {
     pub warnings: Vec<String>,
     /// Reasons for `null` values.
     pub undefined: UndefinedMap,
+    /// The realized hand's run (docs/physics.md section 11), with a controller only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub realized: Option<RealizedJson>,
+    /// How the sampled loop realizes the impedance, with a controller only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub realization: Option<RealizationJson>,
+}
+
+/// Why a realized run has no `capture`.
+pub const NO_REALIZED_CAPTURE: &str =
+    "the capture sequence of a realized hand is not modelled yet (docs/physics.md section 11)";
+
+/// The realized hand's run beside the ideal one (docs/physics.md section 11).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RealizedJson {
+    /// The realized first contact's `e_R` (Eq. 9).
+    pub e_r: Option<f64>,
+    /// Its simulated virtual mass (Eq. 11 inverted, with the boundary's `e`), kg.
+    pub virtual_mass: Option<f64>,
+    /// The realized first contact.
+    pub first_contact: FirstContactJson,
+    /// Every contact of the realized run.
+    pub contacts: Vec<ContactRecord>,
+    /// The whole realized run.
+    #[serde(rename = "final")]
+    pub final_: FinalJson,
+    /// The realized capture sequence: `null`, not modelled yet (the reason in
+    /// `undefined`).
+    pub capture: Option<CaptureJson>,
+    /// Reasons for `null` values.
+    pub undefined: UndefinedMap,
+}
+
+/// The sampled loop of a realized run (docs/physics.md section 11).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RealizationJson {
+    /// Control rate `f_c`, Hz.
+    pub rate: f64,
+    /// Control period `T`, s.
+    pub period: f64,
+    /// Delay `n_d`, periods.
+    pub delay: u32,
+    /// Servo bandwidth `ω_s`, rad/s (`null`: the ideal servo).
+    pub servo_bandwidth: Option<f64>,
+    /// The arm's mass `m_a`, kg (`null`: the ideal servo).
+    pub arm_mass: Option<f64>,
+    /// Clock phase `φ`, periods.
+    pub phase: f64,
+    /// `spectral_radius ≤ 1 + 1e-9`.
+    pub stable: bool,
+    /// The larger of the one-period maps' spectral radii.
+    pub spectral_radius: f64,
+    /// In contact.
+    pub spectral_radius_contact: f64,
+    /// Apart (the hand, its command and the delay line).
+    pub spectral_radius_apart: f64,
+    /// Samples in the realized first contact, `[0, t_e)`.
+    pub samples_in_first_contact: Option<u64>,
+    /// The realization gap: realized minus ideal simulated virtual mass, kg.
+    pub virtual_mass_gap: Option<f64>,
+}
+
+impl FinalJson {
+    /// The whole run of `sim`.
+    fn of(sim: &Simulation) -> Self {
+        FinalJson {
+            time: sim.final_time,
+            target_velocity: sim.final_target_velocity(),
+            hand_velocity: sim.final_hand_velocity(),
+            relative_target_velocity: sim.final_state[3] / sim.scenario.target.approach_speed,
+            contacts: sim.contacts.len(),
+            stroke: sim.stroke,
+            outcome: sim.outcome(),
+            stop_reason: sim.stop_reason,
+            horizon: sim.horizon,
+            max_contacts: sim.max_contacts,
+        }
+    }
 }
 
 /// Warnings every report about a run carries.
@@ -627,18 +705,7 @@ impl SimulateReport {
             virtual_mass: VirtualMassJson::new(&vm, averages),
             prediction: prediction.into(),
             contacts: sim.contacts.clone(),
-            final_: FinalJson {
-                time: sim.final_time,
-                target_velocity: sim.final_target_velocity(),
-                hand_velocity: sim.final_hand_velocity(),
-                relative_target_velocity: sim.final_state[3] / scenario.target.approach_speed,
-                contacts: sim.contacts.len(),
-                stroke: sim.stroke,
-                outcome: sim.outcome(),
-                stop_reason: sim.stop_reason,
-                horizon: sim.horizon,
-                max_contacts: sim.max_contacts,
-            },
+            final_: FinalJson::of(sim),
             capture: sim.capture.as_ref().map(|c| {
                 CaptureJson::new(
                     c,
@@ -652,7 +719,67 @@ impl SimulateReport {
                 Some(_) => UndefinedMap::new(),
                 None => UndefinedMap::from([("capture", NO_GRASP)]),
             },
+            realized: None,
+            realization: None,
         }
+    }
+
+    /// The same report with the realized hand's run `run` and its loop `loop_`
+    /// ([`crate::simulation::realize`]), the realized virtual mass with the report's
+    /// boundary `e`; a warning when the loop is unstable, and the realized run's own
+    /// warnings prefixed `realized: `.
+    #[must_use]
+    pub fn with_realization(
+        mut self,
+        run: &Simulation,
+        loop_: &crate::simulation::Realization,
+    ) -> Self {
+        let e = self.boundary.restitution;
+        let mut undefined = UndefinedMap::from([("capture", NO_REALIZED_CAPTURE)]);
+        let vm = run.first_contact_virtual_mass(e);
+        let realized_vm = vmi_value(&vm, "virtual_mass", &mut undefined);
+        let c = run.scenario.controller;
+        self.realization = Some(RealizationJson {
+            rate: c.map_or(f64::NAN, |c| c.rate),
+            period: loop_.period,
+            delay: c.map_or(0, |c| c.delay),
+            servo_bandwidth: c.and_then(|c| c.servo).map(|s| s.bandwidth),
+            arm_mass: c.and_then(|c| c.servo).map(|s| s.arm_mass),
+            phase: c.map_or(0.0, |c| c.phase),
+            stable: loop_.stable,
+            spectral_radius: loop_.spectral_radius,
+            spectral_radius_contact: loop_.spectral_radius_contact,
+            spectral_radius_apart: loop_.spectral_radius_apart,
+            samples_in_first_contact: loop_.samples_in_first_contact,
+            virtual_mass_gap: match (realized_vm, self.virtual_mass.simulated) {
+                (Some(r), Some(i)) => Some(r - i),
+                _ => None,
+            },
+        });
+        if !loop_.stable {
+            self.warnings.push(format!(
+                "the sampled loop is unstable at {} Hz: the spectral radius of its one-period map \
+                 is {} (in contact {}, apart {}); above 1 it chatters or diverges",
+                fmt_sig(c.map_or(f64::NAN, |c| c.rate), 6),
+                fmt_sig(loop_.spectral_radius, 6),
+                fmt_sig(loop_.spectral_radius_contact, 6),
+                fmt_sig(loop_.spectral_radius_apart, 6)
+            ));
+        }
+        for w in run_warnings(run) {
+            self.warnings.push(format!("realized: {w}"));
+        }
+        let first = run.first_contact();
+        self.realized = Some(RealizedJson {
+            e_r: first.e_r,
+            virtual_mass: realized_vm,
+            first_contact: first.into(),
+            contacts: run.contacts.clone(),
+            final_: FinalJson::of(run),
+            capture: None,
+            undefined,
+        });
+        self
     }
 
     /// The same report with the capture requirement's time margin `μ` (the capture's
@@ -818,6 +945,39 @@ impl SimulateReport {
                 sg(c.utilization),
                 sg(c.time_margin),
                 c.reason
+            );
+        }
+        if let (Some(r), Some(l)) = (&self.realized, &self.realization) {
+            let servo = match (l.servo_bandwidth, l.arm_mass) {
+                (Some(b), Some(m)) => format!("servo ω_s = {} rad/s, m_a = {} kg", sg(b), sg(m)),
+                _ => "ideal servo".to_string(),
+            };
+            let _ = writeln!(
+                out,
+                "control    {} Hz, delay {}, phase {}, {servo}: {} (spectral radius {}), {} in the first contact",
+                sg(l.rate),
+                count(l.delay as usize, "period", "periods"),
+                sg(l.phase),
+                if l.stable { "stable" } else { "UNSTABLE" },
+                sg(l.spectral_radius),
+                l.samples_in_first_contact
+                    .map_or("- samples".to_string(), |n| count(
+                        n as usize, "sample", "samples"
+                    )),
+            );
+            let _ = writeln!(
+                out,
+                "realized   e_R = {}  duration = {} s  peak force = {} N  m_v = {} kg (gap {} kg); {}, outcome {}",
+                n(r.e_r),
+                n(r.first_contact.duration),
+                sg(r.first_contact.peak_force),
+                n(r.virtual_mass),
+                n(l.virtual_mass_gap),
+                count(r.final_.contacts, "contact", "contacts"),
+                match r.final_.outcome {
+                    Outcome::Horizon => "undetermined (cut short)".to_string(),
+                    o => name(serde_json::to_value(o)),
+                }
             );
         }
         for w in &self.warnings {

@@ -511,6 +511,24 @@ const GRASP_ROWS: &[Row] = &[
     ),
 ];
 
+/// The controller's flags (docs/physics.md section 11), simulate's only: the realized
+/// hand needs a control rate, the servo both its bandwidth and the arm's mass.
+const CONTROLLER_ROWS: &[Row] = &[
+    ("--control-rate", Some("500"), &[]),
+    ("--control-delay", Some("1"), &["--control-rate", "500"]),
+    (
+        "--servo-bandwidth",
+        Some("200"),
+        &["--control-rate", "500", "--arm-mass", "5"],
+    ),
+    (
+        "--arm-mass",
+        Some("5"),
+        &["--control-rate", "500", "--servo-bandwidth", "200"],
+    ),
+    ("--control-phase", Some("0.5"), &["--control-rate", "500"]),
+];
+
 /// The target and contact flags of recommend and validate (no hand: they refuse it).
 const DESIGN_SCENARIO_ROWS: &[Row] = &[
     ("--problem", Some(TARGET), &[]),
@@ -571,7 +589,7 @@ fn table() -> Vec<(Vec<&'static str>, Vec<Row>)> {
         (
             vec!["simulate", "--problem", FIG5],
             with(
-                &with(SCENARIO_ROWS, GRASP_ROWS),
+                &with(&with(SCENARIO_ROWS, GRASP_ROWS), CONTROLLER_ROWS),
                 &[
                     (
                         "--problem",

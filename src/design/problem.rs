@@ -491,6 +491,16 @@ impl DesignProblem {
                  --closing-time and --capture-depth): it maximises the capture window",
             ));
         }
+        if nominal.controller.is_some() {
+            return Err(Error::invalid(
+                "controller",
+                "given",
+                "no controller in a design problem yet: recommend and validate hold the ideal \
+                 impedance (docs/physics.md section 6), and a design verified without the \
+                 controller would read as verified with it; simulate runs the realized hand \
+                 (docs/physics.md section 11)",
+            ));
+        }
         let capture = match nominal.grasp {
             Some(_) => Some(CaptureRequirement {
                 time_margin: file.time_margin(&so)?,
@@ -600,6 +610,8 @@ impl DesignProblem {
                 closing_time_range: u.closing_time,
                 time_margin: self.capture.map(|c| c.time_margin),
             }),
+            // A design problem has none (refused above).
+            controller: None,
         }
     }
 

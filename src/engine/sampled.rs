@@ -185,25 +185,30 @@ impl SampledEngine {
         (f - self.hand.damping * y[2] - self.hand.stiffness * y[0]) / self.hand.mass
     }
 
-    /// Whether the loop has settled in state `y` (docs/physics.md section 11): the
-    /// servo has caught up with the command and the controller's readings, the current
-    /// one and those in the delay line, no longer move it; the hand then moves uniformly
-    /// at `v_c`.
-    fn settled(&self, y: &Y, in_contact: bool) -> bool {
+    /// Whether the hand is at rest in state `y` (docs/physics.md section 11): the hand
+    /// and its command at rest, the controller's readings, the current one and those in
+    /// the delay line, no longer moving it; in contact also the target at rest and the
+    /// force not moving it.
+    fn at_rest(&self, y: &Y, in_contact: bool) -> bool {
         let level = REST_LEVEL * self.v0;
-        (y[2] - self.w).abs() <= level
-            && (self.period * self.reading(y, in_contact)).abs() <= level
-            && self.line.iter().all(|r| r.abs() <= level)
+        let t = self.period;
+        let hand = y[2].abs() <= level
+            && self.w.abs() <= level
+            && (t * self.reading(y, in_contact)).abs() <= level
+            && self.line.iter().all(|r| r.abs() <= level);
+        hand && (!in_contact
+            || (y[3].abs() <= level && (t * self.force(y) / self.target_mass).abs() <= level))
     }
 
-    /// Whether the contact is at rest in state `y`: settled, the hand and the target at
-    /// rest and the force not moving the target.
-    fn at_rest_in_contact(&self, y: &Y) -> bool {
+    /// Whether a free impedance hand (`k_i = d_i = 0`) apart in state `y` moves uniformly
+    /// from now on: its servo has caught up with the command, and the readings still in
+    /// the delay line (apart every new one is 0) no longer move it.
+    fn drifting(&self, y: &Y) -> bool {
         let level = REST_LEVEL * self.v0;
-        self.settled(y, true)
-            && y[2].abs() <= level
-            && y[3].abs() <= level
-            && (self.period * self.force(y) / self.target_mass).abs() <= level
+        self.hand.damping == 0.0
+            && self.hand.stiffness == 0.0
+            && (y[2] - self.w).abs() <= level
+            && self.line.iter().all(|r| r.abs() <= level)
     }
 
     /// The gate of a scaled state: positive exactly where the contact force acts
@@ -513,7 +518,7 @@ impl Engine for SampledEngine {
         }
         let i = usize::from(mode.in_contact());
         let starts_at_sample = std::mem::take(&mut self.at_sample);
-        if i == 1 && self.at_rest_in_contact(y) {
+        if i == 1 && self.at_rest(y, true) {
             return Ok(PhaseEnd::AtRest { tau: 0.0, y: *y });
         }
         // The grid: after a sample the geometric steps, then whole steps; a phase of
@@ -638,9 +643,9 @@ impl Engine for SampledEngine {
     }
 
     fn reach_time(&self, y: &Y) -> f64 {
-        // Settled, the hand moves uniformly at the command: a target no faster never
-        // comes back.
-        if self.settled(y, false) && y[3] <= 0.0 {
+        // At rest, or a free hand drifting uniformly at its command: a target no faster
+        // never comes back.
+        if (self.at_rest(y, false) || self.drifting(y)) && y[3] <= 0.0 {
             0.0
         } else {
             f64::INFINITY
@@ -648,8 +653,8 @@ impl Engine for SampledEngine {
     }
 
     fn free_sup(&self, y: &Y) -> Option<f64> {
-        // Called once the run has separated, the loop settled: a hand at rest stays
-        // where it is, one still commanded to move drifts for ever.
+        // Called once the run has separated: a hand at rest stays where it is, a free
+        // hand still commanded to move drifts for ever.
         (self.w.abs() <= REST_LEVEL * self.v0).then_some(y[0].abs())
     }
 }

@@ -141,6 +141,8 @@ struct RecommendArgs {
     #[command(flatten)]
     grasp: GraspArgs,
     #[command(flatten)]
+    controller: ControllerArgs,
+    #[command(flatten)]
     uncertainty: UncertaintyArgs,
     #[command(flatten)]
     search: SearchArgs,
@@ -163,6 +165,8 @@ struct ValidateArgs {
     scenario: ScenarioArgs,
     #[command(flatten)]
     grasp: GraspArgs,
+    #[command(flatten)]
+    controller: ControllerArgs,
     #[command(flatten)]
     uncertainty: UncertaintyArgs,
     #[command(flatten)]
@@ -464,7 +468,7 @@ struct GraspArgs {
 
 /// The flight computer realizing the impedance (docs/physics.md section 11): with a
 /// control rate (here or in the problem file's `controller` section) simulate also runs
-/// the realized hand.
+/// the realized hand, and recommend and validate verify with it.
 #[derive(Args, Debug, Clone, Default)]
 struct ControllerArgs {
     /// Control rate f_c of the sampled impedance controller, Hz (the period T = 1/f_c).
@@ -1210,6 +1214,7 @@ fn run_recommend(args: &RecommendArgs, quiet: bool) -> Result<bool, Error> {
     let o = design_overrides(&args.uncertainty, Some(&args.search));
     let so = ScenarioOverrides {
         grasp: args.grasp.overrides(),
+        controller: args.controller.overrides(),
         ..args.scenario.overrides()
     };
     let problem = DesignProblem::from_file(&file, &so, &o)?;
@@ -1284,6 +1289,7 @@ fn run_validate(args: &ValidateArgs, quiet: bool) -> Result<bool, Error> {
     let o = design_overrides(&args.uncertainty, None);
     let so = ScenarioOverrides {
         grasp: args.grasp.overrides(),
+        controller: args.controller.overrides(),
         ..args.scenario.overrides()
     };
     let problem = DesignProblem::from_file(&file, &so, &o)?;
@@ -1296,7 +1302,8 @@ fn run_validate(args: &ValidateArgs, quiet: bool) -> Result<bool, Error> {
             .unwrap_or(vmitune::design::validate::DEFAULT_SWEEP_POINTS),
     };
     let bar = Bar::new(quiet);
-    let report = validate_design_with_progress(&problem, hand, &settings, as_progress(&bar))?;
+    let report = validate_design_with_progress(&problem, hand, &settings, as_progress(&bar))?
+        .with_realization(&problem, &settings)?;
     drop(bar);
     print_warnings(problem.unit_warnings());
     let text = json(&report)?;

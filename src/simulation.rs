@@ -367,7 +367,15 @@ pub fn realize(
     scenario: &Scenario,
     settings: &SimulationSettings,
 ) -> Result<(Simulation, Realization)> {
-    let mut engine = sampled_engine(scenario, settings)?;
+    realize_with(sampled_engine(scenario, settings)?, scenario, settings)
+}
+
+/// [`realize`] through a given engine.
+fn realize_with(
+    mut engine: crate::engine::sampled::SampledEngine,
+    scenario: &Scenario,
+    settings: &SimulationSettings,
+) -> Result<(Simulation, Realization)> {
     let (contact, apart) = engine.realization()?;
     let period = engine.period();
     let radius = contact.max(apart);
@@ -400,6 +408,22 @@ pub fn realize(
             samples_in_first_contact: samples,
         },
     ))
+}
+
+/// The [`Realization`] of a scenario's controller without its run
+/// (`samples_in_first_contact` is `None`): the one-period maps' spectral radii.
+pub fn realization(scenario: &Scenario, settings: &SimulationSettings) -> Result<Realization> {
+    let engine = sampled_engine(scenario, settings)?;
+    let (contact, apart) = engine.realization()?;
+    let radius = contact.max(apart);
+    Ok(Realization {
+        period: engine.period(),
+        spectral_radius_contact: contact,
+        spectral_radius_apart: apart,
+        spectral_radius: radius,
+        stable: radius <= crate::engine::sampled::STABLE_RADIUS,
+        samples_in_first_contact: None,
+    })
 }
 
 /// The realized hand's engine of a scenario with a controller, validated (no grasp).
@@ -1165,6 +1189,47 @@ impl Simulation {
                 "the ideal run's trace: the realized hand's is not drawn yet (docs/physics.md \
                  section 11)",
             )),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Contact, Controller, Impedance, SeparationRule, Target};
+
+    /// The modal reach bound apart (engine/sampled.rs) ends a realized run early, never
+    /// differently: the contacts, their records and the stroke are those of the run
+    /// followed until the hand is at rest.
+    #[test]
+    fn the_reach_bound_ends_a_realized_run_as_the_run_to_rest_would() {
+        let fig5 = Scenario::paper_fig5();
+        let slow = Scenario::new(
+            Impedance::new(30.0, 300.0, 20.0),
+            Target::new(150.0, 0.03),
+            Contact::new(3e4, 60.0, SeparationRule::Penetration),
+        );
+        let cases = [
+            fig5.with_controller(Some(Controller::new(500.0))),
+            fig5.with_controller(Some(Controller::new(200.0).delay(2).servo(100.0, 3.0))),
+            slow.with_controller(Some(Controller::new(250.0).delay(3).servo(60.0, 25.0))),
+            slow.with_controller(Some(Controller::new(100.0).phase(0.4))),
+        ];
+        let settings = SimulationSettings::default();
+        for s in cases {
+            let (bounded, _) = realize(&s, &settings).unwrap();
+            let engine = sampled_engine(&s, &settings).unwrap().without_reach_bound();
+            let (to_rest, _) = realize_with(engine, &s, &settings).unwrap();
+            assert_eq!(bounded.contacts, to_rest.contacts, "{:?}", s.controller);
+            assert_eq!(bounded.stroke, to_rest.stroke, "{:?}", s.controller);
+            assert_eq!(bounded.stop_reason, StopReason::Separated);
+            assert_eq!(to_rest.stop_reason, StopReason::Separated);
+            // Ended well before the hand settled to 1e-12.
+            assert!(
+                bounded.final_time < 0.1 * to_rest.final_time,
+                "{:?}",
+                s.controller
+            );
         }
     }
 }

@@ -511,8 +511,9 @@ const GRASP_ROWS: &[Row] = &[
     ),
 ];
 
-/// The controller's flags (docs/physics.md section 11), simulate's only: the realized
-/// hand needs a control rate, the servo both its bandwidth and the arm's mass.
+/// The controller's flags (docs/physics.md section 11) of simulate, recommend and
+/// validate: the realized hand needs a control rate, the servo both its bandwidth and
+/// the arm's mass.
 const CONTROLLER_ROWS: &[Row] = &[
     ("--control-rate", Some("500"), &[]),
     ("--control-delay", Some("1"), &["--control-rate", "500"]),
@@ -527,6 +528,60 @@ const CONTROLLER_ROWS: &[Row] = &[
         &["--control-rate", "500", "--servo-bandwidth", "200"],
     ),
     ("--control-phase", Some("0.5"), &["--control-rate", "500"]),
+];
+
+/// The controller's flags of recommend and validate, on the paper's target without its
+/// grasp, at 2 kHz (the paper's design keeps the margin there).
+const DESIGN_CONTROLLER_ROWS: &[Row] = &[
+    (
+        "--control-rate",
+        Some("2000"),
+        &["--problem", "{dir}/target-no-grasp.json"],
+    ),
+    (
+        "--control-delay",
+        Some("1"),
+        &[
+            "--problem",
+            "{dir}/target-no-grasp.json",
+            "--control-rate",
+            "2000",
+        ],
+    ),
+    (
+        "--servo-bandwidth",
+        Some("2000"),
+        &[
+            "--problem",
+            "{dir}/target-no-grasp.json",
+            "--control-rate",
+            "2000",
+            "--arm-mass",
+            "5",
+        ],
+    ),
+    (
+        "--arm-mass",
+        Some("5"),
+        &[
+            "--problem",
+            "{dir}/target-no-grasp.json",
+            "--control-rate",
+            "2000",
+            "--servo-bandwidth",
+            "2000",
+        ],
+    ),
+    (
+        "--control-phase",
+        Some("0.5"),
+        &[
+            "--problem",
+            "{dir}/target-no-grasp.json",
+            "--control-rate",
+            "2000",
+        ],
+    ),
 ];
 
 /// The target and contact flags of recommend and validate (no hand: they refuse it).
@@ -643,7 +698,10 @@ fn table() -> Vec<(Vec<&'static str>, Vec<Row>)> {
                 "0",
             ],
             with(
-                &with(DESIGN_SCENARIO_ROWS, GRASP_ROWS),
+                &with(
+                    &with(DESIGN_SCENARIO_ROWS, GRASP_ROWS),
+                    DESIGN_CONTROLLER_ROWS,
+                ),
                 &[
                     ("--hand-mass-range", Some("1:100"), &[]),
                     ("--hand-damping-range", Some("10:5000"), &[]),
@@ -671,7 +729,10 @@ fn table() -> Vec<(Vec<&'static str>, Vec<Row>)> {
                 "0.02",
             ],
             with(
-                &with(DESIGN_SCENARIO_ROWS, GRASP_ROWS),
+                &with(
+                    &with(DESIGN_SCENARIO_ROWS, GRASP_ROWS),
+                    DESIGN_CONTROLLER_ROWS,
+                ),
                 &[
                     ("--design", Some(DESIGN), &[]),
                     ("--report", Some("{report}"), &["--margin", "0.02"]),
@@ -793,6 +854,12 @@ fn every_flag_of_every_subcommand_runs() {
     let dir = TempDir::new("every-flag");
     let d = dir.0.to_str().unwrap().to_string();
     let report = dir.path("report.json");
+    // The paper's target without its grasp: a controller refuses one (docs/physics.md
+    // section 11).
+    let mut target: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(TARGET).unwrap()).unwrap();
+    target.as_object_mut().unwrap().remove("grasp");
+    std::fs::write(dir.path("target-no-grasp.json"), target.to_string()).unwrap();
     let r = run(&[
         "recommend",
         "--problem",

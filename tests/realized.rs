@@ -227,3 +227,72 @@ fn the_engine_agrees_with_an_independent_rk4_integrator() {
     }
     assert_eq!(cases, 54);
 }
+
+/// The paper's design for its target keeps the margin with the ideal impedance and with
+/// a 2 kHz controller, fails at 40 Hz, and the minimum control rate the report gives is
+/// confirmed by validate just above it (its `rate`) and just below it (`failing_rate`).
+#[test]
+fn a_design_that_holds_ideally_fails_at_a_low_rate_and_the_minimum_rate_is_confirmed() {
+    use common::cli::run_with_timeout;
+    use common::tempdir::TempDir;
+    let timeout = std::time::Duration::from_secs(120);
+    let dir = TempDir::new("realized-design");
+    let mut target: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(common::cli::root().join("problems/paper-target.json")).unwrap(),
+    )
+    .unwrap();
+    target.as_object_mut().unwrap().remove("grasp");
+    let problem = dir.write("target.json", &target.to_string());
+    let design = "21.033147932215247,867.2341902765673,1820.8404281654748";
+    let validate = |extra: &[&str]| {
+        let mut args = vec![
+            "validate",
+            "--problem",
+            &problem,
+            "--design",
+            design,
+            "--json",
+        ];
+        args.extend(extra);
+        let r = run_with_timeout(&args, timeout);
+        let v: serde_json::Value =
+            serde_json::from_str(&r.stdout).unwrap_or_else(|e| panic!("{e}: {}", r.stderr));
+        (r.code, v)
+    };
+    let (code, ideal) = validate(&[]);
+    assert_eq!(code, Some(0));
+    assert_eq!(ideal["pass"], true);
+    assert!(ideal.get("realization").is_none());
+    let (code, fast) = validate(&["--control-rate", "2000"]);
+    assert_eq!(code, Some(0), "{fast}");
+    let (code, slow) = validate(&["--control-rate", "40"]);
+    assert_eq!(code, Some(1));
+    assert_eq!(slow["pass"], false);
+    let m = &fast["realization"]["minimum_control_rate"];
+    let (rate, failing) = (
+        m["rate"].as_f64().unwrap(),
+        m["failing_rate"].as_f64().unwrap(),
+    );
+    assert!(
+        failing < rate && rate / failing <= 1.0 + 1e-3 + 1e-12,
+        "{m}"
+    );
+    assert!((40.0..2000.0).contains(&failing), "{m}");
+    let (code, above) = validate(&["--control-rate", &rate.to_string()]);
+    assert_eq!(
+        (code, &above["pass"]),
+        (Some(0), &serde_json::Value::Bool(true))
+    );
+    let (code, below) = validate(&["--control-rate", &failing.to_string()]);
+    assert_eq!(
+        (code, &below["pass"]),
+        (Some(1), &serde_json::Value::Bool(false))
+    );
+    // The realization gap is small at 2 kHz: the same virtual mass within 1 % (0.41 %).
+    let gap = fast["realization"]["virtual_mass_gap"].as_f64().unwrap();
+    let ideal_vm = fast["realization"]["ideal_virtual_mass"].as_f64().unwrap();
+    assert!(
+        gap.abs() < 1e-2 * ideal_vm && gap != 0.0,
+        "{gap} {ideal_vm}"
+    );
+}

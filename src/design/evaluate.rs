@@ -72,6 +72,19 @@ pub struct CaseResult {
     /// pushed away leaves the hand.
     #[serde(skip)]
     pub last_contact_end: Option<f64>,
+    /// With a controller: the spectral radius of the sampled loop's one-period maps in
+    /// this scenario (docs/physics.md section 11; above 1 + 1e-9 the case fails); absent
+    /// for the ideal hand.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub spectral_radius: Option<f64>,
+}
+
+impl CaseResult {
+    /// Whether the case's sampled loop, if any, is unstable.
+    pub fn loop_unstable(&self) -> bool {
+        self.spectral_radius
+            .is_some_and(|r| r > crate::engine::sampled::STABLE_RADIUS)
+    }
 }
 
 /// The capture sequence of one scenario (docs/physics.md section 10).
@@ -210,6 +223,7 @@ pub fn case_result(
             miss: c.miss,
         }),
         last_contact_end: sim.contacts.last().and_then(|c| c.end),
+        spectral_radius: None,
     }
 }
 
@@ -385,6 +399,12 @@ pub trait CaseEvaluator: Sync {
     /// Whether the linear contact's energy bounds ([`stroke_bound`], [`peak_force_bound`])
     /// apply to the cases: otherwise the stroke and peak-force limits are settled by runs.
     fn energy_bounds(&self) -> bool;
+
+    /// Whether the hand's realization is stable in a case (docs/physics.md section 11):
+    /// always for the ideal impedance hand.
+    fn loop_stable(&self, _case: &Self::Case, _hand: Impedance) -> crate::Result<bool> {
+        Ok(true)
+    }
 }
 
 /// The exact linear engine ([`evaluate_case`]): a case is the scenario itself.
@@ -520,6 +540,14 @@ pub fn summarize(problem: &DesignProblem, hand: Impedance, results: &[CaseResult
     }
     if results.iter().any(|r| r.e_r.is_some_and(|e| e <= -1.0)) {
         failures.push("e_R ≤ −1: the target passes through".into());
+    }
+    let unstable = results.iter().filter(|r| r.loop_unstable()).count();
+    if unstable > 0 {
+        failures.push(format!(
+            "the sampled loop is unstable in {unstable} of {} scenarios (largest spectral radius {:.6})",
+            results.len(),
+            max(|r| r.spectral_radius.unwrap_or(0.0))
+        ));
     }
     if let Some(s) = c.max_stroke
         && max_stroke > s
@@ -865,6 +893,11 @@ impl<'a, E: CaseEvaluator> Verifier<'a, E> {
         let mut near_limit = false;
         // The predictions that come with the simulated first contacts.
         let mut predicted: Vec<Option<Vmi>> = vec![None; self.cases.len()];
+        for case in self.cases {
+            if !self.ev.loop_stable(case, hand)? {
+                return Ok(Verdict::Fail);
+            }
+        }
         for &i in &self.first_order {
             let (fc, m) = self.ev.first_contact(&self.cases[i], hand)?;
             predicted[i] = m;
@@ -958,7 +991,8 @@ impl<'a, E: CaseEvaluator> Verifier<'a, E> {
 }
 
 /// The uncertain parameters with a non-degenerate range, as `(index, range)`:
-/// 0 `m_t`, 1 `v0`, 2 `k_c`, 3 `d_c`, 4 the closing time `t_g`.
+/// 0 `m_t`, 1 `v0`, 2 `k_c`, 3 `d_c`, 4 the closing time `t_g`, 5 the control clock's
+/// phase.
 fn uncertain(problem: &DesignProblem) -> Vec<(usize, crate::problem::Range)> {
     let u = &problem.uncertainty;
     [
@@ -967,6 +1001,8 @@ fn uncertain(problem: &DesignProblem) -> Vec<(usize, crate::problem::Range)> {
         u.contact_stiffness,
         u.contact_damping,
         u.closing_time.filter(|_| problem.nominal.grasp.is_some()),
+        u.control_phase
+            .filter(|_| problem.nominal.controller.is_some()),
     ]
     .into_iter()
     .enumerate()
@@ -980,7 +1016,8 @@ fn set_param(s: &mut Scenario, i: usize, v: f64) {
         1 => s.target.approach_speed = v,
         2 => s.contact.stiffness = v,
         3 => s.contact.damping = v,
-        _ => s.grasp = s.grasp.map(|g| g.with_closing_time(v)),
+        4 => s.grasp = s.grasp.map(|g| g.with_closing_time(v)),
+        _ => s.controller = s.controller.map(|c| c.phase(v)),
     }
 }
 

@@ -42,6 +42,7 @@ pub mod evaluate;
 pub mod law;
 pub mod objective;
 pub mod problem;
+pub mod realized;
 pub mod report;
 pub mod search;
 pub mod validate;

@@ -41,6 +41,10 @@ pub struct Uncertainty {
     /// Range of the gripper's closing time `t_g`, s (with a grasp).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub closing_time: Option<Range>,
+    /// Range of the control clock's phase, periods (with a controller; docs/physics.md
+    /// section 11).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub control_phase: Option<Range>,
 }
 
 /// The capture requirement of a problem with a grasp (docs/physics.md section 10): every
@@ -491,16 +495,6 @@ impl DesignProblem {
                  --closing-time and --capture-depth): it maximises the capture window",
             ));
         }
-        if nominal.controller.is_some() {
-            return Err(Error::invalid(
-                "controller",
-                "given",
-                "no controller in a design problem yet: recommend and validate hold the ideal \
-                 impedance (docs/physics.md section 6), and a design verified without the \
-                 controller would read as verified with it; simulate runs the realized hand \
-                 (docs/physics.md section 11)",
-            ));
-        }
         let capture = match nominal.grasp {
             Some(_) => Some(CaptureRequirement {
                 time_margin: file.time_margin(&so)?,
@@ -517,6 +511,12 @@ impl DesignProblem {
                 closing_time: file
                     .closing_time_range(&so)
                     .filter(|_| nominal.grasp.is_some()),
+                // Unless a phase is given on the command line, which fixes it.
+                control_phase: file
+                    .controller
+                    .as_ref()
+                    .and_then(|c| c.phase_range)
+                    .filter(|_| nominal.controller.is_some() && so.controller.phase.is_none()),
             },
             capture,
             bounds,
@@ -610,8 +610,14 @@ impl DesignProblem {
                 closing_time_range: u.closing_time,
                 time_margin: self.capture.map(|c| c.time_margin),
             }),
-            // A design problem has none (refused above).
-            controller: None,
+            controller: n.controller.map(|c| crate::problem::ControllerSection {
+                rate: Some(c.rate),
+                delay: Some(c.delay),
+                servo_bandwidth: c.servo.map(|s| s.bandwidth),
+                arm_mass: c.servo.map(|s| s.arm_mass),
+                phase: Some(c.phase),
+                phase_range: u.control_phase,
+            }),
         }
     }
 
@@ -640,6 +646,15 @@ impl DesignProblem {
     /// The nominal scenario with a candidate hand.
     pub fn with_hand(&self, hand: Impedance) -> Scenario {
         self.nominal.with_hand(hand)
+    }
+
+    /// The same problem with its controller at another rate, Hz (no controller: the
+    /// same problem).
+    #[must_use]
+    pub fn with_control_rate(&self, rate: f64) -> Self {
+        let mut p = *self;
+        p.nominal.controller = p.nominal.controller.map(|c| c.with_rate(rate));
+        p
     }
 }
 

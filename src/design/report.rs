@@ -305,6 +305,10 @@ pub struct RecommendReport {
     /// range (absent for the linear law).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub contact_law: Option<DesignLawJson>,
+    /// With a controller: the recommended (or closest) design's realization and its
+    /// minimum control rate (docs/physics.md section 11).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub realization: Option<super::realized::DesignRealization>,
 }
 
 fn design_warnings(problem: &DesignProblem, e: &Evaluation) -> Vec<String> {
@@ -396,6 +400,7 @@ impl RecommendReport {
             search: result.stats,
             warnings: Vec::new(),
             contact_law: DesignLawJson::of(problem)?,
+            realization: None,
         };
         let samples = result
             .validation_cases
@@ -432,6 +437,19 @@ impl RecommendReport {
                 ));
                 report.conflicting = conflicting;
             }
+        }
+        // The realization of the recommended (or closest) design, at validate's scenarios.
+        if let Some(d) = report.recommended.as_ref().or(report.closest.as_ref()) {
+            let settings = super::validate::ValidationSettings {
+                samples: problem.settings.samples,
+                seed: problem.settings.seed,
+                sweep_points: super::validate::DEFAULT_SWEEP_POINTS,
+            };
+            report.realization = super::realized::design_realization(
+                problem,
+                crate::Impedance::new(d.hand_mass, d.hand_damping, d.hand_stiffness),
+                &settings,
+            )?;
         }
         Ok(report)
     }
@@ -580,6 +598,14 @@ impl RecommendReport {
                 "verified  by the {} engine: every screened candidate over {} scenarios (the nominal one and the corners), {} scenario boundaries e(v) simulated",
                 n.engine, s.corner_cases, n.boundary_cases
             );
+        }
+        if let Some(r) = &self.realization {
+            let _ = writeln!(
+                out,
+                "verified  by the realized hand (docs/physics.md section 11): every screened candidate over {}",
+                crate::report::count(s.corner_cases, "scenario", "scenarios")
+            );
+            out.push_str(&r.to_text());
         }
         for w in &self.warnings {
             let _ = writeln!(out, "warning   {w}");

@@ -575,14 +575,25 @@ pub fn linear_search(
     stats.screened = screened.len();
 
     let corners = corner_set(problem);
-    verify(
-        &LinearCases(problem),
-        &lin,
-        &screened,
-        corners,
-        stats,
-        progress,
-    )
+    match problem.nominal.controller {
+        // The realized hand verifies (docs/physics.md section 11); the ideal screened.
+        Some(_) => verify(
+            &super::realized::RealizedCases(problem),
+            &lin,
+            &screened,
+            corners,
+            stats,
+            progress,
+        ),
+        None => verify(
+            &LinearCases(problem),
+            &lin,
+            &screened,
+            corners,
+            stats,
+            progress,
+        ),
+    }
 }
 
 /// The stages of every search after the screening: every `screened` candidate (`(z, its

@@ -154,6 +154,10 @@ pub struct ValidationReport {
     /// 10), its largest capture utilization beside the virtual-mass `worst_utilization`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub capture: Option<super::evaluate::CaptureSummary>,
+    /// With a controller: the realization of the design and its minimum control rate
+    /// ([`ValidationReport::with_realization`]; docs/physics.md section 11).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub realization: Option<super::realized::DesignRealization>,
     /// Every scenario checked, in evaluation order (not in the JSON, whose `failures`
     /// lists the first failing ones; [`ValidationReport::cases_csv`] writes them all).
     #[serde(skip)]
@@ -174,6 +178,12 @@ fn case_failures(problem: &DesignProblem, c: &CaseResult) -> Vec<String> {
             Some(_) => "e_R ≥ e: no virtual mass explains the rebound".into(),
             None => "the first contact did not end".into(),
         });
+    }
+    if c.loop_unstable() {
+        out.push(format!(
+            "the sampled loop is unstable (spectral radius {:.6} > 1)",
+            c.spectral_radius.unwrap_or(f64::NAN)
+        ));
     }
     if c.predicted_utilization > tol {
         out.push(format!(
@@ -270,21 +280,28 @@ pub fn validate_design_with_progress(
     let mut set = corners.clone();
     set.extend(samples.iter().copied());
     set.extend(sweeps.iter().copied());
-    let cases = match problem.law {
-        Some(_) => validate_law_cases(problem, hand, &set, progress)?,
-        None => match progress {
-            None => evaluate_cases(problem, hand, &set)?,
+    // The same cases in the same order, in chunks between progress reports.
+    let chunked =
+        |cases_of: &dyn Fn(&[crate::model::Scenario]) -> Result<Vec<CaseResult>>| match progress {
+            None => cases_of(&set),
             Some(p) => {
-                // The same cases in the same order, in chunks between reports.
                 p.stage("validating", set.len() as u64);
                 let mut cases = Vec::with_capacity(set.len());
                 for chunk in set.chunks(PROGRESS_CHUNK) {
-                    cases.extend(evaluate_cases(problem, hand, chunk)?);
+                    cases.extend(cases_of(chunk)?);
                     p.advance(chunk.len() as u64);
                 }
-                cases
+                Ok(cases)
             }
-        },
+        };
+    let cases = match (problem.law, problem.nominal.controller) {
+        (Some(_), _) => validate_law_cases(problem, hand, &set, progress)?,
+        // The realized hand (docs/physics.md section 11).
+        (None, Some(_)) => {
+            use super::evaluate::CaseEvaluator;
+            chunked(&|chunk| super::realized::RealizedCases(problem).cases(hand, chunk))?
+        }
+        (None, None) => chunked(&|chunk| evaluate_cases(problem, hand, chunk))?,
     };
     let ev: Evaluation = summarize(problem, hand, &cases);
     let margin = problem.settings.margin;
@@ -346,8 +363,23 @@ pub fn validate_design_with_progress(
         summary: ev.failures,
         contact_law: super::report::DesignLawJson::of(problem)?,
         capture: ev.capture,
+        realization: None,
         checked,
     })
+}
+
+impl ValidationReport {
+    /// The same report with, for a problem with a controller, the design's realization
+    /// and its minimum control rate over the scenarios of `settings`
+    /// ([`super::realized::design_realization`]); unchanged without one.
+    pub fn with_realization(
+        mut self,
+        problem: &DesignProblem,
+        settings: &ValidationSettings,
+    ) -> Result<Self> {
+        self.realization = super::realized::design_realization(problem, self.design, settings)?;
+        Ok(self)
+    }
 }
 
 /// The cases of a problem with a contact law, by the Runge–Kutta engine: every
@@ -596,6 +628,9 @@ impl ValidationReport {
                 k.map_or("-".into(), |k| g(k.closing_end)),
                 crate::report::count(c.missed, "case", "cases")
             ));
+        }
+        if let Some(r) = &self.realization {
+            out.push_str(&r.to_text());
         }
         for s in &self.summary {
             out.push_str(&format!("fails: {s}\n"));

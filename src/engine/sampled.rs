@@ -31,6 +31,36 @@ pub const STABLE_RADIUS: f64 = 1.0 + 1e-9;
 const DIVERGED: f64 = 1e12;
 /// Largest number of grid steps of one realized run before it is refused.
 const MAX_STEPS_PER_RUN: usize = 5_000_000;
+/// Largest one-period map apart whose modes bound the hand's reach.
+const GAIN_DIMENSION: usize = 16;
+
+/// The modes of the one-period map apart ([`SampledEngine::apart_modes`]).
+struct Modes {
+    /// Indices of `[ẑ, line]` the map keeps.
+    keep: Vec<usize>,
+    /// The row of `x_h` among them.
+    position: usize,
+    /// The rows of the velocities among them.
+    velocities: Vec<usize>,
+    /// `V`, the eigenvectors by column.
+    vectors: DMatrix<nalgebra::Complex<f64>>,
+    /// `V⁻¹`.
+    inverse: DMatrix<nalgebra::Complex<f64>>,
+    /// The eigenvalues `λ_i`.
+    lambda: Vec<nalgebra::Complex<f64>>,
+}
+
+/// Bounds on the hand's motion apart ([`SampledEngine::apart_bounds`]), m and m/s.
+struct ApartBounds {
+    /// `x_h ≥ lower − j·creep` at the `j`-th sample on.
+    lower: f64,
+    /// The creep per period of that lower bound.
+    creep: f64,
+    /// `|x_h| ≤ upper` at every sample on.
+    upper: f64,
+    /// `max(|ẋ_h|, |v_c|) ≤ speed` from now on.
+    speed: f64,
+}
 /// Grid points per half period of the fastest oscillation.
 const POINTS_PER_HALF_PERIOD: f64 = 8.0;
 /// Relative excess over the running record below which a stationary point between two
@@ -68,6 +98,12 @@ pub struct SampledEngine {
     k: u64,
     /// Whether the phase about to start begins at a sample.
     at_sample: bool,
+    /// [`SampledEngine::apart_modes`], computed once.
+    modes: Option<Modes>,
+    /// Whether a run apart may end by the modal reach bound (else only at rest).
+    reach_bound: bool,
+    /// The largest `|x_h|` seen so far in the run, m.
+    stroke: f64,
     steps_left: usize,
 }
 
@@ -113,7 +149,7 @@ impl SampledEngine {
         let ideal = crate::engine::exact::Dynamics::new(scenario).auto_horizon();
         let own = crate::engine::AUTO_HORIZON_FACTOR * (controller.delay as f64 + 1.0) * period;
         let horizon = horizon.unwrap_or(ideal.max(own).min(crate::engine::MAX_HORIZON));
-        Ok(SampledEngine {
+        let mut engine = SampledEngine {
             hand: scenario.hand,
             controller,
             target_mass: mt,
@@ -132,8 +168,13 @@ impl SampledEngine {
             line: std::iter::repeat_n(0.0, controller.delay as usize).collect(),
             k: 0,
             at_sample: false,
+            modes: None,
+            reach_bound: true,
+            stroke: 0.0,
             steps_left: MAX_STEPS_PER_RUN,
-        })
+        };
+        engine.modes = engine.apart_modes();
+        Ok(engine)
     }
 
     /// `B̂` with contact stiffness `kc` and damping `dc` (0 apart), velocities scaled by `s`.
@@ -341,78 +382,86 @@ impl SampledEngine {
         }
     }
 
-    /// The one-period maps of the sampled loop and their spectral radii
-    /// (docs/physics.md section 11).
-    pub fn realization(&self) -> Result<(f64, f64)> {
+    /// The one-period map of the sampled loop in phase `i` (0 apart, 1 in contact),
+    /// from just after one sample to just after the next, over the scaled state and the
+    /// delay line (oldest reading last): in contact all of it, apart the hand, its
+    /// command and the delay line (the target's free flight left out); with the ideal
+    /// servo on the subspace `ẋ_h = v_c`, which the loop keeps (the velocity's column
+    /// added into the command's, its row and column dropped: the 5-state form's neutral
+    /// mode `ẋ_h − v_c` left out). Returns the map and the kept indices of
+    /// `[ẑ, line]`.
+    fn period_map(&self, i: usize) -> (DMatrix<f64>, Vec<usize>) {
         let n = self.controller.delay as usize;
         let t = self.period;
-        let mut radius = [0.0; 2];
-        for (i, r) in radius.iter_mut().enumerate() {
-            let phi = (self.b[i] * t).exp();
-            // The reading's row over ẑ (scaled: s·T·q, the command's increment scaled).
-            let (kc, dc) = if i == 1 {
-                (self.stiffness, self.damping)
-            } else {
-                (0.0, 0.0)
-            };
-            let h = &self.hand;
-            let q = [
-                -h.stiffness / h.mass,
-                kc / h.mass,
-                -h.damping / h.mass / self.s,
-                dc / h.mass / self.s,
-                0.0,
-            ];
-            let c: Vec<f64> = q.iter().map(|v| self.s * t * v).collect();
-            // Where the applied increment goes: the command, and with the ideal servo the
-            // hand's velocity (up) and the penetration rate (down).
-            let mut e = [0.0, 0.0, 0.0, 0.0, 1.0];
-            if self.controller.servo.is_none() {
-                e[2] = 1.0;
-                e[3] = -1.0;
+        let phi = (self.b[i] * t).exp();
+        // The reading's row over ẑ (scaled: s·T·q, the command's increment scaled).
+        let (kc, dc) = if i == 1 {
+            (self.stiffness, self.damping)
+        } else {
+            (0.0, 0.0)
+        };
+        let h = &self.hand;
+        let q = [
+            -h.stiffness / h.mass,
+            kc / h.mass,
+            -h.damping / h.mass / self.s,
+            dc / h.mass / self.s,
+            0.0,
+        ];
+        let c: Vec<f64> = q.iter().map(|v| self.s * t * v).collect();
+        // Where the applied increment goes: the command, and with the ideal servo the
+        // hand's velocity (up) and the penetration rate (down).
+        let ideal = self.controller.servo.is_none();
+        let mut e = [0.0, 0.0, 0.0, 0.0, 1.0];
+        if ideal {
+            e[2] = 1.0;
+            e[3] = -1.0;
+        }
+        let dim = 5 + n;
+        let mut m = DMatrix::<f64>::zeros(dim, dim);
+        // c·Φ, the reading at the next sample.
+        let cphi: Vec<f64> = (0..5)
+            .map(|j| (0..5).map(|l| c[l] * phi[(l, j)]).sum())
+            .collect();
+        for r in 0..5 {
+            for j in 0..5 {
+                m[(r, j)] = phi[(r, j)];
             }
-            let dim = 5 + n;
-            let mut m = DMatrix::<f64>::zeros(dim, dim);
-            // c·Φ, the reading at the next sample.
-            let cphi: Vec<f64> = (0..5)
-                .map(|j| (0..5).map(|l| c[l] * phi[(l, j)]).sum())
-                .collect();
+        }
+        if n == 0 {
             for r in 0..5 {
                 for j in 0..5 {
-                    m[(r, j)] = phi[(r, j)];
+                    m[(r, j)] += e[r] * cphi[j];
                 }
             }
-            if n == 0 {
-                for r in 0..5 {
-                    for j in 0..5 {
-                        m[(r, j)] += e[r] * cphi[j];
-                    }
-                }
-            } else {
-                for r in 0..5 {
-                    m[(r, 5 + n - 1)] += e[r];
-                }
-                for j in 0..5 {
-                    m[(5, j)] = cphi[j];
-                }
-                for l in 1..n {
-                    m[(5 + l, 5 + l - 1)] = 1.0;
-                }
+        } else {
+            for r in 0..5 {
+                m[(r, 5 + n - 1)] += e[r];
             }
-            // With the ideal servo `ẋ_h = v_c` holds at all times: the map is taken on
-            // that subspace (the velocity's column added into the command's, its row and
-            // column dropped), which leaves out the neutral mode `ẋ_h − v_c` the 5-state
-            // form carries. Apart, the target's free flight (δ, δ̇) is left out too.
-            if self.controller.servo.is_none() {
-                for r in 0..dim {
-                    m[(r, 4)] += m[(r, 2)];
-                }
+            for j in 0..5 {
+                m[(5, j)] = cphi[j];
             }
-            let ideal = self.controller.servo.is_none();
-            let keep: Vec<usize> = (0..dim)
-                .filter(|&j| !(ideal && j == 2) && (i == 1 || (j != 1 && j != 3)))
-                .collect();
-            let sub = m.select_rows(&keep).select_columns(&keep);
+            for l in 1..n {
+                m[(5 + l, 5 + l - 1)] = 1.0;
+            }
+        }
+        if ideal {
+            for r in 0..dim {
+                m[(r, 4)] += m[(r, 2)];
+            }
+        }
+        let keep: Vec<usize> = (0..dim)
+            .filter(|&j| !(ideal && j == 2) && (i == 1 || (j != 1 && j != 3)))
+            .collect();
+        (m.select_rows(&keep).select_columns(&keep), keep)
+    }
+
+    /// The spectral radii of the one-period maps in contact and apart
+    /// (docs/physics.md section 11).
+    pub fn realization(&self) -> Result<(f64, f64)> {
+        let mut radius = [0.0; 2];
+        for (i, r) in radius.iter_mut().enumerate() {
+            let (sub, _) = self.period_map(i);
             let schur = nalgebra::Schur::try_new(sub, f64::EPSILON, 100_000).ok_or_else(|| {
                 Error::Numerical {
                     what: "realization",
@@ -426,6 +475,131 @@ impl SampledEngine {
                 .fold(0.0, f64::max);
         }
         Ok((radius[1], radius[0]))
+    }
+
+    /// The modes of the one-period map apart ([`SampledEngine::period_map`]), for the
+    /// hand's reach bound: `M = V·Λ·V⁻¹`, each eigenvector from the null space of
+    /// `M − λ·I` (its smallest singular vector). `None` when an eigenvalue lies outside
+    /// the unit circle (beyond rounding), the map is larger than [`GAIN_DIMENSION`], or
+    /// `V` is too ill-conditioned for the bound to mean anything (a defective map:
+    /// a repeated mode).
+    fn apart_modes(&self) -> Option<Modes> {
+        use nalgebra::Complex;
+        let (m, keep) = self.period_map(0);
+        let n = m.nrows();
+        if n > GAIN_DIMENSION {
+            return None;
+        }
+        let schur = nalgebra::Schur::try_new(m.clone(), f64::EPSILON, 100_000)?;
+        let lambda = schur.complex_eigenvalues();
+        if lambda.iter().any(|l| l.norm() > STABLE_RADIUS) {
+            return None;
+        }
+        let mc: DMatrix<Complex<f64>> = m.map(|v| Complex::new(v, 0.0));
+        let mut v = DMatrix::<Complex<f64>>::zeros(n, n);
+        for (i, l) in lambda.iter().enumerate() {
+            let a = &mc - DMatrix::<Complex<f64>>::identity(n, n) * *l;
+            let svd = a.svd(false, true);
+            let vt = svd.v_t?;
+            let (k, _) = svd
+                .singular_values
+                .iter()
+                .enumerate()
+                .min_by(|a, b| a.1.total_cmp(b.1))?;
+            for r in 0..n {
+                v[(r, i)] = vt[(k, r)].conj();
+            }
+        }
+        let sv = v.clone().svd(false, false).singular_values;
+        let (hi, lo) = (sv.max(), sv.min());
+        if lo.is_nan() || lo <= 1e-8 * hi {
+            return None;
+        }
+        let inverse = v.clone().try_inverse()?;
+        // Rows of x_h and of the velocities (ẋ_h with a servo, v_c) among the kept.
+        let pos = |j: usize| keep.iter().position(|&k| k == j);
+        Some(Modes {
+            position: pos(0)?,
+            velocities: [pos(2), pos(4)].into_iter().flatten().collect(),
+            keep,
+            vectors: v,
+            inverse,
+            lambda: lambda.iter().copied().collect(),
+        })
+    }
+
+    /// Bounds on the hand's motion from state `y` apart on, from the modal coordinates
+    /// `c = V⁻¹·s` of the kept scaled state `s` ([`SampledEngine::apart_modes`]): at the
+    /// `j`-th sample on, `x_h = Σ p_i·λ_i^j` with `p_i = c_i·V_(x,i)` and every
+    /// `|λ_i| ≤ 1`. A real mode `λ ∈ (0, 1]` with a real `p > 0` keeps
+    /// `p·λ^j ≥ p·(1 − j·(1 − λ))` (Bernoulli), one with `p < 0` keeps `p·λ^j ≥ p`; any
+    /// other `|p·λ^j| ≤ |p|`. So `x_h ≥ lower − j·creep` and `|x_h| ≤ upper` at the
+    /// samples, and between them the hand moves at most `T·speed`, `speed` bounding
+    /// `max(|ẋ_h|, |v_c|)` the same way. A relative slack of 1e-9 covers the rounding
+    /// of `c`.
+    fn apart_bounds(&self, y: &Y) -> Option<ApartBounds> {
+        let modes = self.modes.as_ref()?;
+        let z = self.scaled(y);
+        let full: Vec<f64> = z
+            .iter()
+            .copied()
+            // The newest reading first, as in the map.
+            .chain(self.line.iter().rev().map(|r| self.s * r))
+            .collect();
+        let state = nalgebra::DVector::from_iterator(
+            modes.keep.len(),
+            modes
+                .keep
+                .iter()
+                .map(|&j| nalgebra::Complex::new(full[j], 0.0)),
+        );
+        let c = &modes.inverse * state;
+        let scale = full.iter().map(|v| v.abs()).fold(0.0, f64::max);
+        let slack = |v: f64| v * (1.0 + 1e-9) + 1e-15 * scale;
+        let magnitude = |row: usize| -> f64 {
+            (0..c.len())
+                .map(|i| c[i].norm() * modes.vectors[(row, i)].norm())
+                .sum()
+        };
+        let speed = slack(
+            modes
+                .velocities
+                .iter()
+                .map(|&r| magnitude(r))
+                .fold(0.0, f64::max)
+                / self.s,
+        );
+        let (mut lower, mut creep) = (0.0, 0.0);
+        for i in 0..c.len() {
+            let p = c[i] * modes.vectors[(modes.position, i)];
+            let l = modes.lambda[i];
+            let real = l.im.abs() <= 1e-12 * l.norm() && l.re > 0.0;
+            if real && p.im.abs() <= 1e-12 * p.norm() {
+                if p.re > 0.0 {
+                    lower += p.re;
+                    creep += p.re * (1.0 - l.re);
+                } else {
+                    lower += p.re;
+                }
+            } else {
+                lower -= p.norm();
+            }
+        }
+        let err = slack(magnitude(modes.position)) - magnitude(modes.position);
+        Some(ApartBounds {
+            lower: lower - err,
+            creep: slack(creep),
+            upper: slack(magnitude(modes.position)),
+            speed,
+        })
+    }
+
+    /// The same engine without the modal reach bound apart: the run then separates only
+    /// at rest (for the tests that hold the bound to the run it shortens).
+    #[cfg(test)]
+    pub(crate) fn without_reach_bound(mut self) -> Self {
+        self.reach_bound = false;
+        self
     }
 
     /// The period `T`, s.
@@ -597,6 +771,7 @@ impl Engine for SampledEngine {
                 self.extremes(i, (a, &za), (a + tau, &ze), watch);
                 self.see(i, &ze, watch);
                 let next = if rising { Mode::Active } else { Mode::Free };
+                self.stroke = self.stroke.max(watch.stroke);
                 return Ok(PhaseEnd::Event {
                     tau: a + tau,
                     y: self.unscaled(&ze),
@@ -607,6 +782,7 @@ impl Engine for SampledEngine {
             self.see(i, &zb, watch);
             (a, za, ga) = (b, zb, gb);
         }
+        self.stroke = self.stroke.max(watch.stroke);
         Ok(PhaseEnd::Window {
             y: self.unscaled(&za),
         })
@@ -646,16 +822,39 @@ impl Engine for SampledEngine {
         // At rest, or a free hand drifting uniformly at its command: a target no faster
         // never comes back.
         if (self.at_rest(y, false) || self.drifting(y)) && y[3] <= 0.0 {
-            0.0
-        } else {
-            f64::INFINITY
+            return 0.0;
         }
+        // A target moving away faster than the hand can creep after it, below the
+        // hand's lower bound, with the hand's excursions within the stroke so far: no
+        // contact can come, nor a longer stroke ([`SampledEngine::apart_bounds`]).
+        // The map runs from just after one sample to just after the next: only then.
+        let target_velocity = y[2] + y[3];
+        if let Some(b) = self
+            .apart_bounds(y)
+            .filter(|_| self.at_sample && self.reach_bound)
+            && target_velocity <= 0.0
+            && y[0] + y[1] < b.lower - self.period * b.speed
+            && b.creep <= -target_velocity * self.period
+            && b.upper + self.period * b.speed <= self.stroke
+        {
+            return 0.0;
+        }
+        f64::INFINITY
     }
 
     fn free_sup(&self, y: &Y) -> Option<f64> {
-        // Called once the run has separated: a hand at rest stays where it is, a free
-        // hand still commanded to move drifts for ever.
-        (self.w.abs() <= REST_LEVEL * self.v0).then_some(y[0].abs())
+        // Called once the run has separated: a hand at rest stays where it is (or within
+        // the reach bound, itself within the stroke so far), a free hand still commanded
+        // to move drifts for ever.
+        if self.w.abs() <= REST_LEVEL * self.v0
+            || self
+                .apart_bounds(y)
+                .is_some_and(|b| b.upper + self.period * b.speed <= self.stroke)
+        {
+            Some(y[0].abs().max(self.stroke))
+        } else {
+            None
+        }
     }
 }
 

@@ -726,14 +726,76 @@ fn rest_within(sim: &Simulation, c: &Constraints) -> bool {
         && c.max_peak_force.is_none_or(|l| peak * (1.0 + 1e-9) <= l)
 }
 
+/// A lower bound on the [`Evaluation::excess`] of a full evaluation that includes the
+/// case of `sim`, a run of it up to a cut (a horizon or a contact bound: the whole run's
+/// motion up to there), under the limits `c` and the capture requirement's time margin
+/// `mu` (`None`: no requirement): the whole run's stroke, peak force and
+/// capture utilization are at least those seen so far.
+///
+/// With a grasp the full evaluation's stroke is the sequence's total stroke when caught and
+/// the run's without the fingers when not, each at least the stroke before `t_c`; the total
+/// stroke itself where the run is caught clear of every capture limit (a window or a speed
+/// within [`CAPTURE_SLACK`] of its limit could go the other way in the whole run). Its peak
+/// force is that of the contacts that start before `t_c` when caught, of every contact when
+/// not: at least those before `t_c` either way. Without a grasp, the stroke and the peak
+/// force so far.
+fn run_bound(sim: &Simulation, c: &Constraints, mu: Option<f64>) -> f64 {
+    let mut x = f64::NEG_INFINITY;
+    let (stroke, until) = match &sim.capture {
+        Some(k) => {
+            let tc = k.grasp.closing_end();
+            let clear = |v: f64, limit: f64| (v / limit - 1.0).abs() > CAPTURE_SLACK;
+            let window_clear = match k.window {
+                Ok(w) => clear(w, tc),
+                Err(open) => open != crate::capture::OpenWindow::Unlocated,
+            };
+            let speed_clear = match (k.relative_speed_at_closure, k.grasp.max_catch_speed) {
+                (Some(v), Some(l)) => clear(v, l),
+                (Some(_), None) => true,
+                (None, _) => false,
+            };
+            if let (Ok(_), Some(mu)) = (k.window, mu) {
+                // The window ends inside the run: the whole run's is the same.
+                x = x.max(k.utilization(mu) - 1.0);
+            }
+            let stroke = match k.total_stroke() {
+                Some(t) if k.captured() && window_clear && speed_clear => Some(t),
+                _ => k.stroke_before,
+            };
+            (stroke, Some(tc))
+        }
+        None => (sim.stroke, None),
+    };
+    if let (Some(l), Some(s)) = (c.max_stroke, stroke) {
+        x = x.max(s / l - 1.0);
+    }
+    if let Some(f) = c.max_peak_force {
+        x = x.max(peak_force_before(&sim.contacts, until) / f - 1.0);
+    }
+    x
+}
+
+/// `x` lowered by a relative `1e-8` (a bound from a run cut short agrees with the whole
+/// run's numbers to rounding only); infinite as it is, and `−∞` for a NaN (no bound).
+fn slack_below(x: f64) -> f64 {
+    if x.is_nan() {
+        f64::NEG_INFINITY
+    } else if x.is_infinite() {
+        x
+    } else {
+        x - 1e-8 * (1.0 + x.abs())
+    }
+}
+
 /// Relative distance from a limit within which [`Verifier::capture_verdict`] leaves the
 /// verdict to the whole runs: its short runs give the same values to rounding only.
 const CAPTURE_SLACK: f64 = 1e-9;
 
 impl<'a, E: CaseEvaluator> Verifier<'a, E> {
     /// The verdict of the whole evaluation ([`CaseEvaluator::evaluate_seq`]).
-    fn full_verdict(&self, hand: Impedance) -> crate::Result<Verdict> {
+    fn full_verdict(&self, hand: Impedance, bound: &mut f64) -> crate::Result<Verdict> {
         let full = self.ev.evaluate_seq(hand, self.cases)?;
+        *bound = bound.max(full.excess(&self.ev.problem().constraints));
         Ok(if full.pass() {
             Verdict::Pass {
                 worst_utilization: full.worst_utilization,
@@ -750,20 +812,21 @@ impl<'a, E: CaseEvaluator> Verifier<'a, E> {
     /// and `W ≥ (1 + μ)·t_c` is all the requirement asks of the window. `Some(pass)`, or
     /// `None` when a value is within [`CAPTURE_SLACK`] of its limit, a contact is still
     /// open at the cut, or a run stopped before `t_c`: the whole runs decide then.
-    fn capture_verdict(&self, hand: Impedance, mu: f64) -> crate::Result<Option<bool>> {
+    fn capture_verdict(
+        &self,
+        hand: Impedance,
+        mu: f64,
+        bound: &mut f64,
+    ) -> crate::Result<Option<bool>> {
         let p = self.ev.problem();
         let c = &p.constraints;
         for &i in &self.run_order {
             let case = &self.cases[i];
-            let Some(grasp) = self.ev.scenario(case).grasp else {
+            let Some(sim) = self.cut_run(case, hand, mu)? else {
                 return Ok(None);
             };
-            // The whole run's horizon, or the cut when it comes first: the same run to it.
-            let cut = (1.0 + mu) * grasp.closing_end() * (1.0 + 4.0 * CAPTURE_SLACK);
-            let horizon = self.ev.run_horizon(case, hand)?.min(cut);
-            let sim = self
-                .ev
-                .run(case, hand, &p.simulation.horizon(Some(horizon)))?;
+            *bound = bound.max(run_bound(&sim, c, Some(mu)));
+            let grasp = self.ev.scenario(case).grasp.expect("a cut run has a grasp");
             let Some(k) = sim.capture else {
                 return Ok(None);
             };
@@ -826,6 +889,77 @@ impl<'a, E: CaseEvaluator> Verifier<'a, E> {
         Ok(Some(true))
     }
 
+    /// The run of `case` with `hand` cut at `(1 + μ)·t_c` (or at its whole run's horizon
+    /// when that comes first: the same run to it); `None` without a grasp.
+    fn cut_run(
+        &self,
+        case: &E::Case,
+        hand: Impedance,
+        mu: f64,
+    ) -> crate::Result<Option<Simulation>> {
+        let Some(grasp) = self.ev.scenario(case).grasp else {
+            return Ok(None);
+        };
+        let cut = (1.0 + mu) * grasp.closing_end() * (1.0 + 4.0 * CAPTURE_SLACK);
+        let horizon = self.ev.run_horizon(case, hand)?.min(cut);
+        let settings = self.ev.problem().simulation.horizon(Some(horizon));
+        Ok(Some(self.ev.run(case, hand, &settings)?))
+    }
+
+    /// Whether a lower bound on the [`Evaluation::excess`] of `hand`'s full evaluation over
+    /// the cases exceeds `top`, from what is cheaper than that evaluation, stopping as soon
+    /// as it does: every case's first contact (its simulated and predicted utilizations
+    /// and its peak force, the full evaluation's own numbers), then a short run of each
+    /// case (cut at `(1 + μ)·t_c` with a grasp, else its first [`PREFIX_CONTACTS`]
+    /// contacts: the stroke, force and capture window so far, which the rest of the run
+    /// can only raise; [`run_bound`]). `false` means only that the bound does not rule it
+    /// out.
+    pub fn excess_exceeds(&self, hand: Impedance, top: f64) -> crate::Result<bool> {
+        let p = self.ev.problem();
+        let (margin, c) = (p.settings.margin, &p.constraints);
+        let mu = p.capture.map(|r| r.time_margin);
+        let above = |bound: f64| slack_below(bound) > top;
+        for &i in &self.first_order {
+            let case = &self.cases[i];
+            let (fc, m) = self.ev.first_contact(case, hand)?;
+            let s = self.ev.scenario(case).with_hand(hand);
+            let e = self.boundaries[i].restitution;
+            let util = |m: f64| m * e / ((1.0 - margin) * s.target.mass);
+            let u = fc
+                .virtual_mass(s.target.mass, e)
+                .ok()
+                .map_or(f64::INFINITY, util);
+            let m = m.unwrap_or_else(|| predict_impulse(&s));
+            let pu = m.map_or(f64::INFINITY, util);
+            let force = c
+                .max_peak_force
+                .map_or(f64::NEG_INFINITY, |f| fc.peak_force / f - 1.0);
+            if above((u - 1.0).max(pu - 1.0).max(force)) {
+                return Ok(true);
+            }
+        }
+        for &i in &self.run_order {
+            let case = &self.cases[i];
+            let sim = match mu {
+                Some(mu) => self.cut_run(case, hand, mu)?,
+                None => None,
+            };
+            let sim = match sim {
+                Some(sim) => sim,
+                None => {
+                    let prefix = p
+                        .simulation
+                        .max_contacts(PREFIX_CONTACTS.min(p.simulation.max_contacts));
+                    self.ev.run(case, hand, &prefix)?
+                }
+            };
+            if above(run_bound(&sim, c, mu)) {
+                return Ok(true);
+            }
+        }
+        Ok(false)
+    }
+
     /// A verifier of the candidates of `ev`'s problem over `cases`.
     pub fn new(ev: &'a E, cases: &'a [E::Case]) -> Self {
         let margin = ev.problem().settings.margin;
@@ -858,8 +992,31 @@ impl<'a, E: CaseEvaluator> Verifier<'a, E> {
         hand: Impedance,
         nominal_impulse: Option<crate::virtual_mass::Vmi>,
     ) -> crate::Result<Verdict> {
+        Ok(self.verdict_bound(hand, nominal_impulse)?.0)
+    }
+
+    /// [`Verifier::verdict`] with a lower bound on the [`Evaluation::excess`] of the full
+    /// evaluation from what the verdict computed (as [`Verifier::excess_exceeds`], over the
+    /// cases it reached; `−∞` when it computed nothing that bounds it).
+    pub fn verdict_bound(
+        &self,
+        hand: Impedance,
+        nominal_impulse: Option<crate::virtual_mass::Vmi>,
+    ) -> crate::Result<(Verdict, f64)> {
+        let mut bound = f64::NEG_INFINITY;
+        let v = self.verdict_inner(hand, nominal_impulse, &mut bound)?;
+        Ok((v, slack_below(bound)))
+    }
+
+    fn verdict_inner(
+        &self,
+        hand: Impedance,
+        nominal_impulse: Option<crate::virtual_mass::Vmi>,
+        bound: &mut f64,
+    ) -> crate::Result<Verdict> {
         let p = self.ev.problem();
         let (margin, settings, c) = (p.settings.margin, &p.simulation, &p.constraints);
+        let mu = p.capture.map(|r| r.time_margin);
         let limit = 1.0 + UTILIZATION_TOLERANCE;
         let mut worst = f64::NEG_INFINITY;
         let mut near_limit = false;
@@ -876,6 +1033,7 @@ impl<'a, E: CaseEvaluator> Verifier<'a, E> {
             let force_excess = c
                 .max_peak_force
                 .map_or(f64::NEG_INFINITY, |f| fc.peak_force / f - 1.0);
+            *bound = bound.max(u - 1.0).max(force_excess);
             if u > limit + FIRST_CONTACT_SLACK
                 || fc.e_r.is_some_and(|e_r| e_r <= -1.0)
                 || force_excess > FIRST_CONTACT_SLACK
@@ -894,21 +1052,22 @@ impl<'a, E: CaseEvaluator> Verifier<'a, E> {
             };
             let e = self.boundaries[i].restitution;
             let u = m.map_or(f64::INFINITY, |m| m * e / ((1.0 - margin) * s.target.mass));
+            *bound = bound.max(u - 1.0);
             if u > limit {
                 return Ok(Verdict::Fail);
             }
         }
         if let (false, Some(req)) = (near_limit, p.capture) {
-            return match self.capture_verdict(hand, req.time_margin)? {
+            return match self.capture_verdict(hand, req.time_margin, bound)? {
                 Some(true) => Ok(Verdict::Pass {
                     worst_utilization: worst,
                 }),
                 Some(false) => Ok(Verdict::Fail),
-                None => self.full_verdict(hand),
+                None => self.full_verdict(hand, bound),
             };
         }
         if near_limit {
-            return self.full_verdict(hand);
+            return self.full_verdict(hand, bound);
         }
         let bounds = self.ev.energy_bounds();
         let within = |bound: fn(&Scenario) -> f64, limit: Option<f64>| {
@@ -937,6 +1096,7 @@ impl<'a, E: CaseEvaluator> Verifier<'a, E> {
             let case = &self.cases[i];
             if bounds {
                 let sim = self.ev.run(case, hand, &prefix)?;
+                *bound = bound.max(run_bound(&sim, c, mu));
                 if exceeds(&sim) {
                     return Ok(Verdict::Fail);
                 }
@@ -947,7 +1107,9 @@ impl<'a, E: CaseEvaluator> Verifier<'a, E> {
                     continue;
                 }
             }
-            if exceeds(&self.ev.run(case, hand, settings)?) {
+            let sim = self.ev.run(case, hand, settings)?;
+            *bound = bound.max(run_bound(&sim, c, mu));
+            if exceeds(&sim) {
                 return Ok(Verdict::Fail);
             }
         }

@@ -338,6 +338,70 @@ fn top_ranked<E: CaseEvaluator>(
     Ok(out)
 }
 
+/// The closest of the `screened` candidates when none passes: the one whose full
+/// evaluation over `corners` has the smallest [`Evaluation::excess`], the first in grid
+/// order of equals — the same as fully evaluating every candidate, with the full
+/// evaluations limited to the candidates that could be it.
+///
+/// `bounds[i]` is a lower bound on candidate `i`'s excess from its verdict
+/// ([`Verifier::verdict_bound`]: its first contacts and the runs it made). The candidates
+/// are taken by increasing bound, `batch` at a time (in parallel), until the next bound
+/// exceeds the smallest excess found; each is first bounded again over every case
+/// ([`Verifier::excess_exceeds`]: its first contacts and short runs), and evaluated in
+/// full only if that bound does not exceed the smallest excess either. A candidate skipped
+/// either way has an excess above the closest's.
+fn closest<E: CaseEvaluator>(
+    ev: &E,
+    verifier: &Verifier<'_, E>,
+    screened: &[([f64; 3], Option<Vmi>)],
+    bounds: &[f64],
+    corners: &[E::Case],
+    batch: usize,
+) -> Result<Option<Evaluation>> {
+    let c = &ev.problem().constraints;
+    let mut order: Vec<usize> = (0..screened.len()).collect();
+    order.sort_by(|&a, &b| bounds[a].total_cmp(&bounds[b]).then(a.cmp(&b)));
+    // The smallest (excess, grid index) so far.
+    let mut best: Option<(f64, usize, Evaluation)> = None;
+    let mut frontier = 0;
+    while frontier < order.len() {
+        let top = best.as_ref().map_or(f64::INFINITY, |b| b.0);
+        // No bound is NaN ([`Verifier::verdict_bound`]): the one ahead either exceeds `top`
+        // or joins the batch.
+        if bounds[order[frontier]] > top {
+            break;
+        }
+        let end = (frontier + batch.max(1)).min(order.len());
+        let chunk: Vec<usize> = order[frontier..end]
+            .iter()
+            .copied()
+            .take_while(|&i| bounds[i] <= top)
+            .collect();
+        let done = chunk
+            .par_iter()
+            .map(|&i| {
+                let hand = hand_of(screened[i].0);
+                if best.is_some() && verifier.excess_exceeds(hand, top)? {
+                    return Ok(None);
+                }
+                ev.evaluate_seq(hand, corners).map(Some)
+            })
+            .collect::<Result<Vec<_>>>()?;
+        for (&i, e) in chunk.iter().zip(done) {
+            let Some(e) = e else { continue };
+            let x = e.excess(c);
+            let better = best
+                .as_ref()
+                .is_none_or(|b| x.total_cmp(&b.0).then(i.cmp(&b.1)).is_lt());
+            if better {
+                best = Some((x, i, e));
+            }
+        }
+        frontier += chunk.len();
+    }
+    Ok(best.map(|b| b.2))
+}
+
 /// Refines one finalist by trust-region steps whose subproblem Clarabel solves, every
 /// finite-difference probe (in parallel, so each sequential inside) and every step
 /// (parallel inside) verified by `ev` over `corners`.
@@ -589,7 +653,8 @@ pub fn linear_search(
 /// nominal impulse-based prediction if known)`) verified over `corners` (the nominal case
 /// first) by `ev`, a verdict for each as the full simulation of every corner would give it
 /// ([`Verifier`]); then the full evaluations that the ranking needs and [`finish`]; or,
-/// when none passes, the closest by every candidate's full evaluation.
+/// when none passes, the closest ([`closest`]: the smallest excess of every candidate's
+/// full evaluation, reached by evaluating only those that lower bounds do not rule out).
 pub fn verify<E: CaseEvaluator>(
     ev: &E,
     lin: &[LinearConstraint],
@@ -598,18 +663,19 @@ pub fn verify<E: CaseEvaluator>(
     mut stats: SearchStats,
     progress: Option<&dyn Progress>,
 ) -> Result<SearchResult> {
-    let problem = ev.problem();
     stats.corner_cases = corners.len();
     progress::stage(progress, "verifying", screened.len() as u64);
     let verifier = Verifier::new(ev, &corners);
-    let verdicts = screened
+    let (verdicts, bounds): (Vec<Verdict>, Vec<f64>) = screened
         .par_iter()
         .map(|(z, m)| {
-            let v = verifier.verdict(hand_of(*z), *m);
+            let v = verifier.verdict_bound(hand_of(*z), *m);
             progress::advance(progress, 1);
             v
         })
-        .collect::<Result<Vec<_>>>()?;
+        .collect::<Result<Vec<_>>>()?
+        .into_iter()
+        .unzip();
     stats.verified = verdicts.len();
     let passing: Vec<([f64; 3], f64)> = screened
         .iter()
@@ -621,20 +687,9 @@ pub fn verify<E: CaseEvaluator>(
         .collect();
     stats.passing = passing.len();
     if passing.is_empty() {
-        // The closest design needs every candidate's full evaluation.
-        let closest_nominal = screened
-            .par_iter()
-            .map(|(z, _)| ev.evaluate_seq(hand_of(*z), &corners))
-            .collect::<Result<Vec<_>>>()?
-            .into_iter()
-            .min_by(|a, b| {
-                a.excess(&problem.constraints)
-                    .total_cmp(&b.excess(&problem.constraints))
-            });
+        let closest = closest(ev, &verifier, screened, &bounds, &corners, RANK_BATCH)?;
         return Ok(SearchResult {
-            outcome: SearchOutcome::NoDesign {
-                closest: closest_nominal,
-            },
+            outcome: SearchOutcome::NoDesign { closest },
             stats,
             validation_cases: corners.len(),
         });
@@ -725,6 +780,73 @@ mod tests {
             .join(file);
         let f = ProblemFile::load(&path).unwrap();
         DesignProblem::from_file(&f, &ScenarioOverrides::default(), o).unwrap()
+    }
+
+    /// [`closest`] against the closest of every candidate's full evaluation on problems
+    /// where no design passes: the same evaluation, every verdict's bound below its
+    /// candidate's excess, and some candidates not evaluated.
+    fn check_closest<E: CaseEvaluator>(ev: &E, corners: &[E::Case], n: usize, what: &str) {
+        let p = ev.problem();
+        let b = p.bounds.log_box();
+        let at = |j: usize, i: usize| b[j].0 + (b[j].1 - b[j].0) * i as f64 / (n - 1) as f64;
+        let screened: Vec<([f64; 3], Option<Vmi>)> = (0..n * n * n)
+            .map(|i| ([at(0, i / (n * n)), at(1, (i / n) % n), at(2, i % n)], None))
+            .collect();
+        let verifier = Verifier::new(ev, corners);
+        let (full, bounds): (Vec<Evaluation>, Vec<f64>) = screened
+            .par_iter()
+            .map(|(z, _)| {
+                let (v, bound) = verifier.verdict_bound(hand_of(*z), None).unwrap();
+                assert_eq!(v, Verdict::Fail, "{what}: {z:?}");
+                (ev.evaluate_seq(hand_of(*z), corners).unwrap(), bound)
+            })
+            .unzip();
+        let c = &p.constraints;
+        for (e, bound) in full.iter().zip(&bounds) {
+            assert!(*bound <= e.excess(c), "{what}: {bound} > {}", e.excess(c));
+        }
+        let expected = full
+            .iter()
+            .min_by(|a, b| a.excess(c).total_cmp(&b.excess(c)))
+            .cloned();
+        // The bounds rule some out.
+        let top = expected.as_ref().unwrap().excess(c);
+        assert!(
+            bounds.iter().any(|b| *b > top),
+            "{what}: no bound above {top}"
+        );
+        for batch in [1, 3, RANK_BATCH] {
+            let got = closest(ev, &verifier, &screened, &bounds, corners, batch).unwrap();
+            assert_eq!(got, expected, "{what}, batch {batch}");
+        }
+    }
+
+    #[test]
+    fn the_closest_is_that_of_every_full_evaluation() {
+        let tight =
+            |stroke: Option<f64>, force: Option<f64>, margin: Option<f64>| DesignOverrides {
+                max_stroke: stroke,
+                max_peak_force: force,
+                margin,
+                ..DesignOverrides::default()
+            };
+        for (file, o) in [
+            ("upper-stage-1500kg.json", tight(Some(0.002), None, None)),
+            ("upper-stage-1500kg.json", tight(None, Some(50.0), None)),
+            ("cubesat-12kg.json", tight(Some(0.001), Some(5.0), None)),
+            (
+                "upper-stage-1500kg.json",
+                tight(Some(0.01), Some(200.0), Some(0.3)),
+            ),
+        ] {
+            let p = problem(file, &o);
+            let corners = corner_set(&p);
+            check_closest(&LinearCases(&p), &corners, 8, &format!("{file} {o:?}"));
+        }
+        let p = problem("hertz-geometry.json", &tight(Some(0.001), None, None));
+        let ev = super::super::law::LawCases(&p);
+        let corners = super::super::law::prepare(&p, &corner_set(&p)).unwrap();
+        check_closest(&ev, &corners, 4, "hertz-geometry.json, max stroke 1 mm");
     }
 
     #[test]

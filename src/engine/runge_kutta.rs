@@ -306,6 +306,8 @@ fn eighth_root(x: f64) -> f64 {
 const SAFETY: f64 = 0.9;
 const MIN_FACTOR: f64 = 0.2;
 const MAX_FACTOR: f64 = 10.0;
+/// The smallest change after two rejections in a row, from their observed order.
+const MIN_ORDER_FACTOR: f64 = 1e-3;
 
 /// One accepted step's dense output: the 7th-order continuous extension on `[t0, t0 + h]`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -411,6 +413,8 @@ pub struct Proposal<const N: usize> {
     /// `f` at the step's end (the next step's first stage).
     f1: [f64; N],
     next_h: f64,
+    /// Its error estimate.
+    err: f64,
 }
 
 /// The Dormand–Prince 8(5,3) integrator of an autonomous system `ẏ = f(y)` (Hairer,
@@ -418,8 +422,10 @@ pub struct Proposal<const N: usize> {
 /// stages, the 8th-order solution propagated, the error estimated by the 5th-order
 /// estimator corrected by the 3rd-order one, `err = h·‖E5‖²/sqrt(‖E5‖² + 0.01·‖E3‖²)`
 /// in the RMS norm with weights `atol_i + rtol·max(|y_i|, |y1_i|)`, the step changed by
-/// `clamp(0.9·err^(−1/8), 0.2, 10)` (never grown after a rejection); three more stages
-/// give the 7th-order dense output.
+/// `clamp(0.9·err^(−1/8), 0.2, 10)` (never grown after a rejection), beside Gustafsson's
+/// predictive step (the more cautious of the two after a rejection, the bolder after a
+/// first try that passed) and, after two rejections in a row, by the error's order in `h`
+/// as they show it; three more stages give the 7th-order dense output.
 pub struct Dop853<const N: usize, F: Fn(&[f64; N]) -> [f64; N]> {
     f: F,
     /// Current time.
@@ -433,6 +439,10 @@ pub struct Dop853<const N: usize, F: Fn(&[f64; N]) -> [f64; N]> {
     atol: [f64; N],
     /// Largest step.
     pub hmax: f64,
+    /// The size and error estimate of the last accepted step.
+    last: Option<(f64, f64)>,
+    /// Tries rejected by the error test so far.
+    pub rejections: usize,
 }
 
 /// `y + h·Σ_j a_j·k_j` over the stages `a` gives (zero coefficients skipped).
@@ -468,6 +478,8 @@ impl<const N: usize, F: Fn(&[f64; N]) -> [f64; N]> Dop853<N, F> {
             rtol,
             atol,
             hmax,
+            last: None,
+            rejections: 0,
         }
     }
 
@@ -476,6 +488,7 @@ impl<const N: usize, F: Fn(&[f64; N]) -> [f64; N]> Dop853<N, F> {
         let f = &self.f;
         let y = &self.y;
         let mut rejected = false;
+        let mut last_rejection: Option<(f64, f64)> = None;
         let mut k = [[0.0; N]; STAGES_DENSE];
         k[0] = self.f0;
         for _ in 0..200 {
@@ -507,6 +520,26 @@ impl<const N: usize, F: Fn(&[f64; N]) -> [f64; N]> Dop853<N, F> {
                     (SAFETY / eighth_root(err)).clamp(MIN_FACTOR, MAX_FACTOR)
                 };
                 let fac = if rejected { fac.min(1.0) } else { fac };
+                // Gustafsson's predictive controller beside the standard one (Hairer &
+                // Wanner, Solving ODEs II, §IV.8, as `radau5` uses it): it extrapolates the
+                // trend of the last two steps' sizes and errors. Where the steps shrink
+                // toward a non-smooth point (a contact's end under `F ∝ δ^n`), the more
+                // cautious of the two, so that the next step shrinks ahead of the error
+                // instead of being rejected; where a step passed at its first try, the
+                // bolder, so that steps graded away from a non-smooth point (the contact's
+                // start) grow as fast as their errors allow, not at the standard
+                // controller's fixed rate. The error test alone accepts a step.
+                let fac = match self.last {
+                    Some((h0, err0)) if !limited && err > 0.0 && err0 > 0.0 => {
+                        let gus = (h / h0) * SAFETY / eighth_root(err * err / err0);
+                        if rejected {
+                            fac.min(gus.max(MIN_FACTOR))
+                        } else {
+                            fac.max(gus.min(MAX_FACTOR))
+                        }
+                    }
+                    _ => fac,
+                };
                 let mut next_h = (h * fac).min(self.hmax);
                 if limited {
                     // A step cut short by the limit says nothing against the size tried.
@@ -533,14 +566,23 @@ impl<const N: usize, F: Fn(&[f64; N]) -> [f64; N]> Dop853<N, F> {
                     },
                     f1: k[12],
                     next_h,
+                    err,
                 });
             }
-            rejected = true;
-            let fac = if finite {
-                (SAFETY / eighth_root(err)).clamp(MIN_FACTOR, 1.0)
-            } else {
-                MIN_FACTOR
+            let fac = match last_rejection {
+                // Two rejections in a row: the error's order in `h` as observed (a step
+                // from a non-smooth point, `F ∝ δ^n` at a contact's start, has an error of
+                // order `n + 1` rather than 8), the next size from it.
+                Some((h0, err0)) if finite && err0.is_finite() && h0 > h && err0 > err => {
+                    let q = ((err0 / err).ln() / (h0 / h).ln()).clamp(1.0, 8.0);
+                    (SAFETY / err.powf(1.0 / q)).clamp(MIN_ORDER_FACTOR, 1.0)
+                }
+                _ if finite => (SAFETY / eighth_root(err)).clamp(MIN_FACTOR, 1.0),
+                _ => MIN_FACTOR,
             };
+            rejected = true;
+            self.rejections += 1;
+            last_rejection = finite.then_some((h, err));
             self.h = h * fac;
             if self.h <= 1e-15 * self.t.abs().max(1e-300) || self.h < 1e-300 {
                 break;
@@ -561,6 +603,7 @@ impl<const N: usize, F: Fn(&[f64; N]) -> [f64; N]> Dop853<N, F> {
         self.y = p.dense.y1;
         self.f0 = p.f1;
         self.h = p.next_h;
+        self.last = Some((p.dense.h, p.err));
     }
 }
 
@@ -1911,5 +1954,45 @@ mod tests {
             let e = d.eval(d.t0 + 0.3 * d.h)[i];
             assert!((p2(0.3) - e * e).abs() < 1e-15);
         }
+    }
+
+    /// A unit Hertz collision `δ̈ = −δ₊^1.5` from `δ = 0`, `δ̇ = 1`, by the pair alone:
+    /// `(accepted steps, rejected tries, contact time)`, the time where the dense output's
+    /// `δ` falls through 0.
+    fn hertz_collision() -> (usize, usize, f64) {
+        let f = |y: &[f64; 2]| [y[1], -(y[0].max(0.0) * y[0].max(0.0).sqrt())];
+        let atol = [PENETRATION_ATOL, PENETRATION_ATOL];
+        let mut st = Dop853::new(f, 0.0, [0.0, 1.0], 1e-3, RELATIVE_TOLERANCE, atol, 1.0);
+        let mut steps = 0;
+        loop {
+            let p = st.propose(f64::INFINITY).unwrap();
+            steps += 1;
+            let d = p.dense;
+            if d.y1[0] < 0.0 {
+                let (mut a, mut b) = (d.t0, d.t1());
+                for _ in 0..200 {
+                    let m = 0.5 * (a + b);
+                    if d.eval(m)[0] > 0.0 { a = m } else { b = m }
+                }
+                return (steps, st.rejections, b);
+            }
+            st.accept(&p);
+            assert!(steps < 1000);
+        }
+    }
+
+    #[test]
+    fn a_hertz_collision_takes_few_tries_and_keeps_its_closed_form_time() {
+        let (steps, rejections, t) = hertz_collision();
+        // T = 3.218065459719043·(m/k)^(2/5)·v^(−1/5) (tests/nonlinear.rs derives the
+        // constant).
+        let exact = 3.218_065_459_719_043;
+        assert!(((t - exact) / exact).abs() < 1e-10, "{t} vs {exact}");
+        // The standard controller alone: 47 steps and 21 rejected tries (the order
+        // estimate after two rejections and the predictive controller: 45 and 18).
+        assert!(
+            steps <= 45 && rejections <= 18,
+            "{steps} steps, {rejections} rejections"
+        );
     }
 }

@@ -108,6 +108,45 @@ struct Rule {
     x: Vec<f64>,
     w: Vec<f64>,
     s: Vec<[f64; NODES]>,
+    /// `L[i][k] = (2j+1)/2·w_k·P_j(x_k)` for `j = NODES − 1 − i`: `Σ_k L[i][k]·f(x_k)` is
+    /// the coefficient of `P_j` in the Legendre series of the polynomial interpolating `f`
+    /// on the nodes (the rule integrates `P_j` times it exactly), for the four highest
+    /// degrees, which [`Rule::error`] reads.
+    tail: [[f64; NODES]; 4],
+}
+
+/// What the one-pass averages' error estimates ([`Rule::error`]) are compared with,
+/// relative to the average: a tenth of the tolerance the two-estimate tests hold, since
+/// a panel accepted on its own estimate is not refined.
+const ONE_PASS_TOL: f64 = 0.1 * REL_TOL;
+
+impl Rule {
+    /// The rule's error estimate for `∫_{-1}^{1} f` from the values `f` at the nodes: the
+    /// terms of `f`'s Legendre series of degree `2n` and up, which the rule does not
+    /// integrate, extrapolated from the last four coefficients `c_j` of the polynomial
+    /// interpolating the values, `τ·r^{n+1}` with `τ = |c_{n−1}| + |c_{n−2}|` and the
+    /// decay rate per degree `r = min(1, sqrt(τ/(|c_{n−3}| + |c_{n−4}|)))` (pairs of
+    /// degrees, so that one coefficient passing near 0 does not fake a decay). Rounding
+    /// noise in `f` stops the decay (`r = 1`): the estimate is then the noise itself.
+    /// It is conservative: on the paper's hands (Fig. 5's sweep) the predictions it
+    /// accepts agree with the adaptive meshes' to 2e-15 where it estimates 1e-17 to 1e-13.
+    fn error(&self, f: &[f64; NODES]) -> f64 {
+        let c: [f64; 4] = std::array::from_fn(|i| {
+            self.tail[i]
+                .iter()
+                .zip(f)
+                .map(|(l, v)| l * v)
+                .sum::<f64>()
+                .abs()
+        });
+        let tau = c[0] + c[1];
+        if tau == 0.0 {
+            return 0.0;
+        }
+        // 1 for a zero `|c_{n−3}| + |c_{n−4}|` below a non-zero `τ`.
+        let r = (tau / (c[2] + c[3])).sqrt().min(1.0);
+        tau * r.powi(NODES as i32 + 1)
+    }
 }
 
 fn rule() -> &'static Rule {
@@ -131,7 +170,22 @@ fn rule() -> &'static Rule {
                 })
             })
             .collect();
-        Rule { x, w, s }
+        let tail = std::array::from_fn(|i| {
+            let j = NODES - 1 - i;
+            std::array::from_fn(|k| {
+                // P_j(x_k) by the three-term recurrence.
+                let (mut p0, mut p1) = (1.0, x[k]);
+                for m in 2..=j {
+                    let mf = m as f64;
+                    let p2 = ((2.0 * mf - 1.0) * x[k] * p1 - (mf - 1.0) * p0) / mf;
+                    p0 = p1;
+                    p1 = p2;
+                }
+                let pj = if j == 0 { p0 } else { p1 };
+                0.5 * (2 * j + 1) as f64 * w[k] * pj
+            })
+        });
+        Rule { x, w, s, tail }
     })
 }
 
@@ -269,6 +323,11 @@ struct HalfSine {
     /// `H = a + i·b`.
     a: f64,
     b: f64,
+    /// `G(s) = (p·y + q·y')·sin ωs + (r·y + u·y')·cos ωs` has `G' = y·sin ωs` for every
+    /// free response `y` of the hand (`m·y'' + d·y' + k·y = 0`), `[p, q, r, u]`; and
+    /// `G(0)` for the free velocity that cancels the particular response's initial state.
+    g: [f64; 4],
+    g0: f64,
 }
 
 impl HalfSine {
@@ -304,27 +363,55 @@ impl HalfSine {
         let re = k - m * omega * omega;
         let im = d * omega;
         let nn = re * re + im * im;
+        let (a, b) = (re / nn, -im / nn);
+        // G' = y·sin ωs for y'' = −(d/m)·y' − (k/m)·y: matching the terms in y, y' of
+        // sin and cos gives q = −m·a, u = m·b, p = k·b/ω, r = d·b + m·a·ω (H = a + i·b).
+        let g = [k * b / omega, -m * a, d * b + m * a * omega, m * b];
+        // The free velocity starts at −a·ω (position −b): y'(0) = (d·a·ω + k·b)/m.
+        let (y0, dy0) = (-a * omega, (d * a * omega + k * b) / m);
         HalfSine {
             hand: *hand,
             omega,
             taylor_until: 0.5 / rate,
             velocity,
             work,
-            a: re / nn,
-            b: -im / nn,
+            a,
+            b,
+            g,
+            g0: g[2] * y0 + g[3] * dy0,
         }
     }
 
     /// `(ẋ_h, F, ∫_0^t F dt)` at time `t`; `∫F = (1 − cos ωt)/ω = 2·sin²(ωt/2)/ω`, exact
     /// relative to its size near `t = 0`.
     fn sample(&self, t: f64) -> (f64, f64, f64) {
+        let (v, sin, impulse, _, _) = self.sample_with::<false>(t);
+        (v, sin, impulse)
+    }
+
+    /// [`HalfSine::sample`] and, with `WORK`, `W = ∫_0^t ẋ_h·F dt` and a bound for its
+    /// rounding error (else 0 and 0). Up to `4·taylor_until` (`rate·t ≤ 2`) `W` is its
+    /// Taylor series (the terms at most `e²` times the sum, 28 of them: the remainder is
+    /// below `2²⁸/28! < 1e-21` of it); beyond, in closed form from the same sines and
+    /// exponentials, `W = (a/2)·sin²ωt − (b/2)·(ωt − sin ωt·cos ωt) + G(t) − G(0)` (the
+    /// particular response's part and the free response's, [`HalfSine::g`]), whose terms
+    /// cancel where the hand is heavily damped: the bound is `8ε` times the sum of their
+    /// magnitudes.
+    #[inline(always)]
+    fn sample_with<const WORK: bool>(&self, t: f64) -> (f64, f64, f64, f64, f64) {
         let omega = self.omega;
         let (sh, ch) = (0.5 * omega * t).sin_cos();
         let (sin, cos) = (2.0 * sh * ch, (ch - sh) * (ch + sh));
         let impulse = 2.0 * sh * sh / omega;
+        let series_work = WORK && t <= 4.0 * self.taylor_until;
+        let w = if series_work {
+            self.work_series(t)
+        } else {
+            0.0
+        };
         if t <= self.taylor_until {
             let v = t * self.velocity.iter().rev().fold(0.0, |acc, c| acc * t + c);
-            return (v, sin, impulse);
+            return (v, sin, impulse, w, 0.0);
         }
         let (m, d, k) = (self.hand.mass, self.hand.damping, self.hand.stiffness);
         let (a, b) = (self.a, self.b);
@@ -332,10 +419,30 @@ impl HalfSine {
         let (x0, v0) = (-b, -a * omega);
         let v_hom = p[1][0] * x0 + p[1][1] * v0;
         let v_part = a * omega * cos - b * omega * sin;
-        (v_hom + v_part, sin, impulse)
+        if !WORK || series_work {
+            return (v_hom + v_part, sin, impulse, w, 0.0);
+        }
+        let x_hom = p[0][0] * x0 + p[0][1] * v0;
+        let dv_hom = -(d * v_hom + k * x_hom) / m;
+        let [gp, gq, gr, gu] = self.g;
+        let g = (gp * v_hom + gq * dv_hom) * sin + (gr * v_hom + gu * dv_hom) * cos;
+        let terms = [
+            0.5 * a * sin * sin,
+            -0.5 * b * (omega * t - sin * cos),
+            g,
+            -self.g0,
+        ];
+        let w = terms.iter().sum::<f64>();
+        let size = 0.5 * (b * omega * t).abs()
+            + terms.iter().map(|x| x.abs()).sum::<f64>()
+            + (gp * v_hom).abs()
+            + (gq * dv_hom).abs()
+            + (gr * v_hom).abs()
+            + (gu * dv_hom).abs();
+        (v_hom + v_part, sin, impulse, w, 8.0 * f64::EPSILON * size)
     }
 
-    /// `W = ∫_0^t ẋ_h·F dt` from its Taylor series, for `t ≤ taylor_until`.
+    /// `W = ∫_0^t ẋ_h·F dt` from its Taylor series, for `t ≤ 4·taylor_until`.
     fn work_series(&self, t: f64) -> f64 {
         let t2 = t * t;
         t2 * t2 * self.work.iter().rev().fold(0.0, |acc, c| acc * t + c)
@@ -351,6 +458,13 @@ struct HalfSinePanel {
     inv_v2: f64,
     work: f64,
     dw: f64,
+    /// Only for an initial panel: `∫2W/ẋ_h²` with `W` in closed form (its own Eq. 17
+    /// outer integral, no inner quadrature), and the error estimates ([`Rule::error`]) of
+    /// `impulse` and of `work_abs`.
+    work_abs: f64,
+    err: [f64; 2],
+    /// The largest bound of the closed form's rounding relative to `W` at a node.
+    w_rounding: f64,
 }
 
 impl HalfSinePanel {
@@ -361,6 +475,9 @@ impl HalfSinePanel {
             inv_v2: self.inv_v2 + o.inv_v2,
             work: self.work + o.work + self.dw * o.inv_v2,
             dw: self.dw + o.dw,
+            work_abs: self.work_abs + o.work_abs,
+            err: [self.err[0] + o.err[0], self.err[1] + o.err[1]],
+            w_rounding: self.w_rounding.max(o.w_rounding),
         }
     }
 }
@@ -376,24 +493,46 @@ impl HalfSine {
     /// panel's interpolating polynomial of `ẋ_h·F` from `a` to each node (spectral
     /// integration on the same nodes). Without `energy`, only the impulse sum (the same
     /// number either way).
-    fn panel(&self, a: f64, b: f64, energy: bool) -> Result<HalfSinePanel, Undefined> {
+    fn panel(
+        &self,
+        a: f64,
+        b: f64,
+        energy: bool,
+        estimate: bool,
+    ) -> Result<HalfSinePanel, Undefined> {
         let r = rule();
         let h = 0.5 * (b - a);
         let mut v = [0.0; NODES];
         let mut vf = [0.0; NODES];
+        let mut g = [[0.0; NODES]; 2];
         let mut p = HalfSinePanel::default();
         for k in 0..NODES {
-            let (vk, fk, ik) = self.sample(a + h * (1.0 + r.x[k]));
+            let t = a + h * (1.0 + r.x[k]);
+            let (vk, fk, ik, wk, wr) = if estimate && energy {
+                self.sample_with::<true>(t)
+            } else {
+                self.sample_with::<false>(t)
+            };
             if vk <= 0.0 || !vk.is_finite() || !fk.is_finite() {
                 return Err(Undefined::HandReverses);
             }
             v[k] = vk;
             vf[k] = vk * fk;
-            p.impulse += h * r.w[k] * ik / vk;
+            g[0][k] = ik / vk;
+            g[1][k] = 2.0 * wk / (vk * vk);
+            p.impulse += h * r.w[k] * g[0][k];
             p.inv_v2 += h * r.w[k] * 2.0 / (vk * vk);
+            p.work_abs += h * r.w[k] * g[1][k];
+            p.w_rounding = p.w_rounding.max(wr / wk.abs());
+        }
+        if estimate {
+            p.err[0] = h * r.error(&g[0]);
         }
         if !energy {
             return Ok(p);
+        }
+        if estimate {
+            p.err[1] = h * r.error(&g[1]);
         }
         if b <= self.taylor_until {
             let wa = self.work_series(a);
@@ -441,11 +580,23 @@ impl HalfSine {
     /// estimates, replaced by the result when that is more than twice smaller. A hand
     /// velocity that is not positive at a node makes the averages
     /// [`Undefined::HandReverses`]; more than 4096 panels, [`Undefined::NotConverged`].
+    ///
+    /// First, though, each average is taken from the initial panels alone where their
+    /// own error estimates ([`Rule::error`]) are within [`ONE_PASS_TOL`] of it: Eq. 14's
+    /// inner integral is exact, and Eq. 17's, `W`, is then in closed form
+    /// ([`HalfSine::sample_with`]), so only the outer integrals are approximated — a third
+    /// of the samples of the adaptive meshes, which bisect every initial panel at least
+    /// once.
     fn averages(&self, duration: f64, energy: bool) -> Averages {
+        self.averages_with(duration, energy, true)
+    }
+
+    /// [`HalfSine::averages`], with the one-pass shortcut only if `one_pass`.
+    fn averages_with(&self, duration: f64, energy: bool, one_pass: bool) -> Averages {
         let initial = match self
             .initial_panels(duration)
             .into_iter()
-            .map(|(a, b)| self.panel(a, b, energy).map(|p| (a, b, p)))
+            .map(|(a, b)| self.panel(a, b, energy, true).map(|p| (a, b, p)))
             .collect::<Result<Vec<_>, _>>()
         {
             Ok(p) => p,
@@ -457,6 +608,30 @@ impl HalfSine {
         let mut scale = [first.impulse.abs(), first.work.abs(), first.dw.abs()];
         let mut need = [true, energy];
         let mut out: [Vmi; 2] = [Err(Undefined::NotConverged); 2];
+        // The initial panels alone, where their own error estimates are well within the
+        // tolerance (Eq. 17 with `W` in closed form: no inner quadrature).
+        if one_pass && first.err[0] <= ONE_PASS_TOL * first.impulse.abs() {
+            out[0] = Ok(first.impulse / duration);
+            need[0] = false;
+        }
+        if one_pass
+            && energy
+            && first.err[1] <= ONE_PASS_TOL * first.work_abs.abs()
+            && first.w_rounding <= ONE_PASS_TOL
+        {
+            out[1] = Ok(first.work_abs / duration);
+            need[1] = false;
+        }
+        if !need[0] && !need[1] {
+            return Averages {
+                impulse: out[0],
+                energy: if energy {
+                    out[1]
+                } else {
+                    Err(Undefined::NotConverged)
+                },
+            };
+        }
         for _ in 0..3 {
             let total = match self.adapt(duration, &initial, scale, need) {
                 Ok(t) => t,
@@ -490,7 +665,7 @@ impl HalfSine {
         } else if out[0].is_err() {
             // The impulse average is the impulse mesh's alone, whatever the energy mesh
             // met (a node where the energy mesh alone sampled, or its panel budget).
-            out[0] = self.averages(duration, false).impulse;
+            out[0] = self.averages_with(duration, false, one_pass).impulse;
         }
         Averages {
             impulse: out[0],
@@ -518,8 +693,8 @@ impl HalfSine {
             .collect();
         while let Some((a, b, depth, whole, need)) = stack.pop() {
             let m = 0.5 * (a + b);
-            let left = self.panel(a, m, need[1])?;
-            let right = self.panel(m, b, need[1])?;
+            let left = self.panel(a, m, need[1], false)?;
+            let right = self.panel(m, b, need[1], false)?;
             let halves = left.then(&right);
             let frac = REL_TOL * (b - a) / duration;
             let close = |x: f64, y: f64, s: f64| {
@@ -679,6 +854,91 @@ mod tests {
         let (ri, re) = (oi / p.duration, oe / p.duration);
         assert!((pi - ri).abs() <= 1e-6 * ri, "impulse {pi} vs {ri}");
         assert!((pe - re).abs() <= 1e-5 * re, "energy {pe} vs {re}");
+    }
+
+    /// The paper's hands scaled by `A` (Fig. 5's sweep), against its target and contact.
+    fn fig5_hands() -> Vec<(Impedance, f64, f64)> {
+        (0..40)
+            .map(|i| {
+                let a = 0.5 + 4.5 * f64::from(i) / 39.0;
+                (Impedance::new(10.0, 300.0, 50.0).scaled(a), 50.0, 50_000.0)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_closed_form_work_is_the_quadrature_of_the_power() {
+        // W = ∫ẋ_h·sin(ωt) dt by composite 24-point Gauss–Legendre on 64 panels of the
+        // sampled power (its ẋ_h from the propagator, not from G), at times on both sides
+        // of the switch from the Taylor series.
+        let (x, w) = crate::numerics::gauss_legendre(24);
+        for (h, mt, kc) in hands().into_iter().chain(fig5_hands()) {
+            let omega = contact_frequency(&h, mt, kc);
+            let r = HalfSine::new(&h, omega);
+            let duration = std::f64::consts::PI / omega;
+            for t in [
+                0.5 * r.taylor_until,
+                2.0 * r.taylor_until,
+                6.0 * r.taylor_until,
+                0.3 * duration,
+                0.7 * duration,
+                duration,
+            ] {
+                if t > duration {
+                    continue;
+                }
+                let cell = t / 64.0;
+                let quad: f64 = (0..64)
+                    .flat_map(|j| x.iter().zip(&w).map(move |(xi, wi)| (j, xi, wi)))
+                    .map(|(j, xi, wi)| {
+                        let s = cell * (j as f64 + 0.5 * (1.0 + xi));
+                        let (v, f, _) = r.sample(s);
+                        0.5 * cell * wi * v * f
+                    })
+                    .sum();
+                let (_, _, _, closed, bound) = r.sample_with::<true>(t);
+                // The bound holds (beside the quadrature's own rounding), and where it
+                // admits the one-pass averages the closed form is within 1e-12.
+                let diff = (closed - quad).abs();
+                assert!(
+                    diff <= bound + 1e-14 * quad.abs(),
+                    "{h:?} at {t} s: {closed} vs {quad}, bound {bound}"
+                );
+                if bound <= ONE_PASS_TOL * closed.abs() {
+                    assert!(diff <= 1e-12 * quad.abs(), "{h:?} at {t} s");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn one_pass_predictions_are_the_adaptive_meshes_ones() {
+        // Where the initial panels' own estimates accept them, the averages agree with
+        // the adaptive meshes' (which bisect every panel at least once) to 1e-12; else
+        // they are the same numbers.
+        let mut taken = 0;
+        for (h, mt, kc) in hands().into_iter().chain(fig5_hands()) {
+            let omega = contact_frequency(&h, mt, kc);
+            let r = HalfSine::new(&h, omega);
+            let d = std::f64::consts::PI / omega;
+            for energy in [true, false] {
+                let one = r.averages(d, energy);
+                let adaptive = r.averages_with(d, energy, false);
+                for (a, b) in [
+                    (one.impulse, adaptive.impulse),
+                    (one.energy, adaptive.energy),
+                ] {
+                    match (a, b) {
+                        (Ok(x), Ok(y)) => {
+                            assert!((x - y).abs() <= 1e-12 * y.abs(), "{h:?}: {x} vs {y}");
+                            taken += usize::from(x != y);
+                        }
+                        (x, y) => assert_eq!(x, y, "{h:?}"),
+                    }
+                }
+            }
+        }
+        assert!(taken >= 60, "{taken}");
     }
 
     #[test]

@@ -504,6 +504,8 @@ impl HalfSine {
         let h = 0.5 * (b - a);
         let mut v = [0.0; NODES];
         let mut vf = [0.0; NODES];
+        // `W` at the nodes, with the one-pass estimates (else 0).
+        let mut w_at = [0.0; NODES];
         let mut g = [[0.0; NODES]; 2];
         let mut p = HalfSinePanel::default();
         for k in 0..NODES {
@@ -518,6 +520,7 @@ impl HalfSine {
             }
             v[k] = vk;
             vf[k] = vk * fk;
+            w_at[k] = wk;
             g[0][k] = ik / vk;
             g[1][k] = 2.0 * wk / (vk * vk);
             p.impulse += h * r.w[k] * g[0][k];
@@ -537,7 +540,12 @@ impl HalfSine {
         if b <= self.taylor_until {
             let wa = self.work_series(a);
             for (k, vk) in v.iter().enumerate() {
-                let wk = self.work_series(a + h * (1.0 + r.x[k])) - wa;
+                // The sample's own `W` there is this series at the same time.
+                let wk = if estimate {
+                    w_at[k]
+                } else {
+                    self.work_series(a + h * (1.0 + r.x[k]))
+                } - wa;
                 p.work += h * r.w[k] * 2.0 * wk / (vk * vk);
             }
             p.dw = self.work_series(b) - wa;

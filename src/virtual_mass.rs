@@ -128,8 +128,8 @@ impl Rule {
     /// decay rate per degree `r = min(1, sqrt(τ/(|c_{n−3}| + |c_{n−4}|)))` (pairs of
     /// degrees, so that one coefficient passing near 0 does not fake a decay). Rounding
     /// noise in `f` stops the decay (`r = 1`): the estimate is then the noise itself.
-    /// It is conservative: on the paper's hands (Fig. 5's sweep) the predictions it
-    /// accepts agree with the adaptive meshes' to 2e-15 where it estimates 1e-17 to 1e-13.
+    /// On the paper's hands (Fig. 5's sweep) the predictions it accepts, with estimates
+    /// from 1e-17 to 1e-13 of them, agree with the adaptive meshes' to 2.4e-15 (rounding).
     fn error(&self, f: &[f64; NODES]) -> f64 {
         let c: [f64; 4] = std::array::from_fn(|i| {
             self.tail[i]

@@ -1228,7 +1228,8 @@ fn run_recommend(args: &RecommendArgs, quiet: bool) -> Result<bool, Error> {
         )?;
     }
     let bar = Bar::new(quiet);
-    let report = RecommendReport::with_progress(&problem, as_progress(&bar))?;
+    let report =
+        RecommendReport::with_progress(&problem, as_progress(&bar))?.with_realization(&problem)?;
     let text = json(&report)?;
     if let Some(path) = &args.output {
         vmitune::output::write_atomic(path, format!("{text}\n").as_bytes())?;

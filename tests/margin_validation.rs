@@ -111,7 +111,12 @@ fn recommend_then_validate_every_problem() {
         let held = v["margin_held"].as_f64().unwrap();
         assert!(held >= v["margin"].as_f64().unwrap() - 1e-9, "{name}: {v}");
 
-        // The same design with m_i raised until the nominal simulated m_v exceeds m_t/e.
+        // The same design with m_i raised until the nominal simulated m_v exceeds m_t/e:
+        // the ideal impedance's m_v, which a controller's realized hand does not have
+        // (tests/realized.rs checks its design at a rate below the minimum instead).
+        if ProblemFile::load(&p).unwrap().controller.is_some() {
+            continue;
+        }
         let rd = &rec["recommended"];
         let (mut mi, di, ki) = (
             rd["hand_mass"].as_f64().unwrap(),

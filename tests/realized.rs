@@ -296,3 +296,70 @@ fn a_design_that_holds_ideally_fails_at_a_low_rate_and_the_minimum_rate_is_confi
         "{gap} {ideal_vm}"
     );
 }
+
+/// The design `recommend` gives for the shipped controller problem keeps the margin in
+/// the nominal scenario and every corner of its uncertainty box (target mass, approach
+/// speed, clock phase) by the independent RK4 integrator of the realized hand: the
+/// realized first contact's `e_R ≤ −γ·e/(1 − γ + e)` (docs/physics.md section 6).
+#[test]
+fn the_recommended_realized_design_keeps_the_margin_by_an_independent_integrator() {
+    use common::cli::run_with_timeout;
+    let r = run_with_timeout(
+        &[
+            "recommend",
+            "--problem",
+            "problems/controlled-capture.json",
+            "--grid",
+            "6",
+            "--samples",
+            "0",
+            "--json",
+        ],
+        std::time::Duration::from_secs(300),
+    );
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    let d = &v["recommended"];
+    let (m_i, d_i, k_i) = (
+        d["hand_mass"].as_f64().unwrap(),
+        d["hand_damping"].as_f64().unwrap(),
+        d["hand_stiffness"].as_f64().unwrap(),
+    );
+    let margin = 0.2;
+    let (k_c, d_c) = (3e4, 60.0);
+    let mut cases = vec![(150.0, 0.03, 0.45)];
+    for m_t in [140.0, 160.0] {
+        for v0 in [0.02, 0.04] {
+            for phase in [0.0, 0.9] {
+                cases.push((m_t, v0, phase));
+            }
+        }
+    }
+    for (m_t, v0, phase) in cases {
+        let (_, vt, _) = Setup {
+            m_i,
+            d_i,
+            k_i,
+            m_t,
+            k_c,
+            d_c,
+            v0,
+            rate: 250.0,
+            delay: 1,
+            servo: Some((60.0, 25.0)),
+            phase,
+            h_max: 2e-6,
+        }
+        .first_contact(10.0)
+        .expect("the contact ends");
+        let e_r = -vt / v0;
+        let e =
+            vmitune::matching_boundary(&Contact::new(k_c, d_c, SeparationRule::Penetration), m_t)
+                .restitution;
+        let limit = -margin * e / (1.0 - margin + e);
+        assert!(
+            e_r <= limit + 1e-9,
+            "m_t {m_t} v0 {v0} phase {phase}: e_R {e_r} > {limit}"
+        );
+    }
+}

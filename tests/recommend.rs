@@ -229,6 +229,15 @@ fn every_problem_gets_a_verified_design() {
             skipped = true;
             continue;
         }
+        // A controller's design is verified with the realized hand, not the ideal one
+        // `check_problem` re-simulates: tests/realized.rs re-checks it with an independent
+        // integrator of the realized hand.
+        if path
+            .file_name()
+            .is_some_and(|f| f == "controlled-capture.json")
+        {
+            continue;
+        }
         if path.extension().is_some_and(|e| e == "json") {
             check_problem(&path);
             n += 1;

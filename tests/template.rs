@@ -49,6 +49,8 @@ fn design_template_has_every_key_and_recommend_accepts_it() {
     keys(&serde_json::to_value(file).unwrap(), "", &mut all);
     all.insert("target.geometry".into());
     all.insert("contact.law".into());
+    // A controller (docs/problems.md) is refused beside the template's grasp: null.
+    all.insert("controller".into());
     assert_eq!(got, all);
     let dir = TempDir::new("template-design");
     let path = dir.write("design.json", &text);

@@ -26,10 +26,12 @@
 //!
 //! | module | holds | uses (in `design`) |
 //! | --- | --- | --- |
-//! | [`report`] | the `recommend` report; [`report::search`] picks the search | `law`, `search`, `evaluate`, `problem` |
-//! | [`validate`] | `validate`: one design over the whole uncertainty set | `law`, `report`, `evaluate`, `problem` |
+//! | [`rate`] | the minimum control rate of a design with a controller, by bisection on validations; the realization in both reports | `validate`, `report`, `realized`, `problem` |
+//! | [`validate`] | `validate`: one design over the whole uncertainty set | `law`, `report`, `realized`, `evaluate`, `problem` |
+//! | [`report`] | the `recommend` report; [`report::search`] picks the search | `law`, `search`, `realized`, `evaluate`, `problem` |
 //! | [`law`] | the search through a contact law: its [`law::LawCases`] evaluator plugged into the search's stages | `search`, `evaluate`, `constraints`, `problem` |
-//! | [`search`] | the search, generic over a [`evaluate::CaseEvaluator`]: feasibility and grid, linear screening, verification and ranking, refinement, validation | `evaluate`, `constraints`, `objective`, `problem` |
+//! | [`search`] | the search, generic over a [`evaluate::CaseEvaluator`]: feasibility and grid, linear screening, verification and ranking, refinement, validation | `realized`, `evaluate`, `constraints`, `objective`, `problem` |
+//! | [`realized`] | the realized hand (a controller, docs/physics.md section 11) as a case evaluator, and its report's data | `evaluate`, `problem` |
 //! | [`evaluate`] | one candidate over a scenario set: [`evaluate::CaseEvaluator`], [`evaluate::LinearCases`], the verdicts, the uncertainty set | `objective`, `problem` |
 //! | [`constraints`] | the linear constraints in log space and their Clarabel solves | — |
 //! | [`problem`] | the validated [`DesignProblem`], from a problem file or [`DesignProblem::builder`] | `objective` |
@@ -42,6 +44,7 @@ pub mod evaluate;
 pub mod law;
 pub mod objective;
 pub mod problem;
+pub mod rate;
 pub mod realized;
 pub mod report;
 pub mod search;

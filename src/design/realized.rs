@@ -2,12 +2,11 @@
 //! problem with a controller are verified by the realized run of every scenario
 //! ([`RealizedCases`], plugged into the same search and validation as the ideal hand's
 //! [`super::evaluate::LinearCases`]); the ideal model and the VMI prediction only screen.
-//! [`minimum_control_rate`] finds, by bisection on the rate with the full simulation, the
-//! lowest control rate at which a design still meets every requirement.
+//! What a design's realization is reported as ([`DesignRealization`]); the bisection on the
+//! rate that finds its minimum control rate is [`super::rate`].
 
 use super::evaluate::{CaseEvaluator, CaseResult, case_result};
 use super::problem::DesignProblem;
-use super::validate::{ValidationSettings, validate_design};
 use crate::error::Result;
 use crate::model::{Impedance, Scenario};
 use crate::restitution::{Boundary, matching_boundary};
@@ -100,12 +99,8 @@ impl CaseEvaluator for RealizedCases<'_> {
     }
 }
 
-/// Lowest control rate searched, Hz.
-pub const MIN_SEARCHED_RATE: f64 = 1.0;
-/// Relative width at which the bisection on the rate stops.
-pub const RATE_TOLERANCE: f64 = 1e-3;
-
-/// The minimum control rate of a design: what [`minimum_control_rate`] found.
+/// The minimum control rate of a design: what [`super::rate::minimum_control_rate`]
+/// found.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct MinimumRate {
     /// The lowest rate found at which the design passes, Hz (`null`: it does not pass at
@@ -118,57 +113,6 @@ pub struct MinimumRate {
     pub tolerance: f64,
     /// Validations run.
     pub validations: usize,
-}
-
-/// The lowest control rate at which `hand` still meets every requirement of `problem`
-/// (validated over the same scenarios as `validate`, `settings`), by bisection on the
-/// logarithm of the rate between [`MIN_SEARCHED_RATE`] and the problem's own rate, to a
-/// relative width of [`RATE_TOLERANCE`]; the clock phase and delay stay the problem's.
-/// It assumes that a design passing at one rate passes at every higher one up to the
-/// problem's; the two rates it returns bracket the boundary it found either way, and
-/// each is a full validation's verdict.
-pub fn minimum_control_rate(
-    problem: &DesignProblem,
-    hand: Impedance,
-    settings: &ValidationSettings,
-) -> Result<MinimumRate> {
-    let Some(controller) = problem.nominal.controller else {
-        return Err(crate::Error::Missing {
-            field: "controller".into(),
-            hint: "the minimum control rate needs a problem with a controller".into(),
-        });
-    };
-    let at = |rate: f64| -> Result<bool> {
-        let p = problem.with_control_rate(rate);
-        Ok(validate_design(&p, hand, settings)?.pass)
-    };
-    let mut validations = 1;
-    let top = controller.rate;
-    let out = |rate, failing_rate, validations| MinimumRate {
-        rate,
-        failing_rate,
-        tolerance: RATE_TOLERANCE,
-        validations,
-    };
-    if !at(top)? {
-        return Ok(out(None, Some(top), validations));
-    }
-    let bottom = MIN_SEARCHED_RATE.min(top);
-    validations += 1;
-    if at(bottom)? {
-        return Ok(out(Some(bottom), None, validations));
-    }
-    let (mut lo, mut hi) = (bottom, top);
-    while hi / lo > 1.0 + RATE_TOLERANCE {
-        let mid = (lo * hi).sqrt();
-        validations += 1;
-        if at(mid)? {
-            hi = mid;
-        } else {
-            lo = mid;
-        }
-    }
-    Ok(out(Some(hi), Some(lo), validations))
 }
 
 /// How a design's realization compares with its ideal impedance (docs/physics.md
@@ -200,40 +144,6 @@ pub struct DesignRealization {
     pub realized_e_r: Option<f64>,
     /// The nominal scenario's spectral radius of the sampled loop.
     pub spectral_radius: f64,
-}
-
-/// The [`DesignRealization`] of `hand` for a problem with a controller (`None` without
-/// one): the nominal scenario ideal and realized, and [`minimum_control_rate`] over the
-/// scenarios of `settings`.
-pub fn design_realization(
-    problem: &DesignProblem,
-    hand: Impedance,
-    settings: &ValidationSettings,
-) -> Result<Option<DesignRealization>> {
-    let Some(c) = problem.nominal.controller else {
-        return Ok(None);
-    };
-    let s = problem.with_hand(hand);
-    let sim = &problem.simulation;
-    let ideal = crate::simulation::simulate(&s.with_controller(None), sim)?;
-    let (realized, realization) = crate::simulation::realize(&s, sim)?;
-    let e = matching_boundary(&s.contact, s.target.mass).restitution;
-    let ideal_vm = ideal.first_contact_virtual_mass(e).ok();
-    let realized_vm = realized.first_contact_virtual_mass(e).ok();
-    Ok(Some(DesignRealization {
-        rate: c.rate,
-        delay: c.delay,
-        servo_bandwidth: c.servo.map(|s| s.bandwidth),
-        arm_mass: c.servo.map(|s| s.arm_mass),
-        phase: c.phase,
-        minimum_control_rate: minimum_control_rate(problem, hand, settings)?,
-        ideal_virtual_mass: ideal_vm,
-        realized_virtual_mass: realized_vm,
-        virtual_mass_gap: realized_vm.zip(ideal_vm).map(|(r, i)| r - i),
-        ideal_e_r: ideal.first_contact().e_r,
-        realized_e_r: realized.first_contact().e_r,
-        spectral_radius: realization.spectral_radius,
-    }))
 }
 
 impl DesignRealization {

@@ -306,7 +306,8 @@ pub struct RecommendReport {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub contact_law: Option<DesignLawJson>,
     /// With a controller: the recommended (or closest) design's realization and its
-    /// minimum control rate (docs/physics.md section 11).
+    /// minimum control rate (`RecommendReport::with_realization` of [`super::rate`];
+    /// docs/physics.md section 11).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub realization: Option<super::realized::DesignRealization>,
 }
@@ -437,19 +438,6 @@ impl RecommendReport {
                 ));
                 report.conflicting = conflicting;
             }
-        }
-        // The realization of the recommended (or closest) design, at validate's scenarios.
-        if let Some(d) = report.recommended.as_ref().or(report.closest.as_ref()) {
-            let settings = super::validate::ValidationSettings {
-                samples: problem.settings.samples,
-                seed: problem.settings.seed,
-                sweep_points: super::validate::DEFAULT_SWEEP_POINTS,
-            };
-            report.realization = super::realized::design_realization(
-                problem,
-                crate::Impedance::new(d.hand_mass, d.hand_damping, d.hand_stiffness),
-                &settings,
-            )?;
         }
         Ok(report)
     }

@@ -155,7 +155,8 @@ pub struct ValidationReport {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub capture: Option<super::evaluate::CaptureSummary>,
     /// With a controller: the realization of the design and its minimum control rate
-    /// ([`ValidationReport::with_realization`]; docs/physics.md section 11).
+    /// (`ValidationReport::with_realization` of [`super::rate`]; docs/physics.md
+    /// section 11).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub realization: Option<super::realized::DesignRealization>,
     /// Every scenario checked, in evaluation order (not in the JSON, whose `failures`
@@ -366,20 +367,6 @@ pub fn validate_design_with_progress(
         realization: None,
         checked,
     })
-}
-
-impl ValidationReport {
-    /// The same report with, for a problem with a controller, the design's realization
-    /// and its minimum control rate over the scenarios of `settings`
-    /// ([`super::realized::design_realization`]); unchanged without one.
-    pub fn with_realization(
-        mut self,
-        problem: &DesignProblem,
-        settings: &ValidationSettings,
-    ) -> Result<Self> {
-        self.realization = super::realized::design_realization(problem, self.design, settings)?;
-        Ok(self)
-    }
 }
 
 /// The cases of a problem with a contact law, by the Runge–Kutta engine: every

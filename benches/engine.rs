@@ -8,7 +8,9 @@
 //!   engine) at the loosest tolerance that matches the exact `e_R` to 1e-9, locating what
 //!   the exact record holds: the end, the largest penetration, the peak force and the
 //!   sticky test; `first_contact/dopri5_end_only`: the same, locating the end alone;
-//! - `full_run/exact`: every contact of the Fig. 5 case;
+//! - `full_run/exact`: every contact of the Fig. 5 case; `full_run/realized`: the same
+//!   scenario's realized run with a 500 Hz controller, one period of delay, a servo and
+//!   the arm's mass (docs/physics.md section 11), and its loop's spectral radii;
 //! - `prediction`: one VMI prediction (Eqs. 18–27); `prediction_impulse`: its impulse
 //!   average alone (what `recommend` screens and verifies by);
 //! - `sweep_1000/threads=N`: a 1000-row sweep of `m_i` (Fig. 6) on N rayon threads;
@@ -102,6 +104,15 @@ fn first_contact_benches(c: &mut Criterion) {
     let grasped = s.with_grasp(Some(vmitune::Grasp::new(0.5, 0.02)));
     c.bench_function("full_run/exact_with_grasp", |b| {
         b.iter(|| simulate(black_box(&grasped), &settings).unwrap())
+    });
+    // The realized hand (docs/physics.md section 11): the Fig. 5 case at 500 Hz with one
+    // period of delay, a 300 rad/s servo and a 4 kg arm, the whole realized run and the
+    // one-period maps' spectral radii.
+    let realized = s.with_controller(Some(
+        vmitune::Controller::new(500.0).delay(1).servo(300.0, 4.0),
+    ));
+    c.bench_function("full_run/realized", |b| {
+        b.iter(|| vmitune::realize(black_box(&realized), &settings).unwrap())
     });
     c.bench_function("prediction", |b| b.iter(|| predict(black_box(&s))));
     c.bench_function("prediction_impulse", |b| {

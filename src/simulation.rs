@@ -758,7 +758,7 @@ fn drive<E: Engine>(
             }
         }
         stroke = stroke.max(watch.stroke).max(y[0].abs());
-        if mode == Mode::Free && !first_only {
+        if mode == Mode::Free && !first_only && E::SEGMENTS {
             segments.push(Segment {
                 start: t,
                 end: t + tau,
@@ -803,12 +803,14 @@ fn drive<E: Engine>(
                 return Ok(Run::first(horizon, record, t + tau, to_state(&ye)));
             }
             contacts.push(record);
-            segments.push(Segment {
-                start: t0,
-                end: t + tau,
-                state: to_state(&y0),
-                in_contact: true,
-            });
+            if E::SEGMENTS {
+                segments.push(Segment {
+                    start: t0,
+                    end: t + tau,
+                    state: to_state(&y0),
+                    in_contact: true,
+                });
+            }
             watch = Watch {
                 stroke: watch.stroke,
                 ..Watch::default()

@@ -120,6 +120,11 @@ pub trait Engine {
     /// and keep it so that they stay byte-identical.
     const DURATION_FROM_CLOCK: bool = false;
 
+    /// Whether the driver keeps the run's segments ([`Segment`]) for the traces and the
+    /// first-contact states of the engine's closed forms; an engine without them (the
+    /// realized hand's, a phase per control period) saves their memory.
+    const SEGMENTS: bool = true;
+
     /// The hand's impedance (for the driver's reach and stroke bounds apart).
     fn hand(&self) -> Impedance;
 

@@ -480,7 +480,7 @@ impl SampledEngine {
     /// The modes of the one-period map apart ([`SampledEngine::period_map`]), for the
     /// hand's reach bound: `M = V·Λ·V⁻¹`, each eigenvector from the null space of
     /// `M − λ·I` (its smallest singular vector). `None` when an eigenvalue lies outside
-    /// the unit circle (beyond rounding), the map is larger than [`GAIN_DIMENSION`], or
+    /// the unit circle, the map is larger than [`GAIN_DIMENSION`], or
     /// `V` is too ill-conditioned for the bound to mean anything (a defective map:
     /// a repeated mode).
     fn apart_modes(&self) -> Option<Modes> {
@@ -492,7 +492,9 @@ impl SampledEngine {
         }
         let schur = nalgebra::Schur::try_new(m.clone(), f64::EPSILON, 100_000)?;
         let lambda = schur.complex_eigenvalues();
-        if lambda.iter().any(|l| l.norm() > STABLE_RADIUS) {
+        // The bounds below need every |λ| ≤ 1 exactly (a mode of 1 + 1e-16 could grow
+        // over enough periods): a loop with a neutral mode is left to the rest tests.
+        if lambda.iter().any(|l| l.norm() > 1.0) {
             return None;
         }
         let mc: DMatrix<Complex<f64>> = m.map(|v| Complex::new(v, 0.0));
@@ -663,6 +665,8 @@ fn hermite_extreme(fa: f64, da: f64, fb: f64, db: f64, h: f64) -> f64 {
 
 impl Engine for SampledEngine {
     const DURATION_FROM_CLOCK: bool = true;
+    // A phase per control period: no closed form per segment to keep (no trace).
+    const SEGMENTS: bool = false;
 
     fn hand(&self) -> Impedance {
         self.hand

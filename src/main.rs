@@ -778,6 +778,37 @@ enum PlotKind {
   vmitune plot map --problem problems/upper-stage-1500kg.json --design 617,5598,2433 --out map.svg
   vmitune plot map --problem problems/paper-fig5.json --x di --y ki --y-range 1:1000 --resolution 40 --out map.svg")]
     Map(Box<PlotMapArgs>),
+    /// The realized first contact's e_R and utilization against the control rate, with the margin lines (a controller needed: docs/physics.md section 11).
+    #[command(after_help = "Examples:
+  vmitune plot rate --problem problems/controlled-capture.json --design 10.5374,580.288,80.5036 --out rate.svg
+  vmitune plot rate --problem problems/paper-fig5.json --control-rate 500 --from 20 --to 2000 --out rate.svg")]
+    Rate(PlotRateArgs),
+}
+
+#[derive(Args, Debug)]
+struct PlotRateArgs {
+    #[command(flatten)]
+    scenario: ScenarioArgs,
+    #[command(flatten)]
+    hand: HandArgs,
+    #[command(flatten)]
+    controller: ControllerArgs,
+    #[command(flatten)]
+    source: DesignSource,
+    #[command(flatten)]
+    out: PlotOut,
+    /// Margin γ of the margin lines [default: the problem's design.margin, else 0.2].
+    #[arg(long, value_name = "GAMMA", allow_hyphen_values = true)]
+    margin: Option<f64>,
+    /// First control rate, Hz [default: the controller's rate / 20].
+    #[arg(long, value_name = "HZ", allow_hyphen_values = true)]
+    from: Option<f64>,
+    /// Last control rate, Hz [default: the controller's rate × 5].
+    #[arg(long, value_name = "HZ", allow_hyphen_values = true)]
+    to: Option<f64>,
+    /// Number of rates, evenly spaced in log (1 to 2000) [default: 60].
+    #[arg(long, value_name = "N")]
+    steps: Option<usize>,
 }
 
 #[derive(Args, Debug)]
@@ -1388,6 +1419,7 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
         PlotKind::Fig6(a) => (&a.scenario, &None, &a.out),
         PlotKind::Fig9(a) | PlotKind::Fig10(a) => (&a.scenario, &None, &a.out),
         PlotKind::Map(a) => (&a.scenario, &None, &a.out),
+        PlotKind::Rate(a) => (&a.scenario, &a.source.report, &a.out),
     };
     check_paths(&[
         ("--problem", &scenario.problem, Role::Input),
@@ -1472,6 +1504,40 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
             write_svg(&a.out, &fig.svg)
         }
         PlotKind::Map(a) => run_map(a, quiet),
+        PlotKind::Rate(a) => {
+            let (mut problem, mut o) = given_hand_run(&a.scenario, &a.hand, &a.source)?;
+            let unused = unused_grasp(&mut problem, "plot rate")?;
+            o.controller = a.controller.overrides();
+            let scenario = problem.scenario(&o)?;
+            let settings = problem.settings(&o)?;
+            let rate = scenario
+                .controller
+                .map(|c| c.rate)
+                .ok_or_else(|| Error::Missing {
+                    field: "controller.rate".into(),
+                    hint:
+                        "plot rate needs a controller: give --control-rate or \"controller.rate\" \
+                       in the problem file"
+                            .into(),
+                })?;
+            let clip =
+                |f: f64| f.clamp(vmitune::controller::MIN_RATE, vmitune::controller::MAX_RATE);
+            let margin = a
+                .margin
+                .or(problem.design.margin)
+                .unwrap_or(vmitune::design::problem::DEFAULT_MARGIN);
+            let fig = vmitune::plot::rate(
+                &scenario,
+                &settings,
+                margin,
+                a.from.unwrap_or(clip(rate / 20.0)),
+                a.to.unwrap_or(clip(rate * 5.0)),
+                a.steps.unwrap_or(vmitune::plot::RATE_STEPS),
+            )?;
+            print_warnings(problem.unit_warnings(&o));
+            print_warnings(unused);
+            write_svg(&a.out, &fig.svg)
+        }
     }
 }
 

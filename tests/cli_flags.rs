@@ -753,6 +753,31 @@ fn table() -> Vec<(Vec<&'static str>, Vec<Row>)> {
             )),
         ),
         (
+            vec![
+                "plot",
+                "rate",
+                "--problem",
+                FIG5,
+                "--control-rate",
+                "500",
+                "--steps",
+                "3",
+                "--out",
+                "{dir}/r.svg",
+            ],
+            with(
+                &with(&figure(FIG5), CONTROLLER_ROWS),
+                &[
+                    ("--design", Some("10,300,50"), &[]),
+                    ("--report", Some("{report}"), &["--control-rate", "500"]),
+                    ("--margin", Some("0.3"), &[]),
+                    ("--from", Some("50"), &[]),
+                    ("--to", Some("800"), &[]),
+                    ("--steps", Some("4"), &[]),
+                ],
+            ),
+        ),
+        (
             vec!["plot", "fig5", "--out", "{dir}/f.svg", "--values", "1"],
             no_restitution(with(
                 &figure(FIG5),

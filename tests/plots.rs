@@ -1059,3 +1059,78 @@ fn cli_plot_and_html() {
     let page = std::fs::read_to_string(&html).unwrap();
     assert!(page.contains("<svg ") && page.contains("Capture design report"));
 }
+
+/// `plot rate` (docs/physics.md section 11): the realized first contact's `e_R` at each
+/// plotted rate is the realized run's there, read back from the SVG's pixels; an
+/// unstable rate is a gap; the margin and the ideal impedance are reference lines.
+#[test]
+fn rate_plot_draws_the_realized_e_r_with_gaps_where_the_loop_is_unstable() {
+    let s = Scenario::paper_fig5().with_controller(Some(vmitune::Controller::new(500.0)));
+    let settings = fig5_settings();
+    let (from, to, steps) = (5.0, 2000.0, 30);
+    let fig = plot::rate(&s, &settings, 0.2, from, to, steps).unwrap();
+    check_svg_root(&fig);
+    assert_texts(
+        &fig.svg,
+        &[
+            "realized e_R",
+            "realized utilization",
+            "control rate f_c [Hz]",
+            "margin: utilization = 1",
+        ],
+    );
+    let panel = &fig.panels[0];
+    let series = &panel.series[0];
+    // The rates below about 15 Hz are unstable (T·d_i/m_i > 2 apart): a gap before the
+    // first drawn point, none after it.
+    let rates: Vec<f64> = (0..steps)
+        .map(|k| from * (to / from).powf(k as f64 / (steps - 1) as f64))
+        .collect();
+    let stable: Vec<bool> = rates
+        .iter()
+        .map(|&f| {
+            vmitune::simulation::realization(
+                &s.with_controller(Some(vmitune::Controller::new(f))),
+                &settings,
+            )
+            .unwrap()
+            .stable
+        })
+        .collect();
+    assert!(!stable[0] && stable[steps - 1]);
+    let drawn: usize = series.segments.iter().map(|seg| seg.len()).sum();
+    assert_eq!(drawn, stable.iter().filter(|&&b| b).count());
+    // Each drawn point is the realized run's e_R at its rate; the SVG's pixels map back to
+    // them within a pixel's worth of the axes.
+    let points: Vec<(f64, f64)> = series.segments.iter().flatten().copied().collect();
+    for (f, e) in &points {
+        let (run, _) = vmitune::realize(
+            &s.with_controller(Some(vmitune::Controller::new(*f))),
+            &settings,
+        )
+        .unwrap();
+        assert_eq!(run.contacts[0].e_r, Some(*e), "{f} Hz");
+    }
+    let lines = data_lines(&fig.svg, &series.color);
+    let back: Vec<(f64, f64)> = lines
+        .iter()
+        .flatten()
+        .map(|p| panel.from_pixel(*p))
+        .collect();
+    assert_eq!(back.len(), points.len());
+    let dy = (panel.y.hi - panel.y.lo) / f64::from((panel.pixel_y.1 - panel.pixel_y.0).abs());
+    for ((_, e), (_, y)) in points.iter().zip(&back) {
+        assert!((e - y).abs() <= 2.0 * dy, "{e} {y}");
+    }
+    // At 2 kHz the realized e_R is within 3e-3 of the ideal one (2.2e-3: first order in
+    // T, tests/realized.rs), drawn as a reference.
+    let ideal = panel
+        .references
+        .iter()
+        .find(|r| r.label.starts_with("ideal"))
+        .unwrap();
+    assert!((points.last().unwrap().1 - ideal.y).abs() < 3e-3);
+    // A scenario without a controller is refused, naming it.
+    let e = plot::rate(&Scenario::paper_fig5(), &settings, 0.2, from, to, steps).unwrap_err();
+    assert!(e.to_string().starts_with("controller"), "{e}");
+}

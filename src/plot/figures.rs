@@ -635,3 +635,150 @@ pub fn virtual_mass_figure(
     );
     render_stack(1000, 620, &title, vec![(p, LegendAt::UpperLeft)])
 }
+
+/// Default number of control rates of [`rate`].
+pub const RATE_STEPS: usize = 60;
+
+/// The realized first contact against the control rate (docs/physics.md section 11):
+/// `e_R` and the virtual-mass utilization `m_v·e/((1 − γ)·m_t)` of `base` (a scenario
+/// with a controller) at `steps` rates spaced evenly in `ln f_c` from `from` to `to` Hz
+/// (the controller's delay, servo and phase kept), beside the ideal impedance's values and
+/// the margin lines (`e_R = −γ·e/(1 − γ + e)`, utilization 1). A rate whose loop is
+/// unstable, or whose first contact does not end, is a gap in the lines.
+pub fn rate(
+    base: &Scenario,
+    settings: &SimulationSettings,
+    margin: f64,
+    from: f64,
+    to: f64,
+    steps: usize,
+) -> Result<Figure> {
+    check_figure_steps(steps)?;
+    let controller = base.controller.ok_or_else(|| Error::Missing {
+        field: "controller".into(),
+        hint: "plot rate needs a controller: give --control-rate or a controller section".into(),
+    })?;
+    crate::error::check_range("margin", margin, 0.0, false, 0.99, "(dimensionless)")?;
+    for (field, v) in [("from", from), ("to", to)] {
+        crate::error::check_range(
+            field,
+            v,
+            crate::controller::MIN_RATE,
+            false,
+            crate::controller::MAX_RATE,
+            "Hz",
+        )?;
+    }
+    let b = crate::restitution::matching_boundary(&base.contact, base.target.mass);
+    let (e, mt) = (b.restitution, base.target.mass);
+    let utilization = |m: f64| m * e / ((1.0 - margin) * mt);
+    let ideal = crate::simulation::simulate(&base.with_controller(None), settings)?;
+    let ideal_first = ideal.first_contact();
+    let mut e_r = Vec::with_capacity(steps);
+    let mut util = Vec::with_capacity(steps);
+    for k in 0..steps {
+        let f = if steps == 1 {
+            from
+        } else {
+            from * (to / from).powf(k as f64 / (steps - 1) as f64)
+        };
+        let s = base.with_controller(Some(controller.with_rate(f)));
+        let (run, loop_) = crate::simulation::realize(&s, settings)?;
+        let first = run.first_contact();
+        let kept = loop_.stable && first.e_r.is_some();
+        e_r.push((f, first.e_r.filter(|_| kept)));
+        util.push((
+            f,
+            first
+                .virtual_mass(mt, e)
+                .ok()
+                .filter(|_| kept)
+                .map(utilization),
+        ));
+    }
+    let x = Axis::log(from, to);
+    let mut top = panel(
+        "",
+        "control rate f_c [Hz]",
+        "restitution of impedance e_R [–]",
+        x,
+        vec![Series::from_optional("realized e_R", PALETTE[0], e_r)],
+    );
+    let limit = b.e_r_limit(margin);
+    let ideal_e_r = ideal_first.e_r;
+    top.y = Axis::fit(
+        top.series
+            .iter()
+            .flat_map(|s| s.points().map(|q| q.1))
+            .chain([limit])
+            .chain(ideal_e_r),
+    );
+    top.references.push(Reference {
+        label: format!("margin: e_R = {}", num(limit)),
+        color: "#000000".into(),
+        y: limit,
+    });
+    if let Some(v) = ideal_e_r {
+        top.references.push(Reference {
+            label: format!("ideal impedance: e_R = {}", num(v)),
+            color: PALETTE[2].into(),
+            y: v,
+        });
+    }
+    let mut bottom = panel(
+        "",
+        "control rate f_c [Hz]",
+        "utilization m_v·e/((1 − γ)·m_t) [–]",
+        x,
+        vec![Series::from_optional(
+            "realized utilization",
+            PALETTE[1],
+            util,
+        )],
+    );
+    let ideal_util = ideal_first.virtual_mass(mt, e).ok().map(utilization);
+    bottom.y = Axis::fit(
+        bottom
+            .series
+            .iter()
+            .flat_map(|s| s.points().map(|q| q.1))
+            .chain([1.0])
+            .chain(ideal_util),
+    );
+    bottom.references.push(Reference {
+        label: "margin: utilization = 1".into(),
+        color: "#000000".into(),
+        y: 1.0,
+    });
+    if let Some(v) = ideal_util {
+        bottom.references.push(Reference {
+            label: format!("ideal impedance: {}", num(v)),
+            color: PALETTE[2].into(),
+            y: v,
+        });
+    }
+    let servo = match controller.servo {
+        Some(sv) => format!(
+            "servo {} rad/s, arm {} kg",
+            num(sv.bandwidth),
+            num(sv.arm_mass)
+        ),
+        None => "ideal servo".into(),
+    };
+    let title = format!(
+        "Realized first contact against the control rate (gaps: an unstable loop)\nhand [m_i d_i k_i] = [{} {} {}], delay {}, phase {}, {servo}, margin γ = {}\n{}",
+        num(base.hand.mass),
+        num(base.hand.damping),
+        num(base.hand.stiffness),
+        controller.delay,
+        num(controller.phase),
+        num(margin),
+        scenario_caption(base)
+    );
+    render_stack(
+        1000,
+        900,
+        &title,
+        vec![(top, LegendAt::UpperRight), (bottom, LegendAt::UpperRight)],
+    )
+}

@@ -15,13 +15,16 @@
 //! - [`virtual_mass_figure`]: simulated, impulse- and energy-predicted `m_v` against `d_i`
 //!   (Figs. 9 and 10);
 //! - [`map::design_map`]: `e_R` over a 2-D log slice of the design space with the matching
-//!   and margin contours and the constraint boundaries (Fig. 11 as a map).
+//!   and margin contours and the constraint boundaries (Fig. 11 as a map);
+//! - [`rate`]: the realized first contact's `e_R` and utilization against the control
+//!   rate, with the margin lines (docs/physics.md section 11).
 
 pub mod figures;
 pub mod map;
 
 pub use figures::{
-    DEFAULT_FIG5_VALUES, FIG6_FROM, FIG6_STEPS, FIG6_TO, fig5, fig6, trace, virtual_mass_figure,
+    DEFAULT_FIG5_VALUES, FIG6_FROM, FIG6_STEPS, FIG6_TO, RATE_STEPS, fig5, fig6, rate, trace,
+    virtual_mass_figure,
 };
 pub use map::{MapAxis, MapCapture, MapData, MapFigure, MapInputs, MapSpec, design_map};
 

@@ -12,8 +12,9 @@ use serde::{Deserialize, Serialize};
 pub const MAX_RATE: f64 = 1e6;
 /// Smallest control rate accepted, Hz.
 pub const MIN_RATE: f64 = 1e-3;
-/// Largest delay accepted, periods.
-pub const MAX_DELAY: u32 = 1000;
+/// Largest delay accepted, periods (its one-period map is `5 + n_d` square, whose
+/// eigenvalues every run computes).
+pub const MAX_DELAY: u32 = 100;
 /// Largest servo bandwidth accepted, rad/s.
 pub const MAX_SERVO_BANDWIDTH: f64 = 1e9;
 
@@ -97,7 +98,7 @@ impl Controller {
         1.0 / self.rate
     }
 
-    /// Checks every field: `rate` in `[1e-3, 1e6]` Hz, `delay` at most 1000 periods,
+    /// Checks every field: `rate` in `[1e-3, 1e6]` Hz, `delay` at most 100 periods,
     /// `servo_bandwidth` in `(0, 1e9]` rad/s, `arm_mass` in `[1e-6, 1e8]` kg, `phase` in
     /// `[0, 1)`.
     pub fn validate(&self) -> Result<()> {
@@ -162,7 +163,7 @@ mod tests {
         let cases = [
             (Controller::new(f64::NAN), "controller.rate"),
             (Controller::new(2e6), "controller.rate"),
-            (Controller::new(100.0).delay(1001), "controller.delay"),
+            (Controller::new(100.0).delay(101), "controller.delay"),
             (
                 Controller::new(100.0).servo(0.0, 1.0),
                 "controller.servo_bandwidth",

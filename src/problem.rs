@@ -928,7 +928,11 @@ impl ProblemFile {
             crate::controller::check_phase("controller.phase_range.lo", r.lo)?;
             crate::controller::check_phase("controller.phase_range.hi", r.hi)?;
         }
-        let phase = nominal_value("controller.phase", c.phase.or(f.phase), range)?;
+        // A phase on the command line fixes it (the range is then not swept).
+        let phase = match c.phase {
+            Some(p) => Some(p),
+            None => nominal_value("controller.phase", f.phase, range)?,
+        };
         let any = self.controller.is_some()
             || rate.is_some()
             || delay.is_some()

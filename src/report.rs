@@ -759,7 +759,8 @@ impl SimulateReport {
         if !loop_.stable {
             self.warnings.push(format!(
                 "the sampled loop is unstable at {} Hz: the spectral radius of its one-period map \
-                 is {} (in contact {}, apart {}); above 1 it chatters or diverges",
+                 is {} (in contact {}, apart {}); above 1 it chatters or diverges, and the \
+                 realized run is followed to the end of its first contact only",
                 fmt_sig(c.map_or(f64::NAN, |c| c.rate), 6),
                 fmt_sig(loop_.spectral_radius, 6),
                 fmt_sig(loop_.spectral_radius_contact, 6),
@@ -767,6 +768,10 @@ impl SimulateReport {
             ));
         }
         for w in run_warnings(run) {
+            // The loop's instability is said above, with its radii.
+            if run.stop_reason == StopReason::Unstable && w.starts_with("the sampled loop") {
+                continue;
+            }
             self.warnings.push(format!("realized: {w}"));
         }
         let first = run.first_contact();

@@ -194,7 +194,7 @@ fn the_engine_agrees_with_an_independent_rk4_integrator() {
                         phase,
                         h_max: 2e-6,
                     }
-                    .first_contact(10.0);
+                    .first_contact_with_peak(10.0);
                     let mut c = Controller::new(rate).delay(delay).phase(phase);
                     if let Some((ws, ma)) = servo {
                         c = c.servo(ws, ma);
@@ -203,7 +203,7 @@ fn the_engine_agrees_with_an_independent_rk4_integrator() {
                         realize(&s.with_controller(Some(c)), &SimulationSettings::default())
                             .unwrap();
                     let first = &run.contacts[0];
-                    let (te, vt, vh) = reference.expect("the reference's contact ends");
+                    let (te, vt, vh, peak) = reference.expect("the reference's contact ends");
                     let what = format!("rate {rate} delay {delay} servo {servo:?} phase {phase}");
                     assert!(
                         (first.end.unwrap() - te).abs() < 1e-9,
@@ -219,6 +219,13 @@ fn the_engine_agrees_with_an_independent_rk4_integrator() {
                     assert!(
                         (first.hand_velocity_after.unwrap() - vh).abs() < 1e-9 * v0,
                         "{what}"
+                    );
+                    // The peak force: located by the engine, the largest grid value (2 µs
+                    // apart) by the reference, below it by O(h²).
+                    assert!(
+                        (first.peak_force - peak).abs() <= 1e-6 * peak,
+                        "{what}: peak force {} {peak}",
+                        first.peak_force
                     );
                     cases += 1;
                 }
@@ -362,4 +369,38 @@ fn the_recommended_realized_design_keeps_the_margin_by_an_independent_integrator
             "m_t {m_t} v0 {v0} phase {phase}: e_R {e_r} > {limit}"
         );
     }
+}
+
+/// The ideal servo's jump at a sample raises a damped contact's force by `−d_c·Δv_c`:
+/// the peak can be the force just after a sample (found in review: 600.1 N was reported
+/// where the force reached 694.9 N). The independent integrator's largest force agrees.
+#[test]
+fn a_peak_force_just_after_a_sample_is_recorded() {
+    let (m_i, d_i, k_i, m_t, k_c, d_c, v0) = (10.0, 1000.0, 50.0, 50.0, 5e4, 3000.0, 0.1);
+    let s = Scenario::new(
+        Impedance::new(m_i, d_i, k_i),
+        Target::new(m_t, v0),
+        Contact::new(k_c, d_c, SeparationRule::Penetration),
+    );
+    let c = Controller::new(300.0).delay(1).phase(0.75);
+    let (run, _) = realize(&s.with_controller(Some(c)), &SimulationSettings::default()).unwrap();
+    let (_, _, _, peak) = Setup {
+        m_i,
+        d_i,
+        k_i,
+        m_t,
+        k_c,
+        d_c,
+        v0,
+        rate: 300.0,
+        delay: 1,
+        servo: None,
+        phase: 0.75,
+        h_max: 2e-6,
+    }
+    .first_contact_with_peak(10.0)
+    .unwrap();
+    let engine = run.contacts[0].peak_force;
+    assert!(peak > 690.0, "{peak}");
+    assert!((engine - peak).abs() <= 1e-6 * peak, "{engine} {peak}");
 }

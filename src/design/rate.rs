@@ -34,9 +34,15 @@ pub fn minimum_control_rate(
             hint: "the minimum control rate needs a problem with a controller".into(),
         });
     };
+    // A run that diverges or outgrows the engine's budget at a rate is the design failing
+    // there (`validate` at that rate refuses it); bad input is still an error.
     let at = |rate: f64| -> Result<bool> {
         let p = problem.with_control_rate(rate);
-        Ok(validate_design(&p, hand, settings)?.pass)
+        match validate_design(&p, hand, settings) {
+            Ok(r) => Ok(r.pass),
+            Err(crate::Error::Numerical { .. }) => Ok(false),
+            Err(e) => Err(e),
+        }
     };
     let mut validations = 1;
     let top = controller.rate;

@@ -344,8 +344,14 @@ fn design_warnings(problem: &DesignProblem, e: &Evaluation) -> Vec<String> {
         }
     }
     if e.nominal.outcome == Outcome::Bounced && problem.capture.is_none() {
+        // With a controller no grasp can be given yet (docs/physics.md section 11).
+        let hint = if problem.nominal.controller.is_some() {
+            "the realized capture sequence is not modelled yet"
+        } else {
+            "give a grasp section, or --closing-time and --capture-depth, to design for the capture"
+        };
         w.push(format!(
-            "the first contact keeps the target (e_R = {}), but after {} contacts, at t = {} s, the hand's stiffness pushes it away at {:.1} % of v0: the grasp must close before then (give a grasp section, or --closing-time and --capture-depth, to design for the capture)",
+            "the first contact keeps the target (e_R = {}), but after {} contacts, at t = {} s, the hand's stiffness pushes it away at {:.1} % of v0: the grasp must close before then ({hint})",
             e.nominal.e_r.map_or("undefined".into(), |v| format!("{v:.4}")),
             e.nominal.contacts,
             e.nominal

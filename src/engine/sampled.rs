@@ -102,6 +102,8 @@ pub struct SampledEngine {
     modes: Option<Modes>,
     /// Whether a run apart may end by the modal reach bound (else only at rest).
     reach_bound: bool,
+    /// Whether the run separated by that bound (its stroke is then the run's so far).
+    bounded: std::cell::Cell<bool>,
     /// The largest `|x_h|` seen so far in the run, m.
     stroke: f64,
     steps_left: usize,
@@ -170,6 +172,7 @@ impl SampledEngine {
             at_sample: false,
             modes: None,
             reach_bound: true,
+            bounded: std::cell::Cell::new(false),
             stroke: 0.0,
             steps_left: MAX_STEPS_PER_RUN,
         };
@@ -699,6 +702,21 @@ impl Engine for SampledEngine {
         if i == 1 && self.at_rest(y, true) {
             return Ok(PhaseEnd::AtRest { tau: 0.0, y: *y });
         }
+        if i == 1 {
+            let z = self.scaled(y);
+            // The ideal servo's jump at a sample can raise the force (by −d_c·Δv_c): the
+            // start of a phase in contact is one of its points.
+            self.see(i, &z, watch);
+            // Under the force rule the jump can also take the force below 0 with δ > 0:
+            // the contact ends there.
+            if self.gate(&z) < 0.0 {
+                return Ok(PhaseEnd::Event {
+                    tau: 0.0,
+                    y: *y,
+                    next: Mode::Free,
+                });
+            }
+        }
         // The grid: after a sample the geometric steps, then whole steps; a phase of
         // another length (after an event) its own whole steps.
         let whole_period = (window - self.period).abs() <= 4.0 * f64::EPSILON * (t + window);
@@ -826,6 +844,7 @@ impl Engine for SampledEngine {
         // At rest, or a free hand drifting uniformly at its command: a target no faster
         // never comes back.
         if (self.at_rest(y, false) || self.drifting(y)) && y[3] <= 0.0 {
+            self.bounded.set(false);
             return 0.0;
         }
         // A target moving away faster than the hand can creep after it, below the
@@ -841,6 +860,7 @@ impl Engine for SampledEngine {
             && b.creep <= -target_velocity * self.period
             && b.upper + self.period * b.speed <= self.stroke
         {
+            self.bounded.set(true);
             return 0.0;
         }
         f64::INFINITY
@@ -850,11 +870,8 @@ impl Engine for SampledEngine {
         // Called once the run has separated: a hand at rest stays where it is (or within
         // the reach bound, itself within the stroke so far), a free hand still commanded
         // to move drifts for ever.
-        if self.w.abs() <= REST_LEVEL * self.v0
-            || self
-                .apart_bounds(y)
-                .is_some_and(|b| b.upper + self.period * b.speed <= self.stroke)
-        {
+        // The bound was checked at the sample where the run separated (`reach_time`).
+        if self.w.abs() <= REST_LEVEL * self.v0 || self.bounded.get() {
             Some(y[0].abs().max(self.stroke))
         } else {
             None

@@ -644,7 +644,8 @@ pub const RATE_STEPS: usize = 60;
 /// with a controller) at `steps` rates spaced evenly in `ln f_c` from `from` to `to` Hz
 /// (the controller's delay, servo and phase kept), beside the ideal impedance's values and
 /// the margin lines (`e_R = −γ·e/(1 − γ + e)`, utilization 1). A rate whose loop is
-/// unstable, or whose first contact does not end, is a gap in the lines.
+/// unstable, whose first contact does not end, or whose run diverges or outgrows the
+/// engine's budget is a gap in the lines.
 pub fn rate(
     base: &Scenario,
     settings: &SimulationSettings,
@@ -683,7 +684,16 @@ pub fn rate(
             from * (to / from).powf(k as f64 / (steps - 1) as f64)
         };
         let s = base.with_controller(Some(controller.with_rate(f)));
-        let (run, loop_) = crate::simulation::realize(&s, settings)?;
+        // A run that diverges or outgrows the engine's budget is a gap too.
+        let (run, loop_) = match crate::simulation::realize(&s, settings) {
+            Ok(r) => r,
+            Err(crate::Error::Numerical { .. }) => {
+                e_r.push((f, None));
+                util.push((f, None));
+                continue;
+            }
+            Err(e) => return Err(e),
+        };
         let first = run.first_contact();
         let kept = loop_.stable && first.e_r.is_some();
         e_r.push((f, first.e_r.filter(|_| kept)));

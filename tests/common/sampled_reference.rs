@@ -62,6 +62,16 @@ impl Setup {
     /// The first contact's end `(t_e, ẋ_t(t_e), ẋ_h(t_e))`, or `None` if it lasts past
     /// `t_max`.
     pub fn first_contact(&self, t_max: f64) -> Option<(f64, f64, f64)> {
+        self.first_contact_with_peak(t_max)
+            .map(|(t, vt, vh, _)| (t, vt, vh))
+    }
+
+    /// [`Setup::first_contact`] and the largest contact force over the RK4 grid points
+    /// and the states just after each sample (where the ideal servo's jump moves the
+    /// force), N.
+    pub fn first_contact_with_peak(&self, t_max: f64) -> Option<(f64, f64, f64, f64)> {
+        let force = |s: &S| self.k_c * (s[1] - s[0]) + self.d_c * (s[3] - s[2]);
+        let mut peak = force(&[0.0, 0.0, 0.0, self.v0]);
         let period = 1.0 / self.rate;
         let mut s: S = [0.0, 0.0, 0.0, self.v0];
         let mut w = 0.0;
@@ -82,6 +92,7 @@ impl Setup {
                 if self.servo.is_none() {
                     s[2] = w;
                 }
+                peak = peak.max(force(&s));
                 k += 1;
                 continue;
             }
@@ -106,9 +117,10 @@ impl Setup {
                         }
                     }
                     let se = self.rk4(&s, w, hi);
-                    return Some((t + j as f64 * h + hi, se[3], se[2]));
+                    return Some((t + j as f64 * h + hi, se[3], se[2], peak));
                 }
                 s = s1;
+                peak = peak.max(force(&s));
             }
             t = next;
             if t > t_max {

@@ -376,13 +376,10 @@ fn realize_with(
     scenario: &Scenario,
     settings: &SimulationSettings,
 ) -> Result<(Simulation, Realization)> {
-    let (contact, apart) = engine.realization()?;
-    let period = engine.period();
-    let radius = contact.max(apart);
-    let stable = radius <= crate::engine::sampled::STABLE_RADIUS;
+    let mut realization = Realization::of(&engine)?;
     // An unstable loop is followed to the end of its first contact only: after it the
     // hand's motion grows without bound.
-    let sim = if stable {
+    let sim = if realization.stable {
         let run = drive(&mut engine, scenario, settings, false)?;
         run.into_simulation(scenario, settings, Detail::Sampled)
     } else {
@@ -393,37 +390,34 @@ fn realize_with(
         run.into_simulation(scenario, settings, Detail::Sampled)
     };
     let phase = scenario.controller.map_or(0.0, |c| c.phase);
-    let samples = sim.first_contact().end.map(|te| {
-        let x = te / period - phase;
+    realization.samples_in_first_contact = sim.first_contact().end.map(|te| {
+        let x = te / realization.period - phase;
         if x > 0.0 { x.ceil() as u64 } else { 0 }
     });
-    Ok((
-        sim,
-        Realization {
-            period,
+    Ok((sim, realization))
+}
+
+impl Realization {
+    /// The one-period maps' spectral radii of `engine`'s loop, without a run
+    /// (`samples_in_first_contact` is `None`).
+    fn of(engine: &crate::engine::sampled::SampledEngine) -> Result<Self> {
+        let (contact, apart) = engine.realization()?;
+        let radius = contact.max(apart);
+        Ok(Realization {
+            period: engine.period(),
             spectral_radius_contact: contact,
             spectral_radius_apart: apart,
             spectral_radius: radius,
-            stable,
-            samples_in_first_contact: samples,
-        },
-    ))
+            stable: radius <= crate::engine::sampled::STABLE_RADIUS,
+            samples_in_first_contact: None,
+        })
+    }
 }
 
 /// The [`Realization`] of a scenario's controller without its run
 /// (`samples_in_first_contact` is `None`): the one-period maps' spectral radii.
 pub fn realization(scenario: &Scenario, settings: &SimulationSettings) -> Result<Realization> {
-    let engine = sampled_engine(scenario, settings)?;
-    let (contact, apart) = engine.realization()?;
-    let radius = contact.max(apart);
-    Ok(Realization {
-        period: engine.period(),
-        spectral_radius_contact: contact,
-        spectral_radius_apart: apart,
-        spectral_radius: radius,
-        stable: radius <= crate::engine::sampled::STABLE_RADIUS,
-        samples_in_first_contact: None,
-    })
+    Realization::of(&sampled_engine(scenario, settings)?)
 }
 
 /// The realized hand's engine of a scenario with a controller, validated (no grasp).

@@ -218,6 +218,11 @@ impl SampledEngine {
         [z[0], z[1], z[2] / self.s, z[3] / self.s]
     }
 
+    /// The contact force of a scaled state in contact, N.
+    fn force_of(&self, z: &V5) -> f64 {
+        self.stiffness * z[1] + self.damping * z[3] / self.s
+    }
+
     /// The contact force of an unscaled state in contact, N.
     fn force(&self, y: &Y) -> f64 {
         self.stiffness * y[1] + self.damping * y[3]
@@ -260,9 +265,7 @@ impl SampledEngine {
     fn gate(&self, z: &V5) -> f64 {
         let d = z[1];
         match self.separation {
-            SeparationRule::Force if self.damping > 0.0 => {
-                d.min(self.stiffness * d + self.damping * z[3] / self.s)
-            }
+            SeparationRule::Force if self.damping > 0.0 => d.min(self.force_of(z)),
             _ => d,
         }
     }
@@ -336,7 +339,6 @@ impl SampledEngine {
         let (ra, rb) = (self.rates(i, za), self.rates(i, zb));
         let h = b - a;
         let contact = i == 1;
-        let force = |z: &V5| self.stiffness * z[1] + self.damping * z[3] / self.s;
         // (value, its rate) at both ends of each watched quantity, and the record.
         let x = [(za[0], ra[0], zb[0], rb[0]), (za[1], ra[1], zb[1], rb[1])];
         let stroke_turns = ra[0] != 0.0 && rb[0] != 0.0 && (ra[0] > 0.0) != (rb[0] > 0.0);
@@ -358,12 +360,12 @@ impl SampledEngine {
                 }
             }
             if ra[2] > 0.0 && rb[2] <= 0.0 {
-                let (fa, fb) = (force(za), force(zb));
+                let (fa, fb) = (self.force_of(za), self.force_of(zb));
                 if hermite_extreme(fa, ra[2], fb, rb[2], h)
                     >= watch.peak_force * (1.0 - REFINE_MARGIN)
                 {
                     let (_, z) = self.root(i, za, h, (ra[2], rb[2]), |e, z| e.rates(1, z)[2], a);
-                    watch.peak_force = watch.peak_force.max(force(&z));
+                    watch.peak_force = watch.peak_force.max(self.force_of(&z));
                 }
             }
         }
@@ -373,7 +375,7 @@ impl SampledEngine {
     fn see(&self, i: usize, z: &V5, watch: &mut Watch) {
         watch.stroke = watch.stroke.max(z[0].abs());
         if i == 1 {
-            let f = self.stiffness * z[1] + self.damping * z[3] / self.s;
+            let f = self.force_of(z);
             watch.peak_force = watch.peak_force.max(f);
             watch.max_penetration = watch.max_penetration.max(z[1]);
             let v = z[2];

@@ -699,7 +699,7 @@ struct SimulateArgs {
     /// Print one JSON object (schema vmitune.simulate/1) instead of the summary (with contact_law and target_geometry when the problem gives them, realized and realization with a controller).
     #[arg(long)]
     json: bool,
-    /// Write a CSV trace (t, x_h, x_t, v_h, v_t, force, in_contact; s, m, m/s, N) with the exact event times included.
+    /// Write a CSV trace (t, x_h, x_t, v_h, v_t, force, in_contact; s, m, m/s, N) with the exact event times included; with a controller, the realized run's, with the commanded hand velocity v_c (m/s) and every sample's start and end.
     #[arg(long, value_name = "FILE.csv")]
     trace: Option<PathBuf>,
     /// Trace sampling step, s [default: the first contact's duration / 50].
@@ -749,10 +749,12 @@ struct PlotArgs {
 
 #[derive(Subcommand, Debug)]
 enum PlotKind {
-    /// Hand and target position, velocity and contact force over time, every contact of one run.
+    /// Hand and target position, velocity and contact force over time, every contact of one run; with a controller the realized run, with the commanded hand velocity.
     #[command(after_help = "Examples:
   vmitune plot trace --problem problems/paper-fig5.json --out trace.svg
-  vmitune plot trace --report report.json --until 2 --out trace.svg")]
+  vmitune plot trace --report report.json --until 2 --out trace.svg
+  vmitune plot trace --problem problems/controlled-capture.json --design 10.5374,580.288,80.5036 --out realized.svg
+  vmitune plot trace --problem problems/paper-fig5.json --control-rate 100 --until 0.2 --out realized.svg")]
     Trace(PlotTraceArgs),
     /// The paper's Fig. 5: target velocity over time for hands A·[m_i d_i k_i] (default: the paper's case).
     #[command(after_help = "Examples:
@@ -828,6 +830,8 @@ struct PlotTraceArgs {
     hand: HandArgs,
     #[command(flatten)]
     grasp: GraspArgs,
+    #[command(flatten)]
+    controller: ControllerArgs,
     #[command(flatten)]
     source: DesignSource,
     #[command(flatten)]
@@ -1146,16 +1150,6 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Error> {
     let settings = problem.settings(&o)?;
     let rigid = problem.rigid_target(&o)?;
     let time_margin = problem.time_margin(&o)?;
-    if scenario.controller.is_some() && args.trace.is_some() {
-        return Err(Error::invalid(
-            "--trace",
-            args.trace
-                .as_ref()
-                .map_or(String::new(), |p| p.display().to_string()),
-            "no --trace with a controller: the realized run's trace is not drawn yet, and the \
-             ideal run's would read as the realized one (docs/physics.md section 11)",
-        ));
-    }
     // The realized hand first: a refusal (a grasp, a non-linear law) before the ideal run.
     let realized = match scenario.controller {
         Some(_) => Some(vmitune::realize(&scenario, &settings)?),
@@ -1173,20 +1167,28 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Error> {
     if let Some((run, loop_)) = &realized {
         report = report.with_realization(run, loop_);
     }
+    // With a controller the trace is the realized run's, the report's `realized` part.
+    let traced = realized.as_ref().map_or(&sim, |(run, _)| run);
     let rows = match &args.trace {
-        Some(_) => Some(sim.trace(step(sim.first_contact().duration, sim.final_time))?),
+        Some(_) => Some(traced.trace(step(traced.first_contact().duration, traced.final_time))?),
         None => None,
     };
     if let Some(target) = &rigid {
         report = report.with_target_geometry(target)?;
     }
     if let (Some(path), Some(rows)) = (&args.trace, rows) {
-        let mut csv = String::from("t,x_h,x_t,v_h,v_t,force,in_contact\n");
+        let commanded = realized.is_some();
+        let mut csv = String::from("t,x_h,x_t,v_h,v_t,force,in_contact");
+        csv.push_str(if commanded { ",v_c\n" } else { "\n" });
         for r in rows {
             csv.push_str(&format!(
-                "{:e},{:e},{:e},{:e},{:e},{:e},{}\n",
+                "{:e},{:e},{:e},{:e},{:e},{:e},{}",
                 r.t, r.x_h, r.x_t, r.v_h, r.v_t, r.force, r.in_contact as u8
             ));
+            match r.v_c.filter(|_| commanded) {
+                Some(v) => csv.push_str(&format!(",{v:e}\n")),
+                None => csv.push('\n'),
+            }
         }
         vmitune::output::write_atomic(path, csv.as_bytes())?;
     }
@@ -1429,15 +1431,26 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
     match &args.kind {
         PlotKind::Trace(a) => {
             refuse_restitution(&a.scenario, "plot trace")?;
-            let (mut problem, mut o) = given_hand_run(&a.scenario, &a.hand, &a.source)?;
-            let unused = unused_controller(&mut problem, "plot trace")?;
+            let (problem, mut o) = given_hand_run(&a.scenario, &a.hand, &a.source)?;
             o.grasp = a.grasp.overrides();
+            o.controller = a.controller.overrides();
             let scenario = problem.scenario(&o)?;
             let settings = problem.settings(&o)?;
             vmitune::simulation::linear_stand_in(&scenario)?;
-            let svg = vmitune::plot::trace(&vmitune::simulate(&scenario, &settings)?, a.until)?.svg;
+            // With a controller, the realized run (docs/physics.md section 11).
+            let sim = match scenario.controller {
+                Some(_) => {
+                    let (run, _) = vmitune::realize(&scenario, &settings)?;
+                    let unstable = vmitune::report::run_warnings(&run)
+                        .into_iter()
+                        .filter(|_| run.stop_reason == vmitune::StopReason::Unstable);
+                    print_warnings(unstable.take(1).collect());
+                    run
+                }
+                None => vmitune::simulate(&scenario, &settings)?,
+            };
+            let svg = vmitune::plot::trace(&sim, a.until)?.svg;
             print_warnings(problem.unit_warnings(&o));
-            print_warnings(unused);
             write_svg(&a.out, &svg)
         }
         PlotKind::Fig5(a) => {

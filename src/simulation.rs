@@ -377,24 +377,36 @@ fn realize_with(
     settings: &SimulationSettings,
 ) -> Result<(Simulation, Realization)> {
     let mut realization = Realization::of(&engine)?;
-    // An unstable loop is followed to the end of its first contact only: after it the
-    // hand's motion grows without bound.
-    let sim = if realization.stable {
-        let run = drive(&mut engine, scenario, settings, false)?;
-        run.into_simulation(scenario, settings, Detail::Sampled)
-    } else {
-        let mut run = drive(&mut engine, scenario, settings, true)?;
-        run.contacts = run.first.take().into_iter().collect();
-        run.stop_reason = StopReason::Unstable;
-        run.stroke = None;
-        run.into_simulation(scenario, settings, Detail::Sampled)
-    };
+    let sim = realized_run(&mut engine, realization.stable, scenario, settings)?.into_simulation(
+        scenario,
+        settings,
+        Detail::Sampled,
+    );
     let phase = scenario.controller.map_or(0.0, |c| c.phase);
     realization.samples_in_first_contact = sim.first_contact().end.map(|te| {
         let x = te / realization.period - phase;
         if x > 0.0 { x.ceil() as u64 } else { 0 }
     });
     Ok((sim, realization))
+}
+
+/// The realized run of `engine` (a sampled engine, or one that wraps it), whose loop is
+/// `stable` or not: an unstable loop is followed to the end of its first contact only,
+/// since after it the hand's motion grows without bound.
+fn realized_run<E: Engine>(
+    engine: &mut E,
+    stable: bool,
+    scenario: &Scenario,
+    settings: &SimulationSettings,
+) -> Result<Run> {
+    if stable {
+        return drive(engine, scenario, settings, false);
+    }
+    let mut run = drive(engine, scenario, settings, true)?;
+    run.contacts = run.first.take().into_iter().collect();
+    run.stop_reason = StopReason::Unstable;
+    run.stroke = None;
+    Ok(run)
 }
 
 impl Realization {
@@ -1179,13 +1191,72 @@ impl Simulation {
                 )?;
                 Ok(out)
             }
-            Detail::Sampled => Err(crate::Error::invalid(
-                "trace",
-                "of a realized run",
-                "the ideal run's trace: the realized hand's is not drawn yet (docs/physics.md \
-                 section 11)",
-            )),
+            Detail::Sampled => self.realized_trace(step, self.final_time),
         }
+    }
+
+    /// The trace of a realized run ([`realize`]) every `step` seconds over `[0, until]`,
+    /// with every phase's start and end and the commanded velocity `v_c`, continued past
+    /// the run's end in the free motion after a final separation (docs/physics.md
+    /// section 11, the realized trace), re-running the deterministic run. `until` past
+    /// the end of a run that did not separate is refused.
+    pub(crate) fn realized_trace(&self, step: f64, until: f64) -> Result<Vec<TraceRow>> {
+        check_range("trace_step", step, 0.0, true, MAX_HORIZON, "s")?;
+        let number = crate::error::number;
+        let past = until > self.final_time;
+        if past && self.stop_reason != StopReason::Separated {
+            return Err(crate::Error::invalid(
+                "until",
+                number(until),
+                format!(
+                    "at most the realized run's end, {} s: it ended {} and only a run that \
+                     separated is continued in its free motion",
+                    number(self.final_time),
+                    match self.stop_reason {
+                        StopReason::AtRest => "at rest in contact",
+                        StopReason::Horizon => "at its horizon",
+                        StopReason::MaxContacts => "at the contact bound",
+                        StopReason::Unstable => "after its first contact (an unstable loop)",
+                        StopReason::Separated => "separated",
+                    }
+                ),
+            ));
+        }
+        let Some(controller) = self.scenario.controller else {
+            return Err(crate::Error::Missing {
+                field: "controller".into(),
+                hint: "a realized run's trace needs its controller".into(),
+            });
+        };
+        let end = until.max(self.final_time);
+        // Two rows per phase: a phase per period, and each contact's start and end.
+        let phases = end / controller.period() + 2.0 * self.contacts.len() as f64 + 4.0;
+        if end / step + 2.0 * phases > MAX_TRACE_ROWS as f64 {
+            return Err(crate::Error::invalid(
+                "trace_step",
+                number(step),
+                format!(
+                    "at least {} s: the realized run's trace to {} s has {} phases and a \
+                     trace is limited to {MAX_TRACE_ROWS} rows",
+                    number(end / (MAX_TRACE_ROWS as f64 - 2.0 * phases).max(1.0)),
+                    number(end),
+                    number(phases.ceil())
+                ),
+            ));
+        }
+        let scenario = self.scenario.with_grasp(None);
+        let settings = SimulationSettings::default()
+            .horizon(Some(self.horizon))
+            .max_contacts(self.max_contacts);
+        let mut engine = crate::engine::sampled::Traced::new(sampled_engine(&scenario, &settings)?);
+        let stable = self.stop_reason != StopReason::Unstable;
+        let run = realized_run(&mut engine, stable, &scenario, &settings)?;
+        if until > run.final_time {
+            engine.coast(run.final_time, until)?;
+        }
+        let mut rows = engine.rows(step, scenario.equilibrium_velocity);
+        rows.retain(|r| r.t <= end);
+        Ok(rows)
     }
 }
 
@@ -1227,5 +1298,78 @@ mod tests {
                 s.controller
             );
         }
+    }
+
+    /// A realized trace past the end of a run that separated continues it in its free
+    /// motion by the same loop (docs/physics.md section 11, the realized trace): row for
+    /// row the trace of the same run followed until the hand is at rest; past the end of
+    /// an unstable run it is refused.
+    #[test]
+    fn the_realized_trace_continues_a_separated_run_as_the_run_to_rest_would() {
+        let fig5 = Scenario::paper_fig5();
+        let settings = SimulationSettings::default();
+        for c in [
+            Controller::new(500.0),
+            Controller::new(200.0)
+                .delay(2)
+                .servo(100.0, 3.0)
+                .phase(0.25),
+        ] {
+            let s = fig5.with_controller(Some(c));
+            let (bounded, _) = realize(&s, &settings).unwrap();
+            let engine = sampled_engine(&s, &settings).unwrap().without_reach_bound();
+            let (to_rest, _) = realize_with(engine, &s, &settings).unwrap();
+            let until = 0.5 * (bounded.final_time + to_rest.final_time);
+            assert!(bounded.final_time < until && until < to_rest.final_time);
+            // Not a divisor of the bounded run's end, where the continuation has a phase
+            // end and start and the run to rest a row inside a phase.
+            let step = bounded.final_time / 299.5;
+            let continued = bounded.realized_trace(step, until).unwrap();
+            let mut traced = crate::engine::sampled::Traced::new(
+                sampled_engine(&s, &settings).unwrap().without_reach_bound(),
+            );
+            realized_run(&mut traced, true, &s, &settings).unwrap();
+            let mut whole = traced.rows(step, s.equilibrium_velocity);
+            // Before `until`, which may be a sample time, where the continuation ends
+            // and the run to rest goes on.
+            whole.retain(|r| r.t < until);
+            assert_eq!(continued.last().map(|r| r.t), Some(until), "{c:?}");
+            // The same rows, but where a phase ends: the continuation ends its last
+            // phase at `until`.
+            let at =
+                |rows: &[TraceRow], t: f64| rows.binary_search_by(|q| q.t.total_cmp(&t)).is_ok();
+            whole.retain(|r| at(&continued, r.t));
+            let mut shared = continued.clone();
+            shared.retain(|r| r.t < until && at(&whole, r.t));
+            assert!(shared.len() > 300, "{c:?}: {} rows", shared.len());
+            assert_eq!(shared.len(), whole.len(), "{c:?}");
+            // The continuation starts its free motion at the bounded run's end, inside a
+            // period the run to rest crosses in one piece: the same motion, composed in
+            // another order, so equal to rounding.
+            // (relative, or against a millimetre, a mm/s and a mN where a value crosses 0)
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1e-3);
+            for (q, r) in shared.iter().zip(&whole) {
+                let same = q.t == r.t
+                    && q.in_contact == r.in_contact
+                    && [
+                        (q.x_h, r.x_h),
+                        (q.x_t, r.x_t),
+                        (q.v_h, r.v_h),
+                        (q.v_t, r.v_t),
+                        (q.force, r.force),
+                        (q.v_c.unwrap_or(f64::NAN), r.v_c.unwrap_or(f64::NAN)),
+                    ]
+                    .iter()
+                    .all(|&(a, b)| close(a, b));
+                assert!(same, "{c:?}: {q:?} against {r:?}");
+            }
+        }
+        let unstable =
+            fig5.with_controller(Some(Controller::new(100.0).delay(1).servo(300.0, 5.0)));
+        let (run, _) = realize(&unstable, &settings).unwrap();
+        assert_eq!(run.stop_reason, StopReason::Unstable);
+        assert!(run.realized_trace(1e-4, run.final_time).is_ok());
+        let err = run.realized_trace(1e-4, 2.0 * run.final_time).unwrap_err();
+        assert!(err.to_string().contains("unstable"), "{err}");
     }
 }

@@ -744,7 +744,7 @@ fn table() -> Vec<(Vec<&'static str>, Vec<Row>)> {
         (
             vec!["plot", "trace", "--problem", FIG5, "--out", "{dir}/t.svg"],
             no_restitution(with(
-                &with(&figure(FIG5), GRASP_ROWS),
+                &with(&with(&figure(FIG5), GRASP_ROWS), CONTROLLER_ROWS),
                 &[
                     ("--until", Some("1"), &[]),
                     ("--design", Some("10,300,50"), &[]),

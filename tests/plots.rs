@@ -1134,3 +1134,68 @@ fn rate_plot_draws_the_realized_e_r_with_gaps_where_the_loop_is_unstable() {
     let e = plot::rate(&Scenario::paper_fig5(), &settings, 0.2, from, to, steps).unwrap_err();
     assert!(e.to_string().starts_with("controller"), "{e}");
 }
+
+/// With a controller the trace is the realized run's (docs/physics.md section 11): the
+/// velocity panel draws the commanded hand velocity `v_c`, held between samples, which an
+/// ideal servo's hand follows at once; the ideal trace has no such series.
+#[test]
+fn a_realized_trace_draws_the_command_held_between_samples() {
+    let s = Scenario::paper_fig5().with_controller(Some(vmitune::Controller::new(100.0)));
+    let (run, realization) = vmitune::realize(&s, &fig5_settings()).unwrap();
+    assert!(realization.stable);
+    let fig = plot::trace(&run, Some(0.2)).unwrap();
+    check_svg_root(&fig);
+    assert_texts(&fig.svg, &[plot::figures::COMMANDED_VELOCITY, "hand v_h"]);
+    let d = doc(&fig.svg);
+    assert!(
+        texts(&d)
+            .iter()
+            .any(|t| t.contains("realized hand: 100 Hz, delay 0")),
+        "{:?}",
+        texts(&d)
+    );
+    let velocity = &fig.panels[1];
+    let by = |label: &str| {
+        velocity
+            .series
+            .iter()
+            .find(|s| s.label == label)
+            .unwrap_or_else(|| panic!("no series {label}"))
+    };
+    let commanded: Vec<(f64, f64)> = by(plot::figures::COMMANDED_VELOCITY)
+        .points()
+        .copied()
+        .collect();
+    assert!(commanded.len() > 40, "{} points", commanded.len());
+    // Held: inside each period (samples at k·10 ms) one value.
+    let period = 0.01;
+    for k in 0..20 {
+        let (a, b) = (k as f64 * period, (k + 1) as f64 * period);
+        let inside: Vec<f64> = (commanded.iter())
+            .filter(|p| p.0 > a + 1e-9 && p.0 < b - 1e-9)
+            .map(|p| p.1)
+            .collect();
+        assert!(!inside.is_empty(), "period {k}");
+        assert!(
+            inside.iter().all(|&v| v == inside[0]),
+            "period {k}: {inside:?}"
+        );
+    }
+    // It steps: the command after the first samples differs from the one before.
+    let at = |t: f64| commanded.iter().find(|p| p.0 > t).unwrap().1;
+    assert!(at(0.015) > at(0.005), "{} {}", at(0.015), at(0.005));
+    // The ideal servo's hand is the command.
+    let hand: Vec<(f64, f64)> = by("hand v_h").points().copied().collect();
+    assert_eq!(hand, commanded);
+    // The ideal run's trace has no commanded velocity.
+    let ideal = plot::trace(
+        &simulate(&s.with_controller(None), &fig5_settings()).unwrap(),
+        Some(0.2),
+    );
+    assert!(
+        !ideal
+            .unwrap()
+            .svg
+            .contains(plot::figures::COMMANDED_VELOCITY)
+    );
+}

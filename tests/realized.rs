@@ -404,3 +404,108 @@ fn a_peak_force_just_after_a_sample_is_recorded() {
     assert!(peak > 690.0, "{peak}");
     assert!((engine - peak).abs() <= 1e-6 * peak, "{engine} {peak}");
 }
+
+/// `simulate --trace` with a controller writes the realized run (docs/physics.md section
+/// 11, the realized trace): inside the first contact its states, force and commanded
+/// velocity agree with the independent integrator; the command is held between samples
+/// and each sample inside the contact is a row twice, before and after its update.
+#[test]
+fn the_realized_trace_agrees_with_an_independent_integrator() {
+    use common::cli::{json_of, num};
+    let dir = common::tempdir::TempDir::new("realized-trace");
+    let csv = dir.path("t.csv");
+    let (m_i, d_i, k_i, m_t, k_c, d_c, v0) = (10.0, 300.0, 50.0, 50.0, 5e4, 30.0, 0.1);
+    let cases = [
+        (200.0, 1usize, Some((300.0, 5.0)), 0.3),
+        (500.0, 0, None, 0.0),
+        (120.0, 2, Some((60.0, 20.0)), 0.7),
+    ];
+    for (rate, delay, servo, phase) in cases {
+        let (rate_s, delay_s, phase_s) = (rate.to_string(), delay.to_string(), phase.to_string());
+        let mut args = vec![
+            "simulate",
+            "--problem",
+            "problems/paper-fig5.json",
+            "--json",
+            "--trace",
+            &csv,
+            "--trace-step",
+            "1.37e-4",
+            "--control-rate",
+            &rate_s,
+            "--control-delay",
+            &delay_s,
+            "--control-phase",
+            &phase_s,
+        ];
+        let servo_s = servo.map(|(w, m): (f64, f64)| (w.to_string(), m.to_string()));
+        if let Some((w, m)) = &servo_s {
+            args.extend(["--servo-bandwidth", w, "--arm-mass", m]);
+        }
+        let report = json_of(&args);
+        let te = num(&report, "realized.first_contact.end");
+        let text = std::fs::read_to_string(&csv).unwrap();
+        let mut lines = text.lines();
+        assert_eq!(lines.next(), Some("t,x_h,x_t,v_h,v_t,force,in_contact,v_c"));
+        let rows: Vec<Vec<f64>> = lines
+            .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+            .collect();
+        let period = 1.0 / rate;
+        let samples: Vec<f64> = (0..)
+            .map(|k| (k as f64 + phase) * period)
+            .take_while(|&t| t < te)
+            .collect();
+        let near_sample = |t: f64| samples.iter().any(|s| (t - s).abs() <= 1e-9);
+        let inside: Vec<&Vec<f64>> = rows
+            .iter()
+            .filter(|r| r[6] == 1.0 && r[0] > 0.0 && r[0] < te && !near_sample(r[0]))
+            .collect();
+        assert!(inside.len() > 100, "{} rows inside", inside.len());
+        let times: Vec<f64> = inside.iter().map(|r| r[0]).collect();
+        let expected = Setup {
+            m_i,
+            d_i,
+            k_i,
+            m_t,
+            k_c,
+            d_c,
+            v0,
+            rate,
+            delay,
+            servo,
+            phase,
+            h_max: 2e-6,
+        }
+        .states_at(&times);
+        let what = format!("rate {rate} delay {delay} servo {servo:?} phase {phase}");
+        let mut worst: f64 = 0.0;
+        for (r, (s, w)) in inside.iter().zip(&expected) {
+            let force = k_c * (s[1] - s[0]) + d_c * (s[3] - s[2]);
+            let errors = [
+                (r[1] - s[0]).abs() / (v0 * te),
+                (r[2] - s[1]).abs() / (v0 * te),
+                (r[3] - s[2]).abs() / v0,
+                (r[4] - s[3]).abs() / v0,
+                (r[5] - force).abs() / (k_c * v0 * te),
+                (r[7] - w).abs() / v0,
+            ];
+            worst = errors.iter().copied().fold(worst, f64::max);
+        }
+        eprintln!("realized trace, {what}: worst relative error {worst:e}");
+        assert!(worst < 1e-9, "{what}: relative error {worst:e}");
+        // The command is held between samples: one value per period.
+        for pair in samples.windows(2) {
+            let held: Vec<f64> = rows
+                .iter()
+                .filter(|r| r[0] > pair[0] + 1e-12 && r[0] < pair[1] - 1e-12)
+                .map(|r| r[7])
+                .collect();
+            assert!(held.windows(2).all(|v| v[0] == v[1]), "{what}: {held:?}");
+        }
+        // Each sample inside the contact (after the first) is a row before and after it.
+        for &t in samples.iter().filter(|&&t| t > 0.0) {
+            let at = rows.iter().filter(|r| (r[0] - t).abs() <= 1e-12).count();
+            assert!(at >= 2, "{what}: the sample at {t} s is {at} rows");
+        }
+    }
+}

@@ -226,6 +226,10 @@ pub struct TraceRow {
     pub force: f64,
     /// Whether in contact.
     pub in_contact: bool,
+    /// The commanded hand velocity `v_c` of a realized run (docs/physics.md section 11),
+    /// m/s; `None` for the ideal impedance hand, which has no command.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub v_c: Option<f64>,
 }
 
 impl TraceRow {
@@ -240,6 +244,7 @@ impl TraceRow {
             v_t: x[3] + u,
             force,
             in_contact,
+            v_c: None,
         }
     }
 }

@@ -881,6 +881,172 @@ impl Engine for SampledEngine {
     }
 }
 
+/// One phase of a realized run as a trace needs it (docs/physics.md section 11, the
+/// realized trace): the exact solution from state `y` and command `w` (m/s, relative to
+/// `u`) at run time `start` to `end`.
+#[derive(Clone, Copy, Debug)]
+struct Piece {
+    start: f64,
+    end: f64,
+    contact: bool,
+    y: Y,
+    w: f64,
+}
+
+/// A [`SampledEngine`] that keeps its run's phases for a trace: the same engine, the same
+/// run (every [`Engine`] method passed through), its phases recorded on the way.
+pub(crate) struct Traced {
+    engine: SampledEngine,
+    pieces: Vec<Piece>,
+    /// The state after the last phase or sample.
+    last: Y,
+}
+
+impl Traced {
+    pub(crate) fn new(engine: SampledEngine) -> Self {
+        Traced {
+            engine,
+            pieces: Vec::new(),
+            last: [0.0; 4],
+        }
+    }
+
+    /// Continues a run that separated for good at run time `t` (its end) in its free
+    /// motion to run time `until` (s), samples and all, keeping its phases as the run's
+    /// (docs/physics.md section 11, the realized trace).
+    pub(crate) fn coast(&mut self, mut t: f64, until: f64) -> Result<()> {
+        let mut y = self.last;
+        let mut watch = Watch::default();
+        while t < until {
+            let ts = self.next_sample().unwrap_or(f64::INFINITY);
+            if ts <= t {
+                y = self.sample(&y, false);
+                continue;
+            }
+            let window = ts.min(until) - t;
+            match self.phase(Mode::Free, t, &y, window, false, None, &mut watch)? {
+                PhaseEnd::Window { y: ye } => (t, y) = (ts.min(until), ye),
+                _ => {
+                    return Err(Error::Numerical {
+                        what: "trace",
+                        message: format!(
+                            "the free motion after the realized run met the target again near \
+                             t = {} s, which the run's end ruled out",
+                            crate::error::number(t)
+                        ),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The trace rows of the kept phases: every `step` seconds and at each phase's start
+    /// and end, each with the commanded velocity `v_c`, in the approach frame of
+    /// equilibrium velocity `u` (docs/physics.md section 11, the realized trace).
+    pub(crate) fn rows(&self, step: f64, u: f64) -> Vec<super::TraceRow> {
+        let e = &self.engine;
+        let row = |t: f64, z: &V5, contact: bool| {
+            let force = if contact { e.force_of(z) } else { 0.0 };
+            let y = [z[0], z[1], z[2] / e.s, z[3] / e.s];
+            let mut r = super::TraceRow::at(t, &super::to_state(&y), u, force, contact);
+            r.v_c = Some(z[4] / e.s + u);
+            r
+        };
+        let mut out = Vec::new();
+        for p in self.pieces.iter().filter(|p| p.end > p.start) {
+            let i = usize::from(p.contact);
+            let z = V5::new(p.y[0], p.y[1], e.s * p.y[2], e.s * p.y[3], e.s * p.w);
+            out.push(row(p.start, &z, p.contact));
+            let mut k = (p.start / step).floor() + 1.0;
+            while k * step < p.end {
+                out.push(row(k * step, &e.flow(i, &z, k * step - p.start), p.contact));
+                k += 1.0;
+            }
+            out.push(row(p.end, &e.flow(i, &z, p.end - p.start), p.contact));
+        }
+        out
+    }
+}
+
+impl Engine for Traced {
+    const DURATION_FROM_CLOCK: bool = SampledEngine::DURATION_FROM_CLOCK;
+    const SEGMENTS: bool = SampledEngine::SEGMENTS;
+
+    fn hand(&self) -> Impedance {
+        self.engine.hand()
+    }
+
+    fn horizon(&self) -> f64 {
+        self.engine.horizon()
+    }
+
+    fn phase(
+        &mut self,
+        mode: Mode,
+        t: f64,
+        y: &Y,
+        window: f64,
+        first_contact: bool,
+        gap: Option<f64>,
+        watch: &mut Watch,
+    ) -> Result<PhaseEnd> {
+        let w = self.engine.w;
+        let end = self
+            .engine
+            .phase(mode, t, y, window, first_contact, gap, watch)?;
+        let (tau, last) = match end {
+            PhaseEnd::Event { tau, y, .. }
+            | PhaseEnd::Gap { tau, y }
+            | PhaseEnd::AtRest { tau, y } => (tau, y),
+            PhaseEnd::Window { y } => (window, y),
+        };
+        self.last = last;
+        self.pieces.push(Piece {
+            start: t,
+            end: t + tau,
+            contact: mode.in_contact(),
+            y: *y,
+            w,
+        });
+        Ok(end)
+    }
+
+    fn contact_extremes(&self, y0: &Y, watch: &Watch) -> (f64, f64) {
+        self.engine.contact_extremes(y0, watch)
+    }
+
+    fn side_phase(
+        &mut self,
+        mode: Mode,
+        t: f64,
+        y: &Y,
+        window: f64,
+        gap: Option<f64>,
+        watch: &mut Watch,
+    ) -> Result<PhaseEnd> {
+        // A side propagation is not the run's motion: not kept.
+        self.engine.side_phase(mode, t, y, window, gap, watch)
+    }
+
+    fn next_sample(&self) -> Option<f64> {
+        self.engine.next_sample()
+    }
+
+    fn sample(&mut self, y: &Y, in_contact: bool) -> Y {
+        self.last = self.engine.sample(y, in_contact);
+        self.last
+    }
+
+    fn reach_time(&self, y: &Y) -> f64 {
+        self.engine.reach_time(y)
+    }
+
+    fn free_sup(&self, y: &Y) -> Option<f64> {
+        self.engine.free_sup(y)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

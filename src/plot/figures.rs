@@ -259,14 +259,38 @@ fn hand_caption(s: &Scenario) -> String {
 /// the closing `[t_l, t_c]` ([`GRIPPER_CLOSING`]), and a fourth panel draws the gap
 /// `g = max(x_h − x_t, 0)` of the motion without the fingers against the capture depth
 /// `D`, with `W` marked where the gap first exceeds it.
+///
+/// A realized run ([`crate::realize`], docs/physics.md section 11) is traced by its own
+/// engine, its free motion after a final separation too, and the velocity panel draws
+/// the commanded hand velocity `v_c` beside the hand's.
 pub fn trace(sim: &Simulation, until: Option<f64>) -> Result<Figure> {
     check_window(until)?;
     let w = window(sim, until);
-    let mut rows = rows(sim, w.min(sim.final_time))?;
-    if w > sim.final_time {
-        rows.extend(free_tail(sim, w));
-    }
+    let rows = if sim.engine() == crate::simulation::EngineKind::Sampled {
+        rows_by(sim, w, |step| sim.realized_trace(step, w))?
+    } else {
+        let mut rows = rows(sim, w.min(sim.final_time))?;
+        if w > sim.final_time {
+            rows.extend(free_tail(sim, w));
+        }
+        rows
+    };
     trace_figure(sim, w, &rows)
+}
+
+/// Label of the commanded hand velocity in a realized trace's velocity panel.
+pub const COMMANDED_VELOCITY: &str = "commanded v_c";
+
+/// The servo of a controller, for a caption.
+fn servo_caption(c: &crate::Controller) -> String {
+    match c.servo {
+        Some(sv) => format!(
+            "servo {} rad/s, arm {} kg",
+            num(sv.bandwidth),
+            num(sv.arm_mass)
+        ),
+        None => "ideal servo".into(),
+    }
 }
 
 /// Legend label (its start) of the shaded closing interval of a trace with a grasp.
@@ -360,8 +384,17 @@ fn trace_figure(sim: &Simulation, w: f64, rows: &[TraceRow]) -> Result<Figure> {
     let t = "time t [s]";
     let [c_hand, c_target, c_force] = [PALETTE[0], PALETTE[1], PALETTE[3]];
     let first = sim.first_contact();
+    let realized = sim.scenario.controller.map_or(String::new(), |c| {
+        format!(
+            "\nrealized hand: {} Hz, delay {}, phase {}, {}",
+            num(c.rate),
+            c.delay,
+            num(c.phase),
+            servo_caption(&c)
+        )
+    });
     let title = format!(
-        "Capture trace: {}; {}\n{} contact{}, first e_R = {}; {}",
+        "Capture trace: {}\n{}{realized}\n{} contact{}, first e_R = {}; {}",
         hand_caption(&sim.scenario),
         scenario_caption(&crate::simulation::linear_stand_in(&sim.scenario)?.0),
         sim.contacts.len(),
@@ -403,10 +436,17 @@ fn trace_figure(sim: &Simulation, w: f64, rows: &[TraceRow]) -> Result<Figure> {
                 t,
                 "velocity [m/s]",
                 x,
-                vec![
+                [
                     series_of("hand v_h", c_hand, &rows, w, |r| r.v_h),
                     series_of("target v_t", c_target, &rows, w, |r| r.v_t),
-                ],
+                ]
+                .into_iter()
+                .chain(rows.iter().any(|r| r.v_c.is_some()).then(|| {
+                    series_of(COMMANDED_VELOCITY, PALETTE[2], &rows, w, |r| {
+                        r.v_c.unwrap_or(f64::NAN)
+                    })
+                }))
+                .collect(),
             ),
             LegendAt::UpperRight,
         ),
@@ -767,14 +807,7 @@ pub fn rate(
             y: v,
         });
     }
-    let servo = match controller.servo {
-        Some(sv) => format!(
-            "servo {} rad/s, arm {} kg",
-            num(sv.bandwidth),
-            num(sv.arm_mass)
-        ),
-        None => "ideal servo".into(),
-    };
+    let servo = servo_caption(&controller);
     let title = format!(
         "Realized first contact against the control rate (gaps: an unstable loop)\nhand [m_i d_i k_i] = [{} {} {}], delay {}, phase {}, {servo}, margin γ = {}\n{}",
         num(base.hand.mass),

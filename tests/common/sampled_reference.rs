@@ -59,6 +59,54 @@ impl Setup {
         o
     }
 
+    /// The sample: read the force and the hand's state, update the command `w` through
+    /// the delay line (one forward-Euler step of the impedance law each period); the ideal
+    /// servo's hand takes the command at once.
+    fn sample(&self, s: &mut S, w: &mut f64, line: &mut std::collections::VecDeque<f64>) {
+        let period = 1.0 / self.rate;
+        let f = self.k_c * (s[1] - s[0]) + self.d_c * (s[3] - s[2]);
+        line.push_back(period * (f - self.d_i * s[2] - self.k_i * s[0]) / self.m_i);
+        *w += line.pop_front().unwrap();
+        if self.servo.is_none() {
+            s[2] = *w;
+        }
+    }
+
+    /// The state `[x_h, x_t, ẋ_h, ẋ_t]` and the command `w` at each of `times` (s,
+    /// ascending, within the first contact, none at a sample instant): the RK4 grid of
+    /// [`Setup::first_contact`], each time reached by one RK4 step from its grid point.
+    pub fn states_at(&self, times: &[f64]) -> Vec<([f64; 4], f64)> {
+        let period = 1.0 / self.rate;
+        let mut s: S = [0.0, 0.0, 0.0, self.v0];
+        let mut w = 0.0;
+        let mut line: std::collections::VecDeque<f64> =
+            std::iter::repeat_n(0.0, self.delay).collect();
+        let (mut t, mut k) = (0.0, 0u64);
+        let mut out = Vec::with_capacity(times.len());
+        let mut wanted = times.iter().copied().peekable();
+        while wanted.peek().is_some() {
+            let next = (k as f64 + self.phase) * period;
+            if next <= t {
+                self.sample(&mut s, &mut w, &mut line);
+                k += 1;
+                continue;
+            }
+            let span = next - t;
+            let n = (span / self.h_max).ceil().max(1.0);
+            let h = span / n;
+            for j in 0..n as usize {
+                let tj = t + j as f64 * h;
+                while let Some(&tr) = wanted.peek().filter(|&&tr| tr <= tj + h) {
+                    out.push((self.rk4(&s, w, tr - tj), w));
+                    wanted.next();
+                }
+                s = self.rk4(&s, w, h);
+            }
+            t = next;
+        }
+        out
+    }
+
     /// The first contact's end `(t_e, ẋ_t(t_e), ẋ_h(t_e))`, or `None` if it lasts past
     /// `t_max`.
     pub fn first_contact(&self, t_max: f64) -> Option<(f64, f64, f64)> {
@@ -82,16 +130,7 @@ impl Setup {
         loop {
             let next = (k as f64 + self.phase) * period;
             if next <= t {
-                // The sample: read, update the command through the delay line.
-                let delta = s[1] - s[0];
-                let f = self.k_c * delta + self.d_c * (s[3] - s[2]);
-                let q = (f - self.d_i * s[2] - self.k_i * s[0]) / self.m_i;
-                line.push_back(period * q);
-                let applied = line.pop_front().unwrap();
-                w += applied;
-                if self.servo.is_none() {
-                    s[2] = w;
-                }
+                self.sample(&mut s, &mut w, &mut line);
                 peak = peak.max(force(&s));
                 k += 1;
                 continue;

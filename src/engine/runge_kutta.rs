@@ -632,12 +632,18 @@ enum ScanEnd<const N: usize> {
     Stopped { tau: f64, y: [f64; N] },
 }
 
-struct ScanSetup<const N: usize> {
-    y0: [f64; N],
-    window: f64,
-    h0: f64,
-    hmax: f64,
-    atol: [f64; N],
+/// Where and how a phase's integration starts ([`scan`]).
+pub(super) struct ScanSetup<const N: usize> {
+    /// The state at phase time 0.
+    pub(super) y0: [f64; N],
+    /// The phase's longest duration, s.
+    pub(super) window: f64,
+    /// The first step tried, s.
+    pub(super) h0: f64,
+    /// The largest step, s.
+    pub(super) hmax: f64,
+    /// The absolute tolerances.
+    pub(super) atol: [f64; N],
 }
 
 /// The dense output of one step (truncated at `t_end`) sampled at [`SAMPLES`]` + 1`
@@ -803,18 +809,183 @@ fn refine_max(f: impl Fn(f64) -> f64, ts: &[f64], fs: &[f64]) -> f64 {
     m.max(-fm)
 }
 
+/// How a phase of [`law_phase`] ended.
+pub(super) struct LawPhase<const N: usize> {
+    /// Phase time of its end, s.
+    pub tau: f64,
+    /// The state there.
+    pub y: [f64; N],
+    /// Apart with a capture depth: the gap reached it there.
+    pub gap: bool,
+    /// The mode that follows an event there (`None`: no event).
+    pub next: Option<Mode>,
+    /// The step observer stopped it (the motion at rest).
+    pub stopped: bool,
+}
+
+impl<const N: usize> LawPhase<N> {
+    /// The engine's [`PhaseEnd`], with the state's `[x_h, δ, ẋ_h, δ̇]` from `y4`.
+    pub(super) fn phase_end(&self, y4: impl Fn(&[f64; N]) -> Y) -> PhaseEnd {
+        let (tau, y) = (self.tau, y4(&self.y));
+        match self.next {
+            _ if self.gap => PhaseEnd::Gap { tau, y },
+            Some(next) => PhaseEnd::Event { tau, y, next },
+            None if self.stopped => PhaseEnd::AtRest { tau, y },
+            None => PhaseEnd::Window { y },
+        }
+    }
+}
+
+/// One phase in `mode` through `plant`'s law and rule (module doc: Events) of a system
+/// whose state begins with `[x_h, δ, ẋ_h, δ̇]`, `N ≥ 4`: integrated by [`scan`] from
+/// `setup` with the right-hand side `rhs`, the mode's signals watched, the phase's
+/// extremes taken into `watch` from each step's samples; `step(dense, t_end)` then sees
+/// the step and may stop the phase (`true`). `gap`: apart, a capture depth watched as
+/// well. Shared by the ideal hand ([`LawEngine`], `N = 4`) and the realized hand
+/// (`super::sampled_law`, `N = 5`, docs/physics.md section 11).
+pub(super) fn law_phase<const N: usize>(
+    plant: &Plant,
+    mode: Mode,
+    rhs: impl Fn(&[f64; N]) -> [f64; N],
+    setup: &ScanSetup<N>,
+    gap: Option<f64>,
+    watch: &mut Watch,
+    step: &mut dyn FnMut(&Dense<N>, f64) -> bool,
+) -> Result<LawPhase<N>> {
+    let pen = |y: &[f64; N]| y[1];
+    let gate = |y: &[f64; N]| plant.gate_at(y[1], y[3]);
+    let raw = |y: &[f64; N]| plant.law.raw(y[1], y[3]);
+    // Apart with a capture depth D: −(δ + D) rises through 0 where the gap reaches D.
+    let depth = gap.unwrap_or(0.0);
+    let beyond = |y: &[f64; N]| -(y[1] + depth);
+    // Signals of this phase and what each leads to.
+    let signals: Vec<Watched<'_, N>> = match mode {
+        Mode::Free if gap.is_some() => vec![
+            Watched {
+                g: &gate,
+                rising: true,
+            },
+            Watched {
+                g: &beyond,
+                rising: true,
+            },
+        ],
+        Mode::Free => vec![Watched {
+            g: &gate,
+            rising: true,
+        }],
+        Mode::Active => {
+            let mut v = vec![Watched {
+                g: &gate,
+                rising: false,
+            }];
+            if plant.clamps() {
+                v.push(Watched {
+                    g: &raw,
+                    rising: false,
+                });
+            }
+            v
+        }
+        Mode::Clamped => vec![
+            Watched {
+                g: &pen,
+                rising: false,
+            },
+            Watched {
+                g: &raw,
+                rising: true,
+            },
+        ],
+    };
+    let in_contact = mode.in_contact();
+    let mut observe = |d: &Dense<N>, t_end: f64, smp: &Samples<N>| {
+        let (ts, ys) = (&smp.ts, &smp.ys);
+        let strokes: [f64; SAMPLES + 1] = std::array::from_fn(|i| ys[i][0].abs());
+        if strokes.iter().any(|&s| s >= watch.stroke) {
+            watch.stroke = watch
+                .stroke
+                .max(refine_max(|t| d.eval(t)[0].abs(), ts, &strokes));
+        }
+        if in_contact {
+            let fs: [f64; SAMPLES + 1] =
+                std::array::from_fn(|i| plant.force_at(mode, ys[i][1], ys[i][3]));
+            if fs.iter().any(|&f| f >= watch.peak_force) {
+                watch.peak_force = watch.peak_force.max(refine_max(
+                    |t| {
+                        let y = d.eval(t);
+                        plant.force_at(mode, y[1], y[3])
+                    },
+                    ts,
+                    &fs,
+                ));
+            }
+            let ps: [f64; SAMPLES + 1] = std::array::from_fn(|i| ys[i][1]);
+            if ps.iter().any(|&p| p >= watch.max_penetration) {
+                watch.max_penetration =
+                    watch
+                        .max_penetration
+                        .max(refine_max(|t| d.eval(t)[1], ts, &ps));
+            }
+            for y in &ys[1..] {
+                if y[2] > 0.0 {
+                    watch.hand_pushed = true;
+                } else if y[2] < 0.0 && watch.hand_pushed {
+                    watch.sticky = true;
+                }
+            }
+        }
+        step(d, t_end)
+    };
+    let end = scan(rhs, setup, &signals, &mut observe)?;
+    let (tau, ye, which, stopped) = match end {
+        ScanEnd::Event { tau, y, which } => (tau, y, Some(which), false),
+        ScanEnd::Window { y } => (setup.window, y, None, false),
+        ScanEnd::Stopped { tau, y } => (tau, y, None, true),
+    };
+    // The next mode.
+    let gap = mode == Mode::Free && which == Some(1);
+    let next = match (mode, which) {
+        (_, None) => None,
+        (Mode::Free, Some(_)) => Some(if plant.clamps() && raw(&ye) <= 0.0 {
+            Mode::Clamped
+        } else {
+            Mode::Active
+        }),
+        (Mode::Active, Some(0)) => Some(Mode::Free),
+        (Mode::Active, Some(_)) => Some(if ye[1] <= 0.0 {
+            Mode::Free
+        } else {
+            Mode::Clamped
+        }),
+        (Mode::Clamped, Some(0)) => Some(Mode::Free),
+        (Mode::Clamped, Some(_)) => Some(if ye[1] <= 0.0 {
+            Mode::Free
+        } else {
+            Mode::Active
+        }),
+    };
+    Ok(LawPhase {
+        tau,
+        y: ye,
+        gap,
+        next,
+        stopped,
+    })
+}
+
 // ---------------------------------------------------------------------------------------
 // The scenario
 
 /// The scenario's dynamics under a resolved law.
 #[derive(Clone, Copy, Debug)]
-struct Plant {
-    law: ForceLaw,
-    rule: SeparationRule,
-    mi: f64,
-    di: f64,
-    ki: f64,
-    mt: f64,
+pub(super) struct Plant {
+    pub(super) law: ForceLaw,
+    pub(super) rule: SeparationRule,
+    pub(super) mi: f64,
+    pub(super) di: f64,
+    pub(super) ki: f64,
+    pub(super) mt: f64,
 }
 
 impl Plant {
@@ -828,9 +999,11 @@ impl Plant {
         [y[2], y[3], ah, at - ah]
     }
 
-    fn force(&self, mode: Mode, y: &Y) -> f64 {
+    /// The force acting in `mode` at penetration `delta` and rate `rate`, N: the raw law
+    /// while it acts, 0 clamped or apart.
+    pub(super) fn force_at(&self, mode: Mode, delta: f64, rate: f64) -> f64 {
         match mode {
-            Mode::Active => self.law.raw(y[1], y[3]),
+            Mode::Active => self.law.raw(delta, rate),
             _ => 0.0,
         }
     }
@@ -854,36 +1027,38 @@ impl Plant {
     }
 
     /// Whether the `force` rule gates the contact on `min(δ, F)` (a damped law).
-    fn force_gated(&self) -> bool {
+    pub(super) fn force_gated(&self) -> bool {
         self.rule == SeparationRule::Force && self.law.is_damped()
     }
 
     /// Whether the `penetration` rule needs clamp events (a damped, non-adhesive law).
-    fn clamps(&self) -> bool {
+    pub(super) fn clamps(&self) -> bool {
         self.rule == SeparationRule::Penetration && !self.law.adhesive && self.law.is_damped()
     }
 
-    fn gate(&self, y: &Y) -> f64 {
+    /// The gate at penetration `delta` and rate `rate`: positive exactly where the
+    /// contact force acts (docs/physics.md section 2's rule).
+    pub(super) fn gate_at(&self, delta: f64, rate: f64) -> f64 {
         if self.force_gated() {
-            y[1].min(self.law.raw(y[1], y[3]))
+            delta.min(self.law.raw(delta, rate))
         } else {
-            y[1]
+            delta
         }
     }
 }
 
 /// Length, time and speed scales of a scenario's contacts.
 #[derive(Clone, Copy, Debug)]
-struct Scales {
-    length: f64,
-    time: f64,
-    speed: f64,
+pub(super) struct Scales {
+    pub(super) length: f64,
+    pub(super) time: f64,
+    pub(super) speed: f64,
 }
 
 /// Scales of a free collision of reduced mass `m` at speed `v` through `law`: the
 /// undamped peak penetration `δ* = ((n+1)·m·v²/(2k))^(1/(n+1))`, the time `δ*/v`, shortened
 /// by a dominant damping term to `m·v/(d·δ*^p·v^q)`.
-fn scales(law: &ForceLaw, m: f64, v: f64) -> Scales {
+pub(super) fn scales(law: &ForceLaw, m: f64, v: f64) -> Scales {
     let n = law.exponent;
     let dmax = ((n + 1.0) * m * v * v / (2.0 * law.stiffness)).powf(1.0 / (n + 1.0));
     let mut time = 3.0 * dmax / v;
@@ -1334,7 +1509,8 @@ fn free_state(dynamics: &Dynamics, y: &Y, tau: f64) -> Y {
     [x[0], x[1] - x[0], x[2], x[3] - x[2]]
 }
 
-fn auto_horizon(s: &Scenario, law: &ForceLaw) -> f64 {
+/// The automatic horizon of a scenario through `law` (docs/physics.md sections 2 and 8).
+pub(super) fn auto_horizon(s: &Scenario, law: &ForceLaw) -> f64 {
     if law.is_linear() && law.adhesive {
         let mut lin = *s;
         lin.contact.stiffness = law.stiffness;
@@ -1549,52 +1725,6 @@ impl Engine for LawEngine<'_> {
         } = self;
         let (plant, sc, e0) = (&*plant, &*sc, *e0);
         let y = *y;
-        let pen = |y: &Y| y[1];
-        let gate = |y: &Y| plant.gate(y);
-        let raw = |y: &Y| plant.law.raw(y[1], y[3]);
-        // Apart with a capture depth D: −(δ + D) rises through 0 where the gap reaches D.
-        let depth = gap.unwrap_or(0.0);
-        let beyond = |y: &Y| -(y[1] + depth);
-        // Signals of this phase and what each leads to.
-        let signals: Vec<Watched<'_, 4>> = match mode {
-            Mode::Free if gap.is_some() => vec![
-                Watched {
-                    g: &gate,
-                    rising: true,
-                },
-                Watched {
-                    g: &beyond,
-                    rising: true,
-                },
-            ],
-            Mode::Free => vec![Watched {
-                g: &gate,
-                rising: true,
-            }],
-            Mode::Active => {
-                let mut v = vec![Watched {
-                    g: &gate,
-                    rising: false,
-                }];
-                if plant.clamps() {
-                    v.push(Watched {
-                        g: &raw,
-                        rising: false,
-                    });
-                }
-                v
-            }
-            Mode::Clamped => vec![
-                Watched {
-                    g: &pen,
-                    rising: false,
-                },
-                Watched {
-                    g: &raw,
-                    rising: true,
-                },
-            ],
-        };
         // The error control alone keeps steps to a small fraction of every oscillation;
         // apart, a quarter of the hand's period caps them as well.
         let hmax = if mode == Mode::Free {
@@ -1615,38 +1745,7 @@ impl Engine for LawEngine<'_> {
         let in_contact = mode.in_contact();
         let t_phase = t;
         let keep_first = first_contact && in_contact;
-        let mut observe = |d: &Dense<4>, t_end: f64, smp: &Samples<4>| {
-            let (ts, ys) = (&smp.ts, &smp.ys);
-            let strokes: [f64; SAMPLES + 1] = std::array::from_fn(|i| ys[i][0].abs());
-            if strokes.iter().any(|&s| s >= watch.stroke) {
-                watch.stroke = watch
-                    .stroke
-                    .max(refine_max(|t| d.eval(t)[0].abs(), ts, &strokes));
-            }
-            if in_contact {
-                let fs: [f64; SAMPLES + 1] = std::array::from_fn(|i| plant.force(mode, &ys[i]));
-                if fs.iter().any(|&f| f >= watch.peak_force) {
-                    watch.peak_force = watch.peak_force.max(refine_max(
-                        |t| plant.force(mode, &d.eval(t)),
-                        ts,
-                        &fs,
-                    ));
-                }
-                let ps: [f64; SAMPLES + 1] = std::array::from_fn(|i| ys[i][1]);
-                if ps.iter().any(|&p| p >= watch.max_penetration) {
-                    watch.max_penetration =
-                        watch
-                            .max_penetration
-                            .max(refine_max(|t| d.eval(t)[1], ts, &ps));
-                }
-                for y in &ys[1..] {
-                    if y[2] > 0.0 {
-                        watch.hand_pushed = true;
-                    } else if y[2] < 0.0 && watch.hand_pushed {
-                        watch.sticky = true;
-                    }
-                }
-            }
+        let mut step = |d: &Dense<4>, t_end: f64| {
             if keep_first {
                 first.push(Kept {
                     dense: *d,
@@ -1662,53 +1761,25 @@ impl Engine for LawEngine<'_> {
                     mode,
                 });
             }
-            if in_contact && t_end == d.t1() && plant.at_rest(&d.y1, 1e-24 * e0) {
-                return true;
-            }
-            false
+            in_contact && t_end == d.t1() && plant.at_rest(&d.y1, 1e-24 * e0)
         };
-        let end = scan(|y: &Y| plant.rhs(mode, y), &setup, &signals, &mut observe)?;
-        let (tau, ye, which) = match end {
-            ScanEnd::Event { tau, y, which } => (tau, y, Some(which)),
-            ScanEnd::Window { y } => (window, y, None),
-            ScanEnd::Stopped { tau, y } => (tau, y, None),
-        };
+        let end = law_phase(
+            plant,
+            mode,
+            |y: &Y| plant.rhs(mode, y),
+            &setup,
+            gap,
+            watch,
+            &mut step,
+        )?;
         if let Some(obs) = observer.as_mut() {
             obs(Piece::End {
-                t: t + tau,
-                y: &ye,
+                t: t + end.tau,
+                y: &end.y,
                 mode,
             });
         }
-        // The next mode.
-        if mode == Mode::Free && which == Some(1) {
-            return Ok(PhaseEnd::Gap { tau, y: ye });
-        }
-        let next = match (mode, which) {
-            (_, None) => None,
-            (Mode::Free, Some(_)) => Some(if plant.clamps() && raw(&ye) <= 0.0 {
-                Mode::Clamped
-            } else {
-                Mode::Active
-            }),
-            (Mode::Active, Some(0)) => Some(Mode::Free),
-            (Mode::Active, Some(_)) => Some(if ye[1] <= 0.0 {
-                Mode::Free
-            } else {
-                Mode::Clamped
-            }),
-            (Mode::Clamped, Some(0)) => Some(Mode::Free),
-            (Mode::Clamped, Some(_)) => Some(if ye[1] <= 0.0 {
-                Mode::Free
-            } else {
-                Mode::Active
-            }),
-        };
-        Ok(match (end, next) {
-            (_, Some(next)) => PhaseEnd::Event { tau, y: ye, next },
-            (ScanEnd::Stopped { .. }, None) => PhaseEnd::AtRest { tau, y: ye },
-            _ => PhaseEnd::Window { y: ye },
-        })
+        Ok(end.phase_end(|y| *y))
     }
 
     fn side_phase(

@@ -103,7 +103,7 @@ pub use restitution::{Boundary, RestitutionSource, contact_restitution, matching
 pub use simulation::{
     Classification, ContactRecord, EngineKind, Outcome, Realization, Segment, Simulation,
     SimulationSettings, StopReason, TraceRow, boundary_of, first_contact, first_contact_with,
-    realize, simulate, simulate_with,
+    realize, realize_through, simulate, simulate_with,
 };
 pub use sweep::{SweepParam, SweepReport, SweepSpec, sweep, sweep_with_progress};
 pub use virtual_mass::{Averages, Prediction, Undefined, Vmi, predict};

@@ -546,6 +546,11 @@ pub struct RealizationJson {
     pub samples_in_first_contact: Option<u64>,
     /// The realization gap: realized minus ideal simulated virtual mass, kg.
     pub virtual_mass_gap: Option<f64>,
+    /// Through a non-linear law: the stiffness `k_eq` (N/m, no damping) of the linear
+    /// stand-in whose one-period map gives `spectral_radius_contact` (docs/physics.md
+    /// section 11); absent for the linear contact.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub contact_stand_in_stiffness: Option<f64>,
 }
 
 impl FinalJson {
@@ -755,7 +760,19 @@ impl SimulateReport {
                 (Some(r), Some(i)) => Some(r - i),
                 _ => None,
             },
+            contact_stand_in_stiffness: loop_.contact_stand_in_stiffness,
         });
+        if let Some(k) = loop_.contact_stand_in_stiffness {
+            self.warnings.push(format!(
+                "realized through contact law {}: the spectral radius in contact ({}) is that \
+                 of the one-period map of its linear stand-in (k_c = {} N/m, no damping), an \
+                 indicator of the non-linear loop's stability, not a proof; the realized run \
+                 itself is integrated through the law",
+                run.scenario.nonlinear_law().map_or("-", |l| l.name()),
+                fmt_sig(loop_.spectral_radius_contact, 6),
+                fmt_sig(k, 6)
+            ));
+        }
         if !loop_.stable {
             self.warnings.push(format!(
                 "the sampled loop is unstable at {} Hz: the spectral radius of its one-period map \

@@ -272,8 +272,9 @@ pub enum EngineKind {
     /// without a law gives the law of its linear contact.
     #[serde(rename = "runge-kutta")]
     RungeKutta,
-    /// The realized hand of a sampled controller against the linear contact, exact
-    /// between samples (`engine/sampled.rs`, [`realize`]); not chosen by [`simulate`].
+    /// The realized hand of a sampled controller, exact between samples against the
+    /// linear contact (`engine/sampled.rs`), through a non-linear law integrated in
+    /// contact (`engine/sampled_law.rs`) ([`realize`]); not chosen by [`simulate`].
     #[serde(rename = "sampled")]
     Sampled,
 }
@@ -345,13 +346,19 @@ pub struct Realization {
     /// The samples `t_k` in `[0, t_e)` of the realized first contact (`None` if it did
     /// not end).
     pub samples_in_first_contact: Option<u64>,
+    /// Through a non-linear law: the stiffness `k_eq` (N/m, no damping) of the linear
+    /// stand-in whose one-period map gives `spectral_radius_contact` (docs/physics.md
+    /// section 11, "Through a non-linear law"); `None` for the linear contact.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub contact_stand_in_stiffness: Option<f64>,
 }
 
 /// The realized run of a scenario with a controller ([`Scenario::controller`],
 /// docs/physics.md section 11): the sampled impedance controller with its delay, servo
 /// and the arm's mass, simulated exactly between samples by the same run driver as
-/// [`simulate`] (each sample an event of it), and the loop's [`Realization`]. The linear
-/// contact only; no grasp. The run's [`Simulation::trace`] and
+/// [`simulate`] (each sample an event of it), and the loop's [`Realization`]. Through a
+/// non-linear law the contact is integrated by the Runge–Kutta pair
+/// ([`realize_through`]); no grasp. The run's [`Simulation::trace`] and
 /// [`Simulation::first_contact_averages`] are not available (refused, or undefined).
 ///
 /// ```
@@ -367,16 +374,36 @@ pub fn realize(
     scenario: &Scenario,
     settings: &SimulationSettings,
 ) -> Result<(Simulation, Realization)> {
-    realize_with(sampled_engine(scenario, settings)?, scenario, settings)
+    match scenario.nonlinear_law() {
+        None => {
+            let engine = sampled_engine(scenario, settings)?;
+            realize_with(Realization::of(&engine)?, engine, scenario, settings)
+        }
+        Some(law) => realize_through(law, scenario, settings),
+    }
 }
 
-/// [`realize`] through a given engine.
-fn realize_with(
-    mut engine: crate::engine::sampled::SampledEngine,
+/// [`realize`] with the contact integrated through `law` by the Runge–Kutta pair
+/// (docs/physics.md section 11, "Through a non-linear law"): a scenario's non-linear law,
+/// or, to check one engine against the other, the law of its linear contact
+/// ([`Scenario::contact_law`]), which [`realize`] solves by the matrix exponential.
+pub fn realize_through(
+    law: &crate::contact_law::ContactLaw,
     scenario: &Scenario,
     settings: &SimulationSettings,
 ) -> Result<(Simulation, Realization)> {
-    let mut realization = Realization::of(&engine)?;
+    let engine = sampled_law_engine(law, scenario, settings)?;
+    let realization = Realization::of_law(&engine)?;
+    realize_with(realization, engine, scenario, settings)
+}
+
+/// [`realize`] through a given engine, whose loop is `realization`.
+fn realize_with<E: Engine>(
+    mut realization: Realization,
+    mut engine: E,
+    scenario: &Scenario,
+    settings: &SimulationSettings,
+) -> Result<(Simulation, Realization)> {
     // An unstable loop is followed to the end of its first contact only: after it the
     // hand's motion grows without bound.
     let sim = if realization.stable {
@@ -410,6 +437,15 @@ impl Realization {
             spectral_radius: radius,
             stable: radius <= crate::engine::sampled::STABLE_RADIUS,
             samples_in_first_contact: None,
+            contact_stand_in_stiffness: None,
+        })
+    }
+
+    /// [`Realization::of`] the realized hand through a law: its stand-in's maps.
+    fn of_law(engine: &crate::engine::sampled_law::SampledLawEngine) -> Result<Self> {
+        Ok(Realization {
+            contact_stand_in_stiffness: engine.stand_in_stiffness(),
+            ..Realization::of(engine.linear())?
         })
     }
 }
@@ -417,7 +453,10 @@ impl Realization {
 /// The [`Realization`] of a scenario's controller without its run
 /// (`samples_in_first_contact` is `None`): the one-period maps' spectral radii.
 pub fn realization(scenario: &Scenario, settings: &SimulationSettings) -> Result<Realization> {
-    Realization::of(&sampled_engine(scenario, settings)?)
+    match scenario.nonlinear_law() {
+        None => Realization::of(&sampled_engine(scenario, settings)?),
+        Some(law) => Realization::of_law(&sampled_law_engine(law, scenario, settings)?),
+    }
 }
 
 /// The realized hand's engine of a scenario with a controller, validated (no grasp).
@@ -425,6 +464,12 @@ fn sampled_engine(
     scenario: &Scenario,
     settings: &SimulationSettings,
 ) -> Result<crate::engine::sampled::SampledEngine> {
+    check_realizable(scenario, settings)?;
+    crate::engine::sampled::SampledEngine::new(scenario, settings.horizon)
+}
+
+/// The checks of a realized run: the scenario and the settings valid, no grasp.
+fn check_realizable(scenario: &Scenario, settings: &SimulationSettings) -> Result<()> {
     scenario.validate()?;
     settings.validate()?;
     if scenario.grasp.is_some() {
@@ -435,7 +480,24 @@ fn sampled_engine(
              modelled yet (docs/physics.md section 11)",
         ));
     }
-    crate::engine::sampled::SampledEngine::new(scenario, settings.horizon)
+    Ok(())
+}
+
+/// The realized hand's engine through `law` of a scenario with a controller, validated
+/// (no grasp), its stand-in the scenario's [`linear_stand_in`].
+fn sampled_law_engine(
+    law: &crate::contact_law::ContactLaw,
+    scenario: &Scenario,
+    settings: &SimulationSettings,
+) -> Result<crate::engine::sampled_law::SampledLawEngine> {
+    check_realizable(scenario, settings)?;
+    let (stand_in, k_eq) = linear_stand_in(scenario)?;
+    crate::engine::sampled_law::SampledLawEngine::new(
+        scenario,
+        law,
+        (&stand_in, k_eq),
+        settings.horizon,
+    )
 }
 
 /// The horizon a run of `scenario` with `settings` has (s): the one given, or the
@@ -456,7 +518,10 @@ pub fn run_horizon_with(
     Ok(match kind {
         EngineKind::Exact => exact_engine(scenario, settings)?.horizon(),
         EngineKind::RungeKutta => law_engine(scenario, settings)?.0.horizon(),
-        EngineKind::Sampled => sampled_engine(scenario, settings)?.horizon(),
+        EngineKind::Sampled => match scenario.nonlinear_law() {
+            None => sampled_engine(scenario, settings)?.horizon(),
+            Some(law) => sampled_law_engine(law, scenario, settings)?.horizon(),
+        },
     })
 }
 
@@ -479,12 +544,20 @@ pub fn first_contact_with(
             settings,
             true,
         )?,
-        EngineKind::Sampled => drive(
-            &mut sampled_engine(scenario, settings)?,
-            scenario,
-            settings,
-            true,
-        )?,
+        EngineKind::Sampled => match scenario.nonlinear_law() {
+            None => drive(
+                &mut sampled_engine(scenario, settings)?,
+                scenario,
+                settings,
+                true,
+            )?,
+            Some(law) => drive(
+                &mut sampled_law_engine(law, scenario, settings)?,
+                scenario,
+                settings,
+                true,
+            )?,
+        },
     };
     Ok(run
         .first
@@ -1215,7 +1288,8 @@ mod tests {
         for s in cases {
             let (bounded, _) = realize(&s, &settings).unwrap();
             let engine = sampled_engine(&s, &settings).unwrap().without_reach_bound();
-            let (to_rest, _) = realize_with(engine, &s, &settings).unwrap();
+            let loop_ = Realization::of(&engine).unwrap();
+            let (to_rest, _) = realize_with(loop_, engine, &s, &settings).unwrap();
             assert_eq!(bounded.contacts, to_rest.contacts, "{:?}", s.controller);
             assert_eq!(bounded.stroke, to_rest.stroke, "{:?}", s.controller);
             assert_eq!(bounded.stop_reason, StopReason::Separated);

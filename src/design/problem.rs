@@ -344,6 +344,22 @@ impl DesignProblem {
                 (s, Some(law))
             }
         };
+        // The search and validation through a law run the ideal hand (docs/physics.md
+        // section 8); the realized hand through a law is simulated, not yet designed.
+        if let (Some(law), Some(c)) = (&law, nominal.controller) {
+            return Err(Error::invalid(
+                "controller.rate",
+                crate::error::number(c.rate),
+                format!(
+                    "no controller beside contact.law = {}: the realized hand through a \
+                     non-linear law is simulated (simulate) but not yet searched, validated \
+                     or plotted against the rate (docs/physics.md section 11); drop the \
+                     controller (or --control-rate) to design the ideal impedance through \
+                     the law",
+                    law.name()
+                ),
+            ));
+        }
         let check_unc = |field: &str,
                          r: Option<Range>,
                          lo: f64,

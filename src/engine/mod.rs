@@ -10,7 +10,11 @@
 //!
 //! - [`exact`]: the linear contact of Eq. (3), each phase solved in closed form;
 //! - [`runge_kutta`]: a non-linear [`crate::contact_law::ContactLaw`], integrated in
-//!   contact by Dormand–Prince 8(5,3) with dense output, apart in closed form.
+//!   contact by Dormand–Prince 8(5,3) with dense output, apart in closed form;
+//! - [`sampled`]: the realized hand of a sampled controller (docs/physics.md section 11)
+//!   against the linear contact, exact between samples;
+//! - [`sampled_law`]: the realized hand through a contact law, integrated in contact by
+//!   the same Dormand–Prince pair, apart as [`sampled`].
 //!
 //! Adding an engine is one new module here that implements [`Engine`], plus its
 //! `EngineKind` variant and its arm in the driver's dispatch (`simulate_with` and
@@ -23,6 +27,7 @@
 pub mod exact;
 pub mod runge_kutta;
 pub mod sampled;
+pub mod sampled_law;
 
 use crate::model::{Impedance, State};
 use serde::Serialize;

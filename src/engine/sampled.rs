@@ -121,8 +121,8 @@ impl SampledEngine {
             return Err(Error::invalid(
                 "contact.law",
                 law.name(),
-                "the linear contact with a controller: a realized hand through a non-linear \
-                 law is not modelled yet (docs/physics.md section 11)",
+                "the linear contact in this engine: the realized hand through a non-linear \
+                 law is the engine of engine/sampled_law.rs (docs/physics.md section 11)",
             ));
         }
         let c = &scenario.contact;
@@ -149,8 +149,7 @@ impl SampledEngine {
         });
         let start = [0, 1].map(|i| geometric_start(&b[i], full[i].0, servo_time));
         let ideal = crate::engine::exact::Dynamics::new(scenario).auto_horizon();
-        let own = crate::engine::AUTO_HORIZON_FACTOR * (controller.delay as f64 + 1.0) * period;
-        let horizon = horizon.unwrap_or(ideal.max(own).min(crate::engine::MAX_HORIZON));
+        let horizon = horizon.unwrap_or(automatic_horizon(ideal, &controller));
         let mut engine = SampledEngine {
             hand: scenario.hand,
             controller,
@@ -228,9 +227,9 @@ impl SampledEngine {
         self.stiffness * y[1] + self.damping * y[3]
     }
 
-    /// The controller's reading `q` (docs/physics.md section 11), m/s².
-    fn reading(&self, y: &Y, in_contact: bool) -> f64 {
-        let f = if in_contact { self.force(y) } else { 0.0 };
+    /// The controller's reading `q` (docs/physics.md section 11) in state `y` with contact
+    /// force `f` (N; 0 apart), m/s².
+    fn reading(&self, y: &Y, f: f64) -> f64 {
         (f - self.hand.damping * y[2] - self.hand.stiffness * y[0]) / self.hand.mass
     }
 
@@ -239,14 +238,20 @@ impl SampledEngine {
     /// the delay line, no longer moving it; in contact also the target at rest and the
     /// force not moving it.
     fn at_rest(&self, y: &Y, in_contact: bool) -> bool {
+        self.at_rest_under(y, in_contact.then(|| self.force(y)))
+    }
+
+    /// [`SampledEngine::at_rest`] with the contact force `force` (N) in contact, `None`
+    /// apart.
+    pub(super) fn at_rest_under(&self, y: &Y, force: Option<f64>) -> bool {
         let level = REST_LEVEL * self.v0;
         let t = self.period;
         let hand = y[2].abs() <= level
             && self.w.abs() <= level
-            && (t * self.reading(y, in_contact)).abs() <= level
+            && (t * self.reading(y, force.unwrap_or(0.0))).abs() <= level
             && self.line.iter().all(|r| r.abs() <= level);
-        hand && (!in_contact
-            || (y[3].abs() <= level && (t * self.force(y) / self.target_mass).abs() <= level))
+        hand && force
+            .is_none_or(|f| y[3].abs() <= level && (t * f / self.target_mass).abs() <= level)
     }
 
     /// Whether a free impedance hand (`k_i = d_i = 0`) apart in state `y` moves uniformly
@@ -821,25 +826,8 @@ impl Engine for SampledEngine {
     }
 
     fn sample(&mut self, y: &Y, in_contact: bool) -> Y {
-        let r = self.period * self.reading(y, in_contact);
-        let applied = match self.line.pop_front() {
-            Some(old) => {
-                self.line.push_back(r);
-                old
-            }
-            None => r,
-        };
-        self.w += applied;
-        self.k += 1;
-        self.at_sample = true;
-        let mut y = *y;
-        if self.controller.servo.is_none() {
-            // The ideal servo: the hand's velocity is the command; the target's is
-            // continuous.
-            y[2] += applied;
-            y[3] -= applied;
-        }
-        y
+        let f = if in_contact { self.force(y) } else { 0.0 };
+        self.sample_under(y, f)
     }
 
     fn reach_time(&self, y: &Y) -> f64 {
@@ -878,6 +866,63 @@ impl Engine for SampledEngine {
         } else {
             None
         }
+    }
+}
+
+/// The automatic horizon of a realized run whose ideal run's is `ideal` (s): that, or
+/// [`crate::engine::AUTO_HORIZON_FACTOR`] times the delay line's length `(n_d + 1)·T`,
+/// whichever is longer, at most [`crate::engine::MAX_HORIZON`] (docs/physics.md
+/// section 11).
+pub(super) fn automatic_horizon(ideal: f64, controller: &Controller) -> f64 {
+    let own =
+        crate::engine::AUTO_HORIZON_FACTOR * (controller.delay as f64 + 1.0) * controller.period();
+    ideal.max(own).min(crate::engine::MAX_HORIZON)
+}
+
+// ---------------------------------------------------------------------------------------
+// The controller's side for the realized hand through a non-linear law
+// (`super::sampled_law`, docs/physics.md section 11): it propagates the phases in contact
+// itself and leaves the samples, the phases apart and the bounds apart to this engine.
+
+impl SampledEngine {
+    /// The controller's sample with contact force `f` (N; 0 apart): reads, updates the
+    /// command, and returns the state after it ([`Engine::sample`]).
+    pub(super) fn sample_under(&mut self, y: &Y, f: f64) -> Y {
+        let r = self.period * self.reading(y, f);
+        let applied = match self.line.pop_front() {
+            Some(old) => {
+                self.line.push_back(r);
+                old
+            }
+            None => r,
+        };
+        self.w += applied;
+        self.k += 1;
+        self.at_sample = true;
+        let mut y = *y;
+        if self.controller.servo.is_none() {
+            // The ideal servo: the hand's velocity is the command; the target's is
+            // continuous.
+            y[2] += applied;
+            y[3] -= applied;
+        }
+        y
+    }
+
+    /// Starts a phase propagated elsewhere: whether it begins at a sample (the flag
+    /// [`Engine::phase`] takes for its grid, cleared).
+    pub(super) fn leave_sample(&mut self) -> bool {
+        std::mem::take(&mut self.at_sample)
+    }
+
+    /// Takes a stroke (m) reached in a phase propagated elsewhere into the run's.
+    pub(super) fn note_stroke(&mut self, stroke: f64) {
+        self.stroke = self.stroke.max(stroke);
+    }
+
+    /// The held command `w = v_c − u`, m/s.
+    pub(super) fn command(&self) -> f64 {
+        self.w
     }
 }
 

@@ -659,6 +659,17 @@ pub fn rate(
         field: "controller".into(),
         hint: "plot rate needs a controller: give --control-rate or a controller section".into(),
     })?;
+    // The margin lines are drawn at the linear contact's closed-form boundary, and the
+    // realized hand through a law is simulated, not designed (docs/physics.md section 11).
+    if let Some(law) = base.nonlinear_law() {
+        return Err(Error::invalid(
+            "contact.law",
+            law.name(),
+            "the linear law for plot rate: its margin lines are drawn at one boundary e, \
+             which through a non-linear law changes with the approach speed; use simulate \
+             with --control-rate for the realized hand through a non-linear law",
+        ));
+    }
     crate::error::check_range("margin", margin, 0.0, false, 0.99, "(dimensionless)")?;
     for (field, v) in [("from", from), ("to", to)] {
         crate::error::check_range(

@@ -1,9 +1,11 @@
 //! An independent integrator of the realized hand of docs/physics.md section 11, sharing
 //! no code with the library: fixed-step classical Runge–Kutta (RK4) between the samples,
 //! the same sampled forward-Euler updates and delay line, contact end by bisection on a
-//! single RK4 step from the last grid point. The penetration rule only.
+//! single RK4 step from the last grid point. The penetration rule only; the contact force
+//! the linear contact's or a given law's (`Setup::first_contact_through`).
 
-// Each test file compiles `common` on its own; only tests/realized.rs uses this one.
+// Each test file compiles `common` on its own; only tests/realized.rs and
+// tests/realized_law.rs use this one.
 #![allow(dead_code)]
 
 /// One realized first contact, in the equilibrium point's frame (`u = 0`).
@@ -27,11 +29,12 @@ pub struct Setup {
 /// `[x_h, x_t, ẋ_h, ẋ_t]`.
 type S = [f64; 4];
 
+/// The contact force `F(δ, δ̇)` acting while `δ > 0`, N.
+pub type Force<'a> = &'a dyn Fn(f64, f64) -> f64;
+
 impl Setup {
-    fn deriv(&self, s: &S, w: f64) -> S {
-        let delta = s[1] - s[0];
-        let rate = s[3] - s[2];
-        let f = self.k_c * delta + self.d_c * rate;
+    fn deriv(&self, force: Force, s: &S, w: f64) -> S {
+        let f = force(s[1] - s[0], s[3] - s[2]);
         let acc_h = match self.servo {
             Some((ws, ma)) => ws * (w - s[2]) + f / ma,
             None => 0.0,
@@ -39,7 +42,7 @@ impl Setup {
         [s[2], s[3], acc_h, -f / self.m_t]
     }
 
-    fn rk4(&self, s: &S, w: f64, h: f64) -> S {
+    fn rk4(&self, force: Force, s: &S, w: f64, h: f64) -> S {
         let add = |a: &S, k: &S, c: f64| {
             [
                 a[0] + c * k[0],
@@ -48,10 +51,10 @@ impl Setup {
                 a[3] + c * k[3],
             ]
         };
-        let k1 = self.deriv(s, w);
-        let k2 = self.deriv(&add(s, &k1, h / 2.0), w);
-        let k3 = self.deriv(&add(s, &k2, h / 2.0), w);
-        let k4 = self.deriv(&add(s, &k3, h), w);
+        let k1 = self.deriv(force, s, w);
+        let k2 = self.deriv(force, &add(s, &k1, h / 2.0), w);
+        let k3 = self.deriv(force, &add(s, &k2, h / 2.0), w);
+        let k4 = self.deriv(force, &add(s, &k3, h), w);
         let mut o = *s;
         for i in 0..4 {
             o[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
@@ -70,8 +73,14 @@ impl Setup {
     /// and the states just after each sample (where the ideal servo's jump moves the
     /// force), N.
     pub fn first_contact_with_peak(&self, t_max: f64) -> Option<(f64, f64, f64, f64)> {
-        let force = |s: &S| self.k_c * (s[1] - s[0]) + self.d_c * (s[3] - s[2]);
-        let mut peak = force(&[0.0, 0.0, 0.0, self.v0]);
+        self.first_contact_through(&|delta, rate| self.k_c * delta + self.d_c * rate, t_max)
+    }
+
+    /// [`Setup::first_contact_with_peak`] with the contact force `force(δ, δ̇)` (N) in
+    /// place of the linear contact's (`k_c` and `d_c` unused).
+    pub fn first_contact_through(&self, force: Force, t_max: f64) -> Option<(f64, f64, f64, f64)> {
+        let force_of = |s: &S| force(s[1] - s[0], s[3] - s[2]);
+        let mut peak = force_of(&[0.0, 0.0, 0.0, self.v0]);
         let period = 1.0 / self.rate;
         let mut s: S = [0.0, 0.0, 0.0, self.v0];
         let mut w = 0.0;
@@ -83,16 +92,14 @@ impl Setup {
             let next = (k as f64 + self.phase) * period;
             if next <= t {
                 // The sample: read, update the command through the delay line.
-                let delta = s[1] - s[0];
-                let f = self.k_c * delta + self.d_c * (s[3] - s[2]);
-                let q = (f - self.d_i * s[2] - self.k_i * s[0]) / self.m_i;
+                let q = (force_of(&s) - self.d_i * s[2] - self.k_i * s[0]) / self.m_i;
                 line.push_back(period * q);
                 let applied = line.pop_front().unwrap();
                 w += applied;
                 if self.servo.is_none() {
                     s[2] = w;
                 }
-                peak = peak.max(force(&s));
+                peak = peak.max(force_of(&s));
                 k += 1;
                 continue;
             }
@@ -100,7 +107,7 @@ impl Setup {
             let n = (span / self.h_max).ceil().max(1.0);
             let h = span / n;
             for j in 0..n as usize {
-                let s1 = self.rk4(&s, w, h);
+                let s1 = self.rk4(force, &s, w, h);
                 if s1[1] - s1[0] <= 0.0 && t + (j as f64) * h > 0.0 {
                     // Bisection on one RK4 step of length σ from the grid point.
                     let (mut lo, mut hi) = (0.0, h);
@@ -109,18 +116,18 @@ impl Setup {
                         if mid <= lo || mid >= hi {
                             break;
                         }
-                        let sm = self.rk4(&s, w, mid);
+                        let sm = self.rk4(force, &s, w, mid);
                         if sm[1] - sm[0] > 0.0 {
                             lo = mid
                         } else {
                             hi = mid
                         }
                     }
-                    let se = self.rk4(&s, w, hi);
+                    let se = self.rk4(force, &s, w, hi);
                     return Some((t + j as f64 * h + hi, se[3], se[2], peak));
                 }
                 s = s1;
-                peak = peak.max(force(&s));
+                peak = peak.max(force_of(&s));
             }
             t = next;
             if t > t_max {

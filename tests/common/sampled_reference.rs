@@ -1,9 +1,11 @@
 //! An independent integrator of the realized hand of docs/physics.md section 11, sharing
 //! no code with the library: fixed-step classical Runge–Kutta (RK4) between the samples,
 //! the same sampled forward-Euler updates and delay line, contact end by bisection on a
-//! single RK4 step from the last grid point. The penetration rule only.
+//! single RK4 step from the last grid point. The penetration rule only; the contact force
+//! the linear contact's or a given law's (`Setup::first_contact_through`).
 
-// Each test file compiles `common` on its own; only tests/realized.rs uses this one.
+// Each test file compiles `common` on its own; only tests/realized.rs and
+// tests/realized_law.rs use this one.
 #![allow(dead_code)]
 
 /// One realized first contact, in the equilibrium point's frame (`u = 0`).
@@ -24,14 +26,17 @@ pub struct Setup {
     pub h_max: f64,
 }
 
+use std::collections::VecDeque;
+
 /// `[x_h, x_t, ẋ_h, ẋ_t]`.
 type S = [f64; 4];
 
+/// The contact force `F(δ, δ̇)` acting while `δ > 0`, N.
+pub type Force<'a> = &'a dyn Fn(f64, f64) -> f64;
+
 impl Setup {
-    fn deriv(&self, s: &S, w: f64) -> S {
-        let delta = s[1] - s[0];
-        let rate = s[3] - s[2];
-        let f = self.k_c * delta + self.d_c * rate;
+    fn deriv(&self, force: Force, s: &S, w: f64) -> S {
+        let f = force(s[1] - s[0], s[3] - s[2]);
         let acc_h = match self.servo {
             Some((ws, ma)) => ws * (w - s[2]) + f / ma,
             None => 0.0,
@@ -39,7 +44,7 @@ impl Setup {
         [s[2], s[3], acc_h, -f / self.m_t]
     }
 
-    fn rk4(&self, s: &S, w: f64, h: f64) -> S {
+    fn rk4(&self, force: Force, s: &S, w: f64, h: f64) -> S {
         let add = |a: &S, k: &S, c: f64| {
             [
                 a[0] + c * k[0],
@@ -48,10 +53,10 @@ impl Setup {
                 a[3] + c * k[3],
             ]
         };
-        let k1 = self.deriv(s, w);
-        let k2 = self.deriv(&add(s, &k1, h / 2.0), w);
-        let k3 = self.deriv(&add(s, &k2, h / 2.0), w);
-        let k4 = self.deriv(&add(s, &k3, h), w);
+        let k1 = self.deriv(force, s, w);
+        let k2 = self.deriv(force, &add(s, &k1, h / 2.0), w);
+        let k3 = self.deriv(force, &add(s, &k2, h / 2.0), w);
+        let k4 = self.deriv(force, &add(s, &k3, h), w);
         let mut o = *s;
         for i in 0..4 {
             o[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
@@ -59,12 +64,12 @@ impl Setup {
         o
     }
 
-    /// The sample: read the force and the hand's state, update the command `w` through
+    /// The sample: read the force `force(δ, δ̇)` and the hand's state, update the command `w` through
     /// the delay line (one forward-Euler step of the impedance law each period); the ideal
     /// servo's hand takes the command at once.
-    fn sample(&self, s: &mut S, w: &mut f64, line: &mut std::collections::VecDeque<f64>) {
+    fn sample(&self, force: Force, s: &mut S, w: &mut f64, line: &mut VecDeque<f64>) {
         let period = 1.0 / self.rate;
-        let f = self.k_c * (s[1] - s[0]) + self.d_c * (s[3] - s[2]);
+        let f = force(s[1] - s[0], s[3] - s[2]);
         line.push_back(period * (f - self.d_i * s[2] - self.k_i * s[0]) / self.m_i);
         *w += line.pop_front().unwrap();
         if self.servo.is_none() {
@@ -76,18 +81,18 @@ impl Setup {
     /// ascending, within the first contact, none at a sample instant): the RK4 grid of
     /// [`Setup::first_contact`], each time reached by one RK4 step from its grid point.
     pub fn states_at(&self, times: &[f64]) -> Vec<([f64; 4], f64)> {
+        let linear: Force = &|delta, rate| self.k_c * delta + self.d_c * rate;
         let period = 1.0 / self.rate;
         let mut s: S = [0.0, 0.0, 0.0, self.v0];
         let mut w = 0.0;
-        let mut line: std::collections::VecDeque<f64> =
-            std::iter::repeat_n(0.0, self.delay).collect();
+        let mut line: VecDeque<f64> = std::iter::repeat_n(0.0, self.delay).collect();
         let (mut t, mut k) = (0.0, 0u64);
         let mut out = Vec::with_capacity(times.len());
         let mut wanted = times.iter().copied().peekable();
         while wanted.peek().is_some() {
             let next = (k as f64 + self.phase) * period;
             if next <= t {
-                self.sample(&mut s, &mut w, &mut line);
+                self.sample(linear, &mut s, &mut w, &mut line);
                 k += 1;
                 continue;
             }
@@ -97,10 +102,10 @@ impl Setup {
             for j in 0..n as usize {
                 let tj = t + j as f64 * h;
                 while let Some(&tr) = wanted.peek().filter(|&&tr| tr <= tj + h) {
-                    out.push((self.rk4(&s, w, tr - tj), w));
+                    out.push((self.rk4(linear, &s, w, tr - tj), w));
                     wanted.next();
                 }
-                s = self.rk4(&s, w, h);
+                s = self.rk4(linear, &s, w, h);
             }
             t = next;
         }
@@ -118,20 +123,25 @@ impl Setup {
     /// and the states just after each sample (where the ideal servo's jump moves the
     /// force), N.
     pub fn first_contact_with_peak(&self, t_max: f64) -> Option<(f64, f64, f64, f64)> {
-        let force = |s: &S| self.k_c * (s[1] - s[0]) + self.d_c * (s[3] - s[2]);
-        let mut peak = force(&[0.0, 0.0, 0.0, self.v0]);
+        self.first_contact_through(&|delta, rate| self.k_c * delta + self.d_c * rate, t_max)
+    }
+
+    /// [`Setup::first_contact_with_peak`] with the contact force `force(δ, δ̇)` (N) in
+    /// place of the linear contact's (`k_c` and `d_c` unused).
+    pub fn first_contact_through(&self, force: Force, t_max: f64) -> Option<(f64, f64, f64, f64)> {
+        let force_of = |s: &S| force(s[1] - s[0], s[3] - s[2]);
+        let mut peak = force_of(&[0.0, 0.0, 0.0, self.v0]);
         let period = 1.0 / self.rate;
         let mut s: S = [0.0, 0.0, 0.0, self.v0];
         let mut w = 0.0;
-        let mut line: std::collections::VecDeque<f64> =
-            std::iter::repeat_n(0.0, self.delay).collect();
+        let mut line: VecDeque<f64> = std::iter::repeat_n(0.0, self.delay).collect();
         let mut t = 0.0;
         let mut k = 0u64;
         loop {
             let next = (k as f64 + self.phase) * period;
             if next <= t {
-                self.sample(&mut s, &mut w, &mut line);
-                peak = peak.max(force(&s));
+                self.sample(force, &mut s, &mut w, &mut line);
+                peak = peak.max(force_of(&s));
                 k += 1;
                 continue;
             }
@@ -139,7 +149,7 @@ impl Setup {
             let n = (span / self.h_max).ceil().max(1.0);
             let h = span / n;
             for j in 0..n as usize {
-                let s1 = self.rk4(&s, w, h);
+                let s1 = self.rk4(force, &s, w, h);
                 if s1[1] - s1[0] <= 0.0 && t + (j as f64) * h > 0.0 {
                     // Bisection on one RK4 step of length σ from the grid point.
                     let (mut lo, mut hi) = (0.0, h);
@@ -148,18 +158,18 @@ impl Setup {
                         if mid <= lo || mid >= hi {
                             break;
                         }
-                        let sm = self.rk4(&s, w, mid);
+                        let sm = self.rk4(force, &s, w, mid);
                         if sm[1] - sm[0] > 0.0 {
                             lo = mid
                         } else {
                             hi = mid
                         }
                     }
-                    let se = self.rk4(&s, w, hi);
+                    let se = self.rk4(force, &s, w, hi);
                     return Some((t + j as f64 * h + hi, se[3], se[2], peak));
                 }
                 s = s1;
-                peak = peak.max(force(&s));
+                peak = peak.max(force_of(&s));
             }
             t = next;
             if t > t_max {

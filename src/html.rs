@@ -286,6 +286,44 @@ fn capture_section(
     );
 }
 
+/// The design's realization (docs/physics.md section 11): the controller, the minimum
+/// control rate, and the nominal scenario's ideal and realized results.
+fn realization_section(out: &mut String, r: &crate::design::realized::DesignRealization) {
+    let sg = |x: f64| crate::report::fmt_sig(x, 6);
+    let opt = |x: Option<f64>| x.map_or("undefined".to_string(), sg);
+    let servo = match (r.servo_bandwidth, r.arm_mass) {
+        (Some(b), Some(m)) => format!("a servo of {} rad/s, an arm of {} kg", sg(b), sg(m)),
+        _ => "the ideal servo".into(),
+    };
+    let m = &r.minimum_control_rate;
+    let minimum = match (m.rate, m.failing_rate) {
+        (Some(rate), Some(f)) => format!("{} Hz (it fails at {} Hz)", sg(rate), sg(f)),
+        (Some(rate), None) => format!("at most {} Hz (it passes down to it)", sg(rate)),
+        (None, _) => "none: the design fails at the problem's rate".into(),
+    };
+    let _ = write!(
+        out,
+        "<h2>Realization</h2><p>The impedance as the flight computer realizes it: {} Hz, a \
+         delay of {} period{}, clock phase {} of a period, {servo}. Every candidate was \
+         verified with the realized hand.</p><table>\
+         <tr><th></th><th>ideal impedance</th><th>realized hand</th></tr>\
+         <tr><td>nominal first-contact e_R</td><td>{}</td><td>{}</td></tr>\
+         <tr><td>nominal simulated m_v, kg</td><td>{}</td><td>{}</td></tr>\
+         <tr><td>minimum control rate</td><td colspan=\"2\">{minimum}</td></tr>\
+         <tr><td>spectral radius of the sampled loop</td><td colspan=\"2\">{}</td></tr>\
+         </table>",
+        sg(r.rate),
+        r.delay,
+        if r.delay == 1 { "" } else { "s" },
+        sg(r.phase),
+        opt(r.ideal_e_r),
+        opt(r.realized_e_r),
+        opt(r.ideal_virtual_mass),
+        opt(r.realized_virtual_mass),
+        sg(r.spectral_radius),
+    );
+}
+
 /// The report page. `description` is the problem file's free text, if any. The trace and
 /// the maps are simulated here (the maps in parallel, reported to `progress` as
 /// `mapping`).
@@ -596,8 +634,17 @@ pub fn recommend_html(
     // Pictures of the design (recommended, or the closest).
     if let Some(d) = shown {
         let hand = Impedance::new(d.hand_mass, d.hand_damping, d.hand_stiffness);
-        let sim = simulate(&problem.with_hand(hand), &problem.simulation)?;
+        let nominal = problem.with_hand(hand);
+        // With a controller the realized run (docs/physics.md section 11), which judged
+        // the design.
+        let sim = match nominal.controller {
+            Some(_) => crate::realize(&nominal, &problem.simulation)?.0,
+            None => simulate(&nominal, &problem.simulation)?,
+        };
         let trace = plot::trace(&sim, None)?;
+        if let Some(r) = &report.realization {
+            realization_section(&mut body, r);
+        }
         if let Some(capture) = &sim.capture {
             capture_section(&mut body, problem, &sim, capture, &trace.svg);
         } else {
@@ -605,8 +652,13 @@ pub fn recommend_html(
             body.push_str(&trace.svg);
             let _ = write!(
                 body,
-                "<figcaption>The nominal scenario with the design: hand and target position, \
+                "<figcaption>The nominal scenario with the design{}: hand and target position, \
                  velocity and contact force through every contact of the run ({} contact{}, first e_R = {}).</figcaption></figure>",
+                if sim.engine() == crate::simulation::EngineKind::Sampled {
+                    ", the realized hand (its commanded velocity v_c beside the hand's)"
+                } else {
+                    ""
+                },
                 sim.contacts.len(),
                 if sim.contacts.len() == 1 { "" } else { "s" },
                 opt(sim.first_contact().e_r)
@@ -632,7 +684,7 @@ pub fn recommend_html(
                 "<figcaption>First-contact e_R of the nominal scenario over ({}, {}), a factor 10 \
                  either side of the design, {} fixed at the design's value. Blue: the target \
                  keeps pushing (contact kept); red: it bounces off. The design must lie on the \
-                 blue side of the margin contour.{}</figcaption></figure>",
+                 blue side of the margin contour.{}{}</figcaption></figure>",
                 x.symbol(),
                 y.symbol(),
                 if x == MapAxis::Mi { "k_i" } else { "m_i" },
@@ -642,7 +694,13 @@ pub fn recommend_html(
                      fails the capture requirement."
                 } else {
                     ""
-                }
+                },
+                if report.realization.is_some() {
+                    " The map is the ideal impedance's; the design was judged by the realized \
+                     hand (Realization, above), whose e_R differs."
+                } else {
+                    ""
+                },
             );
         }
     }

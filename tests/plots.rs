@@ -1187,15 +1187,67 @@ fn a_realized_trace_draws_the_command_held_between_samples() {
     // The ideal servo's hand is the command.
     let hand: Vec<(f64, f64)> = by("hand v_h").points().copied().collect();
     assert_eq!(hand, commanded);
-    // The ideal run's trace has no commanded velocity.
-    let ideal = plot::trace(
-        &simulate(&s.with_controller(None), &fig5_settings()).unwrap(),
-        Some(0.2),
+    // The ideal run's trace has no commanded velocity, and no controller in its title
+    // even when its scenario has one.
+    for scenario in [s.with_controller(None), s] {
+        let ideal = plot::trace(&simulate(&scenario, &fig5_settings()).unwrap(), Some(0.2));
+        let svg = ideal.unwrap().svg;
+        assert!(!svg.contains(plot::figures::COMMANDED_VELOCITY));
+        assert!(!svg.contains("realized hand"));
+    }
+}
+
+/// With a controller the report's trace is the realized run that judged the design, and a
+/// Realization section gives the ideal and realized results and the minimum control rate
+/// (docs/physics.md section 11).
+#[test]
+fn html_report_with_a_controller_draws_the_realized_run() {
+    let file = ProblemFile::load(&root().join("problems/controlled-capture.json")).unwrap();
+    let o = DesignOverrides {
+        grid: Some(6),
+        samples: Some(20),
+        ..DesignOverrides::default()
+    };
+    let problem = DesignProblem::from_file(&file, &ScenarioOverrides::default(), &o).unwrap();
+    let report = RecommendReport::new(&problem)
+        .unwrap()
+        .with_realization(&problem)
+        .unwrap();
+    let r = report.realization.expect("a realization");
+    let page = vmitune::html::recommend_html(&problem, &report, None, None).unwrap();
+    let at = page
+        .find("<h2>Realization</h2>")
+        .expect("a Realization section");
+    let section = &page[at..page[at..].find("</table>").unwrap() + at];
+    let sg = |x: f64| vmitune::report::fmt_sig(x, 6);
+    for needle in [
+        format!("{} Hz", sg(r.rate)),
+        sg(r.ideal_e_r.unwrap()),
+        sg(r.realized_e_r.unwrap()),
+        format!(
+            "{} Hz (it fails at",
+            sg(r.minimum_control_rate.rate.unwrap())
+        ),
+    ] {
+        assert!(section.contains(&needle), "{needle} not in {section}");
+    }
+    // The trace is the realized run's: its e_R, the command drawn.
+    let hand = report.recommended.as_ref().unwrap();
+    let nominal = problem.with_hand(vmitune::Impedance::new(
+        hand.hand_mass,
+        hand.hand_damping,
+        hand.hand_stiffness,
+    ));
+    let (run, _) = vmitune::realize(&nominal, &problem.simulation).unwrap();
+    let e_r = run.contacts[0].e_r.unwrap();
+    assert!(
+        (e_r - r.ideal_e_r.unwrap()).abs() > 1e-3,
+        "the realized e_R differs"
     );
     assert!(
-        !ideal
-            .unwrap()
-            .svg
-            .contains(plot::figures::COMMANDED_VELOCITY)
+        page.contains(&format!("first e_R = {}", plot::num(e_r))),
+        "the trace's first e_R is the realized {e_r}"
     );
+    assert!(page.contains(plot::figures::COMMANDED_VELOCITY));
+    assert!(page.contains("the design was judged by the realized hand"));
 }

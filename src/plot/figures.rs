@@ -7,7 +7,9 @@ use crate::capture::{Capture, Miss};
 use crate::error::{Error, Result};
 use crate::model::{Scenario, State};
 use crate::numerics::oscillator_propagator;
-use crate::simulation::{Simulation, SimulationSettings, StopReason, TraceRow, simulate};
+use crate::simulation::{
+    EngineKind, Simulation, SimulationSettings, StopReason, TraceRow, simulate,
+};
 use crate::sweep::{SweepParam, SweepSpec, sweep};
 
 /// The paper's Fig. 5 magnifications `A` of `[m_i d_i k_i]`.
@@ -266,7 +268,7 @@ fn hand_caption(s: &Scenario) -> String {
 pub fn trace(sim: &Simulation, until: Option<f64>) -> Result<Figure> {
     check_window(until)?;
     let w = window(sim, until);
-    let rows = if sim.engine() == crate::simulation::EngineKind::Sampled {
+    let rows = if sim.engine() == EngineKind::Sampled {
         rows_by(sim, w, |step| sim.realized_trace(step, w))?
     } else {
         let mut rows = rows(sim, w.min(sim.final_time))?;
@@ -384,7 +386,10 @@ fn trace_figure(sim: &Simulation, w: f64, rows: &[TraceRow]) -> Result<Figure> {
     let t = "time t [s]";
     let [c_hand, c_target, c_force] = [PALETTE[0], PALETTE[1], PALETTE[3]];
     let first = sim.first_contact();
-    let realized = sim.scenario.controller.map_or(String::new(), |c| {
+    // The controller's caption only on the realized run: an ideal run of a scenario with
+    // a controller is the ideal impedance's.
+    let controller = (sim.scenario.controller).filter(|_| sim.engine() == EngineKind::Sampled);
+    let realized = controller.map_or(String::new(), |c| {
         format!(
             "\nrealized hand: {} Hz, delay {}, phase {}, {}",
             num(c.rate),

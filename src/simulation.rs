@@ -1352,19 +1352,26 @@ mod tests {
     #[test]
     fn the_reach_bound_ends_a_realized_run_as_the_run_to_rest_would() {
         let fig5 = Scenario::paper_fig5();
+        let stiff = fig5.with_hand(Impedance::new(10.0, 300.0, 5000.0));
         let slow = Scenario::new(
             Impedance::new(30.0, 300.0, 20.0),
             Target::new(150.0, 0.03),
             Contact::new(3e4, 60.0, SeparationRule::Penetration),
         );
+        // With the largest ratio of the bounded run's end to the run to rest's.
         let cases = [
-            fig5.with_controller(Some(Controller::new(500.0))),
-            fig5.with_controller(Some(Controller::new(200.0).delay(2).servo(100.0, 3.0))),
-            slow.with_controller(Some(Controller::new(250.0).delay(3).servo(60.0, 25.0))),
-            slow.with_controller(Some(Controller::new(100.0).phase(0.4))),
+            (fig5, Controller::new(500.0), 0.1),
+            (fig5, Controller::new(200.0).delay(2).servo(100.0, 3.0), 0.1),
+            (slow, Controller::new(250.0).delay(3).servo(60.0, 25.0), 0.1),
+            (slow, Controller::new(100.0).phase(0.4), 0.1),
+            // Long delay lines: maps of 22 and 35 states (the bound once stopped at 16),
+            // a hand that settles in about a second.
+            (stiff, Controller::new(2e4).delay(17), 0.3),
+            (stiff, Controller::new(2e4).delay(30).servo(2e3, 4.0), 0.3),
         ];
         let settings = SimulationSettings::default();
-        for s in cases {
+        for (s, c, ratio) in cases {
+            let s = s.with_controller(Some(c));
             let (bounded, _) = realize(&s, &settings).unwrap();
             let engine = sampled_engine(&s, &settings).unwrap().without_reach_bound();
             let loop_ = Realization::of(&engine).unwrap();
@@ -1375,9 +1382,10 @@ mod tests {
             assert_eq!(to_rest.stop_reason, StopReason::Separated);
             // Ended well before the hand settled to 1e-12.
             assert!(
-                bounded.final_time < 0.1 * to_rest.final_time,
-                "{:?}",
-                s.controller
+                bounded.final_time < ratio * to_rest.final_time,
+                "{c:?}: {} s against {} s",
+                bounded.final_time,
+                to_rest.final_time
             );
         }
     }

@@ -31,8 +31,37 @@ pub const STABLE_RADIUS: f64 = 1.0 + 1e-9;
 const DIVERGED: f64 = 1e12;
 /// Largest number of grid steps of one realized run before it is refused.
 const MAX_STEPS_PER_RUN: usize = 5_000_000;
-/// Largest one-period map apart whose modes bound the hand's reach.
-const GAIN_DIMENSION: usize = 16;
+/// Largest one-period map apart whose modes bound the hand's reach: every map of an
+/// allowed delay line (at most 100 periods, so at most 105 states) is within it. (It was
+/// 16, which left a run with a delay line of more than 11 periods without the bound,
+/// followed to rest, and refused at the step budget at a high control rate.)
+const GAIN_DIMENSION: usize = 128;
+
+/// The eigenvalues of a square matrix `m` by the real Schur form; where the QR
+/// iteration stalls on it (a map with a pure delay line and a free hand can be such a
+/// matrix: a few of its eigenvalues on one circle, symmetric enough to stall the shifts),
+/// the same for `H·m·H`, `H` a fixed Householder reflection (an orthogonal similarity:
+/// the same eigenvalues, to rounding). `None` if that stalls too.
+fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<nalgebra::Complex<f64>>> {
+    let of = |m: DMatrix<f64>| {
+        nalgebra::Schur::try_new(m, f64::EPSILON, 100_000)
+            .map(|s| s.complex_eigenvalues().iter().copied().collect())
+    };
+    of(m.clone())
+        .or_else(|| {
+            let n = m.nrows();
+            // The states in reverse order: a permutation, so exactly the same entries (an
+            // exact eigenvalue, a free hand's 1, stays exact).
+            of(DMatrix::from_fn(n, n, |i, j| m[(n - 1 - i, n - 1 - j)]))
+        })
+        .or_else(|| {
+            let n = m.nrows();
+            // v = (1, 2, …, n)/|·|: no symmetry of the map's index structure survives it.
+            let v = nalgebra::DVector::from_fn(n, |i, _| (i + 1) as f64).normalize();
+            let h = DMatrix::identity(n, n) - &v * v.transpose() * 2.0;
+            of(&h * m * &h)
+        })
+}
 
 /// The modes of the one-period map apart ([`SampledEngine::apart_modes`]).
 struct Modes {
@@ -134,10 +163,13 @@ impl SampledEngine {
         // The fastest oscillation of either phase sets the grid's spacing.
         let mut omega = (kc / mt).sqrt();
         for m in &b {
-            if let Some(schur) = nalgebra::Schur::try_new(*m, f64::EPSILON, 10_000) {
-                for l in schur.complex_eigenvalues().iter() {
-                    omega = omega.max(l.im.abs());
-                }
+            let lambda = eigenvalues(&DMatrix::from_column_slice(5, 5, m.as_slice()));
+            let lambda = lambda.ok_or_else(|| Error::Numerical {
+                what: "simulation",
+                message: "the sampled hand's eigenvalues did not converge".into(),
+            })?;
+            for l in &lambda {
+                omega = omega.max(l.im.abs());
             }
         }
         let spacing = (std::f64::consts::PI / (POINTS_PER_HALF_PERIOD * omega)).min(period);
@@ -470,19 +502,22 @@ impl SampledEngine {
     /// (docs/physics.md section 11).
     pub fn realization(&self) -> Result<(f64, f64)> {
         let mut radius = [0.0; 2];
+        let hand = self.hand();
         for (i, r) in radius.iter_mut().enumerate() {
+            if i == 0 && hand.damping == 0.0 && hand.stiffness == 0.0 {
+                // A free hand apart reads 0 at every sample: its position and command
+                // are a Jordan block of eigenvalue 1 exactly (docs/physics.md section
+                // 11), the delay line is nilpotent and the servo's lag decays. A
+                // computed defective 1 is only within √ε of it.
+                *r = 1.0;
+                continue;
+            }
             let (sub, _) = self.period_map(i);
-            let schur = nalgebra::Schur::try_new(sub, f64::EPSILON, 100_000).ok_or_else(|| {
-                Error::Numerical {
-                    what: "realization",
-                    message: "the one-period map's eigenvalues did not converge".into(),
-                }
+            let lambda = eigenvalues(&sub).ok_or_else(|| Error::Numerical {
+                what: "realization",
+                message: "the one-period map's eigenvalues did not converge".into(),
             })?;
-            *r = schur
-                .complex_eigenvalues()
-                .iter()
-                .map(|l| l.norm())
-                .fold(0.0, f64::max);
+            *r = lambda.iter().map(|l| l.norm()).fold(0.0, f64::max);
         }
         Ok((radius[1], radius[0]))
     }
@@ -500,8 +535,7 @@ impl SampledEngine {
         if n > GAIN_DIMENSION {
             return None;
         }
-        let schur = nalgebra::Schur::try_new(m.clone(), f64::EPSILON, 100_000)?;
-        let lambda = schur.complex_eigenvalues();
+        let lambda = eigenvalues(&m)?;
         // The bounds below need every |λ| ≤ 1 exactly (a mode of 1 + 1e-16 could grow
         // over enough periods): a loop with a neutral mode is left to the rest tests.
         if lambda.iter().any(|l| l.norm() > 1.0) {
@@ -536,7 +570,7 @@ impl SampledEngine {
             keep,
             vectors: v,
             inverse,
-            lambda: lambda.iter().copied().collect(),
+            lambda,
         })
     }
 
@@ -749,7 +783,8 @@ impl Engine for SampledEngine {
                 what: "simulation",
                 message: format!(
                     "the realized run needs more than {MAX_STEPS_PER_RUN} grid steps within \
-                     its horizon of {} s (a control rate too high for so long a run); give a \
+                     its horizon of {} s (one or more per control period, the run followed \
+                     until the hand rests or provably cannot reach the target again); give a \
                      shorter --horizon",
                     crate::error::number(self.horizon)
                 ),
@@ -1095,6 +1130,41 @@ impl SampledEngine {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The one-period map apart of a free hand with a three-period delay line stalls the plain
+    /// QR iteration; the reflected matrix gives its eigenvalues: their sum is the map's
+    /// trace and their product its determinant.
+    #[test]
+    fn a_map_that_stalls_the_qr_iteration_has_its_eigenvalues_after_a_reflection() {
+        let s = Scenario::new(
+            Impedance::new(10.0, 0.0, 0.0),
+            crate::Target::new(50.0, 0.1),
+            crate::Contact::new(5e4, 0.0, SeparationRule::Penetration),
+        )
+        .with_controller(Some(Controller::new(120.0).delay(3)));
+        let engine = SampledEngine::new(&s, None).unwrap();
+        let (m, _) = engine.period_map(0);
+        assert!(
+            nalgebra::Schur::try_new(m.clone(), f64::EPSILON, 100_000).is_none(),
+            "the plain iteration converges on this map now: pick another for this test"
+        );
+        let lambda = eigenvalues(&m).expect("the eigenvalues after the reflection");
+        assert_eq!(lambda.len(), m.nrows());
+        let sum: nalgebra::Complex<f64> = lambda.iter().sum();
+        let product: nalgebra::Complex<f64> = lambda.iter().product();
+        let scale = m.norm();
+        assert!((sum.re - m.trace()).abs() <= 1e-12 * scale && sum.im.abs() <= 1e-12 * scale);
+        let det = m.determinant();
+        assert!(
+            (product - det).norm() <= 1e-10 * scale.powi(m.nrows() as i32),
+            "{product} {det}"
+        );
+        let (radius_contact, radius_apart) = engine.realization().unwrap();
+        assert!(
+            radius_contact > 1.0 && radius_apart <= 1.0 + 1e-9,
+            "{radius_contact} {radius_apart}"
+        );
+    }
 
     #[test]
     fn the_hermite_extreme_of_a_parabola_is_its_vertex() {

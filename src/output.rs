@@ -12,6 +12,15 @@ use crate::error::{Error, Result};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+/// A write to a stream or a FIFO whose reader has gone (`| head -1`) is done, not failed:
+/// the reader took what it wanted.
+fn closed_pipe_is_done(written: std::io::Result<()>) -> std::io::Result<()> {
+    match written {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        other => other,
+    }
+}
+
 /// Writes `contents` to `path`: atomically for a regular or new file, in place for a
 /// device or a FIFO. A symbolic link to a regular file keeps the link and replaces the
 /// file it points to; a dangling one is replaced by the file.
@@ -46,7 +55,7 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
                 out.write_all(contents).and_then(|()| out.flush())
             }
         };
-        return written.map_err(err);
+        return closed_pipe_is_done(written).map_err(err);
     }
     let existing = match std::fs::metadata(path) {
         Ok(m) => Some(m),
@@ -60,7 +69,9 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
                 message: "is a directory".into(),
             });
         }
-        Some(m) if !m.is_file() => return write_in_place(path, contents).map_err(err),
+        Some(m) if !m.is_file() => {
+            return closed_pipe_is_done(write_in_place(path, contents)).map_err(err);
+        }
         // A link to a regular file: the file it names is replaced, the link stays.
         Some(_) if is_symlink(path) => std::fs::canonicalize(path).map_err(err)?,
         _ => path.to_path_buf(),

@@ -380,3 +380,56 @@ fn an_output_to_the_process_own_stream_goes_through_the_stream() {
     // Only the log and the run remain: no temporary file was left beside them.
     assert_eq!(listing(&dir.0), ["log", "run.txt"]);
 }
+
+/// A file output that is a pipe whose reader has gone (`--trace >(head -1)`,
+/// `--out /dev/stdout | head -1`) ends quietly with success too, as stdout does.
+#[test]
+fn a_closed_pipe_behind_a_file_output_ends_quietly_with_success() {
+    let dir = TempDir::new("closed-fifo");
+    let fifo = dir.path("pipe");
+    let made = Command::new("mkfifo").arg(&fifo).status();
+    if !made.is_ok_and(|s| s.success()) {
+        eprintln!("skipped: mkfifo is not available");
+        return;
+    }
+    // A trace far larger than a pipe's buffer: its writes meet the closed reader.
+    let trace = [
+        "simulate",
+        "--problem",
+        FIG5,
+        "--trace-step",
+        "1e-5",
+        "--trace",
+    ];
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || {
+            let mut first = [0u8; 16];
+            std::fs::File::open(&fifo)
+                .unwrap()
+                .read_exact(&mut first)
+                .unwrap();
+        })
+    };
+    let (code, _, stderr) = vmitune(&[&trace[..], &[&fifo]].concat());
+    reader.join().unwrap();
+    assert_eq!(code, 0, "{stderr}");
+    assert_eq!(stderr, "");
+    // The process's own stdout named as the file.
+    let mut child = Command::new(BIN)
+        .args([&trace[..], &["/dev/stdout"]].concat())
+        .current_dir(root())
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = [0u8; 16];
+    (child.stdout.as_mut().unwrap())
+        .read_exact(&mut first)
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    assert_eq!(String::from_utf8_lossy(&out.stderr), "");
+}

@@ -836,7 +836,7 @@ struct PlotTraceArgs {
     source: DesignSource,
     #[command(flatten)]
     out: PlotOut,
-    /// End of the plotted window, s [default: a quarter past the last contact; with a grasp also past the closing t_c and the capture window W].
+    /// End of the plotted window, s [default: a quarter past the last contact; with a grasp also past the closing t_c and the capture window W]; past the end of a run that separated, its free motion after it.
     #[arg(long, value_name = "S", allow_hyphen_values = true)]
     until: Option<f64>,
 }

@@ -1251,3 +1251,47 @@ fn html_report_with_a_controller_draws_the_realized_run() {
     assert!(page.contains(plot::figures::COMMANDED_VELOCITY));
     assert!(page.contains("the design was judged by the realized hand"));
 }
+
+/// `plot trace --until` past the end of a run that separated shows its free motion after
+/// it (the realized run's by its own loop, docs/physics.md section 11); a run that ended
+/// otherwise is shown whole with the reason in the title; a realized window of more
+/// control periods than a trace draws is refused naming `until`.
+#[test]
+fn a_trace_past_the_end_of_a_separated_run_shows_its_free_motion() {
+    let fig5 = Scenario::paper_fig5();
+    let settings = fig5_settings();
+    for sim in [
+        simulate(&fig5, &settings).unwrap(),
+        vmitune::realize(
+            &fig5.with_controller(Some(vmitune::Controller::new(500.0))),
+            &settings,
+        )
+        .unwrap()
+        .0,
+    ] {
+        assert_eq!(sim.stop_reason, vmitune::StopReason::Separated);
+        let until = sim.final_time + 20.0;
+        let fig = plot::trace(&sim, Some(until)).unwrap();
+        assert_eq!(fig.panels[0].x.hi, until);
+        let wanted = format!("then its free motion to t = {} s", plot::num(until));
+        assert!(fig.svg.contains(&wanted), "{wanted}");
+        // The target drawn to the window's end, at its final velocity.
+        let target = &fig.panels[0].series[1];
+        let last = target.points().last().copied().unwrap();
+        assert_eq!(last.0, until);
+        let expected = sim.final_state[1] + sim.final_state[3] * 20.0;
+        assert!(
+            (last.1 - expected).abs() <= 1e-9 * expected.abs(),
+            "{last:?} {expected}"
+        );
+    }
+    let unstable = fig5.with_controller(Some(vmitune::Controller::new(200.0).delay(1)));
+    let (run, _) = vmitune::realize(&unstable, &settings).unwrap();
+    assert_eq!(run.stop_reason, vmitune::StopReason::Unstable);
+    let fig = plot::trace(&run, Some(100.0)).unwrap();
+    assert!(fig.svg.contains("(an unstable loop: to its first contact"));
+    let fast = fig5.with_controller(Some(vmitune::Controller::new(1e5)));
+    let (run, _) = vmitune::realize(&fast, &settings).unwrap();
+    let err = plot::trace(&run, Some(run.final_time + 10.0)).unwrap_err();
+    assert!(err.to_string().starts_with("until = "), "{err}");
+}

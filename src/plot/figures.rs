@@ -66,8 +66,13 @@ const WINDOW_REACH: f64 = 3.0;
 
 /// The plotted window of a run: `until` (default: a quarter past its last contact and,
 /// with a grasp, 15 % past the closing `t_c` and past the capture window `W` when that is
-/// at most [`WINDOW_REACH`] times further), at most the run's end.
+/// at most [`WINDOW_REACH`] times further), at most the run's end; a given `until` past
+/// the end of a run that separated shows its free motion after it. (A run that ended
+/// otherwise is shown whole, and its title says so.)
 fn window(sim: &Simulation, until: Option<f64>) -> f64 {
+    if let Some(w) = until.filter(|_| sim.stop_reason == StopReason::Separated) {
+        return w;
+    }
     until
         .unwrap_or_else(|| {
             let w = default_window([sim]);
@@ -155,7 +160,7 @@ fn rows_by(
         .filter(|d| *d > 0.0)
         .fold(f64::INFINITY, f64::min);
     let mut step = (until / SAMPLES_PER_WINDOW).min(shortest / SAMPLES_PER_CONTACT);
-    step = step.max(sim.final_time / MAX_ROWS);
+    step = step.max(until.max(sim.final_time) / MAX_ROWS);
     if !(step.is_finite() && step > 0.0) {
         step = sim.final_time.max(1e-9) / SAMPLES_PER_WINDOW;
     }
@@ -269,6 +274,21 @@ pub fn trace(sim: &Simulation, until: Option<f64>) -> Result<Figure> {
     check_window(until)?;
     let w = window(sim, until);
     let rows = if sim.engine() == EngineKind::Sampled {
+        // Every sample is drawn (the command's steps): a window of at most
+        // MAX_ROWS / 2 control periods.
+        let period = sim.scenario.controller.map_or(0.0, |c| c.period());
+        if w / period > MAX_ROWS / 2.0 {
+            return Err(Error::invalid(
+                "until",
+                crate::error::number(w),
+                format!(
+                    "at most {} s for a realized trace, which draws each of its samples: {} \
+                     control periods at most",
+                    crate::error::number(MAX_ROWS / 2.0 * period),
+                    MAX_ROWS / 2.0
+                ),
+            ));
+        }
         rows_by(sim, w, |step| sim.realized_trace(step, w))?
     } else {
         let mut rows = rows(sim, w.min(sim.final_time))?;
@@ -418,7 +438,17 @@ fn trace_figure(sim: &Simulation, w: f64, rows: &[TraceRow]) -> Result<Figure> {
                 num(w)
             )
         } else {
-            format!("the whole {} s run", num(sim.final_time))
+            format!(
+                "the whole {} s run{}",
+                num(sim.final_time),
+                match sim.stop_reason {
+                    StopReason::AtRest => " (it ended at rest in contact)",
+                    StopReason::Horizon => " (it ended at its horizon)",
+                    StopReason::MaxContacts => " (it ended at the contact bound)",
+                    StopReason::Unstable => " (an unstable loop: to its first contact's end)",
+                    StopReason::Separated => "",
+                }
+            )
         }
     );
     let mut panels = vec![

@@ -1130,6 +1130,21 @@ fn rate_plot_draws_the_realized_e_r_with_gaps_where_the_loop_is_unstable() {
         .find(|r| r.label.starts_with("ideal"))
         .unwrap();
     assert!((points.last().unwrap().1 - ideal.y).abs() < 3e-3);
+    // The controller's own rate marked on both panels, and only when inside the window.
+    for p in &fig.panels {
+        assert_eq!(p.markers.len(), 1);
+        assert_eq!(p.markers[0].x, 500.0);
+        assert_eq!(p.markers[0].label, "the controller's rate f_c = 500 Hz");
+    }
+    let beside = plot::rate(&s, &settings, 0.2, 600.0, 900.0, 3).unwrap();
+    assert!(beside.panels.iter().all(|p| p.markers.is_empty()));
+    // A reversed range is refused, naming `to`.
+    let e = plot::rate(&s, &settings, 0.2, to, from, steps).unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("to = 5: expected a rate above from = 2000 Hz"),
+        "{e}"
+    );
     // A scenario without a controller is refused, naming it.
     let e = plot::rate(&Scenario::paper_fig5(), &settings, 0.2, from, to, steps).unwrap_err();
     assert!(e.to_string().starts_with("controller"), "{e}");

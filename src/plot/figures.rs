@@ -756,6 +756,13 @@ pub fn rate(
             "Hz",
         )?;
     }
+    if steps > 1 && from >= to {
+        return Err(Error::invalid(
+            "to",
+            to,
+            format!("a rate above from = {} Hz", crate::error::number(from)),
+        ));
+    }
     let b = crate::restitution::matching_boundary(&base.contact, base.target.mass);
     let (e, mt) = (b.restitution, base.target.mass);
     let utilization = |m: f64| m * e / ((1.0 - margin) * mt);
@@ -852,6 +859,17 @@ pub fn rate(
             color: PALETTE[2].into(),
             y: v,
         });
+    }
+    // The controller's own rate, where the window shows it.
+    if controller.rate >= from.min(to) && controller.rate <= from.max(to) {
+        for p in [&mut top, &mut bottom] {
+            p.markers.push(Marker {
+                label: format!("the controller's rate f_c = {} Hz", num(controller.rate)),
+                color: "#000000".into(),
+                x: controller.rate,
+                y: None,
+            });
+        }
     }
     let servo = servo_caption(&controller);
     let title = format!(

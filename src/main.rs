@@ -475,7 +475,12 @@ struct ControllerArgs {
     #[arg(long = "control-rate", value_name = "HZ", allow_hyphen_values = true)]
     control_rate: Option<f64>,
     /// Delay of the force and state readings, whole control periods [default: 0].
-    #[arg(long = "control-delay", value_name = "PERIODS")]
+    #[arg(
+        long = "control-delay",
+        value_name = "PERIODS",
+        allow_hyphen_values = true,
+        value_parser = parse_delay
+    )]
     control_delay: Option<u32>,
     /// Velocity servo bandwidth ω_s, rad/s (with --arm-mass; neither: an ideal servo, ẋ_h = v_c).
     #[arg(
@@ -845,6 +850,20 @@ struct PlotTraceArgs {
 /// (A bare `Vec<f64>` would make clap expect many values of type f64 and panic on access.)
 #[derive(Clone, Debug)]
 struct Values(Vec<f64>);
+
+/// `--control-delay`: a whole number of periods in `[0, MAX_DELAY]`, refused as the
+/// problem file's `controller.delay` is (a negative or too large value names the range).
+fn parse_delay(s: &str) -> Result<u32, String> {
+    let max = vmitune::controller::MAX_DELAY;
+    s.trim()
+        .parse::<i128>()
+        .ok()
+        .filter(|d| (0..=i128::from(max)).contains(d))
+        .map(|d| d as u32)
+        .ok_or_else(|| {
+            format!("controller.delay = {s}: expected a whole number of periods in [0, {max}]")
+        })
+}
 
 fn parse_values(s: &str) -> Result<Values, String> {
     s.split(',')

@@ -509,3 +509,24 @@ fn the_realized_trace_agrees_with_an_independent_integrator() {
         }
     }
 }
+
+/// `--control-delay` refuses what the problem file's `controller.delay` refuses, naming the
+/// field and the range: a negative, a fraction, too large a delay.
+#[test]
+fn a_bad_control_delay_flag_names_the_field_and_the_range() {
+    for bad in ["-1", "101", "4294967296", "1.5", "two"] {
+        let (code, out, err) = common::cli::vmitune(&[
+            "simulate",
+            "--problem",
+            "problems/paper-fig5.json",
+            "--control-rate",
+            "500",
+            "--control-delay",
+            bad,
+        ]);
+        assert_eq!(code, 2, "{bad}: {out}{err}");
+        let wanted =
+            format!("controller.delay = {bad}: expected a whole number of periods in [0, 100]");
+        assert!(err.contains(&wanted), "{bad}: {err}");
+    }
+}

@@ -541,8 +541,14 @@ impl RecommendReport {
                         let _ = writeln!(out, "  fails: {f}");
                     }
                 }
-                if let Some(m) = self.miss {
-                    let _ = writeln!(out, "  misses by {:.2} %", 100.0 * m);
+                match self.miss {
+                    Some(m) if m.is_finite() => {
+                        let _ = writeln!(out, "  misses by {:.2} %", 100.0 * m);
+                    }
+                    // As the JSON's `miss: null`: a requirement missed without bound.
+                    Some(_) => out.push_str("  misses without bound (see its failures)
+"),
+                    None => {}
                 }
             }
             RecommendStatus::Infeasible => {

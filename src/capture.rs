@@ -6,6 +6,10 @@
 //! gripper's closing `t_c = t_l + t_g` through the scenario's engine; this module turns
 //! them into a [`Capture`]: whether the gripper catches the target, the catch impulse and
 //! the held phase `(m_i + m_t)·ẍ + d_i·(ẋ − u) + k_i·(x − x_hd) = 0` in closed form.
+//! With a controller (docs/physics.md section 11, "The realized capture sequence") the
+//! catch is answered by the arm and the held pair is carried by the sampled loop
+//! ([`realized_held`]), from the controller's state at the closing
+//! ([`ControllerState`]).
 
 pub use crate::grasp::Grasp;
 use crate::model::Impedance;
@@ -61,9 +65,21 @@ impl OpenWindow {
     }
 }
 
+/// The sampled controller's state at an instant (docs/physics.md section 11), for the
+/// realized held phase.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ControllerState {
+    /// The held command relative to `u`, `v_c − u`, m/s.
+    pub command: f64,
+    /// The delay line's readings `T·q` not yet applied, oldest first, m/s.
+    pub line: Vec<f64>,
+    /// Run time of the next sample not yet taken, s.
+    pub next_sample: f64,
+}
+
 /// What the run driver found of the capture sequence: the window's end and the motion
 /// at the closing.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct GraspRecord {
     /// The gripper.
     pub grasp: Grasp,
@@ -73,6 +89,8 @@ pub struct GraspRecord {
     /// The state at `t_c` (equilibrium point's frame) and the stroke of the motion before
     /// it, m; `None` when the run stopped before `t_c` (its horizon or contact bound).
     pub at_closing: Option<(State, f64)>,
+    /// The controller's state at `t_c⁻` (a realized hand's run, else `None`).
+    pub controller: Option<ControllerState>,
 }
 
 /// The held phase after the catch (docs/physics.md section 10).
@@ -85,9 +103,61 @@ pub struct Held {
     /// Time after `t_c` until `|ẋ − u|` stays at most `STOP_TOLERANCE·v0`, s; `None`:
     /// never (an undamped pair oscillating, or a free pair drifting, faster than that).
     pub settling_time: Option<f64>,
-    /// `sup m_t·|ẍ|` over the held phase, N.
-    pub peak_load: f64,
+    /// `sup m_t·|ẍ|` over the held phase, N; `None`: not a finite force (the realized
+    /// ideal servo's impulses, or a held loop not followed to rest, [`HeldLoop`]).
+    pub peak_load: Option<f64>,
 }
+
+/// How the realized held phase was followed (docs/physics.md section 11, "The realized
+/// capture sequence").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HeldEnd {
+    /// The pair came to rest (section 11's level).
+    AtRest,
+    /// A free impedance hand: the pair moves uniformly at its command for ever.
+    Drifting,
+    /// The held loop is unstable: not followed.
+    Unstable,
+    /// Not at rest within [`MAX_HELD_PERIODS`] periods.
+    Budget,
+}
+
+impl HeldEnd {
+    /// Why the held stroke, settling time and peak load are `null`, when they are for
+    /// this reason.
+    pub fn reason(&self) -> &'static str {
+        match self {
+            HeldEnd::AtRest | HeldEnd::Drifting => "",
+            HeldEnd::Unstable => {
+                "the held loop is unstable (the spectral radius of its one-period map exceeds 1): the pair's motion grows without bound"
+            }
+            HeldEnd::Budget => {
+                "the held pair was not at rest within 1e7 control periods: no bound on the rest of the held phase is claimed"
+            }
+        }
+    }
+}
+
+/// The realized hand's held loop (docs/physics.md section 11).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct HeldLoop {
+    /// Spectral radius of the held loop's one-period map.
+    pub spectral_radius: f64,
+    /// `spectral_radius ≤ 1 + 1e-9`.
+    pub stable: bool,
+    /// Whether the servo is ideal (its peak load is impulsive: `null`).
+    pub ideal_servo: bool,
+    /// Control periods followed after `t_c`.
+    pub periods: u64,
+    /// How the following ended.
+    pub end: HeldEnd,
+    /// Velocity of the pair relative to `u` where the following ended, m/s.
+    pub final_velocity: f64,
+}
+
+/// Largest number of control periods of a realized held phase followed.
+pub const MAX_HELD_PERIODS: u64 = 10_000_000;
 
 /// Why a gripper did not catch the target.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -120,12 +190,52 @@ pub struct Capture {
     pub held: Option<Held>,
     /// Stroke of the motion before `t_c`, m (`None`: the run ended first).
     pub stroke_before: Option<f64>,
+    /// The realized hand's held loop, when caught by one (docs/physics.md section 11).
+    pub held_loop: Option<HeldLoop>,
 }
 
 impl Capture {
     /// The capture of a run from its [`GraspRecord`], with the hand `hand`, target mass
     /// `mt` (kg) and the settling tolerance `settle` (m/s; `STOP_TOLERANCE·v0`).
     pub fn new(record: &GraspRecord, hand: &Impedance, mt: f64, settle: f64) -> Self {
+        Self::with_catch(record, mt, |x| {
+            let mi = hand.mass;
+            let vp = (mi * x[2] + mt * x[3]) / (mi + mt);
+            (vp, held_phase(hand, mt, x[0], vp, settle), None)
+        })
+    }
+
+    /// The capture of a realized hand's run (docs/physics.md section 11, "The realized
+    /// capture sequence"): the catch answered by the arm (or the ideal servo), the held
+    /// pair carried by the sampled loop from the controller's state at `t_c⁻`
+    /// ([`realized_held`]); `v0` the approach speed (m/s).
+    pub fn realized(
+        record: &GraspRecord,
+        hand: &Impedance,
+        controller: &crate::controller::Controller,
+        mt: f64,
+        v0: f64,
+        settle: f64,
+    ) -> Self {
+        let tc = record.grasp.closing_end();
+        let state = record.controller.clone().unwrap_or(ControllerState {
+            command: 0.0,
+            line: vec![0.0; controller.delay as usize],
+            next_sample: tc,
+        });
+        Self::with_catch(record, mt, |x| {
+            let (vp, held, l) = realized_held(hand, controller, mt, v0, settle, x, &state, tc);
+            (vp, held, Some(l))
+        })
+    }
+
+    /// The capture of a run from its record, the catch and the held phase given by
+    /// `catch(state at t_c⁻) = (v_p − u, held phase, held loop)`.
+    fn with_catch(
+        record: &GraspRecord,
+        mt: f64,
+        catch: impl FnOnce(&State) -> (f64, Held, Option<HeldLoop>),
+    ) -> Self {
         let grasp = record.grasp;
         let tc = grasp.closing_end();
         let escaped = matches!(record.window, Ok(w) if w < tc);
@@ -143,6 +253,7 @@ impl Capture {
                 catch_impulse: None,
                 held: None,
                 stroke_before: None,
+                held_loop: None,
             };
         };
         let (delta, rate) = (x[1] - x[0], x[3] - x[2]);
@@ -152,13 +263,12 @@ impl Capture {
             _ if grasp.max_catch_speed.is_some_and(|v| speed > v) => Some(Miss::TooFast),
             _ => None,
         };
-        let (catch_impulse, held) = if miss.is_none() {
-            let mi = hand.mass;
-            let vp = (mi * x[2] + mt * x[3]) / (mi + mt);
+        let (catch_impulse, held, held_loop) = if miss.is_none() {
+            let (vp, held, held_loop) = catch(&x);
             let impulse = (mt * (vp - x[3])).abs();
-            (Some(impulse), Some(held_phase(hand, mt, x[0], vp, settle)))
+            (Some(impulse), Some(held), held_loop)
         } else {
-            (None, None)
+            (None, None, None)
         };
         Capture {
             grasp,
@@ -169,6 +279,7 @@ impl Capture {
             catch_impulse,
             held,
             stroke_before: Some(stroke_before),
+            held_loop,
         }
     }
 
@@ -219,8 +330,246 @@ pub fn held_phase(hand: &Impedance, mt: f64, x0: f64, vp: f64, tol: f64) -> Held
         velocity: vp,
         stroke,
         settling_time: last_exceedance(m, d, k, vp, a0, tol),
-        peak_load: mt * peak_accel,
+        peak_load: Some(mt * peak_accel),
     }
+}
+
+/// The realized held phase (docs/physics.md section 11, "The realized capture
+/// sequence") of hand `hand` under `controller`, target mass `mt` (kg), approach speed
+/// `v0` and settling tolerance `tol` (m/s), from the state `x` at `t_c⁻` (equilibrium
+/// point's frame) and the controller's `state` there, `t_c` (s) the closing: the pair's
+/// velocity after the catch `v_p − u` (m/s), the held phase and its loop.
+///
+/// With a servo, between samples `ẋ − v_c` decays as `e^(−ω_p·τ)`,
+/// `ω_p = m_a·ω_s/(m_a + m_t)`, and the sensor reads `F = m_t·ω_p·(ẋ − v_c)`; with the
+/// ideal servo `ẋ = v_c` and `F = 0` between samples. Each period is in closed form
+/// (its one turning point of `x`, its last crossing of `|ẋ| = tol`, `|F|` largest at its
+/// start); the periods are followed until the pair is at rest or drifts (section 11's
+/// level), at most [`MAX_HELD_PERIODS`].
+#[allow(clippy::too_many_arguments)]
+pub fn realized_held(
+    hand: &Impedance,
+    controller: &crate::controller::Controller,
+    mt: f64,
+    v0: f64,
+    tol: f64,
+    x: &State,
+    state: &ControllerState,
+    tc: f64,
+) -> (f64, Held, HeldLoop) {
+    use crate::engine::sampled::{REST_LEVEL, STABLE_RADIUS};
+    let period = controller.period();
+    // The servo's arm mass and the held pair's rate ω_p.
+    let servo = controller.servo.map(|sv| (sv.arm_mass, pair_rate(&sv, mt)));
+    let vp = match servo {
+        Some((ma, _)) => (ma * x[2] + mt * x[3]) / (ma + mt),
+        None => x[2],
+    };
+    let radius = held_radius(hand, controller, mt);
+    let mut held_loop = HeldLoop {
+        spectral_radius: radius,
+        stable: radius <= STABLE_RADIUS,
+        ideal_servo: servo.is_none(),
+        periods: 0,
+        end: HeldEnd::Unstable,
+        final_velocity: vp,
+    };
+    let mut held = Held {
+        velocity: vp,
+        stroke: None,
+        settling_time: None,
+        peak_load: None,
+    };
+    if !held_loop.stable {
+        return (vp, held, held_loop);
+    }
+    let (m, d, k) = (hand.mass, hand.damping, hand.stiffness);
+    let level = REST_LEVEL * v0;
+    let (mut pos, mut v, mut w) = (x[0], vp, state.command);
+    let mut line: std::collections::VecDeque<f64> = state.line.iter().copied().collect();
+    // The first sample at or after t_c (a sample at t_c comes after the catch).
+    let mut first = state.next_sample - tc;
+    if first < 0.0 {
+        first += (-first / period).ceil() * period;
+    }
+    let first = first.max(0.0);
+    let force = |v: f64, w: f64| servo.map_or(0.0, |(_, om)| mt * om * (v - w));
+    let increment = |pos: f64, v: f64, w: f64| period * (force(v, w) - d * v - k * pos) / m;
+    let (mut stroke, mut peak, mut last) = (pos.abs(), 0.0f64, 0.0f64);
+    let whole = servo.map_or((1.0, 0.0), |(_, om)| decay_gain(om, period));
+    loop {
+        let quiet = increment(pos, v, w).abs() <= level && line.iter().all(|r| r.abs() <= level);
+        let rest = quiet && v.abs() <= level && w.abs() <= level;
+        let drift = quiet && k == 0.0 && d == 0.0 && (v - w).abs() <= level;
+        if let Some((_, om)) = servo {
+            peak = peak.max(mt * om * (v - w).abs());
+        }
+        if rest || drift {
+            held_loop.end = if rest {
+                HeldEnd::AtRest
+            } else {
+                HeldEnd::Drifting
+            };
+            held.stroke = (rest || w.abs() <= level).then_some(stroke.max(pos.abs()));
+            held.settling_time = (v.abs() <= tol).then_some(last);
+            held.peak_load = servo.map(|_| peak);
+            break;
+        }
+        if held_loop.periods >= MAX_HELD_PERIODS {
+            held_loop.end = HeldEnd::Budget;
+            break;
+        }
+        // The period (the first one from t_c to the first sample), in closed form.
+        let start = if held_loop.periods == 0 {
+            0.0
+        } else {
+            first + (held_loop.periods - 1) as f64 * period
+        };
+        let h = if held_loop.periods == 0 {
+            first
+        } else {
+            period
+        };
+        let (x_end, v_end) = match servo {
+            Some((_, om)) => {
+                let e0 = v - w;
+                // e^(−ω_p·h) and (1 − e^(−ω_p·h))/ω_p: a whole period's computed once.
+                let (decay, gain) = if held_loop.periods == 0 {
+                    decay_gain(om, h)
+                } else {
+                    whole
+                };
+                let x_end = pos + w * h + e0 * gain;
+                let v_end = w + e0 * decay;
+                if v != 0.0 && v_end != 0.0 && (v > 0.0) != (v_end > 0.0) {
+                    // ẋ = 0 at τ* = ln(e0/(−v_c))/ω_p, where x = x_0 + v_c·τ* + ẋ_0/ω_p.
+                    let ts = (e0 / -w).ln() / om;
+                    stroke = stroke.max((pos + w * ts + v / om).abs());
+                }
+                if v_end.abs() > tol {
+                    last = start + h;
+                } else if v.abs() > tol {
+                    // ẋ monotone: its last crossing of ±tol, where |ẋ| falls to tol.
+                    let cross = (e0 / (tol.copysign(v) - w)).ln() / om;
+                    last = start + cross.clamp(0.0, h);
+                }
+                (x_end, v_end)
+            }
+            None => {
+                if v.abs() > tol {
+                    last = start + h;
+                }
+                (pos + v * h, v)
+            }
+        };
+        stroke = stroke.max(x_end.abs());
+        (pos, v) = (x_end, v_end);
+        // The sample: the reading of the pair's state there, the command updated with the
+        // reading n_d periods earlier.
+        let r = increment(pos, v, w);
+        let applied = match line.pop_front() {
+            Some(old) => {
+                line.push_back(r);
+                old
+            }
+            None => r,
+        };
+        w += applied;
+        if servo.is_none() {
+            v += applied;
+        }
+        held_loop.periods += 1;
+        if ![pos, v, w].iter().all(|q| q.is_finite() && q.abs() <= 1e12) {
+            held_loop.end = HeldEnd::Unstable;
+            break;
+        }
+    }
+    held_loop.final_velocity = v;
+    (vp, held, held_loop)
+}
+
+/// The held pair's rate `ω_p = m_a·ω_s/(m_a + m_t)` under servo `sv` with target mass
+/// `mt` (kg), 1/s: the arm's servo carries the pair.
+fn pair_rate(sv: &crate::controller::Servo, mt: f64) -> f64 {
+    sv.arm_mass * sv.bandwidth / (sv.arm_mass + mt)
+}
+
+/// `(e^(−ω·h), (1 − e^(−ω·h))/ω)`: how `ẋ − v_c` decays over `h` s at rate `ω` (1/s),
+/// and what the decaying part adds to `x` per unit of it.
+fn decay_gain(om: f64, h: f64) -> (f64, f64) {
+    ((-om * h).exp(), -(-om * h).exp_m1() / om)
+}
+
+/// The spectral radius of the realized held loop's one-period map (docs/physics.md
+/// section 11), from just after a sample to just after the next: over `[x, ẋ, v_c]` and
+/// the delay line (newest reading first) with a servo, over `[x, v_c]` and the line with
+/// the ideal servo; the velocities scaled by `T` (a similarity: the same eigenvalues,
+/// better conditioned). Infinite when the eigenvalues do not converge.
+pub fn held_radius(hand: &Impedance, controller: &crate::controller::Controller, mt: f64) -> f64 {
+    use nalgebra::DMatrix;
+    let n = controller.delay as usize;
+    let t = controller.period();
+    let (m, d, k) = (hand.mass, hand.damping, hand.stiffness);
+    // Φ, the reading's row c (the increment T·q) and where the increment goes, e.
+    let (phi, c, e): (Vec<Vec<f64>>, Vec<f64>, Vec<f64>) = match controller.servo {
+        Some(sv) => {
+            let om = pair_rate(&sv, mt);
+            let (a, g) = decay_gain(om, t);
+            (
+                vec![
+                    vec![1.0, g, t - g],
+                    vec![0.0, a, 1.0 - a],
+                    vec![0.0, 0.0, 1.0],
+                ],
+                vec![-k * t / m, (mt * om - d) * t / m, -mt * om * t / m],
+                vec![0.0, 0.0, 1.0],
+            )
+        }
+        None => (
+            vec![vec![1.0, t], vec![0.0, 1.0]],
+            vec![-k * t / m, -d * t / m],
+            vec![0.0, 1.0],
+        ),
+    };
+    let p = phi.len();
+    let dim = p + n;
+    let cphi: Vec<f64> = (0..p)
+        .map(|j| (0..p).map(|l| c[l] * phi[l][j]).sum())
+        .collect();
+    let mut map = DMatrix::<f64>::zeros(dim, dim);
+    for r in 0..p {
+        for j in 0..p {
+            map[(r, j)] = phi[r][j];
+            if n == 0 {
+                map[(r, j)] += e[r] * cphi[j];
+            }
+        }
+    }
+    if n > 0 {
+        for r in 0..p {
+            map[(r, dim - 1)] += e[r];
+        }
+        for j in 0..p {
+            map[(p, j)] = cphi[j];
+        }
+        for l in 1..n {
+            map[(p + l, p + l - 1)] = 1.0;
+        }
+    }
+    // Every index but x's (0) is a velocity.
+    let scale = |i: usize| if i == 0 { 1.0 } else { t };
+    for r in 0..dim {
+        for j in 0..dim {
+            map[(r, j)] *= scale(r) / scale(j);
+        }
+    }
+    nalgebra::Schur::try_new(map, f64::EPSILON, 100_000).map_or(f64::INFINITY, |schur| {
+        schur
+            .complex_eigenvalues()
+            .iter()
+            .map(|l| l.norm())
+            .fold(0.0, f64::max)
+    })
 }
 
 /// The last time `t ≥ 0` at which `|q(t)| > tol` for the solution `q` of the oscillator

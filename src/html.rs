@@ -251,7 +251,8 @@ fn capture_section(
             (
                 "peak load on the grasp sup m_t·|ẍ|",
                 held.map_or("– (not caught)".into(), |h| {
-                    format!("{} N", num(h.peak_load))
+                    h.peak_load
+                        .map_or("– (undefined)".into(), |p| format!("{} N", num(p)))
                 }),
             ),
             (

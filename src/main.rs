@@ -1156,7 +1156,7 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Error> {
              ideal run's would read as the realized one (docs/physics.md section 11)",
         ));
     }
-    // The realized hand first: a refusal (a grasp, a non-linear law) before the ideal run.
+    // The realized hand first: a refusal (a non-linear law) before the ideal run.
     let realized = match scenario.controller {
         Some(_) => Some(vmitune::realize(&scenario, &settings)?),
         None => None,

@@ -299,9 +299,29 @@ pub struct HeldJson {
     /// Time after `t_c` until `|ẋ − u|` stays at most `STOP_TOLERANCE·v0`, s.
     pub settling_time: Option<f64>,
     /// `sup m_t·|ẍ|` over the held phase, N.
-    pub peak_load: f64,
+    pub peak_load: Option<f64>,
+    /// The realized hand's held loop (docs/physics.md section 11), in `realized.capture`
+    /// only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub held_loop: Option<HeldLoopJson>,
     /// Reasons for `null` values.
     pub undefined: UndefinedMap,
+}
+
+/// The realized hand's held loop (docs/physics.md section 11, "The realized capture
+/// sequence").
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct HeldLoopJson {
+    /// Spectral radius of the held loop's one-period map.
+    pub spectral_radius: f64,
+    /// `spectral_radius ≤ 1 + 1e-9`.
+    pub stable: bool,
+    /// Control periods followed after `t_c`.
+    pub periods: u64,
+    /// How the following ended: `at_rest`, `drifting`, `unstable` or `budget`.
+    pub end: crate::capture::HeldEnd,
+    /// Velocity of the pair where the following ended, approach frame, m/s.
+    pub final_velocity: f64,
 }
 
 /// The capture sequence of a run (docs/physics.md section 10).
@@ -391,16 +411,33 @@ impl CaptureJson {
         }
         let held = c.held.map(|h| {
             let mut u2 = UndefinedMap::new();
+            // The realized held loop's reason, when it was not followed to its end.
+            let unfollowed = c.held_loop.map(|l| l.end.reason()).filter(|r| !r.is_empty());
             if h.stroke.is_none() {
                 u2.insert(
                     "stroke",
-                    "a hand without stiffness or damping drifts on with the target",
+                    unfollowed
+                        .unwrap_or("a hand without stiffness or damping drifts on with the target"),
                 );
             }
             if h.settling_time.is_none() {
                 u2.insert(
                     "settling_time",
-                    "the pair never settles: undamped, or drifting faster than the stop tolerance",
+                    unfollowed.unwrap_or(
+                        "the pair never settles: undamped, or drifting faster than the stop tolerance",
+                    ),
+                );
+            }
+            if h.peak_load.is_none() {
+                u2.insert(
+                    "peak_load",
+                    match c.held_loop {
+                        Some(l) if l.ideal_servo => {
+                            "the ideal servo moves the held pair by jumps of its velocity at the \
+                             samples: the load is a train of impulses m_t·T·|q|, not a finite force"
+                        }
+                        _ => unfollowed.unwrap_or("not a finite force"),
+                    },
                 );
             }
             HeldJson {
@@ -408,6 +445,13 @@ impl CaptureJson {
                 stroke: h.stroke,
                 settling_time: h.settling_time,
                 peak_load: h.peak_load,
+                held_loop: c.held_loop.map(|l| HeldLoopJson {
+                    spectral_radius: l.spectral_radius,
+                    stable: l.stable,
+                    periods: l.periods,
+                    end: l.end,
+                    final_velocity: l.final_velocity + u,
+                }),
                 undefined: u2,
             }
         });
@@ -494,9 +538,8 @@ pub struct SimulateReport {
     pub realization: Option<RealizationJson>,
 }
 
-/// Why a realized run has no `capture`.
-pub const NO_REALIZED_CAPTURE: &str =
-    "the capture sequence of a realized hand is not modelled yet (docs/physics.md section 11)";
+/// Why a realized run with a grasp has no `capture`: its loop is unstable.
+pub const UNSTABLE_REALIZED_CAPTURE: &str = "the sampled loop is unstable: the realized run is followed to the end of its first contact only, without its capture sequence";
 
 /// The realized hand's run beside the ideal one (docs/physics.md section 11).
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -512,8 +555,9 @@ pub struct RealizedJson {
     /// The whole realized run.
     #[serde(rename = "final")]
     pub final_: FinalJson,
-    /// The realized capture sequence: `null`, not modelled yet (the reason in
-    /// `undefined`).
+    /// The realized capture sequence (docs/physics.md section 11): as the top-level
+    /// `capture`, its `held` with the held loop (`null` with the reason in `undefined`:
+    /// no grasp, or an unstable loop).
     pub capture: Option<CaptureJson>,
     /// Reasons for `null` values.
     pub undefined: UndefinedMap,
@@ -735,7 +779,35 @@ impl SimulateReport {
         loop_: &crate::simulation::Realization,
     ) -> Self {
         let e = self.boundary.restitution;
-        let mut undefined = UndefinedMap::from([("capture", NO_REALIZED_CAPTURE)]);
+        let mut undefined = UndefinedMap::new();
+        let capture = run.capture.as_ref().map(|c| {
+            let margin = self
+                .capture
+                .as_ref()
+                .map_or(crate::grasp::DEFAULT_TIME_MARGIN, |c| c.time_margin);
+            CaptureJson::new(c, margin, run.scenario.equilibrium_velocity)
+        });
+        if capture.is_none() {
+            undefined.insert(
+                "capture",
+                if run.scenario.grasp.is_some() {
+                    UNSTABLE_REALIZED_CAPTURE
+                } else {
+                    NO_GRASP
+                },
+            );
+        }
+        if let Some(l) = run.capture.as_ref().and_then(|c| c.held_loop)
+            && !l.stable
+        {
+            self.warnings.push(format!(
+                "realized: the held loop is unstable: the spectral radius of its one-period map \
+                 holding the target is {} (the loop in contact and apart: {}); the held stroke, \
+                 settling time and peak load are not bounded",
+                fmt_sig(l.spectral_radius, 6),
+                fmt_sig(loop_.spectral_radius, 6)
+            ));
+        }
         let vm = run.first_contact_virtual_mass(e);
         let realized_vm = vmi_value(&vm, "virtual_mass", &mut undefined);
         let c = run.scenario.controller;
@@ -781,7 +853,7 @@ impl SimulateReport {
             first_contact: first.into(),
             contacts: run.contacts.clone(),
             final_: FinalJson::of(run),
-            capture: None,
+            capture,
             undefined,
         });
         self
@@ -791,7 +863,8 @@ impl SimulateReport {
     /// `time_margin` and `utilization`).
     #[must_use]
     pub fn with_time_margin(mut self, time_margin: f64) -> Self {
-        if let Some(c) = self.capture.as_mut() {
+        let realized = self.realized.as_mut().and_then(|r| r.capture.as_mut());
+        for c in self.capture.as_mut().into_iter().chain(realized) {
             c.utilization = crate::capture::utilization(c.closing_end, c.window, time_margin);
             c.time_margin = time_margin;
         }
@@ -914,43 +987,7 @@ impl SimulateReport {
             sg(f.target_velocity),
         );
         if let Some(c) = &self.capture {
-            let held = match &c.held {
-                Some(h) => format!(
-                    "; held: stroke {}, settling time {}, peak load {} N, catch impulse {} N·s; total stroke {}",
-                    h.stroke
-                        .map_or("unbounded".into(), |x| format!("{} m", sg(x))),
-                    h.settling_time
-                        .map_or("never (it does not settle)".into(), |x| format!(
-                            "{} s",
-                            sg(x)
-                        )),
-                    sg(h.peak_load),
-                    n(c.catch_impulse),
-                    c.total_stroke
-                        .map_or("unbounded".into(), |x| format!("{} m", sg(x))),
-                ),
-                None => String::new(),
-            };
-            let _ = writeln!(
-                out,
-                "capture    {}: window W = {}, closing t_c = {} s, utilization {} (μ = {}): {}{held}",
-                if c.captured {
-                    "captured"
-                } else {
-                    "NOT captured"
-                },
-                c.window.map_or_else(
-                    || format!(
-                        "unbounded ({})",
-                        c.undefined.get("window").unwrap_or(&"open")
-                    ),
-                    |w| format!("{} s", sg(w))
-                ),
-                sg(c.closing_end),
-                sg(c.utilization),
-                sg(c.time_margin),
-                c.reason
-            );
+            let _ = writeln!(out, "capture    {}", capture_text(c));
         }
         if let (Some(r), Some(l)) = (&self.realized, &self.realization) {
             let servo = match (l.servo_bandwidth, l.arm_mass) {
@@ -984,6 +1021,9 @@ impl SimulateReport {
                     o => name(serde_json::to_value(o)),
                 }
             );
+            if let Some(c) = &r.capture {
+                let _ = writeln!(out, "realized   capture {}", capture_text(c));
+            }
         }
         for w in &self.warnings {
             let _ = writeln!(out, "warning    {w}");
@@ -1025,6 +1065,77 @@ pub fn fmt_sig(x: f64, sig: usize) -> String {
 /// `n` and the noun, singular for 1: `1 contact`, `3 contacts`.
 pub fn count(n: usize, singular: &str, plural: &str) -> String {
     format!("{n} {}", if n == 1 { singular } else { plural })
+}
+
+/// A capture sequence's text line after its label: captured or not, the window, the
+/// closing, the utilization and the reason, then the held phase (with a realized hand,
+/// its held loop).
+fn capture_text(c: &CaptureJson) -> String {
+    let sg = |x: f64| fmt_sig(x, 6);
+    let held = match &c.held {
+        Some(h) => format!(
+            "; held: stroke {}, settling time {}, peak load {}, catch impulse {} N·s; total stroke {}{}",
+            h.stroke
+                .map_or("unbounded".into(), |x| format!("{} m", sg(x))),
+            h.settling_time
+                .map_or("never (it does not settle)".into(), |x| format!(
+                    "{} s",
+                    sg(x)
+                )),
+            h.peak_load.map_or_else(
+                || {
+                    // Followed to its end without a number: the ideal servo's impulses.
+                    let followed = h.held_loop.as_ref().is_some_and(|l| {
+                        matches!(
+                            l.end,
+                            crate::capture::HeldEnd::AtRest | crate::capture::HeldEnd::Drifting
+                        )
+                    });
+                    if followed {
+                        "undefined (impulsive)"
+                    } else {
+                        "undefined"
+                    }
+                    .to_string()
+                },
+                |x| format!("{} N", sg(x))
+            ),
+            sig6(c.catch_impulse),
+            c.total_stroke
+                .map_or("unbounded".into(), |x| format!("{} m", sg(x))),
+            h.held_loop.as_ref().map_or(String::new(), |l| format!(
+                "; held loop {} (spectral radius {}), {} after t_c",
+                if l.stable { "stable" } else { "UNSTABLE" },
+                sg(l.spectral_radius),
+                match l.end {
+                    crate::capture::HeldEnd::AtRest => "at rest",
+                    crate::capture::HeldEnd::Drifting => "drifting",
+                    crate::capture::HeldEnd::Unstable => "not followed",
+                    crate::capture::HeldEnd::Budget => "not at rest within 1e7 periods",
+                }
+            )),
+        ),
+        None => String::new(),
+    };
+    format!(
+        "{}: window W = {}, closing t_c = {} s, utilization {} (μ = {}): {}{held}",
+        if c.captured {
+            "captured"
+        } else {
+            "NOT captured"
+        },
+        c.window.map_or_else(
+            || format!(
+                "unbounded ({})",
+                c.undefined.get("window").unwrap_or(&"open")
+            ),
+            |w| format!("{} s", sg(w))
+        ),
+        sg(c.closing_end),
+        sg(c.utilization),
+        sg(c.time_margin),
+        c.reason
+    )
 }
 
 /// [`fmt_sig`] to 6 digits, `undefined` for `None`.

@@ -420,21 +420,13 @@ pub fn realization(scenario: &Scenario, settings: &SimulationSettings) -> Result
     Realization::of(&sampled_engine(scenario, settings)?)
 }
 
-/// The realized hand's engine of a scenario with a controller, validated (no grasp).
+/// The realized hand's engine of a scenario with a controller, validated.
 fn sampled_engine(
     scenario: &Scenario,
     settings: &SimulationSettings,
 ) -> Result<crate::engine::sampled::SampledEngine> {
     scenario.validate()?;
     settings.validate()?;
-    if scenario.grasp.is_some() {
-        return Err(crate::Error::invalid(
-            "grasp",
-            "given",
-            "no grasp with a controller: the capture sequence of a realized hand is not \
-             modelled yet (docs/physics.md section 11)",
-        ));
-    }
     crate::engine::sampled::SampledEngine::new(scenario, settings.horizon)
 }
 
@@ -647,12 +639,19 @@ impl Run {
             final_state: self.final_state,
             stroke: self.stroke,
             capture: self.grasp.map(|g| {
-                crate::capture::Capture::new(
-                    &g,
-                    &scenario.hand,
-                    scenario.target.mass,
-                    STOP_TOLERANCE * scenario.target.approach_speed,
-                )
+                let (mt, v0) = (scenario.target.mass, scenario.target.approach_speed);
+                match (&detail, scenario.controller) {
+                    // The realized hand's catch and held loop (docs/physics.md section 11).
+                    (Detail::Sampled, Some(c)) => crate::capture::Capture::realized(
+                        &g,
+                        &scenario.hand,
+                        &c,
+                        mt,
+                        v0,
+                        STOP_TOLERANCE * v0,
+                    ),
+                    _ => crate::capture::Capture::new(&g, &scenario.hand, mt, STOP_TOLERANCE * v0),
+                }
             }),
             detail,
         }
@@ -673,7 +672,6 @@ fn drive<E: Engine>(
 ) -> Result<Run> {
     let u = scenario.equilibrium_velocity;
     let v0 = scenario.target.approach_speed;
-    let hand = engine.hand();
     let horizon = engine.horizon();
     let mut y: Y = [0.0, 0.0, 0.0, v0];
     let mut t = 0.0;
@@ -736,7 +734,11 @@ fn drive<E: Engine>(
         if let Some(tc) = grasp.closing.filter(|&tc| tc <= t + tau) {
             let so_far = stroke.max(y[0].abs());
             if tc >= t + tau {
-                grasp.closes(&ye, so_far.max(watch.stroke).max(ye[0].abs()));
+                grasp.closes(
+                    &ye,
+                    so_far.max(watch.stroke).max(ye[0].abs()),
+                    engine.controller_state(),
+                );
             } else {
                 let mut cut = before;
                 match engine.side_phase(mode, t, &y, tc - t, None, &mut cut) {
@@ -746,7 +748,11 @@ fn drive<E: Engine>(
                         | PhaseEnd::Event { y: at, .. }
                         | PhaseEnd::Gap { y: at, .. }
                         | PhaseEnd::AtRest { y: at, .. },
-                    ) => grasp.closes(&at, so_far.max(cut.stroke).max(at[0].abs())),
+                    ) => grasp.closes(
+                        &at,
+                        so_far.max(cut.stroke).max(at[0].abs()),
+                        engine.controller_state(),
+                    ),
                     Err(_) => grasp.closing = None,
                 }
             }
@@ -836,6 +842,13 @@ fn drive<E: Engine>(
         mode = next;
     }
     let final_state = to_state(&y);
+    // The stroke of the run without fingers, before the free motion below moves a sampled
+    // controller on.
+    let run_stroke = stroke;
+    let stroke = match stop_reason {
+        StopReason::Separated => engine.free_sup(&y).map(|s| s.max(stroke)),
+        _ => Some(stroke),
+    };
     // Apart for good: the window's end and the closing may still be ahead, in the free
     // motion after the run (no contact can come, `reach_time`), followed past the horizon
     // as far as a design can ask: to `(1 + MAX_TIME_MARGIN)·t_c` (a window open until then
@@ -843,13 +856,13 @@ fn drive<E: Engine>(
     // no further than a time by which the gap has certainly passed the capture depth
     // (`gap_time`).
     if stop_reason == StopReason::Separated && grasp.pending() {
-        let x = to_state(&y);
+        let stroke = run_stroke;
         let needed = grasp.grasp.map_or(0.0, |g| {
             (1.0 + crate::grasp::MAX_TIME_MARGIN) * g.closing_end()
         });
         let gap_by = grasp
             .depth
-            .and_then(|d| crate::engine::gap_time(&hand, &x, d))
+            .and_then(|d| engine.gap_time(&y, d))
             .map_or(f64::INFINITY, |s| t + s);
         let end = horizon
             .max(needed.min(gap_by))
@@ -858,9 +871,21 @@ fn drive<E: Engine>(
         let (mut t, mut y, mut tail) = (t, y, Watch::default());
         while grasp.pending() && t < end {
             let mut search = end - t;
-            let closing = grasp.closing.is_some_and(|tc| tc - t <= search);
+            let mut closing = grasp.closing.is_some_and(|tc| tc - t <= search);
             if closing {
                 search = grasp.closing.map_or(search, |tc| tc - t);
+            }
+            // A sampled controller keeps sampling (docs/physics.md section 11): its samples
+            // end these phases too; one at the closing itself comes after the catch.
+            let mut sample_at = None;
+            if let Some(ts) = engine.next_sample() {
+                if ts <= t {
+                    y = engine.sample(&y, false);
+                    continue;
+                }
+                if ts - t < search {
+                    (search, sample_at, closing) = (ts - t, Some(ts), false);
+                }
             }
             match engine.side_phase(Mode::Free, t, &y, search, grasp.depth, &mut tail) {
                 Ok(PhaseEnd::Gap { tau, y: ye }) => {
@@ -868,8 +893,15 @@ fn drive<E: Engine>(
                     (t, y) = (t + tau, ye);
                 }
                 Ok(PhaseEnd::Window { y: ye }) if closing => {
-                    grasp.closes(&ye, stroke.max(tail.stroke).max(ye[0].abs()));
+                    grasp.closes(
+                        &ye,
+                        stroke.max(tail.stroke).max(ye[0].abs()),
+                        engine.controller_state(),
+                    );
                     (t, y) = (t + search, ye);
+                }
+                Ok(PhaseEnd::Window { y: ye }) if sample_at.is_some() => {
+                    (t, y) = (sample_at.unwrap_or(t + search), ye);
                 }
                 Ok(_) => break,
                 Err(_) => {
@@ -881,11 +913,12 @@ fn drive<E: Engine>(
             }
         }
     }
-    let grasp = grasp.record(stop_reason, &final_state, stroke);
-    let stroke = match stop_reason {
-        StopReason::Separated => engine.free_sup(&y).map(|s| s.max(stroke)),
-        _ => Some(stroke),
-    };
+    let grasp = grasp.record(
+        stop_reason,
+        &final_state,
+        run_stroke,
+        engine.controller_state(),
+    );
     Ok(Run {
         horizon,
         contacts,
@@ -910,6 +943,8 @@ struct GraspWatch {
     /// A side propagation looking for the window's end ran out of its sampling budget.
     lost: bool,
     at_closing: Option<(State, f64)>,
+    /// The controller's state at the closing (a realized hand's run).
+    controller: Option<crate::capture::ControllerState>,
 }
 
 impl GraspWatch {
@@ -921,6 +956,7 @@ impl GraspWatch {
             window: None,
             lost: false,
             at_closing: None,
+            controller: None,
         }
     }
 
@@ -940,25 +976,30 @@ impl GraspWatch {
         self.depth = None;
     }
 
-    /// The closing, with state `y` there and the stroke of the motion before it.
-    fn closes(&mut self, y: &Y, stroke: f64) {
+    /// The closing, with state `y` there, the stroke of the motion before it and the
+    /// controller's state there (a realized hand's run).
+    fn closes(&mut self, y: &Y, stroke: f64, controller: Option<crate::capture::ControllerState>) {
         self.at_closing = Some((to_state(y), stroke));
+        self.controller = controller;
         self.closing = None;
     }
 
     /// What was found, once the run (and the free motion after it) stopped for
-    /// `reason` with final state `x`, the run's stroke so far `stroke` (m).
+    /// `reason` with final state `x`, the run's stroke so far `stroke` (m) and the
+    /// controller's state at its end.
     fn record(
         mut self,
         reason: StopReason,
         x: &State,
         stroke: f64,
+        controller: Option<crate::capture::ControllerState>,
     ) -> Option<crate::capture::GraspRecord> {
         use crate::capture::OpenWindow;
         let grasp = self.grasp?;
         if self.closing.is_some() && reason == StopReason::AtRest {
             // At rest in contact (every velocity below 1e-12 of its scale): so it stays.
             self.at_closing = Some((*x, stroke.max(x[0].abs())));
+            self.controller = controller;
         }
         let window = self.window.ok_or(match reason {
             _ if self.lost => OpenWindow::Unlocated,
@@ -971,6 +1012,7 @@ impl GraspWatch {
             grasp,
             window,
             at_closing: self.at_closing,
+            controller: self.controller,
         })
     }
 }

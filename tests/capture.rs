@@ -213,7 +213,7 @@ fn free_hand_elastic_contact_window_and_drifting_pair_in_closed_form() {
         // its drift is within the tolerance.
         assert_eq!(held.stroke, None, "{what}");
         assert_eq!(c.total_stroke(), None, "{what}");
-        assert_eq!(held.peak_load, 0.0, "{what}");
+        assert_eq!(held.peak_load, Some(0.0), "{what}");
         let settles = v_cm <= 0.05 * v0;
         assert_eq!(held.settling_time, settles.then_some(0.0), "{what}");
 
@@ -302,7 +302,7 @@ fn undamped_held_pair_in_closed_form_after_a_catch_in_contact() {
             &format!("{what}: stroke"),
         );
         assert_rel(
-            held.peak_load,
+            held.peak_load.unwrap(),
             mt * wh * wh * stroke,
             1e-9,
             &format!("{what}: peak load"),
@@ -350,7 +350,12 @@ fn undamped_held_pair_after_a_catch_apart_is_the_oscillator_amplitude() {
         let held = c.held.unwrap();
         assert_rel(held.velocity, vp, 1e-9, "v_p");
         assert_rel(held.stroke.unwrap(), stroke, 1e-9, "held stroke");
-        assert_rel(held.peak_load, mt * om * om * stroke, 1e-9, "peak load");
+        assert_rel(
+            held.peak_load.unwrap(),
+            mt * om * om * stroke,
+            1e-9,
+            "peak load",
+        );
         assert_rel(c.gap_at_closure.unwrap(), x[0] - x[1], 1e-9, "gap");
     }
 }
@@ -494,7 +499,7 @@ fn compare_with_reference(sim: &Simulation, r: &RefCapture, what: &str) {
             &format!("{what}: held stroke"),
         );
         assert_rel(
-            h.peak_load,
+            h.peak_load.unwrap(),
             rh.peak_load,
             REL,
             &format!("{what}: peak load"),
@@ -631,7 +636,7 @@ proptest! {
             } else {
                 prop_assert!(s.hand.stiffness == 0.0 && s.hand.damping == 0.0);
             }
-            prop_assert!(held.peak_load >= 0.0 && held.peak_load.is_finite());
+            prop_assert!(held.peak_load.is_some_and(|p| p >= 0.0 && p.is_finite()));
             prop_assert!(c.catch_impulse.unwrap() >= 0.0);
         } else {
             prop_assert!(c.held.is_none() && c.total_stroke().is_none());
@@ -740,7 +745,7 @@ fn open_windows_and_runs_that_end_before_the_closing() {
     );
     assert_abs(h.velocity, rh.velocity, 1e-8 * v0, "v_p");
     assert_rel(h.stroke.unwrap(), rh.stroke, 1e-8, "held stroke");
-    assert_rel(h.peak_load, rh.peak_load, 1e-8, "peak load");
+    assert_rel(h.peak_load.unwrap(), rh.peak_load, 1e-8, "peak load");
     assert_rel(
         h.settling_time.unwrap(),
         rh.settling_time.unwrap(),
@@ -863,7 +868,12 @@ fn the_capture_is_invariant_under_the_equilibrium_velocity() {
                 1e-9,
                 "held stroke under u",
             );
-            assert_rel(y.peak_load, x.peak_load, 1e-9, "peak load under u");
+            assert_rel(
+                y.peak_load.unwrap(),
+                x.peak_load.unwrap(),
+                1e-9,
+                "peak load under u",
+            );
             assert_abs(
                 y.settling_time.unwrap(),
                 x.settling_time.unwrap(),
@@ -1062,7 +1072,7 @@ fn cli_simulate_reports_the_capture_object() {
         );
         assert_rel(
             num(&v, "capture.held.peak_load"),
-            h.peak_load,
+            h.peak_load.unwrap(),
             1e-12,
             "load",
         );

@@ -57,7 +57,8 @@ fn with_a_stiff_servo_the_arm_mass_stops_mattering() {
 /// The closed form of docs/physics.md section 11: a free impedance hand, no delay, the
 /// ideal servo, an undamped contact. Between samples the hand moves uniformly at the
 /// held command, so `δ` is harmonic at `ω_t = sqrt(k_c/m_t)`; at a sample the command
-/// grows by `T·k_c·δ/m_i` and `δ̇` drops by as much. Returns `(t_e, ẋ_t(t_e))`.
+/// grows by `T·k_c·δ/m_i` and `δ̇` drops by as much. Returns `(t_e, ẋ_t(t_e), ẋ_h(t_e))`
+/// (the hand's velocity, the held command).
 fn free_hand_closed_form(
     m_i: f64,
     m_t: f64,
@@ -65,7 +66,7 @@ fn free_hand_closed_form(
     v0: f64,
     rate: f64,
     phase: f64,
-) -> (f64, f64) {
+) -> (f64, f64, f64) {
     let period = 1.0 / rate;
     let omega = (k_c / m_t).sqrt();
     let (mut d, mut dd, mut w, mut t) = (0.0f64, v0, 0.0f64, 0.0f64);
@@ -81,7 +82,7 @@ fn free_hand_closed_form(
                 tau += std::f64::consts::PI / omega;
             }
             if t + tau <= next {
-                return (t + tau, w - a * omega);
+                return (t + tau, w - a * omega, w);
             }
             let span = next - t;
             let (c, s) = ((omega * span).cos(), (omega * span).sin());
@@ -104,7 +105,7 @@ fn a_free_hand_on_an_undamped_contact_follows_the_recurrence_derived_by_hand() {
         Contact::new(k_c, 0.0, SeparationRule::Penetration),
     );
     for (rate, phase) in [(100.0, 0.0), (100.0, 0.6), (333.0, 0.25), (2e3, 0.0)] {
-        let (te, vt) = free_hand_closed_form(m_i, m_t, k_c, v0, rate, phase);
+        let (te, vt, _) = free_hand_closed_form(m_i, m_t, k_c, v0, rate, phase);
         let c = Controller::new(rate).phase(phase);
         let (run, _) =
             realize(&s.with_controller(Some(c)), &SimulationSettings::default()).unwrap();
@@ -122,7 +123,7 @@ fn a_free_hand_on_an_undamped_contact_follows_the_recurrence_derived_by_hand() {
         );
     }
     // The limit: a free elastic collision with a mass m_i, e_R = (m_i − m_t)/(m_i + m_t).
-    let (_, vt) = free_hand_closed_form(m_i, m_t, k_c, v0, 1e5, 0.0);
+    let (_, vt, _) = free_hand_closed_form(m_i, m_t, k_c, v0, 1e5, 0.0);
     assert!((-vt / v0 - (m_i - m_t) / (m_i + m_t)).abs() < 1e-3);
 }
 
@@ -167,41 +168,54 @@ fn the_one_period_map_apart_is_the_semi_implicit_euler_of_the_hand() {
     }
 }
 
-#[test]
-fn the_engine_agrees_with_an_independent_rk4_integrator() {
+/// The Fig. 5 hand and target of the reference tests and their realization at `rate`
+/// (Hz) with `delay` periods, `servo` `(ω_s, m_a)` (`None`: ideal) and clock `phase`: the
+/// scenario with its controller, and the independent integrator's setup of the same.
+fn reference_case(
+    rate: f64,
+    delay: u32,
+    servo: Option<(f64, f64)>,
+    phase: f64,
+) -> (Scenario, Setup) {
     let (m_i, d_i, k_i, m_t, k_c, d_c, v0) = (10.0, 300.0, 50.0, 50.0, 5e4, 30.0, 0.1);
+    let mut c = Controller::new(rate).delay(delay).phase(phase);
+    if let Some((ws, ma)) = servo {
+        c = c.servo(ws, ma);
+    }
     let s = Scenario::new(
         Impedance::new(m_i, d_i, k_i),
         Target::new(m_t, v0),
         Contact::new(k_c, d_c, SeparationRule::Penetration),
-    );
+    )
+    .with_controller(Some(c));
+    let setup = Setup {
+        m_i,
+        d_i,
+        k_i,
+        m_t,
+        k_c,
+        d_c,
+        v0,
+        rate,
+        delay: delay as usize,
+        servo,
+        phase,
+        h_max: 2e-6,
+    };
+    (s, setup)
+}
+
+#[test]
+fn the_engine_agrees_with_an_independent_rk4_integrator() {
+    let v0 = 0.1;
     let mut cases = 0;
     for rate in [50.0, 200.0, 1000.0] {
         for delay in [0u32, 1, 3] {
             for servo in [None, Some((50.0, 2.0)), Some((500.0, 20.0))] {
                 for phase in [0.0, 0.37] {
-                    let reference = Setup {
-                        m_i,
-                        d_i,
-                        k_i,
-                        m_t,
-                        k_c,
-                        d_c,
-                        v0,
-                        rate,
-                        delay: delay as usize,
-                        servo,
-                        phase,
-                        h_max: 2e-6,
-                    }
-                    .first_contact_with_peak(10.0);
-                    let mut c = Controller::new(rate).delay(delay).phase(phase);
-                    if let Some((ws, ma)) = servo {
-                        c = c.servo(ws, ma);
-                    }
-                    let (run, _) =
-                        realize(&s.with_controller(Some(c)), &SimulationSettings::default())
-                            .unwrap();
+                    let (s, setup) = reference_case(rate, delay, servo, phase);
+                    let reference = setup.first_contact_with_peak(10.0);
+                    let (run, _) = realize(&s, &SimulationSettings::default()).unwrap();
                     let first = &run.contacts[0];
                     let (te, vt, vh, peak) = reference.expect("the reference's contact ends");
                     let what = format!("rate {rate} delay {delay} servo {servo:?} phase {phase}");
@@ -403,4 +417,403 @@ fn a_peak_force_just_after_a_sample_is_recorded() {
     let engine = run.contacts[0].peak_force;
     assert!(peak > 690.0, "{peak}");
     assert!((engine - peak).abs() <= 1e-6 * peak, "{engine} {peak}");
+}
+
+// ---------------------------------------------------------------------------------------
+// The realized capture sequence (docs/physics.md section 11, "The realized capture
+// sequence")
+// ---------------------------------------------------------------------------------------
+
+/// The realized run of `s` with controller `c` (its capture sequence with it).
+fn realized_run(s: &Scenario, c: Controller) -> vmitune::Simulation {
+    realize(&s.with_controller(Some(c)), &SimulationSettings::default())
+        .unwrap()
+        .0
+}
+
+fn assert_rel(got: f64, want: f64, rel: f64, what: &str) {
+    assert!(
+        (got - want).abs() <= rel * want.abs().max(f64::MIN_POSITIVE),
+        "{what}: {got} vs {want} (relative {:e})",
+        (got - want).abs() / want.abs()
+    );
+}
+
+/// The closed form of section 11's realized capture: a free impedance hand, the ideal
+/// servo, no delay, an undamped contact. After the contact the hand reads 0 at every
+/// sample and drifts at its held command `v_c = ẋ_h(t_e)` (the recurrence of
+/// [`free_hand_closed_form`]), the target at `ẋ_t(t_e)`, slower: the gap grows at
+/// `ẋ_h − ẋ_t`, so `W = t_e + D/(ẋ_h − ẋ_t)`. The ideal servo is a velocity source: a
+/// catch at `t_c ∈ (t_e, W)` leaves the pair at `v_p = ẋ_h`, `|J| = m_t·(ẋ_h − ẋ_t)`;
+/// held, nothing is read (no stiffness, no damping, the sensor reads 0 between the
+/// samples), so the pair drifts at `v_p` for ever: held stroke unbounded, peak load
+/// impulsive (`None`), the held loop's map `[[1, T], [0, 1]]` of spectral radius 1.
+#[test]
+fn a_free_hand_with_the_ideal_servo_catches_and_drifts_as_derived_by_hand() {
+    let (m_i, m_t, k_c, v0, depth) = (10.0, 50.0, 5e4, 0.1, 0.01);
+    let s = Scenario::new(
+        Impedance::new(m_i, 0.0, 0.0),
+        Target::new(m_t, v0),
+        Contact::new(k_c, 0.0, SeparationRule::Penetration),
+    );
+    for (rate, phase) in [(100.0, 0.0), (333.0, 0.25), (2e3, 0.6)] {
+        let (te, vt, vh) = free_hand_closed_form(m_i, m_t, k_c, v0, rate, phase);
+        assert!(
+            vh > vt && vt > 0.0,
+            "{rate}: the hand leaves the target behind"
+        );
+        let w = te + depth / (vh - vt);
+        let what = format!("rate {rate} phase {phase}");
+        // A closing apart, before the window's end: caught.
+        let tc = te + 0.5 * (w - te);
+        let c = Controller::new(rate).phase(phase);
+        let run = realized_run(&s.with_grasp(Some(vmitune::Grasp::new(tc, depth))), c);
+        assert_eq!(run.contacts.len(), 1, "{what}");
+        let k = run.capture.expect("a grasp has a capture");
+        assert_rel(k.window.unwrap(), w, 1e-12, &format!("{what}: W"));
+        assert!(k.captured(), "{what}");
+        let held = k.held.unwrap();
+        assert_rel(held.velocity, vh, 1e-12, &format!("{what}: v_p"));
+        assert_rel(
+            k.catch_impulse.unwrap(),
+            m_t * (vh - vt),
+            1e-10,
+            &format!("{what}: |J|"),
+        );
+        assert_rel(
+            k.gap_at_closure.unwrap(),
+            (vh - vt) * (tc - te),
+            1e-9,
+            &format!("{what}: gap"),
+        );
+        assert_eq!(held.stroke, None, "{what}: drifting for ever");
+        assert_eq!(held.peak_load, None, "{what}: impulsive");
+        // v_p > STOP_TOLERANCE·v0: never settles.
+        assert!(vh > 0.05 * v0);
+        assert_eq!(held.settling_time, None, "{what}");
+        let l = k.held_loop.unwrap();
+        assert!(
+            l.stable && (l.spectral_radius - 1.0).abs() < 1e-9,
+            "{what}: {l:?}"
+        );
+        assert_eq!(l.end, vmitune::capture::HeldEnd::Drifting, "{what}");
+        assert_rel(l.final_velocity, vh, 1e-12, &format!("{what}: drift"));
+        // A closing after the window's end: escaped.
+        let late = realized_run(&s.with_grasp(Some(vmitune::Grasp::new(1.5 * w, depth))), c);
+        let k = late.capture.unwrap();
+        assert_rel(k.window.unwrap(), w, 1e-12, &format!("{what}: W (late)"));
+        assert!(!k.captured() && k.held.is_none(), "{what}");
+    }
+}
+
+/// The closed form of the held loop with a servo, a free hand and no delay (section 11):
+/// with `a = e^(−ω_p·T)`, `β = T·m_t·ω_p/m_i` and `e = ẋ − v_c`, between samples `e`
+/// shrinks by `a`, at a sample `v_c` grows by `β·e`: the map on `(ẋ, v_c)` has
+/// eigenvalues 1 and `a·(1 − β)`, and from `e_0 = v_p − v_c` at the catch and the first
+/// sample `τ_0` after it the pair ends drifting at
+/// `v_c + β·e_0·e^(−ω_p·τ_0)/(1 − a·(1 − β))`, its peak load
+/// `m_t·ω_p·|e_0|·max(1, |1 − β|·e^(−ω_p·τ_0))`; `v_p = (m_a·ẋ_h + m_t·ẋ_t)/(m_a + m_t)`.
+#[test]
+fn the_held_loop_of_a_free_hand_with_a_servo_follows_its_closed_form() {
+    use vmitune::capture::{ControllerState, HeldEnd, realized_held};
+    let (m_i, m_t, v0) = (10.0, 50.0, 0.1);
+    let hand = Impedance::new(m_i, 0.0, 0.0);
+    let x = vmitune::State::new(0.002, -0.001, 0.03, -0.02);
+    let tc = 0.7;
+    let mut cases = 0;
+    for (rate, ws, ma) in [(100.0, 50.0, 2.0), (250.0, 500.0, 20.0), (1e3, 40.0, 100.0)] {
+        for (command, lag) in [(0.025, 0.3), (0.01, 0.0), (0.04, 0.999)] {
+            let c = Controller::new(rate).servo(ws, ma);
+            let t = 1.0 / rate;
+            let state = ControllerState {
+                command,
+                line: Vec::new(),
+                next_sample: tc + lag * t,
+            };
+            let (vp, held, l) = realized_held(&hand, &c, m_t, v0, 0.05 * v0, &x, &state, tc);
+            let what = format!("rate {rate} servo {ws} {ma} command {command} lag {lag}");
+            let om = ma * ws / (ma + m_t);
+            let (a, beta) = ((-om * t).exp(), t * m_t * om / m_i);
+            assert_rel(vp, (ma * x[2] + m_t * x[3]) / (ma + m_t), 1e-14, &what);
+            assert_rel(
+                l.spectral_radius,
+                1f64.max(a * (1.0 - beta).abs()),
+                1e-9,
+                &what,
+            );
+            let stable = a * (1.0 - beta).abs() < 1.0;
+            assert_eq!(l.stable, stable, "{what}");
+            if !stable {
+                assert_eq!(l.end, HeldEnd::Unstable, "{what}");
+                assert!(held.stroke.is_none() && held.peak_load.is_none(), "{what}");
+                continue;
+            }
+            let (e0, g0) = (vp - command, (-om * lag * t).exp());
+            let drift = command + beta * e0 * g0 / (1.0 - a * (1.0 - beta));
+            assert_eq!(l.end, HeldEnd::Drifting, "{what}");
+            assert!(
+                (l.final_velocity - drift).abs() <= 1e-11 * v0,
+                "{what}: {l:?} {drift}"
+            );
+            assert_rel(
+                held.peak_load.unwrap(),
+                m_t * om * e0.abs() * 1f64.max((1.0 - beta).abs() * g0),
+                1e-12,
+                &format!("{what}: peak load"),
+            );
+            // Drifting at v_c ≠ 0: the held stroke unbounded.
+            assert_eq!(held.stroke, None, "{what}");
+            cases += 1;
+        }
+    }
+    assert!(cases >= 6, "{cases}");
+}
+
+/// A loop stable in contact and apart can be unstable holding the target's mass: a
+/// light impedance mass reading the held target's inertial load through a fast servo
+/// (`β = T·m_t·ω_p/m_i ≫ 1`). Reported as such, its held stroke, settling time and peak
+/// load `None`, and `simulate` says so (a warning, the reasons).
+#[test]
+fn an_unstable_held_loop_is_reported_as_such() {
+    let (m_i, m_t, v0) = (1.0, 50.0, 0.1);
+    let s = Scenario::new(
+        Impedance::new(m_i, 0.0, 0.0),
+        Target::new(m_t, v0),
+        Contact::new(100.0, 0.0, SeparationRule::Penetration),
+    )
+    .with_grasp(Some(vmitune::Grasp::new(0.05, 0.01)));
+    let (rate, ws, ma) = (100.0, 300.0, 1.0);
+    let c = Controller::new(rate).servo(ws, ma);
+    let (run, l) = realize(&s.with_controller(Some(c)), &SimulationSettings::default()).unwrap();
+    assert!(l.stable, "in contact and apart: {l:?}");
+    let k = run.capture.unwrap();
+    assert!(k.captured());
+    let held = k.held.unwrap();
+    let hl = k.held_loop.unwrap();
+    let (t, om) = (1.0 / rate, ma * ws / (ma + m_t));
+    let radius = (-om * t).exp() * (1.0 - t * m_t * om / m_i).abs();
+    assert!(radius > 1.0);
+    assert_rel(hl.spectral_radius, radius, 1e-9, "held radius");
+    assert!(!hl.stable && hl.end == vmitune::capture::HeldEnd::Unstable);
+    assert_eq!(
+        (held.stroke, held.settling_time, held.peak_load),
+        (None, None, None)
+    );
+    assert_eq!(k.total_stroke(), None);
+    // The CLI: the reasons and the warning.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_vmitune"))
+        .args([
+            "simulate",
+            "--mi",
+            "1",
+            "--di",
+            "0",
+            "--ki",
+            "0",
+            "--mt",
+            "50",
+            "--v0",
+            "0.1",
+            "--kc",
+            "100",
+            "--closing-time",
+            "0.05",
+            "--capture-depth",
+            "0.01",
+            "--control-rate",
+            "100",
+            "--servo-bandwidth",
+            "300",
+            "--arm-mass",
+            "1",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let h = &v["realized"]["capture"]["held"];
+    assert_eq!(h["held_loop"]["stable"], false, "{h}");
+    assert_eq!(h["held_loop"]["end"], "unstable", "{h}");
+    for f in ["stroke", "settling_time", "peak_load"] {
+        assert!(h[f].is_null(), "{f}: {h}");
+        assert!(
+            h["undefined"][f]
+                .as_str()
+                .unwrap()
+                .contains("held loop is unstable"),
+            "{f}: {h}"
+        );
+    }
+    assert!(
+        v["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|w| w.as_str().unwrap().contains("held loop is unstable")),
+        "{}",
+        v["warnings"]
+    );
+    // The ideal impedance's capture beside it is a number.
+    assert!(v["capture"]["held"]["peak_load"].is_number());
+}
+
+/// The realized capture sequence against the independent RK4 integrator
+/// (tests/common/sampled_reference.rs, [`Setup::capture`]): the window, the catch and the
+/// held phase (stroke; with a servo the peak load) to 1e-9 relative, over rates, delays,
+/// servos, clock phases and closings in contact and apart.
+#[test]
+fn the_realized_capture_agrees_with_an_independent_rk4_integrator() {
+    let depth = 0.005;
+    let (mut cases, mut worst) = (0, 0.0f64);
+    for rate in [200.0, 1000.0] {
+        for delay in [0u32, 1] {
+            for servo in [None, Some((50.0, 2.0)), Some((150.0, 10.0))] {
+                for (tc, phase) in [(0.05, 0.0), (0.2, 0.37)] {
+                    let (s, setup) = reference_case(rate, delay, servo, phase);
+                    let sc = s.with_grasp(Some(vmitune::Grasp::new(tc, depth)));
+                    let (run, l) = realize(&sc, &SimulationSettings::default()).unwrap();
+                    let what =
+                        format!("rate {rate} delay {delay} servo {servo:?} t_c {tc} phase {phase}");
+                    if !l.stable {
+                        eprintln!("{what}: unstable loop");
+                        assert!(run.capture.is_none(), "{what}");
+                        continue;
+                    }
+                    let k = run.capture.expect("a grasp has a capture");
+                    let r = setup.capture(tc, depth, 20.0, 4.0);
+                    let mut rel = |got: f64, want: f64, what: &str| {
+                        let e = (got - want).abs() / want.abs();
+                        worst = worst.max(e);
+                        assert!(e <= 1e-9, "{what}: {got} vs {want} ({e:e})");
+                    };
+                    match (k.window, r.window) {
+                        (Ok(w), Some(rw)) => rel(w, rw, &format!("{what}: W")),
+                        (got, want) => panic!("{what}: W {got:?} vs {want:?}"),
+                    }
+                    if !k.captured() {
+                        eprintln!("{what}: not caught");
+                        continue;
+                    }
+                    let h = k.held.unwrap();
+                    let hl = k.held_loop.unwrap();
+                    rel(h.velocity, r.velocity, &format!("{what}: v_p"));
+                    rel(k.catch_impulse.unwrap(), r.impulse, &format!("{what}: |J|"));
+                    if !hl.stable {
+                        eprintln!("{what}: unstable held loop");
+                        assert!(h.stroke.is_none(), "{what}");
+                        continue;
+                    }
+                    rel(
+                        h.stroke.unwrap(),
+                        r.held_stroke,
+                        &format!("{what}: held stroke"),
+                    );
+                    match servo {
+                        Some(_) => rel(
+                            h.peak_load.unwrap(),
+                            r.peak_load,
+                            &format!("{what}: peak load"),
+                        ),
+                        None => assert_eq!(h.peak_load, None, "{what}"),
+                    }
+                    cases += 1;
+                }
+            }
+        }
+    }
+    eprintln!("{cases} caught cases, worst relative error {worst:e}");
+    assert!(cases >= 16, "{cases}");
+}
+
+/// As `f_c → ∞` with no delay and the ideal servo (the limit `ω_s → ∞`), the run up to
+/// the closing converges to the ideal impedance's at first order in `T`: the window, the
+/// relative speed at the closing and the stroke before it; the catch and the held phase
+/// converge to the realized hand's own limit (section 11): the ideal servo is a velocity
+/// source, `v_p = ẋ_h(t_c)`, and the sensor reads no load between its jumps, so the held
+/// pair follows the impedance `m_i·ẍ + d_i·ẋ + k_i·x = 0` from the ideal run's state at
+/// `t_c` (section 10's held phase with the target's mass unfelt), again at first order.
+/// `t_c` falls on a sample at every rate, so the error's sawtooth has the same phase.
+#[test]
+fn the_realized_capture_converges_at_first_order_as_the_rate_grows() {
+    let s = Scenario::paper_fig5();
+    let (tc, depth) = (0.03, 0.002);
+    let g = s.with_grasp(Some(vmitune::Grasp::new(tc, depth)));
+    let ideal = simulate(&g, &SimulationSettings::default())
+        .unwrap()
+        .capture
+        .unwrap();
+    assert!(ideal.captured());
+    // The ideal run's state at t_c (in contact there): a run with that horizon.
+    let at = simulate(&s, &SimulationSettings::default().horizon(Some(tc))).unwrap();
+    assert!((at.final_time - tc).abs() < 1e-12);
+    let x = at.final_state;
+    let limit = vmitune::capture::held_phase(&s.hand, 0.0, x[0], x[2], 0.05 * 0.1);
+    let quantities = |k: &vmitune::Capture| {
+        let h = k.held.unwrap();
+        [
+            k.window.unwrap(),
+            k.relative_speed_at_closure.unwrap(),
+            k.stroke_before.unwrap(),
+            h.velocity,
+            h.stroke.unwrap(),
+        ]
+    };
+    let want = {
+        let i = quantities(&ideal);
+        [i[0], i[1], i[2], x[2], limit.stroke.unwrap()]
+    };
+    let errors: Vec<[f64; 5]> = [1e3, 2e3, 4e3]
+        .iter()
+        .map(|&r| {
+            let k = realized_run(&g, Controller::new(r)).capture.unwrap();
+            assert!(k.captured());
+            let q = quantities(&k);
+            std::array::from_fn(|i| (q[i] - want[i]).abs() / want[i].abs())
+        })
+        .collect();
+    let names = ["W", "|δ̇(t_c)|", "stroke before", "v_p", "held stroke"];
+    for (i, name) in names.iter().enumerate() {
+        let e: Vec<f64> = errors.iter().map(|e| e[i]).collect();
+        eprintln!("{name}: relative errors at 1, 2, 4 kHz {e:?}");
+        for w in e.windows(2) {
+            let ratio = w[0] / w[1];
+            assert!((1.8..2.2).contains(&ratio), "{name}: {e:?}");
+        }
+        assert!(e[2] < 1e-2, "{name}: {e:?}");
+    }
+}
+
+/// The capture sequence's side propagations leave the realized run as it is without
+/// fingers, to the bit (section 11, "The realized capture sequence"): its contacts, final
+/// state and time, stop reason and stroke, whether the closing falls in contact, apart, or
+/// after the run's end.
+#[test]
+fn a_grasp_leaves_the_realized_run_as_it_is_to_the_bit() {
+    let mut cases = 0;
+    for (rate, delay, servo) in [
+        (1000.0, 0, None),
+        (500.0, 1, Some((150.0, 10.0))),
+        (2000.0, 2, Some((50.0, 2.0))),
+    ] {
+        let (s, _) = reference_case(rate, delay, servo, 0.3);
+        let (plain, _) = realize(&s, &SimulationSettings::default()).unwrap();
+        for (tc, depth) in [(0.02, 0.001), (0.3, 0.005), (40.0, 0.05)] {
+            let g = s.with_grasp(Some(vmitune::Grasp::new(tc, depth)));
+            let (run, _) = realize(&g, &SimulationSettings::default()).unwrap();
+            let what = format!("rate {rate} delay {delay} servo {servo:?} t_c {tc}");
+            assert!(run.capture.is_some(), "{what}");
+            assert_eq!(run.contacts, plain.contacts, "{what}");
+            assert_eq!(run.final_state, plain.final_state, "{what}");
+            assert_eq!(run.final_time, plain.final_time, "{what}");
+            assert_eq!(run.stop_reason, plain.stop_reason, "{what}");
+            assert_eq!(run.stroke, plain.stroke, "{what}");
+            cases += 1;
+        }
+    }
+    assert_eq!(cases, 9);
 }

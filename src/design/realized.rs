@@ -26,6 +26,17 @@ pub fn realized_case(
     margin: f64,
     settings: &SimulationSettings,
 ) -> Result<CaseResult> {
+    if scenario.grasp.is_some() {
+        // `simulate` reports the realized capture sequence; the design requirement of
+        // section 10 is not yet held with it.
+        return Err(crate::Error::invalid(
+            "grasp",
+            "given",
+            "no grasp with a controller in recommend and validate: the capture requirement \
+             is not yet verified with the realized hand (docs/physics.md section 11; simulate \
+             reports its capture sequence)",
+        ));
+    }
     let (sim, realization) = crate::simulation::realize(scenario, settings)?;
     let b = matching_boundary(&scenario.contact, scenario.target.mass);
     let p = predict(&scenario.with_controller(None));

@@ -344,9 +344,10 @@ fn design_warnings(problem: &DesignProblem, e: &Evaluation) -> Vec<String> {
         }
     }
     if e.nominal.outcome == Outcome::Bounced && problem.capture.is_none() {
-        // With a controller no grasp can be given yet (docs/physics.md section 11).
+        // With a controller a design cannot be given a grasp yet (docs/physics.md
+        // section 11).
         let hint = if problem.nominal.controller.is_some() {
-            "the realized capture sequence is not modelled yet"
+            "recommend does not yet verify the capture requirement with the realized hand; simulate reports its capture sequence"
         } else {
             "give a grasp section, or --closing-time and --capture-depth, to design for the capture"
         };

@@ -194,6 +194,19 @@ pub trait Engine {
     fn free_sup(&self, y: &Y) -> Option<f64> {
         free_hand_sup(&self.hand(), &to_state(y))
     }
+
+    /// A time after state `y` (apart, the run over) by which the gap `−δ` has certainly
+    /// exceeded `depth` (m), s; `None` when it may never ([`gap_time`] of the impedance
+    /// hand; docs/physics.md sections 10 and 11).
+    fn gap_time(&self, y: &Y, depth: f64) -> Option<f64> {
+        gap_time(&self.hand(), &to_state(y), depth)
+    }
+
+    /// The sampled controller's state now (docs/physics.md section 11), for the realized
+    /// capture sequence's held phase; `None` for the ideal impedance hand.
+    fn controller_state(&self) -> Option<crate::capture::ControllerState> {
+        None
+    }
 }
 
 /// One phase of a run, enough to evaluate the exact state at any time in it.

@@ -107,6 +107,8 @@ pub struct SampledEngine {
     /// The largest `|x_h|` seen so far in the run, m.
     stroke: f64,
     steps_left: usize,
+    /// The step budget of the driver's side propagations (the capture sequence's).
+    side_steps_left: usize,
 }
 
 impl SampledEngine {
@@ -175,6 +177,7 @@ impl SampledEngine {
             bounded: std::cell::Cell::new(false),
             stroke: 0.0,
             steps_left: MAX_STEPS_PER_RUN,
+            side_steps_left: MAX_STEPS_PER_RUN,
         };
         engine.modes = engine.apart_modes();
         Ok(engine)
@@ -691,13 +694,8 @@ impl Engine for SampledEngine {
         gap: Option<f64>,
         watch: &mut Watch,
     ) -> Result<PhaseEnd> {
-        if gap.is_some() {
-            return Err(Error::invalid(
-                "grasp",
-                "given",
-                "no grasp with a controller: the capture sequence of a realized hand is not \
-                 modelled yet (docs/physics.md section 11)",
-            ));
+        if let Some(depth) = gap.filter(|_| mode == Mode::Free) {
+            return self.phase_to_gap(t, y, window, depth, watch);
         }
         let i = usize::from(mode.in_contact());
         let starts_at_sample = std::mem::take(&mut self.at_sample);
@@ -868,6 +866,30 @@ impl Engine for SampledEngine {
         f64::INFINITY
     }
 
+    fn side_phase(
+        &mut self,
+        mode: Mode,
+        t: f64,
+        y: &Y,
+        window: f64,
+        gap: Option<f64>,
+        watch: &mut Watch,
+    ) -> Result<PhaseEnd> {
+        self.side(|e| e.phase(mode, t, y, window, false, gap, watch))
+    }
+
+    fn controller_state(&self) -> Option<crate::capture::ControllerState> {
+        Some(crate::capture::ControllerState {
+            command: self.w,
+            line: self.line.iter().copied().collect(),
+            next_sample: (self.k as f64 + self.controller.phase) * self.period,
+        })
+    }
+
+    fn gap_time(&self, y: &Y, depth: f64) -> Option<f64> {
+        self.realized_gap_time(y, depth)
+    }
+
     fn free_sup(&self, y: &Y) -> Option<f64> {
         // Called once the run has separated: a hand at rest stays where it is (or within
         // the reach bound, itself within the stroke so far), a free hand still commanded
@@ -878,6 +900,101 @@ impl Engine for SampledEngine {
         } else {
             None
         }
+    }
+}
+
+/// The realized capture sequence (docs/physics.md section 11, "The realized capture
+/// sequence"): the driver's side propagations and the gap's event apart.
+impl SampledEngine {
+    /// Runs `f` as a side propagation of the driver: on its own step budget, leaving the
+    /// run's stroke, step budget and whether the next phase starts at a sample as they
+    /// were (the controller's state, which a phase does not change, stays too), so that
+    /// the run stays the run without fingers.
+    fn side<T>(&mut self, f: impl FnOnce(&mut Self) -> T) -> T {
+        let (stroke, steps, at_sample) = (self.stroke, self.steps_left, self.at_sample);
+        self.steps_left = self.side_steps_left;
+        let out = f(self);
+        self.side_steps_left = self.steps_left;
+        (self.stroke, self.steps_left, self.at_sample) = (stroke, steps, at_sample);
+        out
+    }
+
+    /// A phase apart from state `y` at run time `t` for at most `window` s that also ends
+    /// where the gap `−δ` first exceeds `depth` ([`PhaseEnd::Gap`]). Between two samples
+    /// apart `ẋ_h` moves monotonically toward the held command (the servo's first-order
+    /// relaxation; the ideal servo's constant) and the target flies uniformly, so `δ̇` is
+    /// monotone and `δ + D` has at most one turning point: its first zero lies in the
+    /// phase's end or before that turning point, found by root finding on the exact
+    /// solution. The driver ends every phase at the next sample.
+    fn phase_to_gap(
+        &mut self,
+        t: f64,
+        y: &Y,
+        window: f64,
+        depth: f64,
+        watch: &mut Watch,
+    ) -> Result<PhaseEnd> {
+        let end = self.phase(Mode::Free, t, y, window, false, None, watch)?;
+        let tau = match end {
+            PhaseEnd::Event { tau, .. }
+            | PhaseEnd::Gap { tau, .. }
+            | PhaseEnd::AtRest { tau, .. } => tau,
+            PhaseEnd::Window { .. } => window,
+        };
+        let z0 = self.scaled(y);
+        let g = |z: &V5| z[1] + depth;
+        let g0 = g(&z0);
+        if g0 < 0.0 {
+            return Ok(PhaseEnd::Gap { tau: 0.0, y: *y });
+        }
+        let ze = self.flow(0, &z0, tau);
+        // Where δ + D falls through 0: by the phase's end, or at its turning point.
+        let span = if g(&ze) < 0.0 {
+            Some((tau, g(&ze)))
+        } else if z0[3] < 0.0 && ze[3] > 0.0 {
+            let (tm, zm) = self.root(0, &z0, tau, (z0[3], ze[3]), |_, z| z[3], t);
+            (g(&zm) < 0.0).then_some((tm, g(&zm)))
+        } else {
+            None
+        };
+        Ok(match span {
+            Some((b, gb)) => {
+                let (tg, zg) = self.root(0, &z0, b, (g0, gb), |_, z| z[1] + depth, t);
+                PhaseEnd::Gap {
+                    tau: tg,
+                    y: self.unscaled(&zg),
+                }
+            }
+            None => end,
+        })
+    }
+
+    /// A time after state `y` (apart, the run over: at rest, drifting, or within the
+    /// modal bounds apart at a sample) by which the gap `−δ` has certainly exceeded
+    /// `depth` (m), s; `None` when no bound is known. A hand at rest or drifting moves
+    /// uniformly (to section 11's level, covered by a relative slack); one within the
+    /// bounds keeps `x_h ≥ L − (j + 1)·C − T·S` in the `j`-th period on
+    /// ([`SampledEngine::apart_bounds`]), so the gap exceeds `D` once the target is below
+    /// that by `D`.
+    fn realized_gap_time(&self, y: &Y, depth: f64) -> Option<f64> {
+        let slack = |s: f64| Some(s.max(0.0) * (1.0 + 1e-6) + f64::MIN_POSITIVE);
+        let (xt, vt) = (y[0] + y[1], y[2] + y[3]);
+        if self.at_rest(y, false) || self.drifting(y) {
+            // The gap grows at −δ̇, the hand's speed known to 2·REST_LEVEL·v0.
+            let rate = -y[3] - 2.0 * REST_LEVEL * self.v0;
+            return if rate > 0.0 {
+                slack((depth + y[1]) / rate)
+            } else {
+                None
+            };
+        }
+        let b = self.apart_bounds(y)?;
+        let t = self.period;
+        let rate = -vt - b.creep / t;
+        if rate <= 0.0 {
+            return None;
+        }
+        slack((depth + xt - b.lower + b.creep + t * b.speed) / rate)
     }
 }
 

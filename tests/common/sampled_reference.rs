@@ -129,3 +129,213 @@ impl Setup {
         }
     }
 }
+
+/// The capture sequence of docs/physics.md section 11 ("The realized capture sequence")
+/// by the same fixed-step RK4: the run without fingers followed until its gap `−δ`
+/// exceeds the capture depth and past the closing, contacts starting and ending by
+/// bisection on one RK4 step (the penetration rule), the catch at `t_c`, and the held
+/// pair integrated from the two bodies' equations with the target locked to the hand.
+pub struct CaptureRef {
+    /// `W`, s (`None`: not within `t_max`).
+    pub window: Option<f64>,
+    /// `v_p`, m/s.
+    pub velocity: f64,
+    /// `|J|`, N·s.
+    pub impulse: f64,
+    /// `sup |x_h|` over the held phase followed, m.
+    pub held_stroke: f64,
+    /// `sup |F|` over the held phase followed (the servo), N.
+    pub peak_load: f64,
+}
+
+impl Setup {
+    /// The derivative with the contact force acting only `in_contact`.
+    fn deriv_gated(&self, s: &S, w: f64, in_contact: bool) -> S {
+        let f = if in_contact {
+            self.k_c * (s[1] - s[0]) + self.d_c * (s[3] - s[2])
+        } else {
+            0.0
+        };
+        let acc_h = match self.servo {
+            Some((ws, ma)) => ws * (w - s[2]) + f / ma,
+            None => 0.0,
+        };
+        [s[2], s[3], acc_h, -f / self.m_t]
+    }
+
+    fn rk4_gated(&self, s: &S, w: f64, h: f64, c: bool) -> S {
+        let add = |a: &S, k: &S, x: f64| {
+            [
+                a[0] + x * k[0],
+                a[1] + x * k[1],
+                a[2] + x * k[2],
+                a[3] + x * k[3],
+            ]
+        };
+        let k1 = self.deriv_gated(s, w, c);
+        let k2 = self.deriv_gated(&add(s, &k1, h / 2.0), w, c);
+        let k3 = self.deriv_gated(&add(s, &k2, h / 2.0), w, c);
+        let k4 = self.deriv_gated(&add(s, &k3, h), w, c);
+        let mut o = *s;
+        for i in 0..4 {
+            o[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+        o
+    }
+
+    /// The first `σ ∈ (0, h]` of one RK4 step from `s` at which `g` turns non-positive
+    /// (`g(rk4(s, h)) ≤ 0 < g(s)`), by bisection.
+    fn bisect(&self, s: &S, w: f64, h: f64, c: bool, g: impl Fn(&S) -> f64) -> f64 {
+        let (mut lo, mut hi) = (0.0, h);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if mid <= lo || mid >= hi {
+                break;
+            }
+            if g(&self.rk4_gated(s, w, mid, c)) > 0.0 {
+                lo = mid
+            } else {
+                hi = mid
+            }
+        }
+        hi
+    }
+
+    /// The capture sequence with the gripper closed at `tc` (s) and capture depth
+    /// `depth` (m), the run followed to `t_max` (s) at most, the held phase for
+    /// `held_time` (s).
+    pub fn capture(&self, tc: f64, depth: f64, t_max: f64, held_time: f64) -> CaptureRef {
+        let period = 1.0 / self.rate;
+        let mut s: S = [0.0, 0.0, 0.0, self.v0];
+        let mut contact = true;
+        let mut w = 0.0;
+        let mut line: std::collections::VecDeque<f64> =
+            std::iter::repeat_n(0.0, self.delay).collect();
+        let (mut t, mut k) = (0.0f64, 0u64);
+        let mut window = None;
+        let mut closing: Option<(S, f64, std::collections::VecDeque<f64>, u64)> = None;
+        while (window.is_none() || closing.is_none()) && t <= t_max {
+            let next = (k as f64 + self.phase) * period;
+            if closing.is_none() && tc <= t {
+                closing = Some((s, w, line.clone(), k));
+            }
+            if next <= t {
+                let f = if contact {
+                    self.k_c * (s[1] - s[0]) + self.d_c * (s[3] - s[2])
+                } else {
+                    0.0
+                };
+                let q = (f - self.d_i * s[2] - self.k_i * s[0]) / self.m_i;
+                line.push_back(period * q);
+                w += line.pop_front().unwrap();
+                if self.servo.is_none() {
+                    s[2] = w;
+                }
+                k += 1;
+                continue;
+            }
+            let end = if closing.is_none() {
+                next.min(tc)
+            } else {
+                next
+            };
+            while t < end {
+                let h = self.h_max.min(end - t);
+                let s1 = self.rk4_gated(&s, w, h, contact);
+                let delta = |x: &S| x[1] - x[0];
+                if contact && delta(&s1) <= 0.0 && t > 0.0 {
+                    let sig = self.bisect(&s, w, h, true, delta);
+                    s = self.rk4_gated(&s, w, sig, true);
+                    (t, contact) = (t + sig, false);
+                    continue;
+                }
+                if !contact && delta(&s1) > 0.0 {
+                    let sig = self.bisect(&s, w, h, false, |x| -delta(x));
+                    s = self.rk4_gated(&s, w, sig, false);
+                    (t, contact) = (t + sig, true);
+                    continue;
+                }
+                if !contact && window.is_none() && delta(&s1) + depth < 0.0 {
+                    let sig = self.bisect(&s, w, h, false, |x| delta(x) + depth);
+                    window = Some(t + sig);
+                }
+                (s, t) = (s1, if h == end - t { end } else { t + h });
+            }
+        }
+        let (sc, mut w, mut line, mut k) = closing.expect("the closing within t_max");
+        let (vh, vt) = (sc[2], sc[3]);
+        let velocity = match self.servo {
+            Some((_, ma)) => (ma * vh + self.m_t * vt) / (ma + self.m_t),
+            None => vh,
+        };
+        let impulse = (self.m_t * (velocity - vt)).abs();
+        // The held pair: the arm m_a·ẍ = m_a·ω_s·(v_c − ẋ) + F and the target m_t·ẍ = −F.
+        let acc = |v: f64, w: f64| match self.servo {
+            Some((ws, ma)) => ma * ws * (w - v) / (ma + self.m_t),
+            None => 0.0,
+        };
+        let step = |x: f64, v: f64, w: f64, h: f64| -> (f64, f64) {
+            if self.servo.is_none() {
+                return (x + w * h, w);
+            }
+            let k1 = (v, acc(v, w));
+            let k2 = (v + h / 2.0 * k1.1, acc(v + h / 2.0 * k1.1, w));
+            let k3 = (v + h / 2.0 * k2.1, acc(v + h / 2.0 * k2.1, w));
+            let k4 = (v + h * k3.1, acc(v + h * k3.1, w));
+            (
+                x + h / 6.0 * (k1.0 + 2.0 * k2.0 + 2.0 * k3.0 + k4.0),
+                v + h / 6.0 * (k1.1 + 2.0 * k2.1 + 2.0 * k3.1 + k4.1),
+            )
+        };
+        let (mut x, mut v) = (sc[0], velocity);
+        let mut t = tc;
+        let mut stroke = x.abs();
+        let mut peak = self.m_t * acc(v, w).abs();
+        while t < tc + held_time {
+            let next = (k as f64 + self.phase) * period;
+            if next <= t {
+                let f = -self.m_t * acc(v, w);
+                let q = (f - self.d_i * v - self.k_i * x) / self.m_i;
+                line.push_back(period * q);
+                w += line.pop_front().unwrap();
+                if self.servo.is_none() {
+                    v = w;
+                }
+                peak = peak.max(self.m_t * acc(v, w).abs());
+                k += 1;
+                continue;
+            }
+            while t < next {
+                let h = self.h_max.min(next - t);
+                let (x1, v1) = step(x, v, w, h);
+                if v != 0.0 && (v > 0.0) != (v1 > 0.0) {
+                    // The turning point, by bisection on one step.
+                    let (mut lo, mut hi) = (0.0, h);
+                    for _ in 0..200 {
+                        let mid = 0.5 * (lo + hi);
+                        if mid <= lo || mid >= hi {
+                            break;
+                        }
+                        if (step(x, v, w, mid).1 > 0.0) == (v > 0.0) {
+                            lo = mid
+                        } else {
+                            hi = mid
+                        }
+                    }
+                    stroke = stroke.max(step(x, v, w, lo).0.abs());
+                }
+                (x, v) = (x1, v1);
+                stroke = stroke.max(x.abs());
+                peak = peak.max(self.m_t * acc(v, w).abs());
+                t = if h == next - t { next } else { t + h };
+            }
+        }
+        CaptureRef {
+            window,
+            velocity,
+            impulse,
+            held_stroke: stroke,
+            peak_load: peak,
+        }
+    }
+}

@@ -409,10 +409,13 @@ impl CaptureJson {
                 undefined.insert(key, why);
             }
         }
+        // The realized held loop's reason, when it was not followed to its end.
+        let unfollowed = c
+            .held_loop
+            .map(|l| l.end.reason())
+            .filter(|r| !r.is_empty());
         let held = c.held.map(|h| {
             let mut u2 = UndefinedMap::new();
-            // The realized held loop's reason, when it was not followed to its end.
-            let unfollowed = c.held_loop.map(|l| l.end.reason()).filter(|r| !r.is_empty());
             if h.stroke.is_none() {
                 u2.insert(
                     "stroke",
@@ -463,10 +466,10 @@ impl CaptureJson {
         if total_stroke.is_none() {
             undefined.insert(
                 "total_stroke",
-                if held.is_none() {
-                    not_caught
-                } else {
-                    "the held stroke is unbounded"
+                match (&held, unfollowed) {
+                    (None, _) => not_caught,
+                    (Some(_), Some(why)) => why,
+                    (Some(_), None) => "the held stroke is unbounded",
                 },
             );
         }

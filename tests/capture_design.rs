@@ -1,7 +1,9 @@
 //! Issue 17: the design recommended for each shipped problem with a grasp, re-simulated
 //! outside the search scenario by scenario, captures in every corner and Monte Carlo
 //! sample with the time margin (docs/physics.md section 10), and keeps its stroke within
-//! `max_stroke` over the whole capture sequence.
+//! `max_stroke` over the whole capture sequence. With a controller (docs/physics.md
+//! section 11) the requirement is held on the realized capture sequence, and the held loop
+//! must be stable.
 
 use vmitune::design::evaluate::{corner_set, monte_carlo_set};
 use vmitune::design::{DesignOverrides, DesignProblem, RecommendReport};
@@ -95,4 +97,82 @@ fn a_design_that_lets_the_target_go_too_soon_fails_the_capture_requirement() {
         "{:?}",
         e.failures
     );
+}
+
+/// With a controller (docs/physics.md section 11, "The realized capture sequence") the
+/// capture requirement is held on the realized hand's capture sequence: the evaluation's
+/// shortest window is the shortest realized window over the scenarios (not the ideal
+/// impedance's, which differs), and each case carries its held loop's spectral radius.
+#[test]
+fn with_a_controller_the_capture_requirement_is_held_on_the_realized_sequence() {
+    use vmitune::design::evaluate::CaseEvaluator;
+    use vmitune::design::realized::RealizedCases;
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/controlled-capture.json");
+    let file = ProblemFile::load(&path).unwrap();
+    let mut o = ScenarioOverrides::default();
+    o.grasp.closing_time = Some(0.3);
+    o.grasp.capture_depth = Some(0.01);
+    let p = DesignProblem::from_file(&file, &o, &DesignOverrides::default()).unwrap();
+    assert!(p.capture.is_some() && p.nominal.controller.is_some());
+    let hand = Impedance::new(10.5374, 580.288, 80.5036);
+    let set = corner_set(&p);
+    let e = RealizedCases(&p).evaluate(hand, &set).unwrap();
+    let (mut realized, mut ideal) = (f64::INFINITY, f64::INFINITY);
+    for s in &set {
+        let s = s.with_hand(hand);
+        let (run, _) = vmitune::realize(&s, &p.simulation).unwrap();
+        let k = run.capture.unwrap();
+        realized = realized.min(k.window_or_infinite());
+        let i = simulate(&s.with_controller(None), &p.simulation)
+            .unwrap()
+            .capture
+            .unwrap();
+        ideal = ideal.min(i.window_or_infinite());
+    }
+    let summary = e.capture.unwrap();
+    assert_eq!(summary.shortest_window, Some(realized), "{summary:?}");
+    assert!((realized / ideal - 1.0).abs() > 1e-3, "{realized} {ideal}");
+    let nominal = vmitune::realize(&p.nominal.with_hand(hand), &p.simulation)
+        .unwrap()
+        .0;
+    assert_eq!(
+        e.nominal.held_spectral_radius,
+        nominal
+            .capture
+            .unwrap()
+            .held_loop
+            .map(|l| l.spectral_radius)
+    );
+    assert!(e.pass(), "{:?}", e.failures);
+}
+
+/// A hand whose loop is stable in contact and apart but not holding the target's mass
+/// (a light impedance mass reading the held load through a fast servo; the closed form
+/// of tests/realized.rs) fails with a grasp, and passes the loop's check without one.
+#[test]
+fn an_unstable_held_loop_fails_the_design() {
+    use vmitune::design::evaluate::CaseEvaluator;
+    use vmitune::design::realized::RealizedCases;
+    let mut p = DesignProblem::builder(50.0, 0.1, 100.0, 0.0)
+        .grasp(vmitune::Grasp::new(0.05, 0.01))
+        .build()
+        .unwrap();
+    p.nominal.controller = Some(vmitune::Controller::new(100.0).servo(300.0, 1.0));
+    let hand = Impedance::new(1.0, 0.0, 0.0);
+    let unstable = |f: &str| f.contains("held loop is unstable");
+    let cases = [p.nominal];
+    let e = RealizedCases(&p).evaluate(hand, &cases).unwrap();
+    assert!(e.nominal.held_spectral_radius.unwrap() > 1.0);
+    assert!(!e.nominal.loop_unstable());
+    assert!(e.failures.iter().any(|f| unstable(f)), "{:?}", e.failures);
+    assert!(!RealizedCases(&p).loop_stable(&cases[0], hand).unwrap());
+    let mut q = p;
+    q.nominal.grasp = None;
+    q.capture = None;
+    let cases = [q.nominal];
+    let e = RealizedCases(&q).evaluate(hand, &cases).unwrap();
+    assert_eq!(e.nominal.held_spectral_radius, None);
+    assert!(!e.failures.iter().any(|f| unstable(f)), "{:?}", e.failures);
+    assert!(RealizedCases(&q).loop_stable(&cases[0], hand).unwrap());
 }

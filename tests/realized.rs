@@ -650,6 +650,14 @@ fn an_unstable_held_loop_is_reported_as_such() {
         );
     }
     assert!(
+        v["realized"]["capture"]["undefined"]["total_stroke"]
+            .as_str()
+            .unwrap()
+            .contains("held loop is unstable"),
+        "{}",
+        v["realized"]["capture"]
+    );
+    assert!(
         v["warnings"]
             .as_array()
             .unwrap()

@@ -77,12 +77,23 @@ pub struct CaseResult {
     /// for the ideal hand.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub spectral_radius: Option<f64>,
+    /// With a controller and a grasp: the spectral radius of the held loop's one-period
+    /// map (docs/physics.md section 11, "The realized capture sequence"; above 1 + 1e-9
+    /// the case fails); absent otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub held_spectral_radius: Option<f64>,
 }
 
 impl CaseResult {
     /// Whether the case's sampled loop, if any, is unstable.
     pub fn loop_unstable(&self) -> bool {
         self.spectral_radius
+            .is_some_and(|r| r > crate::engine::sampled::STABLE_RADIUS)
+    }
+
+    /// Whether the case's held loop, if any, is unstable.
+    pub fn held_loop_unstable(&self) -> bool {
+        self.held_spectral_radius
             .is_some_and(|r| r > crate::engine::sampled::STABLE_RADIUS)
     }
 }
@@ -224,6 +235,7 @@ pub fn case_result(
         }),
         last_contact_end: sim.contacts.last().and_then(|c| c.end),
         spectral_radius: None,
+        held_spectral_radius: None,
     }
 }
 
@@ -541,13 +553,24 @@ pub fn summarize(problem: &DesignProblem, hand: Impedance, results: &[CaseResult
     if results.iter().any(|r| r.e_r.is_some_and(|e| e <= -1.0)) {
         failures.push("e_R ≤ −1: the target passes through".into());
     }
-    let unstable = results.iter().filter(|r| r.loop_unstable()).count();
-    if unstable > 0 {
-        failures.push(format!(
-            "the sampled loop is unstable in {unstable} of {} scenarios (largest spectral radius {:.6})",
-            results.len(),
-            max(|r| r.spectral_radius.unwrap_or(0.0))
-        ));
+    // The sampled loop (in contact and apart) and, with a grasp, the held loop.
+    type Radius = fn(&CaseResult) -> Option<f64>;
+    let loops: [(&str, Radius); 2] = [
+        ("sampled", |r| r.spectral_radius),
+        ("held", |r| r.held_spectral_radius),
+    ];
+    for (name, radius) in loops {
+        let unstable = results
+            .iter()
+            .filter(|r| radius(r).is_some_and(|x| x > crate::engine::sampled::STABLE_RADIUS))
+            .count();
+        if unstable > 0 {
+            failures.push(format!(
+                "the {name} loop is unstable in {unstable} of {} scenarios (largest spectral radius {:.6})",
+                results.len(),
+                results.iter().filter_map(radius).fold(0.0, f64::max)
+            ));
+        }
     }
     if let Some(s) = c.max_stroke
         && max_stroke > s

@@ -26,23 +26,27 @@ pub fn realized_case(
     margin: f64,
     settings: &SimulationSettings,
 ) -> Result<CaseResult> {
-    if scenario.grasp.is_some() {
-        // `simulate` reports the realized capture sequence; the design requirement of
-        // section 10 is not yet held with it.
-        return Err(crate::Error::invalid(
-            "grasp",
-            "given",
-            "no grasp with a controller in recommend and validate: the capture requirement \
-             is not yet verified with the realized hand (docs/physics.md section 11; simulate \
-             reports its capture sequence)",
-        ));
-    }
+    // With a grasp the run's capture sequence is the realized one (docs/physics.md
+    // section 11, "The realized capture sequence"): the requirement of section 10 is held
+    // on it as on the ideal hand's, and its held loop must be stable too.
     let (sim, realization) = crate::simulation::realize(scenario, settings)?;
     let b = matching_boundary(&scenario.contact, scenario.target.mass);
     let p = predict(&scenario.with_controller(None));
     let mut r = case_result(scenario, margin, &b, &sim, (p.impulse, p.energy));
     r.spectral_radius = Some(realization.spectral_radius);
+    r.held_spectral_radius = held_radius(scenario);
     Ok(r)
+}
+
+/// The spectral radius of the held loop of a scenario with a controller and a grasp
+/// ([`crate::capture::held_radius`]); `None` without either.
+fn held_radius(scenario: &Scenario) -> Option<f64> {
+    let c = scenario.controller.filter(|_| scenario.grasp.is_some())?;
+    Some(crate::capture::held_radius(
+        &scenario.hand,
+        &c,
+        scenario.target.mass,
+    ))
 }
 
 impl CaseEvaluator for RealizedCases<'_> {
@@ -106,7 +110,9 @@ impl CaseEvaluator for RealizedCases<'_> {
     }
 
     fn loop_stable(&self, case: &Scenario, hand: Impedance) -> Result<bool> {
-        crate::simulation::realization(&case.with_hand(hand), &self.0.simulation).map(|r| r.stable)
+        let s = case.with_hand(hand);
+        let held = held_radius(&s).is_none_or(|r| r <= crate::engine::sampled::STABLE_RADIUS);
+        Ok(held && crate::simulation::realization(&s, &self.0.simulation)?.stable)
     }
 }
 

@@ -344,13 +344,7 @@ fn design_warnings(problem: &DesignProblem, e: &Evaluation) -> Vec<String> {
         }
     }
     if e.nominal.outcome == Outcome::Bounced && problem.capture.is_none() {
-        // With a controller a design cannot be given a grasp yet (docs/physics.md
-        // section 11).
-        let hint = if problem.nominal.controller.is_some() {
-            "recommend does not yet verify the capture requirement with the realized hand; simulate reports its capture sequence"
-        } else {
-            "give a grasp section, or --closing-time and --capture-depth, to design for the capture"
-        };
+        let hint = "give a grasp section, or --closing-time and --capture-depth, to design for the capture";
         w.push(format!(
             "the first contact keeps the target (e_R = {}), but after {} contacts, at t = {} s, the hand's stiffness pushes it away at {:.1} % of v0: the grasp must close before then ({hint})",
             e.nominal.e_r.map_or("undefined".into(), |v| format!("{v:.4}")),

@@ -186,6 +186,12 @@ fn case_failures(problem: &DesignProblem, c: &CaseResult) -> Vec<String> {
             c.spectral_radius.unwrap_or(f64::NAN)
         ));
     }
+    if c.held_loop_unstable() {
+        out.push(format!(
+            "the held loop is unstable (spectral radius {:.6} > 1)",
+            c.held_spectral_radius.unwrap_or(f64::NAN)
+        ));
+    }
     if c.predicted_utilization > tol {
         out.push(format!(
             "predicted m_v exceeds the margin target (utilization {:.4})",

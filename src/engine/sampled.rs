@@ -935,11 +935,12 @@ impl SampledEngine {
         watch: &mut Watch,
     ) -> Result<PhaseEnd> {
         let end = self.phase(Mode::Free, t, y, window, false, None, watch)?;
-        let tau = match end {
-            PhaseEnd::Event { tau, .. }
-            | PhaseEnd::Gap { tau, .. }
-            | PhaseEnd::AtRest { tau, .. } => tau,
-            PhaseEnd::Window { .. } => window,
+        // The phase's end state, as the phase propagated it (the command is held).
+        let (tau, ye) = match end {
+            PhaseEnd::Event { tau, y, .. }
+            | PhaseEnd::Gap { tau, y }
+            | PhaseEnd::AtRest { tau, y } => (tau, y),
+            PhaseEnd::Window { y } => (window, y),
         };
         let z0 = self.scaled(y);
         let g = |z: &V5| z[1] + depth;
@@ -947,7 +948,7 @@ impl SampledEngine {
         if g0 < 0.0 {
             return Ok(PhaseEnd::Gap { tau: 0.0, y: *y });
         }
-        let ze = self.flow(0, &z0, tau);
+        let ze = self.scaled(&ye);
         // Where δ + D falls through 0: by the phase's end, or at its turning point.
         let span = if g(&ze) < 0.0 {
             Some((tau, g(&ze)))

@@ -825,3 +825,30 @@ fn a_grasp_leaves_the_realized_run_as_it_is_to_the_bit() {
     }
     assert_eq!(cases, 9);
 }
+
+/// A held loop that is stable but not at rest within `MAX_HELD_PERIODS` (a lightly damped
+/// held pair at a high rate) claims no bound: its held stroke, settling time and peak load
+/// are `None`, with the reason (section 11, "The realized capture sequence").
+#[test]
+fn a_held_pair_not_at_rest_within_the_period_budget_claims_no_bound() {
+    use vmitune::capture::{ControllerState, HeldEnd, MAX_HELD_PERIODS, realized_held};
+    // A stiff servo: about (m_i + m_t)·ẍ + d_i·ẋ + k_i·x = 0, a decay time
+    // 2·(m_i + m_t)/d_i = 1.2e5 s, far beyond 1e7 periods of 10 µs.
+    let hand = Impedance::new(10.0, 1e-3, 50.0);
+    let c = Controller::new(1e5).servo(1e4, 100.0);
+    let x = vmitune::State::new(0.001, 0.0, 0.01, 0.01);
+    let state = ControllerState {
+        command: 0.01,
+        line: Vec::new(),
+        next_sample: 1.0,
+    };
+    let (_, held, l) = realized_held(&hand, &c, 50.0, 0.1, 0.005, &x, &state, 1.0);
+    assert!(l.stable, "{l:?}");
+    assert_eq!(l.end, HeldEnd::Budget);
+    assert_eq!(l.periods, MAX_HELD_PERIODS);
+    assert_eq!(
+        (held.stroke, held.settling_time, held.peak_load),
+        (None, None, None)
+    );
+    assert!(l.end.reason().contains("1e7 control periods"));
+}

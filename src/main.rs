@@ -1169,7 +1169,7 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Error> {
     let settings = problem.settings(&o)?;
     let rigid = problem.rigid_target(&o)?;
     let time_margin = problem.time_margin(&o)?;
-    // The realized hand first: a refusal (a grasp, a non-linear law) before the ideal run.
+    // The realized hand first: a refusal (through a non-linear law) before the ideal run.
     let realized = match scenario.controller {
         Some(_) => Some(vmitune::realize(&scenario, &settings)?),
         None => None,

@@ -312,7 +312,7 @@ fn realization_section(out: &mut String, r: &crate::design::realized::DesignReal
          <tr><td>nominal simulated m_v, kg</td><td>{}</td><td>{}</td></tr>\
          <tr><td>minimum control rate</td><td colspan=\"2\">{minimum}</td></tr>\
          <tr><td>spectral radius of the sampled loop</td><td colspan=\"2\">{}</td></tr>\
-         </table>",
+         </table>{}",
         sg(r.rate),
         r.delay,
         if r.delay == 1 { "" } else { "s" },
@@ -322,6 +322,15 @@ fn realization_section(out: &mut String, r: &crate::design::realized::DesignReal
         opt(r.ideal_virtual_mass),
         opt(r.realized_virtual_mass),
         sg(r.spectral_radius),
+        if r.ideal_keeps_margin {
+            ""
+        } else {
+            "<p><strong>The ideal impedance does not keep the margin</strong> in the nominal \
+             scenario: the realized hand keeps it through the controller's sampling, delay \
+             and servo, so a faster controller, nearer the ideal impedance, may fail. The \
+             minimum control rate is not a rate above which the design is safe: validate at \
+             the rate the flight computer runs.</p>"
+        },
     );
 }
 

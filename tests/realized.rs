@@ -286,6 +286,8 @@ fn a_design_that_holds_ideally_fails_at_a_low_rate_and_the_minimum_rate_is_confi
     assert!(ideal.get("realization").is_none());
     let (code, fast) = validate(&["--control-rate", "2000"]);
     assert_eq!(code, Some(0), "{fast}");
+    // It holds ideally: the minimum rate means what it says.
+    assert_eq!(fast["realization"]["ideal_keeps_margin"], true);
     let (code, slow) = validate(&["--control-rate", "40"]);
     assert_eq!(code, Some(1));
     assert_eq!(slow["pass"], false);
@@ -977,4 +979,35 @@ fn a_held_pair_not_at_rest_within_the_period_budget_claims_no_bound() {
         (None, None, None)
     );
     assert!(l.end.reason().contains("1e7 control periods"));
+}
+
+/// The shipped controller problem's recommended design bounces the target with its ideal
+/// impedance: the report says the realized hand keeps the margin only through the
+/// controller, so the minimum control rate is no safe floor (it fails at 300 Hz).
+#[test]
+fn a_design_that_holds_only_through_the_controller_is_flagged() {
+    let args = [
+        "validate",
+        "--problem",
+        "problems/controlled-capture.json",
+        "--design",
+        "10.5374,580.288,80.5036",
+        "--samples",
+        "5",
+        "--sweep-points",
+        "2",
+    ];
+    let v = common::cli::json_of(&[&args[..], &["--json"]].concat());
+    assert_eq!(v["pass"], true);
+    assert_eq!(v["realization"]["ideal_keeps_margin"], false);
+    assert!(v["realization"]["ideal_e_r"].as_f64().unwrap() > 0.0);
+    let (code, out, _) = common::cli::vmitune(&args);
+    assert_eq!(code, 0);
+    assert!(
+        out.contains("warning    the ideal impedance does not keep the margin"),
+        "{out}"
+    );
+    // And indeed, faster fails.
+    let (code, out, _) = common::cli::vmitune(&[&args[..], &["--control-rate", "300"]].concat());
+    assert_eq!(code, 1, "{out}");
 }

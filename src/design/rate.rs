@@ -88,7 +88,9 @@ pub fn design_realization(
     let sim = &problem.simulation;
     let ideal = crate::simulation::simulate(&s.with_controller(None), sim)?;
     let (realized, realization) = crate::simulation::realize(&s, sim)?;
-    let e = matching_boundary(&s.contact, s.target.mass).restitution;
+    let boundary = matching_boundary(&s.contact, s.target.mass);
+    let e = boundary.restitution;
+    let limit = boundary.e_r_limit(problem.settings.margin);
     let ideal_vm = ideal.first_contact_virtual_mass(e).ok();
     let realized_vm = realized.first_contact_virtual_mass(e).ok();
     Ok(Some(DesignRealization {
@@ -102,6 +104,7 @@ pub fn design_realization(
         realized_virtual_mass: realized_vm,
         virtual_mass_gap: realized_vm.zip(ideal_vm).map(|(r, i)| r - i),
         ideal_e_r: ideal.first_contact().e_r,
+        ideal_keeps_margin: ideal.first_contact().e_r.is_some_and(|v| v <= limit),
         realized_e_r: realized.first_contact().e_r,
         spectral_radius: realization.spectral_radius,
     }))

@@ -157,6 +157,12 @@ pub struct DesignRealization {
     pub virtual_mass_gap: Option<f64>,
     /// The nominal scenario's first-contact `e_R` with the ideal impedance.
     pub ideal_e_r: Option<f64>,
+    /// Whether the ideal impedance keeps the margin in the nominal scenario's first
+    /// contact (`e_R` at most the margin's limit). When it does not, the realized hand
+    /// keeps it only through the controller's sampling, delay and servo, and a faster
+    /// controller, nearer the ideal impedance, may fail: the minimum control rate is then
+    /// not a rate above which the design is safe.
+    pub ideal_keeps_margin: bool,
     /// The same with the realized hand.
     pub realized_e_r: Option<f64>,
     /// The nominal scenario's spectral radius of the sampled loop.
@@ -177,8 +183,16 @@ impl DesignRealization {
                 sg(self.rate)
             ),
         };
+        let caution = if self.ideal_keeps_margin {
+            ""
+        } else {
+            "warning    the ideal impedance does not keep the margin in the nominal scenario: \
+             the realized hand keeps it through the controller's sampling, delay and servo, \
+             so a faster controller, nearer the ideal impedance, may fail; validate at the \
+             rate the flight computer runs (--control-rate)\n"
+        };
         format!(
-            "control    {} Hz, delay {}: minimum control rate {min}\nrealized   nominal m_v = {} kg ideal, {} kg realized (gap {} kg); e_R {} ideal, {} realized; spectral radius {}\n",
+            "control    {} Hz, delay {}: minimum control rate {min}\nrealized   nominal m_v = {} kg ideal, {} kg realized (gap {} kg); e_R {} ideal, {} realized; spectral radius {}\n{caution}",
             sg(self.rate),
             crate::report::count(self.delay as usize, "period", "periods"),
             opt(self.ideal_virtual_mass),

@@ -1011,3 +1011,70 @@ fn a_design_that_holds_only_through_the_controller_is_flagged() {
     let (code, out, _) = common::cli::vmitune(&[&args[..], &["--control-rate", "300"]].concat());
     assert_eq!(code, 1, "{out}");
 }
+
+/// With an uncertain clock phase every case names its phase (JSON `control_phase`, the
+/// CSV's `control_phase [periods]`, the text's worst case), and `--control-phase`
+/// reproduces the worst case.
+#[test]
+fn every_case_names_its_clock_phase_and_the_worst_case_is_reproduced_by_it() {
+    let dir = common::tempdir::TempDir::new("realized-phase");
+    let csv = dir.path("cases.csv");
+    let base = [
+        "validate",
+        "--problem",
+        "problems/controlled-capture.json",
+        "--design",
+        "10.5374,580.288,80.5036",
+        "--samples",
+        "5",
+        "--sweep-points",
+        "2",
+    ];
+    let v = common::cli::json_of(&[&base[..], &["--json", "--cases-csv", &csv]].concat());
+    let worst = &v["worst_case"];
+    let phase = worst["control_phase"]
+        .as_f64()
+        .expect("the worst case's phase");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = header
+        .iter()
+        .position(|h| *h == "control_phase [periods]")
+        .unwrap();
+    assert_eq!(header[col + 1], "spectral_radius [-]");
+    let phases: Vec<f64> = lines
+        .map(|l| l.split(',').nth(col).unwrap().parse().unwrap())
+        .collect();
+    assert!(
+        phases.iter().any(|&p| p != phases[0]),
+        "the phase is swept: {phases:?}"
+    );
+    assert!(phases.iter().all(|p| (0.0..0.9 + 1e-12).contains(p)));
+    // The worst case again, its target and contact fixed and its clock phase given.
+    let m_t = worst["target_mass"].as_f64().unwrap();
+    let v0 = worst["approach_speed"].as_f64().unwrap();
+    let again = common::cli::json_of(&[
+        "simulate",
+        "--problem",
+        "problems/controlled-capture.json",
+        "--design",
+        "10.5374,580.288,80.5036",
+        "--mt",
+        &m_t.to_string(),
+        "--v0",
+        &v0.to_string(),
+        "--control-phase",
+        &phase.to_string(),
+        "--json",
+    ]);
+    assert_eq!(again["realized"]["e_r"], worst["e_r"], "{again} {worst}");
+    let (_, out, _) = common::cli::vmitune(&base);
+    assert!(
+        out.contains(&format!(
+            "clock phase {} periods",
+            vmitune::report::fmt_sig(phase, 6)
+        )),
+        "{out}"
+    );
+}

@@ -82,6 +82,11 @@ pub struct CaseResult {
     /// the case fails); absent otherwise.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub held_spectral_radius: Option<f64>,
+    /// With a controller: the sampling clock's phase in this scenario, periods
+    /// (`controller.phase`, swept over `controller.phase_range` when uncertain); absent for
+    /// the ideal hand.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub control_phase: Option<f64>,
 }
 
 impl CaseResult {
@@ -236,6 +241,7 @@ pub fn case_result(
         last_contact_end: sim.contacts.last().and_then(|c| c.end),
         spectral_radius: None,
         held_spectral_radius: None,
+        control_phase: None,
     }
 }
 

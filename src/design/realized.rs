@@ -35,6 +35,7 @@ pub fn realized_case(
     let mut r = case_result(scenario, margin, &b, &sim, (p.impulse, p.energy));
     r.spectral_radius = Some(realization.spectral_radius);
     r.held_spectral_radius = held_radius(scenario);
+    r.control_phase = scenario.controller.map(|c| c.phase);
     Ok(r)
 }
 

@@ -481,6 +481,9 @@ pub const CASES_CSV_HEADER: [&str; 17] = [
     "reasons",
 ];
 
+/// The columns [`ValidationReport::cases_csv`] appends with a controller.
+pub const CONTROLLER_CSV_HEADER: [&str; 2] = ["control_phase [periods]", "spectral_radius [-]"];
+
 /// The columns [`ValidationReport::cases_csv`] appends with a grasp.
 pub const CAPTURE_CSV_HEADER: [&str; 4] = [
     "window W [s]",
@@ -509,7 +512,11 @@ impl ValidationReport {
         let opt = |x: Option<f64>| x.map_or(String::new(), num);
         let mut w = csv::Writer::from_writer(Vec::new());
         let grasp = self.capture.is_some();
+        let controlled = self.checked.iter().any(|c| c.case.control_phase.is_some());
         let mut header: Vec<&str> = CASES_CSV_HEADER.to_vec();
+        if controlled {
+            header.extend(CONTROLLER_CSV_HEADER);
+        }
         if grasp {
             header.extend(CAPTURE_CSV_HEADER);
         }
@@ -545,7 +552,13 @@ impl ValidationReport {
                 c.reasons.is_empty().to_string(),
                 c.reasons.join("; "),
             ];
-            w.write_record(row.iter().chain(&capture)).map_err(err)?;
+            let controller: Vec<String> = if controlled {
+                vec![opt(k.control_phase), opt(k.spectral_radius)]
+            } else {
+                Vec::new()
+            };
+            w.write_record(row.iter().chain(&controller).chain(&capture))
+                .map_err(err)?;
         }
         let bytes = w.into_inner().map_err(|e| crate::Error::Numerical {
             what: "validate --cases-csv",
@@ -595,12 +608,14 @@ impl ValidationReport {
             ),
         };
         out.push_str(&format!(
-            "worst e_R = {}, utilization = {}, margin held = {}, at m_t = {} kg, v0 = {} m/s, {contact}\n",
+            "worst e_R = {}, utilization = {}, margin held = {}, at m_t = {} kg, v0 = {} m/s, {contact}{}\n",
             opt(self.worst_e_r),
             g(self.worst_utilization),
             opt(self.margin_held),
             g(w.target_mass),
             g(w.approach_speed),
+            w.control_phase
+                .map_or(String::new(), |p| format!(", clock phase {} periods", g(p))),
         ));
         if let Some(l) = &self.contact_law {
             out.push_str(&format!(

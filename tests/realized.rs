@@ -430,13 +430,15 @@ fn the_realized_trace_agrees_with_an_independent_integrator() {
     use common::cli::{json_of, num};
     let dir = common::tempdir::TempDir::new("realized-trace");
     let csv = dir.path("t.csv");
-    let (m_i, d_i, k_i, m_t, k_c, d_c, v0) = (10.0, 300.0, 50.0, 50.0, 5e4, 30.0, 0.1);
     let cases = [
-        (200.0, 1usize, Some((300.0, 5.0)), 0.3),
+        (200.0, 1u32, Some((300.0, 5.0)), 0.3),
         (500.0, 0, None, 0.0),
         (120.0, 2, Some((60.0, 20.0)), 0.7),
     ];
     for (rate, delay, servo, phase) in cases {
+        // problems/paper-fig5.json's case, as reference_case's.
+        let (_, reference) = reference_case(rate, delay, servo, phase);
+        let (k_c, d_c, v0) = (reference.k_c, reference.d_c, reference.v0);
         let (rate_s, delay_s, phase_s) = (rate.to_string(), delay.to_string(), phase.to_string());
         let mut args = vec![
             "simulate",
@@ -478,21 +480,7 @@ fn the_realized_trace_agrees_with_an_independent_integrator() {
             .collect();
         assert!(inside.len() > 100, "{} rows inside", inside.len());
         let times: Vec<f64> = inside.iter().map(|r| r[0]).collect();
-        let expected = Setup {
-            m_i,
-            d_i,
-            k_i,
-            m_t,
-            k_c,
-            d_c,
-            v0,
-            rate,
-            delay,
-            servo,
-            phase,
-            h_max: 2e-6,
-        }
-        .states_at(&times);
+        let expected = reference.states_at(&times);
         let what = format!("rate {rate} delay {delay} servo {servo:?} phase {phase}");
         let mut worst: f64 = 0.0;
         for (r, (s, w)) in inside.iter().zip(&expected) {

@@ -335,6 +335,16 @@ fn a_design_or_a_rate_plot_through_a_law_with_a_controller_is_refused() {
     assert!(!std::path::Path::new(&svg).exists());
 }
 
+/// The Fig. 5 case through a Hertz law with a 500 Hz controller.
+const FIG5_HERTZ_500: [&str; 6] = [
+    "--problem",
+    "problems/paper-fig5.json",
+    "--contact-law",
+    "hertz:2e7",
+    "--control-rate",
+    "500",
+];
+
 /// The realized trace is drawn from the exact engine's phases: through a law,
 /// `simulate --trace` and `plot trace` with a controller are refused naming the trace,
 /// and write nothing (docs/physics.md section 11).
@@ -342,14 +352,7 @@ fn a_design_or_a_rate_plot_through_a_law_with_a_controller_is_refused() {
 fn the_realized_trace_through_a_law_is_refused() {
     let dir = TempDir::new("realized-law-trace");
     let (csv, svg) = (dir.path("t.csv"), dir.path("t.svg"));
-    let given = [
-        "--problem",
-        "problems/paper-fig5.json",
-        "--contact-law",
-        "hertz:2e7",
-        "--control-rate",
-        "500",
-    ];
+    let given = FIG5_HERTZ_500;
     for args in [
         [&["simulate", "--trace", &csv][..], &given].concat(),
         [&["plot", "trace", "--out", &svg][..], &given].concat(),
@@ -378,5 +381,18 @@ fn the_realized_trace_through_a_law_is_refused() {
         std::fs::read_to_string(&svg)
             .unwrap()
             .contains("commanded v_c")
+    );
+}
+
+/// The realized capture sequence is the linear contact's: a grasp with a controller
+/// through a law is refused naming the grasp (docs/physics.md section 11).
+#[test]
+fn a_grasp_with_a_controller_through_a_law_is_refused() {
+    let grasp = ["--closing-time", "0.3", "--capture-depth", "0.01"];
+    let (code, out, err) = vmitune(&[&["simulate"][..], &FIG5_HERTZ_500, &grasp].concat());
+    assert_eq!(code, 2, "{out}{err}");
+    assert!(
+        err.contains("grasp = given: expected no grasp with a controller through the hertz law"),
+        "{err}"
     );
 }

@@ -1197,19 +1197,23 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Error> {
     }
     if let (Some(path), Some(rows)) = (&args.trace, rows) {
         let commanded = realized.is_some();
-        let mut csv = String::from("t,x_h,x_t,v_h,v_t,force,in_contact");
-        csv.push_str(if commanded { ",v_c\n" } else { "\n" });
-        for r in rows {
-            csv.push_str(&format!(
-                "{:e},{:e},{:e},{:e},{:e},{:e},{}",
-                r.t, r.x_h, r.x_t, r.v_h, r.v_t, r.force, r.in_contact as u8
-            ));
-            match r.v_c.filter(|_| commanded) {
-                Some(v) => csv.push_str(&format!(",{v:e}\n")),
-                None => csv.push('\n'),
+        // Streamed: a trace may have millions of rows.
+        vmitune::output::write_atomic_with(path, |w| {
+            let header = "t,x_h,x_t,v_h,v_t,force,in_contact";
+            writeln!(w, "{header}{}", if commanded { ",v_c" } else { "" })?;
+            for r in &rows {
+                write!(
+                    w,
+                    "{:e},{:e},{:e},{:e},{:e},{:e},{}",
+                    r.t, r.x_h, r.x_t, r.v_h, r.v_t, r.force, r.in_contact as u8
+                )?;
+                match r.v_c.filter(|_| commanded) {
+                    Some(v) => writeln!(w, ",{v:e}")?,
+                    None => writeln!(w)?,
+                }
             }
-        }
-        vmitune::output::write_atomic(path, csv.as_bytes())?;
+            Ok(())
+        })?;
     }
     print_warnings(problem.unit_warnings(&o));
     if args.json {

@@ -36,6 +36,30 @@ fn closed_pipe_is_done(written: std::io::Result<()>) -> std::io::Result<()> {
 /// # Ok::<(), vmitune::Error>(())
 /// ```
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
+    write_atomic_with(path, |w| w.write_all(contents))
+}
+
+/// [`write_atomic`] of what `write` writes, through a buffer: a large output (a trace of
+/// millions of rows) is streamed to its file, not built in memory first. `write` is
+/// called once; its error fails the write as a write's would.
+///
+/// ```
+/// use std::io::Write;
+/// let dir = tempfile::tempdir().unwrap();
+/// let path = dir.path().join("rows.csv");
+/// vmitune::output::write_atomic_with(&path, |w| {
+///     for i in 0..3 {
+///         writeln!(w, "{i}")?;
+///     }
+///     Ok(())
+/// })?;
+/// assert_eq!(std::fs::read_to_string(&path).unwrap(), "0\n1\n2\n");
+/// # Ok::<(), vmitune::Error>(())
+/// ```
+pub fn write_atomic_with(
+    path: &Path,
+    write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<()> {
     let err = |e: std::io::Error| Error::Output {
         path: path.to_path_buf(),
         message: describe(&e),
@@ -46,14 +70,8 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
     // log that stderr appends to (`--trace /dev/stderr 2>> log`).
     if let Some(stream) = std_stream(path) {
         let written = match stream {
-            StdStream::Out => {
-                let mut out = std::io::stdout().lock();
-                out.write_all(contents).and_then(|()| out.flush())
-            }
-            StdStream::Err => {
-                let mut out = std::io::stderr().lock();
-                out.write_all(contents).and_then(|()| out.flush())
-            }
+            StdStream::Out => buffered(std::io::stdout().lock(), write),
+            StdStream::Err => buffered(std::io::stderr().lock(), write),
         };
         return closed_pipe_is_done(written).map_err(err);
     }
@@ -70,7 +88,7 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
             });
         }
         Some(m) if !m.is_file() => {
-            return closed_pipe_is_done(write_in_place(path, contents)).map_err(err);
+            return closed_pipe_is_done(write_in_place(path, write)).map_err(err);
         }
         // A link to a regular file: the file it names is replaced, the link stays.
         Some(_) if is_symlink(path) => std::fs::canonicalize(path).map_err(err)?,
@@ -95,7 +113,7 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
         builder.permissions(std::fs::Permissions::from_mode(0o666));
     }
     let mut tmp = builder.tempfile_in(&dir).map_err(err)?;
-    tmp.write_all(contents).map_err(err)?;
+    buffered(tmp.as_file_mut(), write).map_err(err)?;
     if let Some(m) = &existing {
         tmp.as_file()
             .set_permissions(m.permissions())
@@ -163,10 +181,21 @@ fn is_symlink(path: &Path) -> bool {
 }
 
 /// Writes into an existing non-regular file (device, FIFO) without creating or renaming.
-fn write_in_place(path: &Path, contents: &[u8]) -> std::io::Result<()> {
-    let mut f = std::fs::OpenOptions::new().write(true).open(path)?;
-    f.write_all(contents)?;
-    f.flush()
+fn write_in_place(
+    path: &Path,
+    write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> std::io::Result<()> {
+    buffered(std::fs::OpenOptions::new().write(true).open(path)?, write)
+}
+
+/// `write` into `out` through a buffer, flushed at its end.
+fn buffered<W: Write>(
+    out: W,
+    write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> std::io::Result<()> {
+    let mut out = std::io::BufWriter::with_capacity(1 << 16, out);
+    write(&mut out)?;
+    out.flush()
 }
 
 /// Whether a path given to a command is read or written.

@@ -121,6 +121,8 @@ pub enum HeldEnd {
     Unstable,
     /// Not at rest within [`MAX_HELD_PERIODS`] periods.
     Budget,
+    /// A stable loop whose state still passed 1e12 (m, m/s) on the way: not followed on.
+    Diverged,
 }
 
 impl HeldEnd {
@@ -134,6 +136,9 @@ impl HeldEnd {
             }
             HeldEnd::Budget => {
                 "the held pair was not at rest within 1e7 control periods: no bound on the rest of the held phase is claimed"
+            }
+            HeldEnd::Diverged => {
+                "the held pair's state passed 1e12 (m, m/s) although its loop's spectral radius is at most 1: no bound on the held phase is claimed"
             }
         }
     }
@@ -218,11 +223,12 @@ impl Capture {
         settle: f64,
     ) -> Self {
         let tc = record.grasp.closing_end();
-        let state = record.controller.clone().unwrap_or(ControllerState {
-            command: 0.0,
-            line: vec![0.0; controller.delay as usize],
-            next_sample: tc,
-        });
+        // Every engine of a realized run with a grasp gives its controller's state
+        // (the sampled engine; through a law a grasp is refused before the run).
+        let state = record
+            .controller
+            .clone()
+            .expect("a realized run with a grasp records its controller's state");
         Self::with_catch(record, mt, |x| {
             let (vp, held, l) = realized_held(hand, controller, mt, v0, settle, x, &state, tc);
             (vp, held, Some(l))
@@ -480,7 +486,7 @@ pub fn realized_held(
         }
         held_loop.periods += 1;
         if ![pos, v, w].iter().all(|q| q.is_finite() && q.abs() <= 1e12) {
-            held_loop.end = HeldEnd::Unstable;
+            held_loop.end = HeldEnd::Diverged;
             break;
         }
     }
@@ -504,7 +510,9 @@ fn decay_gain(om: f64, h: f64) -> (f64, f64) {
 /// section 11), from just after a sample to just after the next: over `[x, ẋ, v_c]` and
 /// the delay line (newest reading first) with a servo, over `[x, v_c]` and the line with
 /// the ideal servo; the velocities scaled by `T` (a similarity: the same eigenvalues,
-/// better conditioned). Infinite when the eigenvalues do not converge.
+/// better conditioned), by the eigenvalues of the realized engine (their fallbacks where
+/// the QR iteration stalls); 1 exactly for a free hand with the ideal servo. Infinite
+/// (taken as unstable) only when no fallback converges either.
 pub fn held_radius(hand: &Impedance, controller: &crate::controller::Controller, mt: f64) -> f64 {
     use nalgebra::DMatrix;
     let n = controller.delay as usize;
@@ -563,12 +571,14 @@ pub fn held_radius(hand: &Impedance, controller: &crate::controller::Controller,
             map[(r, j)] *= scale(r) / scale(j);
         }
     }
-    nalgebra::Schur::try_new(map, f64::EPSILON, 100_000).map_or(f64::INFINITY, |schur| {
-        schur
-            .complex_eigenvalues()
-            .iter()
-            .map(|l| l.norm())
-            .fold(0.0, f64::max)
+    if controller.servo.is_none() && k == 0.0 && d == 0.0 {
+        // A free hand with the ideal servo reads 0 (no load reaches the sensor, no spring,
+        // no damper): `[x, v_c]` is a Jordan block of eigenvalue 1 exactly and the delay
+        // line is nilpotent. The pair drifts; a computed defective 1 is only within √ε.
+        return 1.0;
+    }
+    crate::engine::sampled::eigenvalues(&map).map_or(f64::INFINITY, |lambda| {
+        lambda.iter().map(|l| l.norm()).fold(0.0, f64::max)
     })
 }
 

@@ -159,6 +159,16 @@ fn capture_section(
     let g = &c.grasp;
     let tc = g.closing_end();
     let secs = |v: Option<f64>, none: &str| v.map_or(none.to_string(), |v| format!("{} s", num(v)));
+    // The realized hand's held loop (docs/physics.md section 11) may leave a value
+    // undefined for a reason of its own: unstable, not at rest within its budget,
+    // diverged; else the ideal pair's `ideal` reason.
+    let unfollowed = |ideal: &str| {
+        c.held_loop
+            .as_ref()
+            .map(|l| l.end.reason())
+            .filter(|r| !r.is_empty())
+            .map_or(ideal.to_string(), |r| format!("– ({r})"))
+    };
     let captured = match c.miss {
         None => "yes".to_string(),
         Some(Miss::Escaped) => "no: the gap exceeded D before t_c (W < t_c)".into(),
@@ -236,16 +246,21 @@ fn capture_section(
                 "held stroke sup |x_h − x_hd| after t_c",
                 match held {
                     None => "– (not caught)".into(),
-                    Some(h) => h.stroke.map_or("unbounded (the pair drifts)".into(), |v| {
-                        format!("{} m", num(v))
-                    }),
+                    Some(h) => h
+                        .stroke
+                        .map_or(unfollowed("unbounded (the pair drifts)"), |v| {
+                            format!("{} m", num(v))
+                        }),
                 },
             ),
             (
                 "settling time after t_c",
                 match held {
                     None => "– (not caught)".into(),
-                    Some(h) => secs(h.settling_time, "never (the pair does not settle)"),
+                    Some(h) => secs(
+                        h.settling_time,
+                        &unfollowed("never (the pair does not settle)"),
+                    ),
                 },
             ),
             (
@@ -266,12 +281,22 @@ fn capture_section(
                             .max_stroke
                             .map_or(String::new(), |m| format!(" (max_stroke {} m)", num(m)))
                     ),
-                    None if held.is_some() => "unbounded (the pair drifts)".into(),
+                    None if held.is_some() => unfollowed("unbounded (the pair drifts)"),
                     None => "– (not caught)".into(),
                 },
             ),
         ],
     );
+    if let Some(l) = &c.held_loop {
+        let _ = write!(
+            out,
+            "<p>The realized held loop: {} (spectral radius {} of its one-period map holding \
+             the target), followed {} control periods after t_c.</p>",
+            if l.stable { "stable" } else { "UNSTABLE" },
+            num(l.spectral_radius),
+            l.periods
+        );
+    }
     out.push_str("<figure>");
     out.push_str(trace_svg);
     let _ = write!(
@@ -322,7 +347,7 @@ fn realization_section(out: &mut String, r: &crate::design::realized::DesignReal
         opt(r.ideal_virtual_mass),
         opt(r.realized_virtual_mass),
         sg(r.spectral_radius),
-        if r.ideal_keeps_margin {
+        if r.ideal_keeps_margin || !r.realized_keeps_margin {
             ""
         } else {
             "<p><strong>The ideal impedance does not keep the margin</strong> in the nominal \

@@ -1092,49 +1092,76 @@ pub fn count(n: usize, singular: &str, plural: &str) -> String {
 /// its held loop).
 fn capture_text(c: &CaptureJson) -> String {
     let sg = |x: f64| fmt_sig(x, 6);
+    // A realized held loop not followed to its end bounds nothing: "not bounded", not
+    // the ideal pair's "unbounded" or "never".
     let held = match &c.held {
-        Some(h) => format!(
-            "; held: stroke {}, settling time {}, peak load {}, catch impulse {} N·s; total stroke {}{}",
-            h.stroke
-                .map_or("unbounded".into(), |x| format!("{} m", sg(x))),
-            h.settling_time
-                .map_or("never (it does not settle)".into(), |x| format!(
-                    "{} s",
-                    sg(x)
-                )),
-            h.peak_load.map_or_else(
-                || {
-                    // Followed to its end without a number: the ideal servo's impulses.
-                    let followed = h.held_loop.as_ref().is_some_and(|l| {
-                        matches!(
-                            l.end,
-                            crate::capture::HeldEnd::AtRest | crate::capture::HeldEnd::Drifting
-                        )
-                    });
-                    if followed {
-                        "undefined (impulsive)"
+        Some(h) => {
+            let unfollowed = h
+                .held_loop
+                .as_ref()
+                .is_some_and(|l| !l.end.reason().is_empty());
+            format!(
+                "; held: stroke {}, settling time {}, peak load {}, catch impulse {} N·s; total stroke {}{}",
+                h.stroke.map_or(
+                    if unfollowed {
+                        "not bounded"
                     } else {
-                        "undefined"
+                        "unbounded"
                     }
-                    .to_string()
-                },
-                |x| format!("{} N", sg(x))
-            ),
-            sig6(c.catch_impulse),
-            c.total_stroke
-                .map_or("unbounded".into(), |x| format!("{} m", sg(x))),
-            h.held_loop.as_ref().map_or(String::new(), |l| format!(
-                "; held loop {} (spectral radius {}), {} after t_c",
-                if l.stable { "stable" } else { "UNSTABLE" },
-                sg(l.spectral_radius),
-                match l.end {
-                    crate::capture::HeldEnd::AtRest => "at rest",
-                    crate::capture::HeldEnd::Drifting => "drifting",
-                    crate::capture::HeldEnd::Unstable => "not followed",
-                    crate::capture::HeldEnd::Budget => "not at rest within 1e7 periods",
-                }
-            )),
-        ),
+                    .into(),
+                    |x| format!("{} m", sg(x))
+                ),
+                h.settling_time.map_or(
+                    if unfollowed {
+                        "not found"
+                    } else {
+                        "never (it does not settle)"
+                    }
+                    .into(),
+                    |x| format!("{} s", sg(x))
+                ),
+                h.peak_load.map_or_else(
+                    || {
+                        // Followed to its end without a number: the ideal servo's impulses.
+                        let followed = h.held_loop.as_ref().is_some_and(|l| {
+                            matches!(
+                                l.end,
+                                crate::capture::HeldEnd::AtRest | crate::capture::HeldEnd::Drifting
+                            )
+                        });
+                        if followed {
+                            "undefined (impulsive)"
+                        } else {
+                            "undefined"
+                        }
+                        .to_string()
+                    },
+                    |x| format!("{} N", sg(x))
+                ),
+                sig6(c.catch_impulse),
+                c.total_stroke.map_or(
+                    if unfollowed {
+                        "not bounded"
+                    } else {
+                        "unbounded"
+                    }
+                    .into(),
+                    |x| format!("{} m", sg(x))
+                ),
+                h.held_loop.as_ref().map_or(String::new(), |l| format!(
+                    "; held loop {} (spectral radius {}), {} after t_c",
+                    if l.stable { "stable" } else { "UNSTABLE" },
+                    sg(l.spectral_radius),
+                    match l.end {
+                        crate::capture::HeldEnd::AtRest => "at rest",
+                        crate::capture::HeldEnd::Drifting => "drifting",
+                        crate::capture::HeldEnd::Unstable => "not followed",
+                        crate::capture::HeldEnd::Budget => "not at rest within 1e7 periods",
+                        crate::capture::HeldEnd::Diverged => "diverged (past 1e12)",
+                    }
+                )),
+            )
+        }
         None => String::new(),
     };
     format!(

@@ -1364,18 +1364,31 @@ impl Simulation {
                  non-linear law is not drawn yet (docs/physics.md section 11)",
             ));
         }
-        let end = until.max(self.final_time);
         // Two rows per phase: a phase per period, and each contact's start and end.
-        let phases = end / controller.period() + 2.0 * self.contacts.len() as f64 + 4.0;
-        if end / step + 2.0 * phases > MAX_TRACE_ROWS as f64 {
+        let phases = until / controller.period() + 2.0 * self.contacts.len() as f64 + 4.0;
+        let max_rows = MAX_TRACE_ROWS as f64;
+        if 2.0 * phases > max_rows / 2.0 {
+            return Err(crate::Error::invalid(
+                "until",
+                number(until),
+                format!(
+                    "at most {} s: the realized run's trace to {} s has {} control periods, \
+                     each drawn, and a trace is limited to {MAX_TRACE_ROWS} rows",
+                    number(max_rows / 4.0 * controller.period()),
+                    number(until),
+                    number(phases.ceil())
+                ),
+            ));
+        }
+        if until / step + 2.0 * phases > max_rows {
             return Err(crate::Error::invalid(
                 "trace_step",
                 number(step),
                 format!(
                     "at least {} s: the realized run's trace to {} s has {} phases and a \
                      trace is limited to {MAX_TRACE_ROWS} rows",
-                    number(end / (MAX_TRACE_ROWS as f64 - 2.0 * phases).max(1.0)),
-                    number(end),
+                    number(until / (max_rows - 2.0 * phases)),
+                    number(until),
                     number(phases.ceil())
                 ),
             ));
@@ -1390,9 +1403,7 @@ impl Simulation {
         if until > run.final_time {
             engine.coast(run.final_time, until)?;
         }
-        let mut rows = engine.rows(step, scenario.equilibrium_velocity);
-        rows.retain(|r| r.t <= end);
-        Ok(rows)
+        Ok(engine.rows(step, scenario.equilibrium_velocity, until))
     }
 }
 
@@ -1475,7 +1486,7 @@ mod tests {
                 sampled_engine(&s, &settings).unwrap().without_reach_bound(),
             );
             realized_run(&mut traced, true, &s, &settings).unwrap();
-            let mut whole = traced.rows(step, s.equilibrium_velocity);
+            let mut whole = traced.rows(step, s.equilibrium_velocity, f64::INFINITY);
             // Before `until`, which may be a sample time, where the continuation ends
             // and the run to rest goes on.
             whole.retain(|r| r.t < until);

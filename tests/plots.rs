@@ -1310,3 +1310,36 @@ fn a_trace_past_the_end_of_a_separated_run_shows_its_free_motion() {
     let err = plot::trace(&run, Some(run.final_time + 10.0)).unwrap_err();
     assert!(err.to_string().starts_with("until = "), "{err}");
 }
+
+/// With a controller and a gripper the report's capture section is the realized hand's,
+/// its held loop stated (docs/physics.md section 11).
+#[test]
+fn html_report_with_a_controller_and_a_gripper_states_the_held_loop() {
+    let file = ProblemFile::load(&root().join("problems/controlled-capture.json")).unwrap();
+    let so = ScenarioOverrides {
+        grasp: GraspOverrides {
+            closing_time: Some(0.3),
+            capture_depth: Some(0.01),
+            ..GraspOverrides::default()
+        },
+        ..ScenarioOverrides::default()
+    };
+    let o = DesignOverrides {
+        grid: Some(4),
+        samples: Some(5),
+        ..DesignOverrides::default()
+    };
+    let problem = DesignProblem::from_file(&file, &so, &o).unwrap();
+    let report = RecommendReport::new(&problem)
+        .unwrap()
+        .with_realization(&problem)
+        .unwrap();
+    let page = vmitune::html::recommend_html(&problem, &report, None, None).unwrap();
+    let at = page.find("<h2>Capture</h2>").expect("a Capture section");
+    let section = &page[at..];
+    assert!(
+        section.contains("The realized held loop: stable (spectral radius"),
+        "{:.2000}",
+        section
+    );
+}

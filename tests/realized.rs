@@ -988,6 +988,7 @@ fn a_design_that_holds_only_through_the_controller_is_flagged() {
     let v = common::cli::json_of(&[&args[..], &["--json"]].concat());
     assert_eq!(v["pass"], true);
     assert_eq!(v["realization"]["ideal_keeps_margin"], false);
+    assert_eq!(v["realization"]["realized_keeps_margin"], true);
     assert!(v["realization"]["ideal_e_r"].as_f64().unwrap() > 0.0);
     let (code, out, _) = common::cli::vmitune(&args);
     assert_eq!(code, 0);
@@ -1064,5 +1065,64 @@ fn every_case_names_its_clock_phase_and_the_worst_case_is_reproduced_by_it() {
             vmitune::report::fmt_sig(phase, 6)
         )),
         "{out}"
+    );
+}
+
+/// A free hand with the ideal servo and a delay line holds the target in a drifting pair:
+/// its held loop's radius is 1 exactly for every delay (a Jordan block of eigenvalue 1
+/// and a nilpotent line), not the infinity of a QR iteration that stalls on that map
+/// (delays 3, 7, 9, 15) nor a computed defective 1 + 1e-8.
+#[test]
+fn a_free_hand_with_a_delay_line_holds_in_a_neutral_loop() {
+    let free = Impedance::new(10.0, 0.0, 0.0);
+    for delay in 0..=16 {
+        let c = Controller::new(120.0).delay(delay);
+        assert_eq!(
+            vmitune::capture::held_radius(&free, &c, 50.0),
+            1.0,
+            "delay {delay}"
+        );
+    }
+    // With a damper the loop is not defective: computed, stable, below 1.
+    let damped = Impedance::new(10.0, 30.0, 0.0);
+    for delay in [0, 3, 7] {
+        let c = Controller::new(120.0).delay(delay);
+        let r = vmitune::capture::held_radius(&damped, &c, 50.0);
+        assert!(r.is_finite() && r <= 1.0 + 1e-9, "delay {delay}: {r}");
+    }
+}
+
+/// A capture window whose end the realized engine cannot locate within its budget (a
+/// 10 m capture depth at 100 kHz) fails the validation, and the case it comes from is a
+/// failing case with that reason: the report's counts agree with its verdict.
+#[test]
+fn an_unlocated_capture_window_fails_its_own_case() {
+    let v = common::cli::run_with_timeout(
+        &[
+            "validate",
+            "--problem",
+            "problems/paper-target.json",
+            "--design",
+            "40.8214,44.1635,710.764",
+            "--capture-depth",
+            "10",
+            "--control-rate",
+            "100000",
+            "--samples",
+            "5",
+            "--sweep-points",
+            "2",
+            "--json",
+        ],
+        std::time::Duration::from_secs(60),
+    );
+    assert_eq!(v.code, Some(1), "{}", v.stderr);
+    let j: serde_json::Value = serde_json::from_str(&v.stdout).unwrap();
+    assert_eq!(j["pass"], false);
+    assert!(j["failure_count"].as_u64().unwrap() >= 1, "{j}");
+    let reasons = j["failures"][0]["reasons"].to_string();
+    assert!(
+        reasons.contains("not located within the engine's sampling budget"),
+        "{reasons}"
     );
 }

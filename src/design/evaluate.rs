@@ -581,9 +581,13 @@ pub fn summarize(problem: &DesignProblem, hand: Impedance, results: &[CaseResult
     if let Some(s) = c.max_stroke
         && max_stroke > s
     {
-        failures.push(format!(
-            "stroke {max_stroke:.6e} m exceeds max_stroke {s:e} m"
-        ));
+        failures.push(if max_stroke.is_finite() {
+            format!("stroke {max_stroke:.6e} m exceeds max_stroke {s:e} m")
+        } else {
+            // Unbounded, or not bounded: a realized held pair not at rest within its
+            // budget claims no bound (docs/physics.md section 11).
+            format!("stroke not bounded, against max_stroke {s:e} m")
+        });
     }
     if let Some(f) = c.max_peak_force
         && max_peak_force > f

@@ -105,6 +105,7 @@ pub fn design_realization(
         virtual_mass_gap: realized_vm.zip(ideal_vm).map(|(r, i)| r - i),
         ideal_e_r: ideal.first_contact().e_r,
         ideal_keeps_margin: ideal.first_contact().e_r.is_some_and(|v| v <= limit),
+        realized_keeps_margin: realized.first_contact().e_r.is_some_and(|v| v <= limit),
         realized_e_r: realized.first_contact().e_r,
         spectral_radius: realization.spectral_radius,
     }))

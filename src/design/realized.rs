@@ -164,6 +164,8 @@ pub struct DesignRealization {
     /// controller, nearer the ideal impedance, may fail: the minimum control rate is then
     /// not a rate above which the design is safe.
     pub ideal_keeps_margin: bool,
+    /// Whether the realized hand keeps it there (as `ideal_keeps_margin`).
+    pub realized_keeps_margin: bool,
     /// The same with the realized hand.
     pub realized_e_r: Option<f64>,
     /// The nominal scenario's spectral radius of the sampled loop.
@@ -184,7 +186,7 @@ impl DesignRealization {
                 sg(self.rate)
             ),
         };
-        let caution = if self.ideal_keeps_margin {
+        let caution = if self.ideal_keeps_margin || !self.realized_keeps_margin {
             ""
         } else {
             "warning    the ideal impedance does not keep the margin in the nominal scenario: \

@@ -201,7 +201,13 @@ fn case_failures(problem: &DesignProblem, c: &CaseResult) -> Vec<String> {
     if let Some(s) = problem.constraints.max_stroke
         && c.stroke > s
     {
-        out.push(format!("stroke {:.6e} m > max_stroke {s:e} m", c.stroke));
+        out.push(if c.stroke.is_finite() {
+            format!("stroke {:.6e} m > max_stroke {s:e} m", c.stroke)
+        } else {
+            // Unbounded, or not bounded: a realized held pair not at rest within its
+            // budget claims no bound (docs/physics.md section 11).
+            format!("stroke not bounded, against max_stroke {s:e} m")
+        });
     }
     if let Some(f) = problem.constraints.max_peak_force
         && c.peak_force > f
@@ -219,6 +225,13 @@ fn case_failures(problem: &DesignProblem, c: &CaseResult) -> Vec<String> {
                 k.window.unwrap_or(f64::INFINITY),
                 (1.0 + mu) * k.closing_end
             ));
+        }
+        if k.window_open == Some(crate::capture::OpenWindow::Unlocated) {
+            // The summary's failure, on the case it comes from.
+            out.push(
+                "the capture window's end was not located within the engine's sampling budget"
+                    .into(),
+            );
         }
         let speed = k.speed_excess();
         if speed > UTILIZATION_TOLERANCE {

@@ -42,25 +42,30 @@ const GAIN_DIMENSION: usize = 128;
 /// matrix: a few of its eigenvalues on one circle, symmetric enough to stall the shifts),
 /// the same for `H·m·H`, `H` a fixed Householder reflection (an orthogonal similarity:
 /// the same eigenvalues, to rounding). `None` if that stalls too.
-fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<nalgebra::Complex<f64>>> {
+pub(crate) fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<nalgebra::Complex<f64>>> {
     let of = |m: DMatrix<f64>| {
         nalgebra::Schur::try_new(m, f64::EPSILON, 100_000)
             .map(|s| s.complex_eigenvalues().iter().copied().collect())
     };
     of(m.clone())
-        .or_else(|| {
-            let n = m.nrows();
-            // The states in reverse order: a permutation, so exactly the same entries (an
-            // exact eigenvalue, a free hand's 1, stays exact).
-            of(DMatrix::from_fn(n, n, |i, j| m[(n - 1 - i, n - 1 - j)]))
-        })
-        .or_else(|| {
-            let n = m.nrows();
-            // v = (1, 2, …, n)/|·|: no symmetry of the map's index structure survives it.
-            let v = nalgebra::DVector::from_fn(n, |i, _| (i + 1) as f64).normalize();
-            let h = DMatrix::identity(n, n) - &v * v.transpose() * 2.0;
-            of(&h * m * &h)
-        })
+        .or_else(|| of(reversed(m)))
+        .or_else(|| of(reflected(m)))
+}
+
+/// `m` with its states in reverse order: a permutation similarity, so exactly the same
+/// entries (an exact eigenvalue, a free hand's 1, stays exact).
+fn reversed(m: &DMatrix<f64>) -> DMatrix<f64> {
+    let n = m.nrows();
+    DMatrix::from_fn(n, n, |i, j| m[(n - 1 - i, n - 1 - j)])
+}
+
+/// `H·m·H` for the Householder reflection `H = I − 2·v·vᵀ`, `v = (1, 2, …, n)/|·|`: an
+/// orthogonal similarity under which no symmetry of the map's index structure survives.
+fn reflected(m: &DMatrix<f64>) -> DMatrix<f64> {
+    let n = m.nrows();
+    let v = nalgebra::DVector::from_fn(n, |i, _| (i + 1) as f64).normalize();
+    let h = DMatrix::identity(n, n) - &v * v.transpose() * 2.0;
+    &h * m * &h
 }
 
 /// The modes of the one-period map apart ([`SampledEngine::apart_modes`]).
@@ -127,8 +132,9 @@ pub struct SampledEngine {
     k: u64,
     /// Whether the phase about to start begins at a sample.
     at_sample: bool,
-    /// [`SampledEngine::apart_modes`], computed once.
-    modes: Option<Modes>,
+    /// [`SampledEngine::apart_modes`], computed once, when a run apart first asks for
+    /// its bound (a loop's radii alone, [`SampledEngine::realization`], need none).
+    modes: std::cell::OnceCell<Option<Modes>>,
     /// Whether a run apart may end by the modal reach bound (else only at rest).
     reach_bound: bool,
     /// Whether the run separated by that bound (its stroke is then the run's so far).
@@ -165,13 +171,18 @@ impl SampledEngine {
         // The fastest oscillation of either phase sets the grid's spacing.
         let mut omega = (kc / mt).sqrt();
         for m in &b {
-            let lambda = eigenvalues(&DMatrix::from_column_slice(5, 5, m.as_slice()));
-            let lambda = lambda.ok_or_else(|| Error::Numerical {
-                what: "simulation",
-                message: "the sampled hand's eigenvalues did not converge".into(),
-            })?;
-            for l in &lambda {
-                omega = omega.max(l.im.abs());
+            match eigenvalues(&DMatrix::from_column_slice(5, 5, m.as_slice())) {
+                Some(lambda) => {
+                    for l in &lambda {
+                        omega = omega.max(l.im.abs());
+                    }
+                }
+                // Every |λ| is at most the largest absolute row sum: a finer grid than
+                // needed, never a coarser one.
+                None => {
+                    let rows = (0..5).map(|r| (0..5).map(|j| m[(r, j)].abs()).sum::<f64>());
+                    omega = omega.max(rows.fold(0.0, f64::max));
+                }
             }
         }
         let spacing = (std::f64::consts::PI / (POINTS_PER_HALF_PERIOD * omega)).min(period);
@@ -184,7 +195,7 @@ impl SampledEngine {
         let start = [0, 1].map(|i| geometric_start(&b[i], full[i].0, servo_time));
         let ideal = crate::engine::exact::Dynamics::new(scenario).auto_horizon();
         let horizon = horizon.unwrap_or(automatic_horizon(ideal, &controller));
-        let mut engine = SampledEngine {
+        let engine = SampledEngine {
             hand: scenario.hand,
             controller,
             target_mass: mt,
@@ -203,14 +214,13 @@ impl SampledEngine {
             line: std::iter::repeat_n(0.0, controller.delay as usize).collect(),
             k: 0,
             at_sample: false,
-            modes: None,
+            modes: std::cell::OnceCell::new(),
             reach_bound: true,
             bounded: std::cell::Cell::new(false),
             stroke: 0.0,
             steps_left: MAX_STEPS_PER_RUN,
             side_steps_left: MAX_STEPS_PER_RUN,
         };
-        engine.modes = engine.apart_modes();
         Ok(engine)
     }
 
@@ -587,7 +597,7 @@ impl SampledEngine {
     /// `max(|ẋ_h|, |v_c|)` the same way. A relative slack of 1e-9 covers the rounding
     /// of `c`.
     fn apart_bounds(&self, y: &Y) -> Option<ApartBounds> {
-        let modes = self.modes.as_ref()?;
+        let modes = self.modes.get_or_init(|| self.apart_modes()).as_ref()?;
         let z = self.scaled(y);
         let full: Vec<f64> = z
             .iter()
@@ -960,6 +970,8 @@ impl Traced {
     /// motion to run time `until` (s), samples and all, keeping its phases as the run's
     /// (docs/physics.md section 11, the realized trace).
     pub(crate) fn coast(&mut self, mut t: f64, until: f64) -> Result<()> {
+        // A budget of its own: the run's was the run's.
+        self.engine.steps_left = MAX_STEPS_PER_RUN;
         let mut y = self.last;
         let mut watch = Watch::default();
         while t < until {
@@ -969,7 +981,21 @@ impl Traced {
                 continue;
             }
             let window = ts.min(until) - t;
-            match self.phase(Mode::Free, t, &y, window, false, None, &mut watch)? {
+            let end = self
+                .phase(Mode::Free, t, &y, window, false, None, &mut watch)
+                .map_err(|e| match e {
+                    Error::Numerical { .. } => Error::invalid(
+                        "until",
+                        crate::error::number(until),
+                        format!(
+                            "a time the free motion after the realized run reaches within \
+                             {MAX_STEPS_PER_RUN} grid steps: it needed more by t = {} s",
+                            crate::error::number(t)
+                        ),
+                    ),
+                    other => other,
+                })?;
+            match end {
                 PhaseEnd::Window { y: ye } => (t, y) = (ts.min(until), ye),
                 _ => {
                     return Err(Error::Numerical {
@@ -986,10 +1012,11 @@ impl Traced {
         Ok(())
     }
 
-    /// The trace rows of the kept phases: every `step` seconds and at each phase's start
-    /// and end, each with the commanded velocity `v_c`, in the approach frame of
-    /// equilibrium velocity `u` (docs/physics.md section 11, the realized trace).
-    pub(crate) fn rows(&self, step: f64, u: f64) -> Vec<super::TraceRow> {
+    /// The trace rows of the kept phases to run time `until`: every `step` seconds and at
+    /// each phase's start and end (the last one ending at `until`), each with the
+    /// commanded velocity `v_c`, in the approach frame of equilibrium velocity `u`
+    /// (docs/physics.md section 11, the realized trace).
+    pub(crate) fn rows(&self, step: f64, u: f64, until: f64) -> Vec<super::TraceRow> {
         let e = &self.engine;
         let row = |t: f64, z: &V5, contact: bool| {
             let force = if contact { e.force_of(z) } else { 0.0 };
@@ -999,16 +1026,21 @@ impl Traced {
             r
         };
         let mut out = Vec::new();
-        for p in self.pieces.iter().filter(|p| p.end > p.start) {
+        for p in self
+            .pieces
+            .iter()
+            .filter(|p| p.end > p.start && p.start <= until)
+        {
             let i = usize::from(p.contact);
+            let end = p.end.min(until);
             let z = V5::new(p.y[0], p.y[1], e.s * p.y[2], e.s * p.y[3], e.s * p.w);
             out.push(row(p.start, &z, p.contact));
             let mut k = (p.start / step).floor() + 1.0;
-            while k * step < p.end {
+            while k * step < end {
                 out.push(row(k * step, &e.flow(i, &z, k * step - p.start), p.contact));
                 k += 1.0;
             }
-            out.push(row(p.end, &e.flow(i, &z, p.end - p.start), p.contact));
+            out.push(row(end, &e.flow(i, &z, end - p.start), p.contact));
         }
         out
     }
@@ -1257,6 +1289,40 @@ impl SampledEngine {
 mod tests {
     use super::*;
 
+    /// Both fallbacks are similarities: on a generic non-singular matrix they give its
+    /// eigenvalues, each matched to rounding.
+    #[test]
+    fn the_reversed_and_the_reflected_map_have_the_same_eigenvalues() {
+        // Entries of a linear congruential sequence in [−1, 1), 2 on the diagonal.
+        let mut x: u64 = 12345;
+        let mut next = || {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (x >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        };
+        let mut m = DMatrix::from_fn(7, 7, |_, _| 0.0);
+        for i in 0..7 {
+            for j in 0..7 {
+                m[(i, j)] = next() + if i == j { 2.0 } else { 0.0 };
+            }
+        }
+        let of = |m: DMatrix<f64>| {
+            let schur = nalgebra::Schur::try_new(m, f64::EPSILON, 100_000).unwrap();
+            let mut l: Vec<nalgebra::Complex<f64>> =
+                schur.complex_eigenvalues().iter().copied().collect();
+            l.sort_by(|a, b| a.re.total_cmp(&b.re).then(a.im.total_cmp(&b.im)));
+            l
+        };
+        let plain = of(m.clone());
+        assert!(m.determinant().abs() > 1e-3);
+        for other in [of(reversed(&m)), of(reflected(&m))] {
+            for (a, b) in plain.iter().zip(&other) {
+                assert!((a - b).norm() <= 1e-12 * m.norm(), "{a} {b}");
+            }
+        }
+    }
+
     /// The one-period map apart of a free hand with a three-period delay line stalls the plain
     /// QR iteration; the reflected matrix gives its eigenvalues: their sum is the map's
     /// trace and their product its determinant.
@@ -1276,6 +1342,10 @@ mod tests {
         );
         let lambda = eigenvalues(&m).expect("the eigenvalues after the reflection");
         assert_eq!(lambda.len(), m.nrows());
+        // Its largest is the Jordan block's 1 (position and command), within the √ε a
+        // defective eigenvalue keeps.
+        let largest = lambda.iter().map(|l| l.norm()).fold(0.0, f64::max);
+        assert!((largest - 1.0).abs() <= 1e-7, "{largest}");
         let sum: nalgebra::Complex<f64> = lambda.iter().sum();
         let product: nalgebra::Complex<f64> = lambda.iter().product();
         let scale = m.norm();

@@ -272,11 +272,16 @@ fn hand_caption(s: &Scenario) -> String {
 /// the commanded hand velocity `v_c` beside the hand's.
 pub fn trace(sim: &Simulation, until: Option<f64>) -> Result<Figure> {
     check_window(until)?;
-    let w = window(sim, until);
-    let rows = if sim.engine() == EngineKind::Sampled {
-        // Every sample is drawn (the command's steps): a window of at most
-        // MAX_ROWS / 2 control periods.
-        let period = sim.scenario.controller.map_or(0.0, |c| c.period());
+    let mut w = window(sim, until);
+    let realized = sim.engine() == EngineKind::Sampled;
+    // A realized trace draws every sample (the command's steps): a window of at most
+    // MAX_ROWS / 2 control periods. The default window is cut there (the title says how
+    // far it shows); a given `until` beyond it is refused.
+    let period = sim.scenario.controller.map_or(0.0, |c| c.period());
+    if realized && until.is_none() {
+        w = w.min(MAX_ROWS / 2.0 * period);
+    }
+    let rows = if realized {
         if w / period > MAX_ROWS / 2.0 {
             return Err(Error::invalid(
                 "until",

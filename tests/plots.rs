@@ -1309,6 +1309,16 @@ fn a_trace_past_the_end_of_a_separated_run_shows_its_free_motion() {
     let (run, _) = vmitune::realize(&fast, &settings).unwrap();
     let err = plot::trace(&run, Some(run.final_time + 10.0)).unwrap_err();
     assert!(err.to_string().starts_with("until = "), "{err}");
+    // The default window of a long realized run is cut to what a trace draws.
+    let long = fig5.with_controller(Some(vmitune::Controller::new(2e5)));
+    let (run, _) = vmitune::realize(&long, &settings).unwrap();
+    assert!(run.final_time > 1.0, "{}", run.final_time);
+    let fig = plot::trace(&run, None).unwrap();
+    assert_eq!(fig.panels[0].x.hi, 200_000.0 / 2e5);
+    assert!(fig.svg.contains(&format!(
+        "shown to t = 1 s of a {} s run",
+        plot::num(run.final_time)
+    )));
 }
 
 /// With a controller and a gripper the report's capture section is the realized hand's,

@@ -828,6 +828,7 @@ struct PlotOut {
 #[derive(Args, Debug)]
 // Refused with the reason at run time; not offered in the help.
 #[command(mut_arg("restitution", |a| a.hide(true)))]
+#[command(mut_arg("time_margin", |a| a.hide(true)))]
 struct PlotTraceArgs {
     #[command(flatten)]
     scenario: ScenarioArgs,
@@ -1454,6 +1455,12 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
     match &args.kind {
         PlotKind::Trace(a) => {
             refuse_restitution(&a.scenario, "plot trace")?;
+            refuse(
+                "--time-margin",
+                a.grasp.time_margin,
+                "the trace draws the closing and the window, not the time margin's \
+                 requirement (simulate, recommend and validate judge it)",
+            )?;
             let (problem, mut o) = given_hand_run(&a.scenario, &a.hand, &a.source)?;
             o.grasp = a.grasp.overrides();
             o.controller = a.controller.overrides();

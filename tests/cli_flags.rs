@@ -199,6 +199,23 @@ fn flags_that_cannot_matter_are_refused() {
             "--restitution",
         ),
         (
+            vec![
+                "plot",
+                "trace",
+                "--problem",
+                FIG5,
+                "--closing-time",
+                "0.5",
+                "--capture-depth",
+                "0.02",
+                "--time-margin",
+                "3",
+                "--out",
+                &out,
+            ],
+            "--time-margin",
+        ),
+        (
             vec!["plot", "fig6", "--restitution", "0.5", "--out", &out],
             "--restitution",
         ),
@@ -744,7 +761,18 @@ fn table() -> Vec<(Vec<&'static str>, Vec<Row>)> {
         (
             vec!["plot", "trace", "--problem", FIG5, "--out", "{dir}/t.svg"],
             no_restitution(with(
-                &with(&with(&figure(FIG5), GRASP_ROWS), CONTROLLER_ROWS),
+                &with(
+                    &with(
+                        &figure(FIG5),
+                        // --time-margin: refused (flags_that_cannot_matter_are_refused).
+                        &GRASP_ROWS
+                            .iter()
+                            .copied()
+                            .filter(|r| r.0 != "--time-margin")
+                            .collect::<Vec<_>>(),
+                    ),
+                    CONTROLLER_ROWS,
+                ),
                 &[
                     ("--until", Some("1"), &[]),
                     ("--design", Some("10,300,50"), &[]),
@@ -1279,6 +1307,13 @@ fn grasp_flags_reach_recommend_validate_and_the_plots() {
             ("--closing-time-range", "0:1", "grasp.closing_time_range"),
             ("--time-margin", "-1", "grasp.time_margin"),
         ] {
+            // plot trace refuses --time-margin whatever its value
+            // (flags_that_cannot_matter_are_refused).
+            let field = if flag == "--time-margin" && base[..2] == ["plot", "trace"] {
+                "no --time-margin here"
+            } else {
+                field
+            };
             let mut a = and(base, GRASP);
             match a.iter().position(|x| *x == flag) {
                 Some(i) => a[i + 1] = bad,

@@ -297,42 +297,157 @@ fn simulate_reports_the_realized_hand_through_a_law_and_its_stand_in() {
     assert!(v["realization"].get("contact_stand_in_stiffness").is_none());
 }
 
-/// recommend and validate through a law with a controller are refused naming the
-/// controller (docs/physics.md section 11); plot rate through a law names the law.
+/// plot rate through a law with a controller is refused naming the law (its margin
+/// lines are the linear contact's boundary), and writes nothing.
 #[test]
-fn a_design_or_a_rate_plot_through_a_law_with_a_controller_is_refused() {
-    let law = ["--contact-law", "hertz:2e7", "--control-rate", "250"];
-    let problem = ["--problem", "problems/controlled-capture.json"];
-    let design = ["--design", "10.5374,580.288,80.5036"];
+fn a_rate_plot_through_a_law_with_a_controller_is_refused() {
     let dir = TempDir::new("realized-law");
     let svg = dir.path("rate.svg");
-    let cases: [(Vec<&str>, &str); 3] = [
-        (
-            [&["validate"][..], &problem, &design, &law].concat(),
-            "controller.rate = 250",
-        ),
-        (
-            [&["recommend"][..], &problem, &law].concat(),
-            "controller.rate = 250",
-        ),
-        (
-            [
-                &["plot", "rate", "--out", &svg][..],
-                &problem,
-                &design,
-                &law,
-            ]
-            .concat(),
-            "contact.law = hertz",
-        ),
+    let args = [
+        "plot",
+        "rate",
+        "--out",
+        &svg,
+        "--problem",
+        "problems/controlled-capture.json",
+        "--design",
+        "10.5374,580.288,80.5036",
+        "--contact-law",
+        "hertz:2e7",
+        "--control-rate",
+        "250",
     ];
-    for (args, field) in cases {
-        let (code, out, err) = vmitune(&args);
-        assert_eq!(code, 2, "{args:?}: {out}{err}");
-        assert!(err.contains(field), "{args:?}: {err}");
-        assert_eq!(err.lines().count(), 1, "{err}");
-    }
+    let (code, out, err) = vmitune(&args);
+    assert_eq!(code, 2, "{out}{err}");
+    assert!(err.contains("contact.law = hertz"), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
     assert!(!std::path::Path::new(&svg).exists());
+}
+
+/// `problems/hertz-geometry.json` without its gripper (the realized capture sequence is
+/// the linear contact's), written to `dir`.
+fn hertz_without_grasp(dir: &TempDir) -> String {
+    let mut p: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(common::cli::root().join("problems/hertz-geometry.json")).unwrap(),
+    )
+    .unwrap();
+    p.as_object_mut().unwrap().remove("grasp");
+    dir.write("hertz.json", &p.to_string())
+}
+
+/// validate through a law with a controller (docs/physics.md section 11, "Design through
+/// a law"): its nominal realized e_R is simulate's through the law to the bit; as the rate
+/// grows (no delay, the ideal servo) it converges to the ideal hand's at first order in T;
+/// the minimum control rate it gives is confirmed by validate just above and below it.
+#[test]
+fn validate_through_a_law_with_a_controller_holds_the_realized_hand() {
+    let dir = TempDir::new("realized-law-design");
+    let problem = hertz_without_grasp(&dir);
+    let design = "126.104,241.27,6674.08";
+    let validate = |rate: &str| {
+        let args = [
+            "validate",
+            "--problem",
+            &problem,
+            "--design",
+            design,
+            "--samples",
+            "5",
+            "--sweep-points",
+            "2",
+            "--control-rate",
+            rate,
+            "--json",
+        ];
+        let (code, out, err) = vmitune(&args);
+        let v: serde_json::Value =
+            serde_json::from_str(&out).unwrap_or_else(|e| panic!("{rate} Hz: {e}: {err}"));
+        (code, v)
+    };
+    let mut gaps = Vec::new();
+    for rate in ["2500", "5000", "10000"] {
+        let (code, v) = validate(rate);
+        assert_eq!(code, 0, "{rate} Hz: {v}");
+        let r = &v["realization"];
+        gaps.push((num(r, "realized_e_r") - num(r, "ideal_e_r")).abs());
+        // Every case through the law and the realized hand.
+        let worst = &v["worst_case"];
+        assert_eq!(worst["law"]["engine"], "sampled", "{worst}");
+        assert!(worst["spectral_radius"].as_f64().is_some());
+    }
+    assert!(
+        gaps.windows(2).all(|g| (1.8..2.2).contains(&(g[0] / g[1]))),
+        "first order in T: {gaps:?}"
+    );
+    // The nominal realized e_R is simulate's through the law.
+    let (_, v) = validate("5000");
+    let sim = json_of(&[
+        "simulate",
+        "--problem",
+        &problem,
+        "--design",
+        design,
+        "--control-rate",
+        "5000",
+        "--json",
+    ]);
+    assert_eq!(
+        v["realization"]["realized_e_r"], sim["realized"]["e_r"],
+        "{} {}",
+        v["realization"], sim["realized"]
+    );
+    // The minimum control rate, confirmed.
+    let m = &v["realization"]["minimum_control_rate"];
+    let (rate, failing) = (num(m, "rate"), num(m, "failing_rate"));
+    assert!(
+        failing < rate && rate / failing <= 1.0 + 1e-3 + 1e-12,
+        "{m}"
+    );
+    assert_eq!(validate(&rate.to_string()).0, 0);
+    assert_eq!(validate(&failing.to_string()).0, 1);
+}
+
+/// recommend through a law with a controller verifies with the realized hand through the
+/// law, and its recommended design passes validate with that controller.
+#[test]
+fn recommend_through_a_law_with_a_controller_gives_a_design_validate_passes() {
+    let dir = TempDir::new("realized-law-recommend");
+    let problem = hertz_without_grasp(&dir);
+    let v = json_of(&[
+        "recommend",
+        "--problem",
+        &problem,
+        "--control-rate",
+        "500",
+        "--grid",
+        "4",
+        "--samples",
+        "5",
+        "--json",
+        "--quiet",
+    ]);
+    assert_eq!(v["status"], "recommended", "{v}");
+    assert_eq!(v["search"]["nonlinear"]["engine"], "sampled");
+    let d = &v["recommended"];
+    let design = format!(
+        "{},{},{}",
+        num(d, "hand_mass"),
+        num(d, "hand_damping"),
+        num(d, "hand_stiffness")
+    );
+    let (code, out, err) = vmitune(&[
+        "validate",
+        "--problem",
+        &problem,
+        "--design",
+        &design,
+        "--control-rate",
+        "500",
+        "--samples",
+        "5",
+    ]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.starts_with("PASS"), "{out}");
 }
 
 /// The Fig. 5 case through a Hertz law with a 500 Hz controller.

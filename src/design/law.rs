@@ -213,6 +213,130 @@ impl CaseEvaluator for LawCases<'_> {
     }
 }
 
+/// Simulates one scenario with a controller and the hand `hand` through its law: the
+/// realized run through the law (docs/physics.md section 11, "Through a non-linear law",
+/// its design), held against the scenario's own `e(v)` with margin `γ`; the prediction is
+/// the ideal hand's, as [`evaluate_law_case`]'s (the half-sine one for the linear law, the
+/// averages over its first contact through the law otherwise); the loop's radius that of
+/// [`crate::simulation::realize`] (its contact map the law's linear stand-in's).
+pub fn evaluate_realized_law_case(
+    case: &LawCase,
+    hand: Impedance,
+    margin: f64,
+    settings: &SimulationSettings,
+) -> Result<CaseResult> {
+    let scenario = case.scenario.with_hand(hand);
+    let through = law_scenario(case, hand);
+    let (sim, realization) = crate::simulation::realize(&through, settings)?;
+    let predicted = ideal_prediction(case, hand, settings)?;
+    let b = &case.boundary;
+    let mut result = case_result(&scenario, margin, b, &sim, predicted);
+    let v0 = scenario.target.approach_speed;
+    result.contact_damping = case.law.resolve(v0).map_or(0.0, |l| l.damping);
+    result.law = Some(LawCaseInfo {
+        engine: Engine::Sampled,
+        law: case.law.name(),
+        law_stiffness: case.law.spring().0,
+        impact_speed: v0,
+        restitution: b.restitution,
+        virtual_mass_limit: b.virtual_mass_limit,
+    });
+    result.spectral_radius = Some(realization.spectral_radius);
+    result.control_phase = scenario.controller.map(|c| c.phase);
+    Ok(result)
+}
+
+/// The ideal hand's prediction `(impulse, energy)` of `case` with `hand`, as
+/// [`evaluate_law_case`] holds it: the half-sine one for the linear law, else the
+/// averages of Eqs. 14 and 17 over its first contact through the law.
+fn ideal_prediction(
+    case: &LawCase,
+    hand: Impedance,
+    settings: &SimulationSettings,
+) -> Result<(Vmi, Vmi)> {
+    let ideal = law_scenario(case, hand).with_controller(None);
+    Ok(if case.law.is_linear() {
+        let p = predict(&case.scenario.with_hand(hand).with_controller(None));
+        (p.impulse, p.energy)
+    } else {
+        let (_, a) = crate::simulation::law_first_contact(&ideal, settings)?;
+        (a.impulse, a.energy)
+    })
+}
+
+/// The realized hand through the problem's contact law ([`evaluate_realized_law_case`]):
+/// a case is a [`LawCase`] ([`prepare`]) with the problem's controller.
+#[derive(Clone, Copy, Debug)]
+pub struct RealizedLawCases<'a>(pub &'a DesignProblem);
+
+impl CaseEvaluator for RealizedLawCases<'_> {
+    type Case = LawCase;
+
+    fn problem(&self) -> &DesignProblem {
+        self.0
+    }
+
+    fn prepare(&self, scenarios: &[Scenario]) -> Result<Vec<LawCase>> {
+        prepare(self.0, scenarios)
+    }
+
+    fn case(&self, case: &LawCase, hand: Impedance) -> Result<CaseResult> {
+        let p = self.0;
+        evaluate_realized_law_case(case, hand, p.settings.margin, &p.simulation)
+    }
+
+    fn scenario<'c>(&self, case: &'c LawCase) -> &'c Scenario {
+        &case.scenario
+    }
+
+    fn boundary(&self, case: &LawCase) -> Boundary {
+        case.boundary
+    }
+
+    fn first_contact(
+        &self,
+        case: &LawCase,
+        hand: Impedance,
+    ) -> Result<(ContactRecord, Option<Vmi>)> {
+        let settings = &self.0.simulation;
+        let first = crate::simulation::first_contact_with(
+            Engine::Sampled,
+            &law_scenario(case, hand),
+            settings,
+        )?;
+        // The prediction held to the margin, as the case's.
+        let (impulse, _) = ideal_prediction(case, hand, settings)?;
+        Ok((first, Some(impulse)))
+    }
+
+    fn run(
+        &self,
+        case: &LawCase,
+        hand: Impedance,
+        settings: &SimulationSettings,
+    ) -> Result<Simulation> {
+        Ok(crate::simulation::realize(&law_scenario(case, hand), settings)?.0)
+    }
+
+    fn run_horizon(&self, case: &LawCase, hand: Impedance) -> Result<f64> {
+        crate::simulation::run_horizon_with(
+            Engine::Sampled,
+            &law_scenario(case, hand),
+            &self.0.simulation,
+        )
+    }
+
+    /// Through a law the limits are settled by runs.
+    fn energy_bounds(&self) -> bool {
+        false
+    }
+
+    fn loop_stable(&self, case: &LawCase, hand: Impedance) -> Result<bool> {
+        let s = law_scenario(case, hand);
+        Ok(crate::simulation::realization(&s, &self.0.simulation)?.stable)
+    }
+}
+
 /// The scenario of `case` with `hand`, through its law: what the Runge–Kutta engine runs.
 fn law_scenario(case: &LawCase, hand: Impedance) -> Scenario {
     case.scenario.with_hand(hand).with_law(case.law)
@@ -349,9 +473,23 @@ pub fn search_from_grid(
     // engine (first contacts, then runs cut at the closing, whole runs only where those
     // do not settle it); 3. rank, refine and validate, every run by the Runge–Kutta
     // engine, each scenario with its own e(v).
-    let mut result = verify(&LawCases(problem), lin, &screened, corners, stats, progress)?;
+    let mut result = match problem.nominal.controller {
+        // The realized hand through the law verifies (docs/physics.md section 11).
+        Some(_) => verify(
+            &RealizedLawCases(problem),
+            lin,
+            &screened,
+            corners,
+            stats,
+            progress,
+        )?,
+        None => verify(&LawCases(problem), lin, &screened, corners, stats, progress)?,
+    };
     result.stats.nonlinear = Some(NonlinearSearchStats {
-        engine: ENGINE,
+        engine: match problem.nominal.controller {
+            Some(_) => Engine::Sampled,
+            None => ENGINE,
+        },
         law: law.name(),
         boundary_cases: result.validation_cases,
     });

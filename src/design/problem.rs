@@ -344,18 +344,16 @@ impl DesignProblem {
                 (s, Some(law))
             }
         };
-        // The search and validation through a law run the ideal hand (docs/physics.md
-        // section 8); the realized hand through a law is simulated, not yet designed.
-        if let (Some(law), Some(c)) = (&law, nominal.controller) {
+        // Through a law the realized hand is designed without a gripper: its capture
+        // sequence is the linear contact's (docs/physics.md section 11).
+        if let (Some(law), Some(_), Some(_)) = (&law, nominal.controller, nominal.grasp) {
             return Err(Error::invalid(
-                "controller.rate",
-                crate::error::number(c.rate),
+                "grasp",
+                "given",
                 format!(
-                    "no controller beside contact.law = {}: the realized hand through a \
-                     non-linear law is simulated (simulate) but not yet searched, validated \
-                     or plotted against the rate (docs/physics.md section 11); drop the \
-                     controller (or --control-rate) to design the ideal impedance through \
-                     the law",
+                    "no grasp with a controller through the {} law: the capture sequence of \
+                     a realized hand is modelled for the linear contact only (docs/physics.md \
+                     section 11)",
                     law.name()
                 ),
             ));

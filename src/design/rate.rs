@@ -86,9 +86,17 @@ pub fn design_realization(
     };
     let s = problem.with_hand(hand);
     let sim = &problem.simulation;
+    // Through a law, the nominal scenario through it against its own e(v0)
+    // (docs/physics.md section 11, "Through a non-linear law").
+    let (s, boundary) = match problem.law {
+        Some(_) => {
+            let law = super::law::case_law(problem, &s)?;
+            (s.with_law(law), super::law::case_boundary(&law, &s)?)
+        }
+        None => (s, matching_boundary(&s.contact, s.target.mass)),
+    };
     let ideal = crate::simulation::simulate(&s.with_controller(None), sim)?;
     let (realized, realization) = crate::simulation::realize(&s, sim)?;
-    let boundary = matching_boundary(&s.contact, s.target.mass);
     let e = boundary.restitution;
     let limit = boundary.e_r_limit(problem.settings.margin);
     let ideal_vm = ideal.first_contact_virtual_mass(e).ok();

@@ -136,7 +136,11 @@ impl DesignLawJson {
         Ok(Some(DesignLawJson {
             name: law.name(),
             law,
-            engine: super::law::ENGINE,
+            // With a controller every case is the realized hand's through the law.
+            engine: match n.controller {
+                Some(_) => crate::simulation::EngineKind::Sampled,
+                None => super::law::ENGINE,
+            },
             restitution_source: if n.contact.restitution.is_some() {
                 LawRestitutionSource::Measured
             } else {

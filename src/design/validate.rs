@@ -398,7 +398,8 @@ fn validate_law_cases(
     set: &[crate::model::Scenario],
     progress: Option<&dyn crate::progress::Progress>,
 ) -> Result<Vec<CaseResult>> {
-    use super::law::{evaluate_law_cases, prepare};
+    use super::evaluate::CaseEvaluator;
+    use super::law::{RealizedLawCases, evaluate_law_cases, prepare};
     crate::progress::stage(progress, "boundaries", set.len() as u64);
     let mut prepared = Vec::with_capacity(set.len());
     for chunk in set.chunks(PROGRESS_CHUNK) {
@@ -408,7 +409,11 @@ fn validate_law_cases(
     crate::progress::stage(progress, "validating", set.len() as u64);
     let mut cases = Vec::with_capacity(set.len());
     for chunk in prepared.chunks(PROGRESS_CHUNK) {
-        cases.extend(evaluate_law_cases(problem, hand, chunk)?);
+        cases.extend(match problem.nominal.controller {
+            // The realized hand through the law (docs/physics.md section 11).
+            Some(_) => RealizedLawCases(problem).cases(hand, chunk)?,
+            None => evaluate_law_cases(problem, hand, chunk)?,
+        });
         crate::progress::advance(progress, chunk.len() as u64);
     }
     Ok(cases)

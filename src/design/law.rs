@@ -41,6 +41,11 @@
 //!    verified by the Runge–Kutta engine;
 //! 5. *validate* the finalists by the Runge–Kutta engine over the corners plus the seeded
 //!    draws (default [`super::problem::DEFAULT_SAMPLES`], as on the linear path).
+//!
+//! **With a controller** (docs/physics.md section 11, "Through a non-linear law") the same
+//! search and validation run the realized hand through the law in place of the ideal one
+//! ([`RealizedLawCases`]): every case against its own `e(v)`, its prediction still the
+//! ideal hand's averages through the law, its loop required stable.
 
 use super::constraints::LinearConstraint;
 use super::evaluate::{CaseEvaluator, CaseResult, case_result, corner_set};

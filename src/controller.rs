@@ -1,8 +1,8 @@
 //! The flight computer that realizes the impedance (docs/physics.md section 11): its
 //! control rate, delay, clock phase and the velocity servo with the arm's inertia, as a
 //! scenario carries it ([`crate::Scenario::controller`]). The realized run it drives is
-//! [`crate::engine::sampled`]; the one-period maps and their spectral radius are
-//! [`crate::engine::sampled::realization`].
+//! [`crate::realize`]'s; the one-period maps' spectral radii are
+//! [`crate::simulation::realization`]'s.
 
 use crate::error::{Error, Result, check_range};
 use crate::limits::{MAX_MASS, MIN_MASS};

@@ -341,7 +341,7 @@ pub struct Realization {
     pub spectral_radius_apart: f64,
     /// The larger of the two.
     pub spectral_radius: f64,
-    /// `spectral_radius ≤ 1 + 1e-9` ([`crate::engine::sampled::STABLE_RADIUS`]).
+    /// `spectral_radius ≤ 1 + 1e-9` (docs/physics.md section 11).
     pub stable: bool,
     /// The samples `t_k` in `[0, t_e)` of the realized first contact (`None` if it did
     /// not end).

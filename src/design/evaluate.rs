@@ -971,10 +971,9 @@ impl<'a, E: CaseEvaluator> Verifier<'a, E> {
     /// the cases exceeds `top`, from what is cheaper than that evaluation, stopping as soon
     /// as it does: every case's first contact (its simulated and predicted utilizations
     /// and its peak force, the full evaluation's own numbers), then a short run of each
-    /// case (cut at `(1 + μ)·t_c` with a grasp, else its first [`PREFIX_CONTACTS`]
-    /// contacts: the stroke, force and capture window so far, which the rest of the run
-    /// can only raise; [`run_bound`]). `false` means only that the bound does not rule it
-    /// out.
+    /// case (cut at `(1 + μ)·t_c` with a grasp, else its first few contacts: the stroke,
+    /// force and capture window so far, which the rest of the run can only raise).
+    /// `false` means only that the bound does not rule it out.
     pub fn excess_exceeds(&self, hand: Impedance, top: f64) -> crate::Result<bool> {
         let p = self.ev.problem();
         let (margin, c) = (p.settings.margin, &p.constraints);

@@ -125,7 +125,7 @@ pub struct MinimumRate {
     /// the problem's own rate).
     pub rate: Option<f64>,
     /// The highest rate found at which it fails, Hz (`null`: it passes down to
-    /// [`MIN_SEARCHED_RATE`]).
+    /// [`super::rate::MIN_SEARCHED_RATE`]).
     pub failing_rate: Option<f64>,
     /// The bisection's relative tolerance.
     pub tolerance: f64,

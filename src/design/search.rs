@@ -664,7 +664,7 @@ pub fn linear_search(
 /// nominal impulse-based prediction if known)`) verified over `corners` (the nominal case
 /// first) by `ev`, a verdict for each as the full simulation of every corner would give it
 /// ([`Verifier`]); then the full evaluations that the ranking needs and [`finish`]; or,
-/// when none passes, the closest ([`closest`]: the smallest excess of every candidate's
+/// when none passes, the closest (the smallest excess of every candidate's
 /// full evaluation, reached by evaluating only those that lower bounds do not rule out).
 pub fn verify<E: CaseEvaluator>(
     ev: &E,

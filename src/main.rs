@@ -223,7 +223,7 @@ struct UncertaintyArgs {
     /// Margin γ in [0, 1): require m_v ≤ (1 − γ)·m_t/e [default: 0.2].
     #[arg(long, value_name = "GAMMA", allow_hyphen_values = true)]
     margin: Option<f64>,
-    /// Monte Carlo samples over the uncertainty set (0 to 100000) [default: 1000, whatever the contact law; with a non-linear one each sample is a Runge–Kutta run].
+    /// Monte Carlo samples over the uncertainty set (0 to 100000) [default: 1000, whatever the contact law; with a non-linear one each sample is a run through the law, with a controller the realized hand's].
     #[arg(long, value_name = "N")]
     samples: Option<usize>,
     /// Seed of the Monte Carlo draws [default: 1].

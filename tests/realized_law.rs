@@ -428,6 +428,16 @@ fn recommend_through_a_law_with_a_controller_gives_a_design_validate_passes() {
     ]);
     assert_eq!(v["status"], "recommended", "{v}");
     assert_eq!(v["search"]["nonlinear"]["engine"], "sampled");
+    // Its validation ran the realized hand through the law: set only by that evaluator.
+    let worst = &v["robust"]["worst_case"];
+    assert_eq!(worst["law"]["engine"], "sampled", "{worst}");
+    assert!(worst["spectral_radius"].as_f64().is_some(), "{worst}");
+    // And the report says the loop's stability through the law is an indicator.
+    assert!(
+        v["realization"]["contact_stand_in_stiffness"]
+            .as_f64()
+            .is_some()
+    );
     let d = &v["recommended"];
     let design = format!(
         "{},{},{}",
@@ -497,6 +507,36 @@ fn the_realized_trace_through_a_law_is_refused() {
             .unwrap()
             .contains("commanded v_c")
     );
+}
+
+/// recommend and validate through a law with a controller and a grasp are refused naming
+/// the grasp, before any run.
+#[test]
+fn a_design_through_a_law_with_a_controller_and_a_grasp_is_refused() {
+    let given = [
+        "--problem",
+        "problems/hertz-geometry.json",
+        "--control-rate",
+        "500",
+    ];
+    for args in [
+        [&["recommend"][..], &given].concat(),
+        [
+            &["validate", "--design", "126.104,241.27,6674.08"][..],
+            &given,
+        ]
+        .concat(),
+    ] {
+        let (code, out, err) = vmitune(&args);
+        assert_eq!(code, 2, "{args:?}: {out}{err}");
+        assert!(
+            err.contains(
+                "grasp = given: expected no grasp with a controller through the hunt_crossley law"
+            ),
+            "{err}"
+        );
+        assert_eq!(err.lines().count(), 1, "{err}");
+    }
 }
 
 /// The realized capture sequence is the linear contact's: a grasp with a controller

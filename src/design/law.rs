@@ -247,6 +247,9 @@ pub fn evaluate_realized_law_case(
         virtual_mass_limit: b.virtual_mass_limit,
     });
     result.spectral_radius = Some(realization.spectral_radius);
+    // A grasp with a controller is refused through a non-linear law; the linear law (a
+    // library's through_runge_kutta) holds its held loop as the realized hand's does.
+    result.held_spectral_radius = super::realized::held_radius(&through);
     result.control_phase = scenario.controller.map(|c| c.phase);
     Ok(result)
 }
@@ -338,7 +341,9 @@ impl CaseEvaluator for RealizedLawCases<'_> {
 
     fn loop_stable(&self, case: &LawCase, hand: Impedance) -> Result<bool> {
         let s = law_scenario(case, hand);
-        Ok(crate::simulation::realization(&s, &self.0.simulation)?.stable)
+        let held = super::realized::held_radius(&s)
+            .is_none_or(|r| r <= crate::engine::sampled::STABLE_RADIUS);
+        Ok(held && crate::simulation::realization(&s, &self.0.simulation)?.stable)
     }
 }
 
@@ -517,6 +522,50 @@ mod tests {
             .collect()
     }
 
+    #[test]
+    fn realized_law_verdicts_are_the_full_evaluations_pass() {
+        // The shipped problem without its gripper, with controllers at which some hands
+        // of the grid fail with the realized hand while others pass: the verifier's
+        // shortcuts (first contacts, the loop's stability) reach the full evaluation's
+        // verdict.
+        let mut p = problem("hertz-geometry.json", &DesignOverrides::default());
+        p.nominal.grasp = None;
+        p.capture = None;
+        for c in [
+            crate::Controller::new(100.0),
+            crate::Controller::new(150.0).phase(0.5),
+        ] {
+            p.nominal.controller = Some(c);
+            let ev = RealizedLawCases(&p);
+            let corners = prepare(&p, &corner_set(&p)).unwrap();
+            let v = Verifier::new(&ev, &corners);
+            let outcomes: Vec<(Verdict, Verdict)> = grid(&p, 3)
+                .into_par_iter()
+                .map(|hand| {
+                    let full = ev.evaluate_seq(hand, &corners).unwrap();
+                    let expected = if full.pass() {
+                        Verdict::Pass {
+                            worst_utilization: full.worst_utilization,
+                        }
+                    } else {
+                        Verdict::Fail
+                    };
+                    (v.verdict(hand, None).unwrap(), expected)
+                })
+                .collect();
+            for (i, (got, expected)) in outcomes.iter().enumerate() {
+                assert_eq!(got, expected, "{c:?}: hand {i}");
+            }
+            let pass = outcomes.iter().filter(|(_, e)| *e != Verdict::Fail).count();
+            assert!(
+                pass > 0 && pass < outcomes.len(),
+                "{c:?}: {pass} of {} pass",
+                outcomes.len()
+            );
+        }
+    }
+
+    /// The verdicts through the ideal hand's law runs are those of the full evaluation.
     #[test]
     fn law_verdicts_are_the_full_evaluations_pass() {
         // The shipped gripper (runs cut at the closing settle the capture and the stroke),

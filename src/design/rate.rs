@@ -1,7 +1,8 @@
 //! The minimum control rate of a design (docs/physics.md section 11): bisection on the
 //! rate, each step a full validation with the realized hand ([`super::validate`] through
-//! [`super::realized::RealizedCases`]), and the realization attached to the `validate`
-//! and `recommend` reports.
+//! [`super::realized::RealizedCases`], or through a contact law
+//! [`super::law::RealizedLawCases`]), and the realization attached to the `validate` and
+//! `recommend` reports.
 
 use super::problem::DesignProblem;
 use super::realized::{DesignRealization, MinimumRate};
@@ -116,6 +117,7 @@ pub fn design_realization(
         realized_keeps_margin: realized.first_contact().e_r.is_some_and(|v| v <= limit),
         realized_e_r: realized.first_contact().e_r,
         spectral_radius: realization.spectral_radius,
+        contact_stand_in_stiffness: realization.contact_stand_in_stiffness,
     }))
 }
 

@@ -41,7 +41,7 @@ pub fn realized_case(
 
 /// The spectral radius of the held loop of a scenario with a controller and a grasp
 /// ([`crate::capture::held_radius`]); `None` without either.
-fn held_radius(scenario: &Scenario) -> Option<f64> {
+pub(super) fn held_radius(scenario: &Scenario) -> Option<f64> {
     let c = scenario.controller.filter(|_| scenario.grasp.is_some())?;
     Some(crate::capture::held_radius(
         &scenario.hand,
@@ -170,6 +170,11 @@ pub struct DesignRealization {
     pub realized_e_r: Option<f64>,
     /// The nominal scenario's spectral radius of the sampled loop.
     pub spectral_radius: f64,
+    /// Through a non-linear law: the stiffness `k_eq` (N/m) of the linear stand-in whose
+    /// contact map gives the radius in contact, an indicator of the non-linear loop's
+    /// stability, not a proof (docs/physics.md section 11); absent for the linear contact.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub contact_stand_in_stiffness: Option<f64>,
 }
 
 impl DesignRealization {
@@ -186,14 +191,24 @@ impl DesignRealization {
                 sg(self.rate)
             ),
         };
-        let caution = if self.ideal_keeps_margin || !self.realized_keeps_margin {
-            ""
+        let mut caution = if self.ideal_keeps_margin || !self.realized_keeps_margin {
+            String::new()
         } else {
             "warning    the ideal impedance does not keep the margin in the nominal scenario: \
              the realized hand keeps it through the controller's sampling, delay and servo, \
              so a faster controller, nearer the ideal impedance, may fail; validate at the \
              rate the flight computer runs (--control-rate)\n"
+                .to_string()
         };
+        if let Some(k) = self.contact_stand_in_stiffness {
+            caution.push_str(&format!(
+                "warning    through the contact law, each case's loop is taken as stable by \
+                 the spectral radius in contact of its linear stand-in (k_c = {} N/m in the \
+                 nominal scenario, no damping): an indicator, not a proof; the realized runs \
+                 themselves are integrated through the law\n",
+                sg(k)
+            ));
+        }
         format!(
             "control    {} Hz, delay {}: minimum control rate {min}\nrealized   nominal m_v = {} kg ideal, {} kg realized (gap {} kg); e_R {} ideal, {} realized; spectral radius {}\n{caution}",
             sg(self.rate),

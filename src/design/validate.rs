@@ -388,7 +388,8 @@ pub fn validate_design_with_progress(
     })
 }
 
-/// The cases of a problem with a contact law, by the Runge–Kutta engine: every
+/// The cases of a problem with a contact law, by the Runge–Kutta engine (with a
+/// controller the realized hand through the law, [`super::law::RealizedLawCases`]): every
 /// scenario's boundary `e(v)` first (one stage, `boundaries`), then the runs
 /// (`validating`, in chunks between reports); the same results with or without
 /// `progress`.

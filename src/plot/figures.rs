@@ -739,8 +739,8 @@ pub fn rate(
         field: "controller".into(),
         hint: "plot rate needs a controller: give --control-rate or a controller section".into(),
     })?;
-    // The margin lines are drawn at the linear contact's closed-form boundary, and the
-    // realized hand through a law is simulated, not designed (docs/physics.md section 11).
+    // The margin lines are drawn at the linear contact's closed-form boundary, which
+    // through a law changes with the approach speed (docs/physics.md section 11).
     if let Some(law) = base.nonlinear_law() {
         return Err(Error::invalid(
             "contact.law",

@@ -198,38 +198,12 @@ pub struct CaptureRef {
 }
 
 impl Setup {
-    /// The derivative with the contact force acting only `in_contact`.
-    fn deriv_gated(&self, s: &S, w: f64, in_contact: bool) -> S {
-        let f = if in_contact {
-            self.k_c * (s[1] - s[0]) + self.d_c * (s[3] - s[2])
-        } else {
-            0.0
-        };
-        let acc_h = match self.servo {
-            Some((ws, ma)) => ws * (w - s[2]) + f / ma,
-            None => 0.0,
-        };
-        [s[2], s[3], acc_h, -f / self.m_t]
-    }
-
-    fn rk4_gated(&self, s: &S, w: f64, h: f64, c: bool) -> S {
-        let add = |a: &S, k: &S, x: f64| {
-            [
-                a[0] + x * k[0],
-                a[1] + x * k[1],
-                a[2] + x * k[2],
-                a[3] + x * k[3],
-            ]
-        };
-        let k1 = self.deriv_gated(s, w, c);
-        let k2 = self.deriv_gated(&add(s, &k1, h / 2.0), w, c);
-        let k3 = self.deriv_gated(&add(s, &k2, h / 2.0), w, c);
-        let k4 = self.deriv_gated(&add(s, &k3, h), w, c);
-        let mut o = *s;
-        for i in 0..4 {
-            o[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-        }
-        o
+    /// [`Setup::rk4`] of the linear contact with its force acting only `in_contact`.
+    fn rk4_gated(&self, s: &S, w: f64, h: f64, in_contact: bool) -> S {
+        let linear = |delta: f64, rate: f64| self.k_c * delta + self.d_c * rate;
+        let apart = |_: f64, _: f64| 0.0;
+        let force: Force = if in_contact { &linear } else { &apart };
+        self.rk4(force, s, w, h)
     }
 
     /// The first `σ ∈ (0, h]` of one RK4 step from `s` at which `g` turns non-positive

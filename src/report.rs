@@ -1100,17 +1100,15 @@ fn capture_text(c: &CaptureJson) -> String {
                 .held_loop
                 .as_ref()
                 .is_some_and(|l| !l.end.reason().is_empty());
+            // A stroke, or why there is none.
+            let metres = |x: Option<f64>| match x {
+                Some(x) => format!("{} m", sg(x)),
+                None if unfollowed => "not bounded".into(),
+                None => "unbounded".into(),
+            };
             format!(
                 "; held: stroke {}, settling time {}, peak load {}, catch impulse {} N·s; total stroke {}{}",
-                h.stroke.map_or(
-                    if unfollowed {
-                        "not bounded"
-                    } else {
-                        "unbounded"
-                    }
-                    .into(),
-                    |x| format!("{} m", sg(x))
-                ),
+                metres(h.stroke),
                 h.settling_time.map_or(
                     if unfollowed {
                         "not found"
@@ -1139,15 +1137,7 @@ fn capture_text(c: &CaptureJson) -> String {
                     |x| format!("{} N", sg(x))
                 ),
                 sig6(c.catch_impulse),
-                c.total_stroke.map_or(
-                    if unfollowed {
-                        "not bounded"
-                    } else {
-                        "unbounded"
-                    }
-                    .into(),
-                    |x| format!("{} m", sg(x))
-                ),
+                metres(c.total_stroke),
                 h.held_loop.as_ref().map_or(String::new(), |l| format!(
                     "; held loop {} (spectral radius {}), {} after t_c",
                     if l.stable { "stable" } else { "UNSTABLE" },

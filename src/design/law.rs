@@ -44,7 +44,7 @@
 //!
 //! **With a controller** (docs/physics.md section 11, "Through a non-linear law") the same
 //! search and validation run the realized hand through the law in place of the ideal one
-//! ([`RealizedLawCases`]): every case against its own `e(v)`, its prediction still the
+//! ([`LawCases`] with a controller): every case against its own `e(v)`, its prediction still the
 //! ideal hand's averages through the law, its loop required stable.
 
 use super::constraints::LinearConstraint;
@@ -158,10 +158,28 @@ pub fn evaluate_law_case(
     Ok(result)
 }
 
-/// The Runge–Kutta engine through the problem's contact law ([`evaluate_law_case`]): a
-/// case is a [`LawCase`] ([`prepare`]).
+/// The Runge–Kutta engine through the problem's contact law ([`evaluate_law_case`]), or,
+/// when the problem has a controller, the realized hand through it
+/// ([`evaluate_realized_law_case`], docs/physics.md section 11): a case is a [`LawCase`]
+/// ([`prepare`]).
 #[derive(Clone, Copy, Debug)]
 pub struct LawCases<'a>(pub &'a DesignProblem);
+
+impl LawCases<'_> {
+    /// Whether the hand is the realized one (the problem has a controller).
+    fn realized(&self) -> bool {
+        self.0.nominal.controller.is_some()
+    }
+
+    /// The engine every run of a case goes through.
+    fn engine(&self) -> Engine {
+        if self.realized() {
+            Engine::Sampled
+        } else {
+            ENGINE
+        }
+    }
+}
 
 impl CaseEvaluator for LawCases<'_> {
     type Case = LawCase;
@@ -176,7 +194,11 @@ impl CaseEvaluator for LawCases<'_> {
 
     fn case(&self, case: &LawCase, hand: Impedance) -> Result<CaseResult> {
         let p = self.0;
-        evaluate_law_case(case, hand, p.settings.margin, &p.simulation)
+        if self.realized() {
+            evaluate_realized_law_case(case, hand, p.settings.margin, &p.simulation)
+        } else {
+            evaluate_law_case(case, hand, p.settings.margin, &p.simulation)
+        }
     }
 
     fn scenario<'c>(&self, case: &'c LawCase) -> &'c Scenario {
@@ -193,7 +215,14 @@ impl CaseEvaluator for LawCases<'_> {
         hand: Impedance,
     ) -> Result<(ContactRecord, Option<Vmi>)> {
         let s = law_scenario(case, hand);
-        let (first, averages) = crate::simulation::law_first_contact(&s, &self.0.simulation)?;
+        let settings = &self.0.simulation;
+        if self.realized() {
+            let first = crate::simulation::first_contact_with(Engine::Sampled, &s, settings)?;
+            // The prediction held to the margin, as the case's.
+            let (impulse, _) = ideal_prediction(case, hand, settings)?;
+            return Ok((first, Some(impulse)));
+        }
+        let (first, averages) = crate::simulation::law_first_contact(&s, settings)?;
         // As [`evaluate_law_case`]: the linear law's prediction is the half-sine one.
         Ok((first, (!case.law.is_linear()).then_some(averages.impulse)))
     }
@@ -204,17 +233,34 @@ impl CaseEvaluator for LawCases<'_> {
         hand: Impedance,
         settings: &SimulationSettings,
     ) -> Result<Simulation> {
-        crate::simulation::simulate_with(ENGINE, &law_scenario(case, hand), settings)
+        let s = law_scenario(case, hand);
+        if self.realized() {
+            Ok(crate::simulation::realize(&s, settings)?.0)
+        } else {
+            crate::simulation::simulate_with(ENGINE, &s, settings)
+        }
     }
 
     fn run_horizon(&self, case: &LawCase, hand: Impedance) -> Result<f64> {
-        crate::simulation::run_horizon_with(ENGINE, &law_scenario(case, hand), &self.0.simulation)
+        let s = law_scenario(case, hand);
+        crate::simulation::run_horizon_with(self.engine(), &s, &self.0.simulation)
     }
 
     /// The energy bounds are the linear contact's: through a law the limits are settled by
     /// runs.
     fn energy_bounds(&self) -> bool {
         false
+    }
+
+    /// Always for the ideal hand; the realized hand's loop (and held loop) by its radii.
+    fn loop_stable(&self, case: &LawCase, hand: Impedance) -> Result<bool> {
+        if !self.realized() {
+            return Ok(true);
+        }
+        let s = law_scenario(case, hand);
+        let held = super::realized::held_radius(&s)
+            .is_none_or(|r| r <= crate::engine::sampled::STABLE_RADIUS);
+        Ok(held && crate::simulation::realization(&s, &self.0.simulation)?.stable)
     }
 }
 
@@ -270,81 +316,6 @@ fn ideal_prediction(
         let (_, a) = crate::simulation::law_first_contact(&ideal, settings)?;
         (a.impulse, a.energy)
     })
-}
-
-/// The realized hand through the problem's contact law ([`evaluate_realized_law_case`]):
-/// a case is a [`LawCase`] ([`prepare`]) with the problem's controller.
-#[derive(Clone, Copy, Debug)]
-pub struct RealizedLawCases<'a>(pub &'a DesignProblem);
-
-impl CaseEvaluator for RealizedLawCases<'_> {
-    type Case = LawCase;
-
-    fn problem(&self) -> &DesignProblem {
-        self.0
-    }
-
-    fn prepare(&self, scenarios: &[Scenario]) -> Result<Vec<LawCase>> {
-        prepare(self.0, scenarios)
-    }
-
-    fn case(&self, case: &LawCase, hand: Impedance) -> Result<CaseResult> {
-        let p = self.0;
-        evaluate_realized_law_case(case, hand, p.settings.margin, &p.simulation)
-    }
-
-    fn scenario<'c>(&self, case: &'c LawCase) -> &'c Scenario {
-        &case.scenario
-    }
-
-    fn boundary(&self, case: &LawCase) -> Boundary {
-        case.boundary
-    }
-
-    fn first_contact(
-        &self,
-        case: &LawCase,
-        hand: Impedance,
-    ) -> Result<(ContactRecord, Option<Vmi>)> {
-        let settings = &self.0.simulation;
-        let first = crate::simulation::first_contact_with(
-            Engine::Sampled,
-            &law_scenario(case, hand),
-            settings,
-        )?;
-        // The prediction held to the margin, as the case's.
-        let (impulse, _) = ideal_prediction(case, hand, settings)?;
-        Ok((first, Some(impulse)))
-    }
-
-    fn run(
-        &self,
-        case: &LawCase,
-        hand: Impedance,
-        settings: &SimulationSettings,
-    ) -> Result<Simulation> {
-        Ok(crate::simulation::realize(&law_scenario(case, hand), settings)?.0)
-    }
-
-    fn run_horizon(&self, case: &LawCase, hand: Impedance) -> Result<f64> {
-        crate::simulation::run_horizon_with(
-            Engine::Sampled,
-            &law_scenario(case, hand),
-            &self.0.simulation,
-        )
-    }
-
-    /// Through a law the limits are settled by runs.
-    fn energy_bounds(&self) -> bool {
-        false
-    }
-
-    fn loop_stable(&self, case: &LawCase, hand: Impedance) -> Result<bool> {
-        let s = law_scenario(case, hand);
-        let held = super::realized::held_radius(&s)
-            .is_none_or(|r| r <= crate::engine::sampled::STABLE_RADIUS);
-        Ok(held && crate::simulation::realization(&s, &self.0.simulation)?.stable)
-    }
 }
 
 /// The scenario of `case` with `hand`, through its law: what the Runge–Kutta engine runs.
@@ -483,23 +454,11 @@ pub fn search_from_grid(
     // engine (first contacts, then runs cut at the closing, whole runs only where those
     // do not settle it); 3. rank, refine and validate, every run by the Runge–Kutta
     // engine, each scenario with its own e(v).
-    let mut result = match problem.nominal.controller {
-        // The realized hand through the law verifies (docs/physics.md section 11).
-        Some(_) => verify(
-            &RealizedLawCases(problem),
-            lin,
-            &screened,
-            corners,
-            stats,
-            progress,
-        )?,
-        None => verify(&LawCases(problem), lin, &screened, corners, stats, progress)?,
-    };
+    // (With a controller every run is the realized hand's through the law.)
+    let ev = LawCases(problem);
+    let mut result = verify(&ev, lin, &screened, corners, stats, progress)?;
     result.stats.nonlinear = Some(NonlinearSearchStats {
-        engine: match problem.nominal.controller {
-            Some(_) => Engine::Sampled,
-            None => ENGINE,
-        },
+        engine: ev.engine(),
         law: law.name(),
         boundary_cases: result.validation_cases,
     });
@@ -536,7 +495,7 @@ mod tests {
             crate::Controller::new(150.0).phase(0.5),
         ] {
             p.nominal.controller = Some(c);
-            let ev = RealizedLawCases(&p);
+            let ev = LawCases(&p);
             let corners = prepare(&p, &corner_set(&p)).unwrap();
             let v = Verifier::new(&ev, &corners);
             let outcomes: Vec<(Verdict, Verdict)> = grid(&p, 3)

@@ -1,7 +1,7 @@
 //! The minimum control rate of a design (docs/physics.md section 11): bisection on the
 //! rate, each step a full validation with the realized hand ([`super::validate`] through
 //! [`super::realized::RealizedCases`], or through a contact law
-//! [`super::law::RealizedLawCases`]), and the realization attached to the `validate` and
+//! [`super::law::LawCases`] with its controller), and the realization attached to the `validate` and
 //! `recommend` reports.
 
 use super::problem::DesignProblem;

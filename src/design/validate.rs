@@ -389,7 +389,7 @@ pub fn validate_design_with_progress(
 }
 
 /// The cases of a problem with a contact law, by the Runge–Kutta engine (with a
-/// controller the realized hand through the law, [`super::law::RealizedLawCases`]): every
+/// controller the realized hand through the law, [`super::law::LawCases`]): every
 /// scenario's boundary `e(v)` first (one stage, `boundaries`), then the runs
 /// (`validating`, in chunks between reports); the same results with or without
 /// `progress`.
@@ -399,8 +399,7 @@ fn validate_law_cases(
     set: &[crate::model::Scenario],
     progress: Option<&dyn crate::progress::Progress>,
 ) -> Result<Vec<CaseResult>> {
-    use super::evaluate::CaseEvaluator;
-    use super::law::{RealizedLawCases, evaluate_law_cases, prepare};
+    use super::law::{evaluate_law_cases, prepare};
     crate::progress::stage(progress, "boundaries", set.len() as u64);
     let mut prepared = Vec::with_capacity(set.len());
     for chunk in set.chunks(PROGRESS_CHUNK) {
@@ -410,11 +409,7 @@ fn validate_law_cases(
     crate::progress::stage(progress, "validating", set.len() as u64);
     let mut cases = Vec::with_capacity(set.len());
     for chunk in prepared.chunks(PROGRESS_CHUNK) {
-        cases.extend(match problem.nominal.controller {
-            // The realized hand through the law (docs/physics.md section 11).
-            Some(_) => RealizedLawCases(problem).cases(hand, chunk)?,
-            None => evaluate_law_cases(problem, hand, chunk)?,
-        });
+        cases.extend(evaluate_law_cases(problem, hand, chunk)?);
         crate::progress::advance(progress, chunk.len() as u64);
     }
     Ok(cases)

@@ -1846,10 +1846,7 @@ fn a_grasp_without_closing_time_or_capture_depth_names_the_missing_one() {
         (vec!["--time-margin", "0.5"], time),
     ] {
         // paper-target.json has a grasp section of its own: a copy without it.
-        let mut target: Value =
-            serde_json::from_str(&std::fs::read_to_string(root().join(TARGET)).unwrap()).unwrap();
-        target.as_object_mut().unwrap().remove("grasp");
-        let target = dir.write("target-without-grasp.json", &target.to_string());
+        let target = common::cli::without_grasp(&dir, TARGET, "target-without-grasp.json");
         let validate = vec!["validate", "--problem", &target, "--design", DESIGN];
         for base in [base_args(Cmd::Simulate), validate] {
             expect(&[&base[..], &flags[..]].concat(), line);

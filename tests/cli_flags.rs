@@ -909,10 +909,7 @@ fn every_flag_of_every_subcommand_runs() {
     let report = dir.path("report.json");
     // The paper's target without its grasp: a controller refuses one (docs/physics.md
     // section 11).
-    let mut target: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(TARGET).unwrap()).unwrap();
-    target.as_object_mut().unwrap().remove("grasp");
-    std::fs::write(dir.path("target-no-grasp.json"), target.to_string()).unwrap();
+    common::cli::without_grasp(&dir, TARGET, "target-no-grasp.json");
     let r = run(&[
         "recommend",
         "--problem",

@@ -189,15 +189,24 @@ fn a_symlink_to_a_file_keeps_the_link_and_the_file_keeps_its_permissions() {
     assert_eq!(mode, 0o640);
 }
 
+/// A FIFO made in a temp directory (`mkfifo`: skipped where it is not available).
+fn fifo(dir: &TempDir) -> Option<String> {
+    let p = dir.path("pipe");
+    let made = Command::new("mkfifo").arg(&p).status();
+    if made.is_ok_and(|s| s.success()) {
+        Some(p)
+    } else {
+        eprintln!("skipped: mkfifo is not available");
+        None
+    }
+}
+
 #[test]
 fn a_fifo_is_written_in_place() {
     let dir = TempDir::new("fifo");
-    let fifo = dir.path("pipe");
-    let made = Command::new("mkfifo").arg(&fifo).status();
-    if !made.is_ok_and(|s| s.success()) {
-        eprintln!("skipped: mkfifo is not available");
+    let Some(fifo) = fifo(&dir) else {
         return;
-    }
+    };
     let reader = {
         let fifo = fifo.clone();
         std::thread::spawn(move || {
@@ -386,12 +395,9 @@ fn an_output_to_the_process_own_stream_goes_through_the_stream() {
 #[test]
 fn a_closed_pipe_behind_a_file_output_ends_quietly_with_success() {
     let dir = TempDir::new("closed-fifo");
-    let fifo = dir.path("pipe");
-    let made = Command::new("mkfifo").arg(&fifo).status();
-    if !made.is_ok_and(|s| s.success()) {
-        eprintln!("skipped: mkfifo is not available");
+    let Some(fifo) = fifo(&dir) else {
         return;
-    }
+    };
     // A trace far larger than a pipe's buffer: its writes meet the closed reader.
     let trace = [
         "simulate",

@@ -258,12 +258,7 @@ fn a_design_that_holds_ideally_fails_at_a_low_rate_and_the_minimum_rate_is_confi
     use common::tempdir::TempDir;
     let timeout = std::time::Duration::from_secs(120);
     let dir = TempDir::new("realized-design");
-    let mut target: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(common::cli::root().join("problems/paper-target.json")).unwrap(),
-    )
-    .unwrap();
-    target.as_object_mut().unwrap().remove("grasp");
-    let problem = dir.write("target.json", &target.to_string());
+    let problem = common::cli::without_grasp(&dir, "problems/paper-target.json", "target.json");
     let design = "21.033147932215247,867.2341902765673,1820.8404281654748";
     let validate = |extra: &[&str]| {
         let mut args = vec![
@@ -969,22 +964,25 @@ fn a_held_pair_not_at_rest_within_the_period_budget_claims_no_bound() {
     assert!(l.end.reason().contains("1e7 control periods"));
 }
 
+/// A quick validate of the shipped controller problem's recommended design.
+const VALIDATE_SHIPPED_DESIGN: [&str; 9] = [
+    "validate",
+    "--problem",
+    "problems/controlled-capture.json",
+    "--design",
+    "10.5374,580.288,80.5036",
+    "--samples",
+    "5",
+    "--sweep-points",
+    "2",
+];
+
 /// The shipped controller problem's recommended design bounces the target with its ideal
 /// impedance: the report says the realized hand keeps the margin only through the
 /// controller, so the minimum control rate is no safe floor (it fails at 300 Hz).
 #[test]
 fn a_design_that_holds_only_through_the_controller_is_flagged() {
-    let args = [
-        "validate",
-        "--problem",
-        "problems/controlled-capture.json",
-        "--design",
-        "10.5374,580.288,80.5036",
-        "--samples",
-        "5",
-        "--sweep-points",
-        "2",
-    ];
+    let args = VALIDATE_SHIPPED_DESIGN;
     let v = common::cli::json_of(&[&args[..], &["--json"]].concat());
     assert_eq!(v["pass"], true);
     assert_eq!(v["realization"]["ideal_keeps_margin"], false);
@@ -1008,17 +1006,7 @@ fn a_design_that_holds_only_through_the_controller_is_flagged() {
 fn every_case_names_its_clock_phase_and_the_worst_case_is_reproduced_by_it() {
     let dir = common::tempdir::TempDir::new("realized-phase");
     let csv = dir.path("cases.csv");
-    let base = [
-        "validate",
-        "--problem",
-        "problems/controlled-capture.json",
-        "--design",
-        "10.5374,580.288,80.5036",
-        "--samples",
-        "5",
-        "--sweep-points",
-        "2",
-    ];
+    let base = VALIDATE_SHIPPED_DESIGN;
     let v = common::cli::json_of(&[&base[..], &["--json", "--cases-csv", &csv]].concat());
     let worst = &v["worst_case"];
     let phase = worst["control_phase"]

@@ -327,12 +327,7 @@ fn a_rate_plot_through_a_law_with_a_controller_is_refused() {
 /// `problems/hertz-geometry.json` without its gripper (the realized capture sequence is
 /// the linear contact's), written to `dir`.
 fn hertz_without_grasp(dir: &TempDir) -> String {
-    let mut p: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(common::cli::root().join("problems/hertz-geometry.json")).unwrap(),
-    )
-    .unwrap();
-    p.as_object_mut().unwrap().remove("grasp");
-    dir.write("hertz.json", &p.to_string())
+    common::cli::without_grasp(dir, "problems/hertz-geometry.json", "hertz.json")
 }
 
 /// validate through a law with a controller (docs/physics.md section 11, "Design through

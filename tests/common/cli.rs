@@ -15,6 +15,15 @@ pub fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// A copy of the shipped problem file `problem` (a path under the repository) without
+/// its `grasp` section, written to `dir` as `name`; its path.
+pub fn without_grasp(dir: &super::tempdir::TempDir, problem: &str, name: &str) -> String {
+    let text = std::fs::read_to_string(root().join(problem)).unwrap();
+    let mut file: serde_json::Value = serde_json::from_str(&text).unwrap();
+    file.as_object_mut().unwrap().remove("grasp");
+    dir.write(name, &file.to_string())
+}
+
 /// What one run of the binary did.
 #[derive(Debug)]
 pub struct Run {

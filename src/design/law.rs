@@ -481,6 +481,38 @@ mod tests {
             .collect()
     }
 
+    /// On an `n³` grid of `p`'s box, the verifier's verdict of every hand through the law
+    /// is its full evaluation's, and some hands pass while others fail (`what`: the case,
+    /// for the messages).
+    fn verdicts_are_the_full_evaluations(p: &DesignProblem, n: usize, what: &str) {
+        let ev = LawCases(p);
+        let corners = prepare(p, &corner_set(p)).unwrap();
+        let v = Verifier::new(&ev, &corners);
+        let outcomes: Vec<(Verdict, Verdict)> = grid(p, n)
+            .into_par_iter()
+            .map(|hand| {
+                let full = ev.evaluate_seq(hand, &corners).unwrap();
+                let expected = if full.pass() {
+                    Verdict::Pass {
+                        worst_utilization: full.worst_utilization,
+                    }
+                } else {
+                    Verdict::Fail
+                };
+                (v.verdict(hand, None).unwrap(), expected)
+            })
+            .collect();
+        for (i, (got, expected)) in outcomes.iter().enumerate() {
+            assert_eq!(got, expected, "{what}: hand {i}");
+        }
+        let pass = outcomes.iter().filter(|(_, e)| *e != Verdict::Fail).count();
+        assert!(
+            pass > 0 && pass < outcomes.len(),
+            "{what}: {pass} of {} pass",
+            outcomes.len()
+        );
+    }
+
     #[test]
     fn realized_law_verdicts_are_the_full_evaluations_pass() {
         // The shipped problem without its gripper, with controllers at which some hands
@@ -495,32 +527,7 @@ mod tests {
             crate::Controller::new(150.0).phase(0.5),
         ] {
             p.nominal.controller = Some(c);
-            let ev = LawCases(&p);
-            let corners = prepare(&p, &corner_set(&p)).unwrap();
-            let v = Verifier::new(&ev, &corners);
-            let outcomes: Vec<(Verdict, Verdict)> = grid(&p, 3)
-                .into_par_iter()
-                .map(|hand| {
-                    let full = ev.evaluate_seq(hand, &corners).unwrap();
-                    let expected = if full.pass() {
-                        Verdict::Pass {
-                            worst_utilization: full.worst_utilization,
-                        }
-                    } else {
-                        Verdict::Fail
-                    };
-                    (v.verdict(hand, None).unwrap(), expected)
-                })
-                .collect();
-            for (i, (got, expected)) in outcomes.iter().enumerate() {
-                assert_eq!(got, expected, "{c:?}: hand {i}");
-            }
-            let pass = outcomes.iter().filter(|(_, e)| *e != Verdict::Fail).count();
-            assert!(
-                pass > 0 && pass < outcomes.len(),
-                "{c:?}: {pass} of {} pass",
-                outcomes.len()
-            );
+            verdicts_are_the_full_evaluations(&p, 3, &format!("{c:?}"));
         }
     }
 
@@ -544,32 +551,7 @@ mod tests {
             if grasp.is_none() {
                 p.capture = None;
             }
-            let ev = LawCases(&p);
-            let corners = prepare(&p, &corner_set(&p)).unwrap();
-            let v = Verifier::new(&ev, &corners);
-            let outcomes: Vec<(Verdict, Verdict)> = grid(&p, n)
-                .into_par_iter()
-                .map(|hand| {
-                    let full = ev.evaluate_seq(hand, &corners).unwrap();
-                    let expected = if full.pass() {
-                        Verdict::Pass {
-                            worst_utilization: full.worst_utilization,
-                        }
-                    } else {
-                        Verdict::Fail
-                    };
-                    (v.verdict(hand, None).unwrap(), expected)
-                })
-                .collect();
-            for (i, (got, expected)) in outcomes.iter().enumerate() {
-                assert_eq!(got, expected, "{grasp:?}: hand {i}");
-            }
-            let pass = outcomes.iter().filter(|(_, e)| *e != Verdict::Fail).count();
-            assert!(
-                pass > 0 && pass < outcomes.len(),
-                "{grasp:?}: {pass} of {} pass",
-                outcomes.len()
-            );
+            verdicts_are_the_full_evaluations(&p, n, &format!("{grasp:?}"));
         }
     }
 }

@@ -241,18 +241,24 @@ impl ForceLaw {
             return self.stiffness * delta + self.damping * rate;
         }
         let x = delta.max(0.0);
-        let xn = pow(x, self.exponent);
-        let spring = self.stiffness * xn;
         if self.damping == 0.0 {
-            spring
-        } else {
-            // Hunt–Crossley and Lankarani–Nikravesh have p = n: one power for both.
-            let xp = if self.penetration_exponent == self.exponent {
-                xn
+            self.stiffness * pow(x, self.exponent)
+        } else if self.penetration_exponent == self.exponent {
+            // Hunt–Crossley and Lankarani–Nikravesh have p = n: `δ^n·(k + d·δ̇^q)`, one
+            // power for both terms, the factor in brackets computed beside it (the
+            // integrator evaluates this law at every stage, one after another: what
+            // waits for the power is one multiplication).
+            let g = self.stiffness + self.damping * signed_pow(rate, self.rate_exponent);
+            if self.exponent == 1.5 {
+                x.sqrt() * (x * g)
             } else {
-                pow(x, self.penetration_exponent)
-            };
-            spring + self.damping * xp * signed_pow(rate, self.rate_exponent)
+                pow(x, self.exponent) * g
+            }
+        } else {
+            self.stiffness * pow(x, self.exponent)
+                + self.damping
+                    * pow(x, self.penetration_exponent)
+                    * signed_pow(rate, self.rate_exponent)
         }
     }
 

@@ -459,6 +459,25 @@ fn combine<const N: usize>(y: &[f64; N], h: f64, a: &[f64], k: &[[f64; N]]) -> [
     std::array::from_fn(|i| y[i] + h * acc[i])
 }
 
+/// [`combine`] for a stage's argument, summed from `y` on (zero coefficients skipped):
+/// after the last stage is known only its term and one addition remain, where
+/// [`combine`] has three more operations (the sum's last addition, `h·`, `y +`) on the
+/// path from one stage to the next. The argument only feeds `f`; the step's solution
+/// keeps [`combine`]'s order, which rounds once against `y` rather than once per term.
+#[inline(always)]
+fn stage_argument<const N: usize>(y: &[f64; N], h: f64, a: &[f64], k: &[[f64; N]]) -> [f64; N] {
+    let mut acc = *y;
+    for (&aj, kj) in a.iter().zip(k) {
+        if aj != 0.0 {
+            let c = h * aj;
+            for i in 0..N {
+                acc[i] += c * kj[i];
+            }
+        }
+    }
+    acc
+}
+
 /// `Σ_j c_j·k_j` (zero coefficients skipped).
 #[inline(always)]
 fn weigh<const N: usize>(c: &[f64], k: &[[f64; N]]) -> [f64; N] {
@@ -494,9 +513,12 @@ impl<const N: usize, F: Fn(&[f64; N]) -> [f64; N]> Dop853<N, F> {
         for _ in 0..200 {
             let limited = self.h >= h_limit;
             let h = self.h.min(h_limit);
-            for s in 1..12 {
-                k[s] = f(&combine(y, h, &A[s][..s], &k[..s]));
+            // The stages one by one, each row of `A` a constant: its zero coefficients
+            // are skipped at compile time, not tested per term.
+            macro_rules! stages {
+                ($($s:literal)*) => { $( k[$s] = f(&stage_argument(y, h, &A[$s][..$s], &k[..$s])); )* };
             }
+            stages!(1 2 3 4 5 6 7 8 9 10 11);
             let y1 = combine(y, h, &A[12][..12], &k[..12]);
             k[12] = f(&y1);
             let (a5, a3) = (weigh(&E5, &k[..STAGES]), weigh(&E3, &k[..STAGES]));
@@ -545,9 +567,7 @@ impl<const N: usize, F: Fn(&[f64; N]) -> [f64; N]> Dop853<N, F> {
                     // A step cut short by the limit says nothing against the size tried.
                     next_h = next_h.max(self.h.min(self.hmax));
                 }
-                for s in STAGES..STAGES_DENSE {
-                    k[s] = f(&combine(y, h, &A[s][..s], &k[..s]));
-                }
+                stages!(13 14 15);
                 let dy: [f64; N] = std::array::from_fn(|i| y1[i] - y[i]);
                 let mut c = [[0.0; N]; 7];
                 c[0] = dy;
@@ -994,8 +1014,11 @@ impl Plant {
             Mode::Active => self.law.raw(y[1], y[3]),
             _ => 0.0,
         };
-        let ah = (f - self.di * y[2] - self.ki * y[0]) / self.mi;
-        let at = -f / self.mt;
+        // What does not wait for the force (the hand's own terms, the reciprocal masses)
+        // is computed beside it: the integrator's stages follow one another through here.
+        let c = self.di * y[2] + self.ki * y[0];
+        let ah = (f - c) * (1.0 / self.mi);
+        let at = -f * (1.0 / self.mt);
         [y[2], y[3], ah, at - ah]
     }
 

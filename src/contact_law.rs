@@ -278,6 +278,15 @@ impl ForceLaw {
         }
     }
 
+    /// Whether the law is not smooth in `δ` at `δ = 0` (docs/physics.md section 8: a
+    /// contact's start in `σ = sqrt(τ)`): a clamped law with a power `n`, or with
+    /// damping `p`, that is not an integer.
+    pub fn rough_at_contact(&self) -> bool {
+        !self.adhesive
+            && (self.exponent.fract() != 0.0
+                || (self.damping != 0.0 && self.penetration_exponent.fract() != 0.0))
+    }
+
     /// Whether the damping term acts (a nonzero `d`).
     pub fn is_damped(&self) -> bool {
         self.damping > 0.0

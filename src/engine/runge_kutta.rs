@@ -186,6 +186,22 @@ const A: [[f64; STAGES_DENSE - 1]; STAGES_DENSE] = {
     a
 };
 
+/// The nodes `c_s = Σ_j a_sj` of the stages (the pair's row-sum condition), where a
+/// non-autonomous right-hand side is evaluated: the variable of [`Dop853::in_sqrt_time`].
+const C: [f64; STAGES_DENSE] = {
+    let mut c = [0.0; STAGES_DENSE];
+    let mut s = 1;
+    while s < STAGES_DENSE {
+        let mut j = 0;
+        while j < s {
+            c[s] += A[s][j];
+            j += 1;
+        }
+        s += 1;
+    }
+    c
+};
+
 /// The 5th-order error estimator `E5` (on stages 0–12).
 #[allow(clippy::excessive_precision)]
 const E5: [f64; STAGES] = [
@@ -309,13 +325,17 @@ const MAX_FACTOR: f64 = 10.0;
 /// The smallest change after two rejections in a row, from their observed order.
 const MIN_ORDER_FACTOR: f64 = 1e-3;
 
-/// One accepted step's dense output: the 7th-order continuous extension on `[t0, t0 + h]`.
+/// One accepted step's dense output: the 7th-order continuous extension on `[t0, t0 + h]`
+/// of the integration variable — the time, or `σ = sqrt(τ)` of a contact's start
+/// (docs/physics.md section 8; `sqrt_time`), whose times are `σ²`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Dense<const N: usize> {
-    /// Step start.
+    /// Step start, in the integration variable.
     pub t0: f64,
-    /// Step size.
+    /// Step size, in the integration variable.
     pub h: f64,
+    /// Whether the variable is `σ = sqrt(τ)` rather than the time `τ`.
+    pub sqrt_time: bool,
     /// The solution at `t0`.
     y0: [f64; N],
     /// The 8th-order solution at `t0 + h`.
@@ -326,9 +346,26 @@ pub struct Dense<const N: usize> {
 }
 
 impl<const N: usize> Dense<N> {
-    /// Step end `t0 + h`.
+    /// The time of the integration variable's value `u`.
+    fn time_of(&self, u: f64) -> f64 {
+        if self.sqrt_time { u * u } else { u }
+    }
+
+    /// Step start, s (phase time).
+    pub fn t_start(&self) -> f64 {
+        self.time_of(self.t0)
+    }
+
+    /// Step end `t0 + h`, s (phase time).
     pub fn t1(&self) -> f64 {
-        self.t0 + self.h
+        self.time_of(self.t0 + self.h)
+    }
+
+    /// The step's fraction `s = (u − t0)/h` of time `t`, in the integration variable
+    /// (`u = sqrt(t)` in `σ`).
+    fn fraction(&self, t: f64) -> f64 {
+        let u = if self.sqrt_time { t.sqrt() } else { t };
+        (u - self.t0) / self.h
     }
 
     /// The interpolated solution at `t` (7th order; exact at both ends).
@@ -336,7 +373,11 @@ impl<const N: usize> Dense<N> {
         if t == self.t1() {
             return self.y1;
         }
-        let s = (t - self.t0) / self.h;
+        self.eval_fraction(self.fraction(t))
+    }
+
+    /// The interpolated solution at the step's fraction `s` ([`Dense::fraction`]).
+    fn eval_fraction(&self, s: f64) -> [f64; N] {
         let s1 = 1.0 - s;
         let f = &self.f;
         std::array::from_fn(|i| {
@@ -394,6 +435,17 @@ fn antiderivative_at(c: &[f64], s: f64) -> f64 {
         * s
 }
 
+/// The monomial coefficients (up to 18) of `c(s)·dτ/ds` on a step `d` in `σ = sqrt(τ)`:
+/// `dτ/ds = 2h·(t0 + h·s)` with `σ = t0 + h·s` (`c` up to 17 coefficients).
+fn times_dtau<const N: usize>(c: &[f64], d: &Dense<N>) -> [f64; 18] {
+    let mut q = [0.0; 18];
+    for (j, cj) in c.iter().enumerate() {
+        q[j] += 2.0 * d.h * d.t0 * cj;
+        q[j + 1] += 2.0 * d.h * d.h * cj;
+    }
+    q
+}
+
 /// The monomial coefficients of the square of a polynomial of degree at most 8.
 fn square(c: &[f64; 9]) -> [f64; 17] {
     let mut q = [0.0; 17];
@@ -439,6 +491,9 @@ pub struct Dop853<const N: usize, F: Fn(&[f64; N]) -> [f64; N]> {
     atol: [f64; N],
     /// Largest step.
     pub hmax: f64,
+    /// The variable is `σ = sqrt(τ)`: `f` is the time derivative, each stage's `2σ·f`
+    /// ([`Dop853::in_sqrt_time`]).
+    sqrt_time: bool,
     /// The size and error estimate of the last accepted step.
     last: Option<(f64, f64)>,
     /// Tries rejected by the error test so far.
@@ -497,9 +552,19 @@ impl<const N: usize, F: Fn(&[f64; N]) -> [f64; N]> Dop853<N, F> {
             rtol,
             atol,
             hmax,
+            sqrt_time: false,
             last: None,
             rejections: 0,
         }
+    }
+
+    /// The same integrator in the variable `σ = sqrt(τ)` (docs/physics.md section 8, a
+    /// contact's start): `t`, `h` and `hmax` are in `σ`, and the system integrated is
+    /// `dy/dσ = 2σ·f(y)` (`f` still the time derivative), every stage's factor `2σ` taken
+    /// at its node `σ + c_s·h`.
+    pub fn in_sqrt_time(mut self) -> Self {
+        self.sqrt_time = true;
+        self
     }
 
     /// The largest step not beyond `h_limit` that passes the error test, without moving.
@@ -508,19 +573,31 @@ impl<const N: usize, F: Fn(&[f64; N]) -> [f64; N]> Dop853<N, F> {
         let y = &self.y;
         let mut rejected = false;
         let mut last_rejection: Option<(f64, f64)> = None;
+        let (t0, sqrt_time) = (self.t, self.sqrt_time);
+        // The derivative in the integration variable at stage `s` from the time
+        // derivative `k`: `k` itself, or `2σ_s·k` in `σ` (a predictable branch).
+        let scaled = |s: usize, h: f64, k: [f64; N]| -> [f64; N] {
+            if sqrt_time {
+                let c = 2.0 * (t0 + C[s] * h);
+                k.map(|v| c * v)
+            } else {
+                k
+            }
+        };
         let mut k = [[0.0; N]; STAGES_DENSE];
-        k[0] = self.f0;
         for _ in 0..200 {
             let limited = self.h >= h_limit;
             let h = self.h.min(h_limit);
+            k[0] = scaled(0, h, self.f0);
             // The stages one by one, each row of `A` a constant: its zero coefficients
             // are skipped at compile time, not tested per term.
             macro_rules! stages {
-                ($($s:literal)*) => { $( k[$s] = f(&stage_argument(y, h, &A[$s][..$s], &k[..$s])); )* };
+                ($($s:literal)*) => { $( k[$s] = scaled($s, h, f(&stage_argument(y, h, &A[$s][..$s], &k[..$s]))); )* };
             }
             stages!(1 2 3 4 5 6 7 8 9 10 11);
             let y1 = combine(y, h, &A[12][..12], &k[..12]);
-            k[12] = f(&y1);
+            let f1 = f(&y1);
+            k[12] = scaled(12, h, f1);
             let (a5, a3) = (weigh(&E5, &k[..STAGES]), weigh(&E3, &k[..STAGES]));
             let (mut e5, mut e3) = (0.0, 0.0);
             for i in 0..N {
@@ -580,11 +657,12 @@ impl<const N: usize, F: Fn(&[f64; N]) -> [f64; N]> Dop853<N, F> {
                     dense: Dense {
                         t0: self.t,
                         h,
+                        sqrt_time,
                         y0: *y,
                         y1,
                         f: c,
                     },
-                    f1: k[12],
+                    f1,
                     next_h,
                     err,
                 });
@@ -619,7 +697,7 @@ impl<const N: usize, F: Fn(&[f64; N]) -> [f64; N]> Dop853<N, F> {
 
     /// Moves to the end of a proposed step.
     pub fn accept(&mut self, p: &Proposal<N>) {
-        self.t = p.dense.t1();
+        self.t = p.dense.t0 + p.dense.h;
         self.y = p.dense.y1;
         self.f0 = p.f1;
         self.h = p.next_h;
@@ -664,6 +742,9 @@ pub(super) struct ScanSetup<const N: usize> {
     pub(super) hmax: f64,
     /// The absolute tolerances.
     pub(super) atol: [f64; N],
+    /// Integrate in `σ = sqrt(τ)` (docs/physics.md section 8: a contact's start under a
+    /// law not smooth at `δ = 0`); `h0` is still a time, and `hmax` must be infinite.
+    pub(super) sqrt_time: bool,
 }
 
 /// The dense output of one step (truncated at `t_end`) sampled at [`SAMPLES`]` + 1`
@@ -681,7 +762,7 @@ impl<const N: usize> Samples<N> {
             if i == SAMPLES {
                 t_end
             } else {
-                d.t0 + (t_end - d.t0) * (i as f64 / SAMPLES as f64)
+                d.t_start() + (t_end - d.t_start()) * (i as f64 / SAMPLES as f64)
             }
         });
         let ys = std::array::from_fn(|i| if i == 0 { d.y0 } else { d.eval(ts[i]) });
@@ -705,15 +786,22 @@ fn scan<const N: usize>(
         signals.len() <= MAX_SIGNALS,
         "at most {MAX_SIGNALS} signals"
     );
+    // The integration variable's end and first step: the time's, or their square roots.
+    let sqrt_time = setup.sqrt_time && setup.hmax == f64::INFINITY;
+    let var = |t: f64| if sqrt_time { t.sqrt() } else { t };
+    let end = var(setup.window);
     let mut st = Dop853::new(
         rhs,
         0.0,
         setup.y0,
-        setup.h0,
+        var(setup.h0),
         RELATIVE_TOLERANCE,
         setup.atol,
         setup.hmax,
     );
+    if sqrt_time {
+        st = st.in_sqrt_time();
+    }
     let n = signals.len();
     let mut start = [0.0; MAX_SIGNALS];
     let mut armed = [false; MAX_SIGNALS];
@@ -722,8 +810,8 @@ fn scan<const N: usize>(
         armed[k] = s.inside(start[k]);
     }
     let mut steps = 0usize;
-    while st.t < setup.window {
-        let p = st.propose(setup.window - st.t)?;
+    while st.t < end {
+        let p = st.propose(end - st.t)?;
         let d = &p.dense;
         let samples = Samples::of(d, d.t1());
         let mut vals = start;
@@ -758,7 +846,10 @@ fn scan<const N: usize>(
         start = vals;
         st.accept(&p);
         if observe(d, d.t1(), &samples) {
-            return Ok(ScanEnd::Stopped { tau: st.t, y: st.y });
+            return Ok(ScanEnd::Stopped {
+                tau: d.t1(),
+                y: st.y,
+            });
         }
         steps += 1;
         if steps > MAX_STEPS_PER_PHASE {
@@ -1291,6 +1382,7 @@ pub fn free_collision(
             RELATIVE_TOLERANCE * sc.length,
             RELATIVE_TOLERANCE * sc.speed,
         ],
+        sqrt_time: false,
     };
     let mut peak_force = 0.0f64;
     let mut max_pen = 0.0f64;
@@ -1761,6 +1853,11 @@ impl Engine for LawEngine<'_> {
             h0: (1e-3 * sc.time).min(hmax),
             hmax,
             atol: *atol,
+            // A contact's start under a law not smooth at δ = 0 (docs/physics.md
+            // section 8): in σ = sqrt(τ).
+            sqrt_time: mode == Mode::Active
+                && y[1] <= 1e-6 * sc.length
+                && plant.law.rough_at_contact(),
         };
         if let Some(obs) = observer.as_mut() {
             obs(Piece::Start { t, y: &y, mode });
@@ -1872,6 +1969,45 @@ pub(crate) fn first_contact_averages(first: &[Kept], hand: &Impedance, duration:
         let d = &k.dense;
         let (px, pv) = (d.polynomial(0), d.polynomial(2));
         let pv2 = square(&pv);
+        // The integrands of Eqs. (14) and (17) at a node with state `y` and inner
+        // integrals (since `a`) `dx`, `dv2`; `None` where the hand does not move forward.
+        let integrands = |y: &[f64; 4], (dx, dv2): (f64, f64)| {
+            let (xh, vh) = (y[0], y[2]);
+            (vh > 0.0 && vh.is_finite()).then(|| {
+                (
+                    mi + (di * xh + ki * (int_x + dx)) / vh,
+                    mi + (2.0 * di * (int_v2 + dv2) + ki * xh * xh) / (vh * vh),
+                )
+            })
+        };
+        if d.sqrt_time {
+            // A step in σ = sqrt(τ) (docs/physics.md section 8): dτ = 2σ·dσ with
+            // σ = t0 + h·s, both the outer nodes and the inner integrals in s.
+            let (sa, sb) = (d.fraction(a - k.offset), d.fraction(b - k.offset));
+            let (qx, qv2) = (times_dtau(&px, d), times_dtau(&pv2, d));
+            let (xa, v2a) = (antiderivative_at(&qx, sa), antiderivative_at(&qv2, sa));
+            let inner = |s: f64| {
+                (
+                    antiderivative_at(&qx, s) - xa,
+                    antiderivative_at(&qv2, s) - v2a,
+                )
+            };
+            let half = 0.5 * (sb - sa);
+            for (xi, wi) in x.iter().zip(&w) {
+                let s = sa + half * (1.0 + xi);
+                let Some((imp, en)) = integrands(&d.eval_fraction(s), inner(s)) else {
+                    return Averages::undefined(Undefined::HandReverses);
+                };
+                let weight = half * wi * 2.0 * d.h * (d.t0 + d.h * s);
+                out_imp += weight * imp;
+                out_energy += weight * en;
+            }
+            let (dx, dv2) = inner(sb);
+            int_x += dx;
+            int_v2 += dv2;
+            a = b;
+            continue;
+        }
         let s_of = |t: f64| (t - k.offset - d.t0) / d.h;
         let sa = s_of(a);
         let (xa, v2a) = (antiderivative_at(&px, sa), antiderivative_at(&pv2, sa));
@@ -1885,14 +2021,11 @@ pub(crate) fn first_contact_averages(first: &[Kept], hand: &Impedance, duration:
         let h = 0.5 * (b - a);
         for (xi, wi) in x.iter().zip(&w) {
             let t = a + h * (1.0 + xi);
-            let y = d.eval(t - k.offset);
-            let (xh, vh) = (y[0], y[2]);
-            if !(vh > 0.0 && vh.is_finite()) {
+            let Some((imp, en)) = integrands(&d.eval(t - k.offset), inner(t)) else {
                 return Averages::undefined(Undefined::HandReverses);
-            }
-            let (dx, dv2) = inner(t);
-            out_imp += h * wi * (mi + (di * xh + ki * (int_x + dx)) / vh);
-            out_energy += h * wi * (mi + (2.0 * di * (int_v2 + dv2) + ki * xh * xh) / (vh * vh));
+            };
+            out_imp += h * wi * imp;
+            out_energy += h * wi * en;
         }
         let (dx, dv2) = inner(b);
         int_x += dx;
@@ -2053,40 +2186,127 @@ mod tests {
     /// A unit Hertz collision `δ̈ = −δ₊^1.5` from `δ = 0`, `δ̇ = 1`, by the pair alone:
     /// `(accepted steps, rejected tries, contact time)`, the time where the dense output's
     /// `δ` falls through 0.
-    fn hertz_collision() -> (usize, usize, f64) {
-        let f = |y: &[f64; 2]| [y[1], -(y[0].max(0.0) * y[0].max(0.0).sqrt())];
-        let atol = [PENETRATION_ATOL, PENETRATION_ATOL];
-        let mut st = Dop853::new(f, 0.0, [0.0, 1.0], 1e-3, RELATIVE_TOLERANCE, atol, 1.0);
+    /// The contact from `y0` (`δ = y[1] = 0`, rising) of `ẏ = f(y)` integrated in time
+    /// (first step `h0`, at most `hmax`) or (`sqrt`) in `σ = sqrt(τ)` (first step
+    /// `sqrt(h0)`, unbounded) until `δ` falls through 0: its steps, rejected tries, end
+    /// time and end state.
+    fn contact<const N: usize>(
+        f: impl Fn(&[f64; N]) -> [f64; N],
+        y0: [f64; N],
+        atol: [f64; N],
+        (h0, hmax): (f64, f64),
+        sqrt: bool,
+    ) -> (usize, usize, f64, [f64; N]) {
+        let (h0, hmax) = if sqrt {
+            (h0.sqrt(), f64::INFINITY)
+        } else {
+            (h0, hmax)
+        };
+        let mut st = Dop853::new(f, 0.0, y0, h0, RELATIVE_TOLERANCE, atol, hmax);
+        if sqrt {
+            st = st.in_sqrt_time();
+        }
         let mut steps = 0;
         loop {
             let p = st.propose(f64::INFINITY).unwrap();
             steps += 1;
             let d = p.dense;
-            if d.y1[0] < 0.0 {
-                let (mut a, mut b) = (d.t0, d.t1());
+            assert_eq!(d.sqrt_time, sqrt);
+            if d.y1[1] < 0.0 {
+                let (mut a, mut b) = (d.t_start(), d.t1());
                 for _ in 0..200 {
                     let m = 0.5 * (a + b);
-                    if d.eval(m)[0] > 0.0 { a = m } else { b = m }
+                    if d.eval(m)[1] > 0.0 { a = m } else { b = m }
                 }
-                return (steps, st.rejections, b);
+                return (steps, st.rejections, b, d.eval(b));
             }
             st.accept(&p);
             assert!(steps < 1000);
         }
     }
 
+    /// A unit Hertz collision `ẍ = −x^1.5` from `[0, 1]` ([`contact`]).
+    fn hertz_collision(sqrt: bool) -> (usize, usize, f64) {
+        // y = [ẋ, x]: the penetration second, as [`contact`] reads it.
+        let f = |y: &[f64; 2]| [-(y[1].max(0.0) * y[1].max(0.0).sqrt()), y[0]];
+        let atol = [PENETRATION_ATOL, PENETRATION_ATOL];
+        let (steps, rejections, t, _) = contact(f, [1.0, 0.0], atol, (1e-3, 1.0), sqrt);
+        (steps, rejections, t)
+    }
+
     #[test]
     fn a_hertz_collision_takes_few_tries_and_keeps_its_closed_form_time() {
-        let (steps, rejections, t) = hertz_collision();
         // T = 3.218065459719043·(m/k)^(2/5)·v^(−1/5) (tests/nonlinear.rs derives the
         // constant).
         let exact = 3.218_065_459_719_043;
+        let (steps, rejections, t) = hertz_collision(false);
         assert!(((t - exact) / exact).abs() < 1e-10, "{t} vs {exact}");
         // The standard controller alone: 47 steps and 21 rejected tries (the order
         // estimate after two rejections and the predictive controller: 45 and 18).
         assert!(
             steps <= 45 && rejections <= 18,
             "{steps} steps, {rejections} rejections"
+        );
+        // In σ = sqrt(τ) (docs/physics.md section 8): the same time. (Here, with
+        // absolute tolerances, the steps graded away from the start in time are few.)
+        let (steps_s, rejections_s, t) = hertz_collision(true);
+        assert!(((t - exact) / exact).abs() < 1e-10, "{t} vs {exact}");
+        assert!(
+            steps_s + rejections_s <= steps + rejections,
+            "{steps_s} steps, {rejections_s} rejections in σ"
+        );
+    }
+
+    /// The shipped first contact (`problems/hertz-geometry.json`: Hunt–Crossley, the
+    /// hand at rest) integrated in time and in `σ = sqrt(τ)`, with the engine's
+    /// tolerances: the same contact to the tolerance, in far fewer tries — in time the
+    /// hand's deflection and velocity, rising from 0 as powers of `τ`, are held to their
+    /// own relative accuracy and the steps grow by a fixed ratio from 1e-7 s.
+    #[test]
+    fn a_first_contact_from_rest_takes_far_fewer_tries_in_sqrt_time() {
+        let (mi, di, ki, mt) = (120.0, 300.0, 10.0, 144.818_001_241_800_72);
+        let (k, d) = (2.0e7, 1.2e8);
+        let law = ForceLaw {
+            stiffness: k,
+            exponent: 1.5,
+            damping: d,
+            penetration_exponent: 1.5,
+            rate_exponent: 1.0,
+            adhesive: false,
+        };
+        assert!(law.rough_at_contact());
+        let plant = Plant {
+            law,
+            rule: SeparationRule::Penetration,
+            mi,
+            di,
+            ki,
+            mt,
+        };
+        let v0 = 0.05;
+        let sc = scales(&law, mi * mt / (mi + mt), v0);
+        let atol = [
+            RELATIVE_TOLERANCE * sc.length,
+            PENETRATION_ATOL * sc.length,
+            PENETRATION_ATOL * sc.speed,
+            PENETRATION_ATOL * sc.speed,
+        ];
+        let f = |y: &Y| plant.rhs(Mode::Active, y);
+        let y0 = [0.0, 0.0, 0.0, v0];
+        let h = (1e-3 * sc.time, f64::INFINITY);
+        let (steps, rejections, t, y) = contact(f, y0, atol, h, false);
+        let (steps_s, rejections_s, t_s, y_s) = contact(f, y0, atol, h, true);
+        assert!(((t_s - t) / t).abs() < 1e-11, "{t_s} vs {t}");
+        for i in [0, 2, 3] {
+            assert!(
+                ((y_s[i] - y[i]) / y[i]).abs() < 1e-10,
+                "{i}: {y_s:?} vs {y:?}"
+            );
+        }
+        // 69 steps and 15 rejections in time, 47 and 11 in σ.
+        assert!(
+            steps_s + rejections_s <= (steps + rejections) * 3 / 4,
+            "{steps_s} + {rejections_s} tries in σ, {steps} + {rejections} in time"
         );
     }
 }

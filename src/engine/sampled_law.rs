@@ -180,6 +180,8 @@ impl Engine for SampledLawEngine {
             h0: self.h0,
             hmax: f64::INFINITY,
             atol: self.atol,
+            // The realized hand's phases end at every sample: integrated in time.
+            sqrt_time: false,
         };
         let servo = self.servo;
         // ż of docs/physics.md section 11 with the law's force acting in `mode`.

@@ -567,6 +567,21 @@ impl<const N: usize, F: Fn(&[f64; N]) -> [f64; N]> Dop853<N, F> {
         self
     }
 
+    /// Whether it integrates in `σ` ([`Dop853::in_sqrt_time`]).
+    pub fn is_in_sqrt_time(&self) -> bool {
+        self.sqrt_time
+    }
+
+    /// From `σ` back to the time, at the same state: the next step tried spans the same
+    /// time as the one `σ` would have tried.
+    pub fn switch_to_time(&mut self) {
+        let s = self.t;
+        self.h = (s + self.h) * (s + self.h) - s * s;
+        self.t = s * s;
+        self.sqrt_time = false;
+        self.last = None;
+    }
+
     /// The largest step not beyond `h_limit` that passes the error test, without moving.
     pub fn propose(&mut self, h_limit: f64) -> Result<Proposal<N>> {
         let f = &self.f;
@@ -770,6 +785,12 @@ impl<const N: usize> Samples<N> {
     }
 }
 
+/// A contact's start is integrated in `σ` until the next step would grow the time by less
+/// than this fraction of itself (docs/physics.md section 8), then in time: measured on the
+/// shipped first contact, 0.2, 0.3 and 0.5 took 17.3, 16.7 and 17.6 µs, and `σ` to the
+/// contact's end 19.0 µs (`benches/profile_nonlinear.rs`).
+const SQRT_TIME_UNTIL: f64 = 0.3;
+
 /// Most signals a phase watches.
 const MAX_SIGNALS: usize = 3;
 
@@ -789,7 +810,7 @@ fn scan<const N: usize>(
     // The integration variable's end and first step: the time's, or their square roots.
     let sqrt_time = setup.sqrt_time && setup.hmax == f64::INFINITY;
     let var = |t: f64| if sqrt_time { t.sqrt() } else { t };
-    let end = var(setup.window);
+    let mut end = var(setup.window);
     let mut st = Dop853::new(
         rhs,
         0.0,
@@ -850,6 +871,18 @@ fn scan<const N: usize>(
                 tau: d.t1(),
                 y: st.y,
             });
+        }
+        // Past the start, σ's steps must shrink as σ grows to keep the same resolution
+        // in time: once the next one would grow the time by less than
+        // [`SQRT_TIME_UNTIL`] of itself, the time is the better variable
+        // (docs/physics.md section 8).
+        if st.is_in_sqrt_time() {
+            let (s, h) = (st.t, st.h);
+            let growth = ((s + h) * (s + h) - s * s) / (s * s);
+            if growth < SQRT_TIME_UNTIL {
+                st.switch_to_time();
+                end = setup.window;
+            }
         }
         steps += 1;
         if steps > MAX_STEPS_PER_PHASE {

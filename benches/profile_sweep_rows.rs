@@ -10,9 +10,11 @@ use std::time::Instant;
 use vmitune::{Scenario, SimulationSettings, SweepParam, SweepSpec, predict, simulate};
 
 fn main() {
+    // The first argument that is a number (`cargo bench` passes `--bench` first).
     let n: usize = std::env::args()
-        .nth(1)
-        .map_or(20000, |s| s.parse().expect("a number of rows"));
+        .skip(1)
+        .find_map(|a| a.parse().ok())
+        .unwrap_or(20000);
     let base = Scenario::paper_fig5();
     let settings = SimulationSettings::default();
     let spec = SweepSpec {

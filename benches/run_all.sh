@@ -51,6 +51,8 @@ if command -v valgrind > /dev/null; then
     echo "$w: $(( (b - a) / 50 )) instructions per call"
   done
 fi
+echo "== the parts of a sweep row (µs per row, one thread: run, averages, prediction, row, JSON)"
+cargo bench --bench profile_sweep_rows 2>/dev/null | tail -1
 echo "== sweep rows in a whole process: 20000 rows of the Fig. 5 case (5 runs each)"
 for n in 1 2; do
   for run in 1 2 3 4 5; do

@@ -1981,7 +1981,10 @@ pub(crate) fn state_in(first: &[Kept], t: f64) -> Option<State> {
 /// polynomial follows relative to its size (a nonlinear force is `∝ t^n` there). They
 /// are summed over the integrator's own steps: Gauss–Legendre with [`AVERAGE_NODES`]
 /// nodes on each step for the outer integral; the inner ones in closed form, from the
-/// step's dense output as a polynomial ([`Dense::polynomial`]). A hand velocity that is not positive at a node makes both averages
+/// step's dense output as a polynomial ([`Dense::polynomial`]). A step in `σ = sqrt(τ)`
+/// (a contact's start, docs/physics.md section 8) is summed in `σ`: its nodes placed in
+/// `σ`, weighted by `dτ = 2σ·dσ`, its polynomials times `dτ/dσ` for the inner integrals.
+/// A hand velocity that is not positive at a node makes both averages
 /// [`Undefined::HandReverses`].
 pub(crate) fn first_contact_averages(first: &[Kept], hand: &Impedance, duration: f64) -> Averages {
     if first.is_empty() {

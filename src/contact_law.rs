@@ -278,13 +278,20 @@ impl ForceLaw {
         }
     }
 
-    /// Whether the law is not smooth in `δ` at `δ = 0` (docs/physics.md section 8: a
-    /// contact's start in `σ = sqrt(τ)`): a clamped law with a power `n`, or with
-    /// damping `p`, that is not an integer.
+    /// Whether a contact's start is integrated in `σ = sqrt(τ)` (docs/physics.md section
+    /// 8): a clamped law not smooth in `δ` at `δ = 0` — a power `n`, or with damping
+    /// `p`, that is not an integer — but smooth in `σ`, where `δ ≈ v·σ²`: `2n` and `2p`
+    /// integers (the Hertz exponent 3/2). Other powers (`n = 1.3`) stay rough in `σ`:
+    /// the first step in `σ` is long, and its interpolant can dip below the hand's
+    /// vanishing velocity near the start, which the averages read as a reversal.
     pub fn rough_at_contact(&self) -> bool {
+        let damped = self.damping != 0.0;
+        let half_integer = |x: f64| (2.0 * x).fract() == 0.0;
         !self.adhesive
             && (self.exponent.fract() != 0.0
-                || (self.damping != 0.0 && self.penetration_exponent.fract() != 0.0))
+                || (damped && self.penetration_exponent.fract() != 0.0))
+            && half_integer(self.exponent)
+            && (!damped || half_integer(self.penetration_exponent))
     }
 
     /// Whether the damping term acts (a nonzero `d`).

@@ -1174,3 +1174,40 @@ fn restitution_through_a_law_with_p_equal_to_n_does_not_depend_on_the_mass() {
         );
     }
 }
+
+/// A law whose exponents are not multiples of 1/2 is integrated in time at a contact's
+/// start (docs/physics.md section 8): integrated in `σ = sqrt(τ)`, the long first step's
+/// interpolant dipped below the hand's vanishing velocity near the start, and the
+/// first contact's averages came out undefined (a reversal) where they are defined.
+#[test]
+fn a_law_rough_in_sigma_too_keeps_its_first_contact_averages() {
+    let file = vmitune::problem::ProblemFile::load(&root().join(HERTZ_GEOMETRY)).unwrap();
+    let o = Default::default();
+    let scenario = file.scenario(&o).unwrap();
+    let settings = file.settings(&o).unwrap();
+    for p in [0.7, 0.9] {
+        let law = vmitune::ContactLaw::General {
+            stiffness: 2e6,
+            exponent: 1.3,
+            damping: 1e6,
+            penetration_exponent: p,
+            rate_exponent: 1.0,
+        };
+        assert!(!law.resolve(0.05).unwrap().rough_at_contact());
+        let sim = vmitune::simulate_with(
+            vmitune::EngineKind::RungeKutta,
+            &scenario.with_law(law),
+            &settings,
+        )
+        .unwrap();
+        let avg = sim.first_contact_averages();
+        let (imp, en) = (avg.impulse.unwrap(), avg.energy.unwrap());
+        assert!(
+            imp > 100.0 && en > 100.0 && imp.is_finite(),
+            "p = {p}: {imp}, {en}"
+        );
+    }
+    // The Hertz exponent and Hunt–Crossley's p = n = 3/2 are smooth in σ.
+    let hunt_crossley = file.contact.law.unwrap().resolve(0.05).unwrap();
+    assert!(hunt_crossley.rough_at_contact());
+}

@@ -703,10 +703,18 @@ impl<const N: usize, F: Fn(&[f64; N]) -> [f64; N]> Dop853<N, F> {
         }
         Err(Error::Numerical {
             what: "nonlinear contact integration",
-            message: format!(
-                "the step size fell to {:e} s at t = {:e} s without meeting the tolerance",
-                self.h, self.t
-            ),
+            message: if self.sqrt_time {
+                format!(
+                    "the step size fell to {:e} s^(1/2) at sqrt(t) = {:e} s^(1/2) (a contact's \
+                     start, integrated in sqrt(t)) without meeting the tolerance",
+                    self.h, self.t
+                )
+            } else {
+                format!(
+                    "the step size fell to {:e} s at t = {:e} s without meeting the tolerance",
+                    self.h, self.t
+                )
+            },
         })
     }
 

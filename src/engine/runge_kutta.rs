@@ -2227,9 +2227,6 @@ mod tests {
         }
     }
 
-    /// A unit Hertz collision `δ̈ = −δ₊^1.5` from `δ = 0`, `δ̇ = 1`, by the pair alone:
-    /// `(accepted steps, rejected tries, contact time)`, the time where the dense output's
-    /// `δ` falls through 0.
     /// The contact from `y0` (`δ = y[1] = 0`, rising) of `ẏ = f(y)` integrated in time
     /// (first step `h0`, at most `hmax`) or (`sqrt`) in `σ = sqrt(τ)` (first step
     /// `sqrt(h0)`, unbounded) until `δ` falls through 0: its steps, rejected tries, end
@@ -2269,7 +2266,9 @@ mod tests {
         }
     }
 
-    /// A unit Hertz collision `ẍ = −x^1.5` from `[0, 1]` ([`contact`]).
+    /// A unit Hertz collision `δ̈ = −δ₊^1.5` from `δ = 0`, `δ̇ = 1`, by the pair alone
+    /// ([`contact`]): `(accepted steps, rejected tries, contact time)`, the time where
+    /// the dense output's `δ` falls through 0.
     fn hertz_collision(sqrt: bool) -> (usize, usize, f64) {
         // y = [ẋ, x]: the penetration second, as [`contact`] reads it.
         let f = |y: &[f64; 2]| [-(y[1].max(0.0) * y[1].max(0.0).sqrt()), y[0]];
@@ -2305,7 +2304,7 @@ mod tests {
     /// hand at rest) integrated in time and in `σ = sqrt(τ)`, with the engine's
     /// tolerances: the same contact to the tolerance, in far fewer tries — in time the
     /// hand's deflection and velocity, rising from 0 as powers of `τ`, are held to their
-    /// own relative accuracy and the steps grow by a fixed ratio from 1e-7 s.
+    /// own relative accuracy and the steps grow by a fixed ratio from 5.5e-8 s.
     #[test]
     fn a_first_contact_from_rest_takes_far_fewer_tries_in_sqrt_time() {
         let (mi, di, ki, mt) = (120.0, 300.0, 10.0, 144.818_001_241_800_72);

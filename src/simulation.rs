@@ -590,15 +590,52 @@ pub fn law_first_contact(
     settings: &SimulationSettings,
 ) -> Result<(ContactRecord, crate::virtual_mass::Averages)> {
     let mut engine = law_engine(scenario, settings)?.0;
+    let horizon = engine.horizon();
     let run = drive(&mut engine, scenario, settings, true)?;
     let first = run
         .first
         .expect("a first-only run returns when its first contact closes");
     let steps = engine.into_first_contact_steps();
-    let averages = averages_over(&first, |duration| {
-        crate::engine::runge_kutta::first_contact_averages(&steps, &scenario.hand, duration)
-    });
+    let averages = law_averages(scenario, horizon, &first, &steps);
     Ok((first, averages))
+}
+
+/// The averages of Eqs. (14) and (17) over the first contact `c` of a run through the
+/// Runge–Kutta engine from its steps `steps` — and, where those began in `σ = sqrt(τ)`
+/// and show the hand reversing, from the first contact integrated in time alone, which
+/// then decides (docs/physics.md section 8): from rest the hand's velocity rises from 0
+/// as a power of `σ` that the first step's interpolant follows only to its accuracy.
+/// `horizon`: the run's, s.
+fn law_averages(
+    scenario: &Scenario,
+    horizon: f64,
+    c: &ContactRecord,
+    steps: &[crate::engine::runge_kutta::Kept],
+) -> crate::virtual_mass::Averages {
+    use crate::engine::runge_kutta::{any_in_sqrt_time, first_contact_averages};
+    use crate::virtual_mass::Undefined;
+    let of = |c: &ContactRecord, steps: &[crate::engine::runge_kutta::Kept]| {
+        averages_over(c, |duration| {
+            first_contact_averages(steps, &scenario.hand, duration)
+        })
+    };
+    let averages = of(c, steps);
+    if averages.impulse != Err(Undefined::HandReverses) || !any_in_sqrt_time(steps) {
+        return averages;
+    }
+    let settings = SimulationSettings::default().horizon(Some(horizon));
+    let in_time = law_engine(scenario, &settings).and_then(|(engine, _)| {
+        let mut engine = engine.in_time_only();
+        let run = drive(&mut engine, scenario, &settings, true)?;
+        Ok((run.first, engine.into_first_contact_steps()))
+    });
+    match in_time {
+        Ok((Some(first), steps)) => match of(&first, &steps) {
+            a if a.impulse.is_ok() => a,
+            _ => averages,
+        },
+        _ => averages,
+    }
 }
 
 /// The averages of Eq. (14) over a first contact `c` by `averages(duration)`: undefined
@@ -1254,13 +1291,7 @@ impl Simulation {
                     duration,
                 )
             }),
-            Detail::RungeKutta(d) => averages_over(c, |duration| {
-                crate::engine::runge_kutta::first_contact_averages(
-                    &d.first,
-                    &self.scenario.hand,
-                    duration,
-                )
-            }),
+            Detail::RungeKutta(d) => law_averages(&self.scenario, self.horizon, c, &d.first),
             Detail::Sampled => {
                 crate::virtual_mass::Averages::undefined(crate::virtual_mass::Undefined::NotKept)
             }

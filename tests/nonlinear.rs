@@ -1211,3 +1211,40 @@ fn a_law_rough_in_sigma_too_keeps_its_first_contact_averages() {
     let hunt_crossley = file.contact.law.unwrap().resolve(0.05).unwrap();
     assert!(hunt_crossley.rough_at_contact());
 }
+
+/// A free hand (`d_i = k_i = 0`) from rest through a law whose force rises from a contact's
+/// start as `τ^2.5` (docs/physics.md section 8): every virtual mass is `m_i` (section 4's
+/// exact check). Integrated from `σ = sqrt(τ)`, the hand's velocity, rising as `σ^7`, dipped
+/// below 0 at the first Gauss node of the first step's interpolant, and the averages said the
+/// hand reverses; the first contact integrated in time decides then (found by a
+/// differential test of random scenarios against the previous build).
+#[test]
+fn a_free_hand_keeps_its_virtual_mass_where_the_start_in_sigma_dips() {
+    let mi = 5.181_486_433_032_334;
+    let law = vmitune::ContactLaw::General {
+        stiffness: 1_127_634_282.171_051,
+        exponent: 3.0,
+        damping: 9_409.888_481_878_905,
+        penetration_exponent: 2.5,
+        rate_exponent: 1.5,
+    };
+    assert!(law.resolve(0.1).unwrap().rough_at_contact());
+    let s = scenario(
+        (mi, 0.0, 0.0),
+        1.134_242_556_526_936_7,
+        0.109_540_941_626_156_2,
+        (5e4, 0.0),
+        SeparationRule::Force,
+    )
+    .with_law(law);
+    let settings = SimulationSettings::default();
+    let sim = vmitune::simulate_with(vmitune::EngineKind::RungeKutta, &s, &settings).unwrap();
+    let avg = sim.first_contact_averages();
+    for m in [avg.impulse.unwrap(), avg.energy.unwrap()] {
+        assert!(rel(m, mi) < 1e-12, "{m} vs {mi}");
+    }
+    // The first contact alone gives the same, to the bit.
+    let (_, alone) = vmitune::simulation::law_first_contact(&s, &settings).unwrap();
+    assert_eq!(alone.impulse, avg.impulse);
+    assert_eq!(alone.energy, avg.energy);
+}

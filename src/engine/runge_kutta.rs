@@ -1618,6 +1618,11 @@ pub(crate) struct Kept {
     t_end: f64,
 }
 
+/// Whether any of the first contact's steps `first` is in `σ = sqrt(τ)`.
+pub(crate) fn any_in_sqrt_time(first: &[Kept]) -> bool {
+    first.iter().any(|k| k.dense.sqrt_time)
+}
+
 /// What the engine shows an observer ([`LawEngine::with_observer`]).
 pub(crate) enum Piece<'a> {
     /// A phase starts at absolute time `t` with state `y`.
@@ -1703,6 +1708,9 @@ pub struct LawEngine<'o> {
     /// ([`apart`]).
     free: Option<ExactEngine>,
     observer: Option<&'o mut dyn FnMut(Piece<'_>)>,
+    /// Whether a contact's start may be integrated in `σ = sqrt(τ)` (docs/physics.md
+    /// section 8; [`LawEngine::in_time_only`]).
+    sqrt_start: bool,
 }
 
 impl<'o> LawEngine<'o> {
@@ -1768,7 +1776,16 @@ impl<'o> LawEngine<'o> {
             free: apart(scenario, &plant)
                 .map(|s| ExactEngine::with_horizon(&s, horizon, automatic)),
             observer: None,
+            sqrt_start: true,
         })
+    }
+
+    /// The same engine integrating every phase in time, a contact's start too (the
+    /// first contact's averages where the steps in `σ` show the hand reversing,
+    /// docs/physics.md section 8).
+    pub(crate) fn in_time_only(mut self) -> Self {
+        self.sqrt_start = false;
+        self
     }
 
     /// The same engine showing every phase start, step and end to `observer`.
@@ -1877,6 +1894,7 @@ impl Engine for LawEngine<'_> {
             e0,
             first,
             observer,
+            sqrt_start,
             ..
         } = self;
         let (plant, sc, e0) = (&*plant, &*sc, *e0);
@@ -1896,7 +1914,8 @@ impl Engine for LawEngine<'_> {
             atol: *atol,
             // A contact's start under a law not smooth at δ = 0 (docs/physics.md
             // section 8): in σ = sqrt(τ).
-            sqrt_time: mode == Mode::Active
+            sqrt_time: *sqrt_start
+                && mode == Mode::Active
                 && y[1] <= 1e-6 * sc.length
                 && plant.law.rough_at_contact(),
         };

@@ -601,10 +601,11 @@ pub fn law_first_contact(
 }
 
 /// The averages of Eqs. (14) and (17) over the first contact `c` of a run through the
-/// Runge–Kutta engine from its steps `steps` — and, where those began in `σ = sqrt(τ)`
-/// and show the hand reversing, from the first contact integrated in time alone, which
-/// then decides (docs/physics.md section 8): from rest the hand's velocity rises from 0
-/// as a power of `σ` that the first step's interpolant follows only to its accuracy.
+/// Runge–Kutta engine from its steps `steps` — and, where they show the hand reversing
+/// in the first step, one in `σ = sqrt(τ)`, from the first contact integrated in time
+/// alone, which then decides (docs/physics.md section 8): from rest the hand's velocity
+/// rises from 0 as a power of `σ` that the first step's interpolant follows only to its
+/// accuracy.
 /// `horizon`: the run's, s.
 fn law_averages(
     scenario: &Scenario,
@@ -612,7 +613,7 @@ fn law_averages(
     c: &ContactRecord,
     steps: &[crate::engine::runge_kutta::Kept],
 ) -> crate::virtual_mass::Averages {
-    use crate::engine::runge_kutta::{any_in_sqrt_time, first_contact_averages};
+    use crate::engine::runge_kutta::{dips_at_start, first_contact_averages};
     use crate::virtual_mass::Undefined;
     let of = |c: &ContactRecord, steps: &[crate::engine::runge_kutta::Kept]| {
         averages_over(c, |duration| {
@@ -620,7 +621,8 @@ fn law_averages(
         })
     };
     let averages = of(c, steps);
-    if averages.impulse != Err(Undefined::HandReverses) || !any_in_sqrt_time(steps) {
+    let dips = c.duration.is_some_and(|d| dips_at_start(steps, d));
+    if averages.impulse != Err(Undefined::HandReverses) || !dips {
         return averages;
     }
     let settings = SimulationSettings::default().horizon(Some(horizon));

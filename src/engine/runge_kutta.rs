@@ -1618,9 +1618,25 @@ pub(crate) struct Kept {
     t_end: f64,
 }
 
-/// Whether any of the first contact's steps `first` is in `σ = sqrt(τ)`.
-pub(crate) fn any_in_sqrt_time(first: &[Kept]) -> bool {
-    first.iter().any(|k| k.dense.sqrt_time)
+/// Whether the first contact's first step (of `first`, a contact `duration` s long) is in
+/// `σ = sqrt(τ)` and its hand velocity is not positive at one of the averages' nodes
+/// there ([`first_contact_averages`]): where the interpolant of a velocity rising from
+/// rest as a power of `σ` can dip below 0 (docs/physics.md section 8), not where a hand
+/// reverses after pushing.
+pub(crate) fn dips_at_start(first: &[Kept], duration: f64) -> bool {
+    let Some(k) = first.first().filter(|k| k.dense.sqrt_time) else {
+        return false;
+    };
+    let d = &k.dense;
+    let (sa, sb) = (
+        d.fraction(0.0),
+        d.fraction(k.t_end.min(duration) - k.offset),
+    );
+    let (x, _) = gauss_legendre(AVERAGE_NODES);
+    x.iter().any(|xi| {
+        let v = d.eval_fraction(sa + 0.5 * (sb - sa) * (1.0 + xi))[2];
+        !(v > 0.0 && v.is_finite())
+    })
 }
 
 /// What the engine shows an observer ([`LawEngine::with_observer`]).

@@ -799,6 +799,21 @@ impl<const N: usize> Samples<N> {
 /// contact's end 19.0 µs (`benches/profile_nonlinear.rs`).
 const SQRT_TIME_UNTIL: f64 = 0.3;
 
+/// The raw force as an event signal (the clamp's): the law's raw force in contact, and
+/// below 0 apart (`δ ≤ 0`), where the raw force of a clamped law is exactly 0. Were it 0
+/// there, a step's sample past the contact's end would be a root of the signal, and the
+/// search for the raw force's fall through 0 just before `δ` reaches 0 would return that
+/// sample: the contact then ended at `δ = 0` instead of at the clamp, and the two rules,
+/// which must agree for a clamped law, did not (a general law with `q = 0.5`: durations
+/// 0.398775 and 0.398445 s under `penetration` and `force`).
+fn raw_signal(law: &ForceLaw, delta: f64, rate: f64) -> f64 {
+    if delta > 0.0 || law.adhesive {
+        law.raw(delta, rate)
+    } else {
+        -f64::MIN_POSITIVE
+    }
+}
+
 /// Most signals a phase watches.
 const MAX_SIGNALS: usize = 3;
 
@@ -1006,7 +1021,7 @@ pub(super) fn law_phase<const N: usize>(
 ) -> Result<LawPhase<N>> {
     let pen = |y: &[f64; N]| y[1];
     let gate = |y: &[f64; N]| plant.gate_at(y[1], y[3]);
-    let raw = |y: &[f64; N]| plant.law.raw(y[1], y[3]);
+    let raw = |y: &[f64; N]| raw_signal(&plant.law, y[1], y[3]);
     // Apart with a capture depth D: −(δ + D) rises through 0 where the gap reaches D.
     let depth = gap.unwrap_or(0.0);
     let beyond = |y: &[f64; N]| -(y[1] + depth);
@@ -1392,7 +1407,7 @@ pub fn free_collision(
     let m = reduced_mass;
     let rhs = |y: &[f64; 2]| [y[1], -law.raw(y[0], y[1]) / m];
     let pen = |y: &[f64; 2]| y[0];
-    let raw = |y: &[f64; 2]| law.raw(y[0], y[1]);
+    let raw = |y: &[f64; 2]| raw_signal(law, y[0], y[1]);
     let gated = |y: &[f64; 2]| y[0].min(law.raw(y[0], y[1]));
     let end: Watched<'_, 2> = if rule == SeparationRule::Force && law.is_damped() {
         Watched {
@@ -2310,6 +2325,31 @@ mod tests {
         let atol = [PENETRATION_ATOL, PENETRATION_ATOL];
         let (steps, rejections, t, _) = contact(f, [1.0, 0.0], atol, (1e-3, 1.0), sqrt);
         (steps, rejections, t)
+    }
+
+    /// A clamped law's free collision ends where its raw force falls through 0 under
+    /// both rules (`free_collision`'s doc): here just before `δ` returns to 0, 3e-4 s
+    /// earlier (a general law with `q = 0.5`, whose damping term outweighs the spring as
+    /// `δ` vanishes). The duration agrees with scipy's DOP853 at rtol 1e-13 (the contact
+    /// split at `δ̇ = 0`, ended at the raw force's zero): 0.3984450968516508 s.
+    #[test]
+    fn a_clamped_law_separates_where_its_raw_force_vanishes_under_both_rules() {
+        let law = ForceLaw {
+            stiffness: 16_705_070.105_458_666,
+            exponent: 3.0,
+            damping: 303_582.941_708_788,
+            penetration_exponent: 2.5,
+            rate_exponent: 0.5,
+            adhesive: false,
+        };
+        let (m, v) = (0.773_317_933_145_604_6, 0.013_450_037_752_694_02);
+        let pen = free_collision(&law, SeparationRule::Penetration, m, v).unwrap();
+        let force = free_collision(&law, SeparationRule::Force, m, v).unwrap();
+        let (tp, tf) = (pen.duration.unwrap(), force.duration.unwrap());
+        assert!(((tp - tf) / tf).abs() < 1e-12, "{tp} vs {tf}");
+        assert!((pen.restitution - force.restitution).abs() < 1e-12);
+        let scipy = 0.398_445_096_851_650_8;
+        assert!(((tf - scipy) / scipy).abs() < 1e-9, "{tf} vs {scipy}");
     }
 
     #[test]

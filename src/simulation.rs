@@ -613,16 +613,19 @@ fn law_averages(
     c: &ContactRecord,
     steps: &[crate::engine::runge_kutta::Kept],
 ) -> crate::virtual_mass::Averages {
-    use crate::engine::runge_kutta::{dips_at_start, first_contact_averages};
-    use crate::virtual_mass::Undefined;
+    use crate::engine::runge_kutta::first_contact_averages;
+    // The averages, and whether the hand's velocity dipped in the first step, in `σ`.
     let of = |c: &ContactRecord, steps: &[crate::engine::runge_kutta::Kept]| {
-        averages_over(c, |duration| {
-            first_contact_averages(steps, &scenario.hand, duration)
-        })
+        let mut dips = false;
+        let averages = averages_over(c, |duration| {
+            let (averages, dip) = first_contact_averages(steps, &scenario.hand, duration);
+            dips = dip;
+            averages
+        });
+        (averages, dips)
     };
-    let averages = of(c, steps);
-    let dips = c.duration.is_some_and(|d| dips_at_start(steps, d));
-    if averages.impulse != Err(Undefined::HandReverses) || !dips {
+    let (averages, dips) = of(c, steps);
+    if !dips {
         return averages;
     }
     let settings = SimulationSettings::default().horizon(Some(horizon));
@@ -632,7 +635,7 @@ fn law_averages(
         Ok((run.first, engine.into_first_contact_steps()))
     });
     match in_time {
-        Ok((Some(first), steps)) => match of(&first, &steps) {
+        Ok((Some(first), steps)) => match of(&first, &steps).0 {
             a if a.impulse.is_ok() => a,
             _ => averages,
         },

@@ -1633,27 +1633,6 @@ pub(crate) struct Kept {
     t_end: f64,
 }
 
-/// Whether the first contact's first step (of `first`, a contact `duration` s long) is in
-/// `σ = sqrt(τ)` and its hand velocity is not positive at one of the averages' nodes
-/// there ([`first_contact_averages`]): where the interpolant of a velocity rising from
-/// rest as a power of `σ` can dip below 0 (docs/physics.md section 8), not where a hand
-/// reverses after pushing.
-pub(crate) fn dips_at_start(first: &[Kept], duration: f64) -> bool {
-    let Some(k) = first.first().filter(|k| k.dense.sqrt_time) else {
-        return false;
-    };
-    let d = &k.dense;
-    let (sa, sb) = (
-        d.fraction(0.0),
-        d.fraction(k.t_end.min(duration) - k.offset),
-    );
-    let (x, _) = gauss_legendre(AVERAGE_NODES);
-    x.iter().any(|xi| {
-        let v = d.eval_fraction(sa + 0.5 * (sb - sa) * (1.0 + xi))[2];
-        !(v > 0.0 && v.is_finite())
-    })
-}
-
 /// What the engine shows an observer ([`LawEngine::with_observer`]).
 pub(crate) enum Piece<'a> {
     /// A phase starts at absolute time `t` with state `y`.
@@ -2043,17 +2022,25 @@ pub(crate) fn state_in(first: &[Kept], t: f64) -> Option<State> {
 /// (a contact's start, docs/physics.md section 8) is summed in `σ`: its nodes placed in
 /// `σ`, weighted by `dτ = 2σ·dσ`, its polynomials times `dτ/dσ` for the inner integrals.
 /// A hand velocity that is not positive at a node makes both averages
-/// [`Undefined::HandReverses`].
-pub(crate) fn first_contact_averages(first: &[Kept], hand: &Impedance, duration: f64) -> Averages {
+/// [`Undefined::HandReverses`]; the flag returned beside them says whether that node lay
+/// in the first step and the step is in `σ`, where the interpolant of a velocity rising
+/// from rest as a power of `σ` can dip below 0 (docs/physics.md section 8), not where a
+/// hand reverses after pushing.
+pub(crate) fn first_contact_averages(
+    first: &[Kept],
+    hand: &Impedance,
+    duration: f64,
+) -> (Averages, bool) {
+    let reverses = (Averages::undefined(Undefined::HandReverses), false);
     if first.is_empty() {
-        return Averages::undefined(Undefined::HandReverses);
+        return reverses;
     }
     let (mi, di, ki) = (hand.mass, hand.damping, hand.stiffness);
     let (x, w) = gauss_legendre(AVERAGE_NODES);
     let (mut int_x, mut int_v2) = (0.0, 0.0);
     let (mut out_imp, mut out_energy) = (0.0, 0.0);
     let mut a = 0.0;
-    for k in first {
+    for (i, k) in first.iter().enumerate() {
         let b = k.t_end.min(duration);
         if b <= a {
             continue;
@@ -2090,7 +2077,7 @@ pub(crate) fn first_contact_averages(first: &[Kept], hand: &Impedance, duration:
             for (xi, wi) in x.iter().zip(&w) {
                 let s = sa + half * (1.0 + xi);
                 let Some((imp, en)) = integrands(&d.eval_fraction(s), inner(s)) else {
-                    return Averages::undefined(Undefined::HandReverses);
+                    return (reverses.0, i == 0);
                 };
                 let weight = half * wi * 2.0 * d.h * (d.t0 + d.h * s);
                 out_imp += weight * imp;
@@ -2116,7 +2103,7 @@ pub(crate) fn first_contact_averages(first: &[Kept], hand: &Impedance, duration:
         for (xi, wi) in x.iter().zip(&w) {
             let t = a + h * (1.0 + xi);
             let Some((imp, en)) = integrands(&d.eval(t - k.offset), inner(t)) else {
-                return Averages::undefined(Undefined::HandReverses);
+                return reverses;
             };
             out_imp += h * wi * imp;
             out_energy += h * wi * en;
@@ -2127,14 +2114,15 @@ pub(crate) fn first_contact_averages(first: &[Kept], hand: &Impedance, duration:
         a = b;
     }
     let (m_imp, m_en) = (out_imp / duration, out_energy / duration);
-    if m_imp.is_finite() && m_en.is_finite() {
+    let averages = if m_imp.is_finite() && m_en.is_finite() {
         Averages {
             impulse: Ok(m_imp),
             energy: Ok(m_en),
         }
     } else {
         Averages::undefined(Undefined::NotConverged)
-    }
+    };
+    (averages, false)
 }
 
 /// Collects a trace from the pieces the engine shows ([`LawEngine::with_observer`]):

@@ -1156,6 +1156,18 @@ pub(super) struct Plant {
 }
 
 impl Plant {
+    /// The dynamics of (validated) `scenario` through the resolved `law`.
+    pub(super) fn new(scenario: &Scenario, law: ForceLaw) -> Self {
+        Plant {
+            law,
+            rule: scenario.contact.separation,
+            mi: scenario.hand.mass,
+            di: scenario.hand.damping,
+            ki: scenario.hand.stiffness,
+            mt: scenario.target.mass,
+        }
+    }
+
     fn rhs(&self, mode: Mode, y: &Y) -> Y {
         let f = match mode {
             Mode::Active => self.law.raw(y[1], y[3]),
@@ -1747,14 +1759,7 @@ impl<'o> LawEngine<'o> {
         let v0 = scenario.target.approach_speed;
         let force_law = law.resolve(v0)?;
         check_reach(law, &force_law, scenario)?;
-        let plant = Plant {
-            law: force_law,
-            rule: scenario.contact.separation,
-            mi: scenario.hand.mass,
-            di: scenario.hand.damping,
-            ki: scenario.hand.stiffness,
-            mt: scenario.target.mass,
-        };
+        let plant = Plant::new(scenario, force_law);
         let automatic = horizon.is_none();
         let horizon = horizon.unwrap_or_else(|| auto_horizon(scenario, &force_law));
         let sc = scales(&force_law, scenario.reduced_mass(), v0);

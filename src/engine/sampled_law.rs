@@ -73,14 +73,7 @@ impl SampledLawEngine {
             .unwrap_or_else(|| automatic_horizon(auto_horizon(scenario, &force_law), &controller));
         let hand = SampledEngine::new(stand_in, Some(horizon))?;
         let sc = scales(&force_law, scenario.reduced_mass(), v0);
-        let plant = Plant {
-            law: force_law,
-            rule: scenario.contact.separation,
-            mi: scenario.hand.mass,
-            di: scenario.hand.damping,
-            ki: scenario.hand.stiffness,
-            mt: scenario.target.mass,
-        };
+        let plant = Plant::new(scenario, force_law);
         Ok(SampledLawEngine {
             hand,
             plant,

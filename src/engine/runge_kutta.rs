@@ -2386,15 +2386,13 @@ mod tests {
             adhesive: false,
         };
         assert!(law.rough_at_contact());
-        let plant = Plant {
-            law,
-            rule: SeparationRule::Penetration,
-            mi,
-            di,
-            ki,
-            mt,
-        };
         let v0 = 0.05;
+        let scenario = Scenario::new(
+            Impedance::new(mi, di, ki),
+            crate::model::Target::new(mt, v0),
+            crate::model::Contact::new(1.0, 0.0, SeparationRule::Penetration),
+        );
+        let plant = Plant::new(&scenario, law);
         let sc = scales(&law, mi * mt / (mi + mt), v0);
         let atol = [
             RELATIVE_TOLERANCE * sc.length,

@@ -14,7 +14,9 @@
 //! of the cubic Hermite interpolant of the bracketing samples, to about 1e-15 relative in
 //! time. A long contact whose modes all decay (a locked pair swinging for minutes) is not
 //! sampled swing by swing once the envelopes of its modes show that nothing can change
-//! for a while (`Dynamics::quiet_stretch`): the scan jumps there on the closed form.
+//! for a while (`Dynamics::quiet_stretch`): the scan jumps there on the closed form. So
+//! does a last flight once bounds on the free hand prove that the rest of its window
+//! holds no contact (`Dynamics::apart_for_good`, docs/physics.md section 2).
 
 use super::{
     AUTO_HORIZON_FACTOR, Engine, MAX_HORIZON, Mode, PhaseEnd, Segment, TraceRow, Watch, Y,
@@ -949,6 +951,90 @@ impl Dynamics {
     }
 }
 
+/// Relative margin of [`Dynamics::apart_for_good`]'s bounds, in units of the magnitudes
+/// they are computed from: far above the rounding of the free motion's closed form and of
+/// the bounds themselves (a few `ε` of those magnitudes), so that no computed value of the
+/// gate or of `|x_h|` in the stretch it clears can reach the side or the record it rules
+/// out.
+const APART_MARGIN: f64 = 1e-12;
+
+impl Dynamics {
+    /// Whether a phase apart, at a sample with state `x` and `rest` seconds of its window
+    /// left, cannot end in a contact in that time, and the hand's `|x_h|` cannot reach
+    /// `floor` (the record its extremes are merged into) in it either: the scan may then
+    /// jump to the window's end on the closed form (docs/physics.md section 2, "The last
+    /// flight"). `scale` is the phase's rounding scale ([`Dynamics::apart_scale`]).
+    ///
+    /// Proof. Apart, the hand is the free oscillator `m_i·ẍ_h + d_i·ẋ_h + k_i·x_h = 0`
+    /// and the target moves uniformly: `δ(u) = x_t + v_t·u − x_h(u)` after the sample
+    /// (`x_t = x_h + δ`, `v_t = ẋ_h + δ̇` there). With distinct real roots `λ_1, λ_2 ≤ 0`
+    /// of `m·λ² + d·λ + k`, `x_h(u) = g_1·e^{λ_1 u} + g_2·e^{λ_2 u}`, so
+    /// `−x_h(u) ≤ Σ max(0, −g_j)·e^{λ_j u}`, `−ẋ_h(u) ≤ Σ max(0, −λ_j·g_j)` and
+    /// `|x_h(u)| ≤ Σ |g_j|` for all `u ≥ 0`; with a complex pair `σ ± iω`,
+    /// `x_h(u) = Re(z·e^{λu})`, `|z| = A = hypot(x_h, (ẋ_h − σ·x_h)/ω)`, so
+    /// `−x_h(u) ≤ A·e^{σu}`, `−ẋ_h(u) ≤ sqrt(k/m)·A` and `|x_h(u)| ≤ A`. Either
+    /// * `δ̇` stays negative (`v_t` plus the bound of `−ẋ_h` below 0) and `δ < 0` now:
+    ///   `δ` decreases and stays below 0; or
+    /// * `U(u) = x_t + v_t·u + Σ (bound of −x_h)` — linear plus positive exponentials,
+    ///   hence convex — is below 0 at `u = 0` and at `u = rest`, hence on all of
+    ///   `[0, rest]`, and `δ ≤ U`.
+    ///
+    /// Each test keeps a margin of [`APART_MARGIN`] times the magnitudes involved (and
+    /// the roots' own rounding over `rest`), so that the values the sampling would have
+    /// computed on the stretch stay on the gate's old side and below `floor`: the jump
+    /// changes nothing the scan reports. `false` where no such bound is known (a double
+    /// root).
+    fn apart_for_good(&self, x: &RelativeState, rest: f64, floor: f64, scale: f64) -> bool {
+        let h = &self.scenario.hand;
+        let (m, d, k) = (h.mass, h.damping, h.stiffness);
+        let (xh, delta, vh) = (x[0], x[1], x[2]);
+        let (xt, vt) = (xh + delta, vh + x[3]);
+        let sigma = -0.5 * d / m;
+        let disc = sigma * sigma - k / m;
+        // The bounds of `−x_h` (coefficient, rate) per mode, of `−ẋ_h`, of `|x_h|`, and
+        // the fastest rate.
+        let (neg, vel, sup, rho) = if disc > 0.0 {
+            // `λ_2` without cancellation, `λ_1` from the product of the roots, `k/m`.
+            let l2 = sigma - disc.sqrt();
+            let l1 = (k / m) / l2;
+            let g1 = (vh - l2 * xh) / (l1 - l2);
+            let g2 = xh - g1;
+            (
+                [((-g1).max(0.0), l1), ((-g2).max(0.0), l2)],
+                (-l1 * g1).max(0.0) + (-l2 * g2).max(0.0),
+                g1.abs() + g2.abs(),
+                l2.abs(),
+            )
+        } else if disc < 0.0 {
+            let omega = (-disc).sqrt();
+            let amp = xh.hypot((vh - sigma * xh) / omega);
+            let rate = (k / m).sqrt();
+            ([(amp, sigma), (0.0, 0.0)], rate * amp, amp, rate)
+        } else {
+            return false;
+        };
+        if !(sup.is_finite() && vel.is_finite() && rest.is_finite()) {
+            return false;
+        }
+        let margin =
+            APART_MARGIN * (scale + sup + xt.abs()) + 8.0 * f64::EPSILON * rho * rest * sup;
+        if !(delta < -margin && sup + margin <= floor) {
+            return false;
+        }
+        if vt + vel + APART_MARGIN * (vt.abs() + vel + rho * sup) <= 0.0 {
+            return true;
+        }
+        let at = |u: f64| xt + vt * u + neg.iter().map(|&(c, l)| c * (l * u).exp()).sum::<f64>();
+        at(0.0) + margin < 0.0 && at(rest) + margin < 0.0
+    }
+
+    /// The rounding scale of a phase apart from `x0` over `window` s, m: the magnitudes
+    /// its closed form sums into `δ` and `x_h` ([`PhaseSolution::state`]).
+    fn apart_scale(x0: &RelativeState, window: f64) -> f64 {
+        x0[1].abs() + 2.0 * x0[0].abs() + window * (x0[3].abs() + 2.0 * x0[2].abs())
+    }
+}
+
 /// How a phase scan ended.
 enum ScanEnd {
     /// The gate crossed at this phase time.
@@ -961,7 +1047,9 @@ enum ScanEnd {
 
 impl Dynamics {
     /// Scans a phase from `x0` for at most `window` seconds for the gate crossing (apart
-    /// with `banded`, the [`Signal::Band`]'s).
+    /// with `banded`, the [`Signal::Band`]'s); `floor` is the stroke record the phase's
+    /// extremes `w` are merged into (a stretch apart whose `|x_h|` stays below it may be
+    /// skipped, [`Dynamics::apart_for_good`]).
     #[allow(clippy::too_many_arguments)]
     fn scan_phase(
         &self,
@@ -970,6 +1058,7 @@ impl Dynamics {
         x0: &RelativeState,
         window: f64,
         e0: f64,
+        floor: f64,
         w: &mut Watch,
         budget: &mut Budget,
     ) -> Result<ScanEnd> {
@@ -1036,6 +1125,9 @@ impl Dynamics {
         // A stretch that [`Dynamics::quiet_stretch`] found cannot change anything: the
         // next step jumps to its end.
         let mut jump: Option<f64> = None;
+        // Apart (not watching the capture depth), the rounding scale of the proof that the
+        // rest of the window holds no contact.
+        let apart = (!in_contact && gate != Signal::Band).then(|| Self::apart_scale(x0, window));
         while cur.t < window {
             let t = cur.t;
             let jump_to = jump.take();
@@ -1099,6 +1191,16 @@ impl Dynamics {
             let t_prev = t;
             cur = next;
             let (t, x) = (tn, xn);
+            if let Some(scale) = apart
+                && t < window
+                && self.apart_for_good(&x, window - t, floor.max(w.stroke), scale)
+            {
+                // Nothing can happen before the window's end: its state, as the last
+                // step would have computed it.
+                let xe = sol.state(window);
+                w.see(self, false, &xe, true);
+                return Ok(ScanEnd::Window(xe));
+            }
             let rest = 1e-24 * e0;
             if in_contact && self.energy_of(&x, true) <= rest {
                 // The energy never grows in contact: the moment it fell to the rest level
@@ -1214,6 +1316,7 @@ impl Engine for ExactEngine {
             &x,
             window,
             self.e0,
+            watch.stroke,
             &mut w,
             &mut self.budget,
         )?;
@@ -1549,7 +1652,7 @@ mod tests {
             horizon: 1e7,
             automatic: false,
         };
-        let end = dyn_.scan_phase(true, false, &x0, 1e7, e0, &mut w, &mut budget);
+        let end = dyn_.scan_phase(true, false, &x0, 1e7, e0, 0.0, &mut w, &mut budget);
         let Ok(ScanEnd::Event(te, xe)) = end else {
             panic!("the contact must end");
         };
@@ -1573,5 +1676,98 @@ mod tests {
             let tau = t + stretch * f64::from(i) / 200_000.0;
             assert!(sol.state(tau)[1] > 0.0, "δ ≤ 0 at {tau} s");
         }
+    }
+
+    /// A last flight: the hand relaxing from a push, the target moving away. With the
+    /// stroke record above the hand's reach, the proof of separation clears the window
+    /// after a few samples; with a record of 0 (nothing may be skipped) every step is
+    /// sampled. The window's end state is the same to the bit.
+    #[test]
+    fn a_last_flight_is_cleared_early_and_ends_as_fully_sampled() {
+        use crate::model::{Contact, Impedance, Target};
+        for hand in [
+            Impedance::new(10.0, 300.0, 50.0),
+            Impedance::new(10.0, 20.0, 500.0),
+        ] {
+            let s = Scenario::new(
+                hand,
+                Target::new(50.0, 0.1),
+                Contact::new(5e4, 30.0, SeparationRule::Penetration),
+            );
+            let dyn_ = Dynamics::new(&s);
+            let x0 = RelativeState::new(3e-3, 0.0, -1e-2, -5e-2);
+            let y = State::new(x0[0], x0[0] + x0[1], x0[2], x0[2] + x0[3]);
+            let window = super::super::reach_time(&hand, &y);
+            assert!(window.is_finite() && window > 0.0);
+            let run = |floor: f64| {
+                let mut w = Watch::default();
+                let mut budget = Budget {
+                    left: MAX_STEPS_PER_RUN,
+                    horizon: 1e7,
+                    automatic: false,
+                };
+                let end =
+                    dyn_.scan_phase(false, false, &x0, window, 1.0, floor, &mut w, &mut budget);
+                let Ok(ScanEnd::Window(xe)) = end else {
+                    panic!("the bodies stay apart");
+                };
+                (xe, MAX_STEPS_PER_RUN - budget.left, w.stroke.max(floor))
+            };
+            let (sampled, all, _) = run(0.0);
+            let (cleared, few, stroke) = run(1.0);
+            assert_eq!(
+                sampled.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                cleared.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+            );
+            assert!(few <= all / 2, "{few} of {all} steps");
+            assert_eq!(stroke, 1.0);
+        }
+    }
+
+    /// Wherever [`Dynamics::apart_for_good`] clears a stretch, dense samples of the free
+    /// motion over it keep `δ < 0` and `|x_h|` below the record: random hands (over- and
+    /// underdamped, `k_i = 0`), states and windows.
+    #[test]
+    fn a_cleared_stretch_apart_holds_no_contact_on_dense_samples() {
+        use crate::model::{Contact, Impedance, Target};
+        let mut seed: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut uniform = || {
+            seed = seed
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut cleared = 0;
+        for case in 0..3000 {
+            let m = 0.5 + 20.0 * uniform();
+            let d = [0.0, 2.0, 30.0, 500.0][case % 4] * uniform();
+            let k = if case % 5 == 0 { 0.0 } else { 1e3 * uniform() };
+            let hand = Impedance::new(m, d, k);
+            let s = Scenario::new(
+                hand,
+                Target::new(5.0, 0.1),
+                Contact::new(1e4, 10.0, SeparationRule::Penetration),
+            );
+            let dyn_ = Dynamics::new(&s);
+            let x = RelativeState::new(
+                0.02 * (uniform() - 0.5),
+                -0.01 * uniform(),
+                0.4 * (uniform() - 0.5),
+                0.4 * (uniform() - 0.7),
+            );
+            let rest = 10.0 * uniform();
+            let floor = 0.03 * uniform();
+            if !dyn_.apart_for_good(&x, rest, floor, Dynamics::apart_scale(&x, rest)) {
+                continue;
+            }
+            cleared += 1;
+            let sol = PhaseSolution::new(&s, false, &x);
+            for i in 0..=4000 {
+                let y = sol.state(rest * f64::from(i) / 4000.0);
+                assert!(y[1] < 0.0, "case {case}: δ = {:e}", y[1]);
+                assert!(y[0].abs() < floor, "case {case}: x_h = {:e}", y[0]);
+            }
+        }
+        assert!(cleared > 300, "{cleared} cleared");
     }
 }

@@ -46,6 +46,9 @@ pub struct Dynamics {
     rows: [[[f64; 4]; 2]; 2],
     /// The capture depth `D` (m) of [`Signal::Band`], while a phase apart watches it.
     band: f64,
+    /// Whether a contact phase may jump over a settled stretch
+    /// ([`Dynamics::settled_stretch`]); the tests compare with every step sampled.
+    settle: bool,
 }
 
 impl Dynamics {
@@ -75,6 +78,7 @@ impl Dynamics {
             free,
             rows,
             band: 0.0,
+            settle: true,
         }
     }
 
@@ -1035,6 +1039,133 @@ impl Dynamics {
     }
 }
 
+/// Sampling steps of a contact phase before [`Dynamics::settled_stretch`] is first tried
+/// (then every as many): a contact's first steps follow its impact, whose oscillation
+/// changes every sign a few times.
+const SETTLE_EVERY: usize = 4;
+
+impl Dynamics {
+    /// How long after the sample with the modes' phasors `p` a modal contact phase
+    /// certainly keeps the sign of its gate (`δ`, and `F` under the force rule) and of
+    /// each watched rate (`ẋ_h`, `δ̇`, `Ḟ`): a stretch the scan may jump over, since
+    /// nothing in it is an event or a stationary point, and its extremes and the sticky
+    /// test are those of its ends (docs/physics.md section 2, "Settled stretches");
+    /// `None` when no such stretch is known. A watched rate whose signal's value bound
+    /// `Σ|g_k|` (every mode decaying), raised by [`SKIP_GATE_MARGIN`], is at most its
+    /// record in `w` (the stroke's at least `floor`, and only once `w.sticky`) may change
+    /// sign: no stationary point in the stretch can change that record.
+    ///
+    /// Proof. Each signal is `q(s) = Re Σ_k g_k·e^{λ_k s}` after the sample, `g_k` its
+    /// mode coefficient times `p_k`. For a real mode `a` with `σ·g_a > 0` (`σ` the sign of
+    /// `q` now), `σ·q(s) ≥ e^{λ_a s}·[σ·g_a − Σ_{k≠a} |g_k|·e^{μ_k s}]`, `μ_k = Re λ_k −
+    /// λ_a`, and the bracket is at least `A − C − B·e^{μ* s}`: `A = σ·g_a` less a margin
+    /// of [`SKIP_GATE_MARGIN`] of `Σ|g_k|` (above the modal sum's rounding), `C` the
+    /// `|g_k|` with `μ_k ≤ 0`, `B` those with `μ_k > 0` and `μ*` the largest such `μ_k`.
+    /// That is positive for `s < ln((A − C)/B)/μ*` (for all `s` without such modes). Each
+    /// signal takes its best real mode; the stretch is the shortest over the signals.
+    fn settled_stretch(
+        &self,
+        modes: &crate::phase::Modes,
+        gate: Signal,
+        p: &[Complex<f64>; 4],
+        w: &Watch,
+        floor: f64,
+    ) -> Option<f64> {
+        let n = modes.count;
+        let (kc, dc) = (
+            self.scenario.contact.stiffness,
+            self.scenario.contact.damping,
+        );
+        let [re, im] = &modes.coef;
+        let c = |k: usize, j: usize| Complex::new(re[k][j], im[k][j]);
+        let size = |z: &Complex<f64>| z.re.abs() + z.im.abs();
+        // `Σ|g_k|` of x_h, δ and F: bounds of their values from the sample on (every mode
+        // decays), for the watched rates' alternative below.
+        let decaying = modes.lambda[..n].iter().all(|l| l.re < 0.0);
+        let bound = |j: usize| -> f64 {
+            (0..n)
+                .map(|k| {
+                    let coefficient = match j {
+                        0 => c(k, 0),
+                        1 => c(k, 1),
+                        _ => c(k, 1) * kc + c(k, 3) * dc,
+                    };
+                    size(&(coefficient * p[k]))
+                })
+                .sum::<f64>()
+                * (1.0 + SKIP_GATE_MARGIN)
+        };
+        let mut stretch = f64::INFINITY;
+        let force_gate = gate == Signal::ForceGate;
+        for q in 0..5 {
+            if q == 1 && !force_gate {
+                continue;
+            }
+            // A watched rate may change sign where what it is the rate of stays below its
+            // record (the stroke's once the sticky test is settled, on): no stationary
+            // point in the stretch can then change the record.
+            let below = decaying
+                && match q {
+                    2 => w.sticky && bound(0) <= w.stroke.max(floor),
+                    3 => bound(1) <= w.max_penetration,
+                    4 => bound(2) <= w.peak_force,
+                    _ => false,
+                };
+            if below {
+                continue;
+            }
+            let mut g = [Complex::new(0.0, 0.0); 4];
+            for k in 0..n {
+                let coefficient = match q {
+                    0 => c(k, 1),
+                    1 => c(k, 1) * kc + c(k, 3) * dc,
+                    2 => c(k, 2),
+                    3 => c(k, 3),
+                    _ => c(k, 3) * (modes.lambda[k] * dc + kc),
+                };
+                g[k] = coefficient * p[k];
+            }
+            let total: f64 = g[..n].iter().map(size).sum();
+            let value: f64 = g[..n].iter().map(|z| z.re).sum();
+            if !(value != 0.0 && total.is_finite()) {
+                return None;
+            }
+            let sign = value.signum();
+            let mut best = 0.0f64;
+            for a in 0..modes.real {
+                let la = modes.lambda[a].re;
+                let big_a = sign * g[a].re - SKIP_GATE_MARGIN * total;
+                let (mut small_c, mut big_b, mut rise) = (0.0, 0.0, 0.0f64);
+                for k in (0..n).filter(|&k| k != a) {
+                    let mu = modes.lambda[k].re - la;
+                    if mu <= 0.0 {
+                        small_c += size(&g[k]);
+                    } else {
+                        big_b += size(&g[k]);
+                        rise = rise.max(mu);
+                    }
+                }
+                let room = big_a - small_c;
+                if room <= 0.0 {
+                    continue;
+                }
+                if big_b == 0.0 {
+                    best = f64::INFINITY;
+                    break;
+                }
+                if room > big_b {
+                    best = best.max((room / big_b).ln() / rise);
+                }
+            }
+            if best <= 0.0 {
+                return None;
+            }
+            stretch = stretch.min(best);
+        }
+        Some(stretch)
+    }
+}
+
 /// How a phase scan ended.
 enum ScanEnd {
     /// The gate crossed at this phase time.
@@ -1214,10 +1345,22 @@ impl Dynamics {
                 };
                 return Ok(ScanEnd::AtRest(tr, sol.state(tr)));
             }
+            // A settled contact (its impact's oscillation decayed below what decides its
+            // signs) is jumped over as far as its modes' bound reaches.
+            if in_contact
+                && self.settle
+                && jump.is_none()
+                && steps % SETTLE_EVERY == SETTLE_EVERY - 1
+                && let (PhaseSolution::Modal { modes, .. }, Some(p)) = (&sol, phasor.as_ref())
+                && let Some(s) = self.settled_stretch(modes, gate, p, w, floor)
+                && s > 2.0 * h
+            {
+                jump = Some(t + s);
+            }
             // Once the fast oscillations have died out, the step may grow past their cap.
             if steps % 64 == 63 {
                 hmax = step_cap(sol.live_frequency(t));
-                if in_contact && steps >= SKIP_AFTER_STEPS {
+                if in_contact && jump.is_none() && steps >= SKIP_AFTER_STEPS {
                     jump = self
                         .quiet_stretch(&sol, gate, t, w)
                         .filter(|&s| s > 64.0 * hmax)
@@ -1468,6 +1611,46 @@ pub(crate) fn trace(scenario: &Scenario, segments: &[Segment], step: f64) -> Vec
 mod tests {
     use super::*;
 
+    /// [`Dynamics::scan_phase`] of one phase (not banded) with fresh extremes and a whole
+    /// run's budget: how it ended, the extremes and the sampling steps it took.
+    fn scan(
+        d: &Dynamics,
+        in_contact: bool,
+        x0: &RelativeState,
+        window: f64,
+        e0: f64,
+        floor: f64,
+    ) -> (Result<ScanEnd>, Watch, usize) {
+        let mut w = Watch::default();
+        let mut budget = Budget {
+            left: MAX_STEPS_PER_RUN,
+            horizon: 1e7,
+            automatic: false,
+        };
+        let end = d.scan_phase(
+            in_contact,
+            false,
+            x0,
+            window,
+            e0,
+            floor,
+            &mut w,
+            &mut budget,
+        );
+        (end, w, MAX_STEPS_PER_RUN - budget.left)
+    }
+
+    /// Uniform numbers in `[0, 1)` from a 64-bit linear congruential generator seeded with
+    /// `seed`: the random cases of these tests, the same on every run.
+    fn uniform_from(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed = seed
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
     #[test]
     fn first_contact_averages_match_the_matrix_exponential_at_every_node() {
         // The averages with the start's Taylor polynomial and the modal closed form
@@ -1700,18 +1883,11 @@ mod tests {
             let window = super::super::reach_time(&hand, &y);
             assert!(window.is_finite() && window > 0.0);
             let run = |floor: f64| {
-                let mut w = Watch::default();
-                let mut budget = Budget {
-                    left: MAX_STEPS_PER_RUN,
-                    horizon: 1e7,
-                    automatic: false,
-                };
-                let end =
-                    dyn_.scan_phase(false, false, &x0, window, 1.0, floor, &mut w, &mut budget);
+                let (end, w, steps) = scan(&dyn_, false, &x0, window, 1.0, floor);
                 let Ok(ScanEnd::Window(xe)) = end else {
                     panic!("the bodies stay apart");
                 };
-                (xe, MAX_STEPS_PER_RUN - budget.left, w.stroke.max(floor))
+                (xe, steps, w.stroke.max(floor))
             };
             let (sampled, all, _) = run(0.0);
             let (cleared, few, stroke) = run(1.0);
@@ -1730,13 +1906,7 @@ mod tests {
     #[test]
     fn a_cleared_stretch_apart_holds_no_contact_on_dense_samples() {
         use crate::model::{Contact, Impedance, Target};
-        let mut seed: u64 = 0x9e37_79b9_7f4a_7c15;
-        let mut uniform = || {
-            seed = seed
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut uniform = uniform_from(0x9e37_79b9_7f4a_7c15);
         let mut cleared = 0;
         for case in 0..3000 {
             let m = 0.5 + 20.0 * uniform();
@@ -1769,5 +1939,118 @@ mod tests {
             }
         }
         assert!(cleared > 300, "{cleared} cleared");
+    }
+
+    /// A settled stretch keeps every sign it claims: dense samples of the gate and the
+    /// watched rates over each stretch the Fig. 5 hands' long contacts jump (A from 0.25
+    /// to 2), and of the values bounded instead, against their records. The contacts end
+    /// where every step sampled ends them, within 4e-15 relative, with their extremes
+    /// within 1e-14, in fewer steps (a third, at most, of a contact over 80).
+    #[test]
+    fn a_settled_stretch_keeps_its_signs_and_the_contact_ends_as_fully_sampled() {
+        use crate::model::{Contact, Impedance, Target};
+        let base = Scenario::paper_fig5();
+        let mut scenarios: Vec<Scenario> = (1..=8)
+            .map(|i| base.with_hand(base.hand.scaled(0.25 * f64::from(i))))
+            .collect();
+        for f in [0.1, 0.25, 0.5] {
+            let mut h = base.hand;
+            h.mass *= f;
+            scenarios.push(base.with_hand(h));
+        }
+        let mut uniform = uniform_from(0x5851_f42d_4c95_7f2d);
+        for _ in 0..60 {
+            let lg = |lo: f64, hi: f64, u: f64| 10f64.powf(lo + (hi - lo) * u);
+            scenarios.push(Scenario::new(
+                Impedance::new(
+                    lg(-0.5, 1.5, uniform()),
+                    lg(0.0, 3.0, uniform()),
+                    lg(0.0, 3.0, uniform()),
+                ),
+                Target::new(lg(0.0, 2.0, uniform()), 0.1),
+                Contact::new(
+                    lg(3.0, 5.0, uniform()),
+                    lg(0.0, 3.0, uniform()),
+                    SeparationRule::Penetration,
+                ),
+            ));
+        }
+        let mut long = 0;
+        for (case, s) in scenarios.into_iter().enumerate() {
+            let mut reference = Dynamics::new(&s);
+            reference.settle = false;
+            let dyn_ = Dynamics::new(&s);
+            // The phases of the run, each from the fully sampled run's state.
+            let mut x = RelativeState::new(0.0, 0.0, 0.0, s.target.approach_speed);
+            let mut in_contact = true;
+            let e0 = dyn_.energy_of(&x, true);
+            for _ in 0..8 {
+                let (Ok(ScanEnd::Event(t_ref, x_ref)), w_ref, all) =
+                    scan(&reference, in_contact, &x, 50.0, e0, 0.0)
+                else {
+                    break;
+                };
+                let (Ok(ScanEnd::Event(t_new, _)), w_new, few) =
+                    scan(&dyn_, in_contact, &x, 50.0, e0, 0.0)
+                else {
+                    panic!("{s:?}: the phase must end in an event too");
+                };
+                let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(1e-300);
+                assert!(rel(t_new, t_ref) < 4e-15, "{s:?}: {t_new} vs {t_ref}");
+                assert!(rel(w_new.stroke, w_ref.stroke) < 1e-14);
+                assert!(rel(w_new.max_penetration, w_ref.max_penetration) < 1e-14);
+                assert!(rel(w_new.peak_force, w_ref.peak_force) < 1e-14);
+                assert_eq!(w_new.sticky, w_ref.sticky);
+                if in_contact && all > 40 {
+                    long += 1;
+                    // The paper's family creeps; a random contact may oscillate throughout.
+                    assert!(
+                        case >= 11 || (few < all && (all < 80 || 3 * few <= all)),
+                        "{few} of {all} steps"
+                    );
+                    // Every stretch a sample of the reference's grid would have jumped.
+                    let sol = PhaseSolution::new(&s, true, &x);
+                    let PhaseSolution::Modal { modes, .. } = &sol else {
+                        panic!("a modal contact");
+                    };
+                    let mut seen = Watch::default();
+                    for j in 1..400 {
+                        let t = t_ref * f64::from(j) / 400.0;
+                        let y = sol.state(t);
+                        seen.see(&dyn_, true, &y, true);
+                        let p = sol.phasors(t).unwrap();
+                        let Some(stretch) =
+                            dyn_.settled_stretch(modes, Signal::Penetration, &p, &seen, 0.0)
+                        else {
+                            continue;
+                        };
+                        let signs = |y: &RelativeState| {
+                            let f_rate = dyn_.jet::<1>(Signal::ForceRate, true, y)[0];
+                            [y[1] > 0.0, y[2] > 0.0, y[3] > 0.0, f_rate > 0.0]
+                        };
+                        let at = signs(&y);
+                        let end = (t + stretch).min(t_ref);
+                        for m in 1..=200 {
+                            let z = sol.state(t + (end - t) * f64::from(m) / 200.0);
+                            let now = signs(&z);
+                            assert!(now[0], "δ ≤ 0 in a stretch");
+                            for (q, bound) in [(1, 0), (2, 1), (3, 2)] {
+                                if now[q] != at[q] {
+                                    let (value, record) = match bound {
+                                        0 => (z[0].abs(), seen.stroke),
+                                        1 => (z[1], seen.max_penetration),
+                                        _ => (dyn_.force_of(&z), seen.peak_force),
+                                    };
+                                    assert!(value <= record, "a rate changed sign past its record");
+                                }
+                            }
+                        }
+                    }
+                }
+                x = x_ref;
+                in_contact = !in_contact;
+            }
+        }
+        assert!(long >= 10, "{long} long contacts");
     }
 }

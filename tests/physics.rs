@@ -1293,3 +1293,35 @@ fn first_contact_extremes_are_those_of_a_dense_sampling() {
     }
     assert!(checked > 700, "{checked} contacts ended");
 }
+
+/// The first-contact averages of Eqs. (14) and (17) against a 30-digit integration of the
+/// same contact, its inner integrals as states (`python3 benches/averages_reference.py
+/// problems/FILE.json`, mpmath's Taylor-series solver and tanh-sinh quadrature; no code
+/// shared): the shipped Figs. 5, 9 and 10 cases, each average within 2e-15.
+#[test]
+// The reference's own 20 digits, as the script prints them.
+#[allow(clippy::excessive_precision)]
+fn first_contact_averages_match_a_thirty_digit_integration() {
+    for (file, impulse, energy) in [
+        (
+            "paper-fig5.json",
+            14.351310545167062334,
+            17.005275664697687411,
+        ),
+        (
+            "paper-fig9.json",
+            10.032626478844307584,
+            10.050058315521727656,
+        ),
+        (
+            "paper-fig10.json",
+            10.003223401371282788,
+            10.004931903322946333,
+        ),
+    ] {
+        let avg = run(&problem(file)).first_contact_averages();
+        let (i, e) = (avg.impulse.unwrap(), avg.energy.unwrap());
+        assert!(rel(i, impulse) < 2e-15, "{file}: impulse {i} vs {impulse}");
+        assert!(rel(e, energy) < 2e-15, "{file}: energy {e} vs {energy}");
+    }
+}

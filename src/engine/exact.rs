@@ -1521,6 +1521,17 @@ pub(crate) fn first_contact_averages(
     x0: &State,
     duration: f64,
 ) -> crate::virtual_mass::Averages {
+    first_contact_averages_with(scenario, x0, duration, true)
+}
+
+/// [`first_contact_averages`]; in one pass on the closed-form inner integrals where that
+/// is accepted only if `one_pass`, else always by the adaptive composite rule.
+fn first_contact_averages_with(
+    scenario: &Scenario,
+    x0: &State,
+    duration: f64,
+    one_pass: bool,
+) -> crate::virtual_mass::Averages {
     // The first contact's closed form (docs/physics.md section 1) at each node, not
     // exp(A·t): the same exact solution, by its modes.
     let c = &scenario.contact;
@@ -1558,6 +1569,18 @@ pub(crate) fn first_contact_averages(
     let force: [f64; ORIGIN_TERMS] =
         std::array::from_fn(|n| c.stiffness * z[n][1] + c.damping * z[n][3]);
     let horner = |p: &[f64; ORIGIN_TERMS], u: f64| p.iter().rev().fold(0.0, |a, &k| a * u + k);
+    if let PhaseSolution::Modal { modes, .. } = &sol
+        && one_pass
+        && ts.is_finite()
+        && ts > 0.0
+        && let Some(a) = {
+            let mut inner =
+                InnerIntegrals::new(scenario, modes, &start, ts, &vel, &force, duration);
+            crate::virtual_mass::one_pass_contact_averages(duration, |a, b| inner.panel(a, b))
+        }
+    {
+        return a;
+    }
     crate::virtual_mass::contact_averages(duration, |t| {
         if t <= ts {
             let u = t / ts;
@@ -1570,6 +1593,285 @@ pub(crate) fn first_contact_averages(
 
 /// Terms of [`first_contact_averages`]'s Taylor polynomial about the contact's start.
 const ORIGIN_TERMS: usize = 24;
+
+/// The first contact's inner integrals in closed form (docs/physics.md section 5), for
+/// [`crate::virtual_mass::one_pass_contact_averages`]: `∫F = m_t·(v_t(0) − v_t)` and
+/// `2∫ẋ_h·F = m_i·ẋ_h² + k_i·x_h² + 2d_i·∫ẋ_h²`, with `∫ẋ_h²` summed over pairs of
+/// modes; up to `ts` all three from the Taylor series about the start.
+struct InnerIntegrals<'a> {
+    modes: &'a crate::phase::Modes,
+    /// `m_t`, `m_i`, `d_i`, `k_i`.
+    masses: (f64, f64, f64, f64),
+    /// The target's relative velocity at the start, m/s.
+    vt0: f64,
+    ts: f64,
+    /// The Taylor coefficients (in `u = t/ts`) of `ẋ_h`, of `∫F` and of `2∫ẋ_h·F`.
+    vel: [f64; ORIGIN_TERMS],
+    impulse: [f64; ORIGIN_TERMS + 1],
+    work: [f64; ORIGIN_TERMS + 1],
+    /// Per mode, `|Re| + |Im|` of its coefficient in `x_h`, `ẋ_h` and `v_t = ẋ_h + δ̇`:
+    /// with the phasors' magnitudes, bounds of what the modal sums add up.
+    sizes: [[f64; 3]; 4],
+    /// The terms of `∫ẋ_h²` (at most [`INNER_TERMS`]): `(j, k, conjugate, C, |C|)`, each
+    /// `Re(C·e^{λ_j t}·e^{λ*_k t})` with `λ*_k` conjugated or not; `constant` is minus
+    /// the sum of their `Re C` (each term is `Re(C·(e^{..t} − 1))`). Terms whose
+    /// `|z|·T` is small are kept apart, `(coefficient, z)`: `Re(coefficient·φ(z, t))`.
+    terms: [(usize, usize, bool, Complex<f64>, f64); INNER_TERMS],
+    n_terms: usize,
+    constant: f64,
+    small: [(Complex<f64>, Complex<f64>); INNER_TERMS],
+    n_small: usize,
+    /// The last modal panel's width and start and its nodes' phasors: a panel of the same
+    /// width steps them by one factor per mode instead of an exponential per node.
+    last: Option<(f64, f64, NodePhasors)>,
+}
+
+use crate::virtual_mass::NODES;
+
+/// Terms of [`InnerIntegrals`]' Taylor series (at most [`ORIGIN_TERMS`]) that sum them
+/// to rounding for `u = t/ts ≤ u_max ≤ 1`: the first `N` with `e·u_max^N/N! < 1e-18`,
+/// a bound of the remainder relative to the modes' size (as for `ORIGIN_TERMS` itself,
+/// [`first_contact_averages`]).
+fn taylor_terms(u_max: f64) -> usize {
+    let mut term = 1.0;
+    for n in 1..ORIGIN_TERMS {
+        term *= u_max / n as f64;
+        if std::f64::consts::E * term < 1e-18 {
+            return n;
+        }
+    }
+    ORIGIN_TERMS
+}
+
+/// The phasors `e^{λ_k t}` of the modes at each node of a panel.
+type NodePhasors = [[Complex<f64>; 4]; NODES];
+
+/// Most terms of [`InnerIntegrals`]' `∫ẋ_h²`: two per pair of modes.
+const INNER_TERMS: usize = 20;
+
+impl<'a> InnerIntegrals<'a> {
+    fn new(
+        scenario: &Scenario,
+        modes: &'a crate::phase::Modes,
+        start: &RelativeState,
+        ts: f64,
+        vel: &[f64; ORIGIN_TERMS],
+        force: &[f64; ORIGIN_TERMS],
+        duration: f64,
+    ) -> Self {
+        let h = &scenario.hand;
+        let mut impulse = [0.0; ORIGIN_TERMS + 1];
+        let mut work = [0.0; ORIGIN_TERMS + 1];
+        for n in 0..ORIGIN_TERMS {
+            impulse[n + 1] = ts * force[n] / (n + 1) as f64;
+            let conv: f64 = (0..=n).map(|j| vel[j] * force[n - j]).sum();
+            work[n + 1] = 2.0 * ts * conv / (n + 1) as f64;
+        }
+        let [re, im] = &modes.coef;
+        let l1 = |k: usize, j: usize| re[k][j].abs() + im[k][j].abs();
+        let sizes = std::array::from_fn(|k| {
+            if k < modes.count {
+                [
+                    l1(k, 0),
+                    l1(k, 2),
+                    (re[k][2] + re[k][3]).abs() + (im[k][2] + im[k][3]).abs(),
+                ]
+            } else {
+                [0.0; 3]
+            }
+        });
+        let c = |k: usize| Complex::new(re[k][2], im[k][2]);
+        let zero = Complex::new(0.0, 0.0);
+        let mut out = InnerIntegrals {
+            modes,
+            masses: (scenario.target.mass, h.mass, h.damping, h.stiffness),
+            vt0: start[2] + start[3],
+            ts,
+            vel: *vel,
+            impulse,
+            work,
+            sizes,
+            terms: [(0, 0, false, zero, 0.0); INNER_TERMS],
+            n_terms: 0,
+            constant: 0.0,
+            small: [(zero, zero); INNER_TERMS],
+            n_small: 0,
+            last: None,
+        };
+        // `ẋ_h² = Σ_{j,k} Re(A_j)·Re(A_k)`, `A_j = c_j·e^{λ_j t}`, and
+        // `Re(a)·Re(b) = ½Re(a·b) + ½Re(a·b̄)`; over `j ≤ k`, twice the pairs `j < k`.
+        // With a real mode the two halves are equal: one term, doubled.
+        for j in 0..modes.count {
+            for k in j..modes.count {
+                let f = if j == k { 0.5 } else { 1.0 };
+                let real = j < modes.real || k < modes.real;
+                for conjugate in [false, true] {
+                    if real && conjugate {
+                        continue;
+                    }
+                    let (ck, lk) = if conjugate {
+                        (c(k).conj(), modes.lambda[k].conj())
+                    } else {
+                        (c(k), modes.lambda[k])
+                    };
+                    let coefficient = c(j) * ck * if real { 2.0 * f } else { f };
+                    let z = modes.lambda[j] + lk;
+                    if z.norm() * duration > 1e-2 {
+                        let cz = coefficient / z;
+                        out.terms[out.n_terms] = (j, k, conjugate, cz, cz.re.abs() + cz.im.abs());
+                        out.n_terms += 1;
+                        out.constant -= cz.re;
+                    } else {
+                        out.small[out.n_small] = (coefficient, z);
+                        out.n_small += 1;
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// [`crate::virtual_mass::one_pass_contact_averages`]' samples on the panel `[a, b]`:
+    /// up to `ts` from the Taylor series, beyond from the modes.
+    ///
+    /// The nodes' phasors `e^{λ_k t}` come from the last panel's when this one is as wide
+    /// (`r = 1`) or twice as wide (`r = 2`): the nodes are then `t = r·t' + (a − r·a')`,
+    /// so `e^{λt} = (e^{λt'})^r·e^{λ(a − r·a')}` — a product per node instead of an
+    /// exponential (the graded panels are `[T/16, T/4]`, `[T/4, 5T/8]`, `[5T/8, T]`).
+    fn panel(&mut self, a: f64, b: f64) -> [(f64, f64, f64, f64); NODES] {
+        let t = crate::virtual_mass::panel_nodes(a, b);
+        let m = self.modes;
+        let zero = Complex::new(0.0, 0.0);
+        let width = b - a;
+        let exp_at = |time: f64| -> [Complex<f64>; 4] {
+            std::array::from_fn(|k| {
+                if k < m.count {
+                    crate::phase::mode_exp(m.lambda[k], time)
+                } else {
+                    zero
+                }
+            })
+        };
+        let close = |x: f64, y: f64| (x - y).abs() <= 1e-14 * y;
+        let terms = taylor_terms(b.min(self.ts) / self.ts);
+        if b <= self.ts {
+            return std::array::from_fn(|i| self.taylor(t[i], terms));
+        }
+        let mut p = [[zero; 4]; NODES];
+        match self.last {
+            Some((w0, a0, q)) if close(width, w0) || close(width, 2.0 * w0) => {
+                let twice = !close(width, w0);
+                let r = if twice { 2.0 } else { 1.0 };
+                let step = exp_at(a - r * a0);
+                for (pi, qi) in p.iter_mut().zip(&q) {
+                    for k in 0..m.count {
+                        let base = if twice { qi[k] * qi[k] } else { qi[k] };
+                        pi[k] = base * step[k];
+                    }
+                }
+            }
+            _ => {
+                for (pi, &ti) in p.iter_mut().zip(&t) {
+                    *pi = exp_at(ti);
+                }
+            }
+        }
+        self.last = Some((width, a, p));
+        // A phasor's modulus `e^{Re λ·t}` is monotone in `t`: its largest on the panel is
+        // at one of the end nodes.
+        let mag = |q: &[Complex<f64>; 4]| -> [f64; 4] { std::array::from_fn(|k| q[k].norm()) };
+        let (first, last) = (mag(&p[0]), mag(&p[NODES - 1]));
+        let sizes = self.sizes_at(&std::array::from_fn(|k| first[k].max(last[k])));
+        std::array::from_fn(|i| {
+            if t[i] <= self.ts {
+                self.taylor(t[i], terms)
+            } else {
+                self.modal(t[i], &p[i], &sizes)
+            }
+        })
+    }
+
+    /// The sample at `t ≤ ts` from the Taylor series, its first `terms` terms (enough
+    /// for `t/ts` up to the panel's end, [`taylor_terms`]). Its terms carry no
+    /// cancellation (as [`first_contact_averages`]' own series): its rounding is a few `ε`.
+    fn taylor(&self, t: f64, terms: usize) -> (f64, f64, f64, f64) {
+        let u = t / self.ts;
+        // The three series together (`impulse` and `work` have no constant term).
+        let (mut v, mut i, mut w) = (0.0, 0.0, 0.0);
+        let top = terms.min(ORIGIN_TERMS);
+        for ((c, ci), cw) in self.vel[1..top]
+            .iter()
+            .zip(&self.impulse[2..=top])
+            .zip(&self.work[2..=top])
+            .rev()
+        {
+            v = v * u + c;
+            i = i * u + ci;
+            w = w * u + cw;
+        }
+        let v = v * u + self.vel[0];
+        let i = (i * u + self.impulse[1]) * u;
+        let w = (w * u + self.work[1]) * u;
+        (v, i, w, 8.0 * f64::EPSILON)
+    }
+
+    /// Bounds of what the modal sums add up at times where the phasors' moduli are at
+    /// most `mag` (the coefficients' sizes are `|Re| + |Im|`, at least their moduli):
+    /// `(x_h, ẋ_h, v_t, ∫ẋ_h²)`.
+    fn sizes_at(&self, mag: &[f64; 4]) -> [f64; 4] {
+        let mut out = [0.0; 4];
+        for (size, m) in self.sizes.iter().zip(mag).take(self.modes.count) {
+            for j in 0..3 {
+                out[j] += size[j] * m;
+            }
+        }
+        for &(j, k, _, _, size) in &self.terms[..self.n_terms] {
+            out[3] += size * (mag[j] * mag[k] + 1.0);
+        }
+        out
+    }
+
+    /// The sample at `t` from the modes' phasors `p` there (each within a few roundings
+    /// of `e^{λ_k t}`), with `sizes` from [`Self::sizes_at`] at least their magnitudes.
+    fn modal(&self, t: f64, p: &[Complex<f64>; 4], sizes: &[f64; 4]) -> (f64, f64, f64, f64) {
+        // The phasors' own error (a few products from an exponential) and the sums'.
+        const E: f64 = 16.0 * f64::EPSILON;
+        let (mt, mi, di, ki) = self.masses;
+        let y = self.modes.sum(p);
+        let (xh, v, vt) = (y[0], y[2], y[2] + y[3]);
+        let mut d = self.constant;
+        for &(j, k, conjugate, cz, _) in &self.terms[..self.n_terms] {
+            let (a, b) = (p[j & 3], p[k & 3]);
+            // Re(cz·a·b) or Re(cz·a·b̄).
+            let bi = if conjugate { -b.im } else { b.im };
+            let (qr, qi) = (a.re * b.re - a.im * bi, a.re * bi + a.im * b.re);
+            d += cz.re * qr - cz.im * qi;
+        }
+        let mut small = 0.0;
+        for &(coefficient, z) in &self.small[..self.n_small] {
+            // φ(z, t) = t·Σ (z·t)ⁿ/(n + 1)!, |z·t| ≤ 1e-2: ten terms.
+            let zt = z * t;
+            let mut phi = Complex::new(1.0, 0.0);
+            for n in (0..9).rev() {
+                phi = phi * zt / (n + 2) as f64 + 1.0;
+            }
+            let term = coefficient * phi * t;
+            d += term.re;
+            small += term.norm();
+        }
+        let [sx, sv, svt, sd] = *sizes;
+        let i = mt * (self.vt0 - vt);
+        let w = mi * v * v + ki * xh * xh + 2.0 * di * d;
+        let (ev, ex) = (E * sv, E * sx);
+        let ew = E * (mi * v * v + ki * xh * xh + 4.0 * di * (sd + small))
+            + 2.0 * mi * v.abs() * ev
+            + 2.0 * ki * xh.abs() * ex;
+        let rv = ev / v.abs();
+        let ri = E * mt * (self.vt0.abs() + svt) / i.abs();
+        let rr = (ri + rv).max(ew / w.abs() + 2.0 * rv);
+        (v, i, w, rr)
+    }
+}
 
 /// A trace of the run `segments` of `scenario`, sampled every `step` seconds (checked by
 /// the caller) with the segments' ends added.
@@ -2052,5 +2354,63 @@ mod tests {
             }
         }
         assert!(long >= 10, "{long} long contacts");
+    }
+
+    /// The one-pass averages on the closed-form inner integrals agree with the adaptive
+    /// composite rule's to its tolerance wherever they are accepted, and are accepted on
+    /// most hands: the paper's Fig. 5 sweep (A from 0.25 to 10) and random hands and
+    /// contacts, over- and underdamped.
+    #[test]
+    fn one_pass_averages_agree_with_the_adaptive_rule() {
+        use crate::model::{Contact, Impedance, Target};
+        let mut uniform = uniform_from(0x2545_f491_4f6c_dd1d);
+        let mut scenarios: Vec<Scenario> = (0..40)
+            .map(|i| {
+                let base = Scenario::paper_fig5();
+                base.with_hand(base.hand.scaled(0.25 + 0.25 * f64::from(i)))
+            })
+            .collect();
+        for _ in 0..400 {
+            let lg = |lo: f64, hi: f64, u: f64| 10f64.powf(lo + (hi - lo) * u);
+            scenarios.push(Scenario::new(
+                Impedance::new(
+                    lg(-1.0, 2.0, uniform()),
+                    lg(-1.0, 3.0, uniform()),
+                    lg(0.0, 4.0, uniform()),
+                ),
+                Target::new(lg(-1.0, 3.0, uniform()), 0.1),
+                Contact::new(
+                    lg(3.0, 6.0, uniform()),
+                    lg(-1.0, 2.5, uniform()),
+                    SeparationRule::Penetration,
+                ),
+            ));
+        }
+        let (mut accepted, mut worst) = (0, 0.0f64);
+        for s in &scenarios {
+            let sim = crate::simulation::simulate(s, &Default::default()).unwrap();
+            let Some(duration) = sim.first_contact().duration else {
+                continue;
+            };
+            let x0 = State::new(0.0, 0.0, 0.0, s.target.approach_speed);
+            let fast = first_contact_averages_with(s, &x0, duration, true);
+            let slow = first_contact_averages_with(s, &x0, duration, false);
+            if fast == slow {
+                continue;
+            }
+            accepted += 1;
+            for (a, b) in [(fast.impulse, slow.impulse), (fast.energy, slow.energy)] {
+                let (a, b) = (a.unwrap(), b.unwrap());
+                let rel = (a - b).abs() / b.abs();
+                worst = worst.max(rel);
+                assert!(rel < 2e-11, "{s:?}: {a} vs {b}");
+            }
+        }
+        assert!(
+            accepted > scenarios.len() / 2,
+            "{accepted} of {} accepted",
+            scenarios.len()
+        );
+        assert!(worst > 0.0 && worst < 1e-11, "worst {worst:e}");
     }
 }

@@ -25,6 +25,12 @@ echo "== every corner of the valid ranges, a whole simulate each (target: each u
 cargo bench --bench corners 2>&1 | grep -E "slowest|over|corners/|time:" || true
 echo "== solve_ivp at matched e_R: linear Fig. 5 by RK45; Hunt-Crossley hertz-geometry by RK45, DOP853, Radau (pip install numpy scipy)"
 if python3 -c "import numpy, scipy" 2>/dev/null; then python3 benches/solve_ivp.py "$B"; else echo "scipy not installed: pip install numpy scipy"; fi
+echo "== first-contact averages against a 30-digit integration (pip install mpmath; about a minute)"
+if python3 -c "import mpmath" 2>/dev/null; then
+  for p in paper-fig5 paper-fig9 paper-fig10; do python3 benches/averages_reference.py "problems/$p.json" "$B"; done
+else
+  echo "mpmath not installed: pip install mpmath"
+fi
 echo "== recommend: wall time on 1 and 2 threads, peak memory (/usr/bin/time -v)"
 for run in 1 2 3 4 5; do
   for n in 1 2; do

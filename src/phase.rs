@@ -207,7 +207,7 @@ pub struct Modes {
 impl Modes {
     /// `Re Σ_k coef_k·p_k` for the modes' phasors `p` (`e^{λ_k t}` at some time).
     #[inline]
-    pub(crate) fn sum(&self, p: &[C64; 4]) -> RelativeState {
+    fn sum(&self, p: &[C64; 4]) -> RelativeState {
         self.sum_of(|k| p[k])
     }
 

@@ -102,8 +102,7 @@ impl Averages {
     }
 }
 
-/// Nodes of a Gauss–Legendre panel.
-pub(crate) const NODES: usize = 12;
+const NODES: usize = 12;
 const MAX_PANELS: usize = 512;
 const GRADING: usize = 3;
 const REL_TOL: f64 = 1e-11;
@@ -270,95 +269,6 @@ pub fn contact_averages(duration: f64, sample: impl Fn(f64) -> (f64, f64)) -> Av
         panels *= 2;
     }
 }
-
-/// The averages of Eqs. (14) and (17) over a contact of `duration` s that starts with
-/// the hand at rest, where the inner integrals are known at any time:
-/// `sample_panel(a, b)` gives, at each of [`panel_nodes`]`(a, b)` (s after the start),
-/// `(ẋ_h, ∫_0^t F dt, 2·∫_0^t ẋ_h·F dt, r)` (m/s, N·s, J), `r` a bound of their rounding
-/// relative to themselves.
-///
-/// Only the outer integrals are approximated, by Gauss–Legendre panels of 12 nodes:
-/// first four graded toward `t = 0` (`[0, T/16]`, `[T/16, T/4]`, `[T/4, 5T/8]`,
-/// `[5T/8, T]`), then, while the sum of the panels' error estimates ([`Rule::error`]) of
-/// either average exceeds [`ONE_PASS_TOL`] of it, the panel with the largest share is
-/// halved, at most [`MAX_SPLITS`] times. The result is `None` — the caller then takes
-/// [`contact_averages`] — unless the hand velocity is positive at every node and the
-/// estimates and the rounding end within [`ONE_PASS_TOL`].
-pub(crate) fn one_pass_contact_averages(
-    duration: f64,
-    mut sample_panel: impl FnMut(f64, f64) -> [(f64, f64, f64, f64); NODES],
-) -> Option<Averages> {
-    let r = rule();
-    // `[a, b, ∫impulse integrand, ∫energy integrand, their error estimates, rounding]`.
-    let mut panel = |a: f64, b: f64| -> Option<[f64; 7]> {
-        let h = 0.5 * (b - a);
-        let mut gi = [0.0; NODES];
-        let mut ge = [0.0; NODES];
-        let (mut i_sum, mut e_sum, mut rounding) = (0.0, 0.0, 0.0f64);
-        for (k, (v, i, w2, rr)) in sample_panel(a, b).into_iter().enumerate() {
-            if !(v > 0.0 && v.is_finite() && i.is_finite() && w2.is_finite()) {
-                return None;
-            }
-            gi[k] = i / v;
-            ge[k] = w2 / (v * v);
-            i_sum += r.w[k] * gi[k];
-            e_sum += r.w[k] * ge[k];
-            rounding = rounding.max(rr);
-        }
-        Some([
-            a,
-            b,
-            h * i_sum,
-            h * e_sum,
-            h * r.error(&gi),
-            h * r.error(&ge),
-            rounding,
-        ])
-    };
-    let mut panels = [[0.0; 7]; 4 + MAX_SPLITS];
-    let mut n = 0;
-    for (a, b) in [(0.0, 0.0625), (0.0625, 0.25), (0.25, 0.625), (0.625, 1.0)] {
-        panels[n] = panel(a * duration, b * duration)?;
-        n += 1;
-    }
-    let mut splits = 0;
-    loop {
-        let total = |j: usize| panels[..n].iter().map(|p| p[j]).sum::<f64>();
-        let (impulse, energy) = (total(2), total(3));
-        let (share_i, share_e) = (ONE_PASS_TOL * impulse.abs(), ONE_PASS_TOL * energy.abs());
-        let rounding = panels[..n].iter().map(|p| p[6]).fold(0.0, f64::max);
-        if total(4) <= share_i && total(5) <= share_e {
-            return (rounding <= ONE_PASS_TOL).then(|| Averages {
-                impulse: Ok(impulse / duration),
-                energy: Ok(energy / duration),
-            });
-        }
-        if splits == MAX_SPLITS || rounding > ONE_PASS_TOL {
-            return None;
-        }
-        let worst = (0..n)
-            .max_by(|&x, &y| {
-                let load = |p: &[f64; 7]| p[4] / share_i + p[5] / share_e;
-                load(&panels[x]).total_cmp(&load(&panels[y]))
-            })
-            .unwrap_or(0);
-        let [a, b, ..] = panels[worst];
-        let m = 0.5 * (a + b);
-        panels[worst] = panel(a, m)?;
-        panels[n] = panel(m, b)?;
-        n += 1;
-        splits += 1;
-    }
-}
-
-/// The nodes of [`one_pass_contact_averages`]' panel `[a, b]`.
-pub(crate) fn panel_nodes(a: f64, b: f64) -> [f64; NODES] {
-    let (r, h) = (rule(), 0.5 * (b - a));
-    std::array::from_fn(|k| a + h * (1.0 + r.x[k]))
-}
-
-/// Most halvings of [`one_pass_contact_averages`]' panels.
-const MAX_SPLITS: usize = 4;
 
 /// The paper's prediction of the virtual mass from the half-sine force approximation.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -1327,3 +1327,43 @@ fn first_contact_averages_match_a_thirty_digit_integration() {
         assert!(rel(e, energy) < 2e-13, "{file}: energy {e} vs {energy}");
     }
 }
+
+/// A creeping contact whose energy decays to the rest level (1e-24 of the initial) before
+/// its penetration returns to 0 ends at rest, whatever step of the sampling holds both:
+/// a heavily damped contact on a light target (found by a differential test, where one
+/// sampling grid ended it at 30.6 s by "separation" and another at rest at 29.9 s). The
+/// energy at the end is the rest level, on the state the run reports.
+#[test]
+fn a_contact_that_decays_to_rest_before_it_separates_ends_at_rest() {
+    let (mi, di, ki) = (94.19556710720612, 150.68003016823522, 141.86390255821854);
+    let (mt, v0) = (0.030486486720263984, 0.005731428612922703);
+    let (kc, dc) = (8234.438447821974, 7618.04424514104);
+    let sim = run(&scenario(
+        (mi, di, ki),
+        (mt, v0),
+        (kc, dc),
+        SeparationRule::Penetration,
+    ));
+    assert_eq!(sim.stop_reason, vmitune::simulation::StopReason::AtRest);
+    assert_eq!(sim.contacts.len(), 1);
+    assert!(sim.first_contact().end.is_none());
+    let x = sim.final_state;
+    let (delta, rate) = (x[1] - x[0], x[3] - x[2]);
+    assert!(delta > 0.0, "still in contact: δ = {delta:e}");
+    // The relative-frame energy of the contact phase, as at its start (½·m_t·v0² there).
+    let energy = 0.5 * mi * x[2] * x[2]
+        + 0.5 * ki * x[0] * x[0]
+        + 0.5 * mt * (x[2] + rate) * (x[2] + rate)
+        + 0.5 * kc * delta * delta;
+    let e0 = 0.5 * mt * v0 * v0;
+    assert!(
+        (energy / e0 / 1e-24 - 1.0).abs() < 1e-6,
+        "E/e0 = {:e}",
+        energy / e0
+    );
+    assert!(
+        sim.final_time > 29.0 && sim.final_time < 30.0,
+        "{}",
+        sim.final_time
+    );
+}

@@ -1177,6 +1177,34 @@ enum ScanEnd {
 }
 
 impl Dynamics {
+    /// In contact, where the energy (initially `e0`) has fallen to the rest level,
+    /// `1e-24·e0`, by phase time `b` (state `xb`): the end at rest at the moment it did, in
+    /// `[a, b]` (the energy never grows in contact: it lies in the last step, which may be
+    /// long once the oscillations have died); `None` while it has not.
+    fn rest_within(
+        &self,
+        sol: &PhaseSolution,
+        e0: f64,
+        a: f64,
+        b: f64,
+        xb: &RelativeState,
+    ) -> Option<ScanEnd> {
+        let rest = 1e-24 * e0;
+        if self.energy_of(xb, true) > rest {
+            return None;
+        }
+        let excess = |tau: f64| self.energy_of(&sol.state(tau), true) - rest;
+        let (fa, fb) = (excess(a), excess(b));
+        let tr = if fa > 0.0 {
+            brent_root(excess, a, b, fa, fb, 1e-12 * b).unwrap_or(b)
+        } else {
+            b
+        };
+        Some(ScanEnd::AtRest(tr, sol.state(tr)))
+    }
+}
+
+impl Dynamics {
     /// Scans a phase from `x0` for at most `window` seconds for the gate crossing (apart
     /// with `banded`, the [`Signal::Band`]'s); `floor` is the stroke record the phase's
     /// extremes `w` are merged into (a stretch apart whose `|x_h|` stays below it may be
@@ -1315,6 +1343,12 @@ impl Dynamics {
                 {
                     let end = self.sample(gate, in_contact, te, xe);
                     self.watch_step(&sol, in_contact, &cur, &end, w);
+                    // A contact whose energy fell to the rest level before it ends is at
+                    // rest there, whichever the step that holds both (the energy never
+                    // grows in contact): the sampling grid does not decide.
+                    if in_contact && let Some(rest) = self.rest_within(&sol, e0, t, te, &xe) {
+                        return Ok(rest);
+                    }
                     return Ok(ScanEnd::Event(te, xe));
                 }
                 self.watch_step(&sol, in_contact, &cur, &next, w);
@@ -1332,24 +1366,13 @@ impl Dynamics {
                 w.see(self, false, &xe, true);
                 return Ok(ScanEnd::Window(xe));
             }
-            let rest = 1e-24 * e0;
-            if in_contact && self.energy_of(&x, true) <= rest {
-                // The energy never grows in contact: the moment it fell to the rest level
-                // lies in the last step, which may be long once the oscillations have died.
-                let excess = |tau: f64| self.energy_of(&sol.state(tau), true) - rest;
-                let (fa, fb) = (excess(t_prev), excess(t));
-                let tr = if fa > 0.0 {
-                    brent_root(excess, t_prev, t, fa, fb, 1e-12 * t).unwrap_or(t)
-                } else {
-                    t
-                };
-                return Ok(ScanEnd::AtRest(tr, sol.state(tr)));
+            if in_contact && let Some(rest) = self.rest_within(&sol, e0, t_prev, t, &x) {
+                return Ok(rest);
             }
             // A settled contact (its impact's oscillation decayed below what decides its
             // signs) is jumped over as far as its modes' bound reaches.
             if in_contact
                 && self.settle
-                && jump.is_none()
                 && steps % SETTLE_EVERY == SETTLE_EVERY - 1
                 && let (PhaseSolution::Modal { modes, .. }, Some(p)) = (&sol, phasor.as_ref())
                 && let Some(s) = self.settled_stretch(modes, gate, p, w, floor)

@@ -1356,8 +1356,11 @@ impl Dynamics {
             let t_prev = t;
             cur = next;
             let (t, x) = (tn, xn);
+            // Only while the bodies move apart (`δ̇ < 0`, which either bound needs at once
+            // or soon) and the window's end is more than a step ahead.
             if let Some(scale) = apart
-                && t < window
+                && x[3] < 0.0
+                && window - t > 2.0 * h
                 && self.apart_for_good(&x, window - t, floor.max(w.stroke), scale)
             {
                 // Nothing can happen before the window's end: its state, as the last

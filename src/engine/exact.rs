@@ -816,6 +816,56 @@ const SKIP_GATE_MARGIN: f64 = 1e-12;
 /// shorter one (every shipped problem's) is scanned as before, step by step.
 const SKIP_AFTER_STEPS: usize = 4095;
 
+/// A quantity of a modal contact phase, as [`Dynamics::mode_terms`] sums it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Quantity {
+    /// `x_h`.
+    HandPosition,
+    /// `δ`.
+    Penetration,
+    /// `F = k_c·δ + d_c·δ̇`.
+    Force,
+    /// `ẋ_h`.
+    HandVelocity,
+    /// `δ̇`.
+    PenetrationRate,
+    /// `Ḟ = k_c·δ̇ + d_c·δ̈`.
+    ForceRate,
+}
+
+impl Dynamics {
+    /// The terms `g_k` of `quantity` in a modal phase at the modes' phasors `p` (`e^{λ_k t}`
+    /// at some time `t`): the quantity is `Re Σ_k g_k` at `t`, exactly
+    /// `Re Σ_k g_k·e^{λ_k s}` at `t + s` (0 past the last mode).
+    fn mode_terms(
+        &self,
+        modes: &crate::phase::Modes,
+        p: &[Complex<f64>; 4],
+        quantity: Quantity,
+    ) -> [Complex<f64>; 4] {
+        let (kc, dc) = (
+            self.scenario.contact.stiffness,
+            self.scenario.contact.damping,
+        );
+        let [re, im] = &modes.coef;
+        let c = |k: usize, j: usize| Complex::new(re[k][j], im[k][j]);
+        std::array::from_fn(|k| {
+            if k >= modes.count {
+                return Complex::new(0.0, 0.0);
+            }
+            let coefficient = match quantity {
+                Quantity::HandPosition => c(k, 0),
+                Quantity::Penetration => c(k, 1),
+                Quantity::Force => c(k, 1) * kc + c(k, 3) * dc,
+                Quantity::HandVelocity => c(k, 2),
+                Quantity::PenetrationRate => c(k, 3),
+                Quantity::ForceRate => c(k, 3) * (modes.lambda[k] * dc + kc),
+            };
+            coefficient * p[k]
+        })
+    }
+}
+
 impl Dynamics {
     /// How long after phase time `t` a contact phase can be skipped without sampling: a
     /// duration `S` (possibly infinite) over which the gate cannot cross, the watched
@@ -856,26 +906,20 @@ impl Dynamics {
         if !w.sticky || !modes.lambda[..n].iter().all(|l| l.re < 0.0) {
             return None;
         }
-        let (kc, dc) = (
-            self.scenario.contact.stiffness,
-            self.scenario.contact.damping,
-        );
         // `g_k` of x_h, δ and F.
-        let [re, im] = &modes.coef;
-        let mut g = [[Complex::new(0.0, 0.0); 4]; 3];
-        for k in 0..n {
-            let p = crate::phase::mode_exp(modes.lambda[k], t);
-            let c = |j: usize| {
-                if k < modes.real {
-                    Complex::new(re[k][j] * p.re, 0.0)
-                } else {
-                    Complex::new(re[k][j], im[k][j]) * p
-                }
-            };
-            g[0][k] = c(0);
-            g[1][k] = c(1);
-            g[2][k] = c(1) * kc + c(3) * dc;
-        }
+        let p: [Complex<f64>; 4] = std::array::from_fn(|k| {
+            if k < n {
+                crate::phase::mode_exp(modes.lambda[k], t)
+            } else {
+                Complex::new(0.0, 0.0)
+            }
+        });
+        let g = [
+            Quantity::HandPosition,
+            Quantity::Penetration,
+            Quantity::Force,
+        ]
+        .map(|q| self.mode_terms(modes, &p, q));
         let bound = |q: &[Complex<f64>; 4]| q[..n].iter().map(|z| z.norm()).sum::<f64>();
         let within = |b: f64, record: f64| b <= (1.0 + SKIP_EXTREME_TOL) * record;
         if !(within(bound(&g[0]), w.stroke)
@@ -1072,59 +1116,44 @@ impl Dynamics {
         floor: f64,
     ) -> Option<f64> {
         let n = modes.count;
-        let (kc, dc) = (
-            self.scenario.contact.stiffness,
-            self.scenario.contact.damping,
-        );
-        let [re, im] = &modes.coef;
-        let c = |k: usize, j: usize| Complex::new(re[k][j], im[k][j]);
         let size = |z: &Complex<f64>| z.re.abs() + z.im.abs();
-        // `Σ|g_k|` of x_h, δ and F: bounds of their values from the sample on (every mode
+        // `Σ|g_k|` of a quantity: a bound of its value from the sample on (every mode
         // decays), for the watched rates' alternative below.
         let decaying = modes.lambda[..n].iter().all(|l| l.re < 0.0);
-        let bound = |j: usize| -> f64 {
-            (0..n)
-                .map(|k| {
-                    let coefficient = match j {
-                        0 => c(k, 0),
-                        1 => c(k, 1),
-                        _ => c(k, 1) * kc + c(k, 3) * dc,
-                    };
-                    size(&(coefficient * p[k]))
-                })
+        let bound = |q: Quantity| -> f64 {
+            self.mode_terms(modes, p, q)[..n]
+                .iter()
+                .map(size)
                 .sum::<f64>()
                 * (1.0 + SKIP_GATE_MARGIN)
         };
+        let gates: &[Quantity] = match gate {
+            Signal::ForceGate => &[Quantity::Penetration, Quantity::Force],
+            _ => &[Quantity::Penetration],
+        };
+        let rates = [
+            Quantity::HandVelocity,
+            Quantity::PenetrationRate,
+            Quantity::ForceRate,
+        ];
         let mut stretch = f64::INFINITY;
-        let force_gate = gate == Signal::ForceGate;
-        for q in 0..5 {
-            if q == 1 && !force_gate {
-                continue;
-            }
+        for &q in gates.iter().chain(&rates) {
             // A watched rate may change sign where what it is the rate of stays below its
             // record (the stroke's once the sticky test is settled, on): no stationary
             // point in the stretch can then change the record.
             let below = decaying
                 && match q {
-                    2 => w.sticky && bound(0) <= w.stroke.max(floor),
-                    3 => bound(1) <= w.max_penetration,
-                    4 => bound(2) <= w.peak_force,
+                    Quantity::HandVelocity => {
+                        w.sticky && bound(Quantity::HandPosition) <= w.stroke.max(floor)
+                    }
+                    Quantity::PenetrationRate => bound(Quantity::Penetration) <= w.max_penetration,
+                    Quantity::ForceRate => bound(Quantity::Force) <= w.peak_force,
                     _ => false,
                 };
             if below {
                 continue;
             }
-            let mut g = [Complex::new(0.0, 0.0); 4];
-            for k in 0..n {
-                let coefficient = match q {
-                    0 => c(k, 1),
-                    1 => c(k, 1) * kc + c(k, 3) * dc,
-                    2 => c(k, 2),
-                    3 => c(k, 3),
-                    _ => c(k, 3) * (modes.lambda[k] * dc + kc),
-                };
-                g[k] = coefficient * p[k];
-            }
+            let g = self.mode_terms(modes, p, q);
             let total: f64 = g[..n].iter().map(size).sum();
             let value: f64 = g[..n].iter().map(|z| z.re).sum();
             if !(value != 0.0 && total.is_finite()) {
@@ -1855,17 +1884,10 @@ mod tests {
         let dyn_ = Dynamics::new(&s);
         let x0 = RelativeState::new(0.0, 0.0, 0.0, 0.1);
         let e0 = dyn_.energy_of(&x0, true);
-        let mut w = Watch::default();
-        let mut budget = Budget {
-            left: MAX_STEPS_PER_RUN,
-            horizon: 1e7,
-            automatic: false,
-        };
-        let end = dyn_.scan_phase(true, false, &x0, 1e7, e0, 0.0, &mut w, &mut budget);
+        let (end, w, used) = scan(&dyn_, true, &x0, 1e7, e0, 0.0);
         let Ok(ScanEnd::Event(te, xe)) = end else {
             panic!("the contact must end");
         };
-        let used = MAX_STEPS_PER_RUN - budget.left;
         assert!(used < 6300, "{used} steps");
         assert!((100.0..150.0).contains(&te), "end at {te} s");
         assert!(xe[1] <= 0.0 && xe[1] > -1e-12, "δ = {:e}", xe[1]);

@@ -592,20 +592,26 @@ fn aberth_roots(d: &[f64; 5], dd: &[f64; 4], s: &crate::model::Scenario) -> Opti
     None
 }
 
-impl PhaseSolution {
-    /// The solution of a phase of scenario `s` from state `x0` (relative coordinates).
-    pub fn new(s: &Scenario, in_contact: bool, x0: &RelativeState) -> Self {
+/// What a contact phase's solution takes from its scenario alone, whatever its start
+/// state: the characteristic polynomial `D` and its derivative, its roots (ordered,
+/// polished), and how they pair. Every contact phase of a run has the same; the exact
+/// engine computes them once ([`PhaseSolution::in_contact`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactRoots {
+    dd: [f64; 4],
+    lambda: [C64; 4],
+    rho2: f64,
+    paired: bool,
+    weight: [f64; 4],
+    partner: [usize; 4],
+}
+
+impl ContactRoots {
+    /// The contact roots of scenario `s`.
+    pub fn new(s: &Scenario) -> Self {
         let (mi, di, ki) = (s.hand.mass, s.hand.damping, s.hand.stiffness);
-        if !in_contact {
-            return PhaseSolution::Free {
-                hand: (mi, di, ki),
-                x0: *x0,
-            };
-        }
         let mt = s.target.mass;
         let (kc, dc) = (s.contact.stiffness, s.contact.damping);
-        let pt = [mt, dc, kc];
-        let q = [dc, kc];
         // `D = P_h·P_t − Q²` with the cancelling terms (`d_c²`, `2·d_c·k_c`, `k_c²`)
         // removed by hand: every coefficient a sum of non-negative products, accurate to
         // a few roundings. Subtracted in floating point they left nothing of the hand's
@@ -619,20 +625,6 @@ impl PhaseSolution {
             ki * kc,
         ];
         let dd: [f64; 4] = std::array::from_fn(|i| d[i] * (4 - i) as f64);
-        let (a, delta, b, rate) = (x0[0], x0[1], x0[2], x0[3]);
-        let rh = [mi * a, mi * b + di * a - dc * delta];
-        let rt = [mt * (a + delta), mt * (b + rate) + dc * delta];
-        let (a1, a2) = (mul(&rh, &pt), mul(&q, &rt));
-        let nh: [f64; 5] = std::array::from_fn(|i| a1[i] + a2[i]);
-        // N_δ = N_t − N_h with the cancelling terms in a and b removed (module doc).
-        let w = mt * rate + dc * delta;
-        let nd: [f64; 5] = [
-            0.0,
-            mi * mt * delta,
-            mi * w + (di + dc) * mt * delta,
-            di * w + ki * mt * delta + mt * (ki * a + di * b),
-            ki * w + mt * ki * b,
-        ];
         let roots = factor_roots(&d, &dd, s).or_else(|| aberth_roots(&d, &dd, s));
         // Then Schur's QR iteration on `A`, or on `A'` (the same eigenvalues, other
         // roundings), and as a last resort the uncoupled modes: whichever is taken, a
@@ -709,6 +701,60 @@ impl PhaseSolution {
             paired = nearest <= 1e-24 * rho2;
             weight[k] = if lambda[k].im > 0.0 { 2.0 } else { 0.0 };
         }
+        ContactRoots {
+            dd,
+            lambda,
+            rho2,
+            paired,
+            weight,
+            partner,
+        }
+    }
+}
+
+impl PhaseSolution {
+    /// The solution of a phase of scenario `s` from state `x0` (relative coordinates).
+    pub fn new(s: &Scenario, in_contact: bool, x0: &RelativeState) -> Self {
+        if !in_contact {
+            let (mi, di, ki) = (s.hand.mass, s.hand.damping, s.hand.stiffness);
+            return PhaseSolution::Free {
+                hand: (mi, di, ki),
+                x0: *x0,
+            };
+        }
+        Self::in_contact(s, &ContactRoots::new(s), x0)
+    }
+
+    /// The solution of a contact phase of scenario `s` from state `x0`, given the
+    /// scenario's [`ContactRoots`] `roots` (the same as [`PhaseSolution::new`]).
+    pub fn in_contact(s: &Scenario, roots: &ContactRoots, x0: &RelativeState) -> Self {
+        let (mi, di, ki) = (s.hand.mass, s.hand.damping, s.hand.stiffness);
+        let mt = s.target.mass;
+        let (kc, dc) = (s.contact.stiffness, s.contact.damping);
+        let pt = [mt, dc, kc];
+        let q = [dc, kc];
+        let ContactRoots {
+            dd,
+            lambda,
+            rho2,
+            paired,
+            weight,
+            partner,
+        } = *roots;
+        let (a, delta, b, rate) = (x0[0], x0[1], x0[2], x0[3]);
+        let rh = [mi * a, mi * b + di * a - dc * delta];
+        let rt = [mt * (a + delta), mt * (b + rate) + dc * delta];
+        let (a1, a2) = (mul(&rh, &pt), mul(&q, &rt));
+        let nh: [f64; 5] = std::array::from_fn(|i| a1[i] + a2[i]);
+        // N_δ = N_t − N_h with the cancelling terms in a and b removed (module doc).
+        let w = mt * rate + dc * delta;
+        let nd: [f64; 5] = [
+            0.0,
+            mi * mt * delta,
+            mi * w + (di + dc) * mt * delta,
+            di * w + ki * mt * delta + mt * (ki * a + di * b),
+            ki * w + mt * ki * b,
+        ];
         // Residues N(λ)/D'(λ), the lower root of a pair taking its partner's conjugate
         // (read only for its mode's amplitude, by `live_frequency`).
         let residues = |l: C64| {

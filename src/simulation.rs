@@ -313,7 +313,8 @@ pub fn simulate_with(
         EngineKind::Exact => {
             let mut engine = exact_engine(scenario, settings)?;
             let run = drive(&mut engine, scenario, settings, false)?;
-            Ok(run.into_simulation(scenario, settings, Detail::Exact))
+            let roots = engine.contact_roots();
+            Ok(run.into_simulation(scenario, settings, Detail::Exact(roots)))
         }
         EngineKind::RungeKutta => {
             let (mut engine, law) = law_engine(scenario, settings)?;
@@ -1161,8 +1162,9 @@ impl GraspWatch {
 /// methods that re-evaluate its motion.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) enum Detail {
-    /// The exact engine: every segment's state gives the closed form.
-    Exact,
+    /// The exact engine: every segment's state gives the closed form; with the contact
+    /// phases' roots where the run had a contact.
+    Exact(Option<crate::phase::ContactRoots>),
     /// The Runge–Kutta engine.
     RungeKutta(Box<LawDetail>),
     /// The realized hand's engine ([`realize`]): no closed form per segment.
@@ -1239,7 +1241,7 @@ impl Simulation {
     /// Runge–Kutta engine (`None` outside the first contact).
     pub fn first_contact_state(&self, t: f64) -> Option<State> {
         match &self.detail {
-            Detail::Exact => Some(crate::engine::exact::first_contact_state(
+            Detail::Exact(_) => Some(crate::engine::exact::first_contact_state(
                 &self.scenario,
                 &self.segments[0],
                 t,
@@ -1260,7 +1262,7 @@ impl Simulation {
     /// the exact engine's linear contact.
     pub fn force_law(&self) -> Option<ForceLaw> {
         match &self.detail {
-            Detail::Exact | Detail::Sampled => None,
+            Detail::Exact(_) | Detail::Sampled => None,
             Detail::RungeKutta(d) => Some(d.force_law),
         }
     }
@@ -1268,7 +1270,7 @@ impl Simulation {
     /// The engine that ran.
     pub fn engine(&self) -> EngineKind {
         match &self.detail {
-            Detail::Exact => EngineKind::Exact,
+            Detail::Exact(_) => EngineKind::Exact,
             Detail::RungeKutta(_) => EngineKind::RungeKutta,
             Detail::Sampled => EngineKind::Sampled,
         }
@@ -1289,9 +1291,10 @@ impl Simulation {
     pub fn first_contact_averages(&self) -> crate::virtual_mass::Averages {
         let c = self.first_contact();
         match &self.detail {
-            Detail::Exact => averages_over(c, |duration| {
+            Detail::Exact(roots) => averages_over(c, |duration| {
                 crate::engine::exact::first_contact_averages(
                     &self.scenario,
+                    roots.as_ref(),
                     &self.segments[0].state,
                     duration,
                 )
@@ -1331,7 +1334,7 @@ impl Simulation {
             ));
         }
         match &self.detail {
-            Detail::Exact => Ok(crate::engine::exact::trace(
+            Detail::Exact(_) => Ok(crate::engine::exact::trace(
                 &self.scenario,
                 &self.segments,
                 step,

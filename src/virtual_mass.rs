@@ -114,6 +114,8 @@ struct Rule {
     x: Vec<f64>,
     w: Vec<f64>,
     s: Vec<[f64; NODES]>,
+    /// `S` transposed: `st[m][k] = S[k][m]`.
+    st: [[f64; NODES]; NODES],
     /// `L[i][k] = (2j+1)/2·w_k·P_j(x_k)` for `j = NODES − 1 − i`: `Σ_k L[i][k]·f(x_k)` is
     /// the coefficient of `P_j` in the Legendre series of the polynomial interpolating `f`
     /// on the nodes (the rule integrates `P_j` times it exactly), for the four highest
@@ -166,7 +168,7 @@ fn rule() -> &'static Rule {
                 .map(|m| (t - x[m]) / (x[j] - x[m]))
                 .product::<f64>()
         };
-        let s = (0..NODES)
+        let s: Vec<[f64; NODES]> = (0..NODES)
             .map(|k| {
                 let half = 0.5 * (x[k] + 1.0);
                 std::array::from_fn(|j| {
@@ -191,7 +193,8 @@ fn rule() -> &'static Rule {
                 0.5 * (2 * j + 1) as f64 * w[k] * pj
             })
         });
-        Rule { x, w, s, tail }
+        let st = std::array::from_fn(|m| std::array::from_fn(|k| s[k][m]));
+        Rule { x, w, s, st, tail }
     })
 }
 
@@ -210,6 +213,24 @@ fn rule() -> &'static Rule {
 /// velocity that is not positive at any node makes both averages
 /// [`Undefined::HandReverses`].
 pub fn contact_averages(duration: f64, sample: impl Fn(f64) -> (f64, f64)) -> Averages {
+    contact_averages_of_panels(duration, |t, v, f| {
+        for k in 0..NODES {
+            (v[k], f[k]) = sample(t[k]);
+        }
+    })
+}
+
+/// The nodes of one panel of [`contact_averages`], in increasing time order.
+pub(crate) type PanelNodes = [f64; NODES];
+
+/// [`contact_averages`] from a function that samples a whole panel at once: given the
+/// panel's nodes `t` (increasing), it writes the hand velocity `v` and the force `f` at
+/// each, so that a sampler can interleave the nodes' independent work (the same numbers
+/// as node by node).
+pub(crate) fn contact_averages_of_panels(
+    duration: f64,
+    mut sample: impl FnMut(&PanelNodes, &mut PanelNodes, &mut PanelNodes),
+) -> Averages {
     let r = rule();
     let mut prev: Option<(f64, f64)> = None;
     let mut panels = 1;
@@ -230,22 +251,24 @@ pub fn contact_averages(duration: f64, sample: impl Fn(f64) -> (f64, f64)) -> Av
         let uniform = (1..panels).map(|j| (j as f64 * h, (j + 1) as f64 * h));
         for (a, b) in graded.chain(uniform) {
             let h = b - a;
-            for k in 0..NODES {
-                let (vk, fk) = sample(a + 0.5 * h * (1.0 + r.x[k]));
-                if vk <= 0.0 || !vk.is_finite() || !fk.is_finite() {
-                    return Averages::undefined(Undefined::HandReverses);
+            let t = std::array::from_fn(|k| a + 0.5 * h * (1.0 + r.x[k]));
+            sample(&t, &mut v, &mut f);
+            if (0..NODES).any(|k| v[k] <= 0.0 || !v[k].is_finite() || !f[k].is_finite()) {
+                return Averages::undefined(Undefined::HandReverses);
+            }
+            // `Σ_m S[k][m]·f_m` and `Σ_m S[k][m]·v_m·f_m` for every node `k` at once, each
+            // summed in the order of `m`.
+            let (mut ii, mut ww) = ([0.0; NODES], [0.0; NODES]);
+            for m in 0..NODES {
+                let (vm, fm) = (v[m], f[m]);
+                for k in 0..NODES {
+                    ii[k] += r.st[m][k] * fm;
+                    ww[k] += r.st[m][k] * vm * fm;
                 }
-                v[k] = vk;
-                f[k] = fk;
             }
             for k in 0..NODES {
-                let (mut ii, mut ww) = (0.0, 0.0);
-                for m in 0..NODES {
-                    ii += r.s[k][m] * f[m];
-                    ww += r.s[k][m] * v[m] * f[m];
-                }
-                let imp = imp_acc + 0.5 * h * ii;
-                let work = work_acc + 0.5 * h * ww;
+                let imp = imp_acc + 0.5 * h * ii[k];
+                let work = work_acc + 0.5 * h * ww[k];
                 out_imp += 0.5 * h * r.w[k] * imp / v[k];
                 out_energy += 0.5 * h * r.w[k] * 2.0 * work / (v[k] * v[k]);
             }
@@ -405,18 +428,28 @@ impl HalfSine {
     /// magnitudes.
     #[inline(always)]
     fn sample_with<const WORK: bool>(&self, t: f64) -> (f64, f64, f64, f64, f64) {
+        let series = (WORK && t <= 4.0 * self.taylor_until).then(|| self.work_series(t));
+        let velocity = (t <= self.taylor_until)
+            .then(|| t * self.velocity.iter().rev().fold(0.0, |acc, c| acc * t + c));
+        self.sample_from::<WORK>(t, series, velocity)
+    }
+
+    /// [`HalfSine::sample_with`] given the Taylor series' `W` (`series`, where `WORK` and
+    /// `t ≤ 4·taylor_until`) and `ẋ_h` (`velocity`, where `t ≤ taylor_until`).
+    #[inline(always)]
+    fn sample_from<const WORK: bool>(
+        &self,
+        t: f64,
+        series: Option<f64>,
+        velocity: Option<f64>,
+    ) -> (f64, f64, f64, f64, f64) {
         let omega = self.omega;
         let (sh, ch) = (0.5 * omega * t).sin_cos();
         let (sin, cos) = (2.0 * sh * ch, (ch - sh) * (ch + sh));
         let impulse = 2.0 * sh * sh / omega;
-        let series_work = WORK && t <= 4.0 * self.taylor_until;
-        let w = if series_work {
-            self.work_series(t)
-        } else {
-            0.0
-        };
-        if t <= self.taylor_until {
-            let v = t * self.velocity.iter().rev().fold(0.0, |acc, c| acc * t + c);
+        let series_work = series.is_some();
+        let w = series.unwrap_or(0.0);
+        if let Some(v) = velocity {
             return (v, sin, impulse, w, 0.0);
         }
         let (m, d, k) = (self.hand.mass, self.hand.damping, self.hand.stiffness);
@@ -446,6 +479,46 @@ impl HalfSine {
             + (gr * v_hom).abs()
             + (gu * dv_hom).abs();
         (v_hom + v_part, sin, impulse, w, 8.0 * f64::EPSILON * size)
+    }
+
+    /// [`HalfSine::sample_with`] at each node `t` of a panel (increasing), the same numbers:
+    /// the Taylor series of the nodes that take them (a prefix of the panel) summed by
+    /// Horner's rule for all those nodes at once, each node's chain of products
+    /// interleaved with the others'.
+    fn sample_panel<const WORK: bool>(
+        &self,
+        t: &[f64; NODES],
+    ) -> [(f64, f64, f64, f64, f64); NODES] {
+        let prefix = |until: f64| t.iter().take_while(|&&tk| tk <= until).count();
+        let series_work = if WORK {
+            prefix(4.0 * self.taylor_until)
+        } else {
+            0
+        };
+        let series_velocity = prefix(self.taylor_until);
+        let mut w = [0.0; NODES];
+        for c in self.work.iter().rev() {
+            for k in 0..series_work {
+                w[k] = w[k] * t[k] + c;
+            }
+        }
+        let mut v = [0.0; NODES];
+        for c in self.velocity.iter().rev() {
+            for k in 0..series_velocity {
+                v[k] = v[k] * t[k] + c;
+            }
+        }
+        std::array::from_fn(|k| {
+            let tk = t[k];
+            let series = if k < series_work {
+                let t2 = tk * tk;
+                Some(t2 * t2 * w[k])
+            } else {
+                None
+            };
+            let velocity = (k < series_velocity).then(|| tk * v[k]);
+            self.sample_from::<WORK>(tk, series, velocity)
+        })
     }
 
     /// `W = ∫_0^t ẋ_h·F dt` from its Taylor series, for `t ≤ 4·taylor_until`.
@@ -514,13 +587,13 @@ impl HalfSine {
         let mut w_at = [0.0; NODES];
         let mut g = [[0.0; NODES]; 2];
         let mut p = HalfSinePanel::default();
-        for k in 0..NODES {
-            let t = a + h * (1.0 + r.x[k]);
-            let (vk, fk, ik, wk, wr) = if estimate && energy {
-                self.sample_with::<true>(t)
-            } else {
-                self.sample_with::<false>(t)
-            };
+        let t = std::array::from_fn(|k| a + h * (1.0 + r.x[k]));
+        let samples = if estimate && energy {
+            self.sample_panel::<true>(&t)
+        } else {
+            self.sample_panel::<false>(&t)
+        };
+        for (k, &(vk, fk, ik, wk, wr)) in samples.iter().enumerate() {
             if vk <= 0.0 || !vk.is_finite() || !fk.is_finite() {
                 return Err(Undefined::HandReverses);
             }

@@ -24,7 +24,7 @@ use super::{
 use crate::error::Result;
 use crate::model::{Scenario, SeparationRule, State};
 use crate::numerics::{brent_root, cubic_hermite_root, error_after_step_within, halley_root};
-use crate::phase::{PhaseSolution, RelativeState, phase_matrices};
+use crate::phase::{ContactRoots, PhaseSolution, RelativeState, phase_matrices};
 use nalgebra::{Complex, Matrix4};
 
 /// Largest number of sampling steps of one run (all phases) before it is refused: a few
@@ -49,6 +49,9 @@ pub struct Dynamics {
     /// Whether a contact phase may jump over a settled stretch
     /// ([`Dynamics::settled_stretch`]); the tests compare with every step sampled.
     settle: bool,
+    /// The contact phases' roots, once a run has solved one (every contact phase of a
+    /// scenario has the same, [`ContactRoots`]).
+    roots: Option<ContactRoots>,
 }
 
 impl Dynamics {
@@ -79,6 +82,7 @@ impl Dynamics {
             rows,
             band: 0.0,
             settle: true,
+            roots: None,
         }
     }
 
@@ -1256,7 +1260,10 @@ impl Dynamics {
             self.gate()
         };
         let rising = !in_contact;
-        let sol = PhaseSolution::new(&self.scenario, in_contact, x0);
+        let sol = match (in_contact, &self.roots) {
+            (true, Some(roots)) => PhaseSolution::in_contact(&self.scenario, roots, x0),
+            _ => PhaseSolution::new(&self.scenario, in_contact, x0),
+        };
         let eig = sol.eigenvalues();
         let (h0, hmax0) = step_scales(&eig);
         let mut hmax = hmax0;
@@ -1477,6 +1484,13 @@ impl ExactEngine {
     }
 }
 
+impl ExactEngine {
+    /// The contact phases' roots, once a phase in contact has been solved.
+    pub(crate) fn contact_roots(&self) -> Option<ContactRoots> {
+        self.dynamics.roots
+    }
+}
+
 impl Engine for ExactEngine {
     fn hand(&self) -> crate::model::Impedance {
         self.dynamics.scenario.hand
@@ -1498,6 +1512,9 @@ impl Engine for ExactEngine {
     ) -> Result<PhaseEnd> {
         let in_contact = mode.in_contact();
         let banded = !in_contact && gap.is_some();
+        if in_contact && self.dynamics.roots.is_none() {
+            self.dynamics.roots = Some(ContactRoots::new(&self.dynamics.scenario));
+        }
         if let Some(depth) = gap {
             self.dynamics.band = depth;
         }
@@ -1571,8 +1588,11 @@ pub(crate) fn first_contact_state(scenario: &Scenario, segment: &Segment, t: f64
 
 /// The averages of Eqs. (14) and (17) over the first contact (`duration` s from state
 /// `x0`), from the exact state and force.
+use crate::virtual_mass::PanelNodes;
+
 pub(crate) fn first_contact_averages(
     scenario: &Scenario,
+    roots: Option<&ContactRoots>,
     x0: &State,
     duration: f64,
 ) -> crate::virtual_mass::Averages {
@@ -1580,7 +1600,10 @@ pub(crate) fn first_contact_averages(
     // exp(A·t): the same exact solution, by its modes.
     let c = &scenario.contact;
     let start = RelativeState::new(x0[0], x0[1] - x0[0], x0[2], x0[3] - x0[2]);
-    let sol = PhaseSolution::new(scenario, true, &start);
+    let sol = match roots {
+        Some(roots) => PhaseSolution::in_contact(scenario, roots, &start),
+        None => PhaseSolution::new(scenario, true, &start),
+    };
     // Near the start the hand, from rest, moves like t² while its modes are each of the
     // size of v0: their sum keeps only an absolute accuracy, ε·v0, where the averages'
     // integrands (ratios of vanishing quantities) need each node's own relative one (an
@@ -1612,14 +1635,25 @@ pub(crate) fn first_contact_averages(
     let vel: [f64; ORIGIN_TERMS] = std::array::from_fn(|n| z[n][2]);
     let force: [f64; ORIGIN_TERMS] =
         std::array::from_fn(|n| c.stiffness * z[n][1] + c.damping * z[n][3]);
-    let horner = |p: &[f64; ORIGIN_TERMS], u: f64| p.iter().rev().fold(0.0, |a, &k| a * u + k);
-    crate::virtual_mass::contact_averages(duration, |t| {
-        if t <= ts {
-            let u = t / ts;
-            return (horner(&vel, u), horner(&force, u));
+    crate::virtual_mass::contact_averages_of_panels(duration, |t, v, f| {
+        // The nodes up to `t_s` (a prefix: the nodes increase) by the Taylor polynomials,
+        // by Horner's rule for all of them at once (each node's own chain of products,
+        // interleaved), the others from the modes.
+        let near = t.iter().take_while(|&&tk| tk <= ts).count();
+        let u: PanelNodes = std::array::from_fn(|k| t[k] / ts);
+        let (mut pv, mut pf): (PanelNodes, PanelNodes) = Default::default();
+        for n in (0..ORIGIN_TERMS).rev() {
+            for k in 0..near {
+                pv[k] = pv[k] * u[k] + vel[n];
+                pf[k] = pf[k] * u[k] + force[n];
+            }
         }
-        let y = sol.state(t);
-        (y[2], c.stiffness * y[1] + c.damping * y[3])
+        v[..near].copy_from_slice(&pv[..near]);
+        f[..near].copy_from_slice(&pf[..near]);
+        for k in near..t.len() {
+            let y = sol.state(t[k]);
+            (v[k], f[k]) = (y[2], c.stiffness * y[1] + c.damping * y[3]);
+        }
     })
 }
 
@@ -1735,7 +1769,7 @@ mod tests {
                     continue;
                 };
                 let x0 = State::new(0.0, 0.0, 0.0, s.target.approach_speed);
-                let new = first_contact_averages(&s, &x0, d);
+                let new = first_contact_averages(&s, None, &x0, d);
                 let dynamics = Dynamics::new(&s);
                 let a = dynamics.contact;
                 let old = crate::virtual_mass::contact_averages(d, |t| {

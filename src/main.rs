@@ -1076,7 +1076,12 @@ fn exit_code(e: &Error) -> u8 {
 /// Prints `text` on standard output. A closed pipe (`vmitune … | head -1`) ends the
 /// process quietly with success, as a Unix filter does; every file was written before.
 fn out(text: &str) -> Result<(), Error> {
-    match vmitune::output::print_stdout(text) {
+    out_parts(&[text])
+}
+
+/// [`out`] of the concatenation of `parts`.
+fn out_parts<S: AsRef<str>>(parts: &[S]) -> Result<(), Error> {
+    match vmitune::output::print_stdout_parts(parts) {
         Ok(()) => Ok(()),
         Err(StdoutError::BrokenPipe) => std::process::exit(0),
         Err(StdoutError::Failed(e)) => Err(e),
@@ -1245,9 +1250,9 @@ fn run_sweep(args: &SweepArgs, quiet: bool) -> Result<(), Error> {
     print_warnings(problem.unit_warnings(&o));
     print_warnings(unused);
     if args.json {
-        let mut text = report.to_json()?;
-        text.push('\n');
-        out(&text)?;
+        let mut parts = report.to_json_parts()?;
+        parts.push("\n".to_string());
+        out_parts(&parts)?;
     } else if args.csv {
         out(&report.to_csv())?;
     } else {

@@ -299,8 +299,15 @@ pub enum StdoutError {
 /// Writes `text` to standard output and flushes it, telling a closed pipe apart from a
 /// failed write.
 pub fn print_stdout(text: &str) -> std::result::Result<(), StdoutError> {
+    print_stdout_parts(&[text])
+}
+
+/// [`print_stdout`] of the concatenation of `parts`, written one after the other.
+pub fn print_stdout_parts<S: AsRef<str>>(parts: &[S]) -> std::result::Result<(), StdoutError> {
     let mut out = std::io::stdout().lock();
-    out.write_all(text.as_bytes())
+    parts
+        .iter()
+        .try_for_each(|p| out.write_all(p.as_ref().as_bytes()))
         .and_then(|()| out.flush())
         .map_err(|e| {
             if e.kind() == std::io::ErrorKind::BrokenPipe {

@@ -306,41 +306,52 @@ impl SweepReport {
     /// serde_json's own (its formatter's `write_f64` and `write_u64`); the head fields and
     /// a row's non-empty `undefined` map go through serde_json itself.
     pub fn to_json(&self) -> Result<String> {
-        let mut out = String::from("{\n");
-        json_field(&mut out, "schema", &self.schema)?;
-        json_field(&mut out, "scenario", &self.scenario)?;
-        json_field(&mut out, "sweep", &self.sweep)?;
-        json_field(&mut out, "boundary", &self.boundary)?;
-        out.push_str("  \"rows\": ");
+        Ok(self.to_json_parts()?.concat())
+    }
+
+    /// [`SweepReport::to_json`] in parts whose concatenation it is — the head, one part
+    /// per chunk of rows, the tail — for a writer that sends them on as they are
+    /// (`vmitune sweep --json`) rather than copying a report of a few megabytes into
+    /// one string first.
+    pub fn to_json_parts(&self) -> Result<Vec<String>> {
+        let mut head = String::from("{\n");
+        json_field(&mut head, "schema", &self.schema)?;
+        json_field(&mut head, "scenario", &self.scenario)?;
+        json_field(&mut head, "sweep", &self.sweep)?;
+        json_field(&mut head, "boundary", &self.boundary)?;
+        head.push_str("  \"rows\": ");
+        let mut parts = Vec::with_capacity(self.rows.len().div_ceil(ROWS_PER_CHUNK) + 2);
+        let mut tail = String::new();
         if self.rows.is_empty() {
-            out.push_str("[]");
+            head.push_str("[]");
+            parts.push(head);
         } else {
+            head.push('[');
+            parts.push(head);
             let chunks = self
                 .rows
                 .par_chunks(ROWS_PER_CHUNK)
-                .map(|rows| {
+                .enumerate()
+                .map(|(i, rows)| {
                     let mut s = String::with_capacity(rows.len() * ROW_BYTES);
-                    for r in rows {
-                        s.push_str(",\n");
+                    for (j, r) in rows.iter().enumerate() {
+                        // Every row opens with ",\n"; the first one with "\n" alone.
+                        s.push_str(if i == 0 && j == 0 { "\n" } else { ",\n" });
                         r.write_json(&mut s)?;
                     }
                     Ok(s)
                 })
                 .collect::<Result<Vec<String>>>()?;
-            out.reserve(chunks.iter().map(String::len).sum::<usize>() + 64);
-            out.push('[');
-            for (i, c) in chunks.iter().enumerate() {
-                // Every row opens with ",\n"; the first one with "\n" alone.
-                out.push_str(if i == 0 { &c[1..] } else { c });
-            }
-            out.push_str("\n  ]");
+            parts.extend(chunks);
+            tail.push_str("\n  ]");
         }
         if let Some(law) = &self.contact_law {
-            out.push_str(",\n");
-            json_value(&mut out, "contact_law", law)?;
+            tail.push_str(",\n");
+            json_value(&mut tail, "contact_law", law)?;
         }
-        out.push_str("\n}");
-        Ok(out)
+        tail.push_str("\n}");
+        parts.push(tail);
+        Ok(parts)
     }
 
     /// CSV with a header; undefined values are empty cells.

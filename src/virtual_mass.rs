@@ -561,6 +561,14 @@ impl HalfSinePanel {
     }
 }
 
+/// A prediction panel's samples at its nodes: `ẋ_h`, `ẋ_h·F`, and `W` where the
+/// panel's sampling computed it (else 0).
+struct PanelSamples {
+    v: [f64; NODES],
+    vf: [f64; NODES],
+    w_at: [f64; NODES],
+}
+
 /// Most panels of one prediction before its averages count as not converged.
 const MAX_HALF_SINE_PANELS: usize = 4096;
 /// Deepest bisection of a prediction's initial panel.
@@ -579,6 +587,23 @@ impl HalfSine {
         energy: bool,
         estimate: bool,
     ) -> Result<HalfSinePanel, Undefined> {
+        let (mut p, nodes) = self.panel_outer(a, b, energy, estimate)?;
+        if energy {
+            self.panel_work(a, b, estimate, &nodes, &mut p);
+        }
+        Ok(p)
+    }
+
+    /// [`HalfSine::panel`] but for its Eq. 17 sums with an inner quadrature (`work` and
+    /// `dw`, left at 0), and the panel's samples that [`HalfSine::panel_work`] takes them
+    /// from.
+    fn panel_outer(
+        &self,
+        a: f64,
+        b: f64,
+        energy: bool,
+        estimate: bool,
+    ) -> Result<(HalfSinePanel, PanelSamples), Undefined> {
         let r = rule();
         let h = 0.5 * (b - a);
         let mut v = [0.0; NODES];
@@ -610,12 +635,25 @@ impl HalfSine {
         if estimate {
             p.err[0] = h * r.error(&g[0]);
         }
-        if !energy {
-            return Ok(p);
-        }
-        if estimate {
+        if energy && estimate {
             p.err[1] = h * r.error(&g[1]);
         }
+        Ok((p, PanelSamples { v, vf, w_at }))
+    }
+
+    /// The Eq. 17 sums of [`HalfSine::panel`] that need `W − W(a)` at the nodes (`work`,
+    /// and `dw`), from the panel's samples.
+    fn panel_work(
+        &self,
+        a: f64,
+        b: f64,
+        estimate: bool,
+        nodes: &PanelSamples,
+        p: &mut HalfSinePanel,
+    ) {
+        let r = rule();
+        let h = 0.5 * (b - a);
+        let PanelSamples { v, vf, w_at } = nodes;
         if b <= self.taylor_until {
             let wa = self.work_series(a);
             for (k, vk) in v.iter().enumerate() {
@@ -635,7 +673,6 @@ impl HalfSine {
                 p.dw += h * r.w[k] * vf[k];
             }
         }
-        Ok(p)
     }
 
     /// The initial panels: `[0, taylor_until]`, then geometrically growing ones (ratio 4)
@@ -680,19 +717,20 @@ impl HalfSine {
 
     /// [`HalfSine::averages`], with the one-pass shortcut only if `one_pass`.
     fn averages_with(&self, duration: f64, energy: bool, one_pass: bool) -> Averages {
-        let initial = match self
+        // The initial panels without their inner quadrature of `W` (which only the
+        // adaptive meshes below read), and their samples.
+        let outer = match self
             .initial_panels(duration)
             .into_iter()
-            .map(|(a, b)| self.panel(a, b, energy, true).map(|p| (a, b, p)))
+            .map(|(a, b)| self.panel_outer(a, b, energy, true).map(|p| (a, b, p)))
             .collect::<Result<Vec<_>, _>>()
         {
             Ok(p) => p,
             Err(u) => return Averages::undefined(u),
         };
-        let first = initial
+        let first = outer
             .iter()
-            .fold(HalfSinePanel::default(), |acc, p| acc.then(&p.2));
-        let mut scale = [first.impulse.abs(), first.work.abs(), first.dw.abs()];
+            .fold(HalfSinePanel::default(), |acc, p| acc.then(&p.2.0));
         let mut need = [true, energy];
         let mut out: [Vmi; 2] = [Err(Undefined::NotConverged); 2];
         // The initial panels alone, where their own error estimates are well within the
@@ -719,6 +757,19 @@ impl HalfSine {
                 },
             };
         }
+        let initial: Vec<(f64, f64, HalfSinePanel)> = outer
+            .into_iter()
+            .map(|(a, b, (mut p, nodes))| {
+                if energy {
+                    self.panel_work(a, b, true, &nodes, &mut p);
+                }
+                (a, b, p)
+            })
+            .collect();
+        let first = initial
+            .iter()
+            .fold(HalfSinePanel::default(), |acc, p| acc.then(&p.2));
+        let mut scale = [first.impulse.abs(), first.work.abs(), first.dw.abs()];
         for _ in 0..3 {
             let total = match self.adapt(duration, &initial, scale, need) {
                 Ok(t) => t,

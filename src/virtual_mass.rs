@@ -220,6 +220,38 @@ pub fn contact_averages(duration: f64, sample: impl Fn(f64) -> (f64, f64)) -> Av
     })
 }
 
+/// The polynomials `coefs[i]` (lowest power first) by Horner's rule at the first `count`
+/// nodes `x` (the others 0): four nodes at a time and the polynomials side by side, each
+/// node's chain of products and sums in the order of its own Horner sum (the same
+/// numbers as one node after the other), their sums in registers. A block's nodes past
+/// `count` are summed too, and not read.
+#[inline(always)]
+pub(crate) fn horner_at_nodes<const P: usize, const N: usize>(
+    coefs: [&[f64; N]; P],
+    x: &PanelNodes,
+    count: usize,
+) -> [PanelNodes; P] {
+    let mut out = [[0.0; NODES]; P];
+    for block in 0..count.div_ceil(4) {
+        let x4: [f64; 4] = std::array::from_fn(|j| x[4 * block + j]);
+        let mut acc = [[0.0; 4]; P];
+        for n in (0..N).rev() {
+            for (a, c) in acc.iter_mut().zip(&coefs) {
+                for j in 0..4 {
+                    a[j] = a[j] * x4[j] + c[n];
+                }
+            }
+        }
+        for (o, a) in out.iter_mut().zip(&acc) {
+            o[4 * block..4 * block + 4].copy_from_slice(a);
+        }
+    }
+    for o in &mut out {
+        o[count..].fill(0.0);
+    }
+    out
+}
+
 /// The nodes of one panel of [`contact_averages`], in increasing time order.
 pub(crate) type PanelNodes = [f64; NODES];
 
@@ -258,13 +290,20 @@ pub(crate) fn contact_averages_of_panels(
             }
             // `Σ_m S[k][m]·f_m` and `Σ_m S[k][m]·v_m·f_m` for every node `k` at once, each
             // summed in the order of `m`.
+            // Four nodes at a time, so that the sums stay in registers.
             let (mut ii, mut ww) = ([0.0; NODES], [0.0; NODES]);
-            for m in 0..NODES {
-                let (vm, fm) = (v[m], f[m]);
-                for k in 0..NODES {
-                    ii[k] += r.st[m][k] * fm;
-                    ww[k] += r.st[m][k] * vm * fm;
+            for block in 0..NODES / 4 {
+                let (mut i4, mut w4) = ([0.0; 4], [0.0; 4]);
+                for m in 0..NODES {
+                    let (vm, fm) = (v[m], f[m]);
+                    let s = &r.st[m][4 * block..4 * block + 4];
+                    for j in 0..4 {
+                        i4[j] += s[j] * fm;
+                        w4[j] += s[j] * vm * fm;
+                    }
                 }
+                ii[4 * block..4 * block + 4].copy_from_slice(&i4);
+                ww[4 * block..4 * block + 4].copy_from_slice(&w4);
             }
             for k in 0..NODES {
                 let imp = imp_acc + 0.5 * h * ii[k];
@@ -496,18 +535,14 @@ impl HalfSine {
             0
         };
         let series_velocity = prefix(self.taylor_until);
-        let mut w = [0.0; NODES];
-        for c in self.work.iter().rev() {
-            for k in 0..series_work {
-                w[k] = w[k] * t[k] + c;
-            }
-        }
-        let mut v = [0.0; NODES];
-        for c in self.velocity.iter().rev() {
-            for k in 0..series_velocity {
-                v[k] = v[k] * t[k] + c;
-            }
-        }
+        // Side by side where both are summed at the same nodes.
+        let [w, v] = if series_work == series_velocity {
+            horner_at_nodes([&self.work, &self.velocity], t, series_work)
+        } else {
+            let [w] = horner_at_nodes([&self.work], t, series_work);
+            let [v] = horner_at_nodes([&self.velocity], t, series_velocity);
+            [w, v]
+        };
         std::array::from_fn(|k| {
             let tk = t[k];
             let series = if k < series_work {
@@ -717,20 +752,16 @@ impl HalfSine {
 
     /// [`HalfSine::averages`], with the one-pass shortcut only if `one_pass`.
     fn averages_with(&self, duration: f64, energy: bool, one_pass: bool) -> Averages {
-        // The initial panels without their inner quadrature of `W` (which only the
-        // adaptive meshes below read), and their samples.
-        let outer = match self
-            .initial_panels(duration)
-            .into_iter()
-            .map(|(a, b)| self.panel_outer(a, b, energy, true).map(|p| (a, b, p)))
-            .collect::<Result<Vec<_>, _>>()
-        {
-            Ok(p) => p,
-            Err(u) => return Averages::undefined(u),
-        };
-        let first = outer
-            .iter()
-            .fold(HalfSinePanel::default(), |acc, p| acc.then(&p.2.0));
+        // The initial panels without their inner quadrature of `W`, which only the
+        // adaptive meshes below read (they sample the initial panels again, for it).
+        let panels = self.initial_panels(duration);
+        let mut first = HalfSinePanel::default();
+        for &(a, b) in &panels {
+            match self.panel_outer(a, b, energy, true) {
+                Ok((p, _)) => first = first.then(&p),
+                Err(u) => return Averages::undefined(u),
+            }
+        }
         let mut need = [true, energy];
         let mut out: [Vmi; 2] = [Err(Undefined::NotConverged); 2];
         // The initial panels alone, where their own error estimates are well within the
@@ -757,15 +788,14 @@ impl HalfSine {
                 },
             };
         }
-        let initial: Vec<(f64, f64, HalfSinePanel)> = outer
+        let initial = match panels
             .into_iter()
-            .map(|(a, b, (mut p, nodes))| {
-                if energy {
-                    self.panel_work(a, b, true, &nodes, &mut p);
-                }
-                (a, b, p)
-            })
-            .collect();
+            .map(|(a, b)| self.panel(a, b, energy, true).map(|p| (a, b, p)))
+            .collect::<Result<Vec<_>, _>>()
+        {
+            Ok(p) => p,
+            Err(u) => return Averages::undefined(u),
+        };
         let first = initial
             .iter()
             .fold(HalfSinePanel::default(), |acc, p| acc.then(&p.2));
@@ -1077,6 +1107,36 @@ mod tests {
             }
         }
         assert!(taken >= 60, "{taken}");
+    }
+
+    #[test]
+    fn horner_at_nodes_is_each_nodes_own_horner_sum_bit_for_bit() {
+        // Coefficients and nodes of mixed signs and sizes, every prefix length.
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 4.0
+        };
+        for _ in 0..50 {
+            let p: [f64; 24] = std::array::from_fn(|n| next() * 10f64.powi(-(n as i32)));
+            let q: [f64; 24] = std::array::from_fn(|_| next());
+            let x: PanelNodes = std::array::from_fn(|_| next());
+            for count in 0..=NODES {
+                let [hp, hq] = horner_at_nodes([&p, &q], &x, count);
+                for k in 0..NODES {
+                    let own = |c: &[f64; 24]| c.iter().rev().fold(0.0, |a, &c| a * x[k] + c);
+                    let (ep, eq) = if k < count {
+                        (own(&p), own(&q))
+                    } else {
+                        (0.0, 0.0)
+                    };
+                    assert_eq!(hp[k].to_bits(), ep.to_bits(), "count {count}, node {k}");
+                    assert_eq!(hq[k].to_bits(), eq.to_bits(), "count {count}, node {k}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -1641,13 +1641,7 @@ pub(crate) fn first_contact_averages(
         // interleaved), the others from the modes.
         let near = t.iter().take_while(|&&tk| tk <= ts).count();
         let u: PanelNodes = std::array::from_fn(|k| t[k] / ts);
-        let (mut pv, mut pf): (PanelNodes, PanelNodes) = Default::default();
-        for n in (0..ORIGIN_TERMS).rev() {
-            for k in 0..near {
-                pv[k] = pv[k] * u[k] + vel[n];
-                pf[k] = pf[k] * u[k] + force[n];
-            }
-        }
+        let [pv, pf] = crate::virtual_mass::horner_at_nodes([&vel, &force], &u, near);
         v[..near].copy_from_slice(&pv[..near]);
         f[..near].copy_from_slice(&pf[..near]);
         for k in near..t.len() {

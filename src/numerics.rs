@@ -367,30 +367,75 @@ pub fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
 /// `N = M − σI`, `C = cosh(Δt)` and `S = sinh(Δt)/Δ` (both even in `Δ`, hence real:
 /// `cos(ω_d t)` and `sin(ω_d t)/ω_d` when `Δ² < 0`, `1` and `t` when `Δ = 0`).
 pub fn oscillator_propagator(m: f64, d: f64, k: f64, t: f64) -> [[f64; 2]; 2] {
-    let sigma = -0.5 * d / m;
-    let delta2 = sigma * sigma - k / m;
-    // ec = e^{σt}·C, es = e^{σt}·S.
-    let (ec, es) = if delta2 > 0.0 {
-        let delta = delta2.sqrt();
-        let lo = ((sigma - delta) * t).exp();
-        let hi = ((sigma + delta) * t).exp();
-        // (hi − lo)/(2Δ), without cancellation for small Δt and without 0·∞ for large Δt.
-        let es = if delta * t < 0.5 {
-            lo * (2.0 * delta * t).exp_m1() / (2.0 * delta)
+    Oscillator::new(m, d, k).propagator(t)
+}
+
+/// The damped oscillator `m·ẍ + d·ẋ + k·x = 0` with what its propagator
+/// ([`oscillator_propagator`]) takes from `m, d, k` alone computed once: `σ`, `k/m`,
+/// `Δ²` and `sqrt|Δ²|`, for many times `t` (the same numbers as
+/// [`oscillator_propagator`] at each).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Oscillator {
+    sigma: f64,
+    w2: f64,
+    delta2: f64,
+    /// `Δ` when over-damped, `ω_d` when under-damped, 0 when critical.
+    rate: f64,
+}
+
+impl Oscillator {
+    /// The oscillator of mass `m`, damping `d` and stiffness `k`.
+    pub fn new(m: f64, d: f64, k: f64) -> Self {
+        let sigma = -0.5 * d / m;
+        let w2 = k / m;
+        let delta2 = sigma * sigma - w2;
+        let rate = if delta2 > 0.0 {
+            delta2.sqrt()
+        } else if delta2 < 0.0 {
+            (-delta2).sqrt()
         } else {
-            (hi - lo) / (2.0 * delta)
+            0.0
         };
-        (0.5 * (hi + lo), es)
-    } else if delta2 < 0.0 {
-        let wd = (-delta2).sqrt();
-        let env = (sigma * t).exp();
-        (env * (wd * t).cos(), env * (wd * t).sin() / wd)
-    } else {
-        let env = (sigma * t).exp();
-        (env, env * t)
-    };
-    // N = [[−σ, 1], [−k/m, σ]].
-    [[ec - sigma * es, es], [-(k / m) * es, ec + sigma * es]]
+        Oscillator {
+            sigma,
+            w2,
+            delta2,
+            rate,
+        }
+    }
+
+    /// `exp(M·t)`, [`oscillator_propagator`].
+    #[inline]
+    pub fn propagator(&self, t: f64) -> [[f64; 2]; 2] {
+        let Oscillator {
+            sigma,
+            w2,
+            delta2,
+            rate,
+        } = *self;
+        // ec = e^{σt}·C, es = e^{σt}·S.
+        let (ec, es) = if delta2 > 0.0 {
+            let delta = rate;
+            let lo = ((sigma - delta) * t).exp();
+            let hi = ((sigma + delta) * t).exp();
+            // (hi − lo)/(2Δ), without cancellation for small Δt and without 0·∞ for large Δt.
+            let es = if delta * t < 0.5 {
+                lo * (2.0 * delta * t).exp_m1() / (2.0 * delta)
+            } else {
+                (hi - lo) / (2.0 * delta)
+            };
+            (0.5 * (hi + lo), es)
+        } else if delta2 < 0.0 {
+            let wd = rate;
+            let env = (sigma * t).exp();
+            (env * (wd * t).cos(), env * (wd * t).sin() / wd)
+        } else {
+            let env = (sigma * t).exp();
+            (env, env * t)
+        };
+        // N = [[−σ, 1], [−k/m, σ]].
+        [[ec - sigma * es, es], [-w2 * es, ec + sigma * es]]
+    }
 }
 
 /// The first time `t > 0` at which the velocity of the damped oscillator

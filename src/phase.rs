@@ -42,7 +42,7 @@
 use crate::model::Scenario;
 #[cfg(test)]
 use crate::model::State;
-use crate::numerics::oscillator_propagator;
+use crate::numerics::Oscillator;
 use nalgebra::{Complex, Matrix4};
 
 type C64 = Complex<f64>;
@@ -271,6 +271,8 @@ pub enum PhaseSolution {
     Free {
         /// `m_i, d_i, k_i`.
         hand: (f64, f64, f64),
+        /// The hand's oscillator, for its propagator.
+        osc: Oscillator,
         /// The start state.
         x0: RelativeState,
     },
@@ -719,6 +721,7 @@ impl PhaseSolution {
             let (mi, di, ki) = (s.hand.mass, s.hand.damping, s.hand.stiffness);
             return PhaseSolution::Free {
                 hand: (mi, di, ki),
+                osc: Oscillator::new(mi, di, ki),
                 x0: *x0,
             };
         }
@@ -844,13 +847,10 @@ impl PhaseSolution {
         match self {
             PhaseSolution::Modal { modes, .. } => modes.at(t),
             PhaseSolution::Matrix { a, x0, .. } => balanced_exp(a, t, x0),
-            PhaseSolution::Free {
-                hand: (m, d, k),
-                x0,
-            } => {
+            PhaseSolution::Free { osc, x0, .. } => {
                 // The target moves uniformly: δ(t) = δ0 + δ̇0·t + (1 − p00)·x_h0 +
                 // (t − p01)·ẋ_h0, and δ̇(t) = δ̇0 + ẋ_h0 − ẋ_h(t).
-                let p = oscillator_propagator(*m, *d, *k, t);
+                let p = osc.propagator(t);
                 let (a, delta, b, rate) = (x0[0], x0[1], x0[2], x0[3]);
                 let vh = p[1][0] * a + p[1][1] * b;
                 RelativeState::new(

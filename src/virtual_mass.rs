@@ -15,7 +15,7 @@
 //! force's amplitude.
 
 use crate::model::{Impedance, Scenario};
-use crate::numerics::{gauss_legendre, oscillator_propagator};
+use crate::numerics::{Oscillator, gauss_legendre};
 use serde::Serialize;
 use std::sync::OnceLock;
 
@@ -381,6 +381,8 @@ const TAYLOR_TERMS: usize = 30;
 /// and the free response's initial state.
 struct HalfSine {
     hand: Impedance,
+    /// The hand's oscillator, for the free response's propagator.
+    osc: Oscillator,
     omega: f64,
     /// Up to this time the Taylor series are summed, s.
     taylor_until: f64,
@@ -439,6 +441,7 @@ impl HalfSine {
         let (y0, dy0) = (-a * omega, (d * a * omega + k * b) / m);
         HalfSine {
             hand: *hand,
+            osc: Oscillator::new(m, d, k),
             omega,
             taylor_until: 0.5 / rate,
             velocity,
@@ -493,7 +496,7 @@ impl HalfSine {
         }
         let (m, d, k) = (self.hand.mass, self.hand.damping, self.hand.stiffness);
         let (a, b) = (self.a, self.b);
-        let p = oscillator_propagator(m, d, k, t);
+        let p = self.osc.propagator(t);
         let (x0, v0) = (-b, -a * omega);
         let v_hom = p[1][0] * x0 + p[1][1] * v0;
         let v_part = a * omega * cos - b * omega * sin;

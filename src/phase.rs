@@ -725,25 +725,27 @@ impl PhaseSolution {
                 x0: *x0,
             };
         }
-        Self::in_contact(s, &ContactRoots::new(s), x0)
+        // The numerators first: independent of the roots, they overlap with their search.
+        let (nh, nd) = Self::numerators(s, x0);
+        Self::from_roots(s, &ContactRoots::new(s), &nh, &nd, x0)
     }
 
     /// The solution of a contact phase of scenario `s` from state `x0`, given the
     /// scenario's [`ContactRoots`] `roots` (the same as [`PhaseSolution::new`]).
     pub fn in_contact(s: &Scenario, roots: &ContactRoots, x0: &RelativeState) -> Self {
+        let (nh, nd) = Self::numerators(s, x0);
+        Self::from_roots(s, roots, &nh, &nd, x0)
+    }
+
+    /// The numerators `N_h`, `N_δ` of a contact phase's Laplace transforms from state
+    /// `x0` (module doc), whose residues at the roots give the modes.
+    #[inline(always)]
+    fn numerators(s: &Scenario, x0: &RelativeState) -> ([f64; 5], [f64; 5]) {
         let (mi, di, ki) = (s.hand.mass, s.hand.damping, s.hand.stiffness);
         let mt = s.target.mass;
         let (kc, dc) = (s.contact.stiffness, s.contact.damping);
         let pt = [mt, dc, kc];
         let q = [dc, kc];
-        let ContactRoots {
-            dd,
-            lambda,
-            rho2,
-            paired,
-            weight,
-            partner,
-        } = *roots;
         let (a, delta, b, rate) = (x0[0], x0[1], x0[2], x0[3]);
         let rh = [mi * a, mi * b + di * a - dc * delta];
         let rt = [mt * (a + delta), mt * (b + rate) + dc * delta];
@@ -758,6 +760,27 @@ impl PhaseSolution {
             di * w + ki * mt * delta + mt * (ki * a + di * b),
             ki * w + mt * ki * b,
         ];
+        (nh, nd)
+    }
+
+    /// The contact phase's solution from the roots and the numerators.
+    #[inline(never)]
+    fn from_roots(
+        s: &Scenario,
+        roots: &ContactRoots,
+        nh: &[f64; 5],
+        nd: &[f64; 5],
+        x0: &RelativeState,
+    ) -> Self {
+        let (nh, nd) = (*nh, *nd);
+        let ContactRoots {
+            dd,
+            lambda,
+            rho2,
+            paired,
+            weight,
+            partner,
+        } = *roots;
         // Residues N(λ)/D'(λ), the lower root of a pair taking its partner's conjugate
         // (read only for its mode's amplitude, by `live_frequency`).
         let residues = |l: C64| {

@@ -311,7 +311,7 @@ pub fn simulate_with(
 ) -> Result<Simulation> {
     match kind {
         EngineKind::Exact => {
-            let mut engine = exact_engine(scenario, settings)?;
+            let mut engine = exact_engine(scenario, settings)?.keeping_roots();
             let run = drive(&mut engine, scenario, settings, false)?;
             let roots = engine.contact_roots();
             Ok(run.into_simulation(scenario, settings, Detail::Exact(roots)))

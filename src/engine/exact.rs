@@ -49,9 +49,6 @@ pub struct Dynamics {
     /// Whether a contact phase may jump over a settled stretch
     /// ([`Dynamics::settled_stretch`]); the tests compare with every step sampled.
     settle: bool,
-    /// The contact phases' roots, once a run has solved one (every contact phase of a
-    /// scenario has the same, [`ContactRoots`]).
-    roots: Option<ContactRoots>,
 }
 
 impl Dynamics {
@@ -82,7 +79,6 @@ impl Dynamics {
             rows,
             band: 0.0,
             settle: true,
-            roots: None,
         }
     }
 
@@ -1241,10 +1237,12 @@ impl Dynamics {
     /// Scans a phase from `x0` for at most `window` seconds for the gate crossing (apart
     /// with `banded`, the [`Signal::Band`]'s); `floor` is the stroke record the phase's
     /// extremes `w` are merged into (a stretch apart whose `|x_h|` stays below it may be
-    /// skipped, [`Dynamics::apart_for_good`]).
+    /// skipped, [`Dynamics::apart_for_good`]). A contact phase takes its solution's roots
+    /// from `roots` where given (the scenario's, [`ContactRoots`]).
     #[allow(clippy::too_many_arguments)]
     fn scan_phase(
         &self,
+        roots: Option<&ContactRoots>,
         in_contact: bool,
         banded: bool,
         x0: &RelativeState,
@@ -1260,7 +1258,7 @@ impl Dynamics {
             self.gate()
         };
         let rising = !in_contact;
-        let sol = match (in_contact, &self.roots) {
+        let sol = match (in_contact, roots) {
             (true, Some(roots)) => PhaseSolution::in_contact(&self.scenario, roots, x0),
             _ => PhaseSolution::new(&self.scenario, in_contact, x0),
         };
@@ -1447,6 +1445,12 @@ pub struct ExactEngine {
     /// The run's energy at the start (the scale of "at rest").
     e0: f64,
     budget: Budget,
+    /// Whether the first contact phase keeps its roots for the next ones
+    /// ([`ExactEngine::keeping_roots`]).
+    keep_roots: bool,
+    /// The contact phases' roots, once a phase in contact has kept them (every contact
+    /// phase of a scenario has the same, [`ContactRoots`]).
+    roots: Option<ContactRoots>,
 }
 
 impl ExactEngine {
@@ -1480,14 +1484,28 @@ impl ExactEngine {
             dynamics,
             e0,
             budget,
+            keep_roots: false,
+            roots: None,
         }
     }
 }
 
 impl ExactEngine {
-    /// The contact phases' roots, once a phase in contact has been solved.
+    /// This engine, keeping the contact phases' roots from the first for the others and
+    /// for [`ExactEngine::contact_roots`]: for a whole run, whose later contacts and first
+    /// contact's averages reuse them. A first contact alone does not keep them (storing
+    /// them costs it about 4 %).
+    pub(crate) fn keeping_roots(self) -> Self {
+        ExactEngine {
+            keep_roots: true,
+            ..self
+        }
+    }
+
+    /// The contact phases' roots, once a phase in contact has been solved by an engine
+    /// [`ExactEngine::keeping_roots`].
     pub(crate) fn contact_roots(&self) -> Option<ContactRoots> {
-        self.dynamics.roots
+        self.roots
     }
 }
 
@@ -1512,8 +1530,8 @@ impl Engine for ExactEngine {
     ) -> Result<PhaseEnd> {
         let in_contact = mode.in_contact();
         let banded = !in_contact && gap.is_some();
-        if in_contact && self.dynamics.roots.is_none() {
-            self.dynamics.roots = Some(ContactRoots::new(&self.dynamics.scenario));
+        if in_contact && self.keep_roots && self.roots.is_none() {
+            self.roots = Some(ContactRoots::new(&self.dynamics.scenario));
         }
         if let Some(depth) = gap {
             self.dynamics.band = depth;
@@ -1526,6 +1544,7 @@ impl Engine for ExactEngine {
             ..*watch
         };
         let end = self.dynamics.scan_phase(
+            self.roots.as_ref(),
             in_contact,
             banded,
             &x,
@@ -1711,6 +1730,7 @@ mod tests {
             automatic: false,
         };
         let end = d.scan_phase(
+            None,
             in_contact,
             false,
             x0,

@@ -598,8 +598,10 @@ fn aberth_roots(d: &[f64; 5], dd: &[f64; 4], s: &crate::model::Scenario) -> Opti
 /// state: the characteristic polynomial `D` and its derivative, its roots (ordered,
 /// polished), and how they pair. Every contact phase of a run has the same; the exact
 /// engine computes them once ([`PhaseSolution::in_contact`]).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug)]
 pub struct ContactRoots {
+    /// `m_i, d_i, k_i, m_t, k_c, d_c` of the scenario they are of ([`ContactRoots::is_of`]).
+    of: [f64; 6],
     dd: [f64; 4],
     lambda: [C64; 4],
     rho2: f64,
@@ -608,7 +610,43 @@ pub struct ContactRoots {
     partner: [usize; 4],
 }
 
+/// Equal where every number has the same bits (so that a value equals its copy, NaN
+/// included).
+impl PartialEq for ContactRoots {
+    fn eq(&self, o: &Self) -> bool {
+        let bits = |r: &Self| {
+            (
+                r.of.map(f64::to_bits),
+                r.dd.map(f64::to_bits),
+                r.lambda.map(|l| (l.re.to_bits(), l.im.to_bits())),
+                r.rho2.to_bits(),
+                r.paired,
+                r.weight.map(f64::to_bits),
+                r.partner,
+            )
+        };
+        bits(self) == bits(o)
+    }
+}
+
 impl ContactRoots {
+    /// The parameters the roots depend on.
+    fn key(s: &Scenario) -> [f64; 6] {
+        [
+            s.hand.mass,
+            s.hand.damping,
+            s.hand.stiffness,
+            s.target.mass,
+            s.contact.stiffness,
+            s.contact.damping,
+        ]
+    }
+
+    /// Whether these are the roots of scenario `s` (the same parameters, bit for bit).
+    pub fn is_of(&self, s: &Scenario) -> bool {
+        self.of.map(f64::to_bits) == Self::key(s).map(f64::to_bits)
+    }
+
     /// The contact roots of scenario `s`.
     pub fn new(s: &Scenario) -> Self {
         let (mi, di, ki) = (s.hand.mass, s.hand.damping, s.hand.stiffness);
@@ -704,6 +742,7 @@ impl ContactRoots {
             weight[k] = if lambda[k].im > 0.0 { 2.0 } else { 0.0 };
         }
         ContactRoots {
+            of: Self::key(s),
             dd,
             lambda,
             rho2,
@@ -780,6 +819,7 @@ impl PhaseSolution {
             paired,
             weight,
             partner,
+            ..
         } = *roots;
         // Residues N(λ)/D'(λ), the lower root of a pair taking its partner's conjugate
         // (read only for its mode's amplitude, by `live_frequency`).

@@ -1160,6 +1160,8 @@ impl GraspWatch {
 
 /// What an engine keeps of a run beyond the [`Simulation`]'s common fields, for the
 /// methods that re-evaluate its motion.
+// The exact run is the common, hot case: boxing its roots would allocate once per run.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) enum Detail {
     /// The exact engine: every segment's state gives the closed form; with the contact
@@ -1294,7 +1296,8 @@ impl Simulation {
             Detail::Exact(roots) => averages_over(c, |duration| {
                 crate::engine::exact::first_contact_averages(
                     &self.scenario,
-                    roots.as_ref(),
+                    // Not if the public `scenario` was changed since the run.
+                    roots.as_ref().filter(|r| r.is_of(&self.scenario)),
                     &self.segments[0].state,
                     duration,
                 )
@@ -1450,6 +1453,84 @@ impl Simulation {
 mod tests {
     use super::*;
     use crate::{Contact, Controller, Impedance, SeparationRule, Target};
+
+    /// Random linear scenarios, log-uniform over wide ranges (both rules), from a fixed
+    /// 64-bit linear congruential generator: the same on every run.
+    fn random_scenarios(n: usize) -> Vec<Scenario> {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut u = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut log = |lo: f64, hi: f64| lo * (hi / lo).powf(u());
+        (0..n)
+            .map(|i| {
+                let hand = Impedance::new(log(1e-2, 1e3), log(1e-2, 1e4), log(1e-2, 1e5));
+                let rule = if i % 2 == 0 {
+                    SeparationRule::Penetration
+                } else {
+                    SeparationRule::Force
+                };
+                Scenario::new(
+                    hand,
+                    Target::new(log(1e-2, 1e4), log(1e-3, 1.0)),
+                    Contact::new(log(1e1, 1e7), log(1e-2, 1e4), rule),
+                )
+            })
+            .collect()
+    }
+
+    /// A run that keeps its contact roots (`simulate`'s) is the run that solves them at
+    /// every contact phase, bit for bit, and so are its first contact's averages with the
+    /// kept roots and without; roots of another scenario are not used.
+    #[test]
+    fn kept_contact_roots_change_no_bit() {
+        let settings = SimulationSettings::default();
+        let mut several = 0;
+        for s in random_scenarios(300) {
+            let solve = |keep: bool| {
+                let engine = exact_engine(&s, &settings).unwrap();
+                let mut engine = if keep { engine.keeping_roots() } else { engine };
+                let run = drive(&mut engine, &s, &settings, false);
+                (run, engine.contact_roots())
+            };
+            let ((kept, roots), (again, none)) = (solve(true), solve(false));
+            assert!(none.is_none());
+            let (Ok(kept), Ok(again)) = (kept, again) else {
+                continue;
+            };
+            assert_eq!(kept.segments, again.segments, "{s:?}");
+            assert_eq!(kept.contacts, again.contacts, "{s:?}");
+            assert_eq!(kept.final_state, again.final_state, "{s:?}");
+            several += usize::from(kept.contacts.len() >= 2);
+            let roots = roots.expect("a run starts in contact");
+            assert!(roots.is_of(&s));
+            let sim = kept.into_simulation(&s, &settings, Detail::Exact(Some(roots)));
+            let bare = Simulation {
+                detail: Detail::Exact(None),
+                ..sim.clone()
+            };
+            let (a, b) = (sim.first_contact_averages(), bare.first_contact_averages());
+            let bits = |v: crate::virtual_mass::Vmi| v.map(f64::to_bits);
+            assert_eq!(bits(a.impulse), bits(b.impulse), "{s:?}");
+            assert_eq!(bits(a.energy), bits(b.energy), "{s:?}");
+            // A simulation whose public scenario was changed does not use its roots.
+            let mut moved = sim.clone();
+            moved.scenario.hand.mass *= 1.5;
+            let mut moved_bare = moved.clone();
+            moved_bare.detail = Detail::Exact(None);
+            assert!(!roots.is_of(&moved.scenario));
+            let (a, b) = (
+                moved.first_contact_averages(),
+                moved_bare.first_contact_averages(),
+            );
+            assert_eq!(bits(a.impulse), bits(b.impulse), "{s:?}");
+            assert_eq!(bits(a.energy), bits(b.energy), "{s:?}");
+        }
+        assert!(several >= 30, "{several} runs with two contacts or more");
+    }
 
     /// The modal reach bound apart (engine/sampled.rs) ends a realized run early, never
     /// differently: the contacts, their records and the stroke are those of the run

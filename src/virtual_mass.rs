@@ -103,6 +103,8 @@ impl Averages {
 }
 
 const NODES: usize = 12;
+// The panel sums go four nodes at a time ([`horner_at_nodes`], the spectral sums).
+const _: () = assert!(NODES.is_multiple_of(4));
 const MAX_PANELS: usize = 512;
 const GRADING: usize = 3;
 const REL_TOL: f64 = 1e-11;
@@ -214,8 +216,16 @@ fn rule() -> &'static Rule {
 /// [`Undefined::HandReverses`].
 pub fn contact_averages(duration: f64, sample: impl Fn(f64) -> (f64, f64)) -> Averages {
     contact_averages_of_panels(duration, |t, v, f| {
+        // Node by node, up to the first that makes the averages undefined (the rest read
+        // as not finite): `sample` is not called past a reversal.
+        let mut undefined = false;
         for k in 0..NODES {
-            (v[k], f[k]) = sample(t[k]);
+            (v[k], f[k]) = if undefined {
+                (f64::NAN, f64::NAN)
+            } else {
+                sample(t[k])
+            };
+            undefined = undefined || v[k] <= 0.0 || !v[k].is_finite() || !f[k].is_finite();
         }
     })
 }

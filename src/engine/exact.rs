@@ -25,6 +25,7 @@ use crate::error::Result;
 use crate::model::{Scenario, SeparationRule, State};
 use crate::numerics::{brent_root, cubic_hermite_root, error_after_step_within, halley_root};
 use crate::phase::{ContactRoots, PhaseSolution, RelativeState, phase_matrices};
+use crate::virtual_mass::PanelNodes;
 use nalgebra::{Complex, Matrix4};
 
 /// Largest number of sampling steps of one run (all phases) before it is refused: a few
@@ -1606,9 +1607,8 @@ pub(crate) fn first_contact_state(scenario: &Scenario, segment: &Segment, t: f64
 }
 
 /// The averages of Eqs. (14) and (17) over the first contact (`duration` s from state
-/// `x0`), from the exact state and force.
-use crate::virtual_mass::PanelNodes;
-
+/// `x0`), from the exact state and force; the contact's solution from `roots` where given
+/// (the scenario's own, [`ContactRoots::is_of`]).
 pub(crate) fn first_contact_averages(
     scenario: &Scenario,
     roots: Option<&ContactRoots>,

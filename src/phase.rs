@@ -595,7 +595,7 @@ fn aberth_roots(d: &[f64; 5], dd: &[f64; 4], s: &crate::model::Scenario) -> Opti
 }
 
 /// What a contact phase's solution takes from its scenario alone, whatever its start
-/// state: the characteristic polynomial `D` and its derivative, its roots (ordered,
+/// state: the derivative `D'` of the characteristic polynomial, its roots (ordered,
 /// polished), and how they pair. Every contact phase of a run has the same; the exact
 /// engine computes them once ([`PhaseSolution::in_contact`]).
 #[derive(Clone, Copy, Debug)]

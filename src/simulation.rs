@@ -1498,6 +1498,7 @@ mod tests {
             };
             let ((kept, roots), (again, none)) = (solve(true), solve(false));
             assert!(none.is_none());
+            assert_eq!(kept.is_ok(), again.is_ok(), "{s:?}");
             let (Ok(kept), Ok(again)) = (kept, again) else {
                 continue;
             };

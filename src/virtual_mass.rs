@@ -298,9 +298,8 @@ pub(crate) fn contact_averages_of_panels(
             if (0..NODES).any(|k| v[k] <= 0.0 || !v[k].is_finite() || !f[k].is_finite()) {
                 return Averages::undefined(Undefined::HandReverses);
             }
-            // `Σ_m S[k][m]·f_m` and `Σ_m S[k][m]·v_m·f_m` for every node `k` at once, each
-            // summed in the order of `m`.
-            // Four nodes at a time, so that the sums stay in registers.
+            // `Σ_m S[k][m]·f_m` and `Σ_m S[k][m]·v_m·f_m`, each summed in the order of `m`,
+            // for four nodes `k` at a time, so that the sums stay in registers.
             let (mut ii, mut ww) = ([0.0; NODES], [0.0; NODES]);
             for block in 0..NODES / 4 {
                 let (mut i4, mut w4) = ([0.0; 4], [0.0; 4]);

@@ -59,13 +59,22 @@ if command -v valgrind > /dev/null; then
 fi
 echo "== the parts of a sweep row (µs per row, one thread: run, averages, prediction, row, JSON)"
 cargo bench --bench profile_sweep_rows 2>/dev/null | tail -1
-echo "== sweep rows in a whole process: 20000 rows of the Fig. 5 case (5 runs each)"
+echo "== sweep rows in a whole process: 20000 rows of the Fig. 5 case into a file (7 runs each, wall seconds)"
+OUT=$(mktemp)
 for n in 1 2; do
-  for run in 1 2 3 4 5; do
-    s=$( { /usr/bin/time -f %e env RAYON_NUM_THREADS=$n "$B" sweep --problem problems/paper-fig5.json --param all --scale --from 0.5 --to 5 --steps 20000 --json > /dev/null; } 2>&1 )
-    echo "threads=$n run $run: ${s} s"
+  for run in 1 2 3 4 5 6 7; do
+    t0=$(date +%s.%N)
+    RAYON_NUM_THREADS=$n "$B" sweep --problem problems/paper-fig5.json --param all --scale --from 0.5 --to 5 --steps 20000 --json > "$OUT"
+    t1=$(date +%s.%N)
+    echo "threads=$n run $run: $(python3 -c "print(f'{$t1 - $t0:.3f}')") s"
   done
 done
+/usr/bin/time -f "peak memory, 1 thread: %M kB" env RAYON_NUM_THREADS=1 "$B" sweep --problem problems/paper-fig5.json --param all --scale --from 0.5 --to 5 --steps 20000 --json > "$OUT"
+rm -f "$OUT"
+if command -v valgrind > /dev/null; then
+  P=$(ls -t "$T"/release/deps/profile_sweep_rows-* | grep -v '\.d$' | head -1)
+  valgrind --tool=callgrind --callgrind-out-file=/tmp/vmitune-cg-rows.out "$P" 2000 2>&1 | grep -E "refs" | sed 's/^/profile_sweep_rows 2000 instructions: /'
+fi
 echo "== non-linear recommend (hertz-geometry, defaults), 2 threads (3 runs)"
 for run in 1 2 3; do
   s=$( { /usr/bin/time -f %e "$B" recommend --problem problems/hertz-geometry.json --quiet > /dev/null; } 2>&1 )

@@ -404,6 +404,26 @@ impl Oscillator {
         }
     }
 
+    /// `σ = −d/(2m)`, 1/s.
+    pub fn sigma(&self) -> f64 {
+        self.sigma
+    }
+
+    /// `k/m`, 1/s².
+    pub fn k_over_m(&self) -> f64 {
+        self.w2
+    }
+
+    /// `Δ² = σ² − k/m`, 1/s²: positive when over-damped, negative when under-damped.
+    pub fn delta2(&self) -> f64 {
+        self.delta2
+    }
+
+    /// `sqrt|Δ²|`, 1/s: `Δ` when over-damped, `ω_d` when under-damped, 0 when critical.
+    pub fn rate(&self) -> f64 {
+        self.rate
+    }
+
     /// `exp(M·t)`, [`oscillator_propagator`].
     #[inline]
     pub fn propagator(&self, t: f64) -> [[f64; 2]; 2] {

@@ -269,9 +269,7 @@ pub enum PhaseSolution {
     },
     /// Apart.
     Free {
-        /// `m_i, d_i, k_i`.
-        hand: (f64, f64, f64),
-        /// The hand's oscillator, for its propagator.
+        /// The hand's oscillator (`m_i, d_i, k_i`).
         osc: Oscillator,
         /// The start state.
         x0: RelativeState,
@@ -759,7 +757,6 @@ impl PhaseSolution {
         if !in_contact {
             let (mi, di, ki) = (s.hand.mass, s.hand.damping, s.hand.stiffness);
             return PhaseSolution::Free {
-                hand: (mi, di, ki),
                 osc: Oscillator::new(mi, di, ki),
                 x0: *x0,
             };
@@ -926,6 +923,15 @@ impl PhaseSolution {
         }
     }
 
+    /// The free hand's oscillator of a [`PhaseSolution::Free`] phase (`None` for the
+    /// others).
+    pub fn oscillator(&self) -> Option<&Oscillator> {
+        match self {
+            PhaseSolution::Free { osc, .. } => Some(osc),
+            _ => None,
+        }
+    }
+
     /// The phasors `e^{λ_k t}` of a [`PhaseSolution::Modal`] phase's `Modes` (0 past
     /// the last; `None` for the other phases). The same function of a step `h` gives the
     /// factors that step them: the state at `t + h` is [`PhaseSolution::state_of_phasors`]
@@ -959,11 +965,8 @@ impl PhaseSolution {
     pub fn eigenvalues(&self) -> [C64; 4] {
         match self {
             PhaseSolution::Modal { lambda, .. } | PhaseSolution::Matrix { lambda, .. } => *lambda,
-            PhaseSolution::Free {
-                hand: (m, d, k), ..
-            } => {
-                let sigma = -0.5 * d / m;
-                let disc = sigma * sigma - k / m;
+            PhaseSolution::Free { osc, .. } => {
+                let (sigma, disc) = (osc.sigma(), osc.delta2());
                 let r = if disc >= 0.0 {
                     [
                         C64::new(sigma + disc.sqrt(), 0.0),

@@ -23,7 +23,9 @@ use super::{
 };
 use crate::error::Result;
 use crate::model::{Scenario, SeparationRule, State};
-use crate::numerics::{brent_root, cubic_hermite_root, error_after_step_within, halley_root};
+use crate::numerics::{
+    Oscillator, brent_root, cubic_hermite_root, error_after_step_within, halley_root,
+};
 use crate::phase::{ContactRoots, PhaseSolution, RelativeState, phase_matrices};
 use crate::virtual_mass::PanelNodes;
 use nalgebra::{Complex, Matrix4};
@@ -1032,20 +1034,24 @@ impl Dynamics {
     /// the roots' own rounding over `rest`), so that the values the sampling would have
     /// computed on the stretch stay on the gate's old side and below `floor`: the jump
     /// changes nothing the scan reports. `false` where no such bound is known (a double
-    /// root).
-    fn apart_for_good(&self, x: &RelativeState, rest: f64, floor: f64, scale: f64) -> bool {
-        let h = &self.scenario.hand;
-        let (m, d, k) = (h.mass, h.damping, h.stiffness);
+    /// root). `osc` is the free hand's oscillator (the phase's, [`PhaseSolution::oscillator`]).
+    fn apart_for_good(
+        &self,
+        osc: &Oscillator,
+        x: &RelativeState,
+        rest: f64,
+        floor: f64,
+        scale: f64,
+    ) -> bool {
         let (xh, delta, vh) = (x[0], x[1], x[2]);
         let (xt, vt) = (xh + delta, vh + x[3]);
-        let sigma = -0.5 * d / m;
-        let disc = sigma * sigma - k / m;
+        let (sigma, disc, k_over_m) = (osc.sigma(), osc.delta2(), osc.k_over_m());
         // The bounds of `−x_h` (coefficient, rate) per mode, of `−ẋ_h`, of `|x_h|`, and
         // the fastest rate.
         let (neg, vel, sup, rho) = if disc > 0.0 {
             // `λ_2` without cancellation, `λ_1` from the product of the roots, `k/m`.
-            let l2 = sigma - disc.sqrt();
-            let l1 = (k / m) / l2;
+            let l2 = sigma - osc.rate();
+            let l1 = k_over_m / l2;
             let g1 = (vh - l2 * xh) / (l1 - l2);
             let g2 = xh - g1;
             (
@@ -1055,9 +1061,9 @@ impl Dynamics {
                 l2.abs(),
             )
         } else if disc < 0.0 {
-            let omega = (-disc).sqrt();
+            let omega = osc.rate();
             let amp = xh.hypot((vh - sigma * xh) / omega);
-            let rate = (k / m).sqrt();
+            let rate = k_over_m.sqrt();
             ([(amp, sigma), (0.0, 0.0)], rate * amp, amp, rate)
         } else {
             return false;
@@ -1321,7 +1327,10 @@ impl Dynamics {
         let mut jump: Option<f64> = None;
         // Apart (not watching the capture depth), the rounding scale of the proof that the
         // rest of the window holds no contact.
-        let apart = (!in_contact && gate != Signal::Band).then(|| Self::apart_scale(x0, window));
+        let apart = match sol.oscillator() {
+            Some(osc) if gate != Signal::Band => Some((Self::apart_scale(x0, window), *osc)),
+            _ => None,
+        };
         while cur.t < window {
             let t = cur.t;
             let jump_to = jump.take();
@@ -1393,10 +1402,10 @@ impl Dynamics {
             let (t, x) = (tn, xn);
             // Only while the bodies move apart (`δ̇ < 0`, which either bound needs at once
             // or soon) and the window's end is more than a step ahead.
-            if let Some(scale) = apart
+            if let Some((scale, osc)) = &apart
                 && x[3] < 0.0
                 && window - t > 2.0 * h
-                && self.apart_for_good(&x, window - t, floor.max(w.stroke), scale)
+                && self.apart_for_good(osc, &x, window - t, floor.max(w.stroke), *scale)
             {
                 // Nothing can happen before the window's end: its state, as the last
                 // step would have computed it.
@@ -2023,11 +2032,12 @@ mod tests {
             );
             let rest = 10.0 * uniform();
             let floor = 0.03 * uniform();
-            if !dyn_.apart_for_good(&x, rest, floor, Dynamics::apart_scale(&x, rest)) {
+            let sol = PhaseSolution::new(&s, false, &x);
+            let osc = sol.oscillator().expect("a phase apart");
+            if !dyn_.apart_for_good(osc, &x, rest, floor, Dynamics::apart_scale(&x, rest)) {
                 continue;
             }
             cleared += 1;
-            let sol = PhaseSolution::new(&s, false, &x);
             for i in 0..=4000 {
                 let y = sol.state(rest * f64::from(i) / 4000.0);
                 assert!(y[1] < 0.0, "case {case}: δ = {:e}", y[1]);

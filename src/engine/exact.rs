@@ -308,7 +308,7 @@ impl Dynamics {
     /// opposite signs at the ends, to `xtol`, with the exact state there. The search
     /// starts at the root of the cubic Hermite interpolant of the ends' values and slopes
     /// ([`cubic_hermite_root`]; a few 1e-3 of a step off, [`step_cap`]). In a modal phase
-    /// it then costs one exact state, there: the solution's Taylor expansion about it
+    /// or apart it then costs one exact state, there: the solution's Taylor expansion about it
     /// ([`Expansion`]), as exact within its reach, carries Halley's steps and gives the
     /// state at the root, and is returned for the caller's own evaluations near the root.
     /// Elsewhere, or where the iterates leave the expansion's reach, Halley's method runs
@@ -368,8 +368,9 @@ impl Dynamics {
         Some((t, x, None))
     }
 
-    /// The Taylor expansion of a modal phase's solution about phase time `t0`, from the
-    /// exact state `x0` there; `None` for other phases.
+    /// The Taylor expansion of a modal phase's solution, or of one apart, about phase time
+    /// `t0`, from the exact state `x0` there; `None` for a contact with (nearly) repeated
+    /// roots (`PhaseSolution::Matrix`).
     fn expansion(
         &self,
         sol: &PhaseSolution,
@@ -377,12 +378,22 @@ impl Dynamics {
         t0: f64,
         x0: &RelativeState,
     ) -> Option<Expansion> {
-        let PhaseSolution::Modal { lambda, .. } = sol else {
-            return None;
+        let fastest = match sol {
+            PhaseSolution::Modal { lambda, .. } => {
+                lambda.iter().map(|l| l.norm_sqr()).fold(0.0, f64::max)
+            }
+            // Apart the target moves uniformly (its Taylor series ends at `s¹`) and the
+            // hand's `(ω·x_h, ẋ_h)` evolves by `[[0, ω], [−ω, −d/m]]`, of norm at most
+            // `ω + d/m` (`ω² = k/m`): that rate bounds `|A'ᵏ·Y|` as `|λ|ᵏ` bounds a mode,
+            // whether the hand's roots are apart, close or repeated.
+            PhaseSolution::Free { osc, .. } => {
+                let rate = osc.k_over_m().sqrt() + 2.0 * osc.sigma().abs();
+                rate * rate
+            }
+            PhaseSolution::Matrix { .. } => return None,
         };
         let mut ys = [[0.0; 4]; TAYLOR_ORDER + 2];
         self.derivatives(in_contact, x0, &mut ys);
-        let fastest = lambda.iter().map(|l| l.norm_sqr()).fold(0.0, f64::max);
         Some(Expansion {
             t0,
             ys,
@@ -440,14 +451,25 @@ impl Dynamics {
             if (rising && extreme < -margin) || (!rising && extreme > margin) {
                 return None;
             }
-            let value = |t: f64| self.signal_value(sig, in_contact, &sol.state(t));
-            let obj = |t: f64| if rising { -value(t) } else { value(t) };
-            let (tm, fm) = crate::numerics::brent_min(obj, a, b, 1e-15 * b.abs().max(1e-300));
-            let vm = if rising { -fm } else { fm };
+            let extreme = if sig == Signal::Penetration {
+                self.penetration_extreme(sol, in_contact, sa, sb)
+            } else {
+                None
+            };
+            let (tm, xm, vm) = match extreme {
+                Some(e) => e,
+                None => {
+                    let value = |t: f64| self.signal_value(sig, in_contact, &sol.state(t));
+                    let obj = |t: f64| if rising { -value(t) } else { value(t) };
+                    let (tm, fm) =
+                        crate::numerics::brent_min(obj, a, b, 1e-15 * b.abs().max(1e-300));
+                    (tm, sol.state(tm), if rising { -fm } else { fm })
+                }
+            };
             if !side(vm) {
                 return None;
             }
-            (hi, xhi, fhi) = (tm, sol.state(tm), vm);
+            (hi, xhi, fhi) = (tm, xm, vm);
         }
         let xtol = 4.0 * f64::EPSILON * hi.abs();
         // The gate's rate at the bracket's end: the sample's, or at a dip's extreme.
@@ -484,6 +506,30 @@ impl Dynamics {
             nudge *= 2.0;
         }
         Some((t, x))
+    }
+}
+
+impl Dynamics {
+    /// The extreme of the penetration `δ` inside the step from sample `sa` to `sb`, whose
+    /// rates `δ̇` have opposite signs (a dip the gate's rates announce), as the root of
+    /// `δ̇` there ([`Dynamics::root_from_start`], to the crossing's own tolerance), with
+    /// the state and `δ` at it; `None` where that search fails (the caller minimizes
+    /// instead).
+    fn penetration_extreme(
+        &self,
+        sol: &PhaseSolution,
+        in_contact: bool,
+        sa: &Sample,
+        sb: &Sample,
+    ) -> Option<(f64, RelativeState, f64)> {
+        let sig = Signal::PenetrationRate;
+        let [da, dda] = self.jet::<2>(sig, in_contact, &sa.x);
+        let [db, ddb] = self.jet::<2>(sig, in_contact, &sb.x);
+        let start = hermite_start((sa.t, da, dda), (sb.t, db, ddb)).map(|t0| (t0, sol.state(t0)));
+        let xtol = 4.0 * f64::EPSILON * sb.t.abs();
+        let (t, x, _) =
+            self.root_from_start(sol, sig, in_contact, (sa.t, da), (sb.t, db), xtol, start)?;
+        Some((t, x, x[1]))
     }
 }
 
@@ -554,7 +600,10 @@ const TAYLOR_REACH: f64 = 5.41e-5;
 /// most `Σ_k |coef_kj·e^{λ_k t0}|·(|λ_k|·|s|)⁶/6!·e^{|λ_k|·|s|}`. The expansion answers
 /// only within `(ρ·|s|)² ≤` [`TAYLOR_REACH`] of `t0` (`ρ` the fastest `|λ_k|`), where that
 /// is below `ε·Σ_k |coef_kj·e^{λ_k t0}|`, one rounding of the closed form's own sum: there
-/// it is as exact as the closed form.
+/// it is as exact as the closed form. Apart, `ρ` is `ω + d_i/m_i` (`ω² = k_i/m_i`), which
+/// bounds the hand's `|(ω·x_h, ẋ_h)⁽ᵏ⁾|/|(ω·x_h, ẋ_h)|` as `|λ|ᵏ` a mode's (the target's
+/// position is linear in time): the remainder is then below one rounding of the hand's
+/// state, as its closed form's.
 #[derive(Clone, Copy, Debug)]
 struct Expansion {
     /// Phase time of the expansion point, s.
@@ -749,6 +798,13 @@ impl Dynamics {
         // whether rate `i` is searched, and if so its start and the state there, if any.
         let mut at_start = [None; 3];
         for (i, &sig) in sigs.iter().enumerate() {
+            // A minimum of `δ` or `F` only feeds the sticky test (its `δ` and `F` are
+            // below the step's ends', its `x_h` within the stroke's own extremes): once
+            // the contact is sticky, it changes nothing.
+            let minimum = sig != Signal::HandVelocity && sa.rates[i] < 0.0;
+            if w.sticky && minimum {
+                continue;
+            }
             if sign_change(sa.rates[i], sb.rates[i]) {
                 let [_, da] = self.jet::<2>(sig, in_contact, &sa.x);
                 let [_, db] = self.jet::<2>(sig, in_contact, &sb.x);
@@ -1813,12 +1869,209 @@ mod tests {
     }
 
     #[test]
+    fn an_expansion_apart_is_the_closed_form_to_rounding_within_its_reach() {
+        // 600 log-uniform free hands — under-, over-, critically damped, springless and
+        // undamped ones — from random states: across the expansion's reach about times
+        // through the flight, its state is the closed form's to a few roundings of the
+        // hand's state, and its roots of `ẋ_h` are the exact solution's.
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
+        let mut log_uniform = |lo: f64, hi: f64| (rng.random_range(lo.ln()..hi.ln())).exp();
+        let (mut roots, mut tried) = (0, 0);
+        for case in 0..600 {
+            let m = log_uniform(1e-1, 1e3);
+            let (mut d, mut k) = (log_uniform(1e-2, 1e4), log_uniform(1e-2, 1e4));
+            match case % 6 {
+                0 => d = 2.0 * (k * m).sqrt(),
+                1 => k = 0.0,
+                2 => d = 0.0,
+                _ => {}
+            }
+            let s = Scenario::paper_fig5().with_hand(crate::model::Impedance::new(m, d, k));
+            let dyn_ = Dynamics::new(&s);
+            let x0 = RelativeState::new(
+                log_uniform(1e-4, 1.0) - 0.5,
+                -log_uniform(1e-5, 1e-1),
+                log_uniform(1e-3, 1.0) - 0.5,
+                log_uniform(1e-3, 1.0) - 0.5,
+            );
+            let sol = PhaseSolution::new(&s, false, &x0);
+            let omega = (k / m).sqrt();
+            let rho = omega + d / m;
+            for t0 in [0.0, 0.3, 1.0, 2.5].map(|u| u / rho) {
+                let y0 = sol.state(t0);
+                let e = dyn_.expansion(&sol, false, t0, &y0).unwrap();
+                let reach = e.reach_sqr.sqrt();
+                let vel = y0[2].abs() + y0[3].abs() + omega * y0[0].abs();
+                let pos = y0[0].abs() + y0[1].abs() + vel / rho;
+                for u in [-0.999, -0.5, -0.01, 0.01, 0.5, 0.999] {
+                    let t = t0 + u * reach;
+                    let (got, want) = (e.state(t).unwrap(), sol.state(t));
+                    for j in 0..4 {
+                        let scale = if j < 2 { pos } else { vel };
+                        assert!(
+                            (got[j] - want[j]).abs() <= 8.0 * f64::EPSILON * scale,
+                            "{s:?} {x0:?} t={t:e} component {j}: {:e} vs {:e}",
+                            got[j],
+                            want[j]
+                        );
+                    }
+                }
+                assert!(e.state(t0 + 1.01 * reach).is_none());
+            }
+            // The first zero of ẋ_h, as exact as the rounding of the closed form lets a
+            // root be: that of its modes, each of `(|ẋ_h(0)| + ρ·|x_h(0)|)·e^{Re λ·t}` times
+            // `(|λ₁| + |λ₂|)/|λ₁ − λ₂|` (how much close roots make them cancel).
+            let [l1, l2, ..] = sol.eigenvalues();
+            let close = ((l1.norm() + l2.norm()) / (l1 - l2).norm().max(1e-300)).max(1.0);
+            let noise =
+                |t: f64| (x0[2].abs() + rho * x0[0].abs()) * (l1.re.max(l2.re) * t).exp() * close;
+            let (n, found) = expansion_roots(&dyn_, &sol, false, Signal::HandVelocity, rho, noise);
+            (tried, roots) = (tried + n, roots + found);
+        }
+        assert!(
+            tried >= 300 && roots * 10 >= tried * 9,
+            "{roots} of {tried} roots found"
+        );
+    }
+
+    #[test]
+    fn a_dip_of_the_penetration_inside_a_step_is_found_as_brent_finds_it() {
+        // Contacts from random states whose penetration oscillates about a slow mean: at
+        // every step (a sixth of the fastest period) whose rates announce a dip toward 0,
+        // the crossing (or none) from the root of δ̇ is the one a Brent minimization of δ
+        // on the closed form brackets, the same step onto the new side.
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(23);
+        let mut log_uniform = |lo: f64, hi: f64| (rng.random_range(lo.ln()..hi.ln())).exp();
+        let (mut dips, mut crossed) = (0, 0);
+        for _ in 0..400 {
+            let mut s = Scenario::paper_fig5().with_hand(crate::model::Impedance::new(
+                log_uniform(1e-1, 1e3),
+                log_uniform(1e-2, 1e4),
+                log_uniform(1e-2, 1e4),
+            ));
+            s.target.mass = log_uniform(1e0, 1e4);
+            s.contact.stiffness = log_uniform(1e2, 1e7);
+            s.contact.damping = log_uniform(1e-2, 1e2);
+            let dyn_ = Dynamics::new(&s);
+            let v = s.target.approach_speed;
+            let x0 =
+                RelativeState::new(0.0, log_uniform(1e-6, 1e-2), v, -v * log_uniform(1e-2, 1e1));
+            let sol = PhaseSolution::new(&s, true, &x0);
+            let eig = sol.eigenvalues();
+            let (_, h) = step_scales(&eig);
+            if !h.is_finite() {
+                continue;
+            }
+            let gate = Signal::Penetration;
+            let sample = |t: f64| dyn_.sample(gate, true, t, sol.state(t));
+            for i in 0..60 {
+                let (sa, sb) = (sample(i as f64 * h), sample((i + 1) as f64 * h));
+                if sa.gate <= 0.0 {
+                    break;
+                }
+                if sb.gate <= 0.0 || !dip_announced(sa.gate_rate, sb.gate_rate, false) {
+                    continue;
+                }
+                // Brent's minimum of δ in the step, as the search before the root of δ̇.
+                let (tm, fm) =
+                    crate::numerics::brent_min(|t| sol.state(t)[1], sa.t, sb.t, 1e-15 * sb.t.abs());
+                // Grazing dips (within rounding of 0) may go either way.
+                if fm.abs() <= 1e-9 * sa.gate.abs().max(sb.gate.abs()) {
+                    continue;
+                }
+                dips += 1;
+                let got = dyn_.crossing_in_step(&sol, gate, true, false, &sa, &sb);
+                if fm > 0.0 {
+                    assert!(
+                        got.is_none(),
+                        "{s:?} {x0:?} step {i}: {got:?}, minimum {fm:e}"
+                    );
+                    continue;
+                }
+                crossed += 1;
+                let (t, x) = got.unwrap_or_else(|| panic!("{s:?} {x0:?} step {i}: none"));
+                assert!(
+                    x[1] <= 0.0 && t > sa.t && t <= tm,
+                    "{s:?} step {i}: {t} {x:?}"
+                );
+                // The first zero in [a, tm], bracketed on the closed form.
+                let want = halley_root(
+                    |t| dyn_.jet::<3>(gate, true, &sol.state(t)),
+                    sa.t,
+                    tm,
+                    sa.gate,
+                    fm,
+                    4.0 * f64::EPSILON * tm,
+                    None,
+                )
+                .unwrap();
+                // As exact as the rounding of δ's modal sum lets a root be (both nudged
+                // onto the new side by at most a few of those roundings).
+                let PhaseSolution::Modal { modes, .. } = &sol else {
+                    continue;
+                };
+                let noise: f64 = (0..4)
+                    .map(|k| {
+                        modes.coef[0][k][1].hypot(modes.coef[1][k][1])
+                            * (modes.lambda[k].re * want).exp()
+                    })
+                    .sum();
+                let slope = dyn_.jet::<2>(gate, true, &sol.state(want))[1];
+                let tol = 16.0 * f64::EPSILON * (want + noise / slope.abs());
+                assert!((t - want).abs() <= tol, "{s:?} step {i}: {t:e} vs {want:e}");
+            }
+        }
+        assert!(
+            dips >= 100 && crossed >= 20,
+            "{dips} dips, {crossed} crossing"
+        );
+    }
+
+    #[test]
     fn taylor_reach_keeps_the_remainder_factor_below_one_rounding() {
         let z: f64 = TAYLOR_REACH;
         assert!(z * z * z / 720.0 * z.sqrt().exp() <= f64::EPSILON);
         // Not needlessly short: 0.2 % further would break it.
         let z = 1.002 * z;
         assert!(z * z * z / 720.0 * z.sqrt().exp() > f64::EPSILON);
+    }
+
+    /// The first zero of `sig` (after it starts nonzero), bracketed on steps of `0.05/ρ`
+    /// and solved by Halley on the exact solution, against the roots of expansions about
+    /// three points around it within their reach, which must agree to the rounding
+    /// `noise(t)` of the signal's closed form there: (tried, found by the expansion).
+    fn expansion_roots(
+        dyn_: &Dynamics,
+        sol: &PhaseSolution,
+        in_contact: bool,
+        sig: Signal,
+        rho: f64,
+        noise: impl Fn(f64) -> f64,
+    ) -> (usize, usize) {
+        let value = |t: f64| dyn_.signal_value(sig, in_contact, &sol.state(t));
+        let at = |i: usize| i as f64 * 0.05 / rho;
+        let Some(i) = (1..400).find(|&i| value(at(i)) * value(0.0) <= 0.0) else {
+            return (0, 0);
+        };
+        let (a, b) = (at(i - 1), at(i));
+        let jet = |t: f64| dyn_.jet::<3>(sig, in_contact, &sol.state(t));
+        let xtol = 4.0 * f64::EPSILON * b;
+        let want = halley_root(jet, a, b, value(a), value(b), xtol, None).unwrap();
+        let slope = dyn_.jet::<2>(sig, in_contact, &sol.state(want))[1];
+        let tol = 4.0 * xtol + 16.0 * f64::EPSILON * noise(want) / slope.abs();
+        let reach = (TAYLOR_REACH / rho.powi(2)).sqrt();
+        let mut found = 0;
+        for u in [-0.6, 0.3, 0.9] {
+            let t0 = want + u * reach;
+            let e = dyn_.expansion(sol, in_contact, t0, &sol.state(t0)).unwrap();
+            if let Ok((got, _)) = e.root(dyn_, sig, (e.t0 - reach, e.t0 + reach), xtol) {
+                assert!((got - want).abs() <= tol, "{sig:?}: {got:e} vs {want:e}");
+                found += 1;
+            }
+        }
+        (3, found)
     }
 
     #[test]
@@ -1872,31 +2125,12 @@ mod tests {
                 }
                 assert!(e.state(t0 + 1.01 * reach).is_none());
             }
-            // The first zero of δ̇ (the largest penetration), bracketed on the exact
-            // solution and solved there, and from expansions about points around it.
-            let rate = |t: f64| sol.state(t)[3];
-            let Some(i) = (1..400).find(|&i| rate(i as f64 * 0.05 / omega) <= 0.0) else {
-                continue;
-            };
-            let (a, b) = ((i - 1) as f64 * 0.05 / omega, i as f64 * 0.05 / omega);
-            let jet = |t: f64| dyn_.jet::<3>(Signal::PenetrationRate, true, &sol.state(t));
-            let xtol = 4.0 * f64::EPSILON * b;
-            let want = halley_root(jet, a, b, rate(a), rate(b), xtol, None).unwrap();
-            for u in [-0.6, 0.3, 0.9] {
-                let reach = (TAYLOR_REACH / omega.powi(2)).sqrt();
-                let t0 = want + u * reach;
-                let e = dyn_.expansion(&sol, true, t0, &sol.state(t0)).unwrap();
-                let bracket = (e.t0 - reach, e.t0 + reach);
-                tried += 1;
-                if let Ok((got, _)) = e.root(&dyn_, Signal::PenetrationRate, bracket, xtol) {
-                    // Both as exact as the rounding of the modal sum lets a root be.
-                    let noise: f64 = (0..4).map(|k| part(k, 3, want)).sum();
-                    let slope = dyn_.jet::<2>(Signal::PenetrationRate, true, &sol.state(want))[1];
-                    let tol = 4.0 * xtol + 16.0 * f64::EPSILON * noise / slope.abs();
-                    assert!((got - want).abs() <= tol, "{s:?}: {got:e} vs {want:e}");
-                    roots += 1;
-                }
-            }
+            // The first zero of δ̇ (the largest penetration), as exact as the rounding of
+            // the modal sum lets a root be.
+            let noise = |t: f64| (0..4).map(|k| part(k, 3, t)).sum::<f64>();
+            let (n, found) =
+                expansion_roots(&dyn_, &sol, true, Signal::PenetrationRate, omega, noise);
+            (tried, roots) = (tried + n, roots + found);
         }
         assert!(modal >= 400, "{modal} modal contacts");
         assert!(roots * 10 >= tried * 9, "{roots} of {tried} roots found");

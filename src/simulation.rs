@@ -329,6 +329,29 @@ pub fn simulate_with(
     }
 }
 
+/// [`simulate`] for a report of how many contacts a run has, but of the first contact's
+/// alone: through the exact engine, the contacts after the first find no extremes
+/// ([`ExactEngine::counting_later_contacts`]: their `peak_force` and `max_penetration`
+/// are NaN, their `sticky` read from the samples alone); through the other engines, the
+/// whole run. The run's contacts, the first contact's record and its averages are
+/// [`simulate`]'s.
+pub(crate) fn simulate_counting_later_contacts(
+    scenario: &Scenario,
+    settings: &SimulationSettings,
+) -> Result<Simulation> {
+    match EngineKind::of(scenario) {
+        EngineKind::Exact => {
+            let mut engine = exact_engine(scenario, settings)?
+                .keeping_roots()
+                .counting_later_contacts();
+            let run = drive(&mut engine, scenario, settings, false)?;
+            let roots = engine.contact_roots();
+            Ok(run.into_simulation(scenario, settings, Detail::Exact(roots)))
+        }
+        kind => simulate_with(kind, scenario, settings),
+    }
+}
+
 /// How the sampled loop realizes the impedance (docs/physics.md section 11), beside the
 /// realized run of [`realize`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -1483,6 +1506,63 @@ mod tests {
     }
 
     /// A run that keeps its contact roots (`simulate`'s) is the run that solves them at
+    /// A run that counts its later contacts (a sweep row's) has the full run's first
+    /// contact and averages, bit for bit, and its number of contacts, with NaN for the
+    /// later contacts' extremes; where no later contact is rounding-level chatter (each
+    /// at least 1e-9 as deep as the first), the same contacts to 1e-9 of a contact's
+    /// duration.
+    #[test]
+    fn counting_later_contacts_keeps_the_first_and_the_count() {
+        let settings = SimulationSettings::default();
+        let (mut later, mut compared) = (0, 0);
+        for s in random_scenarios(400) {
+            let (full, counted) = (
+                simulate(&s, &settings),
+                simulate_counting_later_contacts(&s, &settings),
+            );
+            assert_eq!(full.is_ok(), counted.is_ok(), "{s:?}");
+            let (Ok(full), Ok(counted)) = (full, counted) else {
+                continue;
+            };
+            assert_eq!(full.contacts[0], counted.contacts[0], "{s:?}");
+            let bits = |v: crate::virtual_mass::Vmi| v.map(f64::to_bits);
+            let (a, b) = (
+                full.first_contact_averages(),
+                counted.first_contact_averages(),
+            );
+            assert_eq!(bits(a.impulse), bits(b.impulse), "{s:?}");
+            assert_eq!(bits(a.energy), bits(b.energy), "{s:?}");
+            for c in &counted.contacts[1..] {
+                assert!(c.peak_force.is_nan() && c.max_penetration.is_nan(), "{s:?}");
+            }
+            let first = full.contacts[0].max_penetration;
+            if full
+                .contacts
+                .iter()
+                .any(|c| c.max_penetration < 1e-9 * first)
+            {
+                continue;
+            }
+            compared += 1;
+            assert_eq!(full.contacts.len(), counted.contacts.len(), "{s:?}");
+            for (x, y) in full.contacts.iter().zip(&counted.contacts).skip(1) {
+                later += 1;
+                let scale = x.duration.unwrap_or(1.0).max(f64::MIN_POSITIVE);
+                assert!(
+                    (x.start - y.start).abs() <= 1e-9 * scale,
+                    "{s:?}: {x:?} {y:?}"
+                );
+                if let (Some(a), Some(b)) = (x.end, y.end) {
+                    assert!((a - b).abs() <= 1e-9 * scale, "{s:?}: {x:?} {y:?}");
+                }
+            }
+        }
+        assert!(
+            compared >= 300 && later >= 100,
+            "{compared} runs, {later} later contacts"
+        );
+    }
+
     /// every contact phase, bit for bit, and so are its first contact's averages with the
     /// kept roots and without; roots of another scenario are not used.
     #[test]

@@ -5,7 +5,8 @@ use crate::error::{Error, Result, check_range};
 use crate::model::{Impedance, Scenario};
 use crate::report::{UndefinedMap, vmi_value};
 use crate::simulation::{
-    Classification, SimulationSettings, boundary_of, linear_stand_in, simulate,
+    Classification, SimulationSettings, boundary_of, linear_stand_in,
+    simulate_counting_later_contacts,
 };
 use crate::virtual_mass::predict;
 use rayon::prelude::*;
@@ -234,7 +235,8 @@ pub fn sweep(
 /// report does not depend on `progress`.
 ///
 /// Every row is a full run through the engine of `base`'s contact model
-/// ([`crate::simulation::simulate`]). The boundary is the contact model's at the base
+/// ([`crate::simulation::simulate`]; through the exact engine the contacts after the
+/// first are found without their extremes, which a row does not report). The boundary is the contact model's at the base
 /// `m_t` and `v0` ([`crate::simulation::boundary_of`]); the rows' `virtual_mass.impulse`
 /// and `energy` are the averages of Eqs. 14 and 17 over the simulated first contact, and
 /// their `prediction` the half-sine one — through a non-linear law with its equivalent
@@ -259,7 +261,8 @@ pub fn sweep_with_progress(
         .par_iter()
         .map(|&value| {
             let scenario = base.with_hand(spec.hand(&base.hand, value));
-            let sim = simulate(&scenario, settings);
+            // A row reports its run's contacts and the first's numbers alone.
+            let sim = simulate_counting_later_contacts(&scenario, settings);
             crate::progress::advance(progress, 1);
             let sim = sim?;
             let vm = sim.first_contact_virtual_mass(boundary.restitution);

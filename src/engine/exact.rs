@@ -52,6 +52,10 @@ pub struct Dynamics {
     /// Whether a contact phase may jump over a settled stretch
     /// ([`Dynamics::settled_stretch`]); the tests compare with every step sampled.
     settle: bool,
+    /// Whether a contact phase watches the stationary points of `δ` and `F` (its largest
+    /// penetration and peak force) besides the hand's ([`Dynamics::watched`]): not in a
+    /// run that only counts its later contacts ([`ExactEngine::counting_later_contacts`]).
+    extremes: bool,
 }
 
 impl Dynamics {
@@ -82,6 +86,7 @@ impl Dynamics {
             rows,
             band: 0.0,
             settle: true,
+            extremes: true,
         }
     }
 
@@ -573,9 +578,12 @@ const WATCHED: [Signal; 3] = [
     Signal::ForceRate,
 ];
 
-/// [`WATCHED`] in a phase.
-fn watched(in_contact: bool) -> &'static [Signal] {
-    &WATCHED[..if in_contact { 3 } else { 1 }]
+impl Dynamics {
+    /// [`WATCHED`] in a phase: in contact all three, unless the phase's extremes are not
+    /// wanted ([`Dynamics::extremes`]); apart only the first.
+    fn watched(&self, in_contact: bool) -> &'static [Signal] {
+        &WATCHED[..if in_contact && self.extremes { 3 } else { 1 }]
+    }
 }
 
 /// Order of the Taylor expansions of [`Expansion`].
@@ -725,7 +733,7 @@ struct Sample {
 impl Dynamics {
     /// The sample of a phase at time `t` with state `x`.
     fn sample(&self, gate: Signal, in_contact: bool, t: f64, x: RelativeState) -> Sample {
-        let force_rate = if in_contact {
+        let force_rate = if in_contact && self.extremes {
             self.jet::<1>(Signal::ForceRate, true, &x)[0]
         } else {
             0.0
@@ -791,7 +799,7 @@ impl Dynamics {
         // The value at a stationary point is second-order in the time error, so a 1e-8
         // bracket gives it to rounding.
         let xtol = 1e-8 * (sb.t - sa.t);
-        let sigs = watched(in_contact);
+        let sigs = self.watched(in_contact);
         // The searches' starts and the exact states there first, all of them: the states
         // then overlap in the processor (in a step with two stationary points, typically
         // the largest penetration and the peak force, close together). `at_start[i]`:
@@ -1194,13 +1202,14 @@ impl Dynamics {
             Signal::ForceGate => &[Quantity::Penetration, Quantity::Force],
             _ => &[Quantity::Penetration],
         };
-        let rates = [
+        // The watched rates' ([`Dynamics::watched`]).
+        let rates = &[
             Quantity::HandVelocity,
             Quantity::PenetrationRate,
             Quantity::ForceRate,
-        ];
+        ][..self.watched(true).len()];
         let mut stretch = f64::INFINITY;
-        for &q in gates.iter().chain(&rates) {
+        for &q in gates.iter().chain(rates) {
             // A watched rate may change sign where what it is the rate of stays below its
             // record (the stroke's once the sticky test is settled, on): no stationary
             // point in the stretch can then change the record.
@@ -1375,7 +1384,7 @@ impl Dynamics {
             first_state = state_after(h, &mut step_phasor);
         }
         let mut cached = Some((h, first_state));
-        let n_watched = watched(in_contact).len();
+        let n_watched = self.watched(in_contact).len();
         let mut steps = 0usize;
         let mut cur = self.sample(gate, in_contact, 0.0, *x0);
         // A stretch that [`Dynamics::quiet_stretch`] found cannot change anything: the
@@ -1517,6 +1526,9 @@ pub struct ExactEngine {
     /// The contact phases' roots, once a phase in contact has kept them (every contact
     /// phase of a scenario has the same, [`ContactRoots`]).
     roots: Option<ContactRoots>,
+    /// Whether contacts after the first find their extremes
+    /// ([`ExactEngine::counting_later_contacts`]).
+    later_extremes: bool,
 }
 
 impl ExactEngine {
@@ -1552,6 +1564,7 @@ impl ExactEngine {
             budget,
             keep_roots: false,
             roots: None,
+            later_extremes: true,
         }
     }
 }
@@ -1564,6 +1577,18 @@ impl ExactEngine {
     pub(crate) fn keeping_roots(self) -> Self {
         ExactEngine {
             keep_roots: true,
+            ..self
+        }
+    }
+
+    /// This engine, finding no extremes of the contacts after the first: their largest
+    /// penetration and peak force are NaN, and their sticky test reads the samples alone.
+    /// Every contact is found as before — a phase ends at the same event, on a grid that
+    /// may jump further where only the gate and the hand's velocity must keep their signs —
+    /// for a run that reports only how many there are (a sweep row).
+    pub(crate) fn counting_later_contacts(self) -> Self {
+        ExactEngine {
+            later_extremes: false,
             ..self
         }
     }
@@ -1590,11 +1615,12 @@ impl Engine for ExactEngine {
         _t: f64,
         y: &Y,
         window: f64,
-        _first_contact: bool,
+        first_contact: bool,
         gap: Option<f64>,
         watch: &mut Watch,
     ) -> Result<PhaseEnd> {
         let in_contact = mode.in_contact();
+        self.dynamics.extremes = !in_contact || first_contact || self.later_extremes;
         let banded = !in_contact && gap.is_some();
         if in_contact && self.keep_roots && self.roots.is_none() {
             self.roots = Some(ContactRoots::new(&self.dynamics.scenario));
@@ -1641,6 +1667,10 @@ impl Engine for ExactEngine {
     }
 
     fn contact_extremes(&self, y0: &Y, watch: &Watch) -> (f64, f64) {
+        // The contact just closed, by the phase that set `extremes`.
+        if !self.dynamics.extremes {
+            return (f64::NAN, f64::NAN);
+        }
         (
             watch.peak_force.max(self.dynamics.force_of_array(y0)),
             watch.max_penetration,
@@ -1656,11 +1686,12 @@ impl Engine for ExactEngine {
         gap: Option<f64>,
         watch: &mut Watch,
     ) -> Result<PhaseEnd> {
-        // A budget of its own; the run's is left as it was.
-        let run = self.budget.left;
+        // A budget of its own, and the extremes of the phase it repeats: the run's are
+        // left as they were.
+        let (run, extremes) = (self.budget.left, self.dynamics.extremes);
         self.budget.left = MAX_STEPS_PER_RUN;
         let end = self.phase(mode, t, y, window, false, gap, watch);
-        self.budget.left = run;
+        (self.budget.left, self.dynamics.extremes) = (run, extremes);
         end
     }
 }

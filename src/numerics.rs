@@ -448,7 +448,8 @@ impl Oscillator {
         } else if delta2 < 0.0 {
             let wd = rate;
             let env = (sigma * t).exp();
-            (env * (wd * t).cos(), env * (wd * t).sin() / wd)
+            let (sin, cos) = libm::sincos(wd * t);
+            (env * cos, env * sin / wd)
         } else {
             let env = (sigma * t).exp();
             (env, env * t)

@@ -342,7 +342,7 @@ pub(crate) fn mode_exp(l: C64, t: f64) -> C64 {
         C64::new((l.re * t).exp(), 0.0)
     } else {
         let m = (l.re * t).exp();
-        let (sin, cos) = (l.im * t).sin_cos();
+        let (sin, cos) = libm::sincos(l.im * t);
         C64::new(m * cos, m * sin)
     }
 }

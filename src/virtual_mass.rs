@@ -495,7 +495,7 @@ impl HalfSine {
         velocity: Option<f64>,
     ) -> (f64, f64, f64, f64, f64) {
         let omega = self.omega;
-        let (sh, ch) = (0.5 * omega * t).sin_cos();
+        let (sh, ch) = libm::sincos(0.5 * omega * t);
         let (sin, cos) = (2.0 * sh * ch, (ch - sh) * (ch + sh));
         let impulse = 2.0 * sh * sh / omega;
         let series_work = series.is_some();

@@ -102,6 +102,14 @@ impl Averages {
     }
 }
 
+/// Whether a node's hand velocity `v` and force `f` keep the averages defined: `v`
+/// positive and finite, `f` finite. Without branches, so that a panel's nodes are tested
+/// side by side.
+#[inline(always)]
+fn usable(v: f64, f: f64) -> bool {
+    (v > 0.0) & (v < f64::INFINITY) & (f.abs() < f64::INFINITY)
+}
+
 const NODES: usize = 12;
 // The panel sums go four nodes at a time ([`horner_at_nodes`], the spectral sums).
 const _: () = assert!(NODES.is_multiple_of(4));
@@ -295,7 +303,7 @@ pub(crate) fn contact_averages_of_panels(
             let h = b - a;
             let t = std::array::from_fn(|k| a + 0.5 * h * (1.0 + r.x[k]));
             sample(&t, &mut v, &mut f);
-            if (0..NODES).any(|k| v[k] <= 0.0 || !v[k].is_finite() || !f[k].is_finite()) {
+            if !(0..NODES).fold(true, |ok, k| ok & usable(v[k], f[k])) {
                 return Averages::undefined(Undefined::HandReverses);
             }
             // `Σ_m S[k][m]·f_m` and `Σ_m S[k][m]·v_m·f_m`, each summed in the order of `m`,
@@ -665,10 +673,13 @@ impl HalfSine {
         } else {
             self.sample_panel::<false>(&t)
         };
+        if !samples
+            .iter()
+            .fold(true, |ok, &(vk, fk, ..)| ok & usable(vk, fk))
+        {
+            return Err(Undefined::HandReverses);
+        }
         for (k, &(vk, fk, ik, wk, wr)) in samples.iter().enumerate() {
-            if vk <= 0.0 || !vk.is_finite() || !fk.is_finite() {
-                return Err(Undefined::HandReverses);
-            }
             v[k] = vk;
             vf[k] = vk * fk;
             w_at[k] = wk;

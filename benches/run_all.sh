@@ -61,14 +61,25 @@ echo "== the parts of a sweep row (µs per row, one thread: run, averages, predi
 cargo bench --bench profile_sweep_rows 2>/dev/null | tail -1
 echo "== sweep rows in a whole process: 20000 rows of the Fig. 5 case into a file (7 runs each, wall seconds)"
 OUT=$(mktemp)
-for n in 1 2; do
-  for run in 1 2 3 4 5 6 7; do
-    t0=$(date +%s.%N)
-    RAYON_NUM_THREADS=$n "$B" sweep --problem problems/paper-fig5.json --param all --scale --from 0.5 --to 5 --steps 20000 --json > "$OUT"
-    t1=$(date +%s.%N)
-    echo "threads=$n run $run: $(python3 -c "print(f'{$t1 - $t0:.3f}')") s"
-  done
-done
+# Timed in Python (perf_counter around the process alone, not a `date` around it).
+python3 - "$B" "$OUT" <<'PY'
+import os, statistics, subprocess, sys, time
+b, out = sys.argv[1], sys.argv[2]
+cmd = [b, "sweep", "--problem", "problems/paper-fig5.json", "--param", "all", "--scale",
+       "--from", "0.5", "--to", "5", "--steps", "20000", "--json"]
+med = {}
+for n in (1, 2):
+    env = dict(os.environ, RAYON_NUM_THREADS=str(n))
+    runs = []
+    for _ in range(7):
+        with open(out, "wb") as f:
+            t0 = time.perf_counter()
+            subprocess.run(cmd, stdout=f, env=env, check=True)
+            runs.append(time.perf_counter() - t0)
+    med[n] = statistics.median(runs)
+    print(f"threads={n}: median {med[n]:.4f} s, range {min(runs):.4f}-{max(runs):.4f} s")
+print(f"2 threads {med[1] / med[2]:.2f}x faster than 1")
+PY
 /usr/bin/time -f "peak memory, 1 thread: %M kB" env RAYON_NUM_THREADS=1 "$B" sweep --problem problems/paper-fig5.json --param all --scale --from 0.5 --to 5 --steps 20000 --json > "$OUT"
 rm -f "$OUT"
 if command -v valgrind > /dev/null; then

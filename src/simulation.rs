@@ -330,11 +330,12 @@ pub fn simulate_with(
 }
 
 /// [`simulate`] for a report of how many contacts a run has, but of the first contact's
-/// alone: through the exact engine, the contacts after the first find no extremes
+/// numbers alone: through the exact engine, the contacts after the first find no extremes
 /// ([`ExactEngine::counting_later_contacts`]: their `peak_force` and `max_penetration`
 /// are NaN, their `sticky` read from the samples alone); through the other engines, the
-/// whole run. The run's contacts, the first contact's record and its averages are
-/// [`simulate`]'s.
+/// whole run. The first contact's record and its averages are [`simulate`]'s, bit for
+/// bit; so is the number of contacts, except where later contacts are rounding-level
+/// chatter, which the changed sampling of a later contact may end differently.
 pub(crate) fn simulate_counting_later_contacts(
     scenario: &Scenario,
     settings: &SimulationSettings,
@@ -1505,12 +1506,10 @@ mod tests {
             .collect()
     }
 
-    /// A run that keeps its contact roots (`simulate`'s) is the run that solves them at
     /// A run that counts its later contacts (a sweep row's) has the full run's first
-    /// contact and averages, bit for bit, and its number of contacts, with NaN for the
-    /// later contacts' extremes; where no later contact is rounding-level chatter (each
-    /// at least 1e-9 as deep as the first), the same contacts to 1e-9 of a contact's
-    /// duration.
+    /// contact and averages, bit for bit, with NaN for the later contacts' extremes;
+    /// where no later contact is rounding-level chatter (each at least 1e-9 as deep as
+    /// the first), the same number of contacts, each to 1e-9 of a contact's duration.
     #[test]
     fn counting_later_contacts_keeps_the_first_and_the_count() {
         let settings = SimulationSettings::default();
@@ -1563,6 +1562,7 @@ mod tests {
         );
     }
 
+    /// A run that keeps its contact roots (`simulate`'s) is the run that solves them at
     /// every contact phase, bit for bit, and so are its first contact's averages with the
     /// kept roots and without; roots of another scenario are not used.
     #[test]

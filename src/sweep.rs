@@ -235,9 +235,11 @@ pub fn sweep(
 /// report does not depend on `progress`.
 ///
 /// Every row is a full run through the engine of `base`'s contact model
-/// ([`crate::simulation::simulate`]; through the exact engine the contacts after the
-/// first are found without their extremes, which a row does not report). The boundary is the contact model's at the base
-/// `m_t` and `v0` ([`crate::simulation::boundary_of`]); the rows' `virtual_mass.impulse`
+/// ([`crate::simulation::simulate`]). Through the exact engine the contacts after the
+/// first are found without their extremes, which a row does not report, on a sampling
+/// that may end rounding-level chatter differently (its `contacts`, then, may differ from
+/// `simulate`'s). The boundary is the contact model's at the base `m_t` and `v0`
+/// ([`crate::simulation::boundary_of`]); the rows' `virtual_mass.impulse`
 /// and `energy` are the averages of Eqs. 14 and 17 over the simulated first contact, and
 /// their `prediction` the half-sine one — through a non-linear law with its equivalent
 /// stiffness at the row's reduced mass ([`crate::simulation::linear_stand_in`]). A

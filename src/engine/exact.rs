@@ -725,7 +725,8 @@ struct Sample {
     /// The gate's value and time derivative.
     gate: f64,
     gate_rate: f64,
-    /// The [`WATCHED`] rates `ẋ_h`, `δ̇` and `Ḟ` (0 apart): their sign changes mark the
+    /// The [`WATCHED`] rates `ẋ_h`, `δ̇` and `Ḟ` (`Ḟ` 0 apart, and in a contact whose
+    /// extremes are not watched, [`Dynamics::extremes`]): their sign changes mark the
     /// stationary points of the stroke, the penetration and the contact force.
     rates: [f64; 3],
 }
@@ -806,13 +807,6 @@ impl Dynamics {
         // whether rate `i` is searched, and if so its start and the state there, if any.
         let mut at_start = [None; 3];
         for (i, &sig) in sigs.iter().enumerate() {
-            // A minimum of `δ` or `F` only feeds the sticky test (its `δ` and `F` are
-            // below the step's ends', its `x_h` within the stroke's own extremes): once
-            // the contact is sticky, it changes nothing.
-            let minimum = sig != Signal::HandVelocity && sa.rates[i] < 0.0;
-            if w.sticky && minimum {
-                continue;
-            }
             if sign_change(sa.rates[i], sb.rates[i]) {
                 let [_, da] = self.jet::<2>(sig, in_contact, &sa.x);
                 let [_, db] = self.jet::<2>(sig, in_contact, &sb.x);
@@ -1583,9 +1577,10 @@ impl ExactEngine {
 
     /// This engine, finding no extremes of the contacts after the first: their largest
     /// penetration and peak force are NaN, and their sticky test reads the samples alone.
-    /// Every contact is found as before — a phase ends at the same event, on a grid that
-    /// may jump further where only the gate and the hand's velocity must keep their signs —
-    /// for a run that reports only how many there are (a sweep row).
+    /// Each phase ends at the same event, to rounding, on a grid that may jump further
+    /// where only the gate and the hand's velocity must keep their signs (rounding-level
+    /// chatter may then end differently): for a run that reports only how many contacts
+    /// there are (a sweep row).
     pub(crate) fn counting_later_contacts(self) -> Self {
         ExactEngine {
             later_extremes: false,
@@ -1916,6 +1911,7 @@ mod tests {
                 0 => d = 2.0 * (k * m).sqrt(),
                 1 => k = 0.0,
                 2 => d = 0.0,
+                3 => (d, k) = (0.0, 0.0),
                 _ => {}
             }
             let s = Scenario::paper_fig5().with_hand(crate::model::Impedance::new(m, d, k));
@@ -1929,14 +1925,17 @@ mod tests {
             let sol = PhaseSolution::new(&s, false, &x0);
             let omega = (k / m).sqrt();
             let rho = omega + d / m;
-            for t0 in [0.0, 0.3, 1.0, 2.5].map(|u| u / rho) {
+            // A free mass (`ρ = 0`) moves uniformly: its expansion reaches everywhere, and
+            // is tried over a second.
+            let time = if rho > 0.0 { 1.0 / rho } else { 1.0 };
+            for t0 in [0.0, 0.3, 1.0, 2.5].map(|u| u * time) {
                 let y0 = sol.state(t0);
                 let e = dyn_.expansion(&sol, false, t0, &y0).unwrap();
                 let reach = e.reach_sqr.sqrt();
                 let vel = y0[2].abs() + y0[3].abs() + omega * y0[0].abs();
-                let pos = y0[0].abs() + y0[1].abs() + vel / rho;
+                let pos = y0[0].abs() + y0[1].abs() + vel * time;
                 for u in [-0.999, -0.5, -0.01, 0.01, 0.5, 0.999] {
-                    let t = t0 + u * reach;
+                    let t = t0 + u * reach.min(time);
                     let (got, want) = (e.state(t).unwrap(), sol.state(t));
                     for j in 0..4 {
                         let scale = if j < 2 { pos } else { vel };
@@ -1948,7 +1947,13 @@ mod tests {
                         );
                     }
                 }
-                assert!(e.state(t0 + 1.01 * reach).is_none());
+                assert!(reach.is_infinite() == (rho == 0.0), "{s:?}");
+                if reach.is_finite() {
+                    assert!(e.state(t0 + 1.01 * reach).is_none());
+                }
+            }
+            if rho == 0.0 {
+                continue;
             }
             // The first zero of ẋ_h, as exact as the rounding of the closed form lets a
             // root be: that of its modes, each of `(|ẋ_h(0)| + ρ·|x_h(0)|)·e^{Re λ·t}` times
@@ -2013,6 +2018,38 @@ mod tests {
                     continue;
                 }
                 dips += 1;
+                // The extreme itself: where Brent's minimum is, to the resolution a
+                // minimum's time has (its value is second-order in the time's error).
+                let (te, xe, de) = dyn_
+                    .penetration_extreme(&sol, true, &sa, &sb)
+                    .unwrap_or_else(|| panic!("{s:?} {x0:?} step {i}: no extreme"));
+                assert!(
+                    sa.t < te && te < sb.t && de == xe[1],
+                    "{s:?} step {i}: {te}"
+                );
+                let PhaseSolution::Modal { modes, .. } = &sol else {
+                    continue;
+                };
+                // The rounding of δ's modal sum at `t`.
+                let rounding = |t: f64| -> f64 {
+                    16.0 * f64::EPSILON
+                        * (0..4)
+                            .map(|k| {
+                                modes.coef[0][k][1].hypot(modes.coef[1][k][1])
+                                    * (modes.lambda[k].re * t).exp()
+                            })
+                            .sum::<f64>()
+                };
+                let curvature = dyn_.jet::<3>(gate, true, &xe)[2].abs();
+                let noise = rounding(te);
+                assert!(
+                    (de - fm).abs() <= noise + 0.5 * curvature * (te - tm).powi(2),
+                    "{s:?} step {i}: δ {de:e} at {te} vs {fm:e} at {tm}"
+                );
+                assert!(
+                    (te - tm).abs() <= 1e-6 * (sb.t - sa.t),
+                    "{s:?} step {i}: {te} vs {tm}"
+                );
                 let got = dyn_.crossing_in_step(&sol, gate, true, false, &sa, &sb);
                 if fm > 0.0 {
                     assert!(
@@ -2040,17 +2077,8 @@ mod tests {
                 .unwrap();
                 // As exact as the rounding of δ's modal sum lets a root be (both nudged
                 // onto the new side by at most a few of those roundings).
-                let PhaseSolution::Modal { modes, .. } = &sol else {
-                    continue;
-                };
-                let noise: f64 = (0..4)
-                    .map(|k| {
-                        modes.coef[0][k][1].hypot(modes.coef[1][k][1])
-                            * (modes.lambda[k].re * want).exp()
-                    })
-                    .sum();
                 let slope = dyn_.jet::<2>(gate, true, &sol.state(want))[1];
-                let tol = 16.0 * f64::EPSILON * (want + noise / slope.abs());
+                let tol = 16.0 * f64::EPSILON * want + rounding(want) / slope.abs();
                 assert!((t - want).abs() <= tol, "{s:?} step {i}: {t:e} vs {want:e}");
             }
         }

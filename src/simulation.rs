@@ -310,12 +310,7 @@ pub fn simulate_with(
     settings: &SimulationSettings,
 ) -> Result<Simulation> {
     match kind {
-        EngineKind::Exact => {
-            let mut engine = exact_engine(scenario, settings)?.keeping_roots();
-            let run = drive(&mut engine, scenario, settings, false)?;
-            let roots = engine.contact_roots();
-            Ok(run.into_simulation(scenario, settings, Detail::Exact(roots)))
-        }
+        EngineKind::Exact => exact_run(scenario, settings, false),
         EngineKind::RungeKutta => {
             let (mut engine, law) = law_engine(scenario, settings)?;
             let run = drive(&mut engine, scenario, settings, false)?;
@@ -341,16 +336,28 @@ pub(crate) fn simulate_counting_later_contacts(
     settings: &SimulationSettings,
 ) -> Result<Simulation> {
     match EngineKind::of(scenario) {
-        EngineKind::Exact => {
-            let mut engine = exact_engine(scenario, settings)?
-                .keeping_roots()
-                .counting_later_contacts();
-            let run = drive(&mut engine, scenario, settings, false)?;
-            let roots = engine.contact_roots();
-            Ok(run.into_simulation(scenario, settings, Detail::Exact(roots)))
-        }
+        EngineKind::Exact => exact_run(scenario, settings, true),
         kind => simulate_with(kind, scenario, settings),
     }
+}
+
+/// A whole run through the exact engine, keeping its contact roots for the first
+/// contact's averages; the contacts after the first without their extremes if
+/// `count_later` ([`ExactEngine::counting_later_contacts`]).
+fn exact_run(
+    scenario: &Scenario,
+    settings: &SimulationSettings,
+    count_later: bool,
+) -> Result<Simulation> {
+    let engine = exact_engine(scenario, settings)?.keeping_roots();
+    let mut engine = if count_later {
+        engine.counting_later_contacts()
+    } else {
+        engine
+    };
+    let run = drive(&mut engine, scenario, settings, false)?;
+    let roots = engine.contact_roots();
+    Ok(run.into_simulation(scenario, settings, Detail::Exact(roots)))
 }
 
 /// How the sampled loop realizes the impedance (docs/physics.md section 11), beside the

@@ -1836,6 +1836,28 @@ mod tests {
 
     /// Uniform numbers in `[0, 1)` from a 64-bit linear congruential generator seeded with
     /// `seed`: the random cases of these tests, the same on every run.
+    /// Log-uniform draws in `[lo, hi)` from a seeded ChaCha8 stream.
+    fn log_uniform_from(seed: u64) -> impl FnMut(f64, f64) -> f64 {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        move |lo, hi| rng.random_range(lo.ln()..hi.ln()).exp()
+    }
+
+    /// The Fig. 5 scenario with a log-uniform hand (`m_i` 0.1–1000 kg, `d_i` and `k_i`
+    /// 0.01–10⁴), target mass (1–10⁴ kg), contact stiffness (100–10⁷ N/m) and contact
+    /// damping (0.01 N·s/m to `max_damping`), drawn in that order.
+    fn random_contact(log_uniform: &mut impl FnMut(f64, f64) -> f64, max_damping: f64) -> Scenario {
+        let mut s = Scenario::paper_fig5().with_hand(crate::model::Impedance::new(
+            log_uniform(1e-1, 1e3),
+            log_uniform(1e-2, 1e4),
+            log_uniform(1e-2, 1e4),
+        ));
+        s.target.mass = log_uniform(1e0, 1e4);
+        s.contact.stiffness = log_uniform(1e2, 1e7);
+        s.contact.damping = log_uniform(1e-2, max_damping);
+        s
+    }
+
     fn uniform_from(mut seed: u64) -> impl FnMut() -> f64 {
         move || {
             seed = seed
@@ -1900,9 +1922,7 @@ mod tests {
         // undamped ones — from random states: across the expansion's reach about times
         // through the flight, its state is the closed form's to a few roundings of the
         // hand's state, and its roots of `ẋ_h` are the exact solution's.
-        use rand::{Rng, SeedableRng};
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
-        let mut log_uniform = |lo: f64, hi: f64| (rng.random_range(lo.ln()..hi.ln())).exp();
+        let mut log_uniform = log_uniform_from(17);
         let (mut roots, mut tried) = (0, 0);
         for case in 0..600 {
             let m = log_uniform(1e-1, 1e3);
@@ -1977,19 +1997,10 @@ mod tests {
         // every step (a sixth of the fastest period) whose rates announce a dip toward 0,
         // the crossing (or none) from the root of δ̇ is the one a Brent minimization of δ
         // on the closed form brackets, the same step onto the new side.
-        use rand::{Rng, SeedableRng};
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(23);
-        let mut log_uniform = |lo: f64, hi: f64| (rng.random_range(lo.ln()..hi.ln())).exp();
+        let mut log_uniform = log_uniform_from(23);
         let (mut dips, mut crossed) = (0, 0);
         for _ in 0..400 {
-            let mut s = Scenario::paper_fig5().with_hand(crate::model::Impedance::new(
-                log_uniform(1e-1, 1e3),
-                log_uniform(1e-2, 1e4),
-                log_uniform(1e-2, 1e4),
-            ));
-            s.target.mass = log_uniform(1e0, 1e4);
-            s.contact.stiffness = log_uniform(1e2, 1e7);
-            s.contact.damping = log_uniform(1e-2, 1e2);
+            let s = random_contact(&mut log_uniform, 1e2);
             let dyn_ = Dynamics::new(&s);
             let v = s.target.approach_speed;
             let x0 =
@@ -2139,19 +2150,10 @@ mod tests {
         // expansion's reach about times through the contact, its state is the closed
         // form's to a few roundings of the modal sum, and its roots are the exact
         // solution's (Halley on closed-form states).
-        use rand::{Rng, SeedableRng};
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
-        let mut log_uniform = |lo: f64, hi: f64| (rng.random_range(lo.ln()..hi.ln())).exp();
+        let mut log_uniform = log_uniform_from(11);
         let (mut modal, mut roots, mut tried) = (0, 0, 0);
         for _ in 0..500 {
-            let mut s = Scenario::paper_fig5().with_hand(crate::model::Impedance::new(
-                log_uniform(1e-1, 1e3),
-                log_uniform(1e-2, 1e4),
-                log_uniform(1e-2, 1e4),
-            ));
-            s.target.mass = log_uniform(1e0, 1e4);
-            s.contact.stiffness = log_uniform(1e2, 1e7);
-            s.contact.damping = log_uniform(1e-2, 1e4);
+            let s = random_contact(&mut log_uniform, 1e4);
             let dyn_ = Dynamics::new(&s);
             let x0 = RelativeState::new(0.0, 0.0, 0.0, s.target.approach_speed);
             let sol = PhaseSolution::new(&s, true, &x0);

@@ -239,33 +239,51 @@ pub fn contact_averages(duration: f64, sample: impl Fn(f64) -> (f64, f64)) -> Av
 }
 
 /// The polynomials `coefs[i]` (lowest power first) by Horner's rule at the first `count`
-/// nodes `x` (the others 0): four nodes at a time and the polynomials side by side, each
-/// node's chain of products and sums in the order of its own Horner sum (the same
-/// numbers as one node after the other), their sums in registers. A block's nodes past
-/// `count` are summed too, and not read.
+/// nodes `x` (the others 0): every node up to `count`, in blocks of four, and the
+/// polynomials side by side, each node's chain of products and sums in the order of its
+/// own Horner sum (the same numbers as one node after the other), their sums in
+/// registers. All the blocks' chains advance together, a term at a time: one chain's
+/// product waits for its previous sum, and the others fill that wait. A block's nodes
+/// past `count` are summed too, and not read.
 #[inline(always)]
 pub(crate) fn horner_at_nodes<const P: usize, const N: usize>(
     coefs: [&[f64; N]; P],
     x: &PanelNodes,
     count: usize,
 ) -> [PanelNodes; P] {
-    let mut out = [[0.0; NODES]; P];
-    for block in 0..count.div_ceil(4) {
-        let x4: [f64; 4] = std::array::from_fn(|j| x[4 * block + j]);
-        let mut acc = [[0.0; 4]; P];
-        for n in (0..N).rev() {
-            for (a, c) in acc.iter_mut().zip(&coefs) {
+    let mut out = match count.div_ceil(4) {
+        0 => [[0.0; NODES]; P],
+        1 => horner_blocks::<P, N, 1>(coefs, x),
+        2 => horner_blocks::<P, N, 2>(coefs, x),
+        _ => horner_blocks::<P, N, { NODES / 4 }>(coefs, x),
+    };
+    for o in &mut out {
+        o[count..].fill(0.0);
+    }
+    out
+}
+
+/// [`horner_at_nodes`] at the first `4·B` nodes (the others 0).
+#[inline(always)]
+fn horner_blocks<const P: usize, const N: usize, const B: usize>(
+    coefs: [&[f64; N]; P],
+    x: &PanelNodes,
+) -> [PanelNodes; P] {
+    let mut acc = [[[0.0; 4]; B]; P];
+    for n in (0..N).rev() {
+        for (a, c) in acc.iter_mut().zip(&coefs) {
+            for (block, ab) in a.iter_mut().enumerate() {
                 for j in 0..4 {
-                    a[j] = a[j] * x4[j] + c[n];
+                    ab[j] = ab[j] * x[4 * block + j] + c[n];
                 }
             }
         }
-        for (o, a) in out.iter_mut().zip(&acc) {
-            o[4 * block..4 * block + 4].copy_from_slice(a);
-        }
     }
-    for o in &mut out {
-        o[count..].fill(0.0);
+    let mut out = [[0.0; NODES]; P];
+    for (o, a) in out.iter_mut().zip(&acc) {
+        for (block, ab) in a.iter().enumerate() {
+            o[4 * block..4 * block + 4].copy_from_slice(ab);
+        }
     }
     out
 }

@@ -563,6 +563,91 @@ fn dip_announced(da: f64, db: f64, rising: bool) -> bool {
     toward_new_side(da, rising) && !toward_new_side(db, rising)
 }
 
+/// The zeros in `(0, end)` of `f(t) = Σ_k c_k·e^{λ_k t}` (`λ` real and distinct, at
+/// most four terms), in increasing order, into `out` (their number returned). An
+/// exponential sum of `n` terms has at most `n − 1` real zeros, and they are isolated
+/// exactly (Pólya–Szegő's proof of Descartes' rule for such sums): `e^{−λ_1 t}·f` has
+/// the derivative `e^{−λ_1 t}·f_1`, `f_1 = Σ_{k≥2} c_k·(λ_k − λ_1)·e^{λ_k t}`, so `f` is
+/// monotone-signed between consecutive zeros of `f_1` (Rolle), and each such interval
+/// holds at most one zero of `f`, bracketed by the signs at its ends; `f_1` is isolated
+/// the same way, down to one term, which has none. Each sum is evaluated as it stands
+/// (every `e^{λ_k t}` at most 1 for the phases' `λ ≤ 0`: nothing overflows).
+fn exponential_sum_zeros(c: &[f64], lambda: &[f64], end: f64, out: &mut [f64; 3]) -> usize {
+    let n = c.len().min(lambda.len()).min(4);
+    // `levels[j][k]`: the coefficients of `f_j` (terms `k ≥ j`).
+    let mut levels = [[0.0; 4]; 4];
+    levels[0][..n].copy_from_slice(&c[..n]);
+    for j in 1..n {
+        for k in j..n {
+            levels[j][k] = levels[j - 1][k] * (lambda[k] - lambda[j - 1]);
+        }
+    }
+    let value =
+        |j: usize, t: f64| -> f64 { (j..n).map(|k| levels[j][k] * (lambda[k] * t).exp()).sum() };
+    // The zeros of the level below, then this level's between them.
+    let mut zeros = [0.0; 3];
+    let mut count = 0;
+    for j in (0..n.saturating_sub(1)).rev() {
+        let mut ends = [0.0; 5];
+        ends[1..=count].copy_from_slice(&zeros[..count]);
+        ends[count + 1] = end;
+        let mut found = [0.0; 3];
+        let mut next = 0;
+        for w in ends[..count + 2].windows(2) {
+            let (a, b) = (w[0], w[1]);
+            let (fa, fb) = (value(j, a), value(j, b));
+            if !((fa < 0.0 && fb > 0.0) || (fa > 0.0 && fb < 0.0)) || next == 3 {
+                continue;
+            }
+            let xtol = 4.0 * f64::EPSILON * b.abs();
+            if let Some(z) = crate::numerics::brent_root(|t| value(j, t), a, b, fa, fb, xtol) {
+                found[next] = z;
+                next += 1;
+            }
+        }
+        zeros = found;
+        count = next;
+    }
+    out[..count].copy_from_slice(&zeros[..count]);
+    count
+}
+
+/// The times in `(0, window)` where a contact phase's gate may turn inside a step that
+/// its samples' rates do not announce: where every mode is real (no oscillation caps the
+/// step, [`step_cap`]), the zeros of `δ̇` (the extremes of `δ`) and, under the force
+/// rule, of `Ḟ` (those of `F`), in increasing order (their number returned). Steps end
+/// there, so that between samples the gate's parts are monotone and a dip shows at a
+/// sample. None for phases with an oscillating mode or repeated roots.
+fn gate_turns(
+    sol: &PhaseSolution,
+    gate: Signal,
+    contact: &crate::model::Contact,
+    window: f64,
+    out: &mut [f64; 6],
+) -> usize {
+    let PhaseSolution::Modal { modes, .. } = sol else {
+        return 0;
+    };
+    if modes.real != modes.count || !matches!(gate, Signal::Penetration | Signal::ForceGate) {
+        return 0;
+    }
+    let n = modes.count;
+    let lambda: [f64; 4] = std::array::from_fn(|k| modes.lambda[k].re);
+    let rate: [f64; 4] = std::array::from_fn(|k| modes.coef[0][k][3]);
+    let mut zeros = [0.0; 3];
+    let mut count = exponential_sum_zeros(&rate[..n], &lambda[..n], window, &mut zeros);
+    out[..count].copy_from_slice(&zeros[..count]);
+    if gate == Signal::ForceGate {
+        let force_rate: [f64; 4] =
+            std::array::from_fn(|k| rate[k] * (contact.stiffness + contact.damping * lambda[k]));
+        let more = exponential_sum_zeros(&force_rate[..n], &lambda[..n], window, &mut zeros);
+        out[count..count + more].copy_from_slice(&zeros[..more]);
+        count += more;
+    }
+    out[..count].sort_by(f64::total_cmp);
+    count
+}
+
 /// Whether a watched rate changes sign between two samples, `ga` and `gb` both nonzero:
 /// a stationary point of what it is the rate of lies between them.
 fn sign_change(ga: f64, gb: f64) -> bool {
@@ -1390,10 +1475,26 @@ impl Dynamics {
             Some(osc) if gate != Signal::Band => Some((Self::apart_scale(x0, window), *osc)),
             _ => None,
         };
+        // Where the gate may turn unannounced inside a step: steps end there.
+        let mut turns = [0.0; 6];
+        let n_turns = if in_contact {
+            gate_turns(&sol, gate, &self.scenario.contact, window, &mut turns)
+        } else {
+            0
+        };
+        let mut next_turn = 0;
         while cur.t < window {
             let t = cur.t;
+            while next_turn < n_turns && turns[next_turn] <= t {
+                next_turn += 1;
+            }
             let jump_to = jump.take();
-            let tn = jump_to.unwrap_or(t + h).min(window);
+            let mut tn = jump_to.unwrap_or(t + h).min(window);
+            if next_turn < n_turns && turns[next_turn] < tn {
+                tn = turns[next_turn];
+            }
+            // A jump cut short at a turn is a step that ends there.
+            let jump_to = jump_to.filter(|&j| j == tn);
             let xn = if jump_to.is_some() {
                 if let Some(p) = phasor.as_mut() {
                     *p = sol.phasors(tn).expect("a modal phase has phasors");
@@ -1989,6 +2090,93 @@ mod tests {
             tried >= 300 && roots * 10 >= tried * 9,
             "{roots} of {tried} roots found"
         );
+    }
+
+    #[test]
+    fn an_overdamped_contacts_force_dip_between_samples_ends_it() {
+        // Found by a random search over over-damped contacts (every mode real, so no
+        // oscillation caps the step): the force falls through 0 at about 1 s and
+        // recovers to 6e-5 N by 1.4 s, inside one step whose ends both have `F > 0` and
+        // `Ḟ` of one sign. The scan missed the dip and kept the contact for the whole
+        // window; the contact ends at the force's first zero, which a dense grid of the
+        // closed form finds independently.
+        let mut s = Scenario::paper_fig5().with_hand(crate::model::Impedance::new(
+            95.02751822329523,
+            9345.46225258515,
+            13.781935503852354,
+        ));
+        s.target.mass = 618.7499688894718;
+        s.contact.stiffness = 5443996.740363513;
+        s.contact.damping = 528903.5105653837;
+        s.contact.separation = crate::model::SeparationRule::Force;
+        let x0 = RelativeState::new(
+            -0.047437402616237447,
+            0.0,
+            -0.00788528277632664,
+            0.01819856685836412,
+        );
+        let d = Dynamics::new(&s);
+        let sol = PhaseSolution::new(&s, true, &x0);
+        assert!(sol.eigenvalues().iter().all(|l| l.im == 0.0));
+        // The first sign change of F on a grid of 1e-4 s, refined by bisection.
+        let force = |t: f64| d.force_of(&sol.state(t));
+        let mut a = 1e-4;
+        while force(a + 1e-4) > 0.0 {
+            a += 1e-4;
+            assert!(a < 5.0, "no dip on the grid");
+        }
+        let mut b = a + 1e-4;
+        for _ in 0..60 {
+            let m = 0.5 * (a + b);
+            if force(m) > 0.0 { a = m } else { b = m }
+        }
+        assert!((0.5..2.0).contains(&b), "{b}");
+        let e0 = d.energy_of(&x0, true);
+        let (end, _, _) = scan(&d, true, &x0, 100.0, e0, 0.0);
+        let Ok(ScanEnd::Event(te, xe)) = end else {
+            panic!("the contact did not end at the dip");
+        };
+        assert!((te - b).abs() <= 1e-9 * b, "{te} vs {b}");
+        assert!(d.force_of(&xe).abs() <= 1e-9, "{}", d.force_of(&xe));
+    }
+
+    #[test]
+    fn exponential_sums_zeros_are_all_found() {
+        // Sums with the most zeros their terms allow, built from their zeros: with
+        // `λ = 0, −1, −2, −3` and `u = e^{−t}`, `f = Π (u − u_i)` has the zeros
+        // `t_i = −ln u_i`; and sums with fewer terms or none in the window.
+        let mut out = [0.0; 3];
+        for zs in [[0.3, 1.1, 2.9], [0.01, 0.02, 0.03], [0.5, 5.0, 30.0]] {
+            let u: Vec<f64> = zs.iter().map(|z: &f64| (-z).exp()).collect();
+            // (u − u0)(u − u1)(u − u2) = u³ − e1·u² + e2·u − e3.
+            let e1 = u[0] + u[1] + u[2];
+            let e2 = u[0] * u[1] + u[0] * u[2] + u[1] * u[2];
+            let e3 = u[0] * u[1] * u[2];
+            let c = [-e3, e2, -e1, 1.0];
+            let lambda = [0.0, -1.0, -2.0, -3.0];
+            let n = exponential_sum_zeros(&c, &lambda, 100.0, &mut out);
+            assert_eq!(n, 3, "{zs:?}: {out:?}");
+            for (got, want) in out.iter().zip(&zs) {
+                assert!((got - want).abs() <= 1e-9 * want, "{zs:?}: {out:?}");
+            }
+            // Only those inside the window.
+            assert_eq!(
+                exponential_sum_zeros(&c, &lambda, 0.5 * (zs[1] + zs[2]), &mut out),
+                2
+            );
+        }
+        // Two terms of one sign: no zero; one term: none.
+        assert_eq!(
+            exponential_sum_zeros(&[1.0, 2.0], &[-1.0, -5.0], 10.0, &mut out),
+            0
+        );
+        assert_eq!(exponential_sum_zeros(&[1.0], &[-1.0], 10.0, &mut out), 0);
+        // e^{−t} − 2·e^{−2t}: one zero, at ln 2.
+        assert_eq!(
+            exponential_sum_zeros(&[1.0, -2.0], &[-1.0, -2.0], 10.0, &mut out),
+            1
+        );
+        assert!((out[0] - 2f64.ln()).abs() <= 1e-12, "{out:?}");
     }
 
     #[test]

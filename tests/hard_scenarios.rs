@@ -548,6 +548,81 @@ fn zeno_like_chattering() {
     }
 }
 
+/// Contacts that creep out over minutes and end with the bodies moving apart at
+/// 1e-21 to 1e-14 m/s (random runs of `benches/differential.py`): apart, `δ` then stays
+/// within the rounding of the positions, and these runs touched again up to the
+/// 1000-contact cap (or 42 times), with contacts 1e-23 m deep and no force. A 50-digit
+/// integration of each (`python3 benches/contact_sequence_reference.py` with these flags)
+/// separates for good after the first contact (no contact within 1e4 s), at the end times
+/// and rates of `δ̇` below; docs/physics.md section 2 (touching within rounding).
+#[test]
+fn contacts_that_creep_out_separate_for_good() {
+    for (c, (end, rate)) in [
+        (
+            Case::new(
+                1.4700656712125146,
+                1521.1510924769627,
+                0.011487276871452937,
+                0.01451039873177758,
+                0.06907633165086237,
+                21.2830727055583,
+                66.94875399732175,
+            ),
+            (106.95203660562772, -8.1385e-21),
+        ),
+        (
+            Case::new(
+                0.12196915567003117,
+                3129.997975253854,
+                0.20888515231198848,
+                1210.7966564764042,
+                0.01462496109810249,
+                8872907.568220077,
+                0.011862783849973885,
+            ),
+            (8.167846885919592, -8.8913e-15),
+        ),
+        (
+            Case::new(
+                0.5092530760982683,
+                258.34563501040765,
+                0.016016609473493027,
+                0.11019948328619161,
+                0.016608652616538697,
+                909.2127900444417,
+                5865.673321548277,
+            ),
+            (163.10389010448597, -5.0643e-19),
+        ),
+        (
+            Case::new(
+                0.4288741114845885,
+                1666.863389441351,
+                0.08863318809415516,
+                590.8456664553948,
+                0.07988393913492435,
+                7122409.394321696,
+                2.736360098460106,
+            )
+            .force(),
+            (7.713254177615821, -1.8729e-14),
+        ),
+    ] {
+        let v = simulate(&c, &[]);
+        let contacts = at(&v, "contacts").as_array().unwrap();
+        assert_eq!(contacts.len(), 1, "{c:?}");
+        assert_eq!(at(&v, "final.stop_reason"), "separated", "{c:?}");
+        // The end itself is ill-conditioned: `δ` crosses 0 at the reference's `δ̇`
+        // (`rate`, 1e-21 to 1e-14 m/s), while the closed form knows `δ` to about `ε`
+        // times the contact's size (its largest penetration): the end to that over
+        // `|δ̇|` (0.4 s for the first case, whose end is 9e-6 s off), and 1e-12 beside.
+        let got = contacts[0]["end"].as_f64().unwrap();
+        let depth = contacts[0]["max_penetration"].as_f64().unwrap();
+        let tol = 64.0 * f64::EPSILON * depth / f64::abs(rate) + 1e-12 * end;
+        assert!((got - end).abs() <= tol, "{c:?}: {got} vs {end} (±{tol})");
+    }
+}
+
 /// k_c/k_i = 1e8 with the paper's masses: m_i = 10, d_i = 300, k_i = 0.01, m_t = 50,
 /// k_c = 1e6, d_c = 30, whose long free relaxation afterwards (d_i/m_i = 30 s⁻¹ over
 /// ~60000 s) once made the final hand velocity NaN (null).

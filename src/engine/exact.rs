@@ -408,22 +408,34 @@ impl Dynamics {
 
     /// First time in `(a, b]` at which the gate `sig` leaves the side it is on at sample `sa`
     /// (`rising`: from ≤ 0 to > 0; else from > 0 to ≤ 0), the step ending at sample `sb`.
-    /// Returns the phase time just on the new side and the state there.
+    /// Returns the phase time just on the new side and the state there. With `touch`
+    /// (apart, the hand's position at the phase start), a state that only touches within
+    /// rounding ([`touching`]) is not on the new side; a step that starts touching and
+    /// ends beyond it starts the contact at its start.
     #[inline(never)]
+    #[allow(clippy::too_many_arguments)]
     fn crossing_in_step(
         &self,
         sol: &PhaseSolution,
         sig: Signal,
         in_contact: bool,
         rising: bool,
+        touch: Option<f64>,
         sa: &Sample,
         sb: &Sample,
     ) -> Option<(f64, RelativeState)> {
         let side = |v: f64| on_new_side(v, rising);
+        let touches = |x: &RelativeState| touch.is_some_and(|h0| touching(x, h0));
         let (a, ga) = (sa.t, sa.gate);
         let (b, xb, gb) = (sb.t, &sb.x, sb.gate);
         let (mut hi, mut xhi, mut fhi) = (b, *xb, gb);
-        if !side(gb) {
+        if side(gb) && !touches(xb) && side(ga) {
+            // The step starts touching (on the gate's new side within rounding) and ends
+            // beyond: where the touch became a contact is not resolved, and it starts
+            // at the step's start.
+            return Some((a, sa.x));
+        }
+        if !side(gb) || touches(xb) {
             // No sign change at the ends: look for a dip (or bump) between them, which the
             // derivatives announce by changing sign toward the crossing side.
             let (da, db) = (sa.gate_rate, sb.gate_rate);
@@ -471,7 +483,7 @@ impl Dynamics {
                     (tm, sol.state(tm), if rising { -fm } else { fm })
                 }
             };
-            if !side(vm) {
+            if !side(vm) || touches(&xm) {
                 return None;
             }
             (hi, xhi, fhi) = (tm, xm, vm);
@@ -550,6 +562,18 @@ fn hermite_start((a, ga, da): (f64, f64, f64), (b, gb, db): (f64, f64, f64)) -> 
 /// gate is `rising` (a contact starts), at or below 0 otherwise (it ends).
 fn on_new_side(v: f64, rising: bool) -> bool {
     if rising { v > 0.0 } else { v <= 0.0 }
+}
+
+/// Rounding multiples of a phase apart's positions within which `δ > 0` is a touch, not
+/// a contact start ([`touching`]).
+const TOUCH_ROUNDINGS: f64 = 64.0;
+
+/// Whether relative state `x` of a phase apart that started with the hand at `x_h0`
+/// only touches within rounding: `δ ≤ 64·ε·(|x_h0| + |x_h| + |δ|)`, the rounding of the
+/// closed form's sum of the hand's and the target's terms (docs/physics.md section 2,
+/// touching within rounding).
+fn touching(x: &RelativeState, x_h0: f64) -> bool {
+    x[1] <= TOUCH_ROUNDINGS * f64::EPSILON * (x_h0.abs() + x[0].abs() + x[1].abs())
 }
 
 /// Whether a gate's rate `d` heads toward the new side ([`on_new_side`]).
@@ -861,10 +885,11 @@ impl Sample {
     /// ([`Dynamics::watch_step`] searches no stationary point). Such a step only takes
     /// its end sample into the extremes.
     #[inline]
-    fn quiet_to(&self, next: &Sample, rising: bool, watched: usize) -> bool {
-        // As `crossing_in_step` tests them: the end on the new side, or the rate turning
-        // toward it at the start and not at the end.
-        let crossed = on_new_side(next.gate, rising);
+    fn quiet_to(&self, next: &Sample, rising: bool, touch: Option<f64>, watched: usize) -> bool {
+        // As `crossing_in_step` tests them: the end on the new side (beyond a touch), or
+        // the rate turning toward it at the start and not at the end.
+        let crossed =
+            on_new_side(next.gate, rising) && !touch.is_some_and(|h0| touching(&next.x, h0));
         let dip = dip_announced(self.gate_rate, next.gate_rate, rising);
         !crossed && !dip && (0..watched).all(|i| !sign_change(self.rates[i], next.rates[i]))
     }
@@ -1409,6 +1434,9 @@ impl Dynamics {
             self.gate()
         };
         let rising = !in_contact;
+        // Apart (but for the capture window's band), a `δ > 0` within the rounding of the
+        // positions is a touch, not a contact.
+        let touch = (!in_contact && gate != Signal::Band).then_some(x0[0]);
         let sol = match (in_contact, roots) {
             (true, Some(roots)) => PhaseSolution::in_contact(&self.scenario, roots, x0),
             _ => PhaseSolution::new(&self.scenario, in_contact, x0),
@@ -1539,11 +1567,11 @@ impl Dynamics {
                 }
             };
             let next = self.sample(gate, in_contact, tn, xn);
-            if jump_to.is_some() || cur.quiet_to(&next, rising, n_watched) {
+            if jump_to.is_some() || cur.quiet_to(&next, rising, touch, n_watched) {
                 w.see(self, in_contact, &next.x, true);
             } else {
                 if let Some((te, xe)) =
-                    self.crossing_in_step(&sol, gate, in_contact, rising, &cur, &next)
+                    self.crossing_in_step(&sol, gate, in_contact, rising, touch, &cur, &next)
                 {
                     let end = self.sample(gate, in_contact, te, xe);
                     self.watch_step(&sol, in_contact, &cur, &end, w);
@@ -2141,6 +2169,55 @@ mod tests {
     }
 
     #[test]
+    fn a_touch_within_rounding_is_not_a_contact_start() {
+        // Apart, the Fig. 5 hand at 1 cm and the target approaching at 1 mm/s from 1 µm:
+        // `δ` rises through 0 near 1 ms. A step ending where `δ` is within the positions'
+        // rounding is a touch, not a crossing; one that starts touching and ends beyond
+        // starts the contact at its start; one from below to beyond finds the zero of `δ`
+        // as without the band.
+        let s = Scenario::paper_fig5();
+        let d = Dynamics::new(&s);
+        let x0 = RelativeState::new(0.01, -1e-6, 0.0, 1e-3);
+        let sol = PhaseSolution::new(&s, false, &x0);
+        let delta = |t: f64| sol.state(t)[1];
+        let (mut lo, mut hi) = (0.0, 0.01);
+        while !(delta(hi) > 0.0 && touching(&sol.state(hi), x0[0])) {
+            let mid = 0.5 * (lo + hi);
+            if delta(mid) > 0.0 {
+                hi = mid
+            } else {
+                lo = mid
+            }
+            assert!(hi - lo > 0.0, "no touching state");
+        }
+        let gate = Signal::Penetration;
+        let at = |t: f64| d.sample(gate, false, t, sol.state(t));
+        let (before, touch, beyond) = (at(0.5 * hi), at(hi), at(2.0 * hi));
+        assert!(before.gate < 0.0 && touch.gate > 0.0 && beyond.gate > 1e-7);
+        let h0 = Some(x0[0]);
+        // Ending in a touch: nothing, where without the band it is a crossing.
+        assert!(
+            d.crossing_in_step(&sol, gate, false, true, h0, &before, &touch)
+                .is_none()
+        );
+        assert!(
+            d.crossing_in_step(&sol, gate, false, true, None, &before, &touch)
+                .is_some()
+        );
+        // Starting in it: the contact starts at the step's start.
+        let (t, x) = d
+            .crossing_in_step(&sol, gate, false, true, h0, &touch, &beyond)
+            .unwrap();
+        assert_eq!((t, x[1]), (hi, touch.x[1]));
+        // From below to beyond: the zero of `δ`, the same with or without the band.
+        let with = d.crossing_in_step(&sol, gate, false, true, h0, &before, &beyond);
+        let without = d.crossing_in_step(&sol, gate, false, true, None, &before, &beyond);
+        assert_eq!(with.map(|c| c.0), without.map(|c| c.0));
+        let (t, x) = with.unwrap();
+        assert!(x[1] > 0.0 && (t - hi).abs() <= 1e-12, "{t} vs {hi}: {x:?}");
+    }
+
+    #[test]
     fn exponential_sums_zeros_are_all_found() {
         // Sums with the most zeros their terms allow, built from their zeros: with
         // `λ = 0, −1, −2, −3` and `u = e^{−t}`, `f = Π (u − u_i)` has the zeros
@@ -2249,7 +2326,7 @@ mod tests {
                     (te - tm).abs() <= 1e-6 * (sb.t - sa.t),
                     "{s:?} step {i}: {te} vs {tm}"
                 );
-                let got = dyn_.crossing_in_step(&sol, gate, true, false, &sa, &sb);
+                let got = dyn_.crossing_in_step(&sol, gate, true, false, None, &sa, &sb);
                 if fm > 0.0 {
                     assert!(
                         got.is_none(),

@@ -16,8 +16,9 @@ the target moves uniformly and the hand by `exp(A_h·t)` (mpmath's `expm`). Even
 found on a grid of 400 geometric and 2000 uniform times per phase (1e3 s in contact,
 1e4 s apart), then bisected 200 times: a contact ends where `δ ≤ 0` (under the `force`
 rule with `d_c > 0`, where `min(δ, F) ≤ 0`) and starts where that gate rises above 0.
-At 50 digits the sign of `δ` is not rounding where vmitune's doubles are; the grid can
-miss a dip shorter than its spacing, which is why it is dense.
+At 50 digits the sign of `δ` is not rounding where vmitune's doubles are. The grid can
+miss a dip or a bump shorter than its spacing (0.5 s in contact late in the window, 5 s
+apart): runs with such short events far from their phase's start are outside its scope.
 
 docs/physics.md section 2 (touching within rounding) quotes it: runs that vmitune once
 ended at the 1000-contact cap separate for good after one contact here.

@@ -411,7 +411,8 @@ impl Dynamics {
     /// Returns the phase time just on the new side and the state there. With `touch`
     /// (apart, the hand's position at the phase start), a state that only touches within
     /// rounding ([`touching`]) is not on the new side; a step that starts touching and
-    /// ends beyond it starts the contact at its start.
+    /// goes beyond it (at its end, or at a dip's extreme inside) starts the contact at
+    /// its start.
     #[inline(never)]
     #[allow(clippy::too_many_arguments)]
     fn crossing_in_step(
@@ -429,10 +430,11 @@ impl Dynamics {
         let (a, ga) = (sa.t, sa.gate);
         let (b, xb, gb) = (sb.t, &sb.x, sb.gate);
         let (mut hi, mut xhi, mut fhi) = (b, *xb, gb);
-        if side(gb) && !touches(xb) && side(ga) {
-            // The step starts touching (on the gate's new side within rounding) and ends
-            // beyond: where the touch became a contact is not resolved, and it starts
-            // at the step's start.
+        // A step that starts touching (on the gate's new side within rounding): where
+        // the touch became a contact is not resolved, and one that goes beyond in the
+        // step starts at the step's start.
+        let starts_touching = side(ga) && touches(&sa.x);
+        if starts_touching && side(gb) && !touches(xb) {
             return Some((a, sa.x));
         }
         if !side(gb) || touches(xb) {
@@ -485,6 +487,9 @@ impl Dynamics {
             };
             if !side(vm) || touches(&xm) {
                 return None;
+            }
+            if starts_touching {
+                return Some((a, sa.x));
             }
             (hi, xhi, fhi) = (tm, xm, vm);
         }
@@ -569,11 +574,11 @@ fn on_new_side(v: f64, rising: bool) -> bool {
 const TOUCH_ROUNDINGS: f64 = 64.0;
 
 /// Whether relative state `x` of a phase apart that started with the hand at `x_h0`
-/// only touches within rounding: `δ ≤ 64·ε·(|x_h0| + |x_h| + |δ|)`, the rounding of the
+/// only touches within rounding: `0 < δ ≤ 64·ε·(|x_h0| + |x_h| + |δ|)`, the rounding of the
 /// closed form's sum of the hand's and the target's terms (docs/physics.md section 2,
 /// touching within rounding).
 fn touching(x: &RelativeState, x_h0: f64) -> bool {
-    x[1] <= TOUCH_ROUNDINGS * f64::EPSILON * (x_h0.abs() + x[0].abs() + x[1].abs())
+    x[1] > 0.0 && x[1] <= TOUCH_ROUNDINGS * f64::EPSILON * (x_h0.abs() + x[0].abs() + x[1].abs())
 }
 
 /// Whether a gate's rate `d` heads toward the new side ([`on_new_side`]).
@@ -590,12 +595,15 @@ fn dip_announced(da: f64, db: f64, rising: bool) -> bool {
 /// The zeros in `(0, end)` of `f(t) = Σ_k c_k·e^{λ_k t}` (`λ` real and distinct, at
 /// most four terms), in increasing order, into `out` (their number returned). An
 /// exponential sum of `n` terms has at most `n − 1` real zeros, and they are isolated
-/// exactly (Pólya–Szegő's proof of Descartes' rule for such sums): `e^{−λ_1 t}·f` has
-/// the derivative `e^{−λ_1 t}·f_1`, `f_1 = Σ_{k≥2} c_k·(λ_k − λ_1)·e^{λ_k t}`, so `f` is
+/// by Pólya–Szegő's proof of Descartes' rule for such sums: `e^{−λ_1 t}·f` has the
+/// derivative `e^{−λ_1 t}·f_1`, `f_1 = Σ_{k≥2} c_k·(λ_k − λ_1)·e^{λ_k t}`, so `f` is
 /// monotone-signed between consecutive zeros of `f_1` (Rolle), and each such interval
 /// holds at most one zero of `f`, bracketed by the signs at its ends; `f_1` is isolated
-/// the same way, down to one term, which has none. Each sum is evaluated as it stands
-/// (every `e^{λ_k t}` at most 1 for the phases' `λ ≤ 0`: nothing overflows).
+/// the same way, down to one term, which has none. Each level is evaluated with its
+/// slowest term factored out, `Σ_k c_k·e^{(λ_k − λ_max)·t}` (the same signs and zeros):
+/// no term exceeds its coefficient and the slowest never underflows, however long the
+/// window. Nearly repeated roots make the coefficients cancel, and their zeros are then
+/// only as good as that cancellation leaves them.
 fn exponential_sum_zeros(c: &[f64], lambda: &[f64], end: f64, out: &mut [f64; 3]) -> usize {
     let n = c.len().min(lambda.len()).min(4);
     // `levels[j][k]`: the coefficients of `f_j` (terms `k ≥ j`).
@@ -606,8 +614,13 @@ fn exponential_sum_zeros(c: &[f64], lambda: &[f64], end: f64, out: &mut [f64; 3]
             levels[j][k] = levels[j - 1][k] * (lambda[k] - lambda[j - 1]);
         }
     }
-    let value =
-        |j: usize, t: f64| -> f64 { (j..n).map(|k| levels[j][k] * (lambda[k] * t).exp()).sum() };
+    let slowest: [f64; 4] =
+        std::array::from_fn(|j| (j..n).map(|k| lambda[k]).fold(f64::NEG_INFINITY, f64::max));
+    let value = |j: usize, t: f64| -> f64 {
+        (j..n)
+            .map(|k| levels[j][k] * ((lambda[k] - slowest[j]) * t).exp())
+            .sum()
+    };
     // The zeros of the level below, then this level's between them.
     let mut zeros = [0.0; 3];
     let mut count = 0;
@@ -620,7 +633,13 @@ fn exponential_sum_zeros(c: &[f64], lambda: &[f64], end: f64, out: &mut [f64; 3]
         for w in ends[..count + 2].windows(2) {
             let (a, b) = (w[0], w[1]);
             let (fa, fb) = (value(j, a), value(j, b));
-            if !((fa < 0.0 && fb > 0.0) || (fa > 0.0 && fb < 0.0)) || next == 3 {
+            if fb == 0.0 && b < end {
+                // A zero exactly at a zero of the level below (a double zero).
+                found[next] = b;
+                next += 1;
+                continue;
+            }
+            if !((fa < 0.0 && fb > 0.0) || (fa > 0.0 && fb < 0.0)) {
                 continue;
             }
             let xtol = 4.0 * f64::EPSILON * b.abs();
@@ -1434,9 +1453,9 @@ impl Dynamics {
             self.gate()
         };
         let rising = !in_contact;
-        // Apart (but for the capture window's band), a `δ > 0` within the rounding of the
-        // positions is a touch, not a contact.
-        let touch = (!in_contact && gate != Signal::Band).then_some(x0[0]);
+        // Apart, a `δ > 0` within the rounding of the positions is a touch, not a contact
+        // (under the capture window's band too: its other side, the gap, is `δ < 0`).
+        let touch = (!in_contact).then_some(x0[0]);
         let sol = match (in_contact, roots) {
             (true, Some(roots)) => PhaseSolution::in_contact(&self.scenario, roots, x0),
             _ => PhaseSolution::new(&self.scenario, in_contact, x0),
@@ -1483,7 +1502,8 @@ impl Dynamics {
         let mut first_state = state_after(h, &mut step_phasor);
         for _ in 0..200 {
             let g = self.signal_value(gate, in_contact, &first_state);
-            let inside = !on_new_side(g, rising);
+            let inside =
+                !on_new_side(g, rising) || touch.is_some_and(|h0| touching(&first_state, h0));
             if inside || h < window * 1e-15 || h < 1e-300 {
                 break;
             }
@@ -1518,11 +1538,10 @@ impl Dynamics {
             }
             let jump_to = jump.take();
             let mut tn = jump_to.unwrap_or(t + h).min(window);
-            if next_turn < n_turns && turns[next_turn] < tn {
+            // A plain step ends at the next turn; a jump, proven quiet, may pass it.
+            if jump_to.is_none() && next_turn < n_turns && turns[next_turn] < tn {
                 tn = turns[next_turn];
             }
-            // A jump cut short at a turn is a step that ends there.
-            let jump_to = jump_to.filter(|&j| j == tn);
             let xn = if jump_to.is_some() {
                 if let Some(p) = phasor.as_mut() {
                     *p = sol.phasors(tn).expect("a modal phase has phasors");
@@ -2160,12 +2179,16 @@ mod tests {
         }
         assert!((0.5..2.0).contains(&b), "{b}");
         let e0 = d.energy_of(&x0, true);
-        let (end, _, _) = scan(&d, true, &x0, 100.0, e0, 0.0);
-        let Ok(ScanEnd::Event(te, xe)) = end else {
-            panic!("the contact did not end at the dip");
-        };
-        assert!((te - b).abs() <= 1e-9 * b, "{te} vs {b}");
-        assert!(d.force_of(&xe).abs() <= 1e-9, "{}", d.force_of(&xe));
+        // Within a window of 100 s, and of the longest horizon (where every mode's
+        // exponential underflows at the window's end).
+        for window in [100.0, crate::limits::MAX_HORIZON] {
+            let (end, _, _) = scan(&d, true, &x0, window, e0, 0.0);
+            let Ok(ScanEnd::Event(te, xe)) = end else {
+                panic!("window {window}: the contact did not end at the dip");
+            };
+            assert!((te - b).abs() <= 1e-9 * b, "window {window}: {te} vs {b}");
+            assert!(d.force_of(&xe).abs() <= 1e-9, "{}", d.force_of(&xe));
+        }
     }
 
     #[test]
@@ -2215,6 +2238,40 @@ mod tests {
         assert_eq!(with.map(|c| c.0), without.map(|c| c.0));
         let (t, x) = with.unwrap();
         assert!(x[1] > 0.0 && (t - hi).abs() <= 1e-12, "{t} vs {hi}: {x:?}");
+        // A step that starts touching and whose `δ` rises 1e-12 m beyond the band inside
+        // it (the hand at −1 cm, at rest, pulled back at 0.05 m/s²) and ends below: the
+        // contact starts at the step's start, not at the peak.
+        let x0 = RelativeState::new(-0.01, -1e-20, 0.0, 10f64.sqrt() * 1e-7);
+        let sol = PhaseSolution::new(&s, false, &x0);
+        let delta = |t: f64| sol.state(t)[1];
+        let (mut lo, mut hi) = (0.0, 1e-6);
+        while !(delta(hi) > 0.0 && touching(&sol.state(hi), x0[0])) {
+            let mid = 0.5 * (lo + hi);
+            if delta(mid) > 0.0 {
+                hi = mid
+            } else {
+                lo = mid
+            }
+            assert!(hi - lo > 0.0, "no touching state");
+        }
+        let at = |t: f64| d.sample(gate, false, t, sol.state(t));
+        let (start, end) = (at(hi), at(2e-5));
+        assert!(
+            touching(&start.x, x0[0]) && end.gate < 0.0,
+            "{start:?} {end:?}"
+        );
+        let peak = (0..100).map(|i| delta(2e-7 * i as f64)).fold(0.0, f64::max);
+        assert!(peak > 5e-13, "{peak:e}");
+        let (t, _) = d
+            .crossing_in_step(&sol, gate, false, true, h0, &start, &end)
+            .unwrap();
+        assert_eq!(t, hi);
+        // Without the band the same step's contact starts at the zero of `δ` in it: none
+        // (it starts above 0), so at the dip's extreme.
+        let (t, _) = d
+            .crossing_in_step(&sol, gate, false, true, None, &start, &end)
+            .unwrap();
+        assert!(t > hi, "{t} vs {hi}");
     }
 
     #[test]
@@ -2242,6 +2299,25 @@ mod tests {
                 2
             );
         }
+        // A window so long that every term underflows at its end.
+        let n = exponential_sum_zeros(&[1.0, -2.0], &[-1.0, -2.0], 1e4, &mut out);
+        assert!(n == 1 && (out[0] - 2f64.ln()).abs() <= 1e-12, "{out:?}");
+        let zs = [0.3, 1.1, 2.9];
+        let u: Vec<f64> = zs.iter().map(|z: &f64| (-z).exp()).collect();
+        let c = [
+            -u[0] * u[1] * u[2],
+            u[0] * u[1] + u[0] * u[2] + u[1] * u[2],
+            -(u[0] + u[1] + u[2]),
+            1.0,
+        ];
+        assert_eq!(
+            exponential_sum_zeros(&c, &[0.0, -1.0, -2.0, -3.0], 1e7, &mut out),
+            3
+        );
+        assert_eq!(
+            exponential_sum_zeros(&c, &[-1.0, -2.0, -3.0, -4.0], 1e7, &mut out),
+            3
+        );
         // Two terms of one sign: no zero; one term: none.
         assert_eq!(
             exponential_sum_zeros(&[1.0, 2.0], &[-1.0, -5.0], 10.0, &mut out),

@@ -440,49 +440,87 @@ impl Dynamics {
         if !side(gb) || touches(xb) {
             // No sign change at the ends: look for a dip (or bump) between them, which the
             // derivatives announce by changing sign toward the crossing side.
-            let (da, db) = (sa.gate_rate, sb.gate_rate);
-            if !dip_announced(da, db, rising) {
-                return None;
-            }
             // The cubic Hermite interpolant of the ends is within h⁴·max|g⁗|/384 of the
             // signal — about 3e-3 of its scale, (π/3)⁴/384, at the step sizes used here —
             // so when its extreme stays well on the old side, the signal's does too.
             let h = b - a;
-            let scale = ga.abs().max(gb.abs()) + h * da.abs().max(db.abs());
-            let extreme = (1..16)
-                .map(|i| {
-                    let u = i as f64 / 16.0;
-                    let (h00, h10) = ((1.0 + 2.0 * u) * (1.0 - u).powi(2), u * (1.0 - u).powi(2));
-                    let (h01, h11) = (u * u * (3.0 - 2.0 * u), u * u * (u - 1.0));
-                    h00 * ga + h10 * h * da + h01 * gb + h11 * h * db
-                })
-                .fold(
-                    if rising {
-                        f64::NEG_INFINITY
-                    } else {
-                        f64::INFINITY
-                    },
-                    |m, v| {
-                        if rising { m.max(v) } else { m.min(v) }
-                    },
-                );
-            let margin = 0.25 * scale;
-            if (rising && extreme < -margin) || (!rising && extreme > margin) {
-                return None;
-            }
-            let extreme = if sig == Signal::Penetration {
-                self.penetration_extreme(sol, in_contact, sa, sb)
-            } else {
-                None
+            let may_cross = |ga: f64, da: f64, gb: f64, db: f64| -> bool {
+                if !dip_announced(da, db, rising) {
+                    return false;
+                }
+                let scale = ga.abs().max(gb.abs()) + h * da.abs().max(db.abs());
+                let extreme = (1..16)
+                    .map(|i| {
+                        let u = i as f64 / 16.0;
+                        let (h00, h10) =
+                            ((1.0 + 2.0 * u) * (1.0 - u).powi(2), u * (1.0 - u).powi(2));
+                        let (h01, h11) = (u * u * (3.0 - 2.0 * u), u * u * (u - 1.0));
+                        h00 * ga + h10 * h * da + h01 * gb + h11 * h * db
+                    })
+                    .fold(
+                        if rising {
+                            f64::NEG_INFINITY
+                        } else {
+                            f64::INFINITY
+                        },
+                        |m, v| {
+                            if rising { m.max(v) } else { m.min(v) }
+                        },
+                    );
+                let margin = 0.25 * scale;
+                !((rising && extreme < -margin) || (!rising && extreme > margin))
             };
-            let (tm, xm, vm) = match extreme {
-                Some(e) => e,
-                None => {
-                    let value = |t: f64| self.signal_value(sig, in_contact, &sol.state(t));
-                    let obj = |t: f64| if rising { -value(t) } else { value(t) };
-                    let (tm, fm) =
-                        crate::numerics::brent_min(obj, a, b, 1e-15 * b.abs().max(1e-300));
-                    (tm, sol.state(tm), if rising { -fm } else { fm })
+            let (tm, xm, vm) = if sig == Signal::ForceGate && in_contact {
+                // The force gate `min(δ, F)` reads one part at each sample, and its rates
+                // are that part's: a dip of the other part between samples shows only in
+                // its own rates. Each part is searched on its own values and rates, and
+                // the earlier extreme that reaches 0 brackets the gate's crossing.
+                let force_part = (
+                    self.force_of(&sa.x),
+                    sa.rates[2],
+                    self.force_of(&sb.x),
+                    sb.rates[2],
+                );
+                let mut found: Option<(f64, RelativeState, f64)> = None;
+                if may_cross(sa.x[1], sa.x[3], sb.x[1], sb.x[3])
+                    && let Some((tm, xm, dm)) = self.penetration_extreme(sol, in_contact, sa, sb)
+                    && dm <= 0.0
+                {
+                    found = Some((tm, xm, self.signal_value(sig, in_contact, &xm)));
+                }
+                let (fa, dfa, fb, dfb) = force_part;
+                if may_cross(fa, dfa, fb, dfb) {
+                    let (tm, fm) = crate::numerics::brent_min(
+                        |t| self.force_of(&sol.state(t)),
+                        a,
+                        b,
+                        1e-15 * b.abs().max(1e-300),
+                    );
+                    if fm <= 0.0 && found.is_none_or(|f| tm < f.0) {
+                        let xm = sol.state(tm);
+                        found = Some((tm, xm, self.signal_value(sig, in_contact, &xm)));
+                    }
+                }
+                found?
+            } else {
+                let (da, db) = (sa.gate_rate, sb.gate_rate);
+                if !may_cross(ga, da, gb, db) {
+                    return None;
+                }
+                let extreme = if sig == Signal::Penetration {
+                    self.penetration_extreme(sol, in_contact, sa, sb)
+                } else {
+                    None
+                };
+                match extreme {
+                    Some(e) => e,
+                    None => {
+                        let value = |t: f64| self.signal_value(sig, in_contact, &sol.state(t));
+                        let obj = |t: f64| if rising { -value(t) } else { value(t) };
+                        let (tm, fm) =
+                            crate::numerics::brent_min(obj, a, b, 1e-15 * b.abs().max(1e-300));
+                        (tm, sol.state(tm), if rising { -fm } else { fm })
+                    }
                 }
             };
             if !side(vm) || touches(&xm) {
@@ -862,7 +900,7 @@ struct Sample {
 impl Dynamics {
     /// The sample of a phase at time `t` with state `x`.
     fn sample(&self, gate: Signal, in_contact: bool, t: f64, x: RelativeState) -> Sample {
-        let force_rate = if in_contact && self.extremes {
+        let force_rate = if in_contact && (self.extremes || gate == Signal::ForceGate) {
             self.jet::<1>(Signal::ForceRate, true, &x)[0]
         } else {
             0.0
@@ -904,12 +942,23 @@ impl Sample {
     /// ([`Dynamics::watch_step`] searches no stationary point). Such a step only takes
     /// its end sample into the extremes.
     #[inline]
-    fn quiet_to(&self, next: &Sample, rising: bool, touch: Option<f64>, watched: usize) -> bool {
+    fn quiet_to(
+        &self,
+        next: &Sample,
+        rising: bool,
+        touch: Option<f64>,
+        parts: bool,
+        watched: usize,
+    ) -> bool {
         // As `crossing_in_step` tests them: the end on the new side (beyond a touch), or
-        // the rate turning toward it at the start and not at the end.
+        // the rate turning toward it at the start and not at the end — with `parts` (the
+        // force gate in contact), the rate of either part, `δ̇` or `Ḟ`.
         let crossed =
             on_new_side(next.gate, rising) && !touch.is_some_and(|h0| touching(&next.x, h0));
-        let dip = dip_announced(self.gate_rate, next.gate_rate, rising);
+        let dip = dip_announced(self.gate_rate, next.gate_rate, rising)
+            || (parts
+                && (dip_announced(self.rates[1], next.rates[1], rising)
+                    || dip_announced(self.rates[2], next.rates[2], rising)));
         !crossed && !dip && (0..watched).all(|i| !sign_change(self.rates[i], next.rates[i]))
     }
 }
@@ -1456,6 +1505,8 @@ impl Dynamics {
         // Apart, a `δ > 0` within the rounding of the positions is a touch, not a contact
         // (under the capture window's band too: its other side, the gap, is `δ < 0`).
         let touch = (!in_contact).then_some(x0[0]);
+        // In contact, the force gate's parts are watched apart ([`Sample::quiet_to`]).
+        let parts = in_contact && gate == Signal::ForceGate;
         let sol = match (in_contact, roots) {
             (true, Some(roots)) => PhaseSolution::in_contact(&self.scenario, roots, x0),
             _ => PhaseSolution::new(&self.scenario, in_contact, x0),
@@ -1586,7 +1637,7 @@ impl Dynamics {
                 }
             };
             let next = self.sample(gate, in_contact, tn, xn);
-            if jump_to.is_some() || cur.quiet_to(&next, rising, touch, n_watched) {
+            if jump_to.is_some() || cur.quiet_to(&next, rising, touch, parts, n_watched) {
                 w.see(self, in_contact, &next.x, true);
             } else {
                 if let Some((te, xe)) =
@@ -2272,6 +2323,59 @@ mod tests {
             .crossing_in_step(&sol, gate, false, true, None, &start, &end)
             .unwrap();
         assert!(t > hi, "{t} vs {hi}");
+    }
+
+    #[test]
+    fn a_force_dip_under_the_penetration_part_of_the_gate_ends_the_contact() {
+        // Found by a random search over phases from random states: under the force
+        // rule the gate is `min(δ, F)`, and here it reads `δ` (about 0.02 m) at every
+        // sample while `F` (about 0.04 N at the samples) dips to −0.048 N between two of
+        // them, 0.43 to 0.47 s, with both samples' `δ̇` negative: the scan saw no dip and
+        // the contact ran on to `F`'s second zero at 0.85 s. The contact ends at the
+        // force's first zero, which a grid of the closed form finds independently.
+        let mut s = Scenario::paper_fig5().with_hand(crate::model::Impedance::new(
+            139.49642595316053,
+            1333.1951700436562,
+            18631.603163525786,
+        ));
+        s.target.mass = 1495.1876699400073;
+        s.contact.stiffness = 155.57707075638592;
+        s.contact.damping = 44.819743190377984;
+        s.contact.separation = crate::model::SeparationRule::Force;
+        let x0 = RelativeState::new(
+            0.028786237271362453,
+            0.0,
+            -0.02495854869386803,
+            0.0001379020691577478,
+        );
+        let d = Dynamics::new(&s);
+        let sol = PhaseSolution::new(&s, true, &x0);
+        let force = |t: f64| d.force_of(&sol.state(t));
+        let mut a = 1e-3;
+        while force(a + 1e-3) > 0.0 {
+            a += 1e-3;
+            assert!(a < 2.0, "no dip on the grid");
+        }
+        let mut b = a + 1e-3;
+        for _ in 0..60 {
+            let m = 0.5 * (a + b);
+            if force(m) > 0.0 { a = m } else { b = m }
+        }
+        assert!((0.4..0.5).contains(&b) && sol.state(b)[1] > 0.01, "{b}");
+        let e0 = d.energy_of(&x0, true);
+        // Both with and without the later contacts' extremes (the sweep's counting run).
+        for extremes in [true, false] {
+            let mut d = Dynamics::new(&s);
+            d.extremes = extremes;
+            let (end, _, _) = scan(&d, true, &x0, 10.0, e0, 0.0);
+            let Ok(ScanEnd::Event(te, _)) = end else {
+                panic!("extremes {extremes}: the contact did not end");
+            };
+            assert!(
+                (te - b).abs() <= 1e-9 * b,
+                "extremes {extremes}: {te} vs {b}"
+            );
+        }
     }
 
     #[test]

@@ -13,12 +13,13 @@ stops at 30 contacts.
 
 The contact phase is `exp(A_c·t)` through the eigenvectors of `A_c` at 50 digits; apart,
 the target moves uniformly and the hand by `exp(A_h·t)` (mpmath's `expm`). Events are
-found on a grid of 400 geometric and 2000 uniform times per phase (1e3 s in contact,
-1e4 s apart), then bisected 200 times: a contact ends where `δ ≤ 0` (under the `force`
+found on a grid of 10 000 geometric times (0.46 % apart, over 20 decades) and 5000
+uniform ones per phase (1e3 s in contact, 1e4 s apart), then bisected 200 times: a contact ends where `δ ≤ 0` (under the `force`
 rule with `d_c > 0`, where `min(δ, F) ≤ 0`) and starts where that gate rises above 0.
 At 50 digits the sign of `δ` is not rounding where vmitune's doubles are. The grid can
-miss a dip or a bump shorter than its spacing (0.5 s in contact late in the window, 5 s
-apart): runs with such short events far from their phase's start are outside its scope.
+miss a dip or a bump shorter than its spacing (0.46 % of the time since the phase
+started, and at most 0.2 s in contact, 2 s apart): runs with shorter events are outside
+its scope. (With 400 geometric times it missed a 4e-4 s force dip at 0.0244 s.)
 
 docs/physics.md section 2 (touching within rounding) quotes it: runs that vmitune once
 ended at the 1000-contact cap separate for good after one contact here.
@@ -82,8 +83,8 @@ def first_crossing(flow, y0, window, rising):
     """The first time in (0, window] at which gate(flow(y0, t)) is on the new side."""
     new_side = (lambda v: v > 0) if rising else (lambda v: v <= 0)
     grid = sorted(set(
-        [window * mp.mpf(10) ** (-k / 20.0) for k in range(400)]
-        + [window * i / 2000 for i in range(1, 2001)]
+        [window * mp.mpf(10) ** (-k / 500.0) for k in range(10000)]
+        + [window * i / 5000 for i in range(1, 5001)]
     ))
     before = mp.mpf(0)
     for t in grid:

@@ -472,36 +472,29 @@ impl Dynamics {
             };
             let (tm, xm, vm) = if sig == Signal::ForceGate && in_contact {
                 // The force gate `min(δ, F)` reads one part at each sample, and its rates
-                // are that part's: a dip of the other part between samples shows only in
-                // its own rates. Each part is searched on its own values and rates, and
-                // the earlier extreme that reaches 0 brackets the gate's crossing.
-                let force_part = (
-                    self.force_of(&sa.x),
-                    sa.rates[2],
-                    self.force_of(&sb.x),
-                    sb.rates[2],
-                );
-                let mut found: Option<(f64, RelativeState, f64)> = None;
-                if may_cross(sa.x[1], sa.x[3], sb.x[1], sb.x[3])
-                    && let Some((tm, xm, dm)) = self.penetration_extreme(sol, in_contact, sa, sb)
-                    && dm <= 0.0
-                {
-                    found = Some((tm, xm, self.signal_value(sig, in_contact, &xm)));
+                // are that part's: a dip of `F` between samples that read `δ` shows only
+                // in `F`'s own rates. `F` is searched on its own values and rates. `δ`
+                // needs no search of its own: with `d_c > 0`, `F = d_c·δ̇ ≤ 0` where `δ`
+                // falls through 0, so `F` has reached 0 first.
+                let (fa, fb) = (self.force_of(&sa.x), self.force_of(&sb.x));
+                if !may_cross(fa, sa.rates[2], fb, sb.rates[2]) {
+                    return None;
                 }
-                let (fa, dfa, fb, dfb) = force_part;
-                if may_cross(fa, dfa, fb, dfb) {
-                    let (tm, fm) = crate::numerics::brent_min(
-                        |t| self.force_of(&sol.state(t)),
-                        a,
-                        b,
-                        1e-15 * b.abs().max(1e-300),
-                    );
-                    if fm <= 0.0 && found.is_none_or(|f| tm < f.0) {
-                        let xm = sol.state(tm);
-                        found = Some((tm, xm, self.signal_value(sig, in_contact, &xm)));
-                    }
+                let force = |t: f64| self.force_of(&sol.state(t));
+                let (tm, fm) = crate::numerics::brent_min(force, a, b, 1e-15 * b.abs().max(1e-300));
+                if fm > 0.0 {
+                    return None;
                 }
-                found?
+                // The gate's first zero is `F`'s, from `F(a) > 0` (the gate at `a` may be
+                // exactly 0, at the contact's start, and bracket nothing).
+                let xtol = 4.0 * f64::EPSILON * tm.abs();
+                let mut t = crate::numerics::brent_root(force, a, tm, fa, fm, xtol)?;
+                let mut nudge = xtol.max(f64::EPSILON * t.abs());
+                while force(t) > 0.0 && t < tm {
+                    t = (t + nudge).min(tm);
+                    nudge *= 2.0;
+                }
+                return Some((t, sol.state(t)));
             } else {
                 let (da, db) = (sa.gate_rate, sb.gate_rate);
                 if !may_cross(ga, da, gb, db) {
@@ -892,8 +885,9 @@ struct Sample {
     gate: f64,
     gate_rate: f64,
     /// The [`WATCHED`] rates `ẋ_h`, `δ̇` and `Ḟ` (`Ḟ` 0 apart, and in a contact whose
-    /// extremes are not watched, [`Dynamics::extremes`]): their sign changes mark the
-    /// stationary points of the stroke, the penetration and the contact force.
+    /// extremes are not watched, [`Dynamics::extremes`], unless its gate is the force
+    /// gate, whose dips it shows): their sign changes mark the stationary points of the
+    /// stroke, the penetration and the contact force.
     rates: [f64; 3],
 }
 
@@ -952,13 +946,11 @@ impl Sample {
     ) -> bool {
         // As `crossing_in_step` tests them: the end on the new side (beyond a touch), or
         // the rate turning toward it at the start and not at the end — with `parts` (the
-        // force gate in contact), the rate of either part, `δ̇` or `Ḟ`.
+        // force gate in contact), `Ḟ` too, whichever part the gate reads.
         let crossed =
             on_new_side(next.gate, rising) && !touch.is_some_and(|h0| touching(&next.x, h0));
         let dip = dip_announced(self.gate_rate, next.gate_rate, rising)
-            || (parts
-                && (dip_announced(self.rates[1], next.rates[1], rising)
-                    || dip_announced(self.rates[2], next.rates[2], rising)));
+            || (parts && dip_announced(self.rates[2], next.rates[2], rising));
         !crossed && !dip && (0..watched).all(|i| !sign_change(self.rates[i], next.rates[i]))
     }
 }
@@ -2363,7 +2355,9 @@ mod tests {
         }
         assert!((0.4..0.5).contains(&b) && sol.state(b)[1] > 0.01, "{b}");
         let e0 = d.energy_of(&x0, true);
-        // Both with and without the later contacts' extremes (the sweep's counting run).
+        // Both with and without the later contacts' extremes (the sweep's counting run):
+        // with them the watched `Ḟ` already sends the step to the crossing search; only
+        // without them do the samples' `Ḟ` and `quiet_to` decide.
         for extremes in [true, false] {
             let mut d = Dynamics::new(&s);
             d.extremes = extremes;

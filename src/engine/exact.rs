@@ -2298,6 +2298,7 @@ mod tests {
             assert!(hi - lo > 0.0, "no touching state");
         }
         let at = |t: f64| d.sample(gate, false, t, sol.state(t));
+        let h0 = Some(x0[0]);
         let (start, end) = (at(hi), at(2e-5));
         assert!(
             touching(&start.x, x0[0]) && end.gate < 0.0,

@@ -2182,6 +2182,50 @@ mod tests {
         );
     }
 
+    /// A Fig. 5 scenario under the force rule with hand `(m_i, d_i, k_i)`, target mass
+    /// `mt` and contact `(k_c, d_c)`: the random searches' finds.
+    fn force_rule_case(hand: [f64; 3], mt: f64, kc: f64, dc: f64) -> Scenario {
+        let [mi, di, ki] = hand;
+        let mut s = Scenario::paper_fig5().with_hand(crate::model::Impedance::new(mi, di, ki));
+        s.target.mass = mt;
+        s.contact.stiffness = kc;
+        s.contact.damping = dc;
+        s.contact.separation = crate::model::SeparationRule::Force;
+        s
+    }
+
+    /// The first zero of `f` after `step`, found on a grid of `step` up to `limit` and
+    /// refined by bisection: the closed form's own answer, without the scan.
+    fn first_zero_on_grid(f: impl Fn(f64) -> f64, step: f64, limit: f64) -> f64 {
+        let mut a = step;
+        while f(a + step) > 0.0 {
+            a += step;
+            assert!(a < limit, "no zero on the grid");
+        }
+        let mut b = a + step;
+        for _ in 0..60 {
+            let m = 0.5 * (a + b);
+            if f(m) > 0.0 { a = m } else { b = m }
+        }
+        b
+    }
+
+    /// A time in `(0, hi]` at which the apart phase `sol` (hand at `x_h0` at its start)
+    /// only touches ([`touching`]), by bisection on the sign of `δ` from `hi`.
+    fn touching_time(sol: &PhaseSolution, x_h0: f64, mut hi: f64) -> f64 {
+        let mut lo = 0.0;
+        while !(sol.state(hi)[1] > 0.0 && touching(&sol.state(hi), x_h0)) {
+            let mid = 0.5 * (lo + hi);
+            if sol.state(mid)[1] > 0.0 {
+                hi = mid
+            } else {
+                lo = mid
+            }
+            assert!(hi - lo > 0.0, "no touching state");
+        }
+        hi
+    }
+
     #[test]
     fn an_overdamped_contacts_force_dip_between_samples_ends_it() {
         // Found by a random search over over-damped contacts (every mode real, so no
@@ -2190,15 +2234,12 @@ mod tests {
         // `Ḟ` of one sign. The scan missed the dip and kept the contact for the whole
         // window; the contact ends at the force's first zero, which a dense grid of the
         // closed form finds independently.
-        let mut s = Scenario::paper_fig5().with_hand(crate::model::Impedance::new(
-            95.02751822329523,
-            9345.46225258515,
-            13.781935503852354,
-        ));
-        s.target.mass = 618.7499688894718;
-        s.contact.stiffness = 5443996.740363513;
-        s.contact.damping = 528903.5105653837;
-        s.contact.separation = crate::model::SeparationRule::Force;
+        let s = force_rule_case(
+            [95.02751822329523, 9345.46225258515, 13.781935503852354],
+            618.7499688894718,
+            5443996.740363513,
+            528903.5105653837,
+        );
         let x0 = RelativeState::new(
             -0.047437402616237447,
             0.0,
@@ -2209,17 +2250,7 @@ mod tests {
         let sol = PhaseSolution::new(&s, true, &x0);
         assert!(sol.eigenvalues().iter().all(|l| l.im == 0.0));
         // The first sign change of F on a grid of 1e-4 s, refined by bisection.
-        let force = |t: f64| d.force_of(&sol.state(t));
-        let mut a = 1e-4;
-        while force(a + 1e-4) > 0.0 {
-            a += 1e-4;
-            assert!(a < 5.0, "no dip on the grid");
-        }
-        let mut b = a + 1e-4;
-        for _ in 0..60 {
-            let m = 0.5 * (a + b);
-            if force(m) > 0.0 { a = m } else { b = m }
-        }
+        let b = first_zero_on_grid(|t| d.force_of(&sol.state(t)), 1e-4, 5.0);
         assert!((0.5..2.0).contains(&b), "{b}");
         let e0 = d.energy_of(&x0, true);
         // Within a window of 100 s, and of the longest horizon (where every mode's
@@ -2245,17 +2276,7 @@ mod tests {
         let d = Dynamics::new(&s);
         let x0 = RelativeState::new(0.01, -1e-6, 0.0, 1e-3);
         let sol = PhaseSolution::new(&s, false, &x0);
-        let delta = |t: f64| sol.state(t)[1];
-        let (mut lo, mut hi) = (0.0, 0.01);
-        while !(delta(hi) > 0.0 && touching(&sol.state(hi), x0[0])) {
-            let mid = 0.5 * (lo + hi);
-            if delta(mid) > 0.0 {
-                hi = mid
-            } else {
-                lo = mid
-            }
-            assert!(hi - lo > 0.0, "no touching state");
-        }
+        let hi = touching_time(&sol, x0[0], 0.01);
         let gate = Signal::Penetration;
         let at = |t: f64| d.sample(gate, false, t, sol.state(t));
         let (before, touch, beyond) = (at(0.5 * hi), at(hi), at(2.0 * hi));
@@ -2287,16 +2308,7 @@ mod tests {
         let x0 = RelativeState::new(-0.01, -1e-20, 0.0, 10f64.sqrt() * 1e-7);
         let sol = PhaseSolution::new(&s, false, &x0);
         let delta = |t: f64| sol.state(t)[1];
-        let (mut lo, mut hi) = (0.0, 1e-6);
-        while !(delta(hi) > 0.0 && touching(&sol.state(hi), x0[0])) {
-            let mid = 0.5 * (lo + hi);
-            if delta(mid) > 0.0 {
-                hi = mid
-            } else {
-                lo = mid
-            }
-            assert!(hi - lo > 0.0, "no touching state");
-        }
+        let hi = touching_time(&sol, x0[0], 1e-6);
         let at = |t: f64| d.sample(gate, false, t, sol.state(t));
         let h0 = Some(x0[0]);
         let (start, end) = (at(hi), at(2e-5));
@@ -2326,15 +2338,12 @@ mod tests {
         // them, 0.43 to 0.47 s, with both samples' `δ̇` negative: the scan saw no dip and
         // the contact ran on to `F`'s second zero at 0.85 s. The contact ends at the
         // force's first zero, which a grid of the closed form finds independently.
-        let mut s = Scenario::paper_fig5().with_hand(crate::model::Impedance::new(
-            139.49642595316053,
-            1333.1951700436562,
-            18631.603163525786,
-        ));
-        s.target.mass = 1495.1876699400073;
-        s.contact.stiffness = 155.57707075638592;
-        s.contact.damping = 44.819743190377984;
-        s.contact.separation = crate::model::SeparationRule::Force;
+        let s = force_rule_case(
+            [139.49642595316053, 1333.1951700436562, 18631.603163525786],
+            1495.1876699400073,
+            155.57707075638592,
+            44.819743190377984,
+        );
         let x0 = RelativeState::new(
             0.028786237271362453,
             0.0,
@@ -2343,17 +2352,7 @@ mod tests {
         );
         let d = Dynamics::new(&s);
         let sol = PhaseSolution::new(&s, true, &x0);
-        let force = |t: f64| d.force_of(&sol.state(t));
-        let mut a = 1e-3;
-        while force(a + 1e-3) > 0.0 {
-            a += 1e-3;
-            assert!(a < 2.0, "no dip on the grid");
-        }
-        let mut b = a + 1e-3;
-        for _ in 0..60 {
-            let m = 0.5 * (a + b);
-            if force(m) > 0.0 { a = m } else { b = m }
-        }
+        let b = first_zero_on_grid(|t| d.force_of(&sol.state(t)), 1e-3, 2.0);
         assert!((0.4..0.5).contains(&b) && sol.state(b)[1] > 0.01, "{b}");
         let e0 = d.energy_of(&x0, true);
         // Both with and without the later contacts' extremes (the sweep's counting run):

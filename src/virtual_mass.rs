@@ -93,6 +93,14 @@ pub struct Averages {
 }
 
 impl Averages {
+    /// Both averages defined: `(impulse, energy)`, kg.
+    fn converged((impulse, energy): (f64, f64)) -> Self {
+        Averages {
+            impulse: Ok(impulse),
+            energy: Ok(energy),
+        }
+    }
+
     /// Both averages undefined, for reason `u`.
     pub fn undefined(u: Undefined) -> Self {
         Averages {
@@ -138,6 +146,10 @@ struct Rule {
 /// a panel accepted on its own estimate is not refined.
 const ONE_PASS_TOL: f64 = 0.1 * REL_TOL;
 
+/// How many times its leading term [`averages_on_panels`] takes an inner integral's
+/// error to be, for the terms after it.
+const INNER_SAFETY: f64 = 10.0;
+
 impl Rule {
     /// The rule's error estimate for `∫_{-1}^{1} f` from the values `f` at the nodes: the
     /// terms of `f`'s Legendre series of degree `2n` and up, which the rule does not
@@ -149,21 +161,89 @@ impl Rule {
     /// On the paper's hands (Fig. 5's sweep) the predictions it accepts, with estimates
     /// from 1e-17 to 1e-13 of them, agree with the adaptive meshes' to 2.4e-15 (rounding).
     fn error(&self, f: &[f64; NODES]) -> f64 {
-        let c: [f64; 4] = std::array::from_fn(|i| {
-            self.tail[i]
-                .iter()
-                .zip(f)
-                .map(|(l, v)| l * v)
-                .sum::<f64>()
-                .abs()
-        });
-        let tau = c[0] + c[1];
+        let c =
+            std::array::from_fn(|i| self.tail[i].iter().zip(f).map(|(l, v)| l * v).sum::<f64>());
+        Self::extrapolated(Self::decay(&c))
+    }
+
+    /// `(τ, r)` of [`Rule::error`] from the four highest coefficients `c` (`(0, 0)` when
+    /// `τ = 0`).
+    #[inline(always)]
+    fn decay(c: &[f64; 4]) -> (f64, f64) {
+        let tau = c[0].abs() + c[1].abs();
         if tau == 0.0 {
-            return 0.0;
+            return (0.0, 0.0);
         }
         // 1 for a zero `|c_{n−3}| + |c_{n−4}|` below a non-zero `τ`.
-        let r = (tau / (c[2] + c[3])).sqrt().min(1.0);
+        (tau, (tau / (c[2].abs() + c[3].abs())).sqrt().min(1.0))
+    }
+
+    /// [`Rule::error`]'s `τ·r^{n+1}`.
+    #[inline(always)]
+    fn extrapolated((tau, r): (f64, f64)) -> f64 {
         tau * r.powi(NODES as i32 + 1)
+    }
+
+    /// The error estimates of one panel of [`averages_on_panels`] (half-width `hh`), for
+    /// its impulse and energy sums, from its samples `v`, `f` and the inner integrals
+    /// `imp`, `work` at its nodes, given the inner integrals' errors `carried` from the
+    /// panels before; and what this panel adds to those.
+    ///
+    /// With `g` the outer integrand (`I/ẋ_h`, `2W/ẋ_h²`) and `u` the weight of an error
+    /// of the inner integral in it (`1/ẋ_h`, `2/ẋ_h²`): the outer rule's error,
+    /// `(h/2)·`[`Rule::error`]`(g)`; the carried errors, `carried·(h/2)·Σ w_k·u_k`; and the
+    /// panel's own inner error. That one is, to leading order, the inner integrand's first
+    /// left-out coefficient `c_n` (≈ `τ·r` of [`Rule::error`]) times `∫_{-1}^{x_k}
+    /// P_n = −P_{n−1}(x_k)/(n+1)` at each node `x_k` (a root of `P_n`), whose sum with
+    /// the weights `w_k·u_k` is `2/(2n−1)` times `u`'s coefficient of `P_{n−1}`:
+    /// `INNER_SAFETY·(h/2)²·|c_n|·2/((n+1)(2n−1))·|ĉ_{n−1}(u)|`. What the panel carries on
+    /// is the rule's error on its whole inner integrals, `(h/2)·`[`Rule::error`].
+    #[inline(always)]
+    fn panel_errors(
+        &self,
+        hh: f64,
+        v: &[f64; NODES],
+        f: &[f64; NODES],
+        imp: &[f64; NODES],
+        work: &[f64; NODES],
+        carried: [f64; 2],
+    ) -> ([f64; 2], [f64; 2]) {
+        // Rows: the outer integrands, the inner integrands, the weights `u`.
+        let mut rows = [[0.0; NODES]; 6];
+        for k in 0..NODES {
+            let inv = 1.0 / v[k];
+            let inv2 = 2.0 * inv * inv;
+            rows[0][k] = imp[k] * inv;
+            rows[1][k] = work[k] * inv2;
+            rows[2][k] = f[k];
+            rows[3][k] = v[k] * f[k];
+            rows[4][k] = inv;
+            rows[5][k] = inv2;
+        }
+        // The four highest Legendre coefficients of each row (only the highest of the
+        // weights'), and the weights' panel sums.
+        let mut c = [[0.0; 4]; 6];
+        let mut weighted = [0.0; 2];
+        for k in 0..NODES {
+            for (row, ck) in rows.iter().zip(c.iter_mut()) {
+                for (cki, tail) in ck.iter_mut().zip(&self.tail) {
+                    *cki += tail[k] * row[k];
+                }
+            }
+            weighted[0] += self.w[k] * rows[4][k];
+            weighted[1] += self.w[k] * rows[5][k];
+        }
+        let leading = 2.0 / ((NODES + 1) as f64 * (2 * NODES - 1) as f64);
+        let mut panel = [0.0; 2];
+        let mut more = [0.0; 2];
+        for i in 0..2 {
+            let outer = Self::extrapolated(Self::decay(&c[i]));
+            let (tau, r) = Self::decay(&c[2 + i]);
+            let own = INNER_SAFETY * hh * tau * r * leading * c[4 + i][0].abs();
+            panel[i] = hh * (outer + (carried[i] * weighted[i] + own));
+            more[i] = hh * Self::extrapolated((tau, r));
+        }
+        (panel, more)
     }
 }
 
@@ -216,12 +296,13 @@ fn rule() -> &'static Rule {
 /// cumulative integrals `∫F`, `∫ẋ_h·F` to each node are the sums over whole panels plus
 /// the integral of the panel's interpolating polynomial from its start to the node, on
 /// the same nodes (spectral integration), so each panel costs 12 samples. The first of
-/// `P` equal panels is graded geometrically toward `t = 0` (eight sub-panels, ratio 4),
+/// `P` equal panels is graded geometrically toward `t = 0` (three sub-panels, ratio 4),
 /// where both integrands are ratios of vanishing quantities and the inner integrals must
-/// be accurate relative to their own small size. `P` doubles until two successive
-/// estimates agree to 1e-11 relative. A hand
-/// velocity that is not positive at any node makes both averages
-/// [`Undefined::HandReverses`].
+/// be accurate relative to their own small size. The estimate on `P = 2` panels is the
+/// result where its own error estimates are within 1e-12 of both averages
+/// ([`averages_on_panels`]); otherwise `P` goes from 1 and doubles from 2 until two
+/// successive estimates agree to 1e-11 relative. A hand velocity that is not positive at
+/// any node makes both averages [`Undefined::HandReverses`].
 pub fn contact_averages(duration: f64, sample: impl Fn(f64) -> (f64, f64)) -> Averages {
     contact_averages_of_panels(duration, |t, v, f| {
         // Node by node, up to the first that makes the averages undefined (the rest read
@@ -295,76 +376,139 @@ pub(crate) type PanelNodes = [f64; NODES];
 /// panel's nodes `t` (increasing), it writes the hand velocity `v` and the force `f` at
 /// each, so that a sampler can interleave the nodes' independent work (the same numbers
 /// as node by node).
+///
+/// The estimate on `P = 2` panels is taken first, with error estimates of its own
+/// ([`averages_on_panels`]); where they are within [`ONE_PASS_TOL`] of both averages it
+/// is the result, without the `P = 1` estimate that would only confirm it (and where
+/// that test passes too, the same number). Otherwise the estimates go on as before:
+/// `P = 1`, then `P` doubling from 4, each compared with the one before. Over random
+/// contacts the estimates the one-pass test accepts are within 4.3e-13 of the converged
+/// averages; those the two-estimate test alone accepted, within 3e-11
+/// (`one_pass_averages_hold_a_tenth_of_the_tolerance` in `engine::exact`).
 pub(crate) fn contact_averages_of_panels(
     duration: f64,
     mut sample: impl FnMut(&PanelNodes, &mut PanelNodes, &mut PanelNodes),
 ) -> Averages {
-    let r = rule();
-    let mut prev: Option<(f64, f64)> = None;
-    let mut panels = 1;
-    loop {
-        let h = duration / panels as f64;
-        let (mut imp_acc, mut work_acc) = (0.0, 0.0);
-        let (mut out_imp, mut out_energy) = (0.0, 0.0);
-        let mut v = [0.0; NODES];
-        let mut f = [0.0; NODES];
-        let graded = (0..GRADING).map(|g| {
-            let lo = if g == 0 {
-                0.0
-            } else {
-                h * 0.25f64.powi((GRADING - g) as i32)
-            };
-            (lo, h * 0.25f64.powi((GRADING - 1 - g) as i32))
-        });
-        let uniform = (1..panels).map(|j| (j as f64 * h, (j + 1) as f64 * h));
-        for (a, b) in graded.chain(uniform) {
-            let h = b - a;
-            let t = std::array::from_fn(|k| a + 0.5 * h * (1.0 + r.x[k]));
-            sample(&t, &mut v, &mut f);
-            if !(0..NODES).fold(true, |ok, k| ok & usable(v[k], f[k])) {
-                return Averages::undefined(Undefined::HandReverses);
-            }
-            // `Σ_m S[k][m]·f_m` and `Σ_m S[k][m]·v_m·f_m`, each summed in the order of `m`,
-            // for four nodes `k` at a time, so that the sums stay in registers.
-            let (mut ii, mut ww) = ([0.0; NODES], [0.0; NODES]);
-            for block in 0..NODES / 4 {
-                let (mut i4, mut w4) = ([0.0; 4], [0.0; 4]);
-                for m in 0..NODES {
-                    let (vm, fm) = (v[m], f[m]);
-                    let s = &r.st[m][4 * block..4 * block + 4];
-                    for j in 0..4 {
-                        i4[j] += s[j] * fm;
-                        w4[j] += s[j] * vm * fm;
-                    }
-                }
-                ii[4 * block..4 * block + 4].copy_from_slice(&i4);
-                ww[4 * block..4 * block + 4].copy_from_slice(&w4);
-            }
-            for k in 0..NODES {
-                let imp = imp_acc + 0.5 * h * ii[k];
-                let work = work_acc + 0.5 * h * ww[k];
-                out_imp += 0.5 * h * r.w[k] * imp / v[k];
-                out_energy += 0.5 * h * r.w[k] * 2.0 * work / (v[k] * v[k]);
-            }
-            imp_acc += 0.5 * h * (0..NODES).map(|k| r.w[k] * f[k]).sum::<f64>();
-            work_acc += 0.5 * h * (0..NODES).map(|k| r.w[k] * v[k] * f[k]).sum::<f64>();
+    let close = |a: (f64, f64), b: (f64, f64)| {
+        let close = |a: f64, b: f64| (a - b).abs() <= REL_TOL * a.abs().max(b.abs());
+        close(a.0, b.0) && close(a.1, b.1)
+    };
+    let mut estimate =
+        |panels: usize, errors: bool| averages_on_panels(duration, panels, errors, &mut sample);
+    let mut prev = match estimate(2, true) {
+        Ok((est, err))
+            if err[0] <= ONE_PASS_TOL * est.0.abs() && err[1] <= ONE_PASS_TOL * est.1.abs() =>
+        {
+            return Averages::converged(est);
         }
-        let est = (out_imp / duration, out_energy / duration);
-        if let Some(p) = prev {
-            let close = |a: f64, b: f64| (a - b).abs() <= REL_TOL * a.abs().max(b.abs());
-            if close(est.0, p.0) && close(est.1, p.1) {
-                return Averages {
-                    impulse: Ok(est.0),
-                    energy: Ok(est.1),
-                };
-            }
+        Ok((est, _)) => est,
+        Err(u) => return Averages::undefined(u),
+    };
+    match estimate(1, false) {
+        Ok((coarse, _)) if close(prev, coarse) => return Averages::converged(prev),
+        Ok(_) => {}
+        Err(u) => return Averages::undefined(u),
+    }
+    let mut panels = 4;
+    loop {
+        let est = match estimate(panels, false) {
+            Ok((e, _)) => e,
+            Err(u) => return Averages::undefined(u),
+        };
+        if close(est, prev) {
+            return Averages::converged(est);
         }
         if panels >= MAX_PANELS {
             return Averages::undefined(Undefined::NotConverged);
         }
-        prev = Some(est);
+        prev = est;
         panels *= 2;
     }
+}
+
+/// [`averages_on_panels`] without error estimates, for tests: the `(impulse, energy)`
+/// estimate on `panels` panels.
+#[cfg(test)]
+pub(crate) fn averages_at(
+    duration: f64,
+    panels: usize,
+    mut sample: impl FnMut(&PanelNodes, &mut PanelNodes, &mut PanelNodes),
+) -> Result<((f64, f64), [f64; 2]), Undefined> {
+    averages_on_panels(duration, panels, true, &mut sample)
+}
+
+/// The estimate of [`contact_averages_of_panels`] on `panels` equal panels, the first
+/// graded: the `(impulse, energy)` averages, and, with `errors`, estimates of their
+/// errors (else 0), summed over the panels ([`Rule::panel_errors`]).
+fn averages_on_panels(
+    duration: f64,
+    panels: usize,
+    errors: bool,
+    sample: &mut impl FnMut(&PanelNodes, &mut PanelNodes, &mut PanelNodes),
+) -> Result<((f64, f64), [f64; 2]), Undefined> {
+    let r = rule();
+    let h = duration / panels as f64;
+    let (mut imp_acc, mut work_acc) = (0.0, 0.0);
+    let (mut out_imp, mut out_energy) = (0.0, 0.0);
+    // The error estimates: of the outer sums, and of the inner integrals carried from
+    // the panels before.
+    let mut err = [0.0; 2];
+    let mut carried = [0.0; 2];
+    let mut v = [0.0; NODES];
+    let mut f = [0.0; NODES];
+    let graded = (0..GRADING).map(|g| {
+        let lo = if g == 0 {
+            0.0
+        } else {
+            h * 0.25f64.powi((GRADING - g) as i32)
+        };
+        (lo, h * 0.25f64.powi((GRADING - 1 - g) as i32))
+    });
+    let uniform = (1..panels).map(|j| (j as f64 * h, (j + 1) as f64 * h));
+    for (a, b) in graded.chain(uniform) {
+        let h = b - a;
+        let t = std::array::from_fn(|k| a + 0.5 * h * (1.0 + r.x[k]));
+        sample(&t, &mut v, &mut f);
+        if !(0..NODES).fold(true, |ok, k| ok & usable(v[k], f[k])) {
+            return Err(Undefined::HandReverses);
+        }
+        // `Σ_m S[k][m]·f_m` and `Σ_m S[k][m]·v_m·f_m`, each summed in the order of `m`,
+        // for four nodes `k` at a time, so that the sums stay in registers.
+        let (mut ii, mut ww) = ([0.0; NODES], [0.0; NODES]);
+        for block in 0..NODES / 4 {
+            let (mut i4, mut w4) = ([0.0; 4], [0.0; 4]);
+            for m in 0..NODES {
+                let (vm, fm) = (v[m], f[m]);
+                let s = &r.st[m][4 * block..4 * block + 4];
+                for j in 0..4 {
+                    i4[j] += s[j] * fm;
+                    w4[j] += s[j] * vm * fm;
+                }
+            }
+            ii[4 * block..4 * block + 4].copy_from_slice(&i4);
+            ww[4 * block..4 * block + 4].copy_from_slice(&w4);
+        }
+        let (mut imp, mut work) = ([0.0; NODES], [0.0; NODES]);
+        for k in 0..NODES {
+            imp[k] = imp_acc + 0.5 * h * ii[k];
+            work[k] = work_acc + 0.5 * h * ww[k];
+            out_imp += 0.5 * h * r.w[k] * imp[k] / v[k];
+            out_energy += 0.5 * h * r.w[k] * 2.0 * work[k] / (v[k] * v[k]);
+        }
+        if errors {
+            let (panel, more) = r.panel_errors(0.5 * h, &v, &f, &imp, &work, carried);
+            for i in 0..2 {
+                err[i] += panel[i];
+                carried[i] += more[i];
+            }
+        }
+        imp_acc += 0.5 * h * (0..NODES).map(|k| r.w[k] * f[k]).sum::<f64>();
+        work_acc += 0.5 * h * (0..NODES).map(|k| r.w[k] * v[k] * f[k]).sum::<f64>();
+    }
+    Ok((
+        (out_imp / duration, out_energy / duration),
+        [err[0] / duration, err[1] / duration],
+    ))
 }
 
 /// The paper's prediction of the virtual mass from the half-sine force approximation.

@@ -1897,59 +1897,88 @@ pub(crate) fn first_contact_averages(
     x0: &State,
     duration: f64,
 ) -> crate::virtual_mass::Averages {
-    // The first contact's closed form (docs/physics.md section 1) at each node, not
-    // exp(A·t): the same exact solution, by its modes.
-    let c = &scenario.contact;
-    let start = RelativeState::new(x0[0], x0[1] - x0[0], x0[2], x0[3] - x0[2]);
-    let sol = match roots {
-        Some(roots) => PhaseSolution::in_contact(scenario, roots, &start),
-        None => PhaseSolution::new(scenario, true, &start),
-    };
-    // Near the start the hand, from rest, moves like t² while its modes are each of the
-    // size of v0: their sum keeps only an absolute accuracy, ε·v0, where the averages'
-    // integrands (ratios of vanishing quantities) need each node's own relative one (an
-    // undamped hand's averages did not converge). There, up to `t_s = 1/ρ` (`ρ` the
-    // fastest |λ|), the state is the Taylor polynomial about t = 0 from the start state,
-    // `Y(t) = Σ A'ⁿ·Y0·tⁿ/n!` (`ORIGIN_TERMS` terms, in `u = t/t_s`: nothing
-    // overflows), whose terms carry no cancellation: its remainder is below
-    // `(ρt)^N/N!·e^{ρt} ≤ e/N! < 1e-23` of the modes' size.
-    let rho2 = sol
-        .eigenvalues()
-        .iter()
-        .map(|l| l.norm_sqr())
-        .fold(0.0, f64::max);
-    let ts = 1.0 / rho2.sqrt();
-    let mut z = [[0.0; 4]; ORIGIN_TERMS];
-    if ts.is_finite() && ts > 0.0 {
-        let [r0, r1] = &Dynamics::new(scenario).rows[1];
-        z[0] = [start[0], start[1], start[2], start[3]];
-        for n in 1..ORIGIN_TERMS {
-            let (y, q) = (z[n - 1], ts / n as f64);
-            z[n] = [
-                q * y[2],
-                q * y[3],
-                q * (r0[0] * y[0] + r0[1] * y[1] + r0[2] * y[2] + r0[3] * y[3]),
-                q * (r1[0] * y[0] + r1[1] * y[1] + r1[2] * y[2] + r1[3] * y[3]),
-            ];
+    let nodes = FirstContactNodes::new(scenario, roots, x0);
+    crate::virtual_mass::contact_averages_of_panels(duration, |t, v, f| nodes.sample(t, v, f))
+}
+
+/// The first contact's hand velocity and force at the nodes of the averages' panels
+/// ([`first_contact_averages`]).
+struct FirstContactNodes<'a> {
+    contact: &'a crate::model::Contact,
+    sol: PhaseSolution,
+    /// `t_s`: up to it the Taylor polynomials `vel`, `force` in `t/t_s`.
+    ts: f64,
+    vel: [f64; ORIGIN_TERMS],
+    force: [f64; ORIGIN_TERMS],
+}
+
+impl<'a> FirstContactNodes<'a> {
+    fn new(scenario: &'a Scenario, roots: Option<&ContactRoots>, x0: &State) -> Self {
+        // The first contact's closed form (docs/physics.md section 1) at each node, not
+        // exp(A·t): the same exact solution, by its modes.
+        let c = &scenario.contact;
+        let start = RelativeState::new(x0[0], x0[1] - x0[0], x0[2], x0[3] - x0[2]);
+        let sol = match roots {
+            Some(roots) => PhaseSolution::in_contact(scenario, roots, &start),
+            None => PhaseSolution::new(scenario, true, &start),
+        };
+        // Near the start the hand, from rest, moves like t² while its modes are each of the
+        // size of v0: their sum keeps only an absolute accuracy, ε·v0, where the averages'
+        // integrands (ratios of vanishing quantities) need each node's own relative one (an
+        // undamped hand's averages did not converge). There, up to `t_s = 1/ρ` (`ρ` the
+        // fastest |λ|), the state is the Taylor polynomial about t = 0 from the start state,
+        // `Y(t) = Σ A'ⁿ·Y0·tⁿ/n!` (`ORIGIN_TERMS` terms, in `u = t/t_s`: nothing
+        // overflows), whose terms carry no cancellation: its remainder is below
+        // `(ρt)^N/N!·e^{ρt} ≤ e/N! < 1e-23` of the modes' size.
+        let rho2 = sol
+            .eigenvalues()
+            .iter()
+            .map(|l| l.norm_sqr())
+            .fold(0.0, f64::max);
+        let ts = 1.0 / rho2.sqrt();
+        let mut z = [[0.0; 4]; ORIGIN_TERMS];
+        if ts.is_finite() && ts > 0.0 {
+            let [r0, r1] = &Dynamics::new(scenario).rows[1];
+            z[0] = [start[0], start[1], start[2], start[3]];
+            for n in 1..ORIGIN_TERMS {
+                let (y, q) = (z[n - 1], ts / n as f64);
+                z[n] = [
+                    q * y[2],
+                    q * y[3],
+                    q * (r0[0] * y[0] + r0[1] * y[1] + r0[2] * y[2] + r0[3] * y[3]),
+                    q * (r1[0] * y[0] + r1[1] * y[1] + r1[2] * y[2] + r1[3] * y[3]),
+                ];
+            }
+        }
+        let vel: [f64; ORIGIN_TERMS] = std::array::from_fn(|n| z[n][2]);
+        let force: [f64; ORIGIN_TERMS] =
+            std::array::from_fn(|n| c.stiffness * z[n][1] + c.damping * z[n][3]);
+        FirstContactNodes {
+            contact: c,
+            sol,
+            ts,
+            vel,
+            force,
         }
     }
-    let vel: [f64; ORIGIN_TERMS] = std::array::from_fn(|n| z[n][2]);
-    let force: [f64; ORIGIN_TERMS] =
-        std::array::from_fn(|n| c.stiffness * z[n][1] + c.damping * z[n][3]);
-    crate::virtual_mass::contact_averages_of_panels(duration, |t, v, f| {
+
+    /// `v`, `f` at the panel's nodes `t`.
+    #[inline(always)]
+    fn sample(&self, t: &PanelNodes, v: &mut PanelNodes, f: &mut PanelNodes) {
+        let (c, sol, ts) = (self.contact, &self.sol, self.ts);
         // The nodes up to `t_s` (a prefix: the nodes increase) by the Taylor polynomials,
         // by Horner's rule for all of them at once (each node's own chain of products,
         // interleaved), the others from the modes.
         let near = t.iter().take_while(|&&tk| tk <= ts).count();
         let u: PanelNodes = std::array::from_fn(|k| t[k] / ts);
-        let [pv, pf] = crate::virtual_mass::horner_at_nodes([&vel, &force], &u, near);
+        let [pv, pf] = crate::virtual_mass::horner_at_nodes([&self.vel, &self.force], &u, near);
         v[..near].copy_from_slice(&pv[..near]);
         f[..near].copy_from_slice(&pf[..near]);
         for k in near..t.len() {
             let y = sol.state(t[k]);
             (v[k], f[k]) = (y[2], c.stiffness * y[1] + c.damping * y[3]);
         }
-    })
+    }
 }
 
 /// Terms of [`first_contact_averages`]'s Taylor polynomial about the contact's start.
@@ -2056,6 +2085,49 @@ mod tests {
                 .wrapping_add(1_442_695_040_888_963_407);
             (seed >> 11) as f64 / (1u64 << 53) as f64
         }
+    }
+
+    #[test]
+    fn one_pass_averages_hold_a_tenth_of_the_tolerance() {
+        // 1500 random first contacts (damped and nearly undamped contacts): where the
+        // averages on two panels are taken on their own error estimates
+        // ([`crate::virtual_mass::contact_averages_of_panels`]), they are within 1e-12 of
+        // the averages on 512 panels (converged to 1e-14 against 256) — where the two-
+        // estimate test alone, `P = 1` against `P = 2`, passed estimates up to 3e-11 off.
+        // Seeds 1–8 of this search, 5000 contacts each: the worst accepted 4.3e-13 off.
+        let mut log_uniform = log_uniform_from(1);
+        let (mut accepted, mut worst) = (0, 0.0f64);
+        for case in 0..1500 {
+            let max_damping = if case % 3 == 0 { 0.011 } else { 1e4 };
+            let s = random_contact(&mut log_uniform, max_damping);
+            let c = crate::simulation::first_contact(&s, &Default::default()).unwrap();
+            let (Some(d), false) = (c.duration, c.sticky) else {
+                continue;
+            };
+            let x0 = State::new(0.0, 0.0, 0.0, s.target.approach_speed);
+            let nodes = FirstContactNodes::new(&s, None, &x0);
+            let on = |p| crate::virtual_mass::averages_at(d, p, |t, v, f| nodes.sample(t, v, f));
+            let Ok(((imp, energy), err)) = on(2) else {
+                continue;
+            };
+            if err[0] > 1e-12 * imp.abs() || err[1] > 1e-12 * energy.abs() {
+                continue;
+            }
+            let (Ok((fine, _)), Ok((finer, _))) = (on(256), on(512)) else {
+                continue;
+            };
+            let off = |a: f64, b: f64| ((a - b) / b).abs();
+            if off(fine.0, finer.0).max(off(fine.1, finer.1)) > 1e-14 {
+                continue;
+            }
+            accepted += 1;
+            worst = worst.max(off(imp, finer.0)).max(off(energy, finer.1));
+            // The averages are these numbers.
+            let avg = first_contact_averages(&s, None, &x0, d);
+            assert_eq!((avg.impulse, avg.energy), (Ok(imp), Ok(energy)), "{s:?}");
+        }
+        assert!(accepted >= 200, "{accepted}");
+        assert!(worst <= 1e-12, "{worst:e}");
     }
 
     #[test]

@@ -1081,7 +1081,21 @@ fn out(text: &str) -> Result<(), Error> {
 
 /// [`out`] of the concatenation of `parts`.
 fn out_parts<S: AsRef<str>>(parts: &[S]) -> Result<(), Error> {
-    match vmitune::output::print_stdout_parts(parts) {
+    stdout_result(vmitune::output::print_stdout_parts(parts))
+}
+
+/// [`out`] of text made a part at a time ([`vmitune::output::print_stdout_streamed`]).
+fn out_streamed(
+    produce: impl FnOnce(
+        &mut dyn FnMut(&str) -> std::io::Result<()>,
+    ) -> Result<std::io::Result<()>, Error>,
+) -> Result<(), Error> {
+    stdout_result(vmitune::output::print_stdout_streamed(produce))
+}
+
+/// A write to standard output's end: a closed pipe exits quietly with success.
+fn stdout_result(r: Result<(), StdoutError>) -> Result<(), Error> {
+    match r {
         Ok(()) => Ok(()),
         Err(StdoutError::BrokenPipe) => std::process::exit(0),
         Err(StdoutError::Failed(e)) => Err(e),
@@ -1250,9 +1264,7 @@ fn run_sweep(args: &SweepArgs, quiet: bool) -> Result<(), Error> {
     print_warnings(problem.unit_warnings(&o));
     print_warnings(unused);
     if args.json {
-        let mut parts = report.to_json_parts()?;
-        parts.push("\n".to_string());
-        out_parts(&parts)?;
+        out_streamed(|write| Ok(report.write_json(&mut *write)?.and_then(|()| write("\n"))))?;
     } else if args.csv {
         out(&report.to_csv())?;
     } else {

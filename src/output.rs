@@ -304,19 +304,27 @@ pub fn print_stdout(text: &str) -> std::result::Result<(), StdoutError> {
 
 /// [`print_stdout`] of the concatenation of `parts`, written one after the other.
 pub fn print_stdout_parts<S: AsRef<str>>(parts: &[S]) -> std::result::Result<(), StdoutError> {
+    print_stdout_streamed(|write| Ok(parts.iter().try_for_each(|p| write(p.as_ref()))))
+}
+
+/// [`print_stdout`] of text that `produce` makes a part at a time, handing each to the
+/// writer it is given (e.g. [`crate::SweepReport::write_json`]): `produce`'s own error is
+/// [`StdoutError::Failed`]; the writer's, as for [`print_stdout`].
+pub fn print_stdout_streamed(
+    produce: impl FnOnce(
+        &mut dyn FnMut(&str) -> std::io::Result<()>,
+    ) -> crate::error::Result<std::io::Result<()>>,
+) -> std::result::Result<(), StdoutError> {
     let mut out = std::io::stdout().lock();
-    parts
-        .iter()
-        .try_for_each(|p| out.write_all(p.as_ref().as_bytes()))
-        .and_then(|()| out.flush())
-        .map_err(|e| {
-            if e.kind() == std::io::ErrorKind::BrokenPipe {
-                StdoutError::BrokenPipe
-            } else {
-                StdoutError::Failed(Error::Output {
-                    path: PathBuf::from("standard output"),
-                    message: e.to_string(),
-                })
-            }
-        })
+    let written = produce(&mut |p| out.write_all(p.as_bytes())).map_err(StdoutError::Failed)?;
+    written.and_then(|()| out.flush()).map_err(|e| {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            StdoutError::BrokenPipe
+        } else {
+            StdoutError::Failed(Error::Output {
+                path: PathBuf::from("standard output"),
+                message: e.to_string(),
+            })
+        }
+    })
 }

@@ -258,8 +258,10 @@ pub fn sweep_with_progress(
     // here, before any row, when the law has none in range).
     let (echo, k_eq) = linear_stand_in(base)?;
     crate::progress::stage(progress, "sweeping", spec.steps as u64);
-    let rows = spec
-        .values()
+    // Collected in place, in order (no per-thread lists to concatenate), and the first
+    // failing row in that order reported, whatever the thread count.
+    let mut rows = Vec::new();
+    spec.values()
         .par_iter()
         .map(|&value| {
             let scenario = base.with_hand(spec.hand(&base.hand, value));
@@ -272,7 +274,8 @@ pub fn sweep_with_progress(
             let p = predict(&linear_stand_in(&scenario)?.0);
             Ok(SweepRow::new(value, scenario.hand, &sim, &vm, &avg, &p))
         })
-        .collect::<Result<Vec<_>>>()?;
+        .collect_into_vec(&mut rows);
+    let rows = rows.into_iter().collect::<Result<Vec<_>>>()?;
     let contact_law = match base.nonlinear_law() {
         Some(law) => Some(crate::report::ContactLawJson {
             name: law.name(),
@@ -311,43 +314,50 @@ impl SweepReport {
     /// serde_json's own (its formatter's `write_f64` and `write_u64`); the head fields and
     /// a row's non-empty `undefined` map go through serde_json itself.
     pub fn to_json(&self) -> Result<String> {
-        Ok(self.to_json_parts()?.concat())
+        let mut out = String::with_capacity(self.rows.len() * ROW_BYTES + 4096);
+        self.write_json(|part| {
+            out.push_str(part);
+            Ok::<(), std::convert::Infallible>(())
+        })?
+        .unwrap_or_else(|never| match never {});
+        Ok(out)
     }
 
-    /// [`SweepReport::to_json`] in parts whose concatenation it is — the head, one part
-    /// per chunk of rows, the tail — for a writer that sends them on as they are
-    /// (`vmitune sweep --json`) rather than copying a report of a few megabytes into
-    /// one string first.
-    pub fn to_json_parts(&self) -> Result<Vec<String>> {
+    /// [`SweepReport::to_json`] handed to `write` in parts whose concatenation it is —
+    /// the head, the rows a chunk at a time, the tail — for a writer that sends them on
+    /// as they come (`vmitune sweep --json`): the rows of a batch of chunks are formatted
+    /// in parallel (rayon) into buffers that the next batch reuses, so that a report of
+    /// many rows is never held whole. The outer `Err` is a formatting failure; the inner
+    /// one, the first failure of `write`, after which nothing more is written.
+    ///
+    /// ```
+    /// use vmitune::{Scenario, SimulationSettings, SweepParam, SweepSpec, sweep};
+    /// let spec = SweepSpec { param: SweepParam::All, from: 0.5, to: 8.0, steps: 4, scale: true };
+    /// let report = sweep(&Scenario::paper_fig5(), &SimulationSettings::default(), &spec)?;
+    /// let mut out = Vec::new();
+    /// let written = report.write_json(|part| {
+    ///     out.extend_from_slice(part.as_bytes());
+    ///     Ok::<(), std::io::Error>(())
+    /// })?;
+    /// assert!(written.is_ok());
+    /// assert_eq!(out, report.to_json()?.into_bytes());
+    /// # Ok::<(), vmitune::Error>(())
+    /// ```
+    pub fn write_json<E>(
+        &self,
+        mut write: impl FnMut(&str) -> std::result::Result<(), E>,
+    ) -> Result<std::result::Result<(), E>> {
         let mut head = String::from("{\n");
         json_field(&mut head, "schema", &self.schema)?;
         json_field(&mut head, "scenario", &self.scenario)?;
         json_field(&mut head, "sweep", &self.sweep)?;
         json_field(&mut head, "boundary", &self.boundary)?;
         head.push_str("  \"rows\": ");
-        let mut parts = Vec::with_capacity(self.rows.len().div_ceil(ROWS_PER_CHUNK) + 2);
         let mut tail = String::new();
         if self.rows.is_empty() {
             head.push_str("[]");
-            parts.push(head);
         } else {
             head.push('[');
-            parts.push(head);
-            let chunks = self
-                .rows
-                .par_chunks(ROWS_PER_CHUNK)
-                .enumerate()
-                .map(|(i, rows)| {
-                    let mut s = String::with_capacity(rows.len() * ROW_BYTES);
-                    for (j, r) in rows.iter().enumerate() {
-                        // Every row opens with ",\n"; the first one with "\n" alone.
-                        s.push_str(if i == 0 && j == 0 { "\n" } else { ",\n" });
-                        r.write_json(&mut s)?;
-                    }
-                    Ok(s)
-                })
-                .collect::<Result<Vec<String>>>()?;
-            parts.extend(chunks);
             tail.push_str("\n  ]");
         }
         if let Some(law) = &self.contact_law {
@@ -355,8 +365,38 @@ impl SweepReport {
             json_value(&mut tail, "contact_law", law)?;
         }
         tail.push_str("\n}");
-        parts.push(tail);
-        Ok(parts)
+        if let Err(e) = write(&head) {
+            return Ok(Err(e));
+        }
+        let batch = ROWS_PER_CHUNK * CHUNKS_PER_THREAD * rayon::current_num_threads();
+        let mut buffers: Vec<String> = Vec::new();
+        for (b, rows) in self.rows.chunks(batch).enumerate() {
+            let chunks = rows.len().div_ceil(ROWS_PER_CHUNK);
+            buffers.resize_with(buffers.len().max(chunks), String::new);
+            rows.par_chunks(ROWS_PER_CHUNK)
+                .zip(buffers.par_iter_mut())
+                .enumerate()
+                .try_for_each(|(i, (rows, s))| {
+                    s.clear();
+                    s.reserve(rows.len() * ROW_BYTES);
+                    for (j, r) in rows.iter().enumerate() {
+                        // Every row opens with ",\n"; the first one with "\n" alone.
+                        s.push_str(if b == 0 && i == 0 && j == 0 {
+                            "\n"
+                        } else {
+                            ",\n"
+                        });
+                        r.write_json(s)?;
+                    }
+                    Ok::<(), Error>(())
+                })?;
+            for s in &buffers[..chunks] {
+                if let Err(e) = write(s) {
+                    return Ok(Err(e));
+                }
+            }
+        }
+        Ok(write(&tail))
     }
 
     /// CSV with a header; undefined values are empty cells.
@@ -447,8 +487,10 @@ impl SweepReport {
 /// A nested object of a row: its key and its numbers' keys and values.
 type JsonGroup<'a> = (&'a str, &'a [(&'a str, Option<f64>)]);
 
-/// Rows a parallel work item of [`SweepReport::to_json`] formats.
+/// Rows a parallel work item of [`SweepReport::write_json`] formats.
 const ROWS_PER_CHUNK: usize = 512;
+/// Chunks of rows a batch of [`SweepReport::write_json`] gives each thread.
+const CHUNKS_PER_THREAD: usize = 2;
 /// About the length of one row's JSON, bytes (a capacity hint).
 const ROW_BYTES: usize = 600;
 
@@ -623,6 +665,38 @@ mod tests {
     /// non-linear law (`contact_law` echoed), and rows with every kind of `null` and
     /// reasons in `undefined`.
     #[test]
+    fn the_json_writer_stops_at_the_first_failed_write() {
+        let spec = SweepSpec {
+            param: SweepParam::All,
+            from: 0.5,
+            to: 8.0,
+            steps: 600,
+            scale: true,
+        };
+        let report = sweep(
+            &Scenario::paper_fig5(),
+            &SimulationSettings::default(),
+            &spec,
+        )
+        .unwrap();
+        // Head, two chunks of rows, tail.
+        let mut parts = Vec::new();
+        let all = report.write_json(|p| {
+            parts.push(p.len());
+            Ok::<(), ()>(())
+        });
+        assert_eq!(all.unwrap(), Ok(()));
+        assert_eq!(parts.len(), 4, "{parts:?}");
+        let mut calls = 0;
+        let failed = report.write_json(|_| {
+            calls += 1;
+            if calls == 2 { Err("closed") } else { Ok(()) }
+        });
+        assert_eq!(failed.unwrap(), Err("closed"));
+        assert_eq!(calls, 2);
+    }
+
+    #[test]
     fn the_json_writer_writes_serde_jsons_bytes() {
         let settings = SimulationSettings::default();
         let spec = SweepSpec {
@@ -635,6 +709,15 @@ mod tests {
         let mut linear = sweep(&Scenario::paper_fig5(), &settings, &spec).unwrap();
         let serde = |r: &SweepReport| serde_json::to_string_pretty(r).unwrap();
         assert_eq!(linear.to_json().unwrap(), serde(&linear));
+        // On one thread the rows come in two batches of chunks (1024 rows, then 76).
+        let one_thread = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        assert_eq!(
+            one_thread.install(|| linear.to_json().unwrap()),
+            serde(&linear)
+        );
         // Rows with nulls, undefined reasons, and numbers of every size.
         for (i, row) in linear.rows.iter_mut().enumerate().step_by(7) {
             row.e_r = None;

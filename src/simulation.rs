@@ -327,10 +327,12 @@ pub fn simulate_with(
 /// [`simulate`] for a report of how many contacts a run has, but of the first contact's
 /// numbers alone: through the exact engine, the contacts after the first find no extremes
 /// ([`ExactEngine::counting_later_contacts`]: their `peak_force` and `max_penetration`
-/// are NaN, their `sticky` read from the samples alone); through the other engines, the
-/// whole run. The first contact's record and its averages are [`simulate`]'s, bit for
-/// bit; so is the number of contacts, except where later contacts are rounding-level
-/// chatter, which the changed sampling of a later contact may end differently.
+/// are NaN, their `sticky` read from the samples alone, and the hand's stroke is not
+/// watched after the first contact: `final.stroke` is the first contact's and what came
+/// before); through the other engines, the whole run. The first contact's record and its
+/// averages are [`simulate`]'s, bit for bit; so is the number of contacts, except where
+/// later contacts are rounding-level chatter, which the changed sampling of a later
+/// contact may end differently.
 pub(crate) fn simulate_counting_later_contacts(
     scenario: &Scenario,
     settings: &SimulationSettings,

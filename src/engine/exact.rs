@@ -56,6 +56,9 @@ pub struct Dynamics {
     /// penetration and peak force) besides the hand's ([`Dynamics::watched`]): not in a
     /// run that only counts its later contacts ([`ExactEngine::counting_later_contacts`]).
     extremes: bool,
+    /// Whether a phase apart watches the hand's stroke (`|x_h|`, the run's record, and
+    /// the floor its jumps keep below): not in a run that only counts its contacts.
+    stroke: bool,
 }
 
 impl Dynamics {
@@ -87,6 +90,7 @@ impl Dynamics {
             band: 0.0,
             settle: true,
             extremes: true,
+            stroke: true,
         }
     }
 
@@ -739,9 +743,14 @@ const WATCHED: [Signal; 3] = [
 
 impl Dynamics {
     /// [`WATCHED`] in a phase: in contact all three, unless the phase's extremes are not
-    /// wanted ([`Dynamics::extremes`]); apart only the first.
+    /// wanted ([`Dynamics::extremes`]); apart only the first, unless the stroke is not
+    /// wanted either ([`Dynamics::stroke`]).
     fn watched(&self, in_contact: bool) -> &'static [Signal] {
-        &WATCHED[..if in_contact && self.extremes { 3 } else { 1 }]
+        &WATCHED[..match (in_contact, self.extremes, self.stroke) {
+            (true, true, _) => 3,
+            (true, false, _) | (false, _, true) => 1,
+            (false, _, false) => 0,
+        }]
     }
 }
 
@@ -1767,7 +1776,9 @@ impl ExactEngine {
     }
 
     /// This engine, finding no extremes of the contacts after the first: their largest
-    /// penetration and peak force are NaN, and their sticky test reads the samples alone.
+    /// penetration and peak force are NaN, and their sticky test reads the samples alone;
+    /// nor the hand's stroke after the first contact (the phases apart watch no rate,
+    /// and the last flight ends as soon as no contact can follow).
     /// Each phase ends at the same event, to rounding, on a grid that may jump further
     /// where only the gate and the hand's velocity must keep their signs (rounding-level
     /// chatter may then end differently): for a run that reports only how many contacts
@@ -1808,6 +1819,14 @@ impl Engine for ExactEngine {
         let in_contact = mode.in_contact();
         self.dynamics.extremes = !in_contact || first_contact || self.later_extremes;
         let banded = !in_contact && gap.is_some();
+        // A run that counts its later contacts reports no stroke: after its first
+        // contact, phases apart do not watch it, and no phase keeps below its record.
+        self.dynamics.stroke = first_contact || self.later_extremes || banded;
+        let floor = if self.dynamics.stroke {
+            watch.stroke
+        } else {
+            f64::INFINITY
+        };
         if in_contact && self.keep_roots && self.roots.is_none() {
             self.roots = Some(ContactRoots::new(&self.dynamics.scenario));
         }
@@ -1828,7 +1847,7 @@ impl Engine for ExactEngine {
             &x,
             window,
             self.e0,
-            watch.stroke,
+            floor,
             &mut w,
             &mut self.budget,
         )?;

@@ -587,6 +587,10 @@ impl HalfSine {
         let mut velocity = [0.0; TAYLOR_TERMS];
         // sin(ωt) = Σ sines[n]·tⁿ.
         let mut sines = [0.0; TAYLOR_TERMS];
+        // ẋ_h·F = Σ_p (Σ_j c_{j−1}·s_{p−j}) t^p from p = 3 on (ẋ_h = O(t²), F = O(t)), so
+        // W = Σ_p [..]·t^{p+1}/(p+1) = t⁴·Σ_n w_n tⁿ with p = n + 3. The last two terms
+        // would need velocity terms beyond the series: left at 0.
+        let mut work = [0.0; TAYLOR_TERMS];
         let mut s_n = omega; // coefficient of t¹ in sin(ωt)
         for n in 0..TAYLOR_TERMS {
             let sn = if n % 2 == 1 { s_n } else { 0.0 };
@@ -594,21 +598,18 @@ impl HalfSine {
             if n % 2 == 1 {
                 s_n *= -omega * omega / ((n + 1) as f64 * (n + 2) as f64);
             }
+            // `w_{p−3}` for `p = n + 1`, whose terms are all known by now (the velocity's
+            // up to `c_{n−1}`, the sine's up to `s_n`): summed while the recurrence below
+            // waits on its division.
+            let p = n + 1;
+            if p >= 3 {
+                let conv: f64 = (1..p).map(|j| velocity[j - 1] * sines[p - j]).sum();
+                work[p - 3] = conv / (p + 1) as f64;
+            }
             a[n + 2] = (sn - d * (n + 1) as f64 * a[n + 1] - k * a[n])
                 / (m * (n + 2) as f64 * (n + 1) as f64);
             velocity[n] = (n + 2) as f64 * a[n + 2];
         }
-        // ẋ_h·F = Σ_p (Σ_j c_{j−1}·s_{p−j}) t^p from p = 3 on (ẋ_h = O(t²), F = O(t)), so
-        // W = Σ_p [..]·t^{p+1}/(p+1) = t⁴·Σ_n w_n tⁿ with p = n + 3.
-        // The last two terms would need velocity terms beyond the series: left at 0.
-        let work = std::array::from_fn(|n| {
-            let p = n + 3;
-            if p > TAYLOR_TERMS {
-                return 0.0;
-            }
-            let conv: f64 = (1..p).map(|j| velocity[j - 1] * sines[p - j]).sum();
-            conv / (p + 1) as f64
-        });
         let re = k - m * omega * omega;
         let im = d * omega;
         let nn = re * re + im * im;

@@ -484,9 +484,6 @@ impl SweepReport {
     }
 }
 
-/// A nested object of a row: its key and its numbers' keys and values.
-type JsonGroup<'a> = (&'a str, &'a [(&'a str, Option<f64>)]);
-
 /// Rows a parallel work item of [`SweepReport::write_json`] formats.
 const ROWS_PER_CHUNK: usize = 512;
 /// Chunks of rows a batch of [`SweepReport::write_json`] gives each thread.
@@ -569,86 +566,49 @@ impl SweepRow {
     /// The row as [`SweepReport::to_json`] writes it (the bytes serde_json's pretty
     /// printer writes for it inside the report's `rows`), after a newline.
     fn write_json(&self, out: &mut String) -> Result<()> {
-        const IN: &str = "\n      ";
-        out.push_str("    {");
-        let num = |out: &mut String, key: &str, v: f64| {
-            out.push_str(IN);
-            out.push('"');
-            out.push_str(key);
-            out.push_str("\": ");
-            json_f64(out, v);
-            out.push(',');
-        };
-        num(out, "value", self.value);
-        num(out, "hand_mass", self.hand_mass);
-        num(out, "hand_damping", self.hand_damping);
-        num(out, "hand_stiffness", self.hand_stiffness);
-        out.push_str(IN);
-        out.push_str("\"e_r\": ");
+        // Each value after the layout and key that lead to it, one literal each.
+        let vm = &self.virtual_mass;
+        let p = &self.prediction;
+        out.push_str("    {\n      \"value\": ");
+        json_f64(out, self.value);
+        out.push_str(",\n      \"hand_mass\": ");
+        json_f64(out, self.hand_mass);
+        out.push_str(",\n      \"hand_damping\": ");
+        json_f64(out, self.hand_damping);
+        out.push_str(",\n      \"hand_stiffness\": ");
+        json_f64(out, self.hand_stiffness);
+        out.push_str(",\n      \"e_r\": ");
         json_opt(out, self.e_r);
-        out.push(',');
-        out.push_str(IN);
-        out.push_str("\"classification\": ");
         out.push_str(match self.classification {
-            Some(Classification::Bounce) => "\"bounce\"",
-            Some(Classification::Matched) => "\"matched\"",
-            Some(Classification::Push) => "\"push\"",
-            None => "null",
+            Some(Classification::Bounce) => ",\n      \"classification\": \"bounce\"",
+            Some(Classification::Matched) => ",\n      \"classification\": \"matched\"",
+            Some(Classification::Push) => ",\n      \"classification\": \"push\"",
+            None => ",\n      \"classification\": null",
         });
-        out.push(',');
-        out.push_str(IN);
-        out.push_str("\"duration\": ");
+        out.push_str(",\n      \"duration\": ");
         json_opt(out, self.duration);
-        out.push(',');
-        out.push_str(IN);
-        out.push_str("\"contacts\": ");
+        out.push_str(",\n      \"contacts\": ");
         {
             use std::fmt::Write;
             // Writing to a String cannot fail.
             let _ = write!(out, "{}", self.contacts);
         }
-        out.push(',');
-        let vm = &self.virtual_mass;
-        let p = &self.prediction;
-        let groups: [JsonGroup<'_>; 2] = [
-            (
-                "virtual_mass",
-                &[
-                    ("simulated", vm.simulated),
-                    ("impulse", vm.impulse),
-                    ("energy", vm.energy),
-                ],
-            ),
-            (
-                "prediction",
-                &[("impulse", p.impulse), ("energy", p.energy)],
-            ),
-        ];
-        for (name, fields) in groups {
-            out.push_str(IN);
-            out.push('"');
-            out.push_str(name);
-            out.push_str("\": {");
-            for (i, (key, v)) in fields.iter().enumerate() {
-                out.push_str(if i == 0 {
-                    "\n        \""
-                } else {
-                    ",\n        \""
-                });
-                out.push_str(key);
-                out.push_str("\": ");
-                json_opt(out, *v);
-            }
-            out.push_str(IN);
-            out.push_str("},");
-        }
-        out.push_str(IN);
-        out.push_str("\"undefined\": ");
+        out.push_str(",\n      \"virtual_mass\": {\n        \"simulated\": ");
+        json_opt(out, vm.simulated);
+        out.push_str(",\n        \"impulse\": ");
+        json_opt(out, vm.impulse);
+        out.push_str(",\n        \"energy\": ");
+        json_opt(out, vm.energy);
+        out.push_str("\n      },\n      \"prediction\": {\n        \"impulse\": ");
+        json_opt(out, p.impulse);
+        out.push_str(",\n        \"energy\": ");
+        json_opt(out, p.energy);
+        out.push_str("\n      },\n      \"undefined\": ");
         if self.undefined.is_empty() {
             out.push_str("{}");
         } else {
             let map = serde_json::to_string_pretty(&self.undefined).map_err(json_error)?;
-            indented(out, &map, IN);
+            indented(out, &map, "\n      ");
         }
         out.push_str("\n    }");
         Ok(())

@@ -6,14 +6,24 @@ to 5 in 40 rows, against a log-uniform target (1-1e4 kg, 1e-3-1 m/s) and contact
 1e2-1e7 N/m, d_c 0.01-1e4 N s/m), three in ten under the force rule.
 
 Usage: python3 benches/sweep_differential.py OLD_BIN NEW_BIN SEED N
-Prints the first differing row of each sweep that differs, then a summary; exit 1 if
-any differs.
+Prints, for each sweep that differs, its first differing row and the largest relative
+change of each number that moves (inf where a value appears, vanishes or is not a
+number), then a summary; exit 1 if any differs.
 """
 import json
 import math
 import random
 import subprocess
 import sys
+
+
+def flat(x, y, prefix=""):
+    """The (key, old, new) leaves of two rows of the same shape."""
+    for k in x:
+        if isinstance(x[k], dict) and isinstance(y.get(k), dict):
+            yield from flat(x[k], y[k], prefix + k + ".")
+        else:
+            yield prefix + k, x[k], y.get(k)
 
 
 def main():
@@ -45,11 +55,22 @@ def main():
         differ += 1
         print("DIFFERS: vmitune " + " ".join(args))
         if a.returncode == 0 and b.returncode == 0:
-            for x, y in zip(json.loads(a.stdout)["rows"], json.loads(b.stdout)["rows"]):
+            rows = list(zip(json.loads(a.stdout)["rows"], json.loads(b.stdout)["rows"]))
+            for x, y in rows:
                 if x != y:
                     print("  first row that differs:",
                           {k: (x[k], y[k]) for k in x if x[k] != y[k]})
                     break
+            moved = {}
+            for x, y in rows:
+                for key, u, v in flat(x, y):
+                    if u != v:
+                        if isinstance(u, float) and isinstance(v, float) and u != 0:
+                            moved[key] = max(moved.get(key, 0.0), abs(u - v) / abs(u))
+                        else:
+                            moved[key] = float("inf")
+            print("  largest relative change:",
+                  ", ".join(f"{k} {m:.1e}" for k, m in sorted(moved.items())))
         else:
             print(f"  exit codes {a.returncode} and {b.returncode}")
     print(f"{n} sweeps: {same} the same bytes, {differ} differ, "

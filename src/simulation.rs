@@ -328,8 +328,9 @@ pub fn simulate_with(
 /// numbers alone: through the exact engine, the contacts after the first find no extremes
 /// ([`ExactEngine::counting_later_contacts`]: their `peak_force` and `max_penetration`
 /// are NaN, their `sticky` read from the samples alone, and the hand's stroke is not
-/// watched after the first contact: `final.stroke` is the first contact's and what came
-/// before); through the other engines, the whole run. The first contact's record and its
+/// watched in the flights after the first contact: `final.stroke` is then only the
+/// largest `|x_h|` of the samples, phase ends and the first contact, which a row does not
+/// print); through the other engines, the whole run. The first contact's record and its
 /// averages are [`simulate`]'s, bit for bit; so is the number of contacts, except where
 /// later contacts are rounding-level chatter, which the changed sampling of a later
 /// contact may end differently.

@@ -328,7 +328,10 @@ impl SweepReport {
     /// as they come (`vmitune sweep --json`): the rows of a batch of chunks are formatted
     /// in parallel (rayon) into buffers that the next batch reuses, so that a report of
     /// many rows is never held whole. The outer `Err` is a formatting failure; the inner
-    /// one, the first failure of `write`, after which nothing more is written.
+    /// one, the first failure of `write`, after which nothing more is written. Either may
+    /// come after parts were written (a report whose rows cannot be formatted is not
+    /// known to be one before its batch): a writer to a file should write to a temporary
+    /// one.
     ///
     /// ```
     /// use vmitune::{Scenario, SimulationSettings, SweepParam, SweepSpec, sweep};
@@ -621,9 +624,8 @@ mod tests {
     use crate::contact_law::ContactLaw;
     use crate::virtual_mass::Undefined;
 
-    /// `to_json` writes serde_json's pretty bytes: a linear sweep, one through a
-    /// non-linear law (`contact_law` echoed), and rows with every kind of `null` and
-    /// reasons in `undefined`.
+    /// `write_json` hands the report over in its parts, and after a failed write hands
+    /// over nothing more.
     #[test]
     fn the_json_writer_stops_at_the_first_failed_write() {
         let spec = SweepSpec {
@@ -656,6 +658,9 @@ mod tests {
         assert_eq!(calls, 2);
     }
 
+    /// `to_json` writes serde_json's pretty bytes: a linear sweep, one through a
+    /// non-linear law (`contact_law` echoed), and rows with every kind of `null` and
+    /// reasons in `undefined`.
     #[test]
     fn the_json_writer_writes_serde_jsons_bytes() {
         let settings = SimulationSettings::default();

@@ -141,9 +141,9 @@ struct Rule {
     tail: [[f64; NODES]; 4],
 }
 
-/// What the one-pass averages' error estimates ([`Rule::error`]) are compared with,
-/// relative to the average: a tenth of the tolerance the two-estimate tests hold, since
-/// a panel accepted on its own estimate is not refined.
+/// What the one-pass averages' error estimates ([`Rule::error`], [`Rule::panel_errors`])
+/// are compared with, relative to the average: a tenth of the tolerance the two-estimate
+/// tests hold, since a panel accepted on its own estimate is not refined.
 const ONE_PASS_TOL: f64 = 0.1 * REL_TOL;
 
 /// How many times its leading term [`averages_on_panels`] takes an inner integral's
@@ -196,8 +196,10 @@ impl Rule {
     /// left-out coefficient `c_n` (≈ `τ·r` of [`Rule::error`]) times `∫_{-1}^{x_k}
     /// P_n = −P_{n−1}(x_k)/(n+1)` at each node `x_k` (a root of `P_n`), whose sum with
     /// the weights `w_k·u_k` is `2/(2n−1)` times `u`'s coefficient of `P_{n−1}`:
-    /// `INNER_SAFETY·(h/2)²·|c_n|·2/((n+1)(2n−1))·|ĉ_{n−1}(u)|`. What the panel carries on
-    /// is the rule's error on its whole inner integrals, `(h/2)·`[`Rule::error`].
+    /// `INNER_SAFETY·(h/2)²·2/((n+1)(2n−1))·(|c_n|·|ĉ_{n−1}(u)| + |c_{n+1}|·|ĉ_{n−2}(u)|)`,
+    /// the second the next term's, whose weight is `u`'s coefficient of `P_{n−2}`
+    /// (`c_{n+1} ≈ τ·r²`). What the panel carries on is the rule's error on its whole
+    /// inner integrals, `(h/2)·`[`Rule::error`].
     #[inline(always)]
     fn panel_errors(
         &self,
@@ -239,7 +241,11 @@ impl Rule {
         for i in 0..2 {
             let outer = Self::extrapolated(Self::decay(&c[i]));
             let (tau, r) = Self::decay(&c[2 + i]);
-            let own = INNER_SAFETY * hh * tau * r * leading * c[4 + i][0].abs();
+            // The next term, `c_{n+1} ≈ τ·r²`'s, is weighted by `u`'s `P_{n−2}` coefficient:
+            // both terms, so that a `u` whose `P_{n−1}` one nearly vanishes (nearly even on
+            // the panel) is not taken for an exact panel.
+            let weight = r * c[4 + i][0].abs() + r * r * c[4 + i][1].abs();
+            let own = INNER_SAFETY * hh * tau * leading * weight;
             panel[i] = hh * (outer + (carried[i] * weighted[i] + own));
             more[i] = hh * Self::extrapolated((tau, r));
         }
@@ -299,8 +305,8 @@ fn rule() -> &'static Rule {
 /// `P` equal panels is graded geometrically toward `t = 0` (three sub-panels, ratio 4),
 /// where both integrands are ratios of vanishing quantities and the inner integrals must
 /// be accurate relative to their own small size. The estimate on `P = 2` panels is the
-/// result where its own error estimates are within 1e-12 of both averages
-/// ([`averages_on_panels`]); otherwise `P` goes from 1 and doubles from 2 until two
+/// result where its own error estimates (the Legendre tails of its samples) are within
+/// 1e-12 of both averages; otherwise `P` goes from 1 and doubles from 2 until two
 /// successive estimates agree to 1e-11 relative. A hand velocity that is not positive at
 /// any node makes both averages [`Undefined::HandReverses`].
 pub fn contact_averages(duration: f64, sample: impl Fn(f64) -> (f64, f64)) -> Averages {
@@ -382,9 +388,15 @@ pub(crate) type PanelNodes = [f64; NODES];
 /// is the result, without the `P = 1` estimate that would only confirm it (and where
 /// that test passes too, the same number). Otherwise the estimates go on as before:
 /// `P = 1`, then `P` doubling from 4, each compared with the one before. Over random
-/// contacts the estimates the one-pass test accepts are within 4.3e-13 of the converged
+/// contacts the estimates the one-pass test accepts are within 3.0e-13 of the converged
 /// averages; those the two-estimate test alone accepted, within 3e-11
-/// (`one_pass_averages_hold_a_tenth_of_the_tolerance` in `engine::exact`).
+/// (`one_pass_averages_hold_a_tenth_of_the_tolerance` in `engine::exact`). The
+/// estimates are not bounds: with [`INNER_SAFETY`] 3 instead of 10 the test accepted
+/// nearly undamped contacts 3e-11 off (a layer at the contact's start, `t ~ d_c/k_c`,
+/// far thinner than the first panel, which its nodes do not see and the two-estimate
+/// test missed as well). A hand velocity that is not positive at a node of `P = 1` but
+/// at none of `P = 2` is not seen either; a reversal inside the first contact has made
+/// it sticky before its averages are taken ([`crate::virtual_mass::Undefined::HandReverses`]).
 pub(crate) fn contact_averages_of_panels(
     duration: f64,
     mut sample: impl FnMut(&PanelNodes, &mut PanelNodes, &mut PanelNodes),
@@ -426,8 +438,8 @@ pub(crate) fn contact_averages_of_panels(
     }
 }
 
-/// [`averages_on_panels`] without error estimates, for tests: the `(impulse, energy)`
-/// estimate on `panels` panels.
+/// [`averages_on_panels`] with its error estimates, for tests: the `(impulse, energy)`
+/// estimate on `panels` panels and the estimates of their errors.
 #[cfg(test)]
 pub(crate) fn averages_at(
     duration: f64,

@@ -2113,7 +2113,8 @@ mod tests {
         // ([`crate::virtual_mass::contact_averages_of_panels`]), they are within 1e-12 of
         // the averages on 512 panels (converged to 1e-14 against 256) — where the two-
         // estimate test alone, `P = 1` against `P = 2`, passed estimates up to 3e-11 off.
-        // Seeds 1–8 of this search, 5000 contacts each: the worst accepted 4.3e-13 off.
+        // The same search with seeds 1–8 and 5000 contacts each: the worst accepted
+        // 3.0e-13 off; with `INNER_SAFETY` 3, accepted 3e-11 off (nearly undamped).
         let mut log_uniform = log_uniform_from(1);
         let (mut accepted, mut worst) = (0, 0.0f64);
         for case in 0..1500 {

@@ -259,7 +259,8 @@ pub fn sweep_with_progress(
     let (echo, k_eq) = linear_stand_in(base)?;
     crate::progress::stage(progress, "sweeping", spec.steps as u64);
     // Collected in place, in order (no per-thread lists to concatenate), and the first
-    // failing row in that order reported, whatever the thread count.
+    // failing row in that order reported, whatever the thread count: every row is run,
+    // also after one has failed.
     let mut rows = Vec::new();
     spec.values()
         .par_iter()

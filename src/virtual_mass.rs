@@ -222,8 +222,8 @@ impl Rule {
             rows[4][k] = inv;
             rows[5][k] = inv2;
         }
-        // The four highest Legendre coefficients of each row (only the highest of the
-        // weights'), and the weights' panel sums.
+        // The four highest Legendre coefficients of each row (of the weights', the two
+        // highest are read), and the weights' panel sums.
         let mut c = [[0.0; 4]; 6];
         let mut weighted = [0.0; 2];
         for k in 0..NODES {

@@ -523,6 +523,25 @@ pub fn oscillator_sup(m: f64, d: f64, k: f64, x0: f64, v0: f64) -> Option<f64> {
     Some(best)
 }
 
+/// Whether the processor runs code compiled for 256-bit vectors (AVX2 and FMA): the
+/// quadratures' loops over blocks of four nodes then take one instruction a block instead
+/// of two, with the same numbers. Rust neither fuses a product and a sum into an FMA nor
+/// reorders a sum unless told to (`mul_add` rounds once on every path), so each lane
+/// does the IEEE operations of the baseline build, in the same order. A function that
+/// uses it has a twin with `#[target_feature(enable = "avx2,fma")]`, and both call one
+/// `#[inline(always)]` body, so that all of the body is compiled for each.
+#[inline(always)]
+pub(crate) fn has_wide_vectors() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -310,19 +310,22 @@ fn rule() -> &'static Rule {
 /// successive estimates agree to 1e-11 relative. A hand velocity that is not positive at
 /// any node makes both averages [`Undefined::HandReverses`].
 pub fn contact_averages(duration: f64, sample: impl Fn(f64) -> (f64, f64)) -> Averages {
-    contact_averages_of_panels(duration, |t, v, f| {
-        // Node by node, up to the first that makes the averages undefined (the rest read
-        // as not finite): `sample` is not called past a reversal.
-        let mut undefined = false;
-        for k in 0..NODES {
-            (v[k], f[k]) = if undefined {
-                (f64::NAN, f64::NAN)
-            } else {
-                sample(t[k])
-            };
-            undefined = undefined || v[k] <= 0.0 || !v[k].is_finite() || !f[k].is_finite();
-        }
-    })
+    contact_averages_of_panels(
+        duration,
+        |t: &PanelNodes, v: &mut PanelNodes, f: &mut PanelNodes| {
+            // Node by node, up to the first that makes the averages undefined (the rest read
+            // as not finite): `sample` is not called past a reversal.
+            let mut undefined = false;
+            for k in 0..NODES {
+                (v[k], f[k]) = if undefined {
+                    (f64::NAN, f64::NAN)
+                } else {
+                    sample(t[k])
+                };
+                undefined = undefined || v[k] <= 0.0 || !v[k].is_finite() || !f[k].is_finite();
+            }
+        },
+    )
 }
 
 /// The polynomials `coefs[i]` (lowest power first) by Horner's rule at the first `count`
@@ -378,6 +381,22 @@ fn horner_blocks<const P: usize, const N: usize, const B: usize>(
 /// The nodes of one panel of [`contact_averages`], in increasing time order.
 pub(crate) type PanelNodes = [f64; NODES];
 
+/// What samples a contact for [`contact_averages_of_panels`]: given a panel's nodes `t`
+/// (increasing), it writes the hand velocity `v` and the force `f` at each. A closure is
+/// one; a type of its own, whose method is `#[inline(always)]`, is compiled into each
+/// instruction set's quadrature ([`crate::numerics::has_wide_vectors`]).
+pub(crate) trait PanelSampler {
+    /// `v`, `f` at the nodes `t`.
+    fn sample(&mut self, t: &PanelNodes, v: &mut PanelNodes, f: &mut PanelNodes);
+}
+
+impl<F: FnMut(&PanelNodes, &mut PanelNodes, &mut PanelNodes)> PanelSampler for F {
+    #[inline(always)]
+    fn sample(&mut self, t: &PanelNodes, v: &mut PanelNodes, f: &mut PanelNodes) {
+        self(t, v, f)
+    }
+}
+
 /// [`contact_averages`] from a function that samples a whole panel at once: given the
 /// panel's nodes `t` (increasing), it writes the hand velocity `v` and the force `f` at
 /// each, so that a sampler can interleave the nodes' independent work (the same numbers
@@ -397,10 +416,7 @@ pub(crate) type PanelNodes = [f64; NODES];
 /// test missed as well). A hand velocity that is not positive at a node of `P = 1` but
 /// at none of `P = 2` is not seen either; a reversal inside the first contact has made
 /// it sticky before its averages are taken ([`crate::virtual_mass::Undefined::HandReverses`]).
-pub(crate) fn contact_averages_of_panels(
-    duration: f64,
-    mut sample: impl FnMut(&PanelNodes, &mut PanelNodes, &mut PanelNodes),
-) -> Averages {
+pub(crate) fn contact_averages_of_panels(duration: f64, mut sample: impl PanelSampler) -> Averages {
     let close = |a: (f64, f64), b: (f64, f64)| {
         let close = |a: f64, b: f64| (a - b).abs() <= REL_TOL * a.abs().max(b.abs());
         close(a.0, b.0) && close(a.1, b.1)
@@ -444,9 +460,29 @@ pub(crate) fn contact_averages_of_panels(
 pub(crate) fn averages_at(
     duration: f64,
     panels: usize,
-    mut sample: impl FnMut(&PanelNodes, &mut PanelNodes, &mut PanelNodes),
+    mut sample: impl PanelSampler,
 ) -> Result<((f64, f64), [f64; 2]), Undefined> {
     averages_on_panels(duration, panels, true, &mut sample)
+}
+
+/// [`averages_on_panels`] (with its error estimates) as built and compiled for AVX2, for
+/// tests: `None` where the processor lacks AVX2 ([`crate::numerics::has_wide_vectors`]).
+#[cfg(test)]
+#[allow(clippy::type_complexity)]
+pub(crate) fn averages_on_both_builds(
+    duration: f64,
+    panels: usize,
+    mut sample: impl PanelSampler,
+) -> Option<[Result<((f64, f64), [f64; 2]), Undefined>; 2]> {
+    #[cfg(target_arch = "x86_64")]
+    if crate::numerics::has_wide_vectors() {
+        let built = averages_on_panels_as_built(duration, panels, true, &mut sample);
+        // SAFETY: the processor has the features the twin is compiled for.
+        let wide = unsafe { averages_on_panels_wide(duration, panels, true, &mut sample) };
+        return Some([built, wide]);
+    }
+    let _ = (duration, panels, &mut sample);
+    None
 }
 
 /// The estimate of [`contact_averages_of_panels`] on `panels` equal panels, the first
@@ -456,7 +492,35 @@ fn averages_on_panels(
     duration: f64,
     panels: usize,
     errors: bool,
-    sample: &mut impl FnMut(&PanelNodes, &mut PanelNodes, &mut PanelNodes),
+    sample: &mut impl PanelSampler,
+) -> Result<((f64, f64), [f64; 2]), Undefined> {
+    #[cfg(target_arch = "x86_64")]
+    if crate::numerics::has_wide_vectors() {
+        // SAFETY: the processor has the features the twin is compiled for.
+        return unsafe { averages_on_panels_wide(duration, panels, errors, sample) };
+    }
+    averages_on_panels_as_built(duration, panels, errors, sample)
+}
+
+/// [`averages_on_panels`] compiled for AVX2 ([`crate::numerics::has_wide_vectors`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn averages_on_panels_wide(
+    duration: f64,
+    panels: usize,
+    errors: bool,
+    sample: &mut impl PanelSampler,
+) -> Result<((f64, f64), [f64; 2]), Undefined> {
+    averages_on_panels_as_built(duration, panels, errors, sample)
+}
+
+/// [`averages_on_panels`]' work, for each instruction set it is compiled for.
+#[inline(always)]
+fn averages_on_panels_as_built(
+    duration: f64,
+    panels: usize,
+    errors: bool,
+    sample: &mut impl PanelSampler,
 ) -> Result<((f64, f64), [f64; 2]), Undefined> {
     let r = rule();
     let h = duration / panels as f64;
@@ -480,7 +544,7 @@ fn averages_on_panels(
     for (a, b) in graded.chain(uniform) {
         let h = b - a;
         let t = std::array::from_fn(|k| a + 0.5 * h * (1.0 + r.x[k]));
-        sample(&t, &mut v, &mut f);
+        sample.sample(&t, &mut v, &mut f);
         if !(0..NODES).fold(true, |ok, k| ok & usable(v[k], f[k])) {
             return Err(Undefined::HandReverses);
         }
@@ -719,6 +783,7 @@ impl HalfSine {
     /// the Taylor series of the nodes that take them (a prefix of the panel) summed by
     /// Horner's rule for all those nodes at once, each node's chain of products
     /// interleaved with the others'.
+    #[inline(always)]
     fn sample_panel<const WORK: bool>(
         &self,
         t: &[f64; NODES],
@@ -738,7 +803,10 @@ impl HalfSine {
             let [v] = horner_at_nodes([&self.velocity], t, series_velocity);
             [w, v]
         };
-        std::array::from_fn(|k| {
+        // A loop, not `array::from_fn`, whose closure is not always inlined (then it is
+        // not compiled for the wider vectors of `panel_outer_wide`).
+        let mut out = [(0.0, 0.0, 0.0, 0.0, 0.0); NODES];
+        for (k, o) in out.iter_mut().enumerate() {
             let tk = t[k];
             let series = if k < series_work {
                 let t2 = tk * tk;
@@ -747,8 +815,9 @@ impl HalfSine {
                 None
             };
             let velocity = (k < series_velocity).then(|| tk * v[k]);
-            self.sample_from::<WORK>(tk, series, velocity)
-        })
+            *o = self.sample_from::<WORK>(tk, series, velocity);
+        }
+        out
     }
 
     /// `W = ∫_0^t ẋ_h·F dt` from its Taylor series, for `t ≤ 4·taylor_until`.
@@ -828,6 +897,36 @@ impl HalfSine {
     /// `dw`, left at 0), and the panel's samples that [`HalfSine::panel_work`] takes them
     /// from.
     fn panel_outer(
+        &self,
+        a: f64,
+        b: f64,
+        energy: bool,
+        estimate: bool,
+    ) -> Result<(HalfSinePanel, PanelSamples), Undefined> {
+        #[cfg(target_arch = "x86_64")]
+        if crate::numerics::has_wide_vectors() {
+            // SAFETY: the processor has the features the twin is compiled for.
+            return unsafe { self.panel_outer_wide(a, b, energy, estimate) };
+        }
+        self.panel_outer_as_built(a, b, energy, estimate)
+    }
+
+    /// [`HalfSine::panel_outer`] compiled for AVX2 ([`crate::numerics::has_wide_vectors`]).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn panel_outer_wide(
+        &self,
+        a: f64,
+        b: f64,
+        energy: bool,
+        estimate: bool,
+    ) -> Result<(HalfSinePanel, PanelSamples), Undefined> {
+        self.panel_outer_as_built(a, b, energy, estimate)
+    }
+
+    /// [`HalfSine::panel_outer`]'s work, for each instruction set it is compiled for.
+    #[inline(always)]
+    fn panel_outer_as_built(
         &self,
         a: f64,
         b: f64,
@@ -1165,6 +1264,54 @@ mod tests {
         s.target.mass = mt;
         s.contact.stiffness = kc;
         s
+    }
+
+    #[test]
+    fn the_wide_vector_prediction_panels_are_the_same_bits() {
+        // `panel_outer` compiled for AVX2 is the baseline build's panel, bit for bit, on
+        // every initial panel of the hands above and of 300 random ones (nothing to
+        // compare on a processor without AVX2).
+        if !crate::numerics::has_wide_vectors() {
+            return;
+        }
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut log_uniform = |lo: f64, hi: f64| rng.random_range(lo.ln()..hi.ln()).exp();
+        let mut cases = hands();
+        for _ in 0..300 {
+            let hand = Impedance::new(
+                log_uniform(0.1, 1e3),
+                log_uniform(1e-3, 1e5),
+                log_uniform(1e-2, 1e5),
+            );
+            cases.push((hand, log_uniform(1.0, 1e4), log_uniform(1e2, 1e7)));
+        }
+        let mut compared = 0;
+        for (hand, mt, kc) in cases {
+            let omega = contact_frequency(&hand, mt, kc);
+            let sine = HalfSine::new(&hand, omega);
+            for (a, b) in sine.initial_panels(std::f64::consts::PI / omega) {
+                for (energy, estimate) in [(true, true), (true, false), (false, true)] {
+                    let built = sine.panel_outer_as_built(a, b, energy, estimate);
+                    // SAFETY: the processor has AVX2, checked above.
+                    #[cfg(target_arch = "x86_64")]
+                    let wide = unsafe { sine.panel_outer_wide(a, b, energy, estimate) };
+                    #[cfg(not(target_arch = "x86_64"))]
+                    let wide = sine.panel_outer_as_built(a, b, energy, estimate);
+                    let bits = |r: &Result<(HalfSinePanel, PanelSamples), Undefined>| {
+                        r.as_ref().map_err(|&u| u).map(|(p, n)| {
+                            let mut b = vec![p.impulse, p.inv_v2, p.work, p.dw, p.work_abs];
+                            b.extend([p.err[0], p.err[1], p.w_rounding]);
+                            b.extend(n.v.iter().chain(&n.vf).chain(&n.w_at));
+                            b.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+                        })
+                    };
+                    assert_eq!(bits(&built), bits(&wide), "{hand:?} [{a}, {b}]");
+                    compared += 1;
+                }
+            }
+        }
+        assert!(compared > 1000, "{compared}");
     }
 
     #[test]

@@ -1917,7 +1917,7 @@ pub(crate) fn first_contact_averages(
     duration: f64,
 ) -> crate::virtual_mass::Averages {
     let nodes = FirstContactNodes::new(scenario, roots, x0);
-    crate::virtual_mass::contact_averages_of_panels(duration, |t, v, f| nodes.sample(t, v, f))
+    crate::virtual_mass::contact_averages_of_panels(duration, nodes)
 }
 
 /// The first contact's hand velocity and force at the nodes of the averages' panels
@@ -1983,7 +1983,7 @@ impl<'a> FirstContactNodes<'a> {
 
     /// `v`, `f` at the panel's nodes `t`.
     #[inline(always)]
-    fn sample(&self, t: &PanelNodes, v: &mut PanelNodes, f: &mut PanelNodes) {
+    fn sample_panel(&self, t: &PanelNodes, v: &mut PanelNodes, f: &mut PanelNodes) {
         let (c, sol, ts) = (self.contact, &self.sol, self.ts);
         // The nodes up to `t_s` (a prefix: the nodes increase) by the Taylor polynomials,
         // by Horner's rule for all of them at once (each node's own chain of products,
@@ -1997,6 +1997,13 @@ impl<'a> FirstContactNodes<'a> {
             let y = sol.state(t[k]);
             (v[k], f[k]) = (y[2], c.stiffness * y[1] + c.damping * y[3]);
         }
+    }
+}
+
+impl crate::virtual_mass::PanelSampler for FirstContactNodes<'_> {
+    #[inline(always)]
+    fn sample(&mut self, t: &PanelNodes, v: &mut PanelNodes, f: &mut PanelNodes) {
+        self.sample_panel(t, v, f)
     }
 }
 
@@ -2073,8 +2080,6 @@ mod tests {
         (end, w, MAX_STEPS_PER_RUN - budget.left)
     }
 
-    /// Uniform numbers in `[0, 1)` from a 64-bit linear congruential generator seeded with
-    /// `seed`: the random cases of these tests, the same on every run.
     /// Log-uniform draws in `[lo, hi)` from a seeded ChaCha8 stream.
     fn log_uniform_from(seed: u64) -> impl FnMut(f64, f64) -> f64 {
         use rand::{Rng, SeedableRng};
@@ -2097,6 +2102,8 @@ mod tests {
         s
     }
 
+    /// Uniform numbers in `[0, 1)` from a 64-bit linear congruential generator seeded with
+    /// `seed`: the random cases of these tests, the same on every run.
     fn uniform_from(mut seed: u64) -> impl FnMut() -> f64 {
         move || {
             seed = seed
@@ -2104,6 +2111,45 @@ mod tests {
                 .wrapping_add(1_442_695_040_888_963_407);
             (seed >> 11) as f64 / (1u64 << 53) as f64
         }
+    }
+
+    #[test]
+    fn the_wide_vector_averages_are_the_same_bits() {
+        // The averages' estimates compiled for AVX2 are the baseline build's, bit for bit,
+        // with their error estimates, on 300 random first contacts and 1, 2 and 4 panels
+        // (nothing to compare on a processor without AVX2).
+        let mut log_uniform = log_uniform_from(3);
+        let mut compared = 0;
+        for case in 0..300 {
+            let max_damping = if case % 3 == 0 { 0.011 } else { 1e4 };
+            let s = random_contact(&mut log_uniform, max_damping);
+            let c = crate::simulation::first_contact(&s, &Default::default()).unwrap();
+            let Some(d) = c.duration else {
+                continue;
+            };
+            let x0 = State::new(0.0, 0.0, 0.0, s.target.approach_speed);
+            let nodes = FirstContactNodes::new(&s, None, &x0);
+            for panels in [1, 2, 4] {
+                let Some([built, wide]) = crate::virtual_mass::averages_on_both_builds(
+                    d,
+                    panels,
+                    |t: &PanelNodes, v: &mut PanelNodes, f: &mut PanelNodes| {
+                        nodes.sample_panel(t, v, f)
+                    },
+                ) else {
+                    return;
+                };
+                let bits = |r: &std::result::Result<
+                    ((f64, f64), [f64; 2]),
+                    crate::virtual_mass::Undefined,
+                >| {
+                    r.map(|((i, e), err)| [i, e, err[0], err[1]].map(f64::to_bits))
+                };
+                assert_eq!(bits(&built), bits(&wide), "{s:?} on {panels}");
+                compared += 1;
+            }
+        }
+        assert!(compared > 600, "{compared}");
     }
 
     #[test]
@@ -2126,7 +2172,15 @@ mod tests {
             };
             let x0 = State::new(0.0, 0.0, 0.0, s.target.approach_speed);
             let nodes = FirstContactNodes::new(&s, None, &x0);
-            let on = |p| crate::virtual_mass::averages_at(d, p, |t, v, f| nodes.sample(t, v, f));
+            let on = |p| {
+                crate::virtual_mass::averages_at(
+                    d,
+                    p,
+                    |t: &PanelNodes, v: &mut PanelNodes, f: &mut PanelNodes| {
+                        nodes.sample_panel(t, v, f)
+                    },
+                )
+            };
             let Ok(((imp, energy), err)) = on(2) else {
                 continue;
             };

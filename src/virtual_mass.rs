@@ -783,7 +783,6 @@ impl HalfSine {
     /// the Taylor series of the nodes that take them (a prefix of the panel) summed by
     /// Horner's rule for all those nodes at once, each node's chain of products
     /// interleaved with the others'.
-    #[inline(always)]
     fn sample_panel<const WORK: bool>(
         &self,
         t: &[f64; NODES],
@@ -803,10 +802,7 @@ impl HalfSine {
             let [v] = horner_at_nodes([&self.velocity], t, series_velocity);
             [w, v]
         };
-        // A loop, not `array::from_fn`, whose closure is not always inlined (then it is
-        // not compiled for the wider vectors of `panel_outer_wide`).
-        let mut out = [(0.0, 0.0, 0.0, 0.0, 0.0); NODES];
-        for (k, o) in out.iter_mut().enumerate() {
+        std::array::from_fn(|k| {
             let tk = t[k];
             let series = if k < series_work {
                 let t2 = tk * tk;
@@ -815,9 +811,8 @@ impl HalfSine {
                 None
             };
             let velocity = (k < series_velocity).then(|| tk * v[k]);
-            *o = self.sample_from::<WORK>(tk, series, velocity);
-        }
-        out
+            self.sample_from::<WORK>(tk, series, velocity)
+        })
     }
 
     /// `W = ∫_0^t ẋ_h·F dt` from its Taylor series, for `t ≤ 4·taylor_until`.
@@ -897,36 +892,6 @@ impl HalfSine {
     /// `dw`, left at 0), and the panel's samples that [`HalfSine::panel_work`] takes them
     /// from.
     fn panel_outer(
-        &self,
-        a: f64,
-        b: f64,
-        energy: bool,
-        estimate: bool,
-    ) -> Result<(HalfSinePanel, PanelSamples), Undefined> {
-        #[cfg(target_arch = "x86_64")]
-        if crate::numerics::has_wide_vectors() {
-            // SAFETY: the processor has the features the twin is compiled for.
-            return unsafe { self.panel_outer_wide(a, b, energy, estimate) };
-        }
-        self.panel_outer_as_built(a, b, energy, estimate)
-    }
-
-    /// [`HalfSine::panel_outer`] compiled for AVX2 ([`crate::numerics::has_wide_vectors`]).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    fn panel_outer_wide(
-        &self,
-        a: f64,
-        b: f64,
-        energy: bool,
-        estimate: bool,
-    ) -> Result<(HalfSinePanel, PanelSamples), Undefined> {
-        self.panel_outer_as_built(a, b, energy, estimate)
-    }
-
-    /// [`HalfSine::panel_outer`]'s work, for each instruction set it is compiled for.
-    #[inline(always)]
-    fn panel_outer_as_built(
         &self,
         a: f64,
         b: f64,
@@ -1264,54 +1229,6 @@ mod tests {
         s.target.mass = mt;
         s.contact.stiffness = kc;
         s
-    }
-
-    #[test]
-    fn the_wide_vector_prediction_panels_are_the_same_bits() {
-        // `panel_outer` compiled for AVX2 is the baseline build's panel, bit for bit, on
-        // every initial panel of the hands above and of 300 random ones (nothing to
-        // compare on a processor without AVX2).
-        if !crate::numerics::has_wide_vectors() {
-            return;
-        }
-        use rand::{Rng, SeedableRng};
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-        let mut log_uniform = |lo: f64, hi: f64| rng.random_range(lo.ln()..hi.ln()).exp();
-        let mut cases = hands();
-        for _ in 0..300 {
-            let hand = Impedance::new(
-                log_uniform(0.1, 1e3),
-                log_uniform(1e-3, 1e5),
-                log_uniform(1e-2, 1e5),
-            );
-            cases.push((hand, log_uniform(1.0, 1e4), log_uniform(1e2, 1e7)));
-        }
-        let mut compared = 0;
-        for (hand, mt, kc) in cases {
-            let omega = contact_frequency(&hand, mt, kc);
-            let sine = HalfSine::new(&hand, omega);
-            for (a, b) in sine.initial_panels(std::f64::consts::PI / omega) {
-                for (energy, estimate) in [(true, true), (true, false), (false, true)] {
-                    let built = sine.panel_outer_as_built(a, b, energy, estimate);
-                    // SAFETY: the processor has AVX2, checked above.
-                    #[cfg(target_arch = "x86_64")]
-                    let wide = unsafe { sine.panel_outer_wide(a, b, energy, estimate) };
-                    #[cfg(not(target_arch = "x86_64"))]
-                    let wide = sine.panel_outer_as_built(a, b, energy, estimate);
-                    let bits = |r: &Result<(HalfSinePanel, PanelSamples), Undefined>| {
-                        r.as_ref().map_err(|&u| u).map(|(p, n)| {
-                            let mut b = vec![p.impulse, p.inv_v2, p.work, p.dw, p.work_abs];
-                            b.extend([p.err[0], p.err[1], p.w_rounding]);
-                            b.extend(n.v.iter().chain(&n.vf).chain(&n.w_at));
-                            b.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
-                        })
-                    };
-                    assert_eq!(bits(&built), bits(&wide), "{hand:?} [{a}, {b}]");
-                    compared += 1;
-                }
-            }
-        }
-        assert!(compared > 1000, "{compared}");
     }
 
     #[test]

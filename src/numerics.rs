@@ -524,8 +524,8 @@ pub fn oscillator_sup(m: f64, d: f64, k: f64, x0: f64, v0: f64) -> Option<f64> {
 }
 
 /// Whether the processor runs code compiled for 256-bit vectors (AVX2 and FMA): the
-/// quadratures' loops over blocks of four nodes then take one instruction a block instead
-/// of two, with the same numbers. Rust neither fuses a product and a sum into an FMA nor
+/// averages' quadrature loops over blocks of four nodes then take one instruction a block
+/// instead of two, with the same numbers. Rust neither fuses a product and a sum into an FMA nor
 /// reorders a sum unless told to (`mul_add` rounds once on every path), so each lane
 /// does the IEEE operations of the baseline build, in the same order. A function that
 /// uses it has a twin with `#[target_feature(enable = "avx2,fma")]`, and both call one

@@ -2117,7 +2117,8 @@ mod tests {
     fn the_wide_vector_averages_are_the_same_bits() {
         // The averages' estimates compiled for AVX2 are the baseline build's, bit for bit,
         // with their error estimates, on 300 random first contacts and 1, 2 and 4 panels
-        // (nothing to compare on a processor without AVX2).
+        // (nothing to compare on a processor without AVX2): with the first contact's own
+        // sampler, inlined into each build as in `first_contact_averages`.
         let mut log_uniform = log_uniform_from(3);
         let mut compared = 0;
         for case in 0..300 {
@@ -2128,15 +2129,11 @@ mod tests {
                 continue;
             };
             let x0 = State::new(0.0, 0.0, 0.0, s.target.approach_speed);
-            let nodes = FirstContactNodes::new(&s, None, &x0);
             for panels in [1, 2, 4] {
-                let Some([built, wide]) = crate::virtual_mass::averages_on_both_builds(
-                    d,
-                    panels,
-                    |t: &PanelNodes, v: &mut PanelNodes, f: &mut PanelNodes| {
-                        nodes.sample_panel(t, v, f)
-                    },
-                ) else {
+                let nodes = FirstContactNodes::new(&s, None, &x0);
+                let Some([built, wide]) =
+                    crate::virtual_mass::averages_on_both_builds(d, panels, nodes)
+                else {
                     return;
                 };
                 let bits = |r: &std::result::Result<

@@ -530,16 +530,11 @@ pub fn oscillator_sup(m: f64, d: f64, k: f64, x0: f64, v0: f64) -> Option<f64> {
 /// does the IEEE operations of the baseline build, in the same order. A function that
 /// uses it has a twin with `#[target_feature(enable = "avx2,fma")]`, and both call one
 /// `#[inline(always)]` body, so that all of the body is compiled for each.
+/// (Only on x86-64: elsewhere there is no twin.)
+#[cfg(target_arch = "x86_64")]
 #[inline(always)]
 pub(crate) fn has_wide_vectors() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
+    std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
 }
 
 #[cfg(test)]

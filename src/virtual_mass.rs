@@ -466,7 +466,8 @@ pub(crate) fn averages_at(
 }
 
 /// [`averages_on_panels`] (with its error estimates) as built and compiled for AVX2, for
-/// tests: `None` where the processor lacks AVX2 ([`crate::numerics::has_wide_vectors`]).
+/// tests: `None` where there is no twin to compare, on a processor without AVX2 and FMA
+/// ([`crate::numerics::has_wide_vectors`]) or off x86-64.
 #[cfg(test)]
 #[allow(clippy::type_complexity)]
 pub(crate) fn averages_on_both_builds(

@@ -2120,6 +2120,7 @@ mod tests {
         // (nothing to compare on a processor without AVX2): with the first contact's own
         // sampler, inlined into each build as in `first_contact_averages`.
         let mut log_uniform = log_uniform_from(3);
+        // Comparisons of numbers (not of two equal reasons for `null`).
         let mut compared = 0;
         for case in 0..300 {
             let max_damping = if case % 3 == 0 { 0.011 } else { 1e4 };
@@ -2134,6 +2135,7 @@ mod tests {
                 let Some([built, wide]) =
                     crate::virtual_mass::averages_on_both_builds(d, panels, nodes)
                 else {
+                    eprintln!("no AVX2 and FMA here: no twin to compare");
                     return;
                 };
                 let bits = |r: &std::result::Result<
@@ -2143,10 +2145,10 @@ mod tests {
                     r.map(|((i, e), err)| [i, e, err[0], err[1]].map(f64::to_bits))
                 };
                 assert_eq!(bits(&built), bits(&wide), "{s:?} on {panels}");
-                compared += 1;
+                compared += usize::from(built.is_ok());
             }
         }
-        assert!(compared > 600, "{compared}");
+        assert!(compared > 500, "{compared}");
     }
 
     #[test]

@@ -942,6 +942,9 @@ fn parse_map_axis(s: &str) -> Result<MapAxis, String> {
 }
 
 #[derive(Args, Debug)]
+// Refused with the reason at run time (the map draws the capture window's requirement,
+// not the catch speed's); not offered in the help.
+#[command(mut_arg("max_catch_speed", |a| a.hide(true)))]
 struct PlotMapArgs {
     #[command(flatten)]
     scenario: ScenarioArgs,
@@ -1005,8 +1008,14 @@ struct PlotMapArgs {
 }
 
 /// `--seed` seeds the Monte Carlo draws; with none drawn (`--samples 0`, or no
-/// uncertainty range to draw from) it cannot change the result and is refused.
-fn refuse_unused_seed(u: &UncertaintyArgs, problem: &DesignProblem) -> Result<(), Error> {
+/// uncertainty range to draw from) it cannot change the result and is refused. A
+/// positive `--samples` or `validate --sweep-points` (`sweep_points`) without a range is
+/// a budget with nothing to spend it on: taken, with a warning that says so (returned).
+fn unused_draws(
+    u: &UncertaintyArgs,
+    sweep_points: Option<usize>,
+    problem: &DesignProblem,
+) -> Result<Vec<String>, Error> {
     let q = &problem.uncertainty;
     let ranges = [
         q.target_mass,
@@ -1018,15 +1027,28 @@ fn refuse_unused_seed(u: &UncertaintyArgs, problem: &DesignProblem) -> Result<()
     .into_iter()
     .flatten()
     .any(|r| r.hi > r.lo);
+    let no_range = "the problem has no uncertainty range (target mass, approach speed, contact \
+                    stiffness or damping, closing time)";
     let why = if problem.settings.samples == 0 {
-        "with 0 Monte Carlo samples nothing is drawn"
+        "with 0 Monte Carlo samples nothing is drawn".to_string()
     } else if !ranges {
-        "the problem has no uncertainty range (target mass, approach speed, contact \
-         stiffness or damping, closing time), so no Monte Carlo sample is drawn"
+        format!("{no_range}, so no Monte Carlo sample is drawn")
     } else {
-        return Ok(());
+        return Ok(Vec::new());
     };
-    refuse("--seed", u.seed, why)
+    refuse("--seed", u.seed, &why)?;
+    let mut warnings = Vec::new();
+    if !ranges {
+        if let Some(n) = u.samples.filter(|&n| n > 0) {
+            warnings.push(format!(
+                "--samples {n}: no Monte Carlo sample is drawn: {no_range}"
+            ));
+        }
+        if let Some(n) = sweep_points.filter(|&n| n > 0) {
+            warnings.push(format!("--sweep-points {n}: no range is swept: {no_range}"));
+        }
+    }
+    Ok(warnings)
 }
 
 /// Refuses a flag that cannot change the result of this run (issue 15: no flag is
@@ -1246,9 +1268,49 @@ fn run_simulate(args: &SimulateArgs) -> Result<(), Error> {
 
 fn run_sweep(args: &SweepArgs, quiet: bool) -> Result<(), Error> {
     let mut problem = args.scenario.problem()?;
+    // Without --scale every row sets the swept parameter itself: its flag would be
+    // overwritten (with --scale it is the base the multipliers scale), and the base hand
+    // needs none (where the problem has none, the first value stands in).
+    let mut hand = args.hand.clone();
+    if !args.scale {
+        let (flag, slot, in_file, name) = match args.param {
+            SweepParam::Mi => (
+                "--hand-mass",
+                Some(&mut hand.hand_mass),
+                problem.hand.mass,
+                "mi",
+            ),
+            SweepParam::Di => (
+                "--hand-damping",
+                Some(&mut hand.hand_damping),
+                problem.hand.damping,
+                "di",
+            ),
+            SweepParam::Ki => (
+                "--hand-stiffness",
+                Some(&mut hand.hand_stiffness),
+                problem.hand.stiffness,
+                "ki",
+            ),
+            SweepParam::All => ("", None, None, "all"),
+        };
+        if let Some(slot) = slot {
+            refuse(
+                flag,
+                *slot,
+                &format!(
+                    "--param {name} without --scale takes its values from --from to --to; \
+                     give --scale to sweep multipliers of it"
+                ),
+            )?;
+            if in_file.is_none() {
+                *slot = Some(args.from);
+            }
+        }
+    }
     let mut unused = unused_grasp(&mut problem, "sweep")?;
     unused.extend(unused_controller(&mut problem, "sweep")?);
-    let o = args.scenario.with_hand(&args.hand);
+    let o = args.scenario.with_hand(&hand);
     let scenario = problem.scenario(&o)?;
     let settings = problem.settings(&o)?;
     let spec = SweepSpec {
@@ -1292,7 +1354,7 @@ fn run_recommend(args: &RecommendArgs, quiet: bool) -> Result<bool, Error> {
         ..args.scenario.overrides()
     };
     let problem = DesignProblem::from_file(&file, &so, &o)?;
-    refuse_unused_seed(&args.uncertainty, &problem)?;
+    let draws = unused_draws(&args.uncertainty, None, &problem)?;
     if args.html.is_some() {
         // Refused before the search starts.
         file.require_linear_law(
@@ -1319,6 +1381,7 @@ fn run_recommend(args: &RecommendArgs, quiet: bool) -> Result<bool, Error> {
     }
     drop(bar);
     print_warnings(problem.unit_warnings());
+    print_warnings(draws);
     if args.json {
         out(&format!("{text}\n"))?;
     } else {
@@ -1368,7 +1431,7 @@ fn run_validate(args: &ValidateArgs, quiet: bool) -> Result<bool, Error> {
         ..args.scenario.overrides()
     };
     let problem = DesignProblem::from_file(&file, &so, &o)?;
-    refuse_unused_seed(&args.uncertainty, &problem)?;
+    let draws = unused_draws(&args.uncertainty, args.sweep_points, &problem)?;
     let settings = ValidationSettings {
         samples: problem.settings.samples,
         seed: problem.settings.seed,
@@ -1381,6 +1444,7 @@ fn run_validate(args: &ValidateArgs, quiet: bool) -> Result<bool, Error> {
         .with_realization(&problem, &settings)?;
     drop(bar);
     print_warnings(problem.unit_warnings());
+    print_warnings(draws);
     let text = json(&report)?;
     if let Some(path) = &args.output {
         vmitune::output::write_atomic(path, format!("{text}\n").as_bytes())?;
@@ -1602,6 +1666,12 @@ fn run_plot(args: &PlotArgs, quiet: bool) -> Result<(), Error> {
 }
 
 fn run_map(a: &PlotMapArgs, quiet: bool) -> Result<(), Error> {
+    refuse(
+        "--max-catch-speed",
+        a.grasp.max_catch_speed,
+        "the map draws the capture window's requirement, not the catch speed's \
+         (simulate, recommend, validate and plot trace judge it)",
+    )?;
     let mut file = a.scenario.problem()?;
     print_warnings(unused_controller(&mut file, "plot map")?);
     let so = ScenarioOverrides {

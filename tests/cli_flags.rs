@@ -117,6 +117,41 @@ fn flags_that_cannot_matter_are_refused() {
     let out = dir.path("x.svg");
     let target = "problems/paper-target.json";
     let rows: Vec<(Vec<&str>, &str)> = vec![
+        // Without --scale every row sets the swept parameter: its own flag.
+        (
+            vec![
+                "sweep",
+                "--problem",
+                FIG5,
+                "--param",
+                "mi",
+                "--from",
+                "1",
+                "--to",
+                "2",
+                "--steps",
+                "3",
+                "--mi",
+                "5",
+            ],
+            "--hand-mass",
+        ),
+        // The map draws the capture window's requirement, not the catch speed's.
+        (
+            vec![
+                "plot",
+                "map",
+                "--problem",
+                "problems/upper-stage-1500kg.json",
+                "--resolution",
+                "3",
+                "--max-catch-speed",
+                "0.0001",
+                "--out",
+                &out,
+            ],
+            "--max-catch-speed",
+        ),
         (
             vec!["recommend", "--problem", target, "--mi", "3"],
             "--hand-mass",
@@ -274,6 +309,65 @@ fn flags_that_cannot_matter_are_refused() {
             assert!(!r.stdout.contains(f), "{sub:?} lists {f}");
         }
     }
+}
+
+/// A positive `--samples` or `validate --sweep-points` on a problem without an
+/// uncertainty range has nothing to draw or sweep: the run is the same as without it, and
+/// a warning says so (where `--seed` has nothing to seed and is refused).
+#[test]
+fn a_sample_budget_with_nothing_to_draw_is_taken_with_a_warning() {
+    let target = "problems/paper-target.json";
+    let validate = [
+        "validate",
+        "--problem",
+        target,
+        "--design",
+        "10,300,50",
+        "--json",
+    ];
+    let plain = run(&validate);
+    assert_eq!(plain.code, Some(0), "{}", plain.stderr);
+    assert!(!plain.stderr.contains("warning"), "{}", plain.stderr);
+    let no_range = "the problem has no uncertainty range (target mass, approach speed, \
+                    contact stiffness or damping, closing time)";
+    let budget = run(&[&validate[..], &["--samples", "500", "--sweep-points", "11"]].concat());
+    assert_eq!(budget.code, Some(0), "{}", budget.stderr);
+    assert_eq!(budget.stdout, plain.stdout);
+    assert_eq!(
+        budget.stderr,
+        format!(
+            "vmitune: warning: --samples 500: no Monte Carlo sample is drawn: {no_range}\n\
+             vmitune: warning: --sweep-points 11: no range is swept: {no_range}\n"
+        )
+    );
+    // A count of 0 asks for what happens anyway: no warning.
+    let zero = run(&[&validate[..], &["--samples", "0", "--sweep-points", "0"]].concat());
+    assert_eq!(zero.code, Some(0), "{}", zero.stderr);
+    assert_eq!(zero.stdout, plain.stdout);
+    assert!(zero.stderr.is_empty(), "{}", zero.stderr);
+    let r = run(&[
+        "recommend",
+        "--problem",
+        target,
+        "--grid",
+        "4",
+        "--samples",
+        "5",
+        "--json",
+    ]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    assert_eq!(
+        r.stderr,
+        format!("vmitune: warning: --samples 5: no Monte Carlo sample is drawn: {no_range}\n")
+    );
+    // With a range the budget is spent, without a warning.
+    let r = run(&[
+        &validate[..],
+        &["--samples", "5", "--target-mass-range", "45:55"],
+    ]
+    .concat());
+    assert!(matches!(r.code, Some(0 | 1)), "{}", r.stderr);
+    assert!(!r.stderr.contains("warning"), "{}", r.stderr);
 }
 
 /// Item 14: `simulate --report R.json` and `--design MI,DI,KI` run the report's or the
@@ -622,7 +716,8 @@ const DESIGN_SCENARIO_ROWS: &[Row] = &[
     ("--max-stroke", Some("1"), &[]),
     ("--max-peak-force", Some("10000"), &[]),
     ("--margin", Some("0.03"), &[]),
-    ("--samples", Some("5"), &[]),
+    // Samples are drawn only from a range (else a positive count is refused).
+    ("--samples", Some("5"), &["--target-mass-range", "45:55"]),
     // A seed matters only when samples are drawn from a range (else it is refused).
     (
         "--seed",
@@ -632,6 +727,11 @@ const DESIGN_SCENARIO_ROWS: &[Row] = &[
     ("--json", None, &[]),
     ("--output", Some("{dir}/out.json"), &[]),
 ];
+
+/// [`GRASP_ROWS`] but the row of `flag` (refused by that subcommand).
+fn grasp_rows_but(flag: &str) -> Vec<Row> {
+    GRASP_ROWS.iter().copied().filter(|r| r.0 != flag).collect()
+}
 
 /// Every subcommand: its base arguments (a valid run) and the rows beyond the shared
 /// ones; a flag already in the base gets the row's value instead.
@@ -691,7 +791,17 @@ fn table() -> Vec<(Vec<&'static str>, Vec<Row>)> {
                 "2",
             ],
             with(
-                SCENARIO_ROWS,
+                // The swept parameter's own flag is refused without --scale
+                // (flags_that_cannot_matter_are_refused): --ki with another swept.
+                &SCENARIO_ROWS
+                    .iter()
+                    .map(|&r| match r {
+                        ("--hand-stiffness", v, _) => {
+                            ("--hand-stiffness", v, &["--param", "mi"][..])
+                        }
+                        r => r,
+                    })
+                    .collect::<Vec<_>>(),
                 &[
                     ("--problem", Some(FIG5), &[]),
                     ("--param", Some("mi"), &[]),
@@ -753,7 +863,12 @@ fn table() -> Vec<(Vec<&'static str>, Vec<Row>)> {
                 &[
                     ("--design", Some(DESIGN), &[]),
                     ("--report", Some("{report}"), &["--margin", "0.02"]),
-                    ("--sweep-points", Some("3"), &[]),
+                    // Only a range is swept (else a positive count is refused).
+                    (
+                        "--sweep-points",
+                        Some("3"),
+                        &["--target-mass-range", "45:55"],
+                    ),
                     ("--cases-csv", Some("{dir}/c.csv"), &[]),
                 ],
             ),
@@ -765,11 +880,7 @@ fn table() -> Vec<(Vec<&'static str>, Vec<Row>)> {
                     &with(
                         &figure(FIG5),
                         // --time-margin: refused (flags_that_cannot_matter_are_refused).
-                        &GRASP_ROWS
-                            .iter()
-                            .copied()
-                            .filter(|r| r.0 != "--time-margin")
-                            .collect::<Vec<_>>(),
+                        &grasp_rows_but("--time-margin"),
                     ),
                     CONTROLLER_ROWS,
                 ),
@@ -857,7 +968,11 @@ fn table() -> Vec<(Vec<&'static str>, Vec<Row>)> {
                 "3",
             ],
             with(
-                &with(&figure(FIG5), GRASP_ROWS),
+                &with(
+                    &figure(FIG5),
+                    // --max-catch-speed: refused (flags_that_cannot_matter_are_refused).
+                    &grasp_rows_but("--max-catch-speed"),
+                ),
                 &[
                     ("--x", Some("di"), &[]),
                     ("--y", Some("ki"), &[]),
@@ -1304,10 +1419,12 @@ fn grasp_flags_reach_recommend_validate_and_the_plots() {
             ("--closing-time-range", "0:1", "grasp.closing_time_range"),
             ("--time-margin", "-1", "grasp.time_margin"),
         ] {
-            // plot trace refuses --time-margin whatever its value
-            // (flags_that_cannot_matter_are_refused).
+            // plot trace refuses --time-margin and plot map --max-catch-speed whatever
+            // their values (flags_that_cannot_matter_are_refused).
             let field = if flag == "--time-margin" && base[..2] == ["plot", "trace"] {
                 "no --time-margin here"
+            } else if flag == "--max-catch-speed" && base[..2] == ["plot", "map"] {
+                "no --max-catch-speed here"
             } else {
                 field
             };

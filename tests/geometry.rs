@@ -430,8 +430,6 @@ fn recommend_and_simulate_a_geometry_only_problem() {
         "sweep",
         "--problem",
         MICROSAT,
-        "--mi",
-        &mi,
         "--di",
         &di,
         "--ki",

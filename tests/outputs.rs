@@ -22,7 +22,7 @@ fn recommend_args<'a>(problem: &'a str, rest: &[&'a str]) -> Vec<&'a str> {
         "--grid",
         "6",
         "--samples",
-        "5",
+        "0",
         "--quiet",
     ];
     a.extend_from_slice(rest);

@@ -359,6 +359,66 @@ fn pure_mass_e_r(mi: f64, mt: f64, e: f64) -> f64 {
 }
 
 #[test]
+fn a_hand_far_faster_than_the_contact_is_a_wall_not_rounding_contacts() {
+    // m_i = 1e-6 kg, d_i = 1e12 N·s/m: the hand's own rate d_i/m_i = 1e18 s⁻¹ beside the
+    // contact's 31.6 rad/s. Within the first 1e-18 s the penetration (v0·t) is below the
+    // closed form's rounding of δ (ε times its modes, ~3e-3 m), and the run used to end
+    // three "contacts" of 1e-19 s there (e_R = −1, a negative virtual mass). The hand
+    // barely moves (ẋ_h = F/d_i < 2e-10 m/s): the target meets a wall through the
+    // contact, e_R = exp(−πζ/sqrt(1 − ζ²)) over π/ω_d, ζ = d_c/(2·sqrt(k_c·m_t)), to
+    // the hand's 2e-9 of v0; under the force rule, to its own closed form.
+    let (mt, v0, kc, dc) = (50.0, 0.1, 5e4, 30.0);
+    for force in [false, true] {
+        let mut c = Case::new(1e-6, 1e12, 0.0, mt, v0, kc, dc);
+        if force {
+            c = c.force();
+        }
+        let v = simulate(&c, &[]);
+        assert_eq!(at(&v, "contacts").as_array().unwrap().len(), 1, "{c:?}");
+        let zeta = dc / (2.0 * (kc * mt).sqrt());
+        let wd = (kc / mt).sqrt() * (1.0 - zeta * zeta).sqrt();
+        let e_r = num(&v, "first_contact.e_r");
+        let duration = num(&v, "first_contact.duration");
+        // Against the wall δ = (v0/ω_d)·e^{−σt}·sin ω_d t (σ = d_c/(2m_t)): the
+        // penetration rule ends it at π/ω_d; the force rule where k_c·δ + d_c·δ̇ = 0,
+        // tan ω_d t = −d_c·ω_d/(k_c − d_c·σ).
+        let sigma = dc / (2.0 * mt);
+        let (t_e, wall) = if force {
+            let t = (PI - (dc * wd).atan2(kc - dc * sigma)) / wd;
+            let rate = (-sigma * t).exp() * ((wd * t).cos() - sigma / wd * (wd * t).sin());
+            (t, -rate)
+        } else {
+            (PI / wd, e_penetration(kc, dc, mt))
+        };
+        assert!((e_r - wall).abs() < 1e-7, "{c:?}: e_R {e_r} vs {wall}");
+        assert!(
+            (duration / t_e - 1.0).abs() < 1e-7,
+            "{c:?}: {duration} vs {t_e}"
+        );
+        // The deepest penetration, where δ̇ = 0: tan ω_d t = ω_d/σ (before either end).
+        let t_max = wd.atan2(sigma) / wd;
+        let deepest = v0 / wd * (-sigma * t_max).exp() * (wd * t_max).sin();
+        let got = num(&v, "first_contact.max_penetration");
+        assert!(
+            (got / deepest - 1.0).abs() < 1e-7,
+            "{c:?}: {got} vs {deepest}"
+        );
+    }
+}
+
+#[test]
+fn a_horizon_within_the_penetrations_rounding_leaves_the_contact_open() {
+    // The Fig. 5 case stopped at 1e-17 s, before its penetration leaves rounding (a few
+    // 1e-16 s): the first contact is undetermined, as at 1e-15 s, not ended at once.
+    for horizon in ["1e-17", "1e-15", "1e-300"] {
+        let c = Case::new(10.0, 300.0, 50.0, 50.0, 0.1, 5e4, 30.0);
+        let v = simulate(&c, &["--horizon", horizon]);
+        assert!(at(&v, "first_contact.e_r").is_null(), "{horizon}: {v}");
+        assert!(at(&v, "first_contact.duration").is_null(), "{horizon}: {v}");
+    }
+}
+
+#[test]
 fn stiffness_ratio_up_to_1e8() {
     // k_c/k_i = 1e8 with light bodies and a stiff contact (the paper's masses are
     // `stiffness_ratio_1e8_with_the_paper_masses`).

@@ -598,6 +598,29 @@ fn hermite_start((a, ga, da): (f64, f64, f64), (b, gb, db): (f64, f64, f64)) -> 
     cubic_hermite_root(ga, da * h, gb, db * h).map(|u| a + u * h)
 }
 
+/// The time after a contact phase's start `x0` before which its penetration, growing like
+/// `δ̇0·t`, is within the modal closed form's rounding, `TOUCH_ROUNDINGS·ε·Σ_k |c_k|` (its
+/// modes' coefficients of `δ`, each `|Re| + |Im|`; the multiple of a touch apart,
+/// [`touching`]): there the sign of `δ` is rounding, and the contact cannot have ended
+/// (docs/physics.md section 2). Only a hand far faster than the contact (`d_i/m_i` beside
+/// `sqrt(k_c/m_t)` by 1e14 or more) takes steps that short. 0 where the phase does not
+/// start approaching, or is not in modal form.
+fn rounding_time(sol: &PhaseSolution, x0: &RelativeState) -> f64 {
+    let PhaseSolution::Modal { modes, .. } = sol else {
+        return 0.0;
+    };
+    let rate = x0[3];
+    if rate.is_nan() || rate <= 0.0 {
+        return 0.0;
+    }
+    let [re, im] = &modes.coef;
+    // `|re| + |im|`: at most √2 times each modulus, and no `hypot`.
+    let size: f64 = (0..modes.count)
+        .map(|k| re[k][1].abs() + im[k][1].abs())
+        .sum();
+    (TOUCH_ROUNDINGS * f64::EPSILON * size - x0[1]).max(0.0) / rate
+}
+
 /// Whether a gate value `v` is on the side a phase's event crosses to: above 0 when the
 /// gate is `rising` (a contact starts), at or below 0 otherwise (it ends).
 fn on_new_side(v: f64, rising: bool) -> bool {
@@ -1484,6 +1507,11 @@ impl Dynamics {
     /// extremes `w` are merged into (a stretch apart whose `|x_h|` stays below it may be
     /// skipped, [`Dynamics::apart_for_good`]). A contact phase takes its solution's roots
     /// from `roots` where given (the scenario's, [`ContactRoots`]).
+    ///
+    /// A contact that ends within `rounding_time` of its start ended on rounding: its
+    /// penetration had not left the closed form's rounding, so its sign was noise. The
+    /// phase is then scanned again with a first step past twice that time (the extremes
+    /// and the step budget as before the first scan).
     #[allow(clippy::too_many_arguments)]
     fn scan_phase(
         &self,
@@ -1497,6 +1525,39 @@ impl Dynamics {
         w: &mut Watch,
         budget: &mut Budget,
     ) -> Result<ScanEnd> {
+        let (w0, left) = (*w, budget.left);
+        // At most twice: a scan with a first step (`min_first > 0`) ends.
+        let mut min_first = 0.0;
+        loop {
+            match self.scan_phase_from(
+                roots, in_contact, banded, x0, window, e0, floor, w, budget, min_first,
+            )? {
+                Ok(end) => return Ok(end),
+                Err(t) => {
+                    (*w, budget.left) = (w0, left);
+                    min_first = t;
+                }
+            }
+        }
+    }
+
+    /// [`Dynamics::scan_phase`]'s scan, its first step at least `min_first` (0: as
+    /// the scales give it). `Err(t)` where it is 0 and the contact ended on rounding: the
+    /// scan to redo with a first step of at least `t`.
+    #[allow(clippy::too_many_arguments)]
+    fn scan_phase_from(
+        &self,
+        roots: Option<&ContactRoots>,
+        in_contact: bool,
+        banded: bool,
+        x0: &RelativeState,
+        window: f64,
+        e0: f64,
+        floor: f64,
+        w: &mut Watch,
+        budget: &mut Budget,
+        min_first: f64,
+    ) -> Result<std::result::Result<ScanEnd, f64>> {
         let gate = if banded && !in_contact {
             Signal::Band
         } else {
@@ -1533,6 +1594,16 @@ impl Dynamics {
             h0
         };
         let mut h = first.min(window / 64.0).max(window * 1e-300);
+        // A retry after an end within rounding ([`Dynamics::scan_phase`]): the first step
+        // reaches past `min_first`, and a window that ends sooner ends the phase open.
+        if min_first > 0.0 {
+            if min_first >= window {
+                let xe = sol.state(window);
+                w.see(self, in_contact, &xe, true);
+                return Ok(Ok(ScanEnd::Window(xe)));
+            }
+            h = h.max(min_first);
+        }
         // Modal phases step their phasors: e^{λ(t+h)} = e^{λt}·e^{λh}, with e^{λh} computed
         // once per step size — or squared from the last one when the step doubles, at most
         // three times in a row — and the phasors recomputed exactly every 64 steps (the
@@ -1556,7 +1627,7 @@ impl Dynamics {
             let g = self.signal_value(gate, in_contact, &first_state);
             let inside =
                 !on_new_side(g, rising) || touch.is_some_and(|h0| touching(&first_state, h0));
-            if inside || h < window * 1e-15 || h < 1e-300 {
+            if inside || h < window * 1e-15 || h < 1e-300 || 0.25 * h < min_first {
                 break;
             }
             h *= 0.25;
@@ -1650,9 +1721,16 @@ impl Dynamics {
                     // rest there, whichever the step that holds both (the energy never
                     // grows in contact): the sampling grid does not decide.
                     if in_contact && let Some(rest) = self.rest_within(&sol, e0, t, te, &xe) {
-                        return Ok(rest);
+                        return Ok(Ok(rest));
                     }
-                    return Ok(ScanEnd::Event(te, xe));
+                    // A contact cannot end before its penetration leaves rounding.
+                    if in_contact && min_first == 0.0 {
+                        let rounding = 2.0 * rounding_time(&sol, x0);
+                        if te < rounding {
+                            return Ok(Err(rounding));
+                        }
+                    }
+                    return Ok(Ok(ScanEnd::Event(te, xe)));
                 }
                 self.watch_step(&sol, in_contact, &cur, &next, w);
             }
@@ -1670,10 +1748,10 @@ impl Dynamics {
                 // step would have computed it.
                 let xe = sol.state(window);
                 w.see(self, false, &xe, true);
-                return Ok(ScanEnd::Window(xe));
+                return Ok(Ok(ScanEnd::Window(xe)));
             }
             if in_contact && let Some(rest) = self.rest_within(&sol, e0, t_prev, t, &x) {
-                return Ok(rest);
+                return Ok(Ok(rest));
             }
             // A settled contact (its impact's oscillation decayed below what decides its
             // signs) is jumped over as far as its modes' bound reaches.
@@ -1703,7 +1781,7 @@ impl Dynamics {
             }
             budget.left -= 1;
         }
-        Ok(ScanEnd::Window(cur.x))
+        Ok(Ok(ScanEnd::Window(cur.x)))
     }
 }
 

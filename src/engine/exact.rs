@@ -598,14 +598,15 @@ fn hermite_start((a, ga, da): (f64, f64, f64), (b, gb, db): (f64, f64, f64)) -> 
     cubic_hermite_root(ga, da * h, gb, db * h).map(|u| a + u * h)
 }
 
-/// The time after a contact phase's start `x0` before which its penetration, growing like
-/// `δ̇0·t`, is within the modal closed form's rounding, `TOUCH_ROUNDINGS·ε·Σ_k |c_k|` (its
-/// modes' coefficients of `δ`, each `|Re| + |Im|`; the multiple of a touch apart,
-/// [`touching`]): there the sign of `δ` is rounding, and the contact cannot have ended
-/// (docs/physics.md section 2). Only a hand far faster than the contact (`d_i/m_i` beside
-/// `sqrt(k_c/m_t)` by 1e14 or more) takes steps that short. 0 where the phase does not
-/// start approaching, or is not in modal form.
-fn rounding_time(sol: &PhaseSolution, x0: &RelativeState) -> f64 {
+/// The time after a contact phase's start `x0` (its `δ̈` there `accel`) before which its
+/// penetration, growing like `δ0 + δ̇0·t`, is within the modal closed form's rounding,
+/// `TOUCH_ROUNDINGS·ε·Σ_k |c_k|` (its modes' coefficients of `δ`, each `|Re| + |Im|`; the
+/// multiple of a touch apart, [`touching`]): `max(0, floor − δ0)/δ̇0`. There the sign of
+/// `δ` is rounding, and the contact cannot have ended (docs/physics.md section 2). 0
+/// where that growth is not the penetration's over the time: where the phase does not
+/// start approaching (`δ̇0 ≤ 0`), where `δ̈0` changes `δ̇` by more than 1e-3 of itself
+/// before then, or where the phase is not in modal form.
+fn rounding_time(sol: &PhaseSolution, x0: &RelativeState, accel: f64) -> f64 {
     let PhaseSolution::Modal { modes, .. } = sol else {
         return 0.0;
     };
@@ -618,7 +619,13 @@ fn rounding_time(sol: &PhaseSolution, x0: &RelativeState) -> f64 {
     let size: f64 = (0..modes.count)
         .map(|k| re[k][1].abs() + im[k][1].abs())
         .sum();
-    (TOUCH_ROUNDINGS * f64::EPSILON * size - x0[1]).max(0.0) / rate
+    let t = (TOUCH_ROUNDINGS * f64::EPSILON * size - x0[1]).max(0.0) / rate;
+    // `δ ≈ δ0 + δ̇0·t` over `[0, 2t]` only while `δ̈0` changes `δ̇` by little.
+    if 2.0 * t * accel.abs() <= 1e-3 * rate {
+        t
+    } else {
+        0.0
+    }
 }
 
 /// Whether a gate value `v` is on the side a phase's event crosses to: above 0 when the
@@ -1725,7 +1732,9 @@ impl Dynamics {
                     }
                     // A contact cannot end before its penetration leaves rounding.
                     if in_contact && min_first == 0.0 {
-                        let rounding = 2.0 * rounding_time(&sol, x0);
+                        let [_, r] = &self.rows[1];
+                        let accel = r[0] * x0[0] + r[1] * x0[1] + r[2] * x0[2] + r[3] * x0[3];
+                        let rounding = 2.0 * rounding_time(&sol, x0, accel);
                         if te < rounding {
                             return Ok(Err(rounding));
                         }
@@ -2156,6 +2165,27 @@ mod tests {
             &mut budget,
         );
         (end, w, MAX_STEPS_PER_RUN - budget.left)
+    }
+
+    #[test]
+    fn a_slow_start_driven_in_by_the_hand_keeps_its_real_end() {
+        // A contact that starts at δ̇0 = 1e-20 m/s with the hand displaced 1 mm (the Fig. 5
+        // dynamics), so that the hand drives the penetration in (δ̈0 > 0): it is 1.19 µm
+        // deep, far above rounding, long before δ̇0·t would be, and ends at 0.709 s. The
+        // rounding-time retry (`rounding_time`) must not take that end for rounding.
+        let d = Dynamics::new(&Scenario::paper_fig5());
+        let x0 = RelativeState::new(1e-3, 0.0, 0.0, 1e-20);
+        for window in [3.0, 10.0, 100.0] {
+            let (end, w, _) = scan(&d, true, &x0, window, 1.0, 0.0);
+            match end {
+                Ok(ScanEnd::Event(te, _)) => {
+                    assert!((te - 0.709).abs() < 1e-3, "{window}: ends at {te}");
+                    assert!(w.max_penetration > 1e-6, "{window}: {w:?}");
+                }
+                Ok(_) => panic!("{window}: not an end"),
+                Err(e) => panic!("{window}: {e}"),
+            }
+        }
     }
 
     /// Log-uniform draws in `[lo, hi)` from a seeded ChaCha8 stream.

@@ -1515,10 +1515,10 @@ impl Dynamics {
     /// skipped, [`Dynamics::apart_for_good`]). A contact phase takes its solution's roots
     /// from `roots` where given (the scenario's, [`ContactRoots`]).
     ///
-    /// A contact that ends within `rounding_time` of its start ended on rounding: its
-    /// penetration had not left the closed form's rounding, so its sign was noise. The
-    /// phase is then scanned again with a first step past twice that time (the extremes
-    /// and the step budget as before the first scan).
+    /// A contact that ends sooner than twice [`rounding_time`] after its start ended on
+    /// rounding: its penetration had not left the closed form's rounding, so its sign was
+    /// noise. The phase is then scanned again with a first step of at least that time (the
+    /// extremes and the step budget as before the first scan).
     #[allow(clippy::too_many_arguments)]
     fn scan_phase(
         &self,

@@ -1732,8 +1732,7 @@ impl Dynamics {
                     }
                     // A contact cannot end before its penetration leaves rounding.
                     if in_contact && min_first == 0.0 {
-                        let [_, r] = &self.rows[1];
-                        let accel = r[0] * x0[0] + r[1] * x0[1] + r[2] * x0[2] + r[3] * x0[3];
+                        let [_, accel] = self.jet::<2>(Signal::PenetrationRate, true, x0);
                         let rounding = 2.0 * rounding_time(&sol, x0, accel);
                         if te < rounding {
                             return Ok(Err(rounding));
